@@ -1,0 +1,22 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Codim's Blender half: everything that touches bpy.
+
+Each submodule holds one concern (settings, add operators, bake, display materials, panels, live
+re-bake and animation handlers, command line) and registers its own classes tuple; this package
+registers the submodules in order and unregisters them in reverse. Operators stay thin: they read
+Blender data into numpy arrays, call one function of ``codim_addon`` and write the result back.
+"""
+
+from . import properties
+
+_modules = (properties,)
+
+
+def register():
+    for module in _modules:
+        module.register()
+
+
+def unregister():
+    for module in reversed(_modules):
+        module.unregister()

@@ -1,0 +1,114 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Where Codim keeps its data on Blender objects, and moving it between Blender and numpy.
+
+An object made by Codim keeps its n-D coordinates and analytic derivatives as generic float
+attributes on the POINT domain of its mesh or hair curves (``codim_p0 .. codim_p{n-1}`` and
+``codim_d{j}_{i}``, component i of the derivative along parameter j), so the object can be
+re-projected and re-lit at any time, and so Blender interpolates them when the user edits the mesh.
+The number of points and faces they were written for is kept with them: when the user's edits
+change it, the derivatives are no longer exact and callers fall back to discrete frames from the
+(interpolated) n-D coordinates. Fur keeps, per point, the outward surface normal at its strand's
+root and the depth of the coat above the point. Everything moves with ``foreach_get`` /
+``foreach_set`` on float32 arrays, never per element.
+"""
+
+import numpy as np
+
+SHADING = "codim_shading"
+"""The baked colour: FLOAT_COLOR on the POINT domain."""
+ROOT_NORMAL = "codim_root_normal"
+"""Fur: outward unit normal of the surface at the strand's root (FLOAT_VECTOR, POINT)."""
+COAT_DEPTH = "codim_depth"
+"""Fur: thickness h = H - y of the coat above the point, along the root normal (FLOAT, POINT)."""
+
+_POSITION = "codim_p{}"
+_DERIVATIVE = "codim_d{}_{}"
+_STAMP = "codim_counts"
+
+
+def point_count(data):
+    """Number of points (mesh vertices or curve points)."""
+    return len(data.attributes["position"].data)
+
+
+def _counts(data):
+    faces = len(data.polygons) if hasattr(data, "polygons") else len(data.curves)
+    return [point_count(data), faces]
+
+
+def read_attribute(data, name, width=1, dtype=np.float32):
+    """Attribute ``name`` as an (N,) or (N, width) array, or None when the data has none."""
+    attribute = data.attributes.get(name)
+    if attribute is None:
+        return None
+    key = {1: "value", 3: "vector", 4: "color"}[width]
+    values = np.empty(len(attribute.data) * width, dtype=np.float32)
+    attribute.data.foreach_get(key, values)
+    values = values.astype(dtype, copy=False)
+    return values if width == 1 else values.reshape(-1, width)
+
+
+def write_attribute(data, name, values, kind="FLOAT", domain="POINT"):
+    """Write ``values`` ((N,) or (N, width)) into attribute ``name``, creating or replacing it so its
+    type and domain are as asked."""
+    attribute = data.attributes.get(name)
+    if attribute is not None and (attribute.data_type != kind or attribute.domain != domain):
+        data.attributes.remove(attribute)
+        attribute = None
+    if attribute is None:
+        attribute = data.attributes.new(name, kind, domain)
+    key = {"FLOAT": "value", "FLOAT_VECTOR": "vector", "FLOAT_COLOR": "color"}[kind]
+    attribute.data.foreach_set(key, np.ascontiguousarray(values, dtype=np.float32).ravel())
+    return attribute
+
+
+def read_positions(data):
+    """The 3D positions Blender draws, (N, 3) float32."""
+    return read_attribute(data, "position", 3)
+
+
+def write_positions(data, positions):
+    """Set the 3D positions Blender draws from an (N, 3) array."""
+    data.attributes["position"].data.foreach_set(
+        "vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    data.update_tag()
+
+
+def write_nd(data, points, derivatives=None):
+    """Store n-D coordinates (N, n) and, optionally, derivatives (N, k, n) on ``data`` and stamp
+    them with the current point and face counts."""
+    points = np.asarray(points)
+    for i in range(points.shape[1]):
+        write_attribute(data, _POSITION.format(i), points[:, i])
+    if derivatives is not None:
+        derivatives = np.asarray(derivatives)
+        for j in range(derivatives.shape[1]):
+            for i in range(derivatives.shape[2]):
+                write_attribute(data, _DERIVATIVE.format(j, i), derivatives[:, j, i])
+    data[_STAMP] = _counts(data)
+
+
+def read_nd(data, n, k=None, dtype=np.float64):
+    """The stored n-D coordinates (N, n) and derivatives (N, k, n), or None for either that is
+    missing. Derivatives are None, too, when the mesh or curves were edited since they were
+    written (point or face count changed): they would no longer be exact."""
+    columns = [read_attribute(data, _POSITION.format(i), dtype=dtype) for i in range(n)]
+    if any(c is None for c in columns):
+        return None, None
+    points = np.stack(columns, axis=1)
+    derivatives = None
+    if k and list(data.get(_STAMP, [])) == _counts(data):
+        parts = [[read_attribute(data, _DERIVATIVE.format(j, i), dtype=dtype) for i in range(n)] for j in range(k)]
+        if all(c is not None for row in parts for c in row):
+            derivatives = np.stack([np.stack(row, axis=1) for row in parts], axis=1)
+    return points, derivatives
+
+
+def has_nd(data, n):
+    """Whether ``data`` holds all n stored n-D coordinates."""
+    return all(_POSITION.format(i) in data.attributes for i in range(n))
+
+
+def edited(data):
+    """Whether the user changed the point or face count since Codim wrote the n-D data."""
+    return _STAMP in data and list(data[_STAMP]) != _counts(data)

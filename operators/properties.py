@@ -1,0 +1,169 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Codim's settings: ``Object.codim`` (what an object is and how it is lit and viewed) and
+``Scene.codim`` (the n-D light, baking options).
+
+The property names are the scripting API named in ARCHITECTURE.md and stay stable. Changing a view
+setting re-projects the object from its stored n-D coordinates; changing any other setting asks
+the live re-bake (when the user turned it on) to refresh the object. Both callbacks are looked up
+lazily so this module can be registered first.
+"""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+MAX_DIMENSION = 8
+"""Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
+
+MAX_PLANES = MAX_DIMENSION * (MAX_DIMENSION - 1) // 2
+
+
+def _view_changed(self, context):
+    from . import ndview
+
+    ndview.on_view_changed(self.id_data, context)
+
+
+def _setting_changed(self, context):
+    from . import live
+
+    live.on_setting_changed(self.id_data, context)
+
+
+def _scene_setting_changed(self, context):
+    from . import live
+
+    live.on_scene_setting_changed(self.id_data, context)
+
+
+SPACES = (
+    ("AMBIENT", "n-Space", "Light the object in its own n-dimensional space, with the n-D light and eye"),
+    ("PROJECTED", "3-Space", "Project the object to 3-space first, then light it with the scene's lamps and camera"),
+)
+
+COMPENSATIONS = (
+    ("NONE", "None", "Plain diffuse, sin(alpha): thin objects in high dimensions look brighter than surfaces"),
+    ("AUTO", "Automatic", "Raise sin(alpha) to p(k, n) so the object is as bright on average as a surface in 3-space"),
+    ("CUSTOM", "Custom", "Raise sin(alpha) to the exponent given below"),
+)
+
+PROJECTIONS = (
+    ("PERSPECTIVE", "Perspective", "Project each extra axis away through an eye at the given distance"),
+    ("ORTHOGRAPHIC", "Orthographic", "Drop each extra axis"),
+)
+
+KINDS = (
+    ("NONE", "None", "Not made by Codim: baked as an ordinary mesh or curves object in 3-space"),
+    ("SURFACE", "Surface", "A Codim manifold stored as a mesh"),
+    ("CURVE", "Curve", "A Codim curve stored as hair curves"),
+    ("FUR", "Fur", "Fibres growing from a surface"),
+)
+
+
+class CODIM_PG_object(bpy.types.PropertyGroup):
+    """Per-object Codim settings (``Object.codim``)."""
+
+    kind: EnumProperty(name="Kind", items=KINDS, default="NONE",
+                       description="What Codim made this object as; set by the Add operators")
+    ambient_dimension: IntProperty(
+        name="Ambient Dimension (n)", min=2, max=MAX_DIMENSION, default=3,
+        description="Dimension n of the space the object lives in")
+    manifold_dimension: IntProperty(
+        name="Manifold Dimension (k)", min=1, max=MAX_DIMENSION - 1, default=2,
+        description="Dimension k of the object itself: 1 for a curve or fibre, 2 for a surface")
+    space: EnumProperty(name="Lit In", items=SPACES, default="PROJECTED", update=_setting_changed,
+                        description="Where the illumination is computed")
+
+    color: FloatVectorProperty(
+        name="Colour", subtype="COLOR", size=3, min=0.0, max=1.0, default=(1.0, 0.25, 0.30),
+        update=_setting_changed, description="Base colour C of the diffuse and ambient terms")
+    specular_color: FloatVectorProperty(
+        name="Specular Colour", subtype="COLOR", size=3, min=0.0, max=1.0, default=(1.0, 1.0, 1.0),
+        update=_setting_changed, description="Colour of the highlight")
+    k_ambient: FloatProperty(name="Ambient", min=0.0, soft_max=1.0, default=0.1, update=_setting_changed,
+                             description="Ambient coefficient k_a: light everywhere, never shadowed")
+    k_diffuse: FloatProperty(name="Diffuse", min=0.0, soft_max=1.0, default=0.5, update=_setting_changed,
+                             description="Diffuse coefficient k_d: brightness that depends on the light only")
+    k_specular: FloatProperty(name="Specular", min=0.0, soft_max=1.0, default=0.0, update=_setting_changed,
+                              description="Specular coefficient k_s: highlights that depend on light and view "
+                                          "(needs a camera); 0 skips the term")
+    shininess: FloatProperty(name="Shininess", min=1.0, soft_max=500.0, max=1.0e4, default=20.0,
+                             update=_setting_changed,
+                             description="Specular exponent e: higher gives smaller, sharper highlights")
+
+    compensation: EnumProperty(name="Compensation", items=COMPENSATIONS, default="NONE",
+                               update=_setting_changed,
+                               description="Correct the excess brightness of high codimension (eq. 5)")
+    exponent: FloatProperty(name="Exponent", min=0.0, soft_max=20.0, max=50.0, default=1.0,
+                            update=_setting_changed,
+                            description="Custom exponent p of sin(alpha) when Compensation is Custom")
+
+    condition: BoolProperty(name="Self-Shadowing", default=True, update=_setting_changed,
+                            description="Fibres inherit self-shadowing from their surface: dark where the "
+                                        "surface faces away from the light (eq. 6)")
+    density: FloatProperty(name="Coat Density", min=0.0, max=0.999, soft_max=0.2, default=0.0,
+                           update=_setting_changed,
+                           description="Fraction of light the coat absorbs per unit length (rho): fur "
+                                       "darkens toward its roots (eqs. 7-8); 0 turns attenuation off")
+
+    rotation: FloatVectorProperty(
+        name="n-D Rotation", size=MAX_PLANES, subtype="NONE", unit="ROTATION", default=(0.0,) * MAX_PLANES,
+        update=_view_changed,
+        description="Rotation angle in each coordinate plane of n-space (for n = 4: xw, yw, zw, xy, xz, yz), "
+                    "applied before projecting to 3-space")
+    projection: EnumProperty(name="Projection", items=PROJECTIONS, default="PERSPECTIVE", update=_view_changed,
+                             description="How the extra dimensions are projected away")
+    eye_distance: FloatProperty(name="Eye Distance", min=0.01, soft_max=20.0, default=4.0, update=_view_changed,
+                                description="Distance of the n-D eye from the origin along each extra axis; "
+                                            "every point must lie nearer than the eye")
+
+    surface: PointerProperty(type=bpy.types.Object, name="Surface",
+                             description="For fur: the surface the fibres grow from")
+    note: StringProperty(name="Note", default="",
+                         description="Last message from Codim about this object (e.g. a fallback it used)")
+
+
+class CODIM_PG_scene(bpy.types.PropertyGroup):
+    """Scene-wide Codim settings (``Scene.codim``)."""
+
+    light_direction: FloatVectorProperty(
+        name="n-D Light Direction", size=MAX_DIMENSION, subtype="NONE",
+        default=(0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0), update=_scene_setting_changed,
+        description="Direction toward the light for objects lit in n-space (normalised; the first n "
+                    "components are used)")
+    light_intensity: FloatProperty(name="n-D Light Strength", min=0.0, soft_max=4.0, default=1.0,
+                                   update=_scene_setting_changed,
+                                   description="Intensity I_source of the n-D light")
+    auto_bake: BoolProperty(name="Auto Re-Bake", default=False,
+                            description="Re-bake Codim objects when lights, camera or Codim settings change")
+    set_standard_view: BoolProperty(
+        name="Use Standard View Transform", default=True,
+        description="On bake, set the scene's view transform to Standard so renders show the baked colours "
+                    "exactly (AgX and Filmic change them)")
+    last_bake_seconds: FloatProperty(name="Last Bake Time", default=0.0, options={"SKIP_SAVE"})
+    last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"})
+
+
+classes = (CODIM_PG_object, CODIM_PG_scene)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Object.codim = PointerProperty(type=CODIM_PG_object)
+    bpy.types.Scene.codim = PointerProperty(type=CODIM_PG_scene)
+
+
+def unregister():
+    del bpy.types.Scene.codim
+    del bpy.types.Object.codim
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+

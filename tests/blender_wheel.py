@@ -1,0 +1,79 @@
+"""Run Codim inside the PyPI ``bpy`` wheel the way a user runs it: build the extension zip with
+Blender's own ``blender_ext.py``, install it into a temporary user extension repository with
+``package_install_files`` and enable it.
+
+Used by ``tests/blender/conftest.py``, by ``./codim`` (build, demo, bake, render, info) and by the
+benchmarks. :func:`start` must run before anything imports bpy, because Blender reads
+``BLENDER_USER_*`` from the environment when it loads.
+"""
+
+import importlib
+import importlib.util
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REPO = "codim_test"
+"""Name (and module) of the temporary user repository the extension is installed into."""
+
+
+def bpy_scripts():
+    """The ``scripts`` folder of the installed bpy wheel, found without importing bpy."""
+    spec = importlib.util.find_spec("bpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("the bpy wheel is not installed in this Python (run ./codim to set it up)")
+    package = pathlib.Path(list(spec.submodule_search_locations)[0])
+    versions = sorted(p for p in package.iterdir() if p.is_dir() and p.name[:1].isdigit())
+    if not versions:
+        raise RuntimeError(f"no Blender version folder inside {package}")
+    return versions[-1] / "scripts"
+
+
+def blender_ext(*args):
+    """Run Blender's extension tool with plain Python; returns the completed process."""
+    scripts = bpy_scripts()
+    tool = scripts / "addons_core" / "bl_pkg" / "cli" / "blender_ext.py"
+    tags = scripts / "modules" / "_bpy_internal" / "extensions" / "tags.py"
+    command = [sys.executable, str(tool), *args]
+    if args and args[0] in {"build", "validate"}:
+        command += ["--valid-tags", str(tags)]
+    return subprocess.run(command, capture_output=True, text=True)
+
+
+def build(output_dir):
+    """Build and validate the extension zip into ``output_dir``; returns its path."""
+    output_dir = pathlib.Path(output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    done = blender_ext("build", "--source-dir", str(ROOT), "--output-dir", str(output_dir))
+    zips = sorted(output_dir.glob("codim-*.zip"), key=lambda p: p.stat().st_mtime)
+    if done.returncode != 0 or not zips:
+        raise RuntimeError(f"blender_ext build failed:\n{done.stdout}{done.stderr}")
+    checked = blender_ext("validate", str(zips[-1]))
+    if checked.returncode != 0:
+        raise RuntimeError(f"blender_ext validate rejected {zips[-1]}:\n{checked.stdout}{checked.stderr}")
+    return zips[-1]
+
+
+def start(home=None, zip_path=None):
+    """Isolate Blender's user folders in ``home`` (a new temporary folder by default), import bpy,
+    install the built extension there and enable it. Returns the installed package module
+    (``bl_ext.codim_test.codim``)."""
+    if "bpy" in sys.modules:
+        raise RuntimeError("blender_wheel.start() must run before bpy is imported")
+    home = pathlib.Path(home or tempfile.mkdtemp(prefix="codim-blender-"))
+    for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
+        os.environ[f"BLENDER_USER_{name}"] = str(home / name.lower())
+    if zip_path is None:
+        zip_path = build(home / "dist")
+    import bpy
+
+    bpy.context.preferences.extensions.repos.new(
+        name=REPO, module=REPO, custom_directory=str(home / "repo"), source="USER")
+    result = bpy.ops.extensions.package_install_files(
+        filepath=str(zip_path), repo=REPO, enable_on_install=True)
+    if result != {"FINISHED"}:
+        raise RuntimeError(f"installing {zip_path} failed: {result}")
+    return importlib.import_module(f"bl_ext.{REPO}.codim")
