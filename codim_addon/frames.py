@@ -1,0 +1,377 @@
+"""Orthonormal frames of the tangent space T and normal space N of a k-manifold in n-space (MODEL.md,
+"Notation and convention"), built from parametric derivatives, polylines (curves, fur strands) or
+triangle meshes, for the shading functions, which take T (or N, whichever is smaller) as an
+``(..., k, n)`` stack of orthonormal rows. Every builder returns the frame together with a boolean
+``degenerate`` mask flagging points where the input does not determine the tangent space (zero or
+parallel derivatives, poles, coincident or doubling-back polyline points, isolated mesh vertices);
+those points still receive a finite, valid orthonormal frame (a deterministic completion), so
+downstream shading never sees NaN. Everything is vectorised over points; the only Python loops run
+over the tiny fixed dimensions k and n. float32 and float64 inputs keep their dtype (other numeric
+inputs become float64); wrong shapes, non-finite values and k >= n raise ValueError.
+"""
+
+import numpy as np
+
+__all__ = [
+    "tangent_frame",
+    "polyline_tangents",
+    "mesh_tangent_frames",
+    "triangulate",
+    "triangulate_polygons",
+    "normal_frame",
+    "smaller_space",
+]
+
+# Largest number of elements of an (chunk, n, n) temporary before work is split into chunks.
+_CHUNK_ELEMENTS = 1 << 21
+
+
+def _as_float(x, name):
+    a = np.asarray(x)
+    if a.dtype in (np.float32, np.float64):
+        return a
+    if a.dtype.kind in "biuf":
+        return a.astype(np.float64)
+    raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}")
+
+
+def _check_finite(a, name):
+    if a.size and not np.all(np.isfinite(a)):
+        rows = int(np.count_nonzero(~np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1)))
+        raise ValueError(f"{name} contains non-finite values (NaN or inf) in {rows} row(s)")
+
+
+def _check_tol(tol, dtype):
+    if tol is None:
+        return float(np.sqrt(np.finfo(dtype).eps))
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol >= 0.0):
+        raise ValueError(f"tol must be a finite number >= 0, got {tol}")
+    return tol
+
+
+def _check_frame(frame, name="frame"):
+    f = _as_float(frame, name)
+    if f.ndim != 3:
+        raise ValueError(f"{name} must have shape (N, k, n), got shape {f.shape}")
+    _, k, n = f.shape
+    if k < 1:
+        raise ValueError(f"{name} must have at least one row (k >= 1), got k={k}")
+    if k >= n:
+        raise ValueError(
+            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
+        )
+    _check_finite(f, name)
+    return f
+
+
+def _chunks(count, n):
+    step = max(1, _CHUNK_ELEMENTS // max(1, n * n))
+    for start in range(0, count, step):
+        yield slice(start, min(count, start + step))
+
+
+def _complete(rows):
+    """Unit vectors orthogonal to ``rows`` (M, k, n) (zero rows are ignored): the coordinate axis
+    least aligned with the rows' span, Gram-Schmidt'ed twice. Its residual has squared norm at
+    least 1 - k/n, so the result is always well conditioned."""
+    m, _, n = rows.shape
+    weight = np.einsum("mkn,mkn->mn", rows, rows)
+    axis = np.argmin(weight, axis=1)
+    e = np.zeros((m, n), dtype=rows.dtype)
+    e[np.arange(m), axis] = 1
+    for _ in range(2):
+        e = e - np.einsum("mkn,mk->mn", rows, np.einsum("mkn,mn->mk", rows, e))
+    return e / np.linalg.norm(e, axis=1, keepdims=True)
+
+
+def tangent_frame(derivatives, tol=None):
+    """Orthonormal tangent frame from parametric derivatives (MODEL.md, "Notation and convention":
+    T spanned by dp/du_1 .. dp/du_k; a pushed-forward frame from ``projection.project`` is
+    re-orthonormalised the same way).
+
+    ``derivatives`` (N, k, n), 1 <= k < n -> ``(frame (N, k, n), degenerate (N,) bool)``.
+    Modified Gram-Schmidt, done twice for float32 accuracy, so row 0 is parallel to dp/du_1 and
+    rows 0..j span the first j+1 derivatives. A derivative whose residual (after removing the
+    earlier rows) has norm <= ``tol`` times the largest derivative at that point is rank
+    deficient (zero derivative, parallel derivatives, a pole); the point is flagged and the slot is
+    filled, after all valid rows are placed, with the coordinate axis least aligned with the other
+    rows, orthogonalised against them. ``tol`` defaults to sqrt(machine epsilon) of the dtype.
+    The same function orthonormalises any stack of spanning vectors, e.g. normals.
+    """
+    d = _as_float(derivatives, "derivatives")
+    if d.ndim != 3:
+        raise ValueError(f"derivatives must have shape (N, k, n), got shape {d.shape}")
+    _, k, n = d.shape
+    if k < 1:
+        raise ValueError(f"derivatives must have at least one row (k >= 1), got k={k}")
+    if k >= n:
+        raise ValueError(
+            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
+        )
+    _check_finite(d, "derivatives")
+    tol = _check_tol(tol, d.dtype)
+
+    norms = np.linalg.norm(d, axis=2)
+    threshold = tol * norms.max(axis=1)
+    q = np.zeros_like(d)
+    ok = np.zeros(norms.shape, dtype=bool)
+    for j in range(k):
+        r = d[:, j, :].copy()
+        for _ in range(2):
+            for i in range(j):
+                r -= np.einsum("pn,pn->p", r, q[:, i])[:, None] * q[:, i]
+        length = np.linalg.norm(r, axis=1)
+        good = length > threshold
+        ok[:, j] = good
+        q[:, j] = np.where(good[:, None], r / np.where(good, length, 1)[:, None], 0)
+
+    bad = ~ok
+    degenerate = bad.any(axis=1)
+    if degenerate.any():
+        idx = np.nonzero(degenerate)[0]
+        sub, bad_sub = q[idx], bad[idx]
+        for j in range(k):
+            need = bad_sub[:, j]
+            if need.any():
+                sub[need, j] = _complete(sub[need])
+        q[idx] = sub
+    return q, degenerate
+
+
+def polyline_tangents(points, counts, cyclic=False, tol=None):
+    """Unit tangents of polylines (curves, fur strands) in n-space (MODEL.md, "Notation and
+    convention", k = 1), vectorised over all strands at once.
+
+    ``points`` (P, n) are the strands concatenated, ``counts`` (S,) the points per strand (summing
+    to P), ``cyclic`` a bool or (S,) bools (closed strands wrap around).
+    Returns ``(tangent (P, 1, n) unit rows, degenerate (P,) bool)``.
+
+    Inside a strand the tangent is the chord-length central difference
+    ``h_b e_f + h_f e_b`` (e_f, e_b the unit forward/backward chords, h_f, h_b their lengths):
+    parallel to p[i+1] - p[i-1] for even spacing, second-order accurate for uneven spacing. Open
+    ends use the one-sided chord. Coincident consecutive points (chords of length <= ``tol`` times
+    the largest coordinate magnitude, default 8 machine epsilons) are skipped: each side uses the
+    nearest non-zero chord in the strand, so duplicates get the tangent of the de-duplicated line
+    and are not flagged. Flagged: points with no non-zero chord in their strand (single points,
+    fully collapsed strands; filled with the first coordinate axis) and cusps where the two chords
+    cancel (filled with the forward chord).
+    """
+    p = _as_float(points, "points")
+    if p.ndim != 2 or p.shape[1] < 2:
+        raise ValueError(f"points must have shape (P, n) with n >= 2, got shape {p.shape}")
+    _check_finite(p, "points")
+    c = np.asarray(counts)
+    if c.ndim != 1 or (c.size and c.dtype.kind not in "iu"):
+        raise ValueError(f"counts must be a 1-D integer array, got shape {c.shape} dtype {c.dtype}")
+    c = c.astype(np.int64)
+    if np.any(c < 0):
+        raise ValueError("counts must be >= 0")
+    total, n = p.shape
+    if int(c.sum()) != total:
+        raise ValueError(f"counts sum to {int(c.sum())} but there are {total} points")
+    cyc = np.asarray(cyclic, dtype=bool)
+    if cyc.ndim == 0:
+        cyc = np.full(c.shape, bool(cyc))
+    elif cyc.shape != c.shape:
+        raise ValueError(f"cyclic must be a bool or have shape {c.shape}, got shape {cyc.shape}")
+    if tol is None:
+        tol = 8 * float(np.finfo(p.dtype).eps)
+    tol = _check_tol(tol, p.dtype)
+
+    tangent = np.zeros((total, 1, n), dtype=p.dtype)
+    degenerate = np.ones(total, dtype=bool)
+    if total == 0:
+        return tangent, degenerate
+
+    idx = np.arange(total)
+    strand = np.repeat(np.arange(c.size), c)
+    first = (np.cumsum(c) - c)[strand]
+    last = first + c[strand] - 1
+    cyc_p = cyc[strand]
+    interior = idx < last
+    has_chord = interior | (cyc_p & (last > first))
+    nxt = np.where(interior, idx + 1, first)
+    chord = p[nxt] - p
+    length = np.linalg.norm(chord, axis=1)
+    valid = has_chord & (length > tol * float(np.abs(p).max()))
+
+    # nearest valid chord at index >= i, and at index <= i (global; P / -1 when none)
+    next_valid = np.minimum.accumulate(np.where(valid, idx, total)[::-1])[::-1]
+    prev_valid = np.maximum.accumulate(np.where(valid, idx, -1))
+
+    fwd = next_valid
+    f_ok = fwd <= last
+    wrap = ~f_ok & cyc_p & (next_valid[first] <= last)
+    fwd = np.where(f_ok, fwd, np.where(wrap, next_valid[first], 0))
+    f_ok |= wrap
+
+    bwd = np.concatenate([[-1], prev_valid[:-1]])
+    b_ok = bwd >= first
+    wrap = ~b_ok & cyc_p & (prev_valid[last] >= first)
+    bwd = np.where(b_ok, bwd, np.where(wrap, prev_valid[last], 0))
+    b_ok |= wrap
+
+    safe = np.where(valid, length, 1)
+    unit = chord / safe[:, None]
+    h_f = np.where(f_ok, length[fwd], 0)
+    h_b = np.where(b_ok, length[bwd], 0)
+    e_f = np.where(f_ok[:, None], unit[fwd], 0)
+    e_b = np.where(b_ok[:, None], unit[bwd], 0)
+    both = f_ok & b_ok
+    h_sum = np.where(both, h_f + h_b, 1)
+    t = np.where(both[:, None], (h_b[:, None] * e_f + h_f[:, None] * e_b) / h_sum[:, None], e_f + e_b)
+    t_len = np.linalg.norm(t, axis=1)
+    cusp = both & (t_len <= np.sqrt(np.finfo(p.dtype).eps))
+    none = ~(f_ok | b_ok)
+    t = np.where(cusp[:, None], e_f, t / np.where(t_len > 0, t_len, 1)[:, None])
+    t[none] = 0
+    t[none, 0] = 1
+    tangent[:, 0, :] = t
+    degenerate = cusp | none
+    return tangent, degenerate
+
+
+def triangulate(faces):
+    """Fan triangulation of same-size polygons (MODEL.md, "Geometry of the paper's figures": the
+    paper's surfaces are quad grids). ``faces`` (F, m) int, m >= 3 -> (F (m - 2), 3) int, the
+    triangles of each face consecutive; a quad (a, b, c, d) gives (a, b, c), (a, c, d)."""
+    f = np.asarray(faces)
+    if f.ndim != 2 or f.shape[1] < 3 or (f.size and f.dtype.kind not in "iu"):
+        raise ValueError(f"faces must be an (F, m) integer array with m >= 3, got shape {f.shape}")
+    m = f.shape[1]
+    tris = [np.stack([f[:, 0], f[:, j], f[:, j + 1]], axis=1) for j in range(1, m - 1)]
+    return np.stack(tris, axis=1).reshape(-1, 3)
+
+
+def triangulate_polygons(loop_vertices, loop_counts):
+    """Fan triangulation of mixed polygons stored the way Blender stores them (MODEL.md,
+    "Geometry of the paper's figures"): ``loop_vertices`` (L,) vertex index per corner,
+    ``loop_counts`` (F,) corners per polygon (each >= 3, summing to L) -> (sum(count - 2), 3) int.
+    Vectorised with index arithmetic, no loop over polygons."""
+    lv = np.asarray(loop_vertices)
+    lc = np.asarray(loop_counts)
+    if lv.ndim != 1 or lc.ndim != 1 or (lv.size and lv.dtype.kind not in "iu") or (
+        lc.size and lc.dtype.kind not in "iu"
+    ):
+        raise ValueError("loop_vertices and loop_counts must be 1-D integer arrays")
+    lc = lc.astype(np.int64)
+    if np.any(lc < 3):
+        raise ValueError("every polygon needs at least 3 corners (loop_counts >= 3)")
+    if int(lc.sum()) != lv.size:
+        raise ValueError(f"loop_counts sum to {int(lc.sum())} but there are {lv.size} corners")
+    per = lc - 2
+    face = np.repeat(np.arange(lc.size), per)
+    start = (np.cumsum(lc) - lc)[face]
+    j = np.arange(face.size) - (np.cumsum(per) - per)[face]
+    return np.stack([lv[start], lv[start + j + 1], lv[start + j + 2]], axis=1)
+
+
+def mesh_tangent_frames(points, triangles, tol=None):
+    """Per-vertex tangent planes of a triangle mesh in n-space (MODEL.md, "Notation and
+    convention", k = 2), for any n >= 3.
+
+    ``points`` (V, n), ``triangles`` (F, 3) int -> ``(frame (V, 2, n), degenerate (V,) bool)``.
+    Each vertex averages the planes of its incident triangles as orthogonal projectors,
+    ``M_v = sum_f area_f P_f`` (P_f the n x n projector onto triangle f's plane), and takes the top
+    two eigenvectors (batched ``eigh``, in float64, chunked). This is exact for a flat mesh,
+    independent of face winding (no orientation needed, so it works in any n), and for n = 3 it is
+    the plane orthogonal to the principal area-weighted normal direction. Flagged: vertices with no
+    non-degenerate incident triangle (frame set to the first two axes) and rings whose plane is
+    ambiguous (eigenvalue gap lambda_2 - lambda_3 or lambda_2 <= ``tol`` lambda_1, e.g. a cube
+    corner; the eigenvectors are still returned). ``tol`` defaults to sqrt(epsilon) of the dtype.
+    Each row's sign is fixed so its largest-magnitude component is positive; only the span matters
+    to shading.
+    """
+    p = _as_float(points, "points")
+    if p.ndim != 2 or p.shape[1] < 3:
+        raise ValueError(f"points must have shape (V, n) with n >= 3, got shape {p.shape}")
+    _check_finite(p, "points")
+    tri = np.asarray(triangles)
+    if tri.ndim != 2 or tri.shape[1] != 3 or (tri.size and tri.dtype.kind not in "iu"):
+        raise ValueError(f"triangles must be an (F, 3) integer array, got shape {tri.shape}")
+    nv, n = p.shape
+    if tri.size and (tri.min() < 0 or tri.max() >= nv):
+        raise ValueError(f"triangle vertex indices must lie in [0, {nv}), got [{tri.min()}, {tri.max()}]")
+    tol = _check_tol(tol, p.dtype)
+
+    p64 = p.astype(np.float64, copy=False)
+    a = p64[tri[:, 1]] - p64[tri[:, 0]]
+    b = p64[tri[:, 2]] - p64[tri[:, 0]]
+    la = np.linalg.norm(a, axis=1)
+    q1 = a / np.where(la > 0, la, 1)[:, None]
+    bp = b - np.einsum("fn,fn->f", b, q1)[:, None] * q1
+    bp -= np.einsum("fn,fn->f", bp, q1)[:, None] * q1
+    lb = np.linalg.norm(bp, axis=1)
+    q2 = bp / np.where(lb > 0, lb, 1)[:, None]
+    edge = np.maximum(np.maximum(la, np.linalg.norm(b, axis=1)), np.linalg.norm(b - a, axis=1))
+    area = 0.5 * la * lb
+    area = np.where(la * lb > 100 * np.finfo(p.dtype).eps * edge * edge, area, 0.0)
+    del a, b, bp
+
+    corners = tri.ravel()
+    upper = {}
+    for r in range(n):
+        for s in range(r, n):
+            comp = area * (q1[:, r] * q1[:, s] + q2[:, r] * q2[:, s])
+            upper[r, s] = np.bincount(corners, weights=np.repeat(comp, 3), minlength=nv)
+    weight = np.bincount(corners, weights=np.repeat(area, 3), minlength=nv)
+    del q1, q2
+
+    frame = np.zeros((nv, 2, n), dtype=p.dtype)
+    degenerate = np.zeros(nv, dtype=bool)
+    for sl in _chunks(nv, n):
+        m = np.empty((sl.stop - sl.start, n, n))
+        for (r, s), vals in upper.items():
+            m[:, r, s] = vals[sl]
+            m[:, s, r] = vals[sl]
+        lam, vec = np.linalg.eigh(m)
+        rows = np.swapaxes(vec[:, :, [-1, -2]], 1, 2)
+        big = np.argmax(np.abs(rows), axis=2)
+        sign = np.sign(np.take_along_axis(rows, big[:, :, None], axis=2))
+        rows = rows * np.where(sign == 0, 1, sign)
+        empty = weight[sl] <= 0
+        rows[empty] = 0
+        rows[empty, 0, 0] = 1
+        rows[empty, 1, 1] = 1
+        l1, l2, l3 = lam[:, -1], lam[:, -2], lam[:, -3]
+        degenerate[sl] = empty | (l2 <= tol * l1) | (l2 - l3 <= tol * l1)
+        frame[sl] = rows
+    return frame, degenerate
+
+
+def normal_frame(frame):
+    """Orthonormal basis of the normal space N, the orthogonal complement of T (MODEL.md,
+    "Notation and convention": T + N = R^n, dimension c = n - k).
+
+    ``frame`` (N, k, n) orthonormal tangent rows, 1 <= k < n -> (N, n - k, n) orthonormal rows
+    orthogonal to every tangent row. n = 3, k = 2 uses the normalised cross product; otherwise the
+    last n - k columns of a complete Householder QR of the frame (batched, chunked), which is
+    orthonormal and orthogonal to the frame's span to machine precision in float32 and float64.
+    """
+    f = _check_frame(frame)
+    count, k, n = f.shape
+    if n == 3 and k == 2:
+        c = np.cross(f[:, 0], f[:, 1])
+        length = np.linalg.norm(c, axis=1, keepdims=True)
+        if np.any(length == 0):
+            c = np.where(length == 0, _complete(f), c)
+            length = np.linalg.norm(c, axis=1, keepdims=True)
+        return (c / length)[:, None, :]
+    out = np.empty((count, n - k, n), dtype=f.dtype)
+    for sl in _chunks(count, n):
+        q = np.linalg.qr(np.swapaxes(f[sl], 1, 2), mode="complete")[0]
+        out[sl] = np.swapaxes(q[:, :, k:], 1, 2)
+    return out
+
+
+def smaller_space(frame):
+    """The smaller of T and N as orthonormal rows, for shading (MODEL.md, "Diffuse, equation (1)"
+    numerics: compute |l_N| from the smaller of the two spaces). ``frame`` (N, k, n) ->
+    ``(basis, is_normal)``: ``(normal_frame(frame), True)`` when c = n - k < k, else
+    ``(frame, False)`` (ties keep the tangent frame)."""
+    f = _check_frame(frame)
+    _, k, n = f.shape
+    if n - k < k:
+        return normal_frame(f), True
+    return f, False
