@@ -135,9 +135,9 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
 
     light_direction: FloatVectorProperty(
         name="n-D Light Direction", size=MAX_DIMENSION, subtype="NONE",
-        default=(0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0), update=_scene_setting_changed,
+        default=(0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0), update=_scene_setting_changed,
         description="Direction toward the light for objects lit in n-space (normalised; the first n "
-                    "components are used)")
+                    "components are used). The default is the light of the paper's Illustration 1")
     light_intensity: FloatProperty(name="n-D Light Strength", min=0.0, soft_max=4.0, default=1.0,
                                    update=_scene_setting_changed,
                                    description="Intensity I_source of the n-D light")

@@ -1,0 +1,285 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The n-D view: how an object living in n-space is rotated and projected into the 3D positions
+Blender draws, kept live when the view settings change, are keyframed or driven.
+
+Design note: the view lives PER OBJECT (``Object.codim.rotation``, ``projection``,
+``eye_distance``), not per scene. Objects of different ambient dimension share no space (a
+rotation in the xw plane means nothing to a 5-D curve or a 3-D mesh), so a scene-wide n-D camera
+would have to be one per dimension anyway; once an object is in 3-space, Blender's own transforms
+already place and arrange it; and per-object properties animate with ordinary per-object keyframes
+and drivers. Fur grown on a surface is seen through its surface's view, so a coat always stays on
+its surface: re-projecting a surface re-projects the fur attached to it.
+
+Positions are always recomputed from the stored n-D coordinates (``ndstore``), never from the
+previous 3D positions, so no error accumulates. Changing a setting in the UI re-projects at once
+(``on_view_changed``, called by the update callbacks in ``properties``); keyframes and drivers
+change settings without callbacks, so a ``frame_change_post`` handler re-projects every Codim
+object whose view differs from the one it was last projected with (a key of the view settings is
+kept on the object data), which needs no knowledge of Blender's animation data layout. A view
+that puts points at or behind the n-D eye leaves the object as it was and says why in
+``Object.codim.note``. For n <= 3 the 3D positions are the points themselves.
+"""
+
+import bpy
+import numpy as np
+from bpy.app.handlers import persistent
+
+from ..codim_addon import frames, projection
+from . import ndstore, objects
+
+VIEW_KEY = "codim_view"
+"""ID property on the object data: the view settings the positions were last projected with."""
+_ERROR_KEY = "codim_view_error"
+EDITED_NOTE = "Mesh edited: using discrete frames from the n-D coordinates"
+EDITED_CURVES_NOTE = "Curves edited: using discrete tangents from the n-D coordinates"
+
+
+# ------------------------------------------------------------------------------------------------
+# view settings
+
+
+def view_owner(obj):
+    """The object whose view settings ``obj`` is seen through: its surface for fur attached to a
+    surface, else the object itself."""
+    settings = obj.codim
+    if settings.kind == "FUR" and settings.surface is not None:
+        return settings.surface
+    return obj
+
+
+def view_settings(obj):
+    """(angles (n (n - 1) / 2,) in ``projection.planes(n)`` order, mode, eye distance) of the view
+    ``obj`` is seen through, n = its ambient dimension."""
+    n = obj.codim.ambient_dimension
+    settings = view_owner(obj).codim
+    count = n * (n - 1) // 2
+    angles = np.array(settings.rotation[:count], dtype=np.float64)
+    return angles, settings.projection, float(settings.eye_distance)
+
+
+def view_rotation(obj):
+    """The n x n rotation matrix of ``obj``'s view (identity for n <= 3, where Blender's own
+    rotation applies). Points x of the object are seen at R x."""
+    n = obj.codim.ambient_dimension
+    if n <= 3:
+        return np.eye(n)
+    angles, _, _ = view_settings(obj)
+    return projection.rotation_matrix(n, angles)
+
+
+def _view_key(obj):
+    n = obj.codim.ambient_dimension
+    if n <= 3:
+        return f"{n}"
+    angles, mode, distance = view_settings(obj)
+    return f"{n}|{mode}|{distance!r}|" + ",".join(repr(float(a)) for a in angles)
+
+
+# ------------------------------------------------------------------------------------------------
+# projection
+
+
+def project_points(points, derivatives, angles, mode, distance):
+    """Rotate n-D ``points`` (N, n) (and ``derivatives`` (N, k, n) or None) by ``angles`` and
+    project them to 3-space. Returns (positions (N, 3), tangents (N, k, 3) or None); raises
+    ValueError when points lie at or behind an n-D eye. n <= 3: the points, zero-padded, as they
+    are."""
+    points = np.asarray(points, dtype=np.float64)
+    n = points.shape[1]
+    if n <= 3:
+        pad = 3 - n
+        positions = np.pad(points, ((0, 0), (0, pad)))
+        tangents = None if derivatives is None else np.pad(np.asarray(derivatives, np.float64),
+                                                           ((0, 0), (0, 0), (0, pad)))
+        return positions, tangents
+    R = projection.rotation_matrix(n, angles)
+    rotated = projection.rotate(points, R)
+    rotated_t = None if derivatives is None else projection.rotate(np.asarray(derivatives, np.float64), R)
+    result = projection.project(rotated, rotated_t, mode=mode, distance=distance, on_behind="mask")
+    if result.behind.any():
+        count = int(np.count_nonzero(result.behind))
+        first = np.count_nonzero(rotated[:, -1] >= distance * (1.0 - 1e-6))
+        eye = f"the {n}D eye" if first else "one of the lower-dimensional eyes"
+        noun = "point lies" if count == 1 else "points lie"
+        raise ValueError(f"{count} {noun} at or behind {eye} at distance {distance:g}: increase Eye Distance")
+    return result.points, result.tangents
+
+
+def _stored(obj, with_derivatives=True):
+    settings = obj.codim
+    data = obj.data
+    n, k = settings.ambient_dimension, settings.manifold_dimension
+    if obj.type not in {"MESH", "CURVES"} or not ndstore.has_nd(data, n):
+        raise ValueError(f"'{obj.name}' has no stored {n}-D coordinates: it was not made by Codim")
+    return ndstore.read_nd(data, n, k if with_derivatives else None)
+
+
+def project_object(obj, tangents=None, *, with_tangents=True):
+    """3D positions (N, 3) and pushed-forward tangents (N, k, 3) of ``obj`` from its stored n-D
+    data and its view (``view_settings``). ``tangents`` (N, k, n): push these forward instead of
+    the stored derivatives (e.g. the discrete frames of :func:`nd_frames`); the tangents returned
+    are None when neither is available (the stored derivatives are dropped once the mesh was
+    edited) or ``with_tangents`` is False. Raises ValueError with a user-facing message when the
+    object has no n-D data or points lie at or behind the n-D eye."""
+    points, derivatives = _stored(obj, with_derivatives=with_tangents and tangents is None)
+    if tangents is not None:
+        derivatives = np.asarray(tangents, dtype=np.float64)
+    angles, mode, distance = view_settings(obj)
+    return project_points(points, derivatives, angles, mode, distance)
+
+
+def attached_fur(surface):
+    """Fur objects whose ``Object.codim.surface`` is ``surface`` and that keep n-D data."""
+    return [o for o in bpy.data.objects
+            if o is not surface and o.codim.kind == "FUR" and o.codim.surface == surface
+            and o.type == "CURVES" and ndstore.has_nd(o.data, o.codim.ambient_dimension)]
+
+
+def mark_projected(obj):
+    """Record that ``obj``'s positions show its current view (for objects built already
+    projected, e.g. by the Add operators), so the frame handler does not redo the work."""
+    obj.data[VIEW_KEY] = _view_key(obj)
+
+
+def _set_error(obj, message):
+    obj.codim.note = message
+    obj.data[_ERROR_KEY] = message
+
+
+def reproject(obj, *, fur=True):
+    """Re-project ``obj`` from its n-D data and write its 3D positions (and those of fur attached
+    to it when ``fur``). Raises ValueError, leaving the object unchanged, when it cannot be
+    projected; a note left by an earlier failed projection is cleared on success. Returns the
+    positions written."""
+    positions, _ = project_object(obj, with_tangents=False)
+    data = obj.data
+    ndstore.write_positions(data, positions)
+    data[VIEW_KEY] = _view_key(obj)
+    if _ERROR_KEY in data:
+        if obj.codim.note == data[_ERROR_KEY]:
+            obj.codim.note = ""
+        del data[_ERROR_KEY]
+    if fur:
+        for other in attached_fur(obj):
+            _reproject_quietly(other)
+    return positions
+
+
+def _reproject_quietly(obj):
+    try:
+        reproject(obj)
+    except ValueError as error:
+        _set_error(obj, str(error))
+        return False
+    return True
+
+
+def on_view_changed(obj, context=None):
+    """Update callback of the view settings: re-project ``obj`` at once. Never raises: a failure
+    is stored in ``obj.codim.note`` and the object keeps its positions."""
+    try:
+        if obj is None or obj.type not in {"MESH", "CURVES"}:
+            return
+        n = obj.codim.ambient_dimension
+        if obj.codim.kind == "NONE" or not ndstore.has_nd(obj.data, n):
+            return
+        _reproject_quietly(obj)
+    except Exception as error:  # an update callback must not raise into Blender
+        try:
+            obj.codim.note = f"Could not re-project: {error}"
+        except Exception:
+            pass
+
+
+def stale_objects(scene):
+    """Codim objects of ``scene`` with n > 3 whose view settings changed since they were last
+    projected (keyframes and drivers change them without update callbacks)."""
+    out = []
+    for obj in scene.objects:
+        settings = obj.codim
+        if settings.kind == "NONE" or settings.ambient_dimension <= 3 or obj.type not in {"MESH", "CURVES"}:
+            continue
+        data = obj.data
+        if data.get(VIEW_KEY) != _view_key(obj) and ndstore.has_nd(data, settings.ambient_dimension):
+            out.append(obj)
+    return out
+
+
+@persistent
+def _frame_change_post(scene, depsgraph=None):
+    try:
+        for obj in stale_objects(scene):
+            _reproject_quietly(obj)
+    except Exception as error:  # never break playback or rendering
+        print(f"Codim: re-projecting after a frame change failed: {error}")
+
+
+# ------------------------------------------------------------------------------------------------
+# frames for lighting
+
+
+def nd_frames(obj):
+    """Points and orthonormal tangent frames of ``obj`` in its own n-space, for lighting.
+
+    Returns (points (N, n), frame (N, k, n), degenerate (N,) bool, analytic bool). Points are the
+    stored n-D coordinates, not rotated by the view (apply :func:`view_rotation` to points and
+    frame rows alike to see them as projected); objects without n-D data and n = 3 use their 3D
+    positions. ``analytic``: the frame comes from the stored analytic derivatives (where those are
+    degenerate, e.g. at a sphere's poles, a mesh uses its discrete frame at those vertices). When
+    the mesh or curves were edited since Codim made them the derivatives no longer apply: the
+    frame is discrete (``frames.mesh_tangent_frames`` on the triangulated polygons for k = 2,
+    ``frames.polyline_tangents`` for curves), ``analytic`` is False and ``obj.codim.note`` says so.
+    Raises ValueError for objects that are neither meshes nor hair curves."""
+    settings = obj.codim
+    data = obj.data
+    n, k = settings.ambient_dimension, settings.manifold_dimension
+    if obj.type not in {"MESH", "CURVES"}:
+        raise ValueError(f"'{obj.name}' is a {obj.type.lower()} object: Codim lights meshes and hair curves")
+    if obj.type == "CURVES":
+        k = 1
+    points, derivatives = ndstore.read_nd(data, n, k)
+    if points is None:
+        if n != 3:
+            raise ValueError(f"'{obj.name}' has no stored {n}-D coordinates: it was not made by Codim")
+        points = ndstore.read_positions(data).astype(np.float64)
+    elif n == 3 and ndstore.edited(data):
+        points = ndstore.read_positions(data).astype(np.float64)  # the user's edits are the truth
+
+    if derivatives is not None:
+        frame, degenerate = frames.tangent_frame(derivatives)
+        if degenerate.any() and obj.type == "MESH" and k == 2:
+            discrete, bad = _discrete(obj, points, k)
+            frame[degenerate] = discrete[degenerate]
+            degenerate = degenerate & bad
+        return points, frame, degenerate, True
+
+    frame, degenerate = _discrete(obj, points, k)
+    if ndstore.edited(data):
+        settings.note = EDITED_NOTE if obj.type == "MESH" else EDITED_CURVES_NOTE
+    return points, frame, degenerate, False
+
+
+def _discrete(obj, points, k):
+    data = obj.data
+    if obj.type == "CURVES":
+        return frames.polyline_tangents(points, objects.curve_counts(data), objects.curve_cyclic(data))
+    if k != 2:
+        raise ValueError(f"'{obj.name}': discrete frames of a mesh need k = 2, got k = {k}")
+    loops, totals = objects.mesh_polygons(data)
+    if not len(totals):
+        raise ValueError(f"'{obj.name}' has no faces to build tangent planes from")
+    triangles = frames.triangulate_polygons(loops, totals)
+    return frames.mesh_tangent_frames(points, triangles)
+
+
+classes = ()
+
+
+def register():
+    if _frame_change_post not in bpy.app.handlers.frame_change_post:
+        bpy.app.handlers.frame_change_post.append(_frame_change_post)
+
+
+def unregister():
+    while _frame_change_post in bpy.app.handlers.frame_change_post:
+        bpy.app.handlers.frame_change_post.remove(_frame_change_post)

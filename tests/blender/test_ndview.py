@@ -1,0 +1,234 @@
+"""The per-object n-D view: rotation and projection re-project live from the stored n-D data (UI
+updates, keyframes, drivers), pushed-forward tangents are the derivatives of the projection,
+points behind the 4D eye leave the object as it was with a clear note, fur follows its surface's
+view, and edited meshes fall back to discrete frames."""
+
+import importlib
+import math
+
+import bmesh
+import bpy
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def mods(codim):
+    def get(name):
+        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+
+    return {name: get(name) for name in ("ndstore", "ndview", "objects")}
+
+
+@pytest.fixture(scope="module")
+def projection(engine):
+    return importlib.import_module(engine.__name__ + ".projection")
+
+
+def drawn(obj, mods):
+    return mods["ndstore"].read_positions(obj.data).astype(np.float64)
+
+
+def torus(nu=48, nv=40, **kw):
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=nu, resolution_v=nv, **kw)
+    return bpy.context.active_object
+
+
+def expected_positions(obj, mods, projection, angles, mode="PERSPECTIVE", distance=4.0):
+    points, _ = mods["ndstore"].read_nd(obj.data, 4)
+    rotated = projection.rotate(points, projection.rotation_matrix(4, angles))
+    return projection.project(rotated, mode=mode, distance=distance).points
+
+
+def test_pushed_forward_tangents_are_derivatives_of_the_projection(mods):
+    nu, nv = 160, 120
+    obj = torus(nu, nv, radius_1=1.2, radius_2=0.8)
+    obj.codim.rotation[0] = 0.4  # xw
+    obj.codim.rotation[2] = -0.7  # zw
+    obj.codim.rotation[4] = 0.3  # xz
+    positions, tangents = mods["ndview"].project_object(obj)
+    assert tangents.shape == (nu * nv, 2, 3)
+    grid = positions.reshape(nu, nv, 3)
+    du = (np.roll(grid, -1, axis=0) - np.roll(grid, 1, axis=0)) / (2 * 2 * math.pi / nu)
+    dv = (np.roll(grid, -1, axis=1) - np.roll(grid, 1, axis=1)) / (2 * 2 * math.pi / nv)
+    t = tangents.reshape(nu, nv, 2, 3)
+    scale = np.abs(t).max()
+    assert np.abs(t[..., 0, :] - du).max() < 2e-3 * scale
+    assert np.abs(t[..., 1, :] - dv).max() < 2e-3 * scale
+    assert np.allclose(drawn(obj, mods), positions, atol=1e-5)
+
+
+def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
+    obj = torus()
+    before = drawn(obj, mods)
+    obj.codim.rotation[1] = 0.6  # yw, through the property update callback
+    after = drawn(obj, mods)
+    assert np.abs(after - before).max() > 0.1
+    angles = np.zeros(6)
+    angles[1] = 0.6
+    assert np.allclose(after, expected_positions(obj, mods, projection, angles), atol=1e-5)
+    assert obj.codim.note == ""
+    obj.codim.projection = "ORTHOGRAPHIC"
+    assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"),
+                       atol=1e-5)
+
+
+def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
+    obj = torus()
+    scene = bpy.context.scene
+    obj.codim.rotation[3] = 0.0
+    obj.keyframe_insert("codim.rotation", index=0, frame=1)
+    obj.codim.rotation[0] = 1.2
+    obj.keyframe_insert("codim.rotation", index=0, frame=11)
+    scene.frame_set(1)
+    first = drawn(obj, mods)
+    scene.frame_set(11)
+    last = drawn(obj, mods)
+    assert np.abs(last - first).max() > 0.1
+    angles = np.zeros(6)
+    assert np.allclose(first, expected_positions(obj, mods, projection, angles), atol=1e-5)
+    angles[0] = 1.2
+    assert np.allclose(last, expected_positions(obj, mods, projection, angles), atol=1e-5)
+    scene.frame_set(6)
+    angles[0] = obj.codim.rotation[0]
+    assert 0.0 < angles[0] < 1.2
+    assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles), atol=1e-5)
+
+
+def test_a_driven_angle_reprojects_on_frame_change(mods, projection):
+    obj = torus(16, 12)
+    fcurve = obj.driver_add("codim.rotation", 5)  # yz
+    fcurve.driver.type = "SCRIPTED"
+    fcurve.driver.expression = "frame / 10"
+    scene = bpy.context.scene
+    scene.frame_set(3)
+    at3 = drawn(obj, mods)
+    scene.frame_set(8)
+    at8 = drawn(obj, mods)
+    assert np.abs(at8 - at3).max() > 0.05
+    angles = np.zeros(6)
+    angles[5] = 0.8
+    assert np.allclose(at8, expected_positions(obj, mods, projection, angles), atol=1e-4)
+
+
+def test_points_behind_the_4d_eye_leave_the_object_as_it_was(mods):
+    obj = torus(16, 12)
+    before = drawn(obj, mods)
+    obj.codim.eye_distance = 0.5  # the torus reaches w = 1
+    assert np.array_equal(drawn(obj, mods), before)
+    assert "behind the 4D eye" in obj.codim.note and "Eye Distance" in obj.codim.note
+    with pytest.raises(ValueError, match="increase Eye Distance"):
+        mods["ndview"].project_object(obj)
+    with pytest.raises(ValueError):
+        mods["ndview"].reproject(obj)
+    assert np.array_equal(drawn(obj, mods), before)
+    assert np.all(np.isfinite(drawn(obj, mods)))
+    obj.codim.eye_distance = 6.0
+    assert obj.codim.note == ""
+    assert not np.allclose(drawn(obj, mods), before, atol=1e-3)
+
+
+def test_three_dimensional_objects_are_not_projected(mods):
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=16, resolution_v=8)
+    obj = bpy.context.active_object
+    before = drawn(obj, mods)
+    obj.codim.rotation[0] = 1.0
+    obj.codim.eye_distance = 0.1
+    assert np.array_equal(drawn(obj, mods), before)
+    positions, tangents = mods["ndview"].project_object(obj)
+    points, derivs = mods["ndstore"].read_nd(obj.data, 3, 2)
+    assert np.allclose(positions, points) and np.allclose(tangents, derivs)
+
+
+def test_fur_follows_its_surface_view(mods, projection):
+    surface = torus(16, 12)
+    points, derivs = mods["ndstore"].read_nd(surface.data, 4, 2)
+    roots = points[::7]
+    nd = np.repeat(roots, 2, axis=0)
+    nd[1::2] *= 1.1
+    fur = mods["objects"].new_curves_object("Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01,
+                                            nd_points=nd, kind="FUR")
+    fur.codim.surface = surface
+    assert fur.codim.kind == "FUR" and fur.codim.ambient_dimension == 4
+    surface.codim.rotation[2] = 0.5
+    R = projection.rotation_matrix(4, [0, 0, 0.5, 0, 0, 0])
+    want = projection.project(projection.rotate(nd, R)).points
+    assert np.allclose(drawn(fur, mods), want, atol=1e-5)
+    # keyframes on the surface move the fur too
+    surface.keyframe_insert("codim.rotation", index=2, frame=1)
+    surface.codim.rotation[2] = -0.5
+    surface.keyframe_insert("codim.rotation", index=2, frame=5)
+    bpy.context.scene.frame_set(5)
+    R = projection.rotation_matrix(4, [0, 0, -0.5, 0, 0, 0])
+    assert np.allclose(drawn(fur, mods), projection.project(projection.rotate(nd, R)).points, atol=1e-5)
+
+
+def orthonormal(frame, tol=1e-6):
+    gram = np.einsum("pin,pjn->pij", frame, frame)
+    return np.abs(gram - np.eye(frame.shape[1])).max() < tol
+
+
+def test_nd_frames_are_analytic_for_a_fresh_torus(mods):
+    obj = torus(24, 20)
+    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    assert analytic and not degenerate.any() and frame.shape == (480, 2, 4)
+    assert orthonormal(frame)
+    _, derivs = mods["ndstore"].read_nd(obj.data, 4, 2)
+    residual = derivs - np.einsum("pkn,pjn,pjm->pkm", derivs, frame, frame)
+    assert np.abs(residual).max() < 1e-9, "the frame spans the analytic derivatives"
+
+
+def test_subdivided_torus_falls_back_to_discrete_frames(mods):
+    obj = torus(24, 20)
+    mesh = obj.data
+    bm = bmesh.new()
+    bm.from_mesh(mesh)
+    bmesh.ops.subdivide_edges(bm, edges=bm.edges[:], cuts=1, use_grid_fill=True)
+    bm.to_mesh(mesh)
+    bm.free()
+    mesh.update()
+    assert mods["ndstore"].edited(mesh)
+    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    assert not analytic
+    assert obj.codim.note == mods["ndview"].EDITED_NOTE
+    assert points.shape == (len(mesh.vertices), 4) and frame.shape == (len(mesh.vertices), 2, 4)
+    assert np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
+    assert not degenerate.any()
+    # at the original vertices the discrete plane is close to the analytic tangent plane
+    u, w = np.arctan2(points[:, 1], points[:, 0]), np.arctan2(points[:, 3], points[:, 2])
+    tangent = np.stack([np.stack([-np.sin(u), np.cos(u), 0 * u, 0 * u], 1),
+                        np.stack([0 * u, 0 * u, -np.sin(w), np.cos(w)], 1)], 1)
+    residual = tangent - np.einsum("pkn,pjn,pjm->pkm", tangent, frame, frame)
+    assert np.median(np.linalg.norm(residual, axis=2)) < 0.05
+    # the edited mesh still re-projects from its interpolated n-D coordinates
+    obj.codim.rotation[0] = 0.3
+    positions, tangents = mods["ndview"].project_object(obj)
+    assert tangents is None and np.allclose(drawn(obj, mods), positions, atol=1e-5)
+    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    assert pushed.shape == (len(mesh.vertices), 2, 3) and np.all(np.isfinite(pushed))
+
+
+def test_subdivision_modifier_applied_falls_back_too(mods):
+    obj = torus(12, 10)
+    modifier = obj.modifiers.new("Subdivision", "SUBSURF")
+    modifier.levels = 1
+    with bpy.context.temp_override(object=obj, active_object=obj):
+        bpy.ops.object.modifier_apply(modifier=modifier.name)
+    assert len(obj.data.vertices) > 120
+    _, frame, _, analytic = mods["ndview"].nd_frames(obj)
+    assert not analytic and np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
+    assert "discrete frames" in obj.codim.note
+
+
+def test_nd_frames_of_curves(mods):
+    bpy.ops.codim.add_torus_curve(dimension=4, winding_a=3, winding_b=2)
+    obj = bpy.context.active_object
+    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    assert analytic and frame.shape == (len(points), 1, 4) and orthonormal(frame)
+    # the discrete tangents of the (closed) polyline agree with the analytic ones
+    tangents, _ = mods["ndview"]._discrete(obj, points, 1)
+    assert np.abs(np.abs(np.einsum("pn,pn->p", tangents[:, 0], frame[:, 0])) - 1).max() < 1e-3
+
+
+def test_frame_handler_is_registered(mods):
+    assert mods["ndview"]._frame_change_post in bpy.app.handlers.frame_change_post
