@@ -1,0 +1,313 @@
+"""Baking (operators/bake.py, operators/scene_data.py) on the installed extension: the colour
+attribute contract, n-space versus 3-space lighting, compensation, additive lights, the lamp
+mapping, fur, and the errors that must leave objects untouched."""
+
+import importlib
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+
+@pytest.fixture
+def mods(codim):
+    def mod(name):
+        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+
+    return type("Mods", (), {"bake": mod("bake"), "objects": mod("objects"), "ndstore": mod("ndstore"),
+                             "ndview": mod("ndview")})
+
+
+def _sphere(name="Sphere", segments=32, rings=16):
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=rings, radius=1.0)
+    obj = bpy.context.object
+    obj.name = name
+    return obj
+
+
+def _sun(direction, strength=1.0, color=(1.0, 1.0, 1.0), name="Sun"):
+    data = bpy.data.lights.new(name, "SUN")
+    data.energy = strength
+    data.color = color
+    lamp = bpy.data.objects.new(name, data)
+    lamp.rotation_mode = "QUATERNION"
+    lamp.rotation_quaternion = Vector(direction).normalized().to_track_quat("Z", "Y")
+    bpy.context.scene.collection.objects.link(lamp)
+    return lamp
+
+
+def _camera(location=(0.0, -6.0, 0.0)):
+    data = bpy.data.cameras.new("Camera")
+    cam = bpy.data.objects.new("Camera", data)
+    cam.location = location
+    cam.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    bpy.context.scene.collection.objects.link(cam)
+    bpy.context.scene.camera = cam
+    return cam
+
+
+def _bake(mods, obj):
+    bpy.context.view_layer.update()  # current world matrices for objects and lamps made by the test
+    return mods.bake.bake_object(obj, bpy.context.scene)
+
+
+def _colors(obj, mods):
+    return mods.ndstore.read_attribute(obj.data, mods.ndstore.SHADING, 4)
+
+
+def _clifford(mods, engine, nu=24, nv=24):
+    sampled = engine.geometry.clifford_torus(nu=nu, nv=nv)
+    positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    return mods.objects.new_mesh_object("Clifford", sampled, positions)
+
+
+def _strands(mods, nd_points, counts, name="Strands", kind="CURVE"):
+    nd_points = np.asarray(nd_points, dtype=np.float64)
+    return mods.objects.new_curves_object(name, nd_points[:, :3], counts, 0.01, nd_points=nd_points,
+                                          kind=kind)
+
+
+def test_mesh_bake_writes_active_point_colour_attribute(mods):
+    obj = _sphere()
+    _sun((0.3, -0.5, 0.8))
+    count = _bake(mods, obj)
+    mesh = obj.data
+    attribute = mesh.attributes[mods.ndstore.SHADING]
+    assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT"
+    assert count == len(attribute.data) == len(mesh.vertices)
+    assert mesh.color_attributes.active_color_name == mods.ndstore.SHADING
+    assert mesh.color_attributes[mesh.color_attributes.render_color_index].name == mods.ndstore.SHADING
+    rgba = _colors(obj, mods)
+    assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
+    assert rgba[:, 0].std() > 0.05  # actually lit, not flat ambient
+
+
+def test_curves_bake_and_viewport_colour(mods):
+    rng = np.random.default_rng(1)
+    pts = rng.normal(size=(300, 3))
+    obj = _strands(mods, pts, [3] * 100, kind="NONE")
+    _sun((0.0, 0.0, 1.0))
+    count = _bake(mods, obj)
+    attribute = obj.data.attributes[mods.ndstore.SHADING]
+    assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT" and count == 300
+    rgba = _colors(obj, mods)
+    assert np.isfinite(rgba).all() and 0.0 <= rgba.min() and rgba.max() <= 1.0
+    np.testing.assert_allclose(obj.color[:3], rgba[:, :3].mean(axis=0), atol=1e-5)
+
+
+def test_ambient_equals_projected_for_a_3d_mesh(mods):
+    scene = bpy.context.scene
+    direction = np.array([0.7, 0.6, 0.38])
+    scene.codim.light_direction = tuple(direction) + (0.0,) * 5
+    scene.codim.light_intensity = 0.8
+    _sun(direction, strength=0.8)
+    obj = _sphere()
+    obj.codim.space = "PROJECTED"
+    _bake(mods, obj)
+    projected = _colors(obj, mods)
+    obj.codim.space = "AMBIENT"
+    _bake(mods, obj)
+    np.testing.assert_allclose(_colors(obj, mods), projected, atol=1e-5)
+
+
+def test_ambient_and_projected_differ_for_the_clifford_torus(mods, engine):
+    scene = bpy.context.scene
+    scene.codim.light_direction = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _sun((0.7, 0.6, 0.38))
+    obj = _clifford(mods, engine)
+    obj.codim.space = "AMBIENT"
+    _bake(mods, obj)
+    ambient = _colors(obj, mods)
+    obj.codim.space = "PROJECTED"
+    _bake(mods, obj)
+    projected = _colors(obj, mods)
+    assert np.isfinite(ambient).all() and np.isfinite(projected).all()
+    assert np.abs(ambient - projected).max() > 0.05
+
+
+def test_ambient_light_follows_the_nd_rotation(mods, engine):
+    """Rotating the object in n-space while the light stays fixed must change the n-space bake."""
+    scene = bpy.context.scene
+    scene.codim.light_direction = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    obj = _clifford(mods, engine)
+    obj.codim.space = "AMBIENT"
+    _bake(mods, obj)
+    before = _colors(obj, mods)
+    rotation = list(obj.codim.rotation)
+    rotation[0] = 0.7  # xw plane
+    obj.codim.rotation = rotation
+    _bake(mods, obj)
+    assert np.abs(_colors(obj, mods) - before).max() > 0.05
+
+
+def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
+    scene = bpy.context.scene
+    scene.codim.light_direction = (0.3, -0.2, 0.5, 0.4, 0.0, 0.0, 0.0, 0.0)
+    rng = np.random.default_rng(7)
+    directions = rng.normal(size=(4000, 4))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    starts = rng.uniform(-0.5, 0.5, size=(4000, 4))
+    pts = np.stack([starts, starts + 0.01 * directions], axis=1).reshape(-1, 4)
+    curve = _strands(mods, pts, [2] * 4000)
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=5)  # near-uniform normals
+    sphere = bpy.context.object
+    for obj in (curve, sphere):
+        obj.codim.k_ambient, obj.codim.k_diffuse, obj.codim.color = 0.0, 1.0, (1.0, 1.0, 1.0)
+        obj.codim.space = "AMBIENT"
+    _bake(mods, sphere)
+    surface = _colors(sphere, mods)[:, 0].mean()
+    means = {}
+    for mode in ("NONE", "AUTO"):
+        curve.codim.compensation = mode
+        _bake(mods, curve)
+        means[mode] = _colors(curve, mods)[:, 0].mean()
+    assert abs(surface - 0.5) < 0.03
+    assert means["NONE"] > 0.8  # 8 / (3 pi) = 0.849 for a curve in 4-space
+    assert abs(means["AUTO"] - surface) < abs(means["NONE"] - surface)
+    assert abs(means["AUTO"] - 0.5) < 0.03
+
+
+def test_two_lamps_add(mods):
+    obj = _sphere()
+    obj.codim.k_ambient = 0.1
+    obj.codim.k_diffuse = 0.4
+    a = _sun((0.4, -0.3, 0.8), strength=0.5, color=(1.0, 0.8, 0.6), name="A")
+    b = _sun((-0.6, 0.2, 0.3), strength=0.7, color=(0.5, 0.9, 1.0), name="B")
+    ambient = obj.codim.k_ambient * np.asarray(obj.codim.color)
+    results = {}
+    for name, on in (("A", (a,)), ("B", (b,)), ("AB", (a, b))):
+        for lamp in (a, b):
+            lamp.hide_render = lamp not in on
+        _bake(mods, obj)
+        results[name] = _colors(obj, mods)[:, :3]
+    assert results["AB"].max() < 0.999  # unclamped
+    np.testing.assert_allclose(results["AB"], results["A"] + results["B"] - ambient, atol=2e-5)
+
+
+def test_point_lamp_matches_the_documented_sun_equivalent(mods):
+    """Point lamp of P watts at distance r lights like a Sun of strength P / (4 pi r^2)."""
+    scene = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=0.01)
+    plane = bpy.context.object
+    plane.codim.k_ambient, plane.codim.k_diffuse = 0.0, 1.0
+    data = bpy.data.lights.new("Point", "POINT")
+    data.energy = 10.0
+    lamp = bpy.data.objects.new("Point", data)
+    lamp.location = (0.0, 0.0, 2.0)
+    scene.collection.objects.link(lamp)
+    _bake(mods, plane)
+    point = _colors(plane, mods)[:, 0]
+    lamp.hide_viewport = True
+    _sun((0.0, 0.0, 1.0), strength=10.0 / (4 * math.pi * 4.0))
+    _bake(mods, plane)
+    np.testing.assert_allclose(point, _colors(plane, mods)[:, 0], rtol=1e-3)
+    assert 0.05 < point.mean() < 0.95  # neither dark nor clamped
+
+
+def test_no_lamps_uses_a_default_light_and_says_so(mods):
+    obj = _sphere()
+    summary = mods.bake.bake_objects([obj], bpy.context.scene)
+    assert summary.objects == 1 and summary.points == len(obj.data.vertices)
+    assert any("default" in m for m in summary.messages)
+    assert _colors(obj, mods)[:, 0].std() > 0.05
+
+
+def test_specular_without_camera_fails_and_writes_nothing(mods):
+    obj = _sphere()
+    _sun((0.0, 0.0, 1.0))
+    obj.codim.k_specular = 0.5
+    with pytest.raises(mods.bake.BakeError, match="camera"):
+        _bake(mods, obj)
+    assert mods.ndstore.SHADING not in obj.data.attributes
+    assert len(obj.material_slots) == 0
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    with pytest.raises(RuntimeError, match="camera"):  # background mode turns the ERROR report into this
+        bpy.ops.codim.bake()
+    assert mods.ndstore.SHADING not in obj.data.attributes
+    _camera()
+    assert bpy.ops.codim.bake() == {"FINISHED"}
+    assert bpy.context.scene.codim.last_bake_points == len(obj.data.vertices)
+    assert mods.ndstore.SHADING in obj.data.attributes
+
+
+def test_nan_coordinates_fail_clearly_and_leave_the_object_unchanged(mods):
+    obj = _sphere()
+    good = _sphere("Good")
+    _bake(mods, obj)
+    before = _colors(obj, mods).copy()
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", co)
+    co[5] = np.nan
+    obj.data.vertices.foreach_set("co", co)
+    obj.data.update()
+    with pytest.raises(mods.bake.BakeError, match="NaN"):
+        mods.bake.bake_objects([good, obj], bpy.context.scene)
+    np.testing.assert_array_equal(_colors(obj, mods), before)
+    assert mods.ndstore.SHADING not in good.data.attributes  # nothing written when any object fails
+
+
+def test_rebake_is_idempotent_and_keeps_user_data(mods):
+    obj = _sphere()
+    _sun((0.2, 0.1, 1.0))
+    mesh = obj.data
+    mine = mesh.attributes.new("mine", "FLOAT", "POINT")
+    values = np.arange(len(mesh.vertices), dtype=np.float32)
+    mine.data.foreach_set("value", values)
+    user = bpy.data.materials.new("Mine")
+    mesh.materials.append(user)
+    for _ in range(3):
+        _bake(mods, obj)
+        assert len(mesh.attributes) == len({a.name for a in mesh.attributes})
+        names = [a.name for a in mesh.attributes]
+        assert names.count(mods.ndstore.SHADING) == 1
+        assert len(bpy.data.materials) == 2 and len(obj.material_slots) == 1
+    assert mesh.materials[0] is user  # the user's material stays in the mesh
+    assert obj.material_slots[0].material.name == "Codim Shading"
+    np.testing.assert_array_equal(mods.ndstore.read_attribute(mesh, "mine"), values)
+
+
+def test_fur_is_conditioned_attenuated_and_finite(mods):
+    scene = bpy.context.scene
+    _camera((0.0, -6.0, 0.0))
+    _sun((0.6, -0.3, 0.75))
+    up, down = (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)
+    strands = [
+        ([[0, 0, 0], [0, 0, 0.5], [0, 0, 1.0]], up),        # upright fibre, lit side
+        ([[1, 0, 0], [1, 0, 0.5], [1, 0, 1.0]], down),      # root normal facing away: shadowed
+        ([[2, 0, 0], [2.5, 0, 0], [3.0, 0, 0]], up),        # lying in the surface
+        ([[4, 0, 0], [4, 0, 0], [4, 0, 0]], up),            # singular: all points coincide
+    ]
+    pts = np.array([p for s, _ in strands for p in s], dtype=np.float64)
+    normals = np.repeat(np.array([n for _, n in strands], dtype=np.float32), 3, axis=0)
+    depth = np.tile(np.array([1.0, 0.5, 0.0], dtype=np.float32), 4)
+    obj = _strands(mods, pts, [3] * 4, name="Fur", kind="FUR")
+    mods.ndstore.write_attribute(obj.data, mods.ndstore.ROOT_NORMAL, normals, "FLOAT_VECTOR")
+    mods.ndstore.write_attribute(obj.data, mods.ndstore.COAT_DEPTH, depth)
+    settings = obj.codim
+    settings.k_ambient, settings.k_diffuse, settings.k_specular = 0.1, 0.9, 0.3
+    settings.condition, settings.density = True, 0.5
+    _bake(mods, obj)
+    rgba = _colors(obj, mods)
+    assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
+    ambient = settings.k_ambient * np.asarray(settings.color)
+    np.testing.assert_allclose(rgba[3:6, :3], np.tile(ambient, (3, 1)), atol=1e-6)  # conditioned away
+    upright = rgba[0:3, 0]
+    assert upright[0] < upright[1] < upright[2]  # attenuated toward the root, brightest at the tip
+    settings.density = 0.0
+    _bake(mods, obj)
+    assert _colors(obj, mods)[0, 0] > upright[0]
+    scene.camera = None
+    settings.k_specular, settings.density = 0.0, 0.5
+    with pytest.raises(mods.bake.BakeError, match="Coat Density"):
+        _bake(mods, obj)
+
+
+def test_bake_all_bakes_codim_objects_only(mods, engine):
+    plain = _sphere("Plain")
+    torus = _clifford(mods, engine, nu=8, nv=8)
+    bpy.ops.codim.bake_all()
+    assert mods.ndstore.SHADING in torus.data.attributes
+    assert mods.ndstore.SHADING not in plain.data.attributes
