@@ -147,8 +147,10 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
         name="Use Standard View Transform", default=True,
         description="On bake, set the scene's view transform to Standard so renders show the baked colours "
                     "exactly (AgX and Filmic change them)")
-    last_bake_seconds: FloatProperty(name="Last Bake Time", default=0.0, options={"SKIP_SAVE"})
-    last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"})
+    last_bake_seconds: FloatProperty(name="Last Bake Time", default=0.0, options={"SKIP_SAVE"},
+                                     description="Seconds the last bake from the Bake buttons took")
+    last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"},
+                                  description="Number of points the last bake from the Bake buttons coloured")
 
 
 classes = (CODIM_PG_object, CODIM_PG_scene)

@@ -1,0 +1,307 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Codim's command line: ``blender -c codim bake|render|info scene.blend ...`` (registered with
+``bpy.utils.register_cli_command``; ``./codim bake|render|info`` runs the same :func:`main` in the
+bpy wheel). ``bake`` opens the file, bakes the named (or all) Codim objects, optionally at one
+frame, and saves a copy to ``--output`` (the input is never written unless ``--output`` names it);
+``render`` renders a frame range, baking every frame, to files named from a ``####`` pattern;
+``info`` lists the Codim objects. One progress line per object or frame goes to stdout, errors to
+stderr. Exit status: 0 done, 1 a user error (missing file, not a .blend, unknown object, failed
+bake or render), 2 bad usage.
+
+Render farms: ``render`` writes each frame to a name that depends only on the pattern and the frame
+number (``frame_####.png`` -> ``frame_0007.png``), so a manager such as Flamenco can split a range
+into chunks and give each worker its own ``--frames A-B``. In a Flamenco custom job type, make each
+task run Blender with the arguments ``-c codim render <file.blend> --frames <chunk start>-<chunk
+end> --output <render output>/frame_####.png`` (no ``-b`` and no file before ``-c``: ``-c`` implies
+background mode and the command opens the file itself). Chunks never write each other's files, a
+re-run chunk rewrites the same files, and every frame is baked before it is rendered, so workers
+need nothing but the .blend and the installed extension.
+"""
+
+import argparse
+import contextlib
+import os
+import re
+import sys
+import time
+
+import bpy
+
+from . import ndstore
+
+PROG = "blender -c codim"
+
+_handle = None
+
+
+class UserError(Exception):
+    """A mistake the user can fix: printed on stderr, exit status 1."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would sys.exit(2) from here; main() turns it into a return
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _parser():
+    parser = _Parser(prog=PROG, description="Bake and render Codim scenes without the interface.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    commands.required = True
+
+    bake = commands.add_parser("bake", help="bake Codim objects and save the result to a new file",
+                               description="Open BLEND, bake its Codim objects and save a copy to --output.")
+    bake.add_argument("blend", help="the .blend file to read (never written unless --output names it)")
+    bake.add_argument("--output", "-o", required=True, help="the .blend file to write")
+    bake.add_argument("--objects", help="comma-separated object names (default: every Codim object)")
+    bake.add_argument("--frame", type=int, help="bake at this frame (default: the file's current frame)")
+    bake.add_argument("--scene", help="scene name (default: the file's active scene)")
+
+    render = commands.add_parser("render", help="bake and render a frame range",
+                                 description="Open BLEND and, for every frame, bake and render it to a file.")
+    render.add_argument("blend", help="the .blend file to read (never written)")
+    render.add_argument("--frames", required=True, type=_frame_range,
+                        help="frame range A-B (inclusive) or a single frame N")
+    render.add_argument("--output", "-o", required=True,
+                        help="file name pattern; the run of # becomes the zero-padded frame number, "
+                             "e.g. out/frame_####.png")
+    render.add_argument("--samples", type=_positive, help="render samples (Cycles and EEVEE)")
+    render.add_argument("--scene", help="scene name (default: the file's active scene)")
+
+    info = commands.add_parser("info", help="list the Codim objects of a file",
+                               description="List the Codim objects of BLEND with their settings.")
+    info.add_argument("blend", help="the .blend file to read")
+    info.add_argument("--scene", help="scene name (default: the file's active scene)")
+    return parser
+
+
+def _frame_range(text):
+    match = re.fullmatch(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+)\s*)?", text)
+    if not match:
+        raise argparse.ArgumentTypeError(f"expected A-B or N, got {text!r}")
+    start = int(match.group(1))
+    end = int(match.group(2)) if match.group(2) is not None else start
+    if end < start:
+        raise argparse.ArgumentTypeError(f"the range {text!r} ends before it starts")
+    return start, end
+
+
+def _positive(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
+    return value
+
+
+def frame_filename(pattern, frame):
+    """The file a frame renders to: the last run of '#' in ``pattern`` replaced by the frame number
+    zero-padded to its length (``frame_####.png``, 7 -> ``frame_0007.png``); without '#', ``_####``
+    goes before the extension."""
+    directory, name = os.path.split(pattern)
+    runs = list(re.finditer(r"#+", name))
+    if runs:
+        run = runs[-1]
+        number = f"{frame:0{len(run.group())}d}"
+        name = name[:run.start()] + number + name[run.end():]
+    else:
+        stem, extension = os.path.splitext(name)
+        name = f"{stem}_{frame:04d}{extension}"
+    return os.path.join(directory, name)
+
+
+_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".exr": "OPEN_EXR", ".tif": "TIFF",
+            ".tiff": "TIFF", ".bmp": "BMP", ".webp": "WEBP"}
+
+
+def _say(text):
+    print(f"codim: {text}", flush=True)
+
+
+def _open(path):
+    path = os.path.abspath(path)
+    if not os.path.isfile(path):
+        raise UserError(f"no such file: {path}")
+    if not path.lower().endswith(".blend"):
+        raise UserError(f"not a .blend file: {path}")
+    try:
+        bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
+    except RuntimeError as error:
+        raise UserError(f"could not open {path}: {str(error).strip()}") from None
+    return path
+
+
+def _scene(name):
+    if name is None:
+        return bpy.context.scene
+    scene = bpy.data.scenes.get(name)
+    if scene is None:
+        raise UserError(f"no scene {name!r}; scenes: {', '.join(s.name for s in bpy.data.scenes)}")
+    return scene
+
+
+def codim_objects(scene):
+    """Objects of ``scene`` the command line bakes by default: those made by Codim (or baked by it
+    before) that can be baked."""
+    from . import live
+
+    return live.codim_objects(scene)
+
+
+def _chosen(scene, names):
+    from . import bake
+
+    if names is None:
+        objects = codim_objects(scene)
+        if not objects:
+            raise UserError(f"scene {scene.name!r} has no Codim objects to bake")
+        return objects
+    objects = []
+    for name in (part.strip() for part in names.split(",")):
+        if not name:
+            continue
+        obj = scene.objects.get(name)
+        if obj is None:
+            known = ", ".join(o.name for o in codim_objects(scene)) or "none"
+            raise UserError(f"no object {name!r} in scene {scene.name!r} (Codim objects: {known})")
+        if not bake.bakeable(obj):
+            raise UserError(f"object {name!r} ({obj.type.lower()}) cannot be baked")
+        objects.append(obj)
+    if not objects:
+        raise UserError("--objects names no object")
+    return objects
+
+
+def _bake_all(objects, scene, prefix=""):
+    """Bake ``objects`` one by one with a progress line each; returns the total points."""
+    from . import bake, live
+
+    total = 0
+    with live.suspended():
+        for index, obj in enumerate(objects, 1):
+            started = time.perf_counter()
+            try:
+                points = bake.bake_object(obj, scene)
+            except bake.BakeError as error:
+                raise UserError(f"baking {obj.name!r} failed: {error}") from None
+            total += int(points or 0)
+            _say(f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
+                 f"{time.perf_counter() - started:.2f} s")
+    return total
+
+
+@contextlib.contextmanager
+def _quiet_frames():
+    """Frame changes bake nothing on their own (we bake explicitly after them)."""
+    from . import live
+
+    with live.suspended():
+        yield
+
+
+def _cmd_bake(args):
+    output = os.path.abspath(args.output)
+    if not output.lower().endswith(".blend"):
+        raise UserError(f"--output must name a .blend file: {output}")
+    if not os.path.isdir(os.path.dirname(output)):
+        raise UserError(f"the folder of --output does not exist: {os.path.dirname(output)}")
+    path = _open(args.blend)
+    scene = _scene(args.scene)
+    if args.frame is not None:
+        with _quiet_frames():
+            scene.frame_set(args.frame)
+    objects = _chosen(scene, args.objects)
+    _say(f"baking {len(objects)} object(s) of {os.path.basename(path)} at frame {scene.frame_current}")
+    points = _bake_all(objects, scene)
+    bpy.ops.wm.save_as_mainfile(filepath=output, copy=True)
+    _say(f"saved {output} ({points:,} points baked)")
+    return 0
+
+
+def _cmd_render(args):
+    path = _open(args.blend)
+    scene = _scene(args.scene)
+    if scene.camera is None:
+        raise UserError(f"scene {scene.name!r} has no camera to render with")
+    start, end = args.frames
+    pattern = os.path.abspath(args.output)
+    folder = os.path.dirname(frame_filename(pattern, start))
+    os.makedirs(folder, exist_ok=True)
+    extension = os.path.splitext(pattern)[1].lower()
+    if extension in _FORMATS:
+        scene.render.image_settings.file_format = _FORMATS[extension]
+    elif extension:
+        raise UserError(f"unknown image extension {extension!r}; use one of {', '.join(sorted(_FORMATS))}")
+    scene.render.use_file_extension = not extension
+    if args.samples is not None:
+        if hasattr(scene, "cycles"):
+            scene.cycles.samples = args.samples
+        if hasattr(scene, "eevee"):
+            scene.eevee.taa_render_samples = args.samples
+    objects = codim_objects(scene)
+    _say(f"rendering frames {start}-{end} of {os.path.basename(path)} ({len(objects)} Codim object(s))")
+    for frame in range(start, end + 1):
+        started = time.perf_counter()
+        with _quiet_frames():
+            scene.frame_set(frame)
+        _bake_all(objects, scene, prefix=f"frame {frame}: ")
+        target = frame_filename(pattern, frame)
+        scene.render.filepath = target
+        with _quiet_frames():
+            result = bpy.ops.render.render(write_still=True, scene=scene.name)
+        if result != {"FINISHED"} or not os.path.exists(target if extension else target + extension):
+            raise UserError(f"rendering frame {frame} failed")
+        _say(f"frame {frame}: wrote {target} in {time.perf_counter() - started:.2f} s")
+    return 0
+
+
+def _cmd_info(args):
+    from . import panel
+
+    path = _open(args.blend)
+    scene = _scene(args.scene)
+    objects = codim_objects(scene)
+    print(f"{os.path.basename(path)}, scene {scene.name!r}: {len(objects)} Codim object(s)")
+    for obj in objects:
+        settings = obj.codim
+        k, n = panel.dimensions(obj)
+        baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
+        print(f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
+              f"{settings.compensation} ({panel.compensation_text(obj)}), "
+              f"{ndstore.point_count(obj.data):,} points, {baked}")
+    return 0
+
+
+_COMMANDS = {"bake": _cmd_bake, "render": _cmd_render, "info": _cmd_info}
+
+
+def main(argv):
+    """Run the command line with ``argv`` (without the program name); returns the exit status."""
+    try:
+        args = _parser().parse_args(list(argv))
+    except SystemExit as exit_:
+        return 0 if exit_.code in (0, None) else 2
+    try:
+        return _COMMANDS[args.command](args)
+    except UserError as error:
+        print(f"codim: error: {error}", file=sys.stderr, flush=True)
+        return 1
+
+
+classes = ()
+
+
+def register():
+    global _handle
+    if hasattr(bpy.utils, "register_cli_command"):  # Blender 4.2 and newer
+        _handle = bpy.utils.register_cli_command("codim", main)
+
+
+def unregister():
+    global _handle
+    if _handle is not None:
+        bpy.utils.unregister_cli_command(_handle)
+        _handle = None

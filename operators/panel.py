@@ -1,0 +1,232 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The "Codim" tab of the 3D View sidebar (N panel): Add (every generator), Object (what the active
+object is and how it is lit: k, n, space, material, compensation with the exponent p(k, n) it
+uses, self-shadowing and coat density for fibres, Codim's last note), View (the n-D rotation,
+projection and eye, for objects in more than three dimensions), Light (the scene's n-D light, for
+objects lit in n-space) and Bake (bake buttons, live re-bake, view transform, last bake figures).
+Each panel shows only when it applies to the active object; Add and Bake always show. Panels only
+draw settings; the work is done by the operators they show.
+"""
+
+import bpy
+
+from ..codim_addon import model, projection
+
+CATEGORY = "Codim"
+
+ADD_BUTTONS = (
+    # (operator, label, icon, properties)
+    ("codim.add_torus", "Clifford Torus (4D)", "MESH_TORUS", {"dimension": 4}),
+    ("codim.add_torus", "Torus (3D)", "MESH_TORUS", {"dimension": 3}),
+    ("codim.add_torus_curve", "Torus Curve (4D)", "CURVE_BEZCIRCLE", {"dimension": 4}),
+    ("codim.add_torus_curve", "Torus Curve (3D)", "CURVE_BEZCIRCLE", {"dimension": 3}),
+    ("codim.add_satin_sphere", "Satin Sphere", "MESH_UVSPHERE", {}),
+    ("codim.add_bumpy_torus", "Bumpy Torus", "MOD_NOISE", {}),
+    ("codim.add_parametric", "Parametric", "SCRIPT", {}),
+)
+FUR_BUTTONS = (
+    ("codim.add_fur", "Add Fur", "STRANDS", {}),
+    ("codim.convert_particle_hair", "Convert Particle Hair", "PARTICLES", {}),
+)
+
+
+def _operator(layout, idname, text, icon, properties):
+    props = layout.operator(idname, text=text, icon=icon)
+    for key, value in properties.items():
+        try:
+            setattr(props, key, value)
+        except (AttributeError, TypeError):  # operator not registered (yet) or property renamed
+            pass
+    return props
+
+
+def _active(context):
+    return getattr(context, "active_object", None) or getattr(context, "object", None)
+
+
+def _is_codim(obj):
+    return obj is not None and obj.type in {"MESH", "CURVES"} and obj.codim.kind != "NONE"
+
+
+def dimensions(obj):
+    """(k, n) the object is lit with: its Codim settings, or a surface / fibre in 3-space for an
+    ordinary mesh / curves object."""
+    if obj.codim.kind == "NONE":
+        return (2 if obj.type == "MESH" else 1), 3
+    return obj.codim.manifold_dimension, obj.codim.ambient_dimension
+
+
+def compensation_text(obj):
+    """The label telling what exponent of sin(alpha) the object's compensation uses."""
+    settings = obj.codim
+    if settings.compensation == "NONE":
+        return "Plain diffuse: p = 1"
+    if settings.compensation == "CUSTOM":
+        return f"Custom: p = {settings.exponent:.4g}"
+    k, n = dimensions(obj)
+    try:
+        return f"p({k}, {n}) = {model.compensation_exponent(k, n):.4g}"
+    except ValueError:
+        return f"k = {k} must be smaller than n = {n}"
+
+
+class _Panel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+
+
+class CODIM_PT_add(_Panel, bpy.types.Panel):
+    """Add Codim objects (always shown)."""
+
+    bl_label = "Add"
+    bl_idname = "CODIM_PT_add"
+
+    def draw(self, context):
+        column = self.layout.column(align=True)
+        for idname, text, icon, properties in ADD_BUTTONS:
+            _operator(column, idname, text, icon, properties)
+        column = self.layout.column(align=True)
+        column.label(text="Fur on the active mesh:")
+        for idname, text, icon, properties in FUR_BUTTONS:
+            _operator(column, idname, text, icon, properties)
+
+
+class CODIM_PT_object(_Panel, bpy.types.Panel):
+    """How the active mesh or curves object is lit."""
+
+    bl_label = "Object"
+    bl_idname = "CODIM_PT_object"
+
+    @classmethod
+    def poll(cls, context):
+        obj = _active(context)
+        return obj is not None and obj.type in {"MESH", "CURVES"}
+
+    def draw(self, context):
+        obj = _active(context)
+        settings = obj.codim
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        if settings.note:
+            box = layout.box()
+            box.label(text=settings.note, icon="INFO")
+
+        if settings.kind == "NONE":
+            what = "surface" if obj.type == "MESH" else "fibres"
+            layout.label(text=f"Ordinary object: lit as {what} in 3-space")
+        else:
+            column = layout.column()
+            column.prop(settings, "manifold_dimension", text="k")
+            column.prop(settings, "ambient_dimension", text="n")
+            column.prop(settings, "space")
+
+        column = layout.column()
+        column.prop(settings, "color")
+        column.prop(settings, "k_ambient")
+        column.prop(settings, "k_diffuse")
+        column.prop(settings, "k_specular")
+        row = column.row()
+        row.active = settings.k_specular > 0.0
+        row.prop(settings, "shininess")
+        column.prop(settings, "specular_color")
+
+        column = layout.column()
+        column.prop(settings, "compensation")
+        if settings.compensation == "CUSTOM":
+            column.prop(settings, "exponent")
+        column.label(text=compensation_text(obj))
+
+        if obj.type == "CURVES" or settings.kind in {"CURVE", "FUR"}:
+            column = layout.column(heading="Fibres")
+            if settings.kind == "FUR" or settings.surface is not None:
+                column.prop(settings, "surface")
+            column.prop(settings, "condition")
+            column.prop(settings, "density")
+
+
+class CODIM_PT_view(_Panel, bpy.types.Panel):
+    """How an object in more than three dimensions is rotated and projected to 3-space."""
+
+    bl_label = "n-D View"
+    bl_idname = "CODIM_PT_view"
+
+    @classmethod
+    def poll(cls, context):
+        obj = _active(context)
+        return _is_codim(obj) and obj.codim.ambient_dimension > 3
+
+    def draw(self, context):
+        settings = _active(context).codim
+        n = settings.ambient_dimension
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True, heading="Rotation")
+        for index, name in enumerate(projection.plane_names(n)):
+            column.prop(settings, "rotation", index=index, text=name)
+        column = layout.column()
+        column.prop(settings, "projection")
+        row = column.row()
+        row.active = settings.projection == "PERSPECTIVE"
+        row.prop(settings, "eye_distance")
+
+
+class CODIM_PT_light(_Panel, bpy.types.Panel):
+    """The scene's n-D light, for objects lit in their own n-space."""
+
+    bl_label = "n-D Light"
+    bl_idname = "CODIM_PT_light"
+
+    @classmethod
+    def poll(cls, context):
+        obj = _active(context)
+        return _is_codim(obj) and obj.codim.space == "AMBIENT"
+
+    def draw(self, context):
+        n = _active(context).codim.ambient_dimension
+        settings = context.scene.codim
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True, heading="Toward Light")
+        for index in range(n):
+            column.prop(settings, "light_direction", index=index, text=projection.AXIS_LETTERS[index])
+        layout.prop(settings, "light_intensity")
+
+
+class CODIM_PT_bake(_Panel, bpy.types.Panel):
+    """Bake the Codim colours (always shown)."""
+
+    bl_label = "Bake"
+    bl_idname = "CODIM_PT_bake"
+
+    def draw(self, context):
+        settings = context.scene.codim
+        layout = self.layout
+        column = layout.column(align=True)
+        column.operator("codim.bake", text="Bake Selected", icon="SHADING_RENDERED")
+        if hasattr(bpy.types, "CODIM_OT_bake_all"):
+            column.operator("codim.bake_all", text="Bake All", icon="SHADING_RENDERED")
+        column = layout.column()
+        column.prop(settings, "auto_bake")
+        column.prop(settings, "set_standard_view")
+        if settings.last_bake_points:
+            column.label(text=f"Last bake: {settings.last_bake_points:,} points")
+            column.label(text=f"in {settings.last_bake_seconds:.2f} s")
+        else:
+            column.label(text="Not baked yet")
+
+
+classes = (CODIM_PT_add, CODIM_PT_object, CODIM_PT_view, CODIM_PT_light, CODIM_PT_bake)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,161 @@
+"""The command line (``blender -c codim ...``, ``./codim bake|render|info``), called through
+``operators.cli.main`` as Blender would: baking a saved .blend into a new file without touching
+the input, rendering a frame range to deterministic names, listing objects, and the exit status
+and message for bad usage and user errors."""
+
+import hashlib
+import importlib
+import math
+
+import bpy
+import pytest
+
+SHADING = "codim_shading"
+
+
+@pytest.fixture
+def cli(codim):
+    return importlib.import_module(codim.__name__ + ".operators.cli")
+
+
+def _digest(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    """A saved, unbaked scene: a 3D torus, a 4D torus curve, a plain cube, a sun and a camera."""
+    scene = bpy.context.scene
+    bpy.ops.codim.add_torus(dimension=3)
+    bpy.context.active_object.name = "Torus"
+    bpy.ops.codim.add_torus_curve(dimension=4)
+    bpy.context.active_object.name = "Knot"
+    bpy.ops.mesh.primitive_cube_add(location=(4, 0, 0))
+    bpy.context.active_object.name = "Cube"
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.2, 0.0)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    scene.camera = camera
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 4
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.render.resolution_percentage = 100
+    path = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+def test_bake_writes_a_new_file_and_leaves_the_input(cli, scene_file, tmp_path, capsys):
+    before = _digest(scene_file)
+    mtime = scene_file.stat().st_mtime_ns
+    out = tmp_path / "baked.blend"
+    assert cli.main(["bake", str(scene_file), "--output", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "baked Torus" in printed and "baked Knot" in printed
+    assert _digest(scene_file) == before and scene_file.stat().st_mtime_ns == mtime
+
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert SHADING in bpy.data.objects["Torus"].data.attributes
+    assert SHADING in bpy.data.objects["Knot"].data.attributes
+    assert SHADING not in bpy.data.objects["Cube"].data.attributes  # not a Codim object
+    bpy.ops.wm.open_mainfile(filepath=str(scene_file))
+    assert SHADING not in bpy.data.objects["Torus"].data.attributes
+
+
+def test_bake_named_objects_at_a_frame(cli, scene_file, tmp_path):
+    out = tmp_path / "cube.blend"
+    assert cli.main(["bake", str(scene_file), "--objects", "Cube, Torus", "--frame", "7", "-o", str(out)]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert bpy.context.scene.frame_current == 7
+    assert SHADING in bpy.data.objects["Cube"].data.attributes
+    assert SHADING in bpy.data.objects["Torus"].data.attributes
+    assert SHADING not in bpy.data.objects["Knot"].data.attributes
+
+
+def test_render_two_frames(cli, scene_file, tmp_path, capsys):
+    out = tmp_path / "frames" / "frame_####.png"
+    assert cli.main(["render", str(scene_file), "--frames", "1-2", "--output", str(out), "--samples", "1"]) == 0
+    names = sorted(p.name for p in (tmp_path / "frames").iterdir())
+    assert names == ["frame_0001.png", "frame_0002.png"]
+    printed = capsys.readouterr().out
+    assert "frame 1" in printed and "frame 2" in printed
+    image = bpy.data.images.load(str(tmp_path / "frames" / "frame_0002.png"))
+    assert tuple(image.size) == (32, 24)
+
+
+def test_frame_filename(cli):
+    assert cli.frame_filename("out/frame_####.png", 7) == "out/frame_0007.png"
+    assert cli.frame_filename("/r/#/shot_##.exr", 123) == "/r/#/shot_123.exr"
+    assert cli.frame_filename("shot.png", 3) == "shot_0003.png"
+
+
+def test_info_lists_codim_objects(cli, scene_file, capsys):
+    assert cli.main(["info", str(scene_file)]) == 0
+    printed = capsys.readouterr().out
+    torus = next(line for line in printed.splitlines() if "Torus:" in line)
+    knot = next(line for line in printed.splitlines() if "Knot:" in line)
+    assert "k=2, n=3" in torus and "SURFACE" in torus
+    assert "k=1, n=4" in knot and "CURVE" in knot
+    points = len(bpy.data.objects["Knot"].data.points)
+    assert f"{points:,} points" in knot
+    assert "Cube" not in printed
+
+
+@pytest.mark.parametrize("argv", [
+    [], ["paint"], ["bake"], ["bake", "x.blend"], ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
+    ["render", "x.blend", "--frames", "a-b", "--output", "f.png"], ["info", "x.blend", "--bogus"],
+    ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
+])
+def test_bad_usage_exits_2(cli, argv, capsys):
+    assert cli.main(argv) == 2
+    assert "usage:" in capsys.readouterr().err
+
+
+def test_help_exits_0(cli, capsys):
+    assert cli.main(["--help"]) == 0
+    assert cli.main(["bake", "--help"]) == 0
+    assert "--output" in capsys.readouterr().out
+
+
+def test_user_errors_exit_1_with_a_message(cli, scene_file, tmp_path, capsys):
+    missing = tmp_path / "missing.blend"
+    assert cli.main(["info", str(missing)]) == 1
+    assert "no such file" in capsys.readouterr().err
+
+    text = tmp_path / "notes.txt"
+    text.write_text("hello")
+    assert cli.main(["bake", str(text), "--output", str(tmp_path / "o.blend")]) == 1
+    assert "not a .blend" in capsys.readouterr().err
+
+    fake = tmp_path / "fake.blend"
+    fake.write_text("not really a blend file")
+    assert cli.main(["info", str(fake)]) == 1
+    assert "could not open" in capsys.readouterr().err
+
+    out = tmp_path / "o.blend"
+    assert cli.main(["bake", str(scene_file), "--objects", "Nope", "--output", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "Nope" in err and "Torus" in err
+    assert not out.exists()
+
+    assert cli.main(["bake", str(scene_file), "--objects", "Sun", "--output", str(out)]) == 1
+    assert "cannot be baked" in capsys.readouterr().err
+
+
+def test_bake_error_exits_1(cli, scene_file, tmp_path, capsys):
+    bpy.ops.wm.open_mainfile(filepath=str(scene_file))
+    bpy.data.objects["Torus"].scale = (0.0, 0.0, 0.0)
+    broken = tmp_path / "broken.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(broken))
+    out = tmp_path / "o.blend"
+    assert cli.main(["bake", str(broken), "--output", str(out)]) == 1
+    assert "scale" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_registered_as_a_blender_command(cli):
+    assert cli._handle is not None

@@ -1,0 +1,193 @@
+"""The Codim sidebar panels: each draws against a recording layout; every property it draws is a
+real, documented RNA property, every button a registered operator, every icon a real icon; and
+each panel shows only for the objects it applies to."""
+
+import importlib
+import types
+
+import bpy
+import pytest
+
+ICONS = set(bpy.types.UILayout.bl_rna.functions["prop"].parameters["icon"].enum_items.keys())
+
+
+class Recorder:
+    """A stand-in for ``UILayout`` that records what a panel draws."""
+
+    def __init__(self, log=None):
+        self.log = log if log is not None else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[])
+
+    def _icon(self, kwargs):
+        if "icon" in kwargs:
+            self.log.icons.append(kwargs["icon"])
+
+    def prop(self, data, path, **kwargs):
+        self._icon(kwargs)
+        self.log.props.append((data, path, kwargs))
+
+    def operator(self, idname, **kwargs):
+        self._icon(kwargs)
+        self.log.operators.append(idname)
+        return types.SimpleNamespace()
+
+    def label(self, **kwargs):
+        self._icon(kwargs)
+        self.log.labels.append(kwargs.get("text", ""))
+
+    def row(self, **_kwargs):
+        return Recorder(self.log)
+
+    column = box = split = grid_flow = column_flow = row
+
+    def separator(self, **_kwargs):
+        pass
+
+    def __getattr__(self, name):  # menu, prop_enum, template_*: accept anything
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: Recorder(self.log)
+
+
+@pytest.fixture
+def panel(codim):
+    return importlib.import_module(codim.__name__ + ".operators.panel")
+
+
+@pytest.fixture
+def objects_module(codim):
+    return importlib.import_module(codim.__name__ + ".operators.objects")
+
+
+def _context(obj):
+    return types.SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
+
+
+def _draw(cls, obj):
+    layout = Recorder()
+    cls.draw(types.SimpleNamespace(layout=layout), _context(obj))
+    return layout.log
+
+
+def _check(log):
+    """Every drawn property resolves, is documented and in range; every operator and icon exists."""
+    for data, path, kwargs in log.props:
+        assert path in data.bl_rna.properties, f"{data!r} has no property {path!r}"
+        rna = data.bl_rna.properties[path]
+        assert rna.description.strip(), f"{path} has no tooltip"
+        if "index" in kwargs:
+            assert 0 <= kwargs["index"] < rna.array_length
+    for idname in log.operators:
+        module, name = idname.split(".")
+        assert module == "codim"
+        getattr(getattr(bpy.ops, module), name).get_rna_type()  # raises KeyError when not registered
+        assert hasattr(bpy.types, "CODIM_OT_" + name)
+    for icon in log.icons:
+        assert icon in ICONS, icon
+
+
+def _paths(log):
+    return [path for _data, path, _kwargs in log.props]
+
+
+def _objects(objects_module, engine):
+    """A 4D Codim surface, a 4D Codim curve, fur, an ordinary mesh and a lamp."""
+    geometry = engine.geometry
+    surface = geometry.clifford_torus(nu=8, nv=8)
+    mesh = objects_module.new_mesh_object("Torus4", surface, surface.points[:, :3])
+    curve = geometry.torus_curve(dimension=4, samples=32)
+    curves = objects_module.new_curves_object("Curve4", curve.points[:, :3], [len(curve.points)], 0.01,
+                                              nd_points=curve.points, nd_derivatives=curve.derivatives)
+    fur = objects_module.new_curves_object("Fur", [[0, 0, 0], [0, 0, 1]], [2], 0.01, kind="FUR")
+    fur.codim.surface = mesh
+    bpy.ops.mesh.primitive_cube_add()
+    plain = bpy.context.active_object
+    lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "SUN"))
+    bpy.context.collection.objects.link(lamp)
+    return {"mesh": mesh, "curve": curves, "fur": fur, "plain": plain, "lamp": lamp, "none": None}
+
+
+def test_every_panel_draws_real_properties_operators_and_icons(panel, objects_module, engine):
+    found = _objects(objects_module, engine)
+    found["mesh"].codim.space = "AMBIENT"
+    found["mesh"].codim.note = "a note for the artist"
+    drawn = 0
+    for obj in found.values():
+        for cls in panel.classes:
+            if not hasattr(cls, "poll") or cls.poll(_context(obj)):
+                log = _draw(cls, obj)
+                _check(log)
+                drawn += 1
+    assert drawn >= 5 * 2 + 5
+    assert "a note for the artist" in _draw(panel.CODIM_PT_object, found["mesh"]).labels
+
+
+def test_add_panel_offers_every_generator(panel):
+    log = _draw(panel.CODIM_PT_add, None)
+    _check(log)
+    expected = {"codim.add_torus", "codim.add_torus_curve", "codim.add_satin_sphere", "codim.add_bumpy_torus",
+                "codim.add_parametric", "codim.add_fur", "codim.convert_particle_hair"}
+    assert expected <= set(log.operators)
+
+
+def test_bake_panel(panel):
+    log = _draw(panel.CODIM_PT_bake, None)
+    _check(log)
+    assert {"codim.bake", "codim.bake_all"} <= set(log.operators)
+    assert {"auto_bake", "set_standard_view"} <= set(_paths(log))
+
+
+def test_polls(panel, objects_module, engine):
+    found = _objects(objects_module, engine)
+    found["mesh"].codim.space = "AMBIENT"
+    found["plain"].codim.space = "AMBIENT"  # ignored: an ordinary mesh is lit in 3-space
+    shown = {name: {cls.bl_idname for cls in panel.classes if not hasattr(cls, "poll") or cls.poll(_context(obj))}
+             for name, obj in found.items()}
+    always = {"CODIM_PT_add", "CODIM_PT_bake"}
+    assert shown["mesh"] == always | {"CODIM_PT_object", "CODIM_PT_view", "CODIM_PT_light"}
+    assert shown["curve"] == always | {"CODIM_PT_object", "CODIM_PT_view"}
+    assert shown["fur"] == always | {"CODIM_PT_object"}
+    assert shown["plain"] == always | {"CODIM_PT_object"}
+    assert shown["lamp"] == always
+    assert shown["none"] == always
+
+
+def test_object_panel_contents(panel, objects_module, engine):
+    found = _objects(objects_module, engine)
+    curve = found["curve"]
+    curve.codim.compensation = "AUTO"
+    log = _draw(panel.CODIM_PT_object, curve)
+    paths = _paths(log)
+    assert {"manifold_dimension", "ambient_dimension", "space", "color", "k_ambient", "k_diffuse", "k_specular",
+            "shininess", "compensation", "condition", "density"} <= set(paths)
+    assert "exponent" not in paths
+    p = engine.model.compensation_exponent(1, 4)
+    assert any(f"{p:.4g}" in text for text in log.labels)
+
+    curve.codim.compensation = "CUSTOM"
+    curve.codim.exponent = 3.5
+    log = _draw(panel.CODIM_PT_object, curve)
+    assert "exponent" in _paths(log)
+    assert any("3.5" in text for text in log.labels)
+
+    fur = _draw(panel.CODIM_PT_object, found["fur"])
+    assert {"surface", "condition", "density"} <= set(_paths(fur))
+    plain = _draw(panel.CODIM_PT_object, found["plain"])
+    assert not {"manifold_dimension", "ambient_dimension", "condition", "density"} & set(_paths(plain))
+
+
+def test_view_and_light_panels_follow_the_dimension(panel, objects_module, engine):
+    found = _objects(objects_module, engine)
+    mesh = found["mesh"]
+    for n in (4, 5):
+        mesh.codim.ambient_dimension = n
+        mesh.codim.space = "AMBIENT"
+        view = _draw(panel.CODIM_PT_view, mesh)
+        rotation = [(kw["index"], kw["text"]) for _d, path, kw in view.props if path == "rotation"]
+        names = engine.projection.plane_names(n)
+        assert rotation == list(enumerate(names)) and len(names) == n * (n - 1) // 2
+        assert {"projection", "eye_distance"} <= set(_paths(view))
+        light = _draw(panel.CODIM_PT_light, mesh)
+        indices = [kw["index"] for data, path, kw in light.props if path == "light_direction"]
+        assert indices == list(range(n))
+        assert all(data == bpy.context.scene.codim for data, _p, _k in light.props)
+        assert "light_intensity" in _paths(light)
