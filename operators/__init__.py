@@ -7,9 +7,9 @@ registers the submodules in order and unregisters them in reverse. Operators sta
 Blender data into numpy arrays, call one function of ``codim_addon`` and write the result back.
 """
 
-from . import properties
+from . import add, bake, cli, fur, live, materials, ndview, panel, properties
 
-_modules = (properties,)
+_modules = (properties, ndview, add, materials, bake, fur, live, panel, cli)
 
 
 def register():

@@ -1,0 +1,414 @@
+"""Fur on any mesh (operators/fur.py): strand and point counts, attachment to the surface like
+Blender's own hair, seeded reproducibility, roots on the surface, the root normal and coat depth
+the bake needs, direction fields, vertex groups, legacy particle hair, n-D surfaces, bad input,
+and (when the bake exists) conditioning and attenuation of the baked colour."""
+
+import importlib
+import importlib.util
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def fur(codim):
+    return importlib.import_module(codim.__name__ + ".operators.fur")
+
+
+@pytest.fixture
+def nd(codim):
+    return importlib.import_module(codim.__name__ + ".operators.ndstore")
+
+
+def _bake_module(codim):
+    name = codim.__name__ + ".operators.bake"
+    if importlib.util.find_spec(name) is None:
+        return None
+    module = importlib.import_module(name)
+    return module if hasattr(module, "bake_object") else None
+
+
+@pytest.fixture
+def bake(codim):
+    module = _bake_module(codim)
+    if module is None:
+        pytest.skip("operators/bake.py (bake_object) is not there yet")
+    return module
+
+
+def _strands(nd, obj, per):
+    return nd.read_positions(obj.data).astype(np.float64).reshape(-1, per, 3)
+
+
+def _sphere(segments=32, rings=16, location=(0.0, 0.0, 0.0)):
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=rings, radius=1.0, location=location)
+    return bpy.context.object
+
+
+def _grid():
+    """A 2 x 2 grid in z = 0 whose UVs are ((x + 1) / 2, (y + 1) / 2)."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=9, y_subdivisions=9, size=2.0)
+    return bpy.context.object
+
+
+def test_counts(fur):
+    surface = _sphere()
+    for count, segments in ((500, 1), (321, 4)):
+        obj = fur.make_fur(surface, count=count, segments=segments, length=0.1)
+        assert obj.type == "CURVES"
+        assert len(obj.data.curves) == count
+        assert len(obj.data.points) == count * (segments + 1)
+
+
+def test_density_gives_count_by_world_area(fur):
+    surface = _grid()  # area 4
+    surface.scale = (2.0, 1.0, 1.0)  # world area 8
+    bpy.context.view_layer.update()
+    obj = fur.make_fur(surface, density=100.0)
+    assert len(obj.data.curves) == 800
+
+
+def test_attachment_like_blender_hair(fur, nd):
+    surface = _grid()
+    surface.location = (1.0, 2.0, 3.0)
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    obj = fur.make_fur(surface, count=400)
+    bpy.context.view_layer.update()
+    assert obj.data.surface == surface
+    assert obj.data.surface_uv_map == surface.data.uv_layers.active.name
+    assert obj.parent == surface
+    assert np.allclose(np.array(obj.matrix_world), np.array(surface.matrix_world), atol=1e-6)
+    assert obj.codim.kind == "FUR" and obj.codim.surface == surface
+    assert obj.codim.manifold_dimension == 1 and obj.codim.ambient_dimension == 3 and obj.codim.condition
+    assert len(obj.material_slots) >= 1
+    attribute = obj.data.attributes["surface_uv_coordinate"]
+    assert attribute.domain == "CURVE" and attribute.data_type == "FLOAT2"
+    uv = np.empty(len(attribute.data) * 2, dtype=np.float32)
+    attribute.data.foreach_get("vector", uv)
+    uv = uv.reshape(-1, 2)
+    assert np.all((uv >= 0) & (uv <= 1))
+    roots = _strands(nd, obj, 2)[:, 0]
+    assert np.allclose(uv, (roots[:, :2] + 1.0) / 2.0, atol=1e-5)
+
+
+def test_seeded_reproducibility(fur, nd):
+    surface = _sphere()
+    kwargs = dict(count=300, segments=2, length_random=0.5, direction_random=0.3)
+    a = nd.read_positions(fur.make_fur(surface, seed=7, **kwargs).data)
+    b = nd.read_positions(fur.make_fur(surface, seed=7, **kwargs).data)
+    c = nd.read_positions(fur.make_fur(surface, seed=8, **kwargs).data)
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_roots_on_surface_and_uniform_by_area(fur, nd):
+    bpy.ops.mesh.primitive_cube_add(size=2.0)
+    cube = bpy.context.object
+    cube.data.vertices[0].co.x -= 1.0  # stretch one corner: faces get different areas
+    obj = fur.make_fur(cube, count=20000, seed=3)
+    roots = _strands(nd, obj, 2)[:, 0]
+    # every root lies in the plane of some triangle of the mesh, inside it
+    mesh = cube.data
+    mesh.calc_loop_triangles()
+    tris = np.array([t.vertices[:] for t in mesh.loop_triangles])
+    co = np.array([v.co[:] for v in mesh.vertices])
+    a, b, c = co[tris[:, 0]], co[tris[:, 1]], co[tris[:, 2]]
+    normal = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(normal, axis=1)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    dist = np.abs(np.einsum("rtj,tj->rt", roots[:, None, :] - a[None], normal))
+    # barycentric inside test per triangle
+    inside = np.ones(dist.shape, dtype=bool)
+    for p, q in ((a, b), (b, c), (c, a)):
+        edge = np.cross(q - p, normal)
+        inside &= np.einsum("rtj,tj->rt", roots[:, None, :] - p[None], edge) <= 1e-5
+    hit = (dist < 1e-5) & inside
+    assert np.all(hit.any(axis=1))
+    # roots per triangle follow its area (chi-square-like bound, 20000 samples)
+    owner = np.argmax(hit, axis=1)
+    observed = np.bincount(owner, minlength=len(tris))
+    expected = len(roots) * area / area.sum()
+    assert np.all(np.abs(observed - expected) < 5 * np.sqrt(expected) + 5)
+
+
+def test_root_normal_and_coat_depth_for_straight_normal_strands(fur, nd):
+    surface = _sphere()
+    length, segments = 0.25, 3
+    obj = fur.make_fur(surface, count=1000, length=length, segments=segments)
+    per = segments + 1
+    strands = _strands(nd, obj, per)
+    normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).astype(np.float64).reshape(-1, per, 3)
+    depth = nd.read_attribute(obj.data, nd.COAT_DEPTH).reshape(-1, per)
+    assert obj.data.attributes[nd.ROOT_NORMAL].domain == "POINT"
+    assert obj.data.attributes[nd.COAT_DEPTH].domain == "POINT"
+    assert np.allclose(np.linalg.norm(normal, axis=2), 1.0, atol=1e-5)
+    assert np.all(normal == normal[:, :1])  # one normal per strand
+    roots = strands[:, 0]
+    assert np.all(np.einsum("ij,ij->i", normal[:, 0], roots) > 0.9 * np.linalg.norm(roots, axis=1))  # outward
+    assert np.allclose(strands[:, -1] - roots, length * normal[:, 0], atol=1e-5)
+    assert np.allclose(depth[:, 0], length, atol=1e-5)
+    assert np.allclose(depth[:, -1], 0.0, atol=1e-6)
+    assert np.allclose(depth, length * (1 - np.linspace(0, 1, per)), atol=1e-5)
+
+
+def test_coat_depth_matches_engine_for_tilted_strands(fur, nd, engine):
+    surface = _sphere()
+    segments = 3
+    obj = fur.make_fur(surface, count=500, length=0.2, segments=segments, direction_random=2.0, length_random=0.3)
+    per = segments + 1
+    points = nd.read_positions(obj.data).astype(np.float64)
+    normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).astype(np.float64)[::per]
+    expected = engine.fur.coat_depth(points, points[::per], normal, np.full(500, per))
+    depth = nd.read_attribute(obj.data, nd.COAT_DEPTH)
+    assert np.allclose(depth, expected, atol=1e-5)
+    assert np.any(depth[::per] == 0) and np.any(depth[::per] > 0.05)  # some strands tilt below the tangent plane
+
+
+def test_length_randomness_shortens(fur, nd):
+    surface = _sphere()
+    obj = fur.make_fur(surface, count=2000, length=0.2, length_random=0.5)
+    strands = _strands(nd, obj, 2)
+    lengths = np.linalg.norm(strands[:, 1] - strands[:, 0], axis=1)
+    assert lengths.max() <= 0.2 + 1e-6 and lengths.min() >= 0.1 - 1e-6
+    assert lengths.std() > 0.01
+    depth = nd.read_attribute(obj.data, nd.COAT_DEPTH).reshape(-1, 2)
+    assert np.allclose(depth[:, 0], lengths, atol=1e-5)
+
+
+def test_meridian_field_points_north_in_tangent_plane(fur, nd):
+    surface = _sphere(segments=64, rings=32)
+    obj = fur.make_fur(surface, count=2000, length=0.1, direction="MERIDIAN")
+    strands = _strands(nd, obj, 2)
+    roots = strands[:, 0]
+    d = (strands[:, 1] - roots) / 0.1
+    n = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).reshape(-1, 2, 3)[:, 0]
+    away = np.abs(roots[:, 2]) < 0.95  # the field is singular at the poles
+    assert np.allclose(np.einsum("ij,ij->i", d, n)[away], 0.0, atol=1e-5)
+    assert np.all(d[away, 2] > 0)
+    # blend lifts the field toward the normal: 0.5 gives 45 degrees
+    lifted = fur.make_fur(surface, count=2000, length=0.1, direction="MERIDIAN", blend=0.5)
+    s = _strands(nd, lifted, 2)
+    n2 = nd.read_attribute(lifted.data, nd.ROOT_NORMAL, 3).reshape(-1, 2, 3)[:, 0]
+    cos = np.einsum("ij,ij->i", (s[:, 1] - s[:, 0]) / 0.1, n2)
+    assert np.allclose(cos[np.abs(s[:, 0, 2]) < 0.95], math.cos(math.pi / 4), atol=1e-4)
+    # depth follows the height above the tangent plane at the root
+    depth = nd.read_attribute(lifted.data, nd.COAT_DEPTH).reshape(-1, 2)
+    assert np.allclose(depth[:, 0], 0.1 * cos, atol=1e-5)
+
+
+def test_uv_and_attribute_directions(fur, nd):
+    surface = _grid()
+    obj = fur.make_fur(surface, count=200, length=0.1, direction="UV")
+    s = _strands(nd, obj, 2)
+    assert np.allclose((s[:, 1] - s[:, 0]) / 0.1, [1.0, 0.0, 0.0], atol=1e-5)
+    field = np.tile(np.array([0.0, -1.0, 0.5], dtype=np.float32), len(surface.data.vertices))
+    surface.data.attributes.new("comb", "FLOAT_VECTOR", "POINT").data.foreach_set("vector", field)
+    obj = fur.make_fur(surface, count=200, length=0.1, direction="ATTRIBUTE", direction_attribute="comb")
+    s = _strands(nd, obj, 2)
+    assert np.allclose((s[:, 1] - s[:, 0]) / 0.1, [0.0, -1.0, 0.0], atol=1e-5)
+    with pytest.raises(ValueError, match="attribute"):
+        fur.make_fur(surface, count=10, direction="ATTRIBUTE", direction_attribute="missing")
+
+
+def test_vertex_group_restricts_roots(fur, nd):
+    surface = _grid()
+    group = surface.vertex_groups.new(name="patch")
+    xs = np.array([v.co.x for v in surface.data.vertices])
+    group.add([int(i) for i in np.flatnonzero(xs > 0.3)], 1.0, "REPLACE")
+    obj = fur.make_fur(surface, count=1000, vertex_group="patch")
+    roots = _strands(nd, obj, 2)[:, 0]
+    cell = 2.0 / 8
+    assert np.all(roots[:, 0] > 0.3 - cell - 1e-6)
+    empty = surface.vertex_groups.new(name="empty")
+    before = len(bpy.data.objects)
+    with pytest.raises(ValueError, match="zero total weight"):
+        fur.make_fur(surface, count=10, vertex_group=empty.name)
+    assert len(bpy.data.objects) == before
+
+
+def test_bad_input_creates_nothing(fur):
+    before = (len(bpy.data.objects), len(bpy.data.hair_curves))
+    with pytest.raises(ValueError, match="mesh"):
+        fur.make_fur(None, count=10)
+    mesh = bpy.data.meshes.new("points")
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [])
+    loose = bpy.data.objects.new("points", mesh)
+    bpy.context.collection.objects.link(loose)
+    before = (len(bpy.data.objects), len(bpy.data.hair_curves))
+    with pytest.raises(ValueError, match="no faces"):
+        fur.make_fur(loose, count=10)
+    surface = _sphere()
+    before = (len(bpy.data.objects), len(bpy.data.hair_curves))
+    with pytest.raises(ValueError, match="at least one strand"):
+        fur.make_fur(surface, count=0)
+    assert (len(bpy.data.objects), len(bpy.data.hair_curves)) == before
+    # the operator reports the error (bpy raises it as RuntimeError) and creates nothing
+    for active in (None, loose):
+        bpy.context.view_layer.objects.active = active
+        with pytest.raises(RuntimeError, match="mesh|faces"):
+            bpy.ops.codim.add_fur(count=10)
+        assert (len(bpy.data.objects), len(bpy.data.hair_curves)) == before
+
+
+def test_operator_grows_fur_on_active_mesh(fur, nd):
+    surface = _sphere()
+    assert bpy.ops.codim.add_fur(count=123, length=0.05, segments=2, seed=4) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert obj.type == "CURVES" and obj.codim.kind == "FUR" and obj.data.surface == surface
+    assert len(obj.data.curves) == 123 and len(obj.data.points) == 369
+    same = fur.make_fur(surface, count=123, length=0.05, segments=2, seed=4)
+    assert np.allclose(nd.read_positions(obj.data), nd.read_positions(same.data), atol=1e-6)  # float32 length
+
+
+def _particle_emitter(count=40, children=True):
+    surface = _sphere(location=(2.0, 0.0, 0.0))
+    surface.modifiers.new("hair", "PARTICLE_SYSTEM")
+    settings = surface.particle_systems[0].settings
+    settings.type = "HAIR"
+    settings.count = count
+    settings.hair_length = 0.3
+    settings.child_type = "INTERPOLATED" if children else "NONE"
+    settings.child_percent = 5
+    settings.rendered_child_count = 5
+    return surface
+
+
+def test_particle_hair_converts_with_root_normals(fur, nd):
+    surface = _particle_emitter()
+    before = len(bpy.data.objects)
+    assert bpy.ops.codim.convert_particle_hair() == {"FINISHED"}
+    assert len(bpy.data.objects) == before + 1
+    obj = bpy.context.active_object
+    bpy.context.view_layer.update()
+    assert obj.type == "CURVES" and obj.codim.kind == "FUR" and obj.data.surface == surface
+    assert obj.parent == surface
+    assert np.allclose(np.array(obj.matrix_world), np.array(surface.matrix_world), atol=1e-6)
+    assert len(obj.data.curves) == 40 * 5  # with children on, Blender converts the children
+    offsets = np.empty(len(obj.data.curves) + 1, dtype=np.int32)
+    obj.data.curve_offset_data.foreach_get("value", offsets)
+    points = nd.read_positions(obj.data).astype(np.float64)
+    roots = points[offsets[:-1]]
+    normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)
+    depth = nd.read_attribute(obj.data, nd.COAT_DEPTH)
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-5)
+    radial = roots / np.linalg.norm(roots, axis=1, keepdims=True)  # emitter-local: a sphere at its origin
+    assert np.all(np.einsum("ij,ij->i", normal[offsets[:-1]], radial) > 0.98)
+    tips = points[offsets[1:] - 1]
+    heights = np.einsum("ij,ij->i", tips - roots, normal[offsets[:-1]])
+    assert np.allclose(depth[offsets[:-1]], np.maximum(heights, 0), atol=1e-4)
+    assert np.allclose(depth[offsets[1:] - 1], 0.0, atol=1e-6)
+    assert not surface.modifiers[0].show_render  # not drawn twice
+    with pytest.raises(RuntimeError, match="no hair particle system"):
+        bpy.context.view_layer.objects.active = _sphere()
+        bpy.ops.codim.convert_particle_hair()
+
+
+def _clifford(codim, nu=24, nv=24):
+    add = importlib.import_module(codim.__name__ + ".operators.add")
+    geometry = codim.codim_addon.geometry
+    return add.add_sampled("Clifford", geometry.clifford_torus(nu=nu, nv=nv))
+
+
+def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
+    surface = _clifford(codim)
+    assert surface.codim.kind == "SURFACE" and surface.codim.ambient_dimension == 4
+    length = 0.2
+    obj = fur.make_fur(surface, count=500, length=length, segments=2)
+    assert obj.codim.ambient_dimension == 4 and obj.codim.kind == "FUR" and obj.codim.surface == surface
+    points, _ = nd.read_nd(obj.data, 4)
+    strands = points.reshape(-1, 3, 4)
+    roots, tips = strands[:, 0], strands[:, -1]
+    radial = roots / np.linalg.norm(roots, axis=1, keepdims=True)
+    assert np.allclose(tips - roots, length * radial, atol=1e-3)
+    # roots on the (flat-faceted) torus: |x, y| and |z, w| near r1 = r2 = 1
+    assert np.all(np.abs(np.linalg.norm(roots[:, :2], axis=1) - 1) < 0.01)
+    assert np.all(np.abs(np.linalg.norm(roots[:, 2:], axis=1) - 1) < 0.01)
+    # the 3D points are the surface's projection of the n-D points
+    ndview = importlib.import_module(codim.__name__ + ".operators.ndview")
+    expected, _ = ndview.project_object(obj)
+    assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
+    # the surface's view re-projects the fur with it
+    surface.codim.rotation[0] = 0.7
+    expected, _ = ndview.project_object(obj)
+    assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
+    depth = nd.read_attribute(obj.data, nd.COAT_DEPTH).reshape(-1, 3)
+    assert np.allclose(depth, length * np.array([1.0, 0.5, 0.0]), atol=1e-4)
+    normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-5)
+
+
+# ------------------------------------------------------------------------------------------------
+# baking (skipped until operators/bake.py has bake_object)
+
+
+def _baked(bake, nd, obj, scene):
+    bake.bake_object(obj, scene)
+    return nd.read_attribute(obj.data, nd.SHADING, 4)
+
+
+def _sun_from_top(scene):
+    light = bpy.data.lights.new("Sun", "SUN")
+    light.energy = 1.0
+    sun = bpy.data.objects.new("Sun", light)
+    scene.collection.objects.link(sun)  # points down -Z: light comes from +Z
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.location = (0.0, -6.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    return sun
+
+
+def _fibre_settings(obj, density=0.0, condition=True):
+    s = obj.codim
+    s.color = (0.8, 0.6, 0.4)
+    s.k_ambient, s.k_diffuse, s.k_specular = 0.1, 0.9, 0.0
+    s.condition = condition
+    s.density = density
+    s.space = "PROJECTED"
+
+
+def test_bake_conditioning_shadows_the_far_side(bake, fur, nd, empty_scene):
+    surface = _sphere()
+    _sun_from_top(empty_scene)
+    obj = fur.make_fur(surface, count=400, length=0.1)
+    _fibre_settings(obj, condition=True)
+    colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 2, 4)
+    normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).reshape(-1, 2, 3)[:, 0]
+    away = normal[:, 2] < -0.05
+    ambient = 0.1 * np.array([0.8, 0.6, 0.4])
+    assert away.sum() > 50
+    assert np.allclose(colour[away, :, :3], ambient, atol=2e-6)
+    facing = (normal[:, 2] > 0.5) & (normal[:, 2] < 0.9)  # lit, and across the light (sin(alpha) > 0.4)
+    assert np.all(colour[facing, :, 0] > ambient[0] + 0.05)
+    _fibre_settings(obj, condition=False)
+    colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 2, 4)
+    side = away & (np.abs(normal[:, 2]) < 0.7)  # strands across the light are lit without conditioning
+    assert np.all(colour[side, :, 0] > ambient[0] + 0.05)
+
+
+def test_bake_coat_darkens_roots(bake, fur, nd, empty_scene):
+    surface = _sphere()
+    _sun_from_top(empty_scene)
+    obj = fur.make_fur(surface, count=400, length=0.5, segments=2)
+    _fibre_settings(obj, density=0.0)
+    colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 3, 4)[:, :, :3].sum(axis=2)
+    lit = colour[:, -1] > 0.1 * 1.8 + 0.05  # tips well above ambient
+    assert lit.sum() > 50
+    assert np.allclose(colour[lit, 0], colour[lit, -1], atol=1e-5)  # no coat: uniform along the strand
+    _fibre_settings(obj, density=0.5)
+    colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 3, 4)[:, :, :3].sum(axis=2)
+    assert np.all(colour[lit, 0] < colour[lit, -1] - 1e-3)  # the root is darker than the tip
+    assert np.all(colour[lit, 0] <= colour[lit, 1] + 1e-6) and np.all(colour[lit, 1] <= colour[lit, 2] + 1e-6)
+
+
+def test_particle_hair_bakes(bake, fur, nd, empty_scene):
+    surface = _particle_emitter(children=False)
+    _sun_from_top(empty_scene)
+    obj = fur.convert_particle_hair(surface)
+    _fibre_settings(obj)
+    colour = _baked(bake, nd, obj, empty_scene)
+    assert colour.shape == (len(obj.data.points), 4)
+    assert np.all(np.isfinite(colour)) and colour[:, :3].max() > 0.1 * 0.8 + 0.01
