@@ -98,7 +98,33 @@ def tangent_frame(derivatives, tol=None):
     filled, after all valid rows are placed, with the coordinate axis least aligned with the other
     rows, orthogonalised against them. ``tol`` defaults to sqrt(machine epsilon) of the dtype.
     The same function orthonormalises any stack of spanning vectors, e.g. normals.
+    k = 1 and k = 2 (curves, surfaces) take a blocked fast path with one-coordinate-at-a-time
+    formulas (same result to rounding).
     """
+    d, tol = _tangent_inputs(derivatives, tol)
+    count, k, n = d.shape
+    if k > 2:
+        return _tangent_fill(*_tangent_gram_schmidt(d, tol))
+    q = np.empty_like(d)
+    ok = np.empty((count, k), dtype=bool)
+    for start in range(0, count, _TANGENT_BLOCK):
+        sl = slice(start, min(count, start + _TANGENT_BLOCK))
+        _tangent_block(d[sl], tol, q[sl], ok[sl])
+    return _tangent_fill(q, ok)
+
+
+# Rows per block of the k <= 2 fast path of tangent_frame.
+_TANGENT_BLOCK = 1 << 16
+
+
+def _tangent_frame_general(derivatives, tol=None):
+    """Reference implementation of :func:`tangent_frame` (the general Gram-Schmidt loops for every
+    k, no fast path); same contract. Kept for tests and benchmarks."""
+    d, tol = _tangent_inputs(derivatives, tol)
+    return _tangent_fill(*_tangent_gram_schmidt(d, tol))
+
+
+def _tangent_inputs(derivatives, tol):
     d = _as_float(derivatives, "derivatives")
     if d.ndim != 3:
         raise ValueError(f"derivatives must have shape (N, k, n), got shape {d.shape}")
@@ -110,13 +136,62 @@ def tangent_frame(derivatives, tol=None):
             f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
         )
     _check_finite(d, "derivatives")
-    tol = _check_tol(tol, d.dtype)
+    return d, _check_tol(tol, d.dtype)
 
+
+def _tangent_block(d, tol, q, ok):
+    """k = 1 or 2 rows of :func:`_tangent_gram_schmidt` for a block, one coordinate at a time
+    (strided 1-D views instead of (N, n) rows with a short last axis), into ``q`` and ``ok``."""
+    _, k, n = d.shape
+    d0 = d[:, 0, :].T
+    n0 = _norm_rows(d0, n)
+    if k == 1:
+        threshold = tol * n0
+    else:
+        d1 = d[:, 1, :].T
+        n1 = _norm_rows(d1, n)
+        threshold = np.maximum(n0, n1)
+        threshold *= tol
+    good = n0 > threshold
+    ok[:, 0] = good
+    all_good = bool(good.all())
+    if not all_good:
+        n0[~good] = 1
+    q0 = q[:, 0, :].T
+    for j in range(n):
+        np.divide(d0[j], n0, out=q0[j])
+    if not all_good:
+        q0[:, ~good] = 0
+    if k == 1:
+        return
+    q0 = np.ascontiguousarray(q0)
+    r = np.array(d1)  # contiguous (n, B) copy
+    for _ in range(2):
+        dot = r[0] * q0[0]
+        for j in range(1, n):
+            dot += r[j] * q0[j]
+        for j in range(n):
+            r[j] -= dot * q0[j]
+    length = _norm_rows(r, n)
+    good = length > threshold
+    ok[:, 1] = good
+    all_good = bool(good.all())
+    if not all_good:
+        length[~good] = 1
+    q1 = q[:, 1, :].T
+    for j in range(n):
+        np.divide(r[j], length, out=q1[j])
+    if not all_good:
+        q1[:, ~good] = 0
+
+
+def _tangent_gram_schmidt(d, tol):
+    """Twice-modified Gram-Schmidt of every row -> (q with zero rows where rank deficient, ok)."""
     norms = np.linalg.norm(d, axis=2)
     threshold = tol * norms.max(axis=1)
     q = np.zeros_like(d)
     ok = np.zeros(norms.shape, dtype=bool)
-    for j in range(k):
+    for j in range(d.shape[1]):
         r = d[:, j, :].copy()
         for _ in range(2):
             for i in range(j):
@@ -125,13 +200,17 @@ def tangent_frame(derivatives, tol=None):
         good = length > threshold
         ok[:, j] = good
         q[:, j] = np.where(good[:, None], r / np.where(good, length, 1)[:, None], 0)
+    return q, ok
 
+
+def _tangent_fill(q, ok):
+    """Complete the rank-deficient rows of ``q`` (where ``ok`` is False) -> (q, degenerate)."""
     bad = ~ok
     degenerate = bad.any(axis=1)
     if degenerate.any():
         idx = np.nonzero(degenerate)[0]
         sub, bad_sub = q[idx], bad[idx]
-        for j in range(k):
+        for j in range(q.shape[1]):
             need = bad_sub[:, j]
             if need.any():
                 sub[need, j] = _complete(sub[need])
@@ -156,11 +235,27 @@ def polyline_tangents(points, counts, cyclic=False, tol=None):
     and are not flagged. Flagged: points with no non-zero chord in their strand (single points,
     fully collapsed strands; filled with the first coordinate axis) and cusps where the two chords
     cancel (filled with the forward chord).
+    Computed in blocks of whole strands with slices only (strided ones when all strands have the
+    same count; two-point strands just take their chord); strands with coincident points, single
+    points and two-point loops are redone by the general index-arithmetic path, with the same result.
     """
+    p, c, cyc, tol = _polyline_inputs(points, counts, cyclic, tol)
+    total, n = p.shape
+    if total == 0:
+        return np.zeros((0, 1, n), dtype=p.dtype), np.ones(0, dtype=bool)
+    hi, lo = p.max(), p.min()
+    if not (np.isfinite(hi) and np.isfinite(lo)):  # max / min propagate NaN and inf
+        _check_finite(p, "points")
+    thr = p.dtype.type(tol * float(max(hi, -lo)))
+    if total < 2:
+        return _polyline_general(p, c, cyc, thr)
+    return _polyline_fast(p, c, cyc, thr)
+
+
+def _polyline_inputs(points, counts, cyclic, tol):
     p = _as_float(points, "points")
     if p.ndim != 2 or p.shape[1] < 2:
         raise ValueError(f"points must have shape (P, n) with n >= 2, got shape {p.shape}")
-    _check_finite(p, "points")
     c = np.asarray(counts)
     if c.ndim != 1 or (c.size and c.dtype.kind not in "iu"):
         raise ValueError(f"counts must be a 1-D integer array, got shape {c.shape} dtype {c.dtype}")
@@ -178,11 +273,164 @@ def polyline_tangents(points, counts, cyclic=False, tol=None):
     if tol is None:
         tol = 8 * float(np.finfo(p.dtype).eps)
     tol = _check_tol(tol, p.dtype)
+    return p, c, cyc, tol
 
-    tangent = np.zeros((total, 1, n), dtype=p.dtype)
-    degenerate = np.ones(total, dtype=bool)
+
+def _polyline_tangents_general(points, counts, cyclic=False, tol=None):
+    """Reference implementation of :func:`polyline_tangents` (the general index-arithmetic path on
+    every strand, no fast path); same contract and results. Kept for tests and benchmarks."""
+    p, c, cyc, tol = _polyline_inputs(points, counts, cyclic, tol)
+    _check_finite(p, "points")
+    total, n = p.shape
     if total == 0:
-        return tangent, degenerate
+        return np.zeros((0, 1, n), dtype=p.dtype), np.ones(0, dtype=bool)
+    return _polyline_general(p, c, cyc, p.dtype.type(tol * float(np.abs(p).max())))
+
+
+# Points per block of the polyline fast path (blocks end on strand boundaries): bounds the
+# temporaries and keeps them in cache.
+_POLYLINE_BLOCK = 1 << 16
+
+
+def _polyline_fast(p, c, cyc, thr, block=None):
+    """Fast path of :func:`polyline_tangents` (``total >= 2``), in blocks of whole strands: chords
+    of each block's concatenated points by slicing one coordinate at a time, central differences
+    everywhere, then the strand ends patched (strided slices when all strands have the same
+    count; two-point strands just take their normalised chord). Strands the fast formulas do not
+    cover (single points, coincident consecutive points, two-point loops, loops with a zero
+    closing chord) are recomputed by :func:`_polyline_general` with the same threshold. The
+    arithmetic matches the general path operation for operation, so results are bit-identical for
+    n < 8 (for n >= 8 np.linalg.norm sums pairwise: equal to rounding)."""
+    total, n = p.shape
+    block = _POLYLINE_BLOCK if block is None else max(2, int(block))
+    tangent = np.empty((total, 1, n), dtype=p.dtype)
+    degenerate = np.zeros(total, dtype=bool)
+    m = int(c[0]) if bool(np.all(c == c[0])) else 0
+    end = np.cumsum(c)
+    first = end - c
+    special = (c == 1) | (cyc & (c == 2))
+    cuts = np.unique(np.searchsorted(first, np.arange(0, total, block)))
+    cuts = np.append(cuts[cuts < c.size], c.size)
+    for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
+        lo, hi = int(first[s0]), int(end[s1 - 1])
+        if hi - lo >= 2 and m != 1:
+            _polyline_block(p[lo:hi], c[s0:s1], cyc[s0:s1], m, thr, special[s0:s1], tangent[lo:hi],
+                            degenerate[lo:hi])
+    s = np.flatnonzero(special & (c > 0))
+    if s.size:
+        sc = c[s]
+        offs = np.cumsum(sc) - sc
+        idx = np.repeat(first[s] - offs, sc) + np.arange(int(sc.sum()))
+        tangent[idx], degenerate[idx] = _polyline_general(p[idx], sc, cyc[s], thr)
+    return tangent, degenerate
+
+
+def _norm_rows(v, n):
+    """sqrt(v[0]**2 + v[1]**2 + ...) over the leading axis, summed in the order np.linalg.norm uses
+    along a short last axis."""
+    out = v[0] * v[0]
+    for j in range(1, n):
+        out += v[j] * v[j]
+    return np.sqrt(out, out=out)
+
+
+def _polyline_block(q, c, cyc, m, thr, special, tangent, degenerate):
+    """One block of :func:`_polyline_fast`: ``q`` (B, n) the points of whole strands ``c`` (all
+    ``m`` points when m > 0), writing ``tangent`` (B, 1, n) and ``degenerate`` (B,) and marking
+    strands for the general path in ``special`` (views into the full arrays)."""
+    total, n = q.shape
+    dt = q.dtype
+    a = q.T  # (n, B) strided view; every operation below works on 1-D slices of it
+    if m == 2:  # the paper's fur: one chord per strand, both points take it
+        d = np.empty((n, total // 2), dtype=dt)
+        for j in range(n):
+            np.subtract(a[j, 1::2], a[j, 0::2], out=d[j])
+        h = _norm_rows(d, n)
+        bad = None
+        if not h.min() > thr:
+            bad = np.flatnonzero(h <= thr)
+            special[bad] = True
+            h[bad] = 1
+        d /= h
+        length = _norm_rows(d, n)
+        if bad is not None:
+            length[bad] = 1  # general path; keep the arithmetic finite
+        pairs = tangent.reshape(-1, 2, n)
+        for j in range(n):
+            np.divide(d[j], length, out=pairs[:, 0, j])
+        pairs[:, 1] = pairs[:, 0]
+        return
+
+    end = np.cumsum(c)
+    first = end - c
+    d = np.empty((n, total - 1), dtype=dt)
+    for j in range(n):
+        np.subtract(a[j, 1:], a[j, :-1], out=d[j])
+    h = _norm_rows(d, n)
+    # chords from one strand's last point to the next strand's first are not chords
+    cross = slice(m - 1, total - 1, m) if m else end[c > 0][:-1] - 1
+    h[cross] = np.inf
+    if not h.min() > thr:
+        bad = np.flatnonzero(h <= thr)
+        special[np.searchsorted(end, bad, side="right")] = True
+        h[bad] = 1  # those strands go the general way; keep the arithmetic below finite
+    h[cross] = 1
+    e = d
+    e /= h
+
+    t = np.empty((n, total), dtype=dt)
+    hb, hf = h[:-1], h[1:]
+    hs = hf + hb
+    for j in range(n):
+        row = t[j, 1:-1]
+        np.multiply(hb, e[j, 1:], out=row)
+        row += hf * e[j, :-1]
+        row /= hs
+    # open ends: the one-sided chord
+    if m:
+        t[:, 0::m] = e[:, 0::m]
+        t[:, m - 1 :: m] = e[:, m - 2 :: m]
+    else:
+        two = c >= 2
+        f2, l2 = first[two], end[two] - 1
+        t[:, f2] = e[:, f2]
+        t[:, l2] = e[:, l2 - 1]
+        t[:, first[c == 1]] = 1  # single points (general path); keep t finite
+    # closed ends: the central difference with the closing chord
+    loops = np.flatnonzero(cyc & (c >= 3) & ~special)
+    lc = ec = None
+    if loops.size:
+        fc, lc = first[loops], end[loops] - 1
+        dc = q[fc].T - q[lc].T
+        hc = _norm_rows(dc, n)
+        ok = hc > thr
+        if not ok.all():
+            special[loops[~ok]] = True
+            loops, fc, lc, dc, hc = loops[ok], fc[ok], lc[ok], dc[:, ok], hc[ok]
+        ec = dc / hc
+        h0, h1 = h[fc], h[lc - 1]
+        t[:, fc] = (hc * e[:, fc] + h0 * ec) / (h0 + hc)
+        t[:, lc] = (h1 * ec + hc * e[:, lc - 1]) / (hc + h1)
+
+    length = _norm_rows(t, n)
+    cusp = length <= np.sqrt(np.finfo(dt).eps)
+    if cusp.any():  # filled with the forward chord: index i, or a loop's closing chord at its end
+        idx = np.flatnonzero(cusp)
+        length[idx] = 1
+        t[:, idx] = e[:, np.minimum(idx, total - 2)]
+        if loops.size:
+            at_end = np.isin(lc, idx)
+            t[:, lc[at_end]] = ec[:, at_end]
+        degenerate[idx] = True
+    for j in range(n):
+        np.divide(t[j], length, out=tangent[:, 0, j])
+
+
+def _polyline_general(p, c, cyc, thr):
+    """General path (index arithmetic over all points) for ``total > 0`` points; ``thr`` is the
+    absolute chord-length threshold below which a chord counts as zero."""
+    total, n = p.shape
+    tangent = np.zeros((total, 1, n), dtype=p.dtype)
 
     idx = np.arange(total)
     strand = np.repeat(np.arange(c.size), c)
@@ -194,7 +442,7 @@ def polyline_tangents(points, counts, cyclic=False, tol=None):
     nxt = np.where(interior, idx + 1, first)
     chord = p[nxt] - p
     length = np.linalg.norm(chord, axis=1)
-    valid = has_chord & (length > tol * float(np.abs(p).max()))
+    valid = has_chord & (length > thr)
 
     # nearest valid chord at index >= i, and at index <= i (global; P / -1 when none)
     next_valid = np.minimum.accumulate(np.where(valid, idx, total)[::-1])[::-1]

@@ -242,7 +242,11 @@ def test_random_trees_match_numpy(tree):
 @given(trees(smooth_only=True))
 def test_random_smooth_trees_derivatives_match_finite_differences(tree):
     text, reference = tree
-    f = compile_formula(text)
+    try:
+        f = compile_formula(text)
+    except ValueError as exc:  # e.g. exp(exp(exp(pi))) folds to a constant that overflows
+        assert "constant subexpression is not finite" in str(exc)
+        return
     u = GRID_U * 0.5
     v = GRID_V * 0.5
     value, du, dv = f.evaluate(u, v)

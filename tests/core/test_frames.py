@@ -122,6 +122,40 @@ def test_tangent_frame_sphere_poles():
     assert np.allclose(np.einsum("nij,nj->ni", p, d_theta[deg]), d_theta[deg], atol=1e-12)
 
 
+@settings(max_examples=80, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(2, 10),
+    k=st.integers(1, 2),
+    count=st.integers(0, 200),
+    dtype=st.sampled_from([np.float32, np.float64]),
+    block=st.sampled_from([1, 5, 64, 1 << 16]),
+)
+def test_tangent_frame_fast_path_equals_general_path(seed, n, k, count, dtype, block):
+    # k <= 2 takes the blocked per-coordinate path: same frame to rounding, same flags and fills
+    k = min(k, n - 1)
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(count, k, n)) * rng.uniform(0.01, 100, size=(count, 1, 1))
+    if count:
+        d[rng.random(count) < 0.05] = 0
+        if k == 2:
+            par = rng.random(count) < 0.1
+            d[par, 1] = -2.5 * d[par, 0]
+            d[rng.random(count) < 0.05, 0] = 0
+    d = d.astype(dtype)
+    saved, frames._TANGENT_BLOCK = frames._TANGENT_BLOCK, block
+    try:
+        f, deg = frames.tangent_frame(d)
+    finally:
+        frames._TANGENT_BLOCK = saved
+    want_f, want_deg = frames._tangent_frame_general(d)
+    assert f.dtype == dtype and f.shape == d.shape and np.array_equal(deg, want_deg)
+    eps = float(np.finfo(dtype).eps)
+    assert np.abs(f - want_f).max(initial=0) <= 8 * eps
+    if k == 1 and n < 8:
+        assert np.array_equal(f, want_f)
+
+
 @pytest.mark.parametrize(
     "bad, match",
     [
@@ -255,6 +289,102 @@ def test_polyline_vectorised_matches_strand_by_strand(seed, counts, n):
         ts, ds = frames.polyline_tangents(pts[start : start + c], [c], cyclic=bool(cy))
         assert np.array_equal(ts, t[start : start + c]) and np.array_equal(ds, deg[start : start + c])
         start += c
+
+
+def _random_strands(rng, counts, n, dtype, dup_rate, cusps=0):
+    total = int(np.sum(counts))
+    pts = rng.normal(size=(total, n)) * rng.uniform(0.01, 100)
+    dup = rng.random(total) < dup_rate
+    src = np.maximum(np.arange(total) - 1, 0)
+    pts[dup] = pts[src[dup]]
+    for i in rng.integers(0, max(total - 2, 1), cusps if total > 2 else 0):
+        pts[i + 2] = pts[i]  # the strand doubles back: a cusp at i + 1
+    return pts.astype(dtype)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    equal=st.booleans(),
+    m=st.integers(0, 9),
+    strands=st.integers(1, 40),
+    n=st.integers(2, 7),
+    dtype=st.sampled_from([np.float32, np.float64]),
+    dup_rate=st.sampled_from([0.0, 0.05, 0.3]),
+    cusps=st.integers(0, 3),
+    cyclic=st.sampled_from(["open", "closed", "mixed"]),
+    block=st.sampled_from([2, 3, 7, 16, 1 << 16]),
+)
+def test_polyline_fast_path_equals_general_path(
+    seed, equal, m, strands, n, dtype, dup_rate, cusps, cyclic, block
+):
+    # every fast path (equal counts incl. two-point strands, blocks, loops, duplicates sent back to
+    # the general path) is bit-identical to the general index-arithmetic path for n < 8
+    rng = np.random.default_rng(seed)
+    counts = np.full(strands, m) if equal else rng.integers(0, 10, strands)
+    pts = _random_strands(rng, counts, n, dtype, dup_rate, cusps)
+    cyc = {"open": False, "closed": True, "mixed": rng.random(strands) < 0.5}[cyclic]
+    want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+    t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
+    assert t.dtype == dtype and np.array_equal(t, want_t) and np.array_equal(deg, want_d)
+    if len(pts) >= 2:
+        tol = 8 * float(np.finfo(dtype).eps)
+        thr = pts.dtype.type(tol * float(np.abs(pts).max()))
+        cyc_arr = np.broadcast_to(np.asarray(cyc, dtype=bool), counts.shape)
+        t2, d2 = frames._polyline_fast(pts, counts.astype(np.int64), cyc_arr, thr, block=block)
+        assert np.array_equal(t2, want_t) and np.array_equal(d2, want_d)
+
+
+@pytest.mark.parametrize("n", [8, 11])
+def test_polyline_fast_path_high_dimension_equal_to_rounding(n):
+    rng = np.random.default_rng(n)
+    counts = rng.integers(0, 9, 200)
+    for dtype, tol in ((np.float32, 2e-6), (np.float64, 1e-14)):
+        pts = _random_strands(rng, counts, n, dtype, 0.1, cusps=2)
+        cyc = rng.random(200) < 0.5
+        t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
+        want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+        assert np.abs(t - want_t).max() < tol and np.array_equal(deg, want_d)
+
+
+def test_polyline_two_point_strands_take_the_chord():
+    # the paper's fur (one segment per strand): both points get the normalised chord
+    rng = np.random.default_rng(5)
+    for dtype in (np.float32, np.float64):
+        pts = rng.normal(size=(2000, 3)).astype(dtype)
+        pts[7] = pts[6]  # one collapsed strand
+        t, deg = frames.polyline_tangents(pts, np.full(1000, 2))
+        ok = np.ones(1000, dtype=bool)
+        ok[3] = False
+        chord = (pts[1::2] - pts[0::2]).astype(np.float64)[ok]
+        chord /= np.linalg.norm(chord, axis=1, keepdims=True)
+        tol = 1e-6 if dtype == np.float32 else 1e-14
+        assert np.abs(t[0::2, 0][ok] - chord).max() < tol
+        assert np.array_equal(t[0::2], t[1::2])
+        assert deg.tolist() == [i in (6, 7) for i in range(2000)]
+        assert np.array_equal(t[6, 0], np.eye(3, dtype=dtype)[0])
+        # closed two-point strands double back: flagged cusps filled with the forward chord
+        t, deg = frames.polyline_tangents(pts[:4], [2, 2], cyclic=[True, False])
+        assert deg.tolist() == [True, True, False, False]
+        assert np.allclose(t[1, 0], -t[0, 0]) and np.allclose(t[2, 0], t[3, 0])
+
+
+def test_polyline_many_blocks_match_general_path():
+    # more points than one block of the fast path, equal and unequal counts, a few duplicates
+    rng = np.random.default_rng(6)
+    for counts in (np.full(30000, 8), rng.integers(1, 12, 20000)):
+        pts = _random_strands(rng, counts, 3, np.float32, 0.001, cusps=3)
+        cyc = rng.random(counts.size) < 0.1
+        t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
+        want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+        assert np.array_equal(t, want_t) and np.array_equal(deg, want_d)
+
+
+def test_polyline_nan_rejected():
+    pts = np.zeros((4, 3), dtype=np.float32)
+    pts[2, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        frames.polyline_tangents(pts, [2, 2])
 
 
 @pytest.mark.parametrize(
