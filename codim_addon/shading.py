@@ -300,7 +300,7 @@ def _chunk(job, ws, s, e):
         F = buf("F", (m, n))
         np.copyto(F, job.frame[s:e].transpose(1, 2, 0))
         P = None
-        if pl.per_point_view or pl.per_point_light:
+        if pl.per_point_light:
             P = buf("P", (n,))
             np.copyto(P, job.points[s:e].T)
         NS = None
@@ -312,7 +312,8 @@ def _chunk(job, ws, s, e):
         if pl.needs_view:
             if pl.per_point_view:
                 v = buf("V", (n,))
-                np.subtract(job.eye, P, out=v)
+                # eye - p straight from the (M, n) points: the transpose is fused into the subtraction
+                np.subtract(job.eye, job.points[s:e].T if P is None else P, out=v)
                 _normalize(v, buf("vnorm"), T)
             else:
                 v = job.view
@@ -322,13 +323,16 @@ def _chunk(job, ws, s, e):
             vN2 = _normal_norm2(F, v, B, buf("vN2"), T, T2, is_normal)
         if pl.attenuation:
             hl = buf("H")
-            np.copyto(hl, job.height[s:e])
-            hmin, hmax = np.min(hl), np.max(hl)
+            hsrc = job.height[s:e]
+            if hsrc.dtype != dt:  # cast first, so the checks see the values actually used
+                np.copyto(hl, hsrc)
+                hsrc = hl
+            hmin, hmax = np.min(hsrc), np.max(hsrc)
             if not (np.isfinite(hmin) and np.isfinite(hmax)):
                 raise ValueError(f"height contains non-finite values (NaN or inf) near points {s}..{e - 1}")
             if hmin < 0:
                 raise ValueError(f"height must be >= 0 (coat thickness above the point) near points {s}..{e - 1}")
-            np.multiply(hl, job.log_keep, out=hl)  # h * log(1 - rho) <= 0
+            np.multiply(hsrc, job.log_keep, out=hl)  # h * log(1 - rho) <= 0
             inv_so = _dot(NS, v, buf("inv_so"), T)  # 1 / max(|n . v|, floor)
             np.absolute(inv_so, out=inv_so)
             np.maximum(inv_so, _SIN_FLOOR, out=inv_so)

@@ -328,3 +328,47 @@ def test_shade_extremes_finite_and_bounded(case):
         assert np.isfinite(o).all()
         assert (o >= 0).all() and (o <= 1).all() and (o[:, 3] == 1).all()
         assert (o[:, :3] >= 0.1 - 1e-6).all()  # never below ambient
+
+
+# ----------------------------------------------------------------------------- the fur case's input paths
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize("scale", [1e-6, 1.0, 1e6])
+def test_eye_with_directional_lights_matches_reference(dtype, scale):
+    # per-point view without a positional light: eye - p is taken straight from the (N, n) points
+    rng = np.random.default_rng(7)
+    N = 2000
+    pts, T, _, nrm = scene(rng, N, 3, 1)
+    pts *= scale
+    h = rng.uniform(0, 0.3, N) * scale
+    mat = Material(color=(1.0, 0.8, 0.6), k_ambient=0.1, k_diffuse=0.9, k_specular=0.1, shininess=20.0)
+    L = [Light(direction=(0.3, 0.5, 0.8)), Light(color=(0.2, 0.3, 0.1), direction=(-1.0, 0.2, 0.1))]
+    eye = np.array([6.0, -4.0, 5.0]) * scale
+    kw = dict(eye=eye, surface_normal=nrm.astype(dtype), condition=True, height=h.astype(dtype), density=0.02)
+    out = shading.shade(pts.astype(dtype), T.astype(dtype), mat, L, chunk_size=300, **kw)
+    p64, T64 = pts.astype(dtype).astype(np.float64), T.astype(dtype).astype(np.float64)
+    ref = reference(p64, T64, mat, L, eye=eye, nrm=nrm.astype(dtype).astype(np.float64), condition=True,
+                    height=h.astype(dtype).astype(np.float64), density=0.02)
+    np.testing.assert_allclose(out[:, :3], ref, atol=1e-10 if dtype == np.float64 else 2e-5)
+
+
+def test_height_of_another_dtype_is_cast_then_checked():
+    rng = np.random.default_rng(8)
+    N = 500
+    pts, T, _, nrm = scene(rng, N, 3, 1, np.float32)
+    h64 = rng.uniform(0, 0.3, N)
+    mat = Material(k_specular=0.2)
+    kw = dict(view=(0.0, 0.6, 0.8), surface_normal=nrm, condition=True, density=0.1)
+    a = shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=h64, **kw)
+    b = shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=h64.astype(np.float32), **kw)
+    np.testing.assert_array_equal(a, b)
+    bad = h64.copy()
+    bad[17] = 1e39  # finite in float64, inf once cast to float32
+    with pytest.raises(ValueError, match="height contains non-finite"):
+        shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=bad, **kw)
+    bad[17] = -1e-3
+    with pytest.raises(ValueError, match="height must be >= 0"):
+        shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=bad.astype(np.float32), **kw)
+    bad[17] = np.nan
+    with pytest.raises(ValueError, match="height contains non-finite"):
+        shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=bad.astype(np.float32), **kw)
