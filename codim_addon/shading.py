@@ -128,6 +128,7 @@ class Plan:
     specular: bool
     compensation: bool
     condition: bool
+    one_sided: bool
     attenuation: bool
     needs_view: bool
     per_point_view: bool
@@ -142,11 +143,13 @@ class Plan:
         return tuple(t for t in names if getattr(self, t))
 
 
-def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition=False, fur=False) -> Plan:
+def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition=False, one_sided=False,
+         fur=False) -> Plan:
     """Decide which terms of MODEL.md's "Putting it together" sum (eqs. 1, 3, 5, 6, 8) are needed.
 
     Lights of zero colour are dropped. Specular needs k_s > 0 and a non-black C_s; compensation
-    (sin^p, eq. 5) only when p != 1; conditioning (eq. 6) only when requested; attenuation (eq. 8)
+    (sin^p, eq. 5) only when p != 1; conditioning (eq. 6) only when requested (``one_sided``: by the
+    side of the normal, for a surface conditioned by its own normal); attenuation (eq. 8)
     only for fur (heights and density > 0). A view (``view`` direction or ``eye`` position) is
     required only when specular or attenuation uses it; giving both is an error.
     """
@@ -185,6 +188,7 @@ def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition
         specular=specular,
         compensation=diffuse and p != 1.0,
         condition=bool(condition) and lit,
+        one_sided=bool(condition) and lit and bool(one_sided),
         attenuation=attenuation,
         needs_view=needs_view,
         per_point_view=needs_view and eye is not None,
@@ -361,7 +365,9 @@ def _chunk(job, ws, s, e):
                     np.add(att, inv_so, out=att)
                     np.multiply(att, hl, out=att)
                     np.exp(att, out=att)
-                if pl.condition:  # eq. 6: clamp(n . l)
+                if pl.one_sided:  # a surface conditioned by its own normal: its lit side only
+                    np.heaviside(nl, 0.0, out=w)
+                elif pl.condition:  # eq. 6: clamp(n . l)
                     np.maximum(nl, 0.0, out=w)
                     if pl.attenuation:
                         np.multiply(w, att, out=w)
@@ -444,8 +450,8 @@ def _coefficients(material, pl, dtype):
 
 
 def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.0, view=None, eye=None,
-          surface_normal=None, condition=False, height=None, density=0.0, out=None, chunk_size=None,
-          threads=None, progress=None) -> np.ndarray:
+          surface_normal=None, condition=False, one_sided=False, height=None, density=0.0, out=None,
+          chunk_size=None, threads=None, progress=None) -> np.ndarray:
     """RGBA colours (N, 4) of MODEL.md's "Putting it together" sum (eqs. 1, 3, 5, 6, 8).
 
     points (N, n); frame (N, k, n) orthonormal tangent rows, or (N, c, n) orthonormal normal rows
@@ -456,6 +462,10 @@ def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.
     the unit outward normal of the underlying surface, required for ``condition`` (eq. 6) and for
     fur attenuation (eq. 8), which runs when ``height`` (N,) (coat thickness h above the point) is
     given and ``density`` rho in [0, 1) is > 0; otherwise height and density are ignored.
+    ``one_sided`` (with ``condition``) is for a surface of codimension 1 conditioned by its own
+    outward normal: it is lit on the side the normal faces only, so its diffuse term becomes the
+    one-sided clamp(n . l) of the paper's self-shadowed sphere (Illustration 2 B) instead of
+    clamp(n . l) |n . l|.
 
     The result has the dtype of ``points`` (float32 or float64; integers give float64); other
     inputs are cast per chunk. RGB is clamped to [0, 1], alpha is 1. ``out`` (N, 4) of that dtype
@@ -484,7 +494,7 @@ def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.
     k = n - m if frame_is_normal else m
     fur = height is not None and _real(density, "density", lo=0.0, hi=1.0, hi_open=True) > 0
     pl = plan(material, lights, k=k, n=n, exponent=exponent, view=view, eye=eye,
-              condition=condition, fur=fur)
+              condition=condition, one_sided=one_sided, fur=fur)
     nrm = None
     if condition or fur:
         if surface_normal is None:

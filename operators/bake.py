@@ -6,6 +6,8 @@ What is baked: Codim objects (``Object.codim.kind`` Surface, Curve or Fur with s
 any ordinary mesh (k = 2 in 3-space, Blender's vertex normals as the normal space) or hair Curves
 object (k = 1 in 3-space, polyline tangents). Fur (curves with ``ndstore.ROOT_NORMAL``) is
 conditioned by its root normals and, with a coat density, attenuated by ``ndstore.COAT_DEPTH``.
+With Self-Shadowing on, a surface lit in 3-space is one-sided: its light is conditioned by its own
+outward normal (clamp(n . l), the paper's Illustration 2 B); off, it is lit two-sided (eq. 1).
 'PROJECTED' space lights the object as drawn, in world space (object transform applied; Codim
 objects use their pushed-forward analytic tangents), with the scene's lamps and camera
 (``scene_data``). 'AMBIENT' space lights the object's own coordinates: the n-D points and frames
@@ -193,6 +195,19 @@ def _geometry(obj, space, depsgraph):
     return points, _curves_tangents(obj, points), False, 1, 3, fur
 
 
+def _outward(obj, basis, space, depsgraph):
+    """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
+    of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
+    (outward on Codim's closed surfaces and on ordinary closed meshes)."""
+    reference = _vertex_normals(obj.data)
+    if space == "PROJECTED":
+        linear, _ = _matrix(obj, depsgraph)
+        reference = reference @ np.linalg.inv(linear).astype(np.float32)
+    normal = basis[:, 0, :]
+    inward = np.einsum("ij,ij->i", normal, reference) < 0
+    return np.where(inward[:, None], -normal, normal)
+
+
 def _nd_light(obj, scene, n):
     direction = np.asarray(scene.codim.light_direction[:n], dtype=np.float64)
     if not np.linalg.norm(direction) > 0:
@@ -253,6 +268,9 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
                 messages.append(scene_data.DEFAULT_LIGHT)
             view = scene_data.scene_view(scene, depsgraph) or {}
         kwargs = {}
+        if fur is None and obj.type == "MESH" and (k, n) == (2, 3) and is_normal and settings.condition:
+            # a surface of codimension 1 shadows itself: lit one-sided, clamp(n . l) (Illustration 2 B)
+            kwargs.update(surface_normal=_outward(obj, basis, space, depsgraph), condition=True, one_sided=True)
         if fur is not None:
             normal, depth = fur
             kwargs.update(surface_normal=normal, condition=bool(settings.condition))

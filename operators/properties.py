@@ -106,8 +106,9 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
                             description="Custom exponent p of sin(alpha) when Compensation is Custom")
 
     condition: BoolProperty(name="Self-Shadowing", default=True, update=_setting_changed,
-                            description="Fibres inherit self-shadowing from their surface: dark where the "
-                                        "surface faces away from the light (eq. 6)")
+                            description="Dark where the surface faces away from the light (eq. 6): fibres "
+                                        "inherit it from their surface, a surface in 3-space is lit one-sided. "
+                                        "Off: two-sided light, as the paper's local model (eq. 1)")
     density: FloatProperty(name="Coat Density", min=0.0, max=0.999, soft_max=0.2, default=0.0,
                            update=_setting_changed,
                            description="Fraction of light the coat absorbs per unit length (rho): fur "

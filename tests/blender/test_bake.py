@@ -156,6 +156,7 @@ def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
     for obj in (curve, sphere):
         obj.codim.k_ambient, obj.codim.k_diffuse, obj.codim.color = 0.0, 1.0, (1.0, 1.0, 1.0)
         obj.codim.space = "AMBIENT"
+    sphere.codim.condition = False  # the paper's local model (eq. 1): two-sided
     _bake(mods, sphere)
     surface = _colors(sphere, mods)[:, 0].mean()
     means = {}
@@ -311,3 +312,28 @@ def test_bake_all_bakes_codim_objects_only(mods, engine):
     bpy.ops.codim.bake_all()
     assert mods.ndstore.SHADING in torus.data.attributes
     assert mods.ndstore.SHADING not in plain.data.attributes
+
+
+def test_self_shadowing_makes_a_surface_one_sided(mods):
+    """With Self-Shadowing a closed surface in 3-space is dark (ambient only) where it faces away
+    from the light, in both spaces; without it, both sides are lit (|n . l|)."""
+    light = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.collection.objects.link(light)  # default sun points down -Z: the light is above
+    bpy.context.scene.codim.light_direction = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # the same, for AMBIENT
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=32, ring_count=16)
+    sphere = bpy.context.object
+    sphere.codim.k_ambient, sphere.codim.k_diffuse, sphere.codim.color = 0.1, 1.0, (1.0, 1.0, 1.0)
+    z = mods.ndstore.read_positions(sphere.data)[:, 2]
+    lower, upper = z < -0.2, z > 0.2
+    for space in ("PROJECTED", "AMBIENT"):
+        sphere.codim.space = space
+        sphere.codim.condition = True
+        _bake(mods, sphere)
+        shadowed = _colors(sphere, mods)[:, 0]
+        np.testing.assert_allclose(shadowed[lower], 0.1, atol=1e-6)
+        assert shadowed[upper].min() > 0.2
+        sphere.codim.condition = False
+        _bake(mods, sphere)
+        two_sided = _colors(sphere, mods)[:, 0]
+        assert two_sided[lower].min() > 0.2
+        np.testing.assert_allclose(two_sided[upper], shadowed[upper], atol=1e-6)

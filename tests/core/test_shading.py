@@ -372,3 +372,28 @@ def test_height_of_another_dtype_is_cast_then_checked():
     bad[17] = np.nan
     with pytest.raises(ValueError, match="height contains non-finite"):
         shading.shade(pts, T, mat, [Light(direction=(1, 2, 3))], height=bad.astype(np.float32), **kw)
+
+
+def test_one_sided_surface_is_lit_by_clamp_of_n_dot_l_on_its_outward_side_only():
+    """A surface of codimension 1 conditioned by its own normal (Illustration 2 B): the diffuse
+    term is clamp(n . l), not clamp(n . l) |n . l|, and its far side gets ambient only."""
+    rng = np.random.default_rng(11)
+    normal = rng.normal(size=(500, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    points = 2.0 * normal
+    light = np.array([0.3, -0.4, 0.866])
+    material = shading.Material(color=(1.0, 1.0, 1.0), k_ambient=0.1, k_diffuse=0.5, k_specular=0.3, shininess=10.0)
+    kw = dict(frame_is_normal=True, surface_normal=normal, condition=True, eye=(0.0, 0.0, 10.0))
+    one = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)], one_sided=True, **kw)
+    two = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)], **kw)
+    plain = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)],
+                          frame_is_normal=True, eye=(0.0, 0.0, 10.0))
+    nl = normal @ (light / np.linalg.norm(light))
+    back = nl <= 0
+    np.testing.assert_allclose(one[back, :3], 0.1, atol=1e-12)
+    np.testing.assert_allclose(one[~back], plain[~back], atol=1e-12)  # the lit side: the plain model
+    np.testing.assert_allclose(two[~back, :3], 0.1 + (plain[~back, :3] - 0.1) * nl[~back, None], atol=1e-12)
+    assert shading.plan(material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10), condition=True,
+                        one_sided=True).one_sided
+    assert not shading.plan(material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10),
+                            one_sided=True).one_sided  # one_sided refines conditioning only
