@@ -77,11 +77,12 @@ def triangle_areas(points, triangles):
 
 def sample_surface(points, triangles, count, *, seed=0, weights=None, area_weighted=True):
     """Seeded fur roots on a triangulated surface (MODEL.md, "Fur attenuation"). Returns
-    (tri_index (count,) int64, barycentric (count, 3) float64). Each root's triangle is drawn with
-    probability proportional to its area (or uniformly per triangle when area_weighted=False) times
-    the mean of its three vertex ``weights`` (V,) (non-negative, e.g. a vertex group); the point
-    is uniform inside the triangle (barycentric (1 - s, s (1 - r), s r), s = sqrt of a uniform).
-    A triangle whose vertices all have weight 0 gets no roots."""
+    (tri_index (count,) int64, ascending, barycentric (count, 3) float64). Each root falls in a
+    triangle with probability proportional to its area (or uniformly per triangle when
+    area_weighted=False) times the mean of its three vertex ``weights`` (V,) (non-negative, e.g. a
+    vertex group): the counts per triangle are one multinomial draw, and the roots come grouped by
+    triangle. The point is uniform inside its triangle (barycentric (1 - s, s (1 - r), s r),
+    s = sqrt of a uniform). A triangle whose vertices all have weight 0 gets no roots."""
     p = _vectors("points", points)
     tri = _triangles(triangles, len(p))
     count = _count("count", count)
@@ -97,16 +98,18 @@ def sample_surface(points, triangles, count, *, seed=0, weights=None, area_weigh
         prob = prob * w[tri].mean(axis=1)
         if not prob.sum() > 0:
             raise ValueError("every triangle has zero weight (or zero area): nowhere to grow fur")
-    cdf = np.cumsum(prob)
-    cdf /= cdf[-1]
     rng = np.random.default_rng(seed)
-    pick, r1, r2 = rng.random((3, count))
-    tri_index = np.searchsorted(cdf, pick, side="right")
-    # side="right" never lands on a zero-probability triangle (a flat step of the cdf)
-    np.minimum(tri_index, len(tri) - 1, out=tri_index)
-    s = np.sqrt(r1)
-    bary = np.stack([1.0 - s, s * (1.0 - r2), s * r2], axis=1)
-    return tri_index.astype(np.int64), bary
+    # How many roots each triangle gets (one multinomial draw, exact), then the triangles in order:
+    # O(T + count) and the roots come out grouped by triangle, which keeps later gathers local.
+    per_triangle = rng.multinomial(count, prob / prob.sum())
+    tri_index = np.repeat(np.arange(len(tri), dtype=np.int64), per_triangle)
+    r = rng.random((2, count))
+    s = np.sqrt(r[0])
+    bary = np.empty((count, 3))
+    np.multiply(s, r[1], out=bary[:, 2])
+    np.subtract(s, bary[:, 2], out=bary[:, 1])
+    np.subtract(1.0, s, out=bary[:, 0])
+    return tri_index, bary
 
 
 def interpolate(values, triangles, tri_index, barycentric):
@@ -120,8 +123,11 @@ def interpolate(values, triangles, tri_index, barycentric):
         raise ValueError(f"barycentric must have shape ({len(idx)}, 3), got {bary.shape}")
     if len(idx) and (idx.min() < 0 or idx.max() >= len(tri)):
         raise ValueError("tri_index out of range")
-    corners = vals[tri[idx]]  # (count, 3, d)
-    return np.einsum("ck,ckd->cd", bary, corners)
+    corners = tri[idx]  # (count, 3) vertex indices
+    out = vals[corners[:, 0]] * bary[:, 0:1]
+    out += vals[corners[:, 1]] * bary[:, 1:2]
+    out += vals[corners[:, 2]] * bary[:, 2:3]
+    return out
 
 
 def _perpendicular(d, q):
