@@ -7,9 +7,11 @@ registers the submodules in order and unregisters them in reverse. Operators sta
 Blender data into numpy arrays, call one function of ``codim_addon`` and write the result back.
 """
 
-from . import add, bake, cli, fur, live, materials, ndview, panel, properties
+from . import add, bake, cli, fur, live, ndview, panel, properties
 
-_modules = (properties, ndview, add, materials, bake, fur, live, panel, cli)
+_modules = (properties, ndview, add, bake, fur, live, panel, cli)
+"""The submodules that register something, in order; the others (ndstore, objects, scene_data,
+materials, quality) hold plain functions."""
 
 
 def register():

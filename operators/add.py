@@ -5,7 +5,10 @@ and any formula-defined curve or surface in 2- to 8-space. Each operator samples
 one ``codim_addon.geometry`` generator and hands it to :func:`add_sampled`, which projects it with
 the default n-D view and builds the Blender object (``objects``), keeping the n-D coordinates and
 analytic derivatives so the object can be re-projected and lit later. Objects appear at the 3D
-cursor, selected and active; every operator has a redo panel and undoes in one step.
+cursor, selected and active; every operator has a redo panel and undoes in one step. Resolutions
+the caller does not set come from the scene's quality preset (``Scene.codim.quality``,
+``codim_addon.presets``); they are not remembered between calls, so the preset applies each time,
+and each object is tagged with how it was sampled for the bake-time check (``quality.notes``).
 """
 
 import math
@@ -14,7 +17,7 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
-from ..codim_addon import geometry
+from ..codim_addon import geometry, presets
 from . import ndstore, ndview, objects
 from .properties import MAX_DIMENSION, CODIM_PG_object
 
@@ -72,6 +75,52 @@ def _resolution(name, default, minimum=3):
                        description=f"Number of samples along {name.split()[-1]}")
 
 
+PRESET_NOTE = "; unless you set it, the scene's Quality preset chooses it (Codim sidebar: Add)"
+SAMPLING = "codim_sampling"
+"""Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',
+'bumpy_torus', 'torus_curve', 'meridian_fibres'); ``operators.quality`` checks it at bake time."""
+RESOLUTION = "codim_resolution"
+"""Object ID property: (nu, nv) of a surface, (points, turns) of a wound curve, (points per fibre,)."""
+
+
+def _preset_resolution(name, default):
+    """A resolution the quality preset chooses unless the caller sets it (not remembered between
+    calls, so the preset, not the last value, applies next time)."""
+    return IntProperty(name=name, default=default, min=3, soft_max=512, max=4096, options={"SKIP_SAVE"},
+                       description=f"Number of samples along {name.split()[-1]}{PRESET_NOTE}")
+
+
+def scene_quality(context):
+    """The scene's quality preset name ('DRAFT', 'PREVIEW' or 'FINAL')."""
+    scene = getattr(context, "scene", None)
+    return getattr(getattr(scene, "codim", None), "quality", "PREVIEW")
+
+
+def chosen(op, prop, preset_value):
+    """``op``'s ``prop`` when the caller set it explicitly, else ``preset_value``."""
+    return getattr(op, prop) if op.properties.is_property_set(prop) else preset_value
+
+
+def surface_resolution(op, context, surface, shininess=0.0):
+    """(nu, nv) of an add operator: explicit resolution_u / resolution_v win, each on its own;
+    the rest comes from the scene's quality preset for ``surface``."""
+    nu, nv = presets.surface_resolution(surface, scene_quality(context), shininess)
+    return chosen(op, "resolution_u", nu), chosen(op, "resolution_v", nv)
+
+
+def tag(obj, sampling, resolution):
+    """Record how ``obj`` was sampled, for the bake-time quality check."""
+    obj[SAMPLING] = sampling
+    obj[RESOLUTION] = [int(x) for x in resolution]
+    return obj
+
+
+def _draw_preset(layout, op, context, surface):
+    nu, nv = surface_resolution(op, context, surface)
+    label = presets.preset(scene_quality(context)).label
+    layout.label(text=f"Using {nu} x {nv} ({label} preset unless set)", icon="INFO")
+
+
 def _length(name, default, description):
     return FloatProperty(name=name, default=default, min=1e-4, soft_max=10.0, unit="LENGTH", description=description)
 
@@ -89,8 +138,8 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
     radius_2: _length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
     major_radius: _length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
     minor_radius: _length("Minor Radius", 0.75, "Ordinary torus: radius r of the tube")
-    resolution_u: _resolution("Resolution u", 64)
-    resolution_v: _resolution("Resolution v", 48)
+    resolution_u: _preset_resolution("Resolution u", 64)
+    resolution_v: _preset_resolution("Resolution v", 48)
 
     def draw(self, context):
         layout = self.layout
@@ -104,17 +153,18 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
             layout.prop(self, "minor_radius")
         layout.prop(self, "resolution_u")
         layout.prop(self, "resolution_v")
+        _draw_preset(layout, self, context, "clifford" if self.dimension == 4 else "torus3")
 
     def build(self, context):
+        surface = "clifford" if self.dimension == 4 else "torus3"
+        nu, nv = surface_resolution(self, context, surface)
         if self.dimension == 4:
-            sampled = geometry.clifford_torus(r1=self.radius_1, r2=self.radius_2,
-                                              nu=self.resolution_u, nv=self.resolution_v)
+            sampled = geometry.clifford_torus(r1=self.radius_1, r2=self.radius_2, nu=nu, nv=nv)
             name = "Clifford Torus"
         else:
-            sampled = geometry.torus3(R=self.major_radius, r=self.minor_radius,
-                                      nu=self.resolution_u, nv=self.resolution_v)
+            sampled = geometry.torus3(R=self.major_radius, r=self.minor_radius, nu=nu, nv=nv)
             name = "Torus"
-        return [add_sampled(name, sampled)]
+        return [tag(add_sampled(name, sampled), surface, (nu, nv))]
 
 
 class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
@@ -132,8 +182,9 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
                            description="Numerator a of A = a/b; used instead of Winding when b is not 0")
     winding_b: IntProperty(name="Winding b", default=0, min=0, soft_max=16,
                            description="Denominator b of A = a/b; 0 uses Winding instead")
-    samples: IntProperty(name="Samples", default=0, min=0, soft_max=4096, max=1 << 20,
-                         description="Points on the curve; 0 chooses 64 per turn")
+    samples: IntProperty(name="Samples", default=0, min=0, soft_max=4096, max=1 << 20, options={"SKIP_SAVE"},
+                         description="Points on the curve; 0 (or unset) lets the scene's Quality preset choose "
+                                     "them per turn (Preview: 128 per turn)")
     radius: FloatProperty(name="Strand Radius", default=0.01, min=1e-5, soft_max=0.1, unit="LENGTH",
                           description="Radius Cycles draws the curve with")
     radius_1: _length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
@@ -158,6 +209,11 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
         fraction = geometry.winding_fraction(self.winding_value())
         layout.label(text=f"A = {fraction.numerator}/{fraction.denominator}")
         layout.prop(self, "samples")
+        if not self.samples:
+            turns = max(abs(fraction.numerator), fraction.denominator, 1)
+            quality = scene_quality(context)
+            layout.label(text=f"Using {presets.curve_samples(quality, turns)} points "
+                              f"({presets.preset(quality).label} preset)", icon="INFO")
         layout.prop(self, "radius")
         if self.dimension == 4:
             layout.prop(self, "radius_1")
@@ -168,10 +224,12 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
 
     def build(self, context):
         fraction = geometry.winding_fraction(self.winding_value())
-        sampled = geometry.torus_curve(dimension=self.dimension, winding=fraction, samples=self.samples or None,
+        turns = max(abs(fraction.numerator), fraction.denominator, 1)
+        samples = self.samples or presets.curve_samples(scene_quality(context), turns)
+        sampled = geometry.torus_curve(dimension=self.dimension, winding=fraction, samples=samples,
                                        r1=self.radius_1, r2=self.radius_2, R=self.major_radius, r=self.minor_radius)
         name = f"Torus Curve {fraction.numerator}/{fraction.denominator}"
-        return [add_sampled(name, sampled, radius=self.radius)]
+        return [tag(add_sampled(name, sampled, radius=self.radius), "torus_curve", (samples, turns))]
 
 
 class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
@@ -181,30 +239,34 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
     bl_label = "Satin Sphere"
 
     radius: FloatProperty(name="Radius", default=1.0, min=1e-4, soft_max=10.0, unit="LENGTH")
-    resolution_u: _resolution("Resolution u", 64)
-    resolution_v: _resolution("Resolution v", 32)
+    resolution_u: _preset_resolution("Resolution u", 64)
+    resolution_v: _preset_resolution("Resolution v", 32)
     fibres: BoolProperty(name="Fibres", default=True,
                          description="Add the meridian fibres as a hair curves object on the sphere")
     meridians: IntProperty(name="Meridians", default=128, min=1, soft_max=4096, max=1 << 20,
                            description="Number of fibres")
     fibre_samples: IntProperty(name="Fibre Samples", default=33, min=2, soft_max=256, max=4096,
-                               description="Points per fibre")
+                               options={"SKIP_SAVE"}, description=f"Points per fibre{PRESET_NOTE}")
     fibre_radius: FloatProperty(name="Fibre Radius", default=0.004, min=1e-5, soft_max=0.05, unit="LENGTH")
     pole_gap: FloatProperty(name="Pole Gap", default=0.0, min=0.0, max=1.5, unit="ROTATION",
                             description="Latitude left bare around each pole (the field is singular there)")
 
     def build(self, context):
-        sphere = geometry.satin_sphere(radius=self.radius, nu=self.resolution_u, nv=self.resolution_v)
+        # a new object has the default material: shininess 20, no specular term
+        nu, nv = surface_resolution(self, context, "sphere", _default("shininess"))
+        samples = chosen(self, "fibre_samples", presets.fibre_samples(scene_quality(context)))
+        sphere = geometry.satin_sphere(radius=self.radius, nu=nu, nv=nv)
         fibres = None
         if self.fibres:
             # the fibres sit on the sphere: their axes one fibre radius above it
             fibres = geometry.satin_fibres(radius=self.radius + self.fibre_radius, meridians=self.meridians,
-                                           samples=self.fibre_samples, pole_gap=self.pole_gap)
+                                           samples=samples, pole_gap=self.pole_gap)
             normals = geometry.sphere_normal(fibres.points)
-        sphere_obj = add_sampled("Satin Sphere", sphere)
+        sphere_obj = tag(add_sampled("Satin Sphere", sphere), "sphere", (nu, nv))
         created = [sphere_obj]
         if fibres is not None:
-            fibre_obj = add_sampled("Satin Fibres", fibres, radius=self.fibre_radius)
+            fibre_obj = tag(add_sampled("Satin Fibres", fibres, radius=self.fibre_radius), "meridian_fibres",
+                            (samples,))
             fibre_obj.codim.kind = "FUR"
             fibre_obj.codim.surface = sphere_obj
             fibre_obj.data.surface = sphere_obj
@@ -229,13 +291,14 @@ class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
                          description="Bumps around the tube")
     amplitude: FloatProperty(name="Amplitude", default=0.1, min=-0.99, max=0.99,
                              description="Bump height as a fraction of the minor radius")
-    resolution_u: _resolution("Resolution u", 128)
-    resolution_v: _resolution("Resolution v", 64)
+    resolution_u: _preset_resolution("Resolution u", 128)
+    resolution_v: _preset_resolution("Resolution v", 64)
 
     def build(self, context):
+        nu, nv = surface_resolution(self, context, "bumpy_torus")
         sampled = geometry.bumpy_torus(R=self.major_radius, r=self.minor_radius, bumps=(self.bumps_u, self.bumps_v),
-                                       amplitude=self.amplitude, nu=self.resolution_u, nv=self.resolution_v)
-        return [add_sampled("Bumpy Torus", sampled)]
+                                       amplitude=self.amplitude, nu=nu, nv=nv)
+        return [tag(add_sampled("Bumpy Torus", sampled), "bumpy_torus", (nu, nv))]
 
 
 _FORMULA_DEFAULTS = ("cos(u)", "sin(u)", "cos(v)", "sin(v)", "0", "0", "0", "0")

@@ -28,7 +28,7 @@ import bpy
 import numpy as np
 
 from ..codim_addon import frames, model, projection, shading
-from . import materials, ndstore, ndview, scene_data
+from . import materials, ndstore, ndview, quality, scene_data
 from . import objects as blender_objects
 
 PROGRESS_THRESHOLD = 300_000
@@ -244,7 +244,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
                         "with at least one point")
     settings = obj.codim
     space = settings.space
-    messages = []
+    messages = quality.notes(obj, scene)
     fur_like = _is_fur(obj)
     if space == "PROJECTED" and scene.camera is None:
         term = _needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
@@ -443,12 +443,4 @@ class CODIM_OT_bake_all(_BakeOperator, bpy.types.Operator):
 
 classes = (CODIM_OT_bake, CODIM_OT_bake_all)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -19,7 +19,7 @@ import numpy as np
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Matrix
 
-from ..codim_addon import frames
+from ..codim_addon import frames, presets
 from ..codim_addon import fur as engine
 from . import ndstore, ndview
 
@@ -521,8 +521,10 @@ class CODIM_OT_add_fur(bpy.types.Operator):
                        description="Number of strands")
     length: FloatProperty(name="Length", min=1e-6, soft_max=1.0, default=0.1, subtype="DISTANCE",
                           description="Strand length in the surface's local units")
-    segments: IntProperty(name="Segments", min=1, soft_max=16, default=1,
-                          description="Straight segments per strand (1: the paper's straight vectors)")
+    segments: IntProperty(name="Segments", min=1, soft_max=16, default=1, options={"SKIP_SAVE"},
+                          description="Straight segments per strand (1: the paper's straight vectors); unless "
+                                      "you set it, the scene's Quality preset chooses it for a coat without "
+                                      "attenuation (Coat Density 0)")
     direction: EnumProperty(name="Direction", items=DIRECTIONS, default="NORMAL",
                             description="Field the strands follow")
     direction_attribute: StringProperty(name="Attribute", default="",
@@ -564,7 +566,10 @@ class CODIM_OT_add_fur(bpy.types.Operator):
         if wm is not None:
             wm.progress_begin(0, 1)
         try:
-            obj = make_fur(context.active_object, count=self.count, length=self.length, segments=self.segments,
+            segments = self.segments
+            if not self.properties.is_property_set("segments"):
+                segments = presets.fur_segments(context.scene.codim.quality, 0.0)  # a new coat has rho = 0
+            obj = make_fur(context.active_object, count=self.count, length=self.length, segments=segments,
                            direction=self.direction, direction_attribute=self.direction_attribute,
                            blend=self.blend, length_random=self.length_random,
                            direction_random=self.direction_random, radius=self.radius, seed=self.seed,

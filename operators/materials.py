@@ -130,14 +130,3 @@ def show_attribute_colors(screen):
                 space.shading.color_type = "VERTEX"
                 changed += 1
     return changed
-
-
-classes = ()
-
-
-def register():
-    pass
-
-
-def unregister():
-    pass

@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The "Codim" tab of the 3D View sidebar (N panel): Add (every generator), Object (what the active
-object is and how it is lit: k, n, space, material, compensation with the exponent p(k, n) it
+"""The "Codim" tab of the 3D View sidebar (N panel): Add (the quality preset, every generator),
+Object (what the active object is and how it is lit: k, n, space, material, compensation with the exponent p(k, n) it
 uses, self-shadowing and coat density for fibres, Codim's last note), View (the n-D rotation,
 projection and eye, for objects in more than three dimensions), Light (the scene's n-D light, for
-objects lit in n-space) and Bake (bake buttons, live re-bake, view transform, last bake figures).
+objects lit in n-space) and Bake (bake buttons, quality preset, live re-bake, view transform, last bake figures).
 Each panel shows only when it applies to the active object; Add and Bake always show. Panels only
 draw settings; the work is done by the operators they show.
 """
@@ -83,6 +83,7 @@ class CODIM_PT_add(_Panel, bpy.types.Panel):
     bl_idname = "CODIM_PT_add"
 
     def draw(self, context):
+        self.layout.prop(context.scene.codim, "quality")
         column = self.layout.column(align=True)
         for idname, text, icon, properties in ADD_BUTTONS:
             _operator(column, idname, text, icon, properties)
@@ -210,6 +211,7 @@ class CODIM_PT_bake(_Panel, bpy.types.Panel):
         if hasattr(bpy.types, "CODIM_OT_bake_all"):
             column.operator("codim.bake_all", text="Bake All", icon="SHADING_RENDERED")
         column = layout.column()
+        column.prop(settings, "quality")
         column.prop(settings, "auto_bake")
         column.prop(settings, "set_standard_view")
         if settings.last_bake_points:
@@ -221,12 +223,4 @@ class CODIM_PT_bake(_Panel, bpy.types.Panel):
 
 classes = (CODIM_PT_add, CODIM_PT_object, CODIM_PT_view, CODIM_PT_light, CODIM_PT_bake)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -59,6 +59,12 @@ PROJECTIONS = (
     ("ORTHOGRAPHIC", "Orthographic", "Drop each extra axis"),
 )
 
+QUALITIES = (
+    ("DRAFT", "Draft", "Cheapest sampling with RMS colour error below one 8-bit level (1/255): for blocking out"),
+    ("PREVIEW", "Preview", "Cheapest sampling with 99 % of the object within one 8-bit level (p99 < 1/255)"),
+    ("FINAL", "Final", "Max error below one 8-bit level where measured reachable, else twice Preview's sampling"),
+)
+
 KINDS = (
     ("NONE", "None", "Not made by Codim: baked as an ordinary mesh or curves object in 3-space"),
     ("SURFACE", "Surface", "A Codim manifold stored as a mesh"),
@@ -152,6 +158,12 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
                                      description="Seconds the last bake from the Bake buttons took")
     last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"},
                                   description="Number of points the last bake from the Bake buttons coloured")
+    quality: EnumProperty(
+        name="Quality", items=QUALITIES, default="PREVIEW",
+        description="How finely new Codim objects are sampled when you do not set their resolution, and what "
+                    "the bake checks objects against (measured in benchmarks/README.md). Preview, the default, "
+                    "keeps 99 % of an object within one 8-bit level of the exact model (p99 < 1/255) at a few "
+                    "ms per bake; Draft only keeps the RMS error below 1/255 (edges and highlights show facets)")
 
 
 classes = (CODIM_PG_object, CODIM_PG_scene)

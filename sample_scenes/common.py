@@ -11,6 +11,7 @@ after the extension is enabled (``tests/blender_wheel.py``) or inside Blender.
 import contextlib
 import os
 import pathlib
+import sys
 
 import bpy
 from mathutils import Vector
@@ -71,6 +72,15 @@ def add_fur(surface, **kwargs):
     surface.select_set(True)
     view_layer.objects.active = surface
     return run_add(bpy.ops.codim.add_fur, **kwargs)[0]
+
+
+def extension_module(name):
+    """The installed extension's ``operators.<name>`` module (its plain Python API), e.g. "bake"."""
+    suffix = f".codim.operators.{name}"
+    found = [module for key, module in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix)]
+    if not found:
+        raise RuntimeError("the Codim extension is not enabled in this Blender")
+    return found[0]
 
 
 def bake(objects):

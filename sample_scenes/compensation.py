@@ -3,7 +3,7 @@
 object is baked with k_a = 0.05, k_d = 0.95 and colour red 1, so its baked red channel R gives back
 the diffuse term, sin^p(alpha) = (R - 0.05) / 0.95, at every point. Its mean over the manifold
 (weighted by n-D arc length or area, from the n-D coordinates Codim keeps on the objects) is taken
-under the figure's light and, re-baking with ``bpy.ops.codim.bake_all``, under random lights
+under the figure's light and, re-baking with the function behind ``codim.bake_all``, under random lights
 uniform on S^(n-1), where the paper says compensation (equation 5) makes every object as bright as
 a surface in 3-space: 1/2. Used by ``demo.py``; import after the extension is enabled.
 """
@@ -90,10 +90,12 @@ def measure_compensation(lights=1024, seed=1994):
     figure = {key: mean_diffuse(obj) for key, obj in created.items() if key != "camera"}
     rng = np.random.default_rng(seed)
     samples = {key: [] for key in figure}
+    bake = common.extension_module("bake")  # the plain function behind codim.bake_all: no report per bake
+    scene = bpy.context.scene
     for _ in range(lights):
         direction = rng.standard_normal(4)
-        bpy.context.scene.codim.light_direction[:4] = tuple(direction / np.linalg.norm(direction))
-        bpy.ops.codim.bake_all()
+        scene.codim.light_direction[:4] = tuple(direction / np.linalg.norm(direction))
+        bake.bake_objects(bake.codim_objects(scene), scene)
         for key in samples:
             samples[key].append(mean_diffuse(created[key]))
     uniform = {key: (float(np.mean(v)), float(np.std(v, ddof=1) / math.sqrt(len(v)))) for key, v in samples.items()}
