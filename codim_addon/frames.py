@@ -12,6 +12,8 @@ inputs become float64); wrong shapes, non-finite values and k >= n raise ValueEr
 
 import numpy as np
 
+from .arrays import as_float, check_finite
+
 __all__ = [
     "tangent_frame",
     "polyline_tangents",
@@ -26,21 +28,6 @@ __all__ = [
 _CHUNK_ELEMENTS = 1 << 21
 
 
-def _as_float(x, name):
-    a = np.asarray(x)
-    if a.dtype in (np.float32, np.float64):
-        return a
-    if a.dtype.kind in "biuf":
-        return a.astype(np.float64)
-    raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}")
-
-
-def _check_finite(a, name):
-    if a.size and not np.all(np.isfinite(a)):
-        rows = int(np.count_nonzero(~np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1)))
-        raise ValueError(f"{name} contains non-finite values (NaN or inf) in {rows} row(s)")
-
-
 def _check_tol(tol, dtype):
     if tol is None:
         return float(np.sqrt(np.finfo(dtype).eps))
@@ -51,7 +38,7 @@ def _check_tol(tol, dtype):
 
 
 def _check_frame(frame, name="frame"):
-    f = _as_float(frame, name)
+    f = as_float(frame, name)
     if f.ndim != 3:
         raise ValueError(f"{name} must have shape (N, k, n), got shape {f.shape}")
     _, k, n = f.shape
@@ -61,7 +48,7 @@ def _check_frame(frame, name="frame"):
         raise ValueError(
             f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
         )
-    _check_finite(f, name)
+    check_finite(f, name)
     return f
 
 
@@ -125,7 +112,7 @@ def _tangent_frame_general(derivatives, tol=None):
 
 
 def _tangent_inputs(derivatives, tol):
-    d = _as_float(derivatives, "derivatives")
+    d = as_float(derivatives, "derivatives")
     if d.ndim != 3:
         raise ValueError(f"derivatives must have shape (N, k, n), got shape {d.shape}")
     _, k, n = d.shape
@@ -135,7 +122,7 @@ def _tangent_inputs(derivatives, tol):
         raise ValueError(
             f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
         )
-    _check_finite(d, "derivatives")
+    check_finite(d, "derivatives")
     return d, _check_tol(tol, d.dtype)
 
 
@@ -245,7 +232,7 @@ def polyline_tangents(points, counts, cyclic=False, tol=None):
         return np.zeros((0, 1, n), dtype=p.dtype), np.ones(0, dtype=bool)
     hi, lo = p.max(), p.min()
     if not (np.isfinite(hi) and np.isfinite(lo)):  # max / min propagate NaN and inf
-        _check_finite(p, "points")
+        check_finite(p, "points")
     thr = p.dtype.type(tol * float(max(hi, -lo)))
     if total < 2:
         return _polyline_general(p, c, cyc, thr)
@@ -253,7 +240,7 @@ def polyline_tangents(points, counts, cyclic=False, tol=None):
 
 
 def _polyline_inputs(points, counts, cyclic, tol):
-    p = _as_float(points, "points")
+    p = as_float(points, "points")
     if p.ndim != 2 or p.shape[1] < 2:
         raise ValueError(f"points must have shape (P, n) with n >= 2, got shape {p.shape}")
     c = np.asarray(counts)
@@ -280,7 +267,7 @@ def _polyline_tangents_general(points, counts, cyclic=False, tol=None):
     """Reference implementation of :func:`polyline_tangents` (the general index-arithmetic path on
     every strand, no fast path); same contract and results. Kept for tests and benchmarks."""
     p, c, cyc, tol = _polyline_inputs(points, counts, cyclic, tol)
-    _check_finite(p, "points")
+    check_finite(p, "points")
     total, n = p.shape
     if total == 0:
         return np.zeros((0, 1, n), dtype=p.dtype), np.ones(0, dtype=bool)
@@ -531,10 +518,10 @@ def mesh_tangent_frames(points, triangles, tol=None):
     Each row's sign is fixed so its largest-magnitude component is positive; only the span matters
     to shading.
     """
-    p = _as_float(points, "points")
+    p = as_float(points, "points")
     if p.ndim != 2 or p.shape[1] < 3:
         raise ValueError(f"points must have shape (V, n) with n >= 3, got shape {p.shape}")
-    _check_finite(p, "points")
+    check_finite(p, "points")
     tri = np.asarray(triangles)
     if tri.ndim != 2 or tri.shape[1] != 3 or (tri.size and tri.dtype.kind not in "iu"):
         raise ValueError(f"triangles must be an (F, 3) integer array, got shape {tri.shape}")

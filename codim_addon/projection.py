@@ -14,6 +14,8 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .arrays import as_float, check_finite
+
 __all__ = [
     "AXIS_LETTERS",
     "DEFAULT_DISTANCE",
@@ -40,22 +42,6 @@ def _dim(n, minimum=2):
     if n < minimum:
         raise ValueError(f"dimension n must be >= {minimum}, got {n}")
     return int(n)
-
-
-def _as_float(x, name):
-    a = np.asarray(x)
-    if a.dtype in (np.float32, np.float64):
-        return a
-    if a.dtype.kind in "biuf":
-        return a.astype(np.float64)
-    raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}")
-
-
-def _check_finite(a, name):
-    if a.size and not np.all(np.isfinite(a)):
-        raise ValueError(
-            f"{name} contains {int(np.count_nonzero(~np.isfinite(a)))} non-finite value(s) (NaN or inf)"
-        )
 
 
 def _distance(distance):
@@ -175,14 +161,14 @@ def rotate(points, R):
     """Rotate the object (MODEL.md, "Projection from n-space"): every row vector x in ``points``
     (..., n) becomes R x, i.e. ``points @ R.T``. Tangent (or normal) frames (N, k, n) rotate the
     same way, as rows. The result keeps the dtype of ``points``."""
-    p = _as_float(points, "points")
-    r = _as_float(R, "R")
+    p = as_float(points, "points")
+    r = as_float(R, "R")
     if r.ndim != 2 or r.shape[0] != r.shape[1]:
         raise ValueError(f"R must be a square (n, n) matrix, got shape {r.shape}")
     if p.ndim < 1 or p.shape[-1] != r.shape[0]:
         raise ValueError(f"points must have shape (..., {r.shape[0]}) to match R, got shape {p.shape}")
-    _check_finite(r, "R")
-    _check_finite(p, "points")
+    check_finite(r, "R")
+    check_finite(p, "points")
     return p @ r.T.astype(p.dtype)
 
 
@@ -220,14 +206,14 @@ def project(
     is ever inf or NaN. ``on_behind='raise'`` raises ValueError instead when any point is behind.
     Rotate the object first with ``rotate``; the eye is fixed. Returns a ``ProjectionResult``.
     """
-    p = _as_float(points, "points")
+    p = as_float(points, "points")
     if p.ndim != 2:
         raise ValueError(f"points must have shape (N, n), got shape {p.shape}")
     count, n = p.shape
     target = _dim(target_dim, minimum=1)
     if n < target:
         raise ValueError(f"points have dimension n={n}, fewer than target_dim={target}")
-    _check_finite(p, "points")
+    check_finite(p, "points")
     mode_u = str(mode).upper()
     if mode_u not in ("PERSPECTIVE", "ORTHOGRAPHIC"):
         raise ValueError(f"mode must be 'PERSPECTIVE' or 'ORTHOGRAPHIC', got {mode!r}")
@@ -237,14 +223,14 @@ def project(
 
     t = None
     if tangents is not None:
-        t = _as_float(tangents, "tangents")
+        t = as_float(tangents, "tangents")
         if t.ndim != 3 or t.shape[0] != count or t.shape[2] != n:
             raise ValueError(f"tangents must have shape ({count}, k, {n}), got shape {t.shape}")
         if t.shape[1] < 1 or t.shape[1] >= n:
             raise ValueError(
                 f"tangent count k={t.shape[1]} must satisfy 1 <= k < n={n} (k >= n is not a manifold)"
             )
-        _check_finite(t, "tangents")
+        check_finite(t, "tangents")
         dtype = np.result_type(p.dtype, t.dtype)
         p, t = p.astype(dtype, copy=False), t.astype(dtype, copy=False)
     dtype = p.dtype
@@ -301,10 +287,10 @@ def view_directions(points, *, mode="PERSPECTIVE", distance=DEFAULT_DISTANCE):
     convention": v points from p toward the eye). ``points`` (N, n), already rotated.
     'PERSPECTIVE': v = (eye - p) / |eye - p| with ``eye_position(n, distance)``; 'ORTHOGRAPHIC':
     the eye is at infinity on the last axis, v = e_(n-1). Points at the eye get e_(n-1)."""
-    p = _as_float(points, "points")
+    p = as_float(points, "points")
     if p.ndim != 2 or p.shape[1] < 2:
         raise ValueError(f"points must have shape (N, n) with n >= 2, got shape {p.shape}")
-    _check_finite(p, "points")
+    check_finite(p, "points")
     n = p.shape[1]
     mode_u = str(mode).upper()
     if mode_u not in ("PERSPECTIVE", "ORTHOGRAPHIC"):

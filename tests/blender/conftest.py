@@ -4,13 +4,14 @@ Every test starts from an empty scene; the installed package is the ``codim`` fi
 
 import pathlib
 import sys
+import tempfile
 
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import blender_wheel  # noqa: E402
 
-HOME = pathlib.Path(__import__("tempfile").mkdtemp(prefix="codim-tests-"))
+HOME = pathlib.Path(tempfile.mkdtemp(prefix="codim-tests-"))
 CODIM = blender_wheel.start(HOME)
 ZIP = next((HOME / "dist").glob("codim-*.zip"))
 
