@@ -2,7 +2,9 @@
 tool, installed into a temporary user extensions folder and enabled (see tests/blender_wheel.py).
 Every test starts from an empty scene; the installed package is the ``codim`` fixture."""
 
+import atexit
 import pathlib
+import shutil
 import sys
 import tempfile
 
@@ -12,6 +14,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import blender_wheel  # noqa: E402
 
 HOME = pathlib.Path(tempfile.mkdtemp(prefix="codim-tests-"))
+atexit.register(shutil.rmtree, HOME, ignore_errors=True)
 CODIM = blender_wheel.start(HOME)
 ZIP = next((HOME / "dist").glob("codim-*.zip"))
 
