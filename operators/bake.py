@@ -110,8 +110,9 @@ def _finite(obj, array, what="coordinates"):
 
 
 def _transform(rows, matrix, offset=None):
-    """``rows`` (..., d) mapped by the d x d ``matrix`` (x -> M x), plus ``offset``, in float32:
-    one BLAS product over all rows (``np.dot`` of 2-D arrays; ``@`` is about 3x slower here)."""
+    """``rows`` (..., d) mapped by the d x d ``matrix`` (x -> M x), plus ``offset``, in float32,
+    into one new array (the offset is added in place: every fresh array of 4.8M points costs
+    tens of milliseconds of page faults)."""
     d = rows.shape[-1]
     flat = np.dot(np.asarray(rows, dtype=np.float32).reshape(-1, d), np.ascontiguousarray(matrix.T, dtype=np.float32))
     if offset is not None:
