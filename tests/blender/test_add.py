@@ -210,16 +210,13 @@ def test_add_parametric_refuses_a_surface_that_does_not_close():
     assert len(bpy.data.objects) == 0
 
 
-def test_operators_have_redo_and_undo_and_a_menu(codim, mods):
-    # bpy.ops.ed.undo cannot run in the headless wheel (no undo stack in background mode): check
-    # the operators declare REGISTER and UNDO so Blender records them and shows the redo panel
+def test_the_add_operators_are_in_the_add_menu(codim, mods):
+    # (undo: tests/blender/test_undo.py)
     add = mods["add"]
     operators = [cls for cls in add.classes if issubclass(cls, bpy.types.Operator)]
     assert {cls.bl_idname for cls in operators} >= {"codim.add_torus", "codim.add_torus_curve",
                                                      "codim.add_satin_sphere", "codim.add_bumpy_torus",
                                                      "codim.add_parametric"}
-    for cls in operators:
-        assert {"REGISTER", "UNDO"} <= set(cls.bl_options), cls.__name__
     draw_funcs = getattr(bpy.types.VIEW3D_MT_add.draw, "_draw_funcs", [])
     assert add.menu_func in draw_funcs
     assert hasattr(bpy.types, "VIEW3D_MT_codim_add")
