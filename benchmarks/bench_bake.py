@@ -78,6 +78,8 @@ def measure(bake, obj, scene, repeat):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "bake.json"),
+                        help="results file (default benchmarks/results/bake.json)")
     args = parser.parse_args()
     codim = blender_wheel.start()
     import bpy
@@ -109,7 +111,7 @@ def main():
     for r in results:
         print(f"{r['case']:32s} {r['points']:>10,d} {r['read_ms']:9.1f} {r['shade_ms']:9.1f} "
               f"{r['write_ms']:9.1f} {r['total_ms']:9.1f}")
-    out = ROOT / "benchmarks" / "results" / "bake.json"
+    out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"repeat": args.repeat, "cpu_count": os.cpu_count(), "results": results,
                                "goal": "re-bake of a 100k-vertex mesh < 30 ms"}, indent=2) + "\n")

@@ -247,8 +247,9 @@ def main(argv=None):
     print(f"fur f64: peak extra memory with out given {f64['peak_extra_bytes_out_preallocated'] * MB:.2f} MiB")
     outdir = ROOT / "benchmarks" / "results"
     outdir.mkdir(parents=True, exist_ok=True)
-    (outdir / "engine.json").write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {outdir / 'engine.json'}")
+    name = "engine_quick.json" if args.quick else "engine.json"  # a quick run leaves the full figures alone
+    (outdir / name).write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {outdir / name}")
 
 
 if __name__ == "__main__":

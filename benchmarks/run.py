@@ -3,8 +3,7 @@
 Default (quick, a few minutes): ``bench_engine.py --quick``, ``bench_frames.py --quick``,
 ``bench_bake.py --repeat 3``, ``bench_fur.py --quick --no-render`` and ``accuracy.py --quick --no-plots``,
 each as a subprocess with this interpreter. Quick runs leave the committed full-size results alone: they
-write ``results/*_quick.json`` (for the two scripts that always write their full-size file, this script
-moves their output there and puts the committed file back). ``--full`` runs the whole study at full size
+write ``results/*_quick.json``. ``--full`` runs the whole study at full size
 (engine, frames, bake with 5 repeats, fur with renders, accuracy with plots, image_error) and updates
 ``benchmarks/results/*.json``; it installs ``benchmarks/requirements.txt`` (matplotlib, for the accuracy
 plots only) into the running venv with pip when matplotlib is missing, and never otherwise.
@@ -16,7 +15,6 @@ import argparse
 import importlib.util
 import json
 import pathlib
-import shutil
 import subprocess
 import sys
 import time
@@ -26,20 +24,20 @@ ROOT = HERE.parent
 RESULTS = HERE / "results"
 
 QUICK = [
-    # (script, args, results file, file the script writes when it differs (moved to the first))
-    ("bench_engine.py", ["--quick"], "engine_quick.json", "engine.json"),
-    ("bench_frames.py", ["--quick", "--repeat", "5"], "frames_quick.json", None),
-    ("bench_bake.py", ["--repeat", "3"], "bake_quick.json", "bake.json"),
-    ("bench_fur.py", ["--quick", "--no-render"], "fur_quick.json", None),
-    ("accuracy.py", ["--quick", "--no-plots"], "accuracy_quick.json", None),
+    # (script, args, the results file it writes)
+    ("bench_engine.py", ["--quick"], "engine_quick.json"),
+    ("bench_frames.py", ["--quick", "--repeat", "5"], "frames_quick.json"),
+    ("bench_bake.py", ["--repeat", "3", "--output", str(RESULTS / "bake_quick.json")], "bake_quick.json"),
+    ("bench_fur.py", ["--quick", "--no-render"], "fur_quick.json"),
+    ("accuracy.py", ["--quick", "--no-plots"], "accuracy_quick.json"),
 ]
 FULL = [
-    ("bench_engine.py", [], "engine.json", None),
-    ("bench_frames.py", [], "frames.json", None),
-    ("bench_bake.py", ["--repeat", "5"], "bake.json", None),
-    ("bench_fur.py", [], "fur.json", None),
-    ("accuracy.py", [], "accuracy.json", None),
-    ("image_error.py", [], "image_error.json", None),
+    ("bench_engine.py", [], "engine.json"),
+    ("bench_frames.py", [], "frames.json"),
+    ("bench_bake.py", ["--repeat", "5"], "bake.json"),
+    ("bench_fur.py", [], "fur.json"),
+    ("accuracy.py", [], "accuracy.json"),
+    ("image_error.py", [], "image_error.json"),
 ]
 
 
@@ -52,23 +50,12 @@ def ensure_matplotlib():
                     str(HERE / "requirements.txt")], check=True)
 
 
-def run(script, args, result, written):
+def run(script, args, result):
     """Run one benchmark script; returns (seconds, exit code, results dict or None)."""
-    kept = None
-    if written:  # the script overwrites a committed full-size file: keep it aside
-        target = RESULTS / written
-        if target.exists():
-            kept = target.read_bytes()
     print(f"\n=== {script} {' '.join(args)}", flush=True)
     t0 = time.perf_counter()
     code = subprocess.run([sys.executable, str(HERE / script), *args], cwd=ROOT).returncode
     seconds = time.perf_counter() - t0
-    if written:
-        target = RESULTS / written
-        if target.exists() and code == 0:
-            shutil.copyfile(target, RESULTS / result)
-        if kept is not None:
-            target.write_bytes(kept)
     path = RESULTS / result
     data = json.loads(path.read_text()) if code == 0 and path.exists() else None
     return seconds, code, data
@@ -121,8 +108,8 @@ def main(argv=None):
     RESULTS.mkdir(exist_ok=True)
     summary, failed = [], []
     t0 = time.perf_counter()
-    for script, script_args, result, written in plan:
-        seconds, code, data = run(script, script_args, result, written)
+    for script, script_args, result in plan:
+        seconds, code, data = run(script, script_args, result)
         if data is None:
             failed.append(script)
             summary.append((script, "FAILED", f"exit {code}"))
