@@ -61,8 +61,8 @@ def display_material():
     if material is None:
         material = bpy.data.materials.new(MATERIAL_NAME)
         material[TAG] = 1
-        if material.node_tree is None and hasattr(material, "use_nodes"):  # Blender < 5.0
-            material.use_nodes = True
+    if bpy.app.version < (5, 0, 0) and not material.use_nodes:  # always on (and deprecated) from 5.0
+        material.use_nodes = True
     if not _tree_ok(material):
         _build_tree(material)
     return material
