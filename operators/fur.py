@@ -159,7 +159,8 @@ def _nd_strands(surface, tris, index, bary, lengths, segments, direction_random,
     """Strands in n-space on a Codim n-D surface: the root interpolated on the n-D vertices, the
     direction the normal-space part of the radial direction p/|p| (exactly p/|p| on the Clifford
     torus, which lies on a 3-sphere), or the first normal-space axis where that part vanishes.
-    Returns (n-D points (P, n), n-D root directions (S, n), n-D roots (S, n))."""
+    Returns (n-D points (P, n), n-D root directions (S, n), n-D roots (S, n), the surface's
+    orthonormal tangent planes at the roots (S, 2, n))."""
     n = surface.codim.ambient_dimension
     pts, ders = ndstore.read_nd(surface.data, n, k=2)
     roots = engine.interpolate(pts, tris, index, bary)
@@ -176,7 +177,7 @@ def _nd_strands(surface, tris, index, bary, lengths, segments, direction_random,
         length[bad] = 1.0
     normal = radial / length[:, None]
     directions = engine.strand_directions(normal, jitter=direction_random, seed=seed)
-    return engine.strand_points(roots, directions, lengths, segments), normal, roots
+    return engine.strand_points(roots, directions, lengths, segments), normal, roots, frame
 
 
 # ------------------------------------------------------------------------------------------------
@@ -303,13 +304,13 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
     radial direction (p/|p| for the Clifford torus) and keep their n-D points (``ndstore.write_nd``)
     so the n-D view re-projects them with the surface; the 3D points are projected with the
     surface's current view. ROOT_NORMAL is then the normal of the *projected* surface at the root
-    (oriented toward the projected strand), what conditioning in 'PROJECTED' space needs; it is
-    computed when the fur is made and is not refreshed when the view changes (regenerate the fur
-    after changing the view for exact projected conditioning). COAT_DEPTH is measured in n-space
-    along the n-D strand normal, so it does not depend on the view. AMBIENT choice: lit in
-    n-space, the fibres' tangents come from their stored n-D points; the root normal kept is the
-    3-D one above, so conditioning and attenuation in n-space need the bake to use an n-D normal
-    (the strand's own n-D direction at the root, which this function does not store).
+    (oriented toward the projected strand), what conditioning in 'PROJECTED' space needs: each
+    strand keeps its surface's n-D tangent plane at the root (``ndstore.write_root_frame``), and
+    every re-projection pushes it forward again (``ndview.fur_root_normals``), so the normal
+    follows the view. COAT_DEPTH is measured in n-space along the n-D strand normal, so it does not
+    depend on the view. AMBIENT choice: lit in n-space, the fibres' tangents come from their stored
+    n-D points and they are neither conditioned nor attenuated (an n-D surface of codimension > 1
+    has no single outward normal to condition by; the bake says so).
 
     Raises ValueError, before creating anything, for a missing or face-less mesh, a count of 0,
     a vertex group with zero total weight and any bad parameter.
@@ -350,16 +351,12 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
     if n > 3:
         if direction != "NORMAL":
             raise ValueError("fur on an n-D surface grows along its normal space: use direction 'NORMAL'")
-        root_normals = _root_normals(co, tris, normals, index, bary)
-        nd_points, nd_normals, nd_roots = _nd_strands(surface_obj, tris, index, bary, lengths, segments,
-                                                      float(direction_random), seed_dirs)
+        nd_points, nd_normals, nd_roots, root_frame = _nd_strands(
+            surface_obj, tris, index, bary, lengths, segments, float(direction_random), seed_dirs)
         points = project_like(surface_obj, nd_points).astype(np.float32)
         depth = engine.coat_depth(nd_points, nd_roots, nd_normals, np.full(count, per)).astype(np.float32)
         del nd_normals, nd_roots
-        grow = points[per - 1::per] - points[::per]
-        flip = np.einsum("ij,ij->i", grow, root_normals) < 0
-        root_normals[flip] *= -1.0
-        point_normals = np.repeat(root_normals.astype(np.float32), per, axis=0)
+        point_normals = np.zeros_like(points)  # the projected surface's, once the object exists (below)
         root_uv = engine.interpolate(uv, loop_tris, index, bary).astype(np.float32) if uv is not None else None
     else:
         field = None
@@ -395,6 +392,9 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
     _attach(obj, surface_obj, uv_name)
     _set_codim(obj, surface_obj, n)
     if n > 3:
+        ndstore.write_root_frame(curves, root_frame)
+        normals = ndview.fur_root_normals(obj, ndstore.read_positions(curves))
+        ndstore.write_attribute(curves, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
         ndview.mark_projected(obj)
     curves.update_tag()
     return obj

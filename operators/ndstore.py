@@ -8,7 +8,9 @@ re-projected and re-lit at any time, and so Blender interpolates them when the u
 The number of points and faces they were written for is kept with them: when the user's edits
 change it, the derivatives are no longer exact and callers fall back to discrete frames from the
 (interpolated) n-D coordinates. Fur keeps, per point, the outward surface normal at its strand's
-root and the depth of the coat above the point. Everything moves with ``foreach_get`` /
+root and the depth of the coat above the point; fur grown in n-space also keeps, per strand, its
+surface's n-D tangent plane at the root, so that root normal can follow the projection. Everything
+moves with ``foreach_get`` /
 ``foreach_set`` on float32 arrays, never per element.
 """
 
@@ -21,6 +23,8 @@ ROOT_NORMAL = "codim_root_normal"
 COAT_DEPTH = "codim_depth"
 """Fur: thickness h = H - y of the coat above the point, along the root normal (FLOAT, POINT)."""
 
+_ROOT_FRAME = "codim_root_d{}_{}"
+"""n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""
 _POSITION = "codim_p{}"
 _DERIVATIVE = "codim_d{}_{}"
 _STAMP = "codim_counts"
@@ -112,3 +116,19 @@ def has_nd(data, n):
 def edited(data):
     """Whether the user changed the point or face count since Codim wrote the n-D data."""
     return _STAMP in data and list(data[_STAMP]) != _counts(data)
+
+
+def write_root_frame(curves, frame):
+    """Store n-D fur's root tangent planes, (S, 2, n): one per strand (CURVE domain)."""
+    frame = np.asarray(frame)
+    for j in range(frame.shape[1]):
+        for i in range(frame.shape[2]):
+            write_attribute(curves, _ROOT_FRAME.format(j, i), frame[:, j, i], domain="CURVE")
+
+
+def read_root_frame(curves, n, dtype=np.float64):
+    """The stored root tangent planes (S, 2, n) of n-D fur, or None when there are none."""
+    parts = [[read_attribute(curves, _ROOT_FRAME.format(j, i), dtype=dtype) for i in range(n)] for j in range(2)]
+    if any(c is None for row in parts for c in row):
+        return None
+    return np.stack([np.stack(row, axis=1) for row in parts], axis=1)

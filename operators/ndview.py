@@ -128,6 +128,29 @@ def project_object(obj, tangents=None, *, with_tangents=True):
     return project_points(points, derivatives, angles, mode, distance)
 
 
+def fur_root_normals(obj, positions):
+    """Per-point root normals (P, 3) of n-D fur ``obj`` as its surface is seen now: the root
+    tangent planes it keeps (``ndstore.read_root_frame``) pushed forward through the projection,
+    their cross product turned to the side the projected strand grows to. ``positions`` (P, 3)
+    are the fur's projected points. None for fur without stored root planes (3D fur keeps the
+    normals it was grown with)."""
+    n = obj.codim.ambient_dimension
+    frame = ndstore.read_root_frame(obj.data, n)
+    if frame is None or n <= 3:
+        return None
+    counts = objects.curve_counts(obj.data)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    points, _ = ndstore.read_nd(obj.data, n)
+    angles, mode, distance = view_settings(obj)
+    _, tangents = project_points(points[starts], frame, angles, mode, distance)
+    normal = np.cross(tangents[:, 0], tangents[:, 1])
+    grow = positions[starts + counts - 1] - positions[starts]
+    normal[np.einsum("ij,ij->i", normal, grow) < 0] *= -1.0
+    length = np.linalg.norm(normal, axis=1, keepdims=True)
+    normal = np.divide(normal, length, out=np.zeros_like(normal), where=length > 0)
+    return np.repeat(normal.astype(np.float32), counts, axis=0)
+
+
 def attached_fur(surface):
     """Fur objects whose ``Object.codim.surface`` is ``surface`` and that keep n-D data."""
     return [o for o in bpy.data.objects
@@ -153,7 +176,10 @@ def reproject(obj, *, fur=True):
     positions written."""
     positions, _ = project_object(obj, with_tangents=False)
     data = obj.data
+    normals = fur_root_normals(obj, positions) if obj.codim.kind == "FUR" else None
     ndstore.write_positions(data, positions)
+    if normals is not None:
+        ndstore.write_attribute(data, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
     data[VIEW_KEY] = _view_key(obj)
     if _ERROR_KEY in data:
         if obj.codim.note == data[_ERROR_KEY]:

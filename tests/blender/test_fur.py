@@ -339,6 +339,39 @@ def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
     assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-5)
 
 
+def _projected_surface_normals_at(surface, points):
+    """Normals of the projected surface mesh (its faces' normals) at the surface vertex nearest
+    each point: an independent reference for the fur's root normals."""
+    mesh = surface.data
+    mesh.update()
+    vertices = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", vertices)
+    normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertex_normals.foreach_get("vector", normals)
+    vertices, normals = vertices.reshape(-1, 3), normals.reshape(-1, 3)
+    nearest = np.argmin(((points[:, None, :] - vertices[None, :, :]) ** 2).sum(axis=2), axis=1)
+    return normals[nearest]
+
+
+def test_root_normals_of_4d_fur_follow_the_projected_surface(codim, fur, nd):
+    """In 3-space the coat is conditioned by the projected surface's normal at each root, and that
+    normal changes when the n-D view turns the surface: it is recomputed on every re-projection."""
+    surface = _clifford(codim, nu=48, nv=48)
+    obj = fur.make_fur(surface, count=300, length=0.05, segments=1, seed=4)
+    roots = lambda: nd.read_positions(obj.data)[::2]  # noqa: E731
+    normal_before = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)[::2]
+    reference = _projected_surface_normals_at(surface, roots())
+    agree = np.abs(np.einsum("ij,ij->i", normal_before, reference))
+    assert np.median(agree) > 0.98  # the same tangent plane (up to the facets of a 48 x 48 mesh)
+    grow = nd.read_positions(obj.data)[1::2] - roots()
+    assert np.all(np.einsum("ij,ij->i", normal_before, grow) >= 0)  # turned to the side the strand grows
+    surface.codim.rotation[0] = 0.9  # xw: the projected torus changes shape
+    normal_after = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)[::2]
+    assert np.median(np.abs(np.einsum("ij,ij->i", normal_before, normal_after))) < 0.99
+    agree = np.abs(np.einsum("ij,ij->i", normal_after, _projected_surface_normals_at(surface, roots())))
+    assert np.median(agree) > 0.98
+
+
 # ------------------------------------------------------------------------------------------------
 # baking (skipped until operators/bake.py has bake_object)
 
