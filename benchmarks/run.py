@@ -29,6 +29,7 @@ QUICK = [
     ("bench_frames.py", ["--quick", "--repeat", "5"], "frames_quick.json"),
     ("bench_bake.py", ["--repeat", "3", "--output", str(RESULTS / "bake_quick.json")], "bake_quick.json"),
     ("bench_fur.py", ["--quick", "--no-render"], "fur_quick.json"),
+    ("bench_scale.py", ["--quick"], "scale_quick.json"),
     ("accuracy.py", ["--quick", "--no-plots"], "accuracy_quick.json"),
 ]
 FULL = [
@@ -36,6 +37,7 @@ FULL = [
     ("bench_frames.py", [], "frames.json"),
     ("bench_bake.py", ["--repeat", "5"], "bake.json"),
     ("bench_fur.py", [], "fur.json"),
+    ("bench_scale.py", [], "scale.json"),
     ("accuracy.py", [], "accuracy.json"),
     ("image_error.py", [], "image_error.json"),
 ]
@@ -84,6 +86,11 @@ def headlines(script, data):
                            ("render_baked_emission_s", "render fur (emission)")):
             if isinstance(data.get(key), (int, float)):
                 out.append((f"{label}, {data['segments']:,} segments", f"{data[key]:.2f} s"))
+    elif script == "bench_scale.py":
+        for r in data["rows"]:
+            if r["points"] >= 1_000_000 or r["points"] == max(x["points"] for x in data["rows"]):
+                out.append((f"bake {r['case']} {r['points']:,} pts", f"{1e3 * r['seconds']:.1f} ms, "
+                            f"{r['extra_bytes'] / 2 ** 20:.0f} MiB extra"))
     elif script == "accuracy.py":
         for row in data.get("cheapest_p99", []):
             if row["variant"] == "analytic f64":

@@ -121,9 +121,21 @@ def _transform(rows, matrix, offset=None):
 
 
 def _unit_rows(v):
+    """Normalise the rows of ``v`` (N, 3) in place (zero rows stay zero) and return it."""
     length = np.sqrt(np.einsum("ij,ij->i", v, v))
     np.maximum(length, 1e-30, out=length)
-    return v / length[:, None]
+    v /= length[:, None]
+    return v
+
+
+def _similarity_scale(linear):
+    """s when ``linear`` is s times a rotation (or reflection): then normals turn with it unchanged
+    in length and lengths scale by s; None for a shear or a non-uniform scale."""
+    gram = linear.T.astype(np.float64) @ linear
+    s2 = float(np.trace(gram)) / 3.0
+    if s2 > 0 and np.allclose(gram, s2 * np.eye(3), rtol=0.0, atol=1e-6 * s2):
+        return float(np.sqrt(s2))
+    return None
 
 
 def _vertex_normals(mesh):
@@ -149,12 +161,19 @@ def _fur_inputs(obj, linear=None):
     if depth is not None:
         _finite(obj, depth, "coat depths")
         depth = np.maximum(depth, 0.0)
-    if linear is not None:
-        if depth is not None:  # the depth is a displacement along the local normal
-            displaced = _transform(normal, linear)
-            depth = depth * np.sqrt(np.einsum("ij,ij->i", displaced, displaced))
-        normal = _unit_rows(_transform(normal, np.linalg.inv(linear).T))
-    return normal, depth
+    if linear is None:
+        return normal, depth
+    scale = _similarity_scale(linear)
+    if scale is not None:  # the usual case (rotation and uniform scale): one product, or none
+        if not np.allclose(linear, scale * np.eye(3), rtol=0.0, atol=1e-6 * scale):
+            normal = _transform(normal, linear / scale)
+        if depth is not None and scale != 1.0:
+            depth *= np.float32(scale)
+        return normal, depth
+    if depth is not None:  # the depth is a displacement along the local normal
+        displaced = _transform(normal, linear)
+        depth = depth * np.sqrt(np.einsum("ij,ij->i", displaced, displaced))
+    return _unit_rows(_transform(normal, np.linalg.inv(linear).T)), depth
 
 
 def _geometry(obj, space, depsgraph):

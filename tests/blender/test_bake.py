@@ -337,3 +337,43 @@ def test_self_shadowing_makes_a_surface_one_sided(mods):
         two_sided = _colors(sphere, mods)[:, 0]
         assert two_sided[lower].min() > 0.2
         np.testing.assert_allclose(two_sided[upper], shadowed[upper], atol=1e-6)
+
+
+@pytest.mark.parametrize("scale", [(2.0, 2.0, 2.0), (1.0, 2.5, 0.5)], ids=["uniform", "non-uniform"])
+def test_transformed_fur_bakes_like_the_same_fur_in_world_space(mods, scale):
+    """The object transform reaches root normals (inverse transpose) and coat depths (lengths along
+    the normal) whatever the transform: baking transformed fur equals baking its world-space copy."""
+    from mathutils import Matrix
+
+    _camera((0.5, -7.0, 1.0))
+    _sun((0.6, -0.3, 0.75))
+    rng = np.random.default_rng(3)
+    roots = rng.uniform(-1.0, 1.0, (40, 3))
+    normals = rng.normal(size=(40, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    tips = roots + 0.3 * normals + 0.1 * rng.normal(size=(40, 3))
+    pts = np.stack([roots, 0.5 * (roots + tips), tips], axis=1).reshape(-1, 3)
+    point_normals = np.repeat(normals, 3, axis=0).astype(np.float32)
+    depth = np.tile(np.float32([0.3, 0.15, 0.0]), 40)
+    matrix = Matrix.LocRotScale((0.3, -0.2, 0.5), Matrix.Rotation(0.7, 3, (1.0, 2.0, 0.5)).to_quaternion(), scale)
+    m = np.array(matrix)
+    linear = m[:3, :3]
+    world_normals = point_normals @ np.linalg.inv(linear)
+    stretch = np.linalg.norm(point_normals @ linear.T, axis=1)
+    world_normals /= np.linalg.norm(world_normals, axis=1, keepdims=True)
+    colours = []
+    for name, points, nrm, dep, transform in (
+            ("Local", pts, point_normals, depth, matrix),
+            ("World", pts @ linear.T + m[:3, 3], world_normals, depth * stretch, Matrix.Identity(4))):
+        obj = _strands(mods, points, [3] * 40, name=name, kind="FUR")
+        obj.matrix_world = transform
+        mods.ndstore.write_attribute(obj.data, mods.ndstore.ROOT_NORMAL, nrm, "FLOAT_VECTOR")
+        mods.ndstore.write_attribute(obj.data, mods.ndstore.COAT_DEPTH, dep)
+        settings = obj.codim
+        settings.k_ambient, settings.k_diffuse, settings.k_specular = 0.1, 0.7, 0.2
+        settings.condition, settings.density = True, 0.6
+        bpy.context.view_layer.update()
+        _bake(mods, obj)
+        colours.append(_colors(obj, mods))
+    np.testing.assert_allclose(colours[0], colours[1], atol=2e-5)
+    assert colours[0][:, 0].std() > 0.02  # lit, shadowed and attenuated points: a real comparison
