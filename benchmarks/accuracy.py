@@ -164,6 +164,13 @@ def _fibre_case(V, lon_v, lon_ref, fibre_map_for, mat, lights, eye, t, cond):
 
 def sweep_ill3(records, quick, repeats):
     light, eye = A.camera(50.0, 12.0)
+    # the bumpy torus the fur grows on: diffuse under the figure's light, its own mesh resolution
+    res = [16, 32, 48, 64, 96, 128, 192] if quick else [16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512]
+    for r in res:
+        s = geometry.bumpy_torus(nu=2 * r, nv=r)
+        case = A.surface_case(s, geometry.bumpy_torus_map, A.torus_uv, A.ILL1_MATERIAL,
+                              [shading.Light(direction=tuple(light))])
+        run_case(records, "ill3 bumpy torus", "mesh resolution", f"{2 * r}x{r}", "analytic f64", case, repeats)
     roots = A.fur_roots(4000 if quick else 20000)
     for density in (0.9, 0.02):
         scene = f"ill3 fur C rho={density:g}"

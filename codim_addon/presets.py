@@ -36,6 +36,7 @@ class Preset:
     criterion: str
     torus3: tuple
     clifford: tuple
+    bumpy_torus: tuple
     sphere: tuple
     curve_per_turn: int
     fibre_samples: int
@@ -44,21 +45,21 @@ class Preset:
 
 DRAFT = Preset(
     name="DRAFT", label="Draft", criterion="RMS < 1/255",
-    torus3=(96, 48), clifford=(48, 48),
+    torus3=(96, 48), clifford=(48, 48), bumpy_torus=(192, 96),
     sphere=((20.0, (96, 48)), (100.0, (128, 64)), (500.0, (192, 96))),
     curve_per_turn=64, fibre_samples=49,
     fur_segments=((0.02, 2), (0.9, 8)),
 )
 PREVIEW = Preset(
     name="PREVIEW", label="Preview", criterion="p99 < 1/255",
-    torus3=(256, 128), clifford=(96, 96),
+    torus3=(256, 128), clifford=(96, 96), bumpy_torus=(512, 256),
     sphere=((20.0, (256, 128)), (100.0, (192, 96)), (500.0, (192, 96))),
     curve_per_turn=128, fibre_samples=129,
     fur_segments=((0.02, 2), (0.9, 12)),
 )
 FINAL = Preset(
     name="FINAL", label="Final", criterion="max < 1/255 where reached, else Preview x 2",
-    torus3=(512, 256), clifford=(512, 512),
+    torus3=(512, 256), clifford=(512, 512), bumpy_torus=(1024, 512),
     sphere=((20.0, (512, 256)), (100.0, (384, 192)), (500.0, (384, 192))),
     curve_per_turn=256, fibre_samples=257,
     fur_segments=((0.02, 4), (0.9, 24)),
@@ -96,11 +97,13 @@ def _tiered(tiers, value):
 
 def surface_resolution(surface, quality, shininess=0.0) -> tuple:
     """(nu, nv) for ``surface`` in :data:`SURFACES` at ``quality``. ``shininess`` matters for the
-    sphere only (pass 0, or anything <= 20, when it has no specular term). The bumpy torus was not
-    measured on its own: it gets the ordinary torus's numbers (a lower bound: its bumps add detail)."""
+    sphere only (pass 0, or anything <= 20, when it has no specular term). The bumpy torus is
+    Illustration 3's, measured with its default bumps ((8, 4), amplitude 0.1)."""
     p = preset(quality)
-    if surface in ("torus3", "bumpy_torus"):
+    if surface == "torus3":
         return p.torus3
+    if surface == "bumpy_torus":
+        return p.bumpy_torus
     if surface == "clifford":
         return p.clifford
     if surface == "sphere":

@@ -19,6 +19,7 @@ CURVES = ["ill1 curve k=1 n=3 plain", "ill1 curve k=1 n=3 compensated", "ill1 cu
           "ill1 curve k=1 n=4 compensated"]
 TORUS3 = ["ill1 torus k=2 n=3 plain"]
 CLIFFORD = ["ill1 torus k=2 n=4 plain", "ill1 torus k=2 n=4 compensated"]
+BUMPY = ["ill3 bumpy torus"]
 FIBRES = ["ill2 fibres D conditioned"]
 
 
@@ -77,6 +78,7 @@ def test_presets_are_the_cheapest_measured_settings(quality):
     p = presets.preset(quality)
     assert p.torus3 == expected(TORUS3, quality)
     assert p.clifford == expected(CLIFFORD, quality)
+    assert p.bumpy_torus == expected(BUMPY, quality)
     for e, res in p.sphere:
         assert res == expected(sphere(e), quality), f"sphere e={e}"
     assert p.curve_per_turn * presets.CURVE_TURNS_MEASURED == expected(CURVES, quality)
@@ -87,7 +89,7 @@ def test_presets_are_the_cheapest_measured_settings(quality):
 
 def test_the_measured_variants_are_all_covered():
     scenes = {r["scene"] for r in RECORDS}
-    covered = set(CURVES + TORUS3 + CLIFFORD + FIBRES)
+    covered = set(CURVES + TORUS3 + CLIFFORD + BUMPY + FIBRES)
     covered |= {s for e, _ in presets.DRAFT.sphere for s in sphere(e)}
     covered |= {s for rho, _ in presets.DRAFT.fur_segments for s in fur(rho)}
     assert scenes == covered
@@ -135,7 +137,7 @@ def test_lookups():
     assert presets.curve_samples("DRAFT", 0) == presets.DRAFT.curve_per_turn
     assert presets.vertex_count("sphere", (8, 4)) == 8 * 3 + 2
     assert presets.required_vertices("clifford", "FINAL") == 512 * 512
-    assert presets.surface_resolution("bumpy_torus", "DRAFT") == presets.surface_resolution("torus3", "DRAFT")
+    assert presets.surface_resolution("bumpy_torus", "DRAFT") == presets.DRAFT.bumpy_torus
     assert presets.coarser((48, 24), (192, 96)) and not presets.coarser((192, 96), (192, 96))
     with pytest.raises(ValueError):
         presets.preset("ULTRA")
