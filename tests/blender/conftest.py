@@ -3,6 +3,7 @@ tool, installed into a temporary user extensions folder and enabled (see tests/b
 Every test starts from an empty scene; the installed package is the ``codim`` fixture."""
 
 import atexit
+import importlib
 import pathlib
 import shutil
 import sys
@@ -25,6 +26,17 @@ import bpy  # noqa: E402
 def codim():
     """The installed extension package (``bl_ext.codim_test.codim``)."""
     return CODIM
+
+
+@pytest.fixture(scope="session")
+def mods(codim):
+    """The installed extension's ``operators`` submodules by attribute: ``mods.bake``, ``mods.ndstore``..."""
+
+    class Modules:
+        def __getattr__(self, name):
+            return importlib.import_module(f"{codim.__name__}.operators.{name}")
+
+    return Modules()
 
 
 @pytest.fixture(scope="session")

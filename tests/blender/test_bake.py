@@ -2,22 +2,12 @@
 attribute contract, n-space versus 3-space lighting, compensation, additive lights, the lamp
 mapping, fur, and the errors that must leave objects untouched."""
 
-import importlib
 import math
 
 import bpy
 import numpy as np
 import pytest
 from mathutils import Vector
-
-
-@pytest.fixture
-def mods(codim):
-    def mod(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
-
-    return type("Mods", (), {"bake": mod("bake"), "objects": mod("objects"), "ndstore": mod("ndstore"),
-                             "ndview": mod("ndview")})
 
 
 def _sphere(name="Sphere", segments=32, rings=16):

@@ -13,13 +13,13 @@ import pytest
 
 
 @pytest.fixture
-def fur(codim):
-    return importlib.import_module(codim.__name__ + ".operators.fur")
+def fur(mods):
+    return mods.fur
 
 
 @pytest.fixture
-def nd(codim):
-    return importlib.import_module(codim.__name__ + ".operators.ndstore")
+def nd(mods):
+    return mods.ndstore
 
 
 def _bake_module(codim):

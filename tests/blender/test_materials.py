@@ -2,22 +2,12 @@
 shared material per file, the slot rule that keeps the user's materials, the view transform, and
 tiny Cycles renders showing the baked colour on a mesh and on hair curves."""
 
-import importlib
 import math
 import pathlib
 
 import bpy
 import numpy as np
 import pytest
-
-
-@pytest.fixture
-def mods(codim):
-    def mod(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
-
-    return type("Mods", (), {"bake": mod("bake"), "materials": mod("materials"), "objects": mod("objects"),
-                             "ndstore": mod("ndstore")})
 
 
 def _plane(size=2.0):

@@ -2,7 +2,6 @@
 real, documented RNA property, every button a registered operator, every icon a real icon; and
 each panel shows only for the objects it applies to."""
 
-import importlib
 import types
 
 import bpy
@@ -49,13 +48,13 @@ class Recorder:
 
 
 @pytest.fixture
-def panel(codim):
-    return importlib.import_module(codim.__name__ + ".operators.panel")
+def panel(mods):
+    return mods.panel
 
 
 @pytest.fixture
-def objects_module(codim):
-    return importlib.import_module(codim.__name__ + ".operators.objects")
+def objects_module(mods):
+    return mods.objects
 
 
 def _context(obj):

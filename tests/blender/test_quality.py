@@ -3,7 +3,6 @@ values win, a remembered last value does not override the preset, and operators.
 flags objects coarser than the preset (a coarse shiny sphere, a coarse curve, thin fur with a dense
 coat) and stays quiet for fine ones."""
 
-import importlib
 
 import bpy
 import pytest
@@ -11,12 +10,12 @@ import pytest
 
 @pytest.fixture
 def presets(engine):
-    return importlib.import_module(engine.__name__ + ".presets")
+    return engine.presets
 
 
 @pytest.fixture
-def quality(codim):
-    return importlib.import_module(codim.__name__ + ".operators.quality")
+def quality(mods):
+    return mods.quality
 
 
 def _set_quality(q):
@@ -136,9 +135,9 @@ def test_notes_for_curves_fur_and_untagged_objects(quality):
     assert quality.notes(bpy.context.active_object, scene) == []  # not sampled by Codim: no opinion
 
 
-def test_the_bake_reports_the_quality_note(codim):
+def test_the_bake_reports_the_quality_note(mods):
     """The bake passes the preset's note on to the user (the summary the operator reports)."""
-    bake = importlib.import_module(codim.__name__ + ".operators.bake")
+    bake = mods.bake
     scene = bpy.context.scene
     _set_quality("PREVIEW")
     bpy.ops.object.camera_add(location=(0.0, -6.0, 0.0), rotation=(1.5708, 0.0, 0.0))
