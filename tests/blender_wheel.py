@@ -7,10 +7,12 @@ benchmarks. :func:`start` must run before anything imports bpy, because Blender 
 ``BLENDER_USER_*`` from the environment when it loads.
 """
 
+import atexit
 import importlib
 import importlib.util
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -58,12 +60,16 @@ def build(output_dir):
 
 
 def start(home=None, zip_path=None):
-    """Isolate Blender's user folders in ``home`` (a new temporary folder by default), import bpy,
+    """Isolate Blender's user folders in ``home`` (by default a new temporary folder, removed at
+    exit), import bpy,
     install the built extension there and enable it. Returns the installed package module
     (``bl_ext.codim_test.codim``)."""
     if "bpy" in sys.modules:
         raise RuntimeError("blender_wheel.start() must run before bpy is imported")
-    home = pathlib.Path(home or tempfile.mkdtemp(prefix="codim-blender-"))
+    if home is None:  # a folder of our own: removed when Python exits
+        home = pathlib.Path(tempfile.mkdtemp(prefix="codim-blender-"))
+        atexit.register(shutil.rmtree, home, ignore_errors=True)
+    home = pathlib.Path(home)
     for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
         os.environ[f"BLENDER_USER_{name}"] = str(home / name.lower())
     if zip_path is None:
