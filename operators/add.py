@@ -47,6 +47,12 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
     return obj
 
 
+def _draw_radii(layout, op):
+    """The torus radii an operator with a ``dimension`` uses: the Clifford torus's or the ordinary one's."""
+    for name in ("radius_1", "radius_2") if op.dimension == 4 else ("major_radius", "minor_radius"):
+        layout.prop(op, name)
+
+
 class _AddOperator:
     bl_options = {"REGISTER", "UNDO"}
 
@@ -145,12 +151,7 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(self, "dimension")
-        if self.dimension == 4:
-            layout.prop(self, "radius_1")
-            layout.prop(self, "radius_2")
-        else:
-            layout.prop(self, "major_radius")
-            layout.prop(self, "minor_radius")
+        _draw_radii(layout, self)
         layout.prop(self, "resolution_u")
         layout.prop(self, "resolution_v")
         _draw_preset(layout, self, context, "clifford" if self.dimension == 4 else "torus3")
@@ -215,12 +216,7 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
             layout.label(text=f"Using {presets.curve_samples(quality, turns)} points "
                               f"({presets.preset(quality).label} preset)", icon="INFO")
         layout.prop(self, "radius")
-        if self.dimension == 4:
-            layout.prop(self, "radius_1")
-            layout.prop(self, "radius_2")
-        else:
-            layout.prop(self, "major_radius")
-            layout.prop(self, "minor_radius")
+        _draw_radii(layout, self)
 
     def build(self, context):
         fraction = geometry.winding_fraction(self.winding_value())
