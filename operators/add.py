@@ -234,7 +234,7 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
     bl_idname = "codim.add_satin_sphere"
     bl_label = "Satin Sphere"
 
-    radius: FloatProperty(name="Radius", default=1.0, min=1e-4, soft_max=10.0, unit="LENGTH")
+    radius: _length("Radius", 1.0, "Radius of the sphere")
     resolution_u: _preset_resolution("Resolution u", 64)
     resolution_v: _preset_resolution("Resolution v", 32)
     fibres: BoolProperty(name="Fibres", default=True,
@@ -243,7 +243,8 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
                            description="Number of fibres")
     fibre_samples: IntProperty(name="Fibre Samples", default=33, min=2, soft_max=256, max=4096,
                                options={"SKIP_SAVE"}, description=f"Points per fibre{PRESET_NOTE}")
-    fibre_radius: FloatProperty(name="Fibre Radius", default=0.004, min=1e-5, soft_max=0.05, unit="LENGTH")
+    fibre_radius: FloatProperty(name="Fibre Radius", default=0.004, min=1e-5, soft_max=0.05, unit="LENGTH",
+                                description="Thickness of the meridian fibres as Cycles draws them")
     pole_gap: FloatProperty(name="Pole Gap", default=0.0, min=0.0, max=1.5, unit="ROTATION",
                             description="Latitude left bare around each pole (the field is singular there)")
 
@@ -279,8 +280,8 @@ class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
     bl_idname = "codim.add_bumpy_torus"
     bl_label = "Bumpy Torus"
 
-    major_radius: FloatProperty(name="Major Radius", default=1.5, min=1e-4, soft_max=10.0, unit="LENGTH")
-    minor_radius: FloatProperty(name="Minor Radius", default=0.75, min=1e-4, soft_max=10.0, unit="LENGTH")
+    major_radius: _length("Major Radius", 1.5, "Radius R of the central circle (the paper's figure: 1.5)")
+    minor_radius: _length("Minor Radius", 0.75, "Mean radius r of the bumpy tube (the paper's figure: 0.75)")
     bumps_u: IntProperty(name="Bumps Around", default=8, min=0, soft_max=64,
                          description="Bumps around the central circle")
     bumps_v: IntProperty(name="Bumps Across", default=4, min=0, soft_max=32,
@@ -325,10 +326,10 @@ class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
     x6: _formula(5)
     x7: _formula(6)
     x8: _formula(7)
-    u_min: FloatProperty(name="u From", default=0.0)
-    u_max: FloatProperty(name="u To", default=2.0 * math.pi)
-    v_min: FloatProperty(name="v From", default=0.0)
-    v_max: FloatProperty(name="v To", default=2.0 * math.pi)
+    u_min: FloatProperty(name="u From", default=0.0, description="Start of the range of the parameter u")
+    u_max: FloatProperty(name="u To", default=2.0 * math.pi, description="End of the range of the parameter u")
+    v_min: FloatProperty(name="v From", default=0.0, description="Start of the range of v (surfaces)")
+    v_max: FloatProperty(name="v To", default=2.0 * math.pi, description="End of the range of v (surfaces)")
     resolution_u: _resolution("Resolution u", 64)
     resolution_v: _resolution("Resolution v", 64)
     closed_u: BoolProperty(name="Closed in u", default=True,

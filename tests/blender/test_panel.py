@@ -190,3 +190,53 @@ def test_view_and_light_panels_follow_the_dimension(panel, objects_module, engin
         assert indices == list(range(n))
         assert all(data == bpy.context.scene.codim for data, _p, _k in light.props)
         assert "light_intensity" in _paths(light)
+
+
+def _operator_stand_in(cls, rna, layout):
+    """An object with the operator's property values (their defaults) and helper methods, whose
+    ``layout`` records what the operator's redo panel draws."""
+    values = {}
+    for prop in rna.properties:
+        if prop.identifier == "rna_type":
+            continue
+        values[prop.identifier] = tuple(prop.default_array) if getattr(prop, "is_array", False) else prop.default
+    op = types.SimpleNamespace(layout=layout, **values)
+    op.properties = types.SimpleNamespace(is_property_set=lambda name: False)  # nothing set by the caller
+    for klass in cls.__mro__:
+        for name, member in vars(klass).items():
+            if callable(member) and not name.startswith("__") and name not in {"draw", "execute", "invoke", "poll"}:
+                setattr(op, name, types.MethodType(member, op))
+    return op
+
+
+def test_every_redo_panel_draws_real_documented_properties(mods):
+    """The redo panel of every Codim operator with a draw(): each property it shows is one of the
+    operator's own, with a tooltip (3D and 4D variants both drawn)."""
+    drawn = 0
+    for module in (mods.add, mods.fur, mods.bake):
+        for cls in getattr(module, "classes", ()):
+            if not (issubclass(cls, bpy.types.Operator) and "draw" in vars(cls)):
+                continue
+            rna = getattr(bpy.ops.codim, cls.bl_idname.split(".")[1]).get_rna_type()
+            names = {p.identifier for p in rna.properties}
+            for dimension in (3, 4):
+                layout = Recorder()
+                op = _operator_stand_in(cls, rna, layout)
+                if hasattr(op, "dimension"):
+                    op.dimension = dimension
+                cls.draw(op, bpy.context)
+                for _data, path, _kwargs in layout.log.props:
+                    assert path in names, f"{cls.bl_idname} draws unknown property {path!r}"
+                    assert rna.properties[path].description.strip(), f"{cls.bl_idname}.{path} has no tooltip"
+                assert layout.log.props, f"{cls.bl_idname} draws nothing"
+            drawn += 1
+    assert drawn >= 2  # at least add_torus and add_torus_curve have their own redo panels
+
+
+def test_every_operator_property_has_a_tooltip():
+    names = [name for name in dir(bpy.ops.codim) if not name.startswith("_")]
+    assert len(names) >= 8
+    for name in names:
+        for prop in getattr(bpy.ops.codim, name).get_rna_type().properties:
+            if prop.identifier != "rna_type":
+                assert prop.description.strip(), f"codim.{name}: {prop.identifier} has no tooltip"
