@@ -8,6 +8,7 @@ benchmarks. :func:`start` must run before anything imports bpy, because Blender 
 """
 
 import atexit
+import contextlib
 import importlib
 import importlib.util
 import os
@@ -59,6 +60,21 @@ def build(output_dir):
     return zips[-1]
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence the process's stdout (file descriptor 1, which Blender's C code writes to as well)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def start(home=None, zip_path=None):
     """Isolate Blender's user folders in ``home`` (by default a new temporary folder, removed at
     exit), import bpy,
@@ -78,8 +94,9 @@ def start(home=None, zip_path=None):
 
     bpy.context.preferences.extensions.repos.new(
         name=REPO, module=REPO, custom_directory=str(home / "repo"), source="USER")
-    result = bpy.ops.extensions.package_install_files(
-        filepath=str(zip_path), repo=REPO, enable_on_install=True)
+    with _quiet_stdout():  # Blender reports 'STATUS Installed "codim"' on stdout: keep it for errors only
+        result = bpy.ops.extensions.package_install_files(
+            filepath=str(zip_path), repo=REPO, enable_on_install=True)
     if result != {"FINISHED"}:
         raise RuntimeError(f"installing {zip_path} failed: {result}")
     return importlib.import_module(f"bl_ext.{REPO}.codim")
