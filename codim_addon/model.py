@@ -120,6 +120,24 @@ def _residual_norm(x: np.ndarray, F: np.ndarray, coeff: np.ndarray) -> np.ndarra
     return np.sqrt(_dot(r, r))
 
 
+def _inputs(function, frame_label, frame, l, v=None):
+    """Validated (dtype, l, v or None, frame) for the contract functions: one float dtype for all,
+    l and v (..., n) of one dimension, frame (..., rows, n), shapes that broadcast."""
+    dt = result_dtype(*(a for a in (l, v, frame) if a is not None))
+    l = _as_float(l, "l (light direction)", dt)
+    frame = _as_float(frame, frame_label, dt)
+    n = _check_vector(l, "l (light direction)")
+    shapes = [l.shape[:-1]]
+    if v is not None:
+        v = _as_float(v, "v (view direction)", dt)
+        if _check_vector(v, "v (view direction)") != n:
+            raise ValueError(f"dimension mismatch: l has length {n} but v has length {v.shape[-1]}")
+        shapes.append(v.shape[:-1])
+    _check_frame(frame, frame_label, n)
+    _check_broadcast(function, *shapes, frame.shape[:-2])
+    return dt, l, v, frame
+
+
 # ----------------------------------------------------------------------------- diffuse, eq. (1)
 
 def diffuse(l, T) -> np.ndarray:
@@ -127,12 +145,7 @@ def diffuse(l, T) -> np.ndarray:
 
     Computed as the norm of the explicit residual l - T^T (T l); clipped to [0, 1].
     """
-    dt = result_dtype(l, T)
-    l = _as_float(l, "l (light direction)", dt)
-    T = _as_float(T, "T (tangent frame)", dt)
-    n = _check_vector(l, "l (light direction)")
-    _check_frame(T, "T (tangent frame)", n)
-    _check_broadcast("diffuse", l.shape[:-1], T.shape[:-2])
+    dt, l, _, T = _inputs("diffuse", "T (tangent frame)", T, l)
     s = _residual_norm(l, T, _project(l, T))
     return np.clip(s, 0.0, 1.0).astype(dt, copy=False)
 
@@ -142,12 +155,7 @@ def diffuse_from_normals(l, N) -> np.ndarray:
 
     Cheaper than :func:`diffuse` when the codimension c is smaller than k; clipped to [0, 1].
     """
-    dt = result_dtype(l, N)
-    l = _as_float(l, "l (light direction)", dt)
-    N = _as_float(N, "N (normal frame)", dt)
-    n = _check_vector(l, "l (light direction)")
-    _check_frame(N, "N (normal frame)", n)
-    _check_broadcast("diffuse_from_normals", l.shape[:-1], N.shape[:-2])
+    dt, l, _, N = _inputs("diffuse_from_normals", "N (normal frame)", N, l)
     a = _project(l, N)
     return np.clip(np.sqrt(_dot(a, a)), 0.0, 1.0).astype(dt, copy=False)
 
@@ -160,15 +168,7 @@ def specular(l, v, T) -> np.ndarray:
     l, v (..., n) unit, toward light and eye; T (..., k, n) orthonormal tangent rows. Unclamped
     (the caller applies clamp(S)^e), clipped to [-1, 1]. No division: v inside T needs no special case.
     """
-    dt = result_dtype(l, v, T)
-    l = _as_float(l, "l (light direction)", dt)
-    v = _as_float(v, "v (view direction)", dt)
-    T = _as_float(T, "T (tangent frame)", dt)
-    n = _check_vector(l, "l (light direction)")
-    if _check_vector(v, "v (view direction)") != n:
-        raise ValueError(f"dimension mismatch: l has length {n} but v has length {v.shape[-1]}")
-    _check_frame(T, "T (tangent frame)", n)
-    _check_broadcast("specular", l.shape[:-1], v.shape[:-1], T.shape[:-2])
+    dt, l, v, T = _inputs("specular", "T (tangent frame)", T, l, v)
     lt = _project(l, T)
     vt = _project(v, T)
     s = _residual_norm(l, T, lt) * _residual_norm(v, T, vt) - _dot(lt, vt)
@@ -180,15 +180,7 @@ def specular_from_normals(l, v, N) -> np.ndarray:
 
     Same value as :func:`specular` (l_T . v_T = l . v - l_N . v_N); clipped to [-1, 1].
     """
-    dt = result_dtype(l, v, N)
-    l = _as_float(l, "l (light direction)", dt)
-    v = _as_float(v, "v (view direction)", dt)
-    N = _as_float(N, "N (normal frame)", dt)
-    n = _check_vector(l, "l (light direction)")
-    if _check_vector(v, "v (view direction)") != n:
-        raise ValueError(f"dimension mismatch: l has length {n} but v has length {v.shape[-1]}")
-    _check_frame(N, "N (normal frame)", n)
-    _check_broadcast("specular_from_normals", l.shape[:-1], v.shape[:-1], N.shape[:-2])
+    dt, l, v, N = _inputs("specular_from_normals", "N (normal frame)", N, l, v)
     ln = _project(l, N)
     vn = _project(v, N)
     s = np.sqrt(_dot(ln, ln) * _dot(vn, vn)) - (_dot(l, v) - _dot(ln, vn))
