@@ -621,13 +621,14 @@ def _menu(self, context):
 classes = (CODIM_OT_add_fur, CODIM_OT_convert_particle_hair)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.VIEW3D_MT_curve_add.append(_menu)
 
 
 def unregister():
     bpy.types.VIEW3D_MT_curve_add.remove(_menu)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

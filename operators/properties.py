@@ -169,9 +169,11 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
 classes = (CODIM_PG_object, CODIM_PG_scene)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Object.codim = PointerProperty(type=CODIM_PG_object)
     bpy.types.Scene.codim = PointerProperty(type=CODIM_PG_scene)
 
@@ -179,6 +181,5 @@ def register():
 def unregister():
     del bpy.types.Scene.codim
     del bpy.types.Object.codim
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
 
