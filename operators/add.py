@@ -18,7 +18,7 @@ import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ..codim_addon import geometry, presets
-from . import ndstore, ndview, objects
+from . import live_shading, ndstore, ndview, objects
 from .properties import MAX_DIMENSION, CODIM_PG_object
 
 
@@ -73,6 +73,8 @@ class _AddOperator:
         objects.place(context, created[:1])
         for obj in created[1:]:
             obj.select_set(True)
+        for obj in created:
+            live_shading.start(obj, context.scene)
         return {"FINISHED"}
 
 

@@ -19,13 +19,40 @@ uses p(k, n) of the space the lighting happens in. Everything is computed first 
 (:func:`bake_objects` computes all objects before writing any), so a failed bake raises
 :class:`BakeError` and leaves every object as it was; re-baking overwrites the same attribute and
 reuses the same material. No per-point Python loops: data moves with ``foreach_get``/``foreach_set``.
+
+What is drawn is what is baked: when an object's modifiers or shape keys move its points (deform
+modifiers such as Armature, Lattice, Simple Deform or Displace, shape keys; the evaluated geometry
+has as many points as ``obj.data``), the bake reads the evaluated positions and lights them with the
+frames of the drawn geometry: the evaluated vertex normals of a mesh, the polyline tangents of the
+evaluated points of curves (a Codim object then loses its analytic frames in 3-space, which no
+longer describe what is drawn; lit in n-space, n > 3, it keeps its n-D coordinates and the bake
+says that the drawn deformation is not lit). Fur whose points deform keeps the root normals
+(``ndstore.ROOT_NORMAL``) and coat depths stored when it was grown: its surface's deformation
+does not reach them. An object whose evaluated points equal its data's (no modifiers, no shape
+keys, or ones that move nothing; Codim's own live-shading modifier :data:`LIVE_MODIFIER` never
+does) takes exactly the undeformed path. Modifiers that change the number of points (Subdivision
+Surface, generators, hair node groups) are refused with :class:`BakeError`: turn on Live shading
+or apply them. The depsgraph is the caller's or ``bpy.context.evaluated_depsgraph_get()``.
+
+Re-bakes reuse geometry: the world-space points and frames computed from the drawn 3-D positions
+(meshes, curves, fur; not the analytic frames of Codim's n-D objects, which are recomputed) are
+kept in a small module-level cache (:data:`CACHE_POINTS`, least recently used dropped first) with
+every input they came from, and reused only when each input read again (positions, vertex normals
+or strand offsets and closed flags, fur root normals and depths, the object matrix) is bitwise
+equal to the one kept, so a stale entry is never used; :func:`clear_cache` empties it, and so
+does loading a file. Reading and comparing the inputs costs a few memory passes; the polyline
+tangents, transforms and normalisations they replace cost many more (a fur coat of 4.8M points
+re-bakes in well under half the time). A mesh lit in object space ('AMBIENT') has nothing to
+reuse: it is lit with its data as read.
 """
 
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
+from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model, projection, shading
 from . import materials, ndstore, ndview, quality, scene_data
@@ -33,6 +60,18 @@ from . import objects as blender_objects
 
 PROGRESS_THRESHOLD = 300_000
 """Bakes of more points than this show window-manager progress in the operator."""
+
+LIVE_MODIFIER = "Codim Shading"
+"""Name of Codim's own live-shading Geometry Nodes modifier: it never changes geometry, so it never
+makes an object count as deformed."""
+
+CACHE_POINTS = 8_000_000
+"""Most points whose geometry the re-bake cache keeps, over all objects (about 70 bytes a fur
+point, 48 a mesh vertex): the least recently used entries are dropped first; a larger object is
+not cached."""
+
+cache_stats = {"hits": 0, "misses": 0}
+"""Re-bake cache look-ups (geometry reused, geometry computed and kept) since :func:`clear_cache`."""
 
 
 class BakeError(ValueError):
@@ -144,18 +183,30 @@ def _vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
-def _curves_tangents(obj, points):
-    data = obj.data
-    counts, cyclic = blender_objects.curve_counts(data), blender_objects.curve_cyclic(data)
-    tangent, _ = frames.polyline_tangents(points, counts, cyclic)
-    return tangent
+def _curve_offsets(curves):
+    """The first point of each strand and the total, (S + 1,) int32 (strand counts are their differences)."""
+    offsets = np.empty(len(curves.curves) + 1, dtype=np.int32)
+    curves.curve_offset_data.foreach_get("value", offsets)
+    return offsets
 
 
-def _fur_inputs(obj, linear=None):
-    """Root normals (N, 3) and coat depths (N,) of fur, in world space when ``linear`` is given."""
-    data = obj.data
-    normal = ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3)
-    depth = ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+def _cyclic(obj, curves):
+    """Per-strand closed flags of ``curves`` (``obj.data`` or its evaluated curves, which do not
+    carry the flags: they are the original's when the strand counts agree)."""
+    flags = blender_objects.curve_cyclic(obj.data)
+    if len(flags) != len(curves.curves):
+        return np.zeros(len(curves.curves), dtype=bool)
+    return flags
+
+
+def _read_fur(data):
+    """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
+    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+
+
+def _fur_inputs(obj, normal, depth, linear=None):
+    """Root normals (N, 3) and coat depths (N,) of fur from the stored ``normal`` (normalised in
+    place) and ``depth``, in world space when ``linear`` is given."""
     _finite(obj, normal, "root normals")
     normal = _unit_rows(normal)
     if depth is not None:
@@ -176,34 +227,262 @@ def _fur_inputs(obj, linear=None):
     return _unit_rows(_transform(normal, np.linalg.inv(linear).T)), depth
 
 
-def _geometry(obj, space, depsgraph):
-    """(points (N, n) float32, frame (N, rows, n), frame_is_normal, k, n, fur) where fur is None or
-    (root normals, coat depths) in the same space."""
+@dataclass
+class _Geometry:
+    """What the engine lights: points (N, n), frame (N, rows, n) (normal rows when ``is_normal``),
+    k, n; ``fur`` None or (root normals (N, 3), coat depths (N,) or None) in the same space;
+    ``outward`` the outward unit normals (N, 3) of a mesh lit in 3-space when they are known
+    already (None: :func:`_outward` finds them); ``centre`` of the points' bounding box, filled
+    when first needed."""
+
+    points: np.ndarray
+    basis: np.ndarray
+    is_normal: bool
+    k: int
+    n: int
+    fur: tuple = None
+    outward: np.ndarray = None
+    centre: np.ndarray = None
+
+    def box_centre(self):
+        if self.centre is None:  # per column: a strided (N, 3) reduction costs 4x more
+            p = self.points
+            lo = np.array([p[:, i].min() for i in range(p.shape[1])], dtype=p.dtype)
+            hi = np.array([p[:, i].max() for i in range(p.shape[1])], dtype=p.dtype)
+            self.centre = 0.5 * (lo + hi)
+        return self.centre
+
+
+# ------------------------------------------------------------------------------------------------
+# what Blender draws: modifiers and shape keys
+
+
+def _deforming_modifiers(obj):
+    """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
+    renders, except Codim's own live-shading modifier."""
+    return [m for m in obj.modifiers
+            if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)]
+
+
+def _may_deform(obj):
+    """Whether ``obj`` may draw points other than its data's: modifiers, shape keys or a
+    deforming parent (Blender's virtual Armature and Lattice modifiers). Cheap: no evaluation."""
+    if _deforming_modifiers(obj):
+        return True
+    keys = getattr(obj.data, "shape_keys", None)
+    if keys is not None and len(keys.key_blocks):
+        return True
+    parent = obj.parent
+    return parent is not None and obj.parent_type in {"ARMATURE", "LATTICE"} and parent.type in {"ARMATURE", "LATTICE"}
+
+
+def _depsgraph(scene, depsgraph):
+    """``depsgraph``, or the evaluated depsgraph of ``scene``'s view layer: the window's (the
+    usual case) or, for another scene, its first view layer's (made and evaluated on demand)."""
+    if depsgraph is not None:
+        return depsgraph
+    context = bpy.context
+    if context.scene == scene and context.view_layer is not None:
+        return context.evaluated_depsgraph_get()
+    with context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return bpy.context.evaluated_depsgraph_get()
+
+
+def _count(data):
+    try:
+        return ndstore.point_count(data)
+    except (KeyError, AttributeError, ReferenceError):  # no points at all: no position attribute
+        return 0
+
+
+def _changes_count(obj, count):
+    modifiers = [m.name for m in _deforming_modifiers(obj)]
+    names = ", ".join(f"'{name}'" for name in modifiers)
+    what = (f"its modifier {names} changes" if len(modifiers) == 1 else
+            f"its modifiers {names} change" if modifiers else "what it draws changes")
+    expected = ndstore.point_count(obj.data)
+    return BakeError(f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
+                     "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
+                     "sidebar's Bake panel) or apply the modifiers")
+
+
+def _drawn(obj, scene, depsgraph):
+    """(evaluated data, its positions (N, 3)) when ``obj`` draws points other than ``obj.data``'s
+    (deform modifiers, shape keys), else (None, the data's positions or None when not read).
+    Raises BakeError when what is drawn has another number of points."""
+    if not _may_deform(obj):
+        return None, None
+    try:
+        evaluated = obj.evaluated_get(_depsgraph(scene, depsgraph))
+    except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
+        raise BakeError(f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
+                        "bake it in a scene with a view layer, or apply them") from error
+    data = evaluated.data
+    count = _count(data) if data is not None else 0
+    if count != ndstore.point_count(obj.data):
+        raise _changes_count(obj, count)
+    drawn = ndstore.read_positions(data)
+    local = ndstore.read_positions(obj.data)
+    if _same(drawn, local):
+        return None, local
+    return data, drawn
+
+
+# ------------------------------------------------------------------------------------------------
+# the re-bake cache
+
+
+@dataclass
+class _Entry:
+    inputs: tuple
+    geometry: _Geometry
+    size: int
+
+
+_cache = OrderedDict()
+"""Cache key -> :class:`_Entry`, least recently used first."""
+
+
+def clear_cache():
+    """Forget every geometry kept for re-bakes and reset :data:`cache_stats`."""
+    _cache.clear()
+    for key in cache_stats:
+        cache_stats[key] = 0
+
+
+_COMPARE_CHUNK = 1 << 17
+"""Words compared at a time by :func:`_same` (one small buffer instead of an N-element temporary)."""
+
+
+def _same(a, b):
+    """Whether ``a`` and ``b`` are both None or arrays of one shape and dtype with the same bits
+    (exact: -0.0 and 0.0 differ, as results computed from them may). One pass over both, in
+    chunks, stopping at the first difference."""
+    if a is None or b is None:
+        return a is None and b is None
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    a, b = np.ascontiguousarray(a).reshape(-1), np.ascontiguousarray(b).reshape(-1)
+    if a.nbytes % 8 == 0:
+        word = np.uint64
+    elif a.dtype.itemsize in (1, 2, 4):
+        word = f"u{a.dtype.itemsize}"
+    else:
+        return bool(np.array_equal(a, b))
+    a, b = a.view(word), b.view(word)
+    equal = np.empty(min(len(a), _COMPARE_CHUNK), dtype=bool)
+    for start in range(0, len(a), _COMPARE_CHUNK):
+        stop = min(start + _COMPARE_CHUNK, len(a))
+        part = equal[:stop - start]
+        np.equal(a[start:stop], b[start:stop], out=part)
+        if not part.all():
+            return False
+    return True
+
+
+def _cached(key, inputs):
+    entry = _cache.get(key)
+    if entry is None or len(entry.inputs) != len(inputs) or not all(map(_same, entry.inputs, inputs)):
+        cache_stats["misses"] += 1
+        return None
+    _cache.move_to_end(key)
+    cache_stats["hits"] += 1
+    return entry.geometry
+
+
+def _frozen(array):
+    if isinstance(array, np.ndarray):
+        array.flags.writeable = False  # what the cache hands out again is never changed in place
+    return array
+
+
+def _keep(key, inputs, geometry):
+    _cache.pop(key, None)
+    size = len(geometry.points)
+    if size > CACHE_POINTS:
+        return
+    while _cache and sum(e.size for e in _cache.values()) + size > CACHE_POINTS:
+        _cache.popitem(last=False)
+    for array in (*inputs, geometry.points, geometry.basis, geometry.outward, *(geometry.fur or ())):
+        _frozen(array)
+    _cache[key] = _Entry(tuple(inputs), geometry, size)
+
+
+# ------------------------------------------------------------------------------------------------
+# geometry
+
+
+def _from_positions(obj, space, depsgraph, drawn=None, local=None):
+    """:class:`_Geometry` from the 3-D positions Blender draws: ``obj.data``'s, or ``drawn`` (the
+    evaluated data) with its positions ``local``; ``local`` may also be the data's positions
+    already read. In world space for 'PROJECTED', in object space for 'AMBIENT'. Reused from
+    the cache when every input is the same as last time."""
     data = obj.data
+    source = data if drawn is None else drawn
+    if local is None:
+        local = ndstore.read_positions(data)
+    projected = space == "PROJECTED"
+    mesh = obj.type == "MESH"
+    fur_like = _is_fur(obj)
+    inputs = [local]
+    if projected:
+        linear, offset = _matrix(obj, depsgraph)
+        inputs += [linear, offset]
+    else:
+        linear = offset = None
+    if mesh:
+        normals = _vertex_normals(source)
+        inputs.append(normals)
+        if not projected:  # nothing to compute: the data as it is
+            _finite(obj, local)
+            return _Geometry(local, normals[:, None, :], True, 2, 3, outward=normals)
+    else:
+        offsets = _curve_offsets(source)
+        cyclic = _cyclic(obj, source)
+        inputs += [offsets, cyclic]
+        if fur_like:
+            inputs += list(_read_fur(data))
+    key = (obj.name_full, obj.type, space, drawn is not None)
+    geometry = _cached(key, inputs)
+    if geometry is not None:
+        return geometry
+
+    _finite(obj, local)
+    points = local if linear is None else _transform(local, linear, offset)
+    if mesh:
+        normal = _unit_rows(_transform(normals, np.linalg.inv(linear).T))
+        geometry = _Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
+    else:
+        tangent, _ = frames.polyline_tangents(points, np.diff(offsets).astype(np.int64), cyclic)
+        fur = None
+        if fur_like:
+            normal, depth = inputs[-2:]
+            fur = _fur_inputs(obj, normal.copy(), depth, linear)  # normalised in a copy: the input is kept
+        geometry = _Geometry(points, tangent, False, 1, 3, fur=fur)
+    _keep(key, inputs, geometry)
+    return geometry
+
+
+def _geometry(obj, space, depsgraph, drawn=None, local=None):
+    """The :class:`_Geometry` of ``obj`` lit in ``space``. ``drawn``, ``local``: what
+    :func:`_drawn` found (the evaluated data and its positions when deformed)."""
     settings = obj.codim
     codim = _is_codim(obj)
     fur_like = _is_fur(obj)
     n = settings.ambient_dimension if codim else 3
-    fur = None
     if space == "AMBIENT":
-        if codim and not (fur_like and n == 3):
+        if codim and not (fur_like and n == 3) and (drawn is None or n > 3):
             points, frame, _, _ = ndview.nd_frames(obj)
             _finite(obj, points)
             R = ndview.view_rotation(obj)
             points = _transform(points, R)
             frame = _transform(frame, R)
             basis, is_normal = frames.smaller_space(frame)
-            return points, basis, is_normal, frame.shape[1], n, None
-        points = ndstore.read_positions(data)
-        _finite(obj, points)
-        if obj.type == "MESH":
-            return points, _vertex_normals(data)[:, None, :], True, 2, 3, None
-        if fur_like:
-            fur = _fur_inputs(obj)
-        return points, _curves_tangents(obj, points), False, 1, 3, fur
+            return _Geometry(points, basis, is_normal, frame.shape[1], n)
+        return _from_positions(obj, space, depsgraph, drawn, local)
 
-    linear, offset = _matrix(obj, depsgraph)
-    if codim and not fur_like:
+    if codim and not fur_like and drawn is None:
+        linear, offset = _matrix(obj, depsgraph)
         positions, tangents = ndview.project_object(obj)
         if tangents is None:
             _, frame_nd, _, _ = ndview.nd_frames(obj)
@@ -213,16 +492,8 @@ def _geometry(obj, space, depsgraph):
         points = _transform(positions, linear, offset)
         frame, _ = frames.tangent_frame(_transform(tangents.astype(np.float32), linear))
         basis, is_normal = frames.smaller_space(frame)
-        return points, basis, is_normal, frame.shape[1], 3, None
-    local = ndstore.read_positions(data)
-    _finite(obj, local)
-    points = _transform(local, linear, offset)
-    if obj.type == "MESH":
-        normals = _unit_rows(_transform(_vertex_normals(data), np.linalg.inv(linear).T))
-        return points, normals[:, None, :], True, 2, 3, None
-    if fur_like:
-        fur = _fur_inputs(obj, linear)
-    return points, _curves_tangents(obj, points), False, 1, 3, fur
+        return _Geometry(points, basis, is_normal, frame.shape[1], 3)
+    return _from_positions(obj, space, depsgraph, drawn, local)
 
 
 def _outward(obj, basis, space, depsgraph):
@@ -268,7 +539,9 @@ def _needs_view(settings, fur):
 
 def compute(obj, scene, *, depsgraph=None, progress=None):
     """The baked colours (N, 4) float32 of ``obj`` and the messages for the user, without writing
-    anything. Raises BakeError."""
+    anything. What is lit is what Blender draws (see the module notes): ``depsgraph`` evaluates the
+    modifiers and shape keys (default ``bpy.context.evaluated_depsgraph_get()``, asked for only
+    when the object has any). Raises BakeError."""
     if not bakeable(obj):
         raise BakeError(f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
                         "with at least one point")
@@ -282,8 +555,14 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
             raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) "
                             f"or set {term} to 0")
     try:
-        points, basis, is_normal, k, n, fur = _geometry(obj, space, depsgraph)
+        drawn, local = _drawn(obj, scene, depsgraph)
+        geometry = _geometry(obj, space, depsgraph, drawn, local)
+        points, basis, is_normal, k, n, fur = (geometry.points, geometry.basis, geometry.is_normal, geometry.k,
+                                               geometry.n, geometry.fur)
         if space == "AMBIENT":
+            if drawn is not None and n > 3:
+                messages.append(f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
+                                "modifiers or shape keys draw in 3-space is not lit")
             if fur_like and fur is None and n > 3:
                 messages.append(f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated "
                                 "(its root normals are 3-D)")
@@ -292,7 +571,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
         else:
             centre = (0.0, 0.0, 0.0)
             if scene_data.has_positional(scene):
-                centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+                centre = geometry.box_centre()
             lights, default = scene_data.scene_lights(scene, centre, depsgraph)
             if default:
                 messages.append(scene_data.DEFAULT_LIGHT)
@@ -300,7 +579,10 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
         kwargs = {}
         if fur is None and obj.type == "MESH" and (k, n) == (2, 3) and is_normal and settings.condition:
             # a surface of codimension 1 shadows itself: lit one-sided, clamp(n . l) (Illustration 2 B)
-            kwargs.update(surface_normal=_outward(obj, basis, space, depsgraph), condition=True, one_sided=True)
+            outward = geometry.outward
+            if outward is None:
+                outward = _outward(obj, basis, space, depsgraph)
+            kwargs.update(surface_normal=outward, condition=True, one_sided=True)
         if fur is not None:
             normal, depth = fur
             kwargs.update(surface_normal=normal, condition=bool(settings.condition))
@@ -475,4 +757,22 @@ class CODIM_OT_bake_all(_BakeOperator, bpy.types.Operator):
 
 classes = (CODIM_OT_bake, CODIM_OT_bake_all)
 
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+@persistent
+def _on_load(*_args):
+    clear_cache()  # another file: what the cache keeps is another file's (never reused wrongly, but memory)
+
+
+def register():
+    _register_classes()
+    if _on_load not in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.append(_on_load)
+
+
+def unregister():
+    while _on_load in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_on_load)
+    _unregister_classes()
+    clear_cache()

@@ -21,7 +21,7 @@ from mathutils import Matrix
 
 from ..codim_addon import frames, presets
 from ..codim_addon import fur as engine
-from . import ndstore, ndview
+from . import live_shading, ndstore, ndview
 
 DIRECTIONS = (
     ("NORMAL", "Normal", "Strands stand along the surface normal (the paper's straight fibres)"),
@@ -584,6 +584,7 @@ class CODIM_OT_add_fur(bpy.types.Operator):
             other.select_set(False)
         obj.select_set(True)
         context.view_layer.objects.active = obj
+        live_shading.start(obj, context.scene)
         return {"FINISHED"}
 
 

@@ -23,7 +23,7 @@ import contextlib
 import bpy
 from bpy.app.handlers import persistent
 
-from . import ndstore
+from . import live_shading, ndstore
 
 INTERVAL = 0.1
 """Seconds between two live re-bake batches (the throttle)."""
@@ -54,8 +54,9 @@ def _bake_module():
 
 
 def is_codim(obj):
-    """Whether the live re-bake looks after ``obj``: a bakeable object made by Codim or baked before."""
-    if obj is None or obj.type not in {"MESH", "CURVES"}:
+    """Whether the live re-bake looks after ``obj``: a bakeable object made by Codim or baked before,
+    and not shaded live (its modifier follows the scene by itself)."""
+    if obj is None or obj.type not in {"MESH", "CURVES"} or live_shading.is_live(obj):
         return False
     try:
         if not _bake_module().bakeable(obj):
@@ -66,8 +67,9 @@ def is_codim(obj):
 
 
 def codim_objects(scene):
-    """The objects of ``scene`` the live re-bake looks after (those ``codim.bake_all`` bakes)."""
-    return _bake_module().codim_objects(scene)
+    """The objects of ``scene`` the live re-bake looks after: those ``codim.bake_all`` bakes, less
+    those shaded live."""
+    return [obj for obj in _bake_module().codim_objects(scene) if not live_shading.is_live(obj)]
 
 
 def _with_fur(objects, scene):

@@ -93,6 +93,19 @@ def has_display_material(obj):
     return len(slots) > 0 and all(_is_display(slot.material) for slot in slots)
 
 
+def make_active(data):
+    """Make ``codim_shading`` the active and render colour attribute of a mesh (Solid mode shows
+    the active one; hair curves have none)."""
+    colors = getattr(data, "color_attributes", None)
+    if colors is None or not hasattr(colors, "active_color_name"):
+        return
+    if colors.active_color_name != ndstore.SHADING:
+        colors.active_color_name = ndstore.SHADING
+    index = colors.find(ndstore.SHADING)
+    if colors.render_color_index != index:
+        colors.render_color_index = index
+
+
 def set_viewport_color(obj, rgb):
     """Viewport display colour for an object Solid mode cannot show attributes of (hair curves):
     ``Object.color`` and the display material's viewport colour."""
@@ -116,9 +129,10 @@ def use_standard_view(scene):
             "(set Color Management > View Transform to Standard)")
 
 
-def show_attribute_colors(screen):
+def show_attribute_colors(screen, flat=True):
     """Switch every 3D View of ``screen`` (None when headless: nothing to do) to show attribute
-    colours in Solid mode. Returns the number of views changed."""
+    colours in Solid mode, with Flat lighting when ``flat`` (Studio lighting would light the baked
+    light a second time). Returns the number of views changed."""
     if screen is None:
         return 0
     changed = 0
@@ -126,7 +140,12 @@ def show_attribute_colors(screen):
         if area.type != "VIEW_3D":
             continue
         for space in area.spaces:
-            if space.type == "VIEW_3D" and space.shading.color_type != "VERTEX":
-                space.shading.color_type = "VERTEX"
+            if space.type != "VIEW_3D":
+                continue
+            shading = space.shading
+            if shading.color_type != "VERTEX" or (flat and shading.light != "FLAT"):
+                shading.color_type = "VERTEX"
+                if flat:
+                    shading.light = "FLAT"
                 changed += 1
     return changed

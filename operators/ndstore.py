@@ -23,6 +23,10 @@ ROOT_NORMAL = "codim_root_normal"
 COAT_DEPTH = "codim_depth"
 """Fur: thickness h = H - y of the coat above the point, along the root normal (FLOAT, POINT)."""
 
+TANGENT = "codim_tangent_{}"
+"""Codim objects with Live shading: tangent j (pushed forward to 3-space, object space) at the point
+(FLOAT_VECTOR, POINT), rewritten on every re-projection so the Geometry Nodes shading reads it."""
+
 _ROOT_FRAME = "codim_root_d{}_{}"
 """n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""
 _POSITION = "codim_p{}"

@@ -128,6 +128,28 @@ def project_object(obj, tangents=None, *, with_tangents=True):
     return project_points(points, derivatives, angles, mode, distance)
 
 
+def projected_frames(obj):
+    """3D positions (N, 3) and pushed-forward tangents (N, k, 3) of ``obj`` as the bake lights it
+    in 3-space: the analytic derivatives, or the discrete frames of :func:`nd_frames` once the
+    object was edited. Raises ValueError like :func:`project_object`."""
+    positions, tangents = project_object(obj)
+    if tangents is None:
+        _, frame, _, _ = nd_frames(obj)
+        positions, tangents = project_object(obj, tangents=frame)
+    return positions, tangents
+
+
+def _write_tangents(data, tangents):
+    for j in range(tangents.shape[1]):
+        ndstore.write_attribute(data, ndstore.TANGENT.format(j), tangents[:, j], "FLOAT_VECTOR")
+
+
+def write_tangents(obj):
+    """Keep ``obj``'s pushed-forward tangents as ``ndstore.TANGENT`` attributes (object space), for
+    live shading; every later re-projection rewrites them."""
+    _write_tangents(obj.data, projected_frames(obj)[1])
+
+
 def fur_root_normals(obj, positions):
     """Per-point root normals (P, 3) of n-D fur ``obj`` as its surface is seen now: the root
     tangent planes it keeps (``ndstore.read_root_frame``) pushed forward through the projection,
@@ -174,10 +196,13 @@ def reproject(obj, *, fur=True):
     to it when ``fur``). Raises ValueError, leaving the object unchanged, when it cannot be
     projected; a note left by an earlier failed projection is cleared on success. Returns the
     positions written."""
-    positions, _ = project_object(obj, with_tangents=False)
     data = obj.data
+    live = ndstore.TANGENT.format(0) in data.attributes and obj.codim.kind != "FUR"
+    positions, tangents = projected_frames(obj) if live else project_object(obj, with_tangents=False)
     normals = fur_root_normals(obj, positions) if obj.codim.kind == "FUR" else None
     ndstore.write_positions(data, positions)
+    if live:
+        _write_tangents(data, tangents)
     if normals is not None:
         ndstore.write_attribute(data, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
     data[VIEW_KEY] = _view_key(obj)

@@ -3,7 +3,8 @@
 Object (what the active object is and how it is lit: k, n, space, material, compensation with the exponent p(k, n) it
 uses, self-shadowing and coat density for fibres, Codim's last note), View (the n-D rotation,
 projection and eye, for objects in more than three dimensions), Light (the scene's n-D light, for
-objects lit in n-space) and Bake (bake buttons, quality preset, live re-bake, view transform, last bake figures).
+objects lit in n-space) and Bake (the active object's Live toggle or why it cannot be live, bake
+buttons, quality preset, live re-bake, view transform and viewport lighting, last bake figures).
 Each panel shows only when it applies to the active object; Add and Bake always show. Panels only
 draw settings; the work is done by the operators they show.
 """
@@ -11,6 +12,7 @@ draw settings; the work is done by the operators they show.
 import bpy
 
 from ..codim_addon import model, projection
+from . import live_shading
 
 CATEGORY = "Codim"
 
@@ -197,6 +199,22 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
         layout.prop(settings, "light_intensity")
 
 
+def draw_live(layout, obj):
+    """The active object's Live toggle, or why it cannot be live; a warning with a fix when a
+    modifier was added after the live one."""
+    if obj is None or obj.type not in {"MESH", "CURVES"}:
+        return
+    box = layout.box()
+    reason = live_shading.why_not_live(obj)
+    if reason is not None and not obj.codim.live:
+        box.label(text=f"Live: {reason}", icon="INFO")
+        return
+    box.prop(obj.codim, "live", icon="SHADING_RENDERED")
+    if live_shading.is_live(obj) and not live_shading.is_last(obj):
+        box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
+        box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")
+
+
 class CODIM_PT_bake(_Panel, bpy.types.Panel):
     """Bake the Codim colours (always shown)."""
 
@@ -206,6 +224,7 @@ class CODIM_PT_bake(_Panel, bpy.types.Panel):
     def draw(self, context):
         settings = context.scene.codim
         layout = self.layout
+        draw_live(layout, _active(context))
         column = layout.column(align=True)
         column.operator("codim.bake", text="Bake Selected", icon="SHADING_RENDERED")
         if hasattr(bpy.types, "CODIM_OT_bake_all"):
@@ -213,7 +232,9 @@ class CODIM_PT_bake(_Panel, bpy.types.Panel):
         column = layout.column()
         column.prop(settings, "quality")
         column.prop(settings, "auto_bake")
+        column.prop(settings, "live_new_objects")
         column.prop(settings, "set_standard_view")
+        column.prop(settings, "set_flat_lighting")
         if settings.last_bake_points:
             column.label(text=f"Last bake: {settings.last_bake_points:,} points")
             column.label(text=f"in {settings.last_bake_seconds:.2f} s")

@@ -32,9 +32,16 @@ def _view_changed(self, context):
 
 
 def _setting_changed(self, context):
-    from . import live
+    from . import live, live_shading
 
+    live_shading.sync(self.id_data)
     live.on_setting_changed(self.id_data, context)
+
+
+def _live_changed(self, context):
+    from . import live_shading
+
+    live_shading.on_live_changed(self.id_data, context)
 
 
 def _scene_setting_changed(self, context):
@@ -131,6 +138,12 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
                                 description="Distance of the n-D eye from the origin along each extra axis; "
                                             "every point must lie nearer than the eye")
 
+    live: BoolProperty(
+        name="Live", default=False, update=_live_changed,
+        description="Shade what Blender draws with a Geometry Nodes modifier (\"Codim Shading\", last in the "
+                    "stack): follows modifiers, shape keys, lamps and the camera at once, in every frame and "
+                    "render, also in a Blender without Codim. For objects lit in 3-space")
+
     surface: PointerProperty(type=bpy.types.Object, name="Surface",
                              description="For fur: the surface the fibres grow from")
     note: StringProperty(name="Note", default="",
@@ -154,6 +167,13 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
         name="Use Standard View Transform", default=True,
         description="On bake, set the scene's view transform to Standard so renders show the baked colours "
                     "exactly (AgX and Filmic change them)")
+    set_flat_lighting: BoolProperty(
+        name="Use Flat Lighting", default=True,
+        description="On bake or Live, set Solid mode to Flat lighting with attribute colours, so the viewport "
+                    "shows the Codim colours as they are (Studio lighting lights them a second time)")
+    live_new_objects: BoolProperty(
+        name="New Objects Live", default=True,
+        description="Objects Codim adds (tori, curves, fur) start with Live shading when they are lit in 3-space")
     last_bake_seconds: FloatProperty(name="Last Bake Time", default=0.0, options={"SKIP_SAVE"},
                                      description="Seconds the last bake from the Bake buttons took")
     last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"},

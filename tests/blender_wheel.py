@@ -75,6 +75,22 @@ def _quiet_stdout():
         os.close(saved)
 
 
+def add_bundled_python_packages(bpy):
+    """Put the site-packages of Blender's bundled Python on ``sys.path`` (after everything else), as
+    Blender does: the bpy wheel ships that folder (in 5.0 with USD's Python bindings, ``pxr``, which
+    Codim's USD hook needs; the 4.2 wheels ship none) but leaves it off ``sys.path``. Returns the
+    folders added."""
+    base = bpy.utils.system_resource("PYTHON")
+    if not base:
+        return []
+    added = []
+    for folder in sorted(pathlib.Path(base).glob("lib/python3*/site-packages")):
+        if folder.is_dir() and str(folder) not in sys.path:
+            sys.path.append(str(folder))
+            added.append(folder)
+    return added
+
+
 def start(home=None, zip_path=None):
     """Isolate Blender's user folders in ``home`` (by default a new temporary folder, removed at
     exit), import bpy,
@@ -91,6 +107,8 @@ def start(home=None, zip_path=None):
     if zip_path is None:
         zip_path = build(home / "dist")
     import bpy
+
+    add_bundled_python_packages(bpy)  # before the extension registers: it looks for pxr then
 
     bpy.context.preferences.extensions.repos.new(
         name=REPO, module=REPO, custom_directory=str(home / "repo"), source="USER")

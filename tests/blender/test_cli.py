@@ -24,8 +24,10 @@ def _digest(path):
 
 @pytest.fixture
 def scene_file(tmp_path):
-    """A saved, unbaked scene: a 3D torus, a 4D torus curve, a plain cube, a sun and a camera."""
+    """A saved, unbaked scene: a 3D torus, a 4D torus curve, a plain cube, a sun and a camera
+    (not live: what is checked is what the bake writes)."""
     scene = bpy.context.scene
+    scene.codim.live_new_objects = False
     bpy.ops.codim.add_torus(dimension=3)
     bpy.context.active_object.name = "Torus"
     bpy.ops.codim.add_torus_curve(dimension=4)

@@ -18,6 +18,12 @@ import pytest
 SHADING = "codim_shading"
 
 
+@pytest.fixture(autouse=True)
+def not_live_shaded(empty_scene):
+    """These objects are re-baked by Python; objects shaded live (test_live_shading) are not."""
+    empty_scene.codim.live_new_objects = False
+
+
 @pytest.fixture
 def live(codim):
     module = importlib.import_module(codim.__name__ + ".operators.live")
@@ -242,3 +248,14 @@ def test_handlers_run_after_ndview_and_unregister_cleanly(live, codim):
             assert not any(getattr(h, "__module__", "") == live.__name__ for h in handlers)
     finally:
         live.register()
+
+
+def test_objects_shaded_live_are_left_to_their_modifier(live):
+    lamp = _sun()
+    obj = _torus()
+    obj.codim.live = True
+    bpy.context.scene.codim.auto_bake = True
+    lamp.rotation_euler = (1.0, 0.0, 0.0)
+    _update()
+    assert live.pending() == []
+    assert not live.is_codim(obj)

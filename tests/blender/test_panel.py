@@ -135,6 +135,25 @@ def test_bake_panel(panel):
     assert {"auto_bake", "set_standard_view"} <= set(_paths(log))
 
 
+def test_bake_panel_offers_live_or_says_why_not(panel, mods):
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    log = _draw(panel.CODIM_PT_bake, cube)
+    _check(log)
+    assert (cube.codim, "live") in [(data, path) for data, path, _ in log.props]
+    cube.codim.live = True
+    cube.modifiers.new("After", "SIMPLE_DEFORM")
+    log = _draw(panel.CODIM_PT_bake, cube)
+    _check(log)
+    assert "codim.live_move_last" in log.operators
+    assert any("not shaded" in label for label in log.labels)
+    cube.codim.live = False
+    cube.codim.space = "AMBIENT"
+    log = _draw(panel.CODIM_PT_bake, cube)
+    assert "live" not in _paths(log)
+    assert f"Live: {mods.live_shading.AMBIENT_NOTE}" in log.labels
+
+
 def test_polls(panel, objects_module, engine):
     found = _objects(objects_module, engine)
     found["mesh"].codim.space = "AMBIENT"

@@ -35,6 +35,7 @@ def test_every_codim_operator_declares_undo():
 
 
 def test_undo_and_redo_an_added_torus_its_nd_turn_and_its_bake():
+    bpy.context.scene.codim.live_new_objects = False  # the bake's own undo step (live: test_live_shading)
     _step("empty")  # 0
     assert bpy.ops.codim.add_torus(dimension=4, resolution_u=16, resolution_v=12) == {"FINISHED"}
     name = bpy.context.active_object.name

@@ -1,0 +1,217 @@
+"""Re-bake benchmark: the re-bake of Illustration 3's coat (2,408,448 one-segment fur strands,
+4,816,896 points, on the bumpy torus, as bench_fur.py builds it, with the paper's furry-torus
+material under a sun and a camera) after the sun turns, through the installed extension
+(tests/blender_wheel.start()), against its floor.
+
+The floor is what any re-bake must do on that many points: Blender reading the inputs and writing
+the colours (``foreach_get`` of the positions, ``foreach_set`` of ``codim_shading``) plus the
+engine's ``shading.shade`` alone on the very arrays the bake passes it (captured from a bake). The
+goal (issue 12) is a re-bake <= 1.5x the floor. Also measured: the same re-bake with the re-bake
+cache emptied first (what every re-bake cost before the cache), the shading time inside the timed
+re-bakes, and whether the cached colours equal an uncached computation bit for bit. Each
+repetition interleaves all of them (the machine is shared: medians of ``--repeat``). Prints a
+table and writes benchmarks/results/rebake.json (``--quick``: 100,000 strands, rebake_quick.json).
+
+    .venv/bin/python benchmarks/bench_rebake.py [--repeat 7] [--quick]
+"""
+
+import argparse
+import importlib
+import json
+import math
+import os
+import pathlib
+import platform
+import statistics
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import bench_fur  # noqa: E402
+import blender_wheel  # noqa: E402
+
+GOAL = 1.5
+
+
+class _Capture:
+    """Wraps ``shading.shade`` as the bake module sees it: records the arguments of each call and
+    the seconds it took."""
+
+    def __init__(self, shade):
+        self.shade = shade
+        self.calls = []
+
+    def __call__(self, *args, **kwargs):
+        t = time.perf_counter()
+        out = self.shade(*args, **kwargs)
+        self.calls.append((args, kwargs, time.perf_counter() - t))
+        return out
+
+
+def _cache_mib(bake):
+    seen, total = set(), 0
+    for entry in bake._cache.values():
+        g = entry.geometry
+        for a in (*entry.inputs, g.points, g.basis, g.outward, *(g.fur or ())):
+            if hasattr(a, "nbytes") and id(a) not in seen:
+                seen.add(id(a))
+                total += a.nbytes
+    return total / 2 ** 20
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--quick", action="store_true", help="100,000 strands instead of 2,408,448")
+    parser.add_argument("--output", help="results file (default benchmarks/results/rebake.json, "
+                                         "rebake_quick.json with --quick)")
+    args = parser.parse_args()
+    count = 100_000 if args.quick else bench_fur.SEGMENTS
+    output = pathlib.Path(args.output or ROOT / "benchmarks" / "results" /
+                          ("rebake_quick.json" if args.quick else "rebake.json"))
+
+    codim = blender_wheel.start()
+    import bpy
+    import numpy as np
+
+    mods = {name: importlib.import_module(f"{codim.__name__}.operators.{name}")
+            for name in ("fur", "add", "ndstore", "bake")}
+    bake, ndstore = mods["bake"], mods["ndstore"]
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    surface = bench_fur._surface(codim, mods)
+    obj = bench_fur._furry(bpy, mods, surface, count)
+    sun = bench_fur._lit_scene(bpy, scene)
+    bench_fur._paper_material(obj)
+    bpy.context.view_layer.update()
+    data = obj.data
+    points = ndstore.point_count(data)
+
+    def turn():
+        sun.rotation_euler.z += math.radians(15)
+        bpy.context.view_layer.update()
+
+    capture = _Capture(bake.shading.shade)
+    bake.shading.shade = capture  # the module object the bake calls through
+    try:
+        bake.clear_cache()
+        bake.bake_object(obj, scene)  # first bake: the colour attribute, the material, the cache
+        turn()
+        bake.bake_object(obj, scene)  # warm
+        shade_args, shade_kwargs, _ = capture.calls[-1]
+        positions = np.empty(points * 3, dtype=np.float32)
+        attribute = data.attributes[ndstore.SHADING]
+        colours = np.empty(points * 4, dtype=np.float32)
+        attribute.data.foreach_get("color", colours)  # the baked colours, written back as the bake does
+        normals = np.empty(points * 3, dtype=np.float32)
+        depths = np.empty(points, dtype=np.float32)
+        keys = ("rebake", "rebake_shade", "rebake_uncached", "read", "write", "read_met", "write_met",
+                "read_fur_met", "shade")
+        times = {k: [] for k in keys}
+
+        def timed(key, f, *f_args, **f_kwargs):
+            t = time.perf_counter()
+            f(*f_args, **f_kwargs)
+            times[key].append(time.perf_counter() - t)
+
+        for _ in range(args.repeat):
+            turn()
+            capture.calls.clear()
+            timed("rebake", bake.bake_object, obj, scene)
+            times["rebake_shade"].append(capture.calls[-1][2])
+
+            # the floor as a re-bake meets the data: the depsgraph has evaluated the last write, so its
+            # evaluated copy shares the attribute arrays and Blender copies each on its first access
+            data.update_tag()
+            turn()
+            timed("read_met", data.attributes["position"].data.foreach_get, "vector", positions)
+            timed("read_fur_met", lambda: (data.attributes[ndstore.ROOT_NORMAL].data.foreach_get("vector", normals),
+                                           data.attributes[ndstore.COAT_DEPTH].data.foreach_get("value", depths)))
+            timed("write_met", attribute.data.foreach_set, "color", colours)
+            # the strict floor: the same, on arrays Blender owns alone
+            timed("read", data.attributes["position"].data.foreach_get, "vector", positions)
+            timed("write", attribute.data.foreach_set, "color", colours)
+            timed("shade", capture.shade, *shade_args, **shade_kwargs)
+
+            turn()
+            bake.clear_cache()
+            timed("rebake_uncached", bake.bake_object, obj, scene)
+        turn()
+        bake.bake_object(obj, scene)
+        cached, _ = bake.compute(obj, scene)
+        stats = dict(bake.cache_stats)
+        cache_mib = _cache_mib(bake)
+        bake.clear_cache()
+        uncached, _ = bake.compute(obj, scene)
+    finally:
+        bake.shading.shade = capture.shade
+
+    ms = {k: 1e3 * statistics.median(v) for k, v in times.items()}
+    floor = ms["read"] + ms["write"] + ms["shade"]
+    floor_met = ms["read_met"] + ms["write_met"] + ms["shade"]
+    floor_fur = floor_met + ms["read_fur_met"]
+    r = {key: round(value, 1) for key, value in ms.items()}
+    results = {
+        "strands": count, "points": points, "repeat": args.repeat,
+        "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)", "python": platform.python_version(),
+        "rebake_ms": r["rebake"],
+        "rebake_shade_ms": r["rebake_shade"],
+        "rebake_other_ms": round(ms["rebake"] - ms["rebake_shade"], 1),
+        "rebake_uncached_ms": r["rebake_uncached"],
+        "floor_read_positions_ms": r["read"],
+        "floor_write_colours_ms": r["write"],
+        "floor_shade_ms": r["shade"],
+        "floor_ms": round(floor, 1),
+        "ratio_to_floor": round(ms["rebake"] / floor, 3),
+        "uncached_ratio_to_floor": round(ms["rebake_uncached"] / floor, 3),
+        "floor_as_met_read_positions_ms": r["read_met"],
+        "floor_as_met_write_colours_ms": r["write_met"],
+        "floor_as_met_ms": round(floor_met, 1),
+        "ratio_to_floor_as_met": round(ms["rebake"] / floor_met, 3),
+        "read_fur_inputs_as_met_ms": r["read_fur_met"],
+        "floor_all_fur_inputs_as_met_ms": round(floor_fur, 1),
+        "ratio_to_floor_all_fur_inputs_as_met": round(ms["rebake"] / floor_fur, 3),
+        "goal": f"re-bake after a lamp turn <= {GOAL}x the floor (read positions + write colours + shade)",
+        "meets_goal": bool(ms["rebake"] / floor <= GOAL),
+        "meets_goal_as_met": bool(ms["rebake"] / floor_met <= GOAL),
+        "cached_equals_uncached": bool(np.array_equal(cached, uncached)),
+        "cache_mib": round(cache_mib, 1),
+        "cache_stats_last_run": stats,
+        "notes": ("floor: foreach_get/foreach_set on arrays Blender owns alone. as met: the same right after the "
+                  "depsgraph evaluated the previous bake's write, as every re-bake finds the data (the evaluated "
+                  "copy shares the arrays and Blender copies each one on its first RNA access). all fur inputs: "
+                  "plus the root normals and coat depths a fur bake must read."),
+    }
+    rows = [
+        ("re-bake after a sun turn (cache warm)", "rebake_ms"),
+        ("  of which shading.shade", "rebake_shade_ms"),
+        ("  everything else (read, check, write)", "rebake_other_ms"),
+        ("re-bake, cache emptied first", "rebake_uncached_ms"),
+        ("floor: foreach_get positions", "floor_read_positions_ms"),
+        ("floor: foreach_set codim_shading", "floor_write_colours_ms"),
+        ("floor: shading.shade alone", "floor_shade_ms"),
+        ("floor", "floor_ms"),
+        ("as met: foreach_get positions", "floor_as_met_read_positions_ms"),
+        ("as met: foreach_set codim_shading", "floor_as_met_write_colours_ms"),
+        ("floor as met", "floor_as_met_ms"),
+        ("as met: + root normals and coat depths", "floor_all_fur_inputs_as_met_ms"),
+    ]
+    print(f"\nRe-bake of {count:,} fur strands ({points:,} points), medians of {args.repeat} ({results['machine']})")
+    for label, key in rows:
+        print(f"{label:42s} {results[key]:9.1f} ms")
+    print(f"{'ratio to the floor (goal <= ' + str(GOAL) + ')':42s} {results['ratio_to_floor']:9.2f}"
+          f"   (cache emptied: {results['uncached_ratio_to_floor']:.2f})")
+    print(f"{'ratio to the floor as met':42s} {results['ratio_to_floor_as_met']:9.2f}")
+    print(f"{'ratio to the floor with all fur inputs':42s} {results['ratio_to_floor_all_fur_inputs_as_met']:9.2f}")
+    print(f"{'cached colours == uncached':42s} {results['cached_equals_uncached']!s:>9s}")
+    print(f"{'cache size':42s} {results['cache_mib']:9.1f} MiB")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    output.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {output.relative_to(ROOT) if output.is_relative_to(ROOT) else output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,319 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Live shading: ``Object.codim.live`` puts the model on what Blender draws, as a Geometry Nodes
+modifier named "Codim Shading", last in the object's stack (``shading_nodes`` builds its group).
+
+On, the object gets the modifier (its inputs are the object's settings, re-synced whenever one
+changes), the "Codim Shading" display material, and, for meshes, a ``codim_shading`` colour
+attribute made active so Solid mode shows what the modifier stores; Codim objects also keep their
+pushed-forward tangents (``ndview.write_tangents``) for the analytic frames the bake uses. Off,
+the modifier goes and nothing else of the user's changes. Objects lit in n-space ('AMBIENT') are
+not live: their light is the n-D light on n-D frames, which the bake (and Auto Re-Bake) computes;
+:func:`why_not_live` says so, as it says why any other object cannot be live. Blender re-evaluates
+the modifier itself whenever the object, its surface, a lamp or the camera changes; a
+``depsgraph_update_post`` handler rebuilds a scene's group when lamps are added, removed or change
+type (the only changes that need Python), and a ``load_post`` handler rebuilds groups saved by an
+older version. A file saved with live objects shows, re-lights and renders them without Codim.
+"""
+
+import bpy
+from bpy.app.handlers import persistent
+
+from ..codim_addon import model
+from . import materials, ndstore, ndview, scene_data, shading_nodes
+
+MODIFIER = "Codim Shading"
+"""The name of the live-shading modifier (a contract: scripts look for it)."""
+
+AMBIENT_NOTE = ("lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), "
+                "or set Lit In to 3-Space")
+
+
+def why_not_live(obj):
+    """Why ``obj`` cannot be live (a sentence for the panel), or None when it can."""
+    if obj is None or obj.type not in {"MESH", "CURVES"}:
+        return "Live shading lights mesh and hair curves objects"
+    if obj.library is not None or obj.data.library is not None:
+        return "linked from a library: make a Library Override to shade it live"
+    if obj.codim.space == "AMBIENT":
+        return AMBIENT_NOTE
+    return None
+
+
+def modifier(obj):
+    """The object's "Codim Shading" modifier, or None."""
+    mod = obj.modifiers.get(MODIFIER)
+    return mod if mod is not None and mod.type == "NODES" else None
+
+
+def is_live(obj):
+    return obj is not None and obj.type in {"MESH", "CURVES"} and modifier(obj) is not None
+
+
+def is_last(obj):
+    """Whether the live modifier is the last one of the stack (what it shades is what is drawn)."""
+    mod = modifier(obj)
+    return mod is None or obj.modifiers[-1] == mod
+
+
+def move_last(obj):
+    mod = modifier(obj)
+    if mod is not None and not is_last(obj):
+        obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
+
+
+def exponent(settings, k, n):
+    """The diffuse exponent p of ``settings`` for a k-manifold lit in n-space (eq. 5)."""
+    if settings.compensation == "AUTO":
+        return model.compensation_exponent(k, n)
+    if settings.compensation == "CUSTOM":
+        return max(float(settings.exponent), 1e-6)
+    return 1.0
+
+
+def _analytic(obj):
+    settings = obj.codim
+    return (settings.kind != "NONE" and ndstore.ROOT_NORMAL not in obj.data.attributes
+            and ndstore.has_nd(obj.data, settings.ambient_dimension))
+
+
+def _generated(obj):
+    """Whether modifiers other than the live one may change what is drawn (e.g. hair node groups)."""
+    return any(m.name != MODIFIER and m.show_viewport for m in obj.modifiers)
+
+
+def _root_normals(obj):
+    """Where fibres find their root normals: the stored ones of Codim fur drawn as it is (exact,
+    also for n-D fur), else the surface sampled at ``surface_uv_coordinate`` (Blender's own hair,
+    and fur changed by modifiers), else none (plain curves)."""
+    if obj.type != "CURVES":
+        return shading_nodes.ROOT_NONE
+    stored = ndstore.ROOT_NORMAL in obj.data.attributes
+    if stored and not _generated(obj):
+        return shading_nodes.ROOT_STORED
+    if obj.data.surface is not None and obj.data.surface.type == "MESH":
+        return shading_nodes.ROOT_SURFACE
+    return shading_nodes.ROOT_STORED if stored else shading_nodes.ROOT_NONE
+
+
+def inputs(obj):
+    """The modifier's input values for ``obj``, by input name (``shading_nodes.INPUTS``)."""
+    settings = obj.codim
+    k = 2 if obj.type == "MESH" else 1
+    values = {
+        "Color": (*settings.color, 1.0),
+        "Ambient": settings.k_ambient,
+        "Diffuse": settings.k_diffuse,
+        "Specular": settings.k_specular,
+        "Shininess": settings.shininess,
+        "Specular Color": (*settings.specular_color, 1.0),
+        "Exponent": exponent(settings, k, 3),
+        "Self-Shadowing": settings.condition,
+        "Density": settings.density,
+        "Analytic Frame": _analytic(obj),
+        "Root Normals": _root_normals(obj),
+        "Surface": None,
+        "UV Map": "UVMap",
+    }
+    if obj.type == "CURVES":
+        values["Surface"] = obj.data.surface
+        values["UV Map"] = obj.data.surface_uv_map or "UVMap"
+    return values
+
+
+def _set_inputs(mod, values):
+    """Write ``values`` into the modifier's inputs, only those that differ (each write re-evaluates
+    the object). Returns whether anything changed."""
+    changed = False
+    for item in mod.node_group.interface.items_tree:
+        if item.item_type != "SOCKET" or item.in_out != "INPUT" or item.name not in values:
+            continue
+        value = values[item.name]
+        if item.socket_type == "NodeSocketObject":
+            pass
+        elif isinstance(value, tuple):
+            value = [float(c) for c in value]
+        elif item.socket_type == "NodeSocketBool":
+            value = bool(value)
+        elif item.socket_type == "NodeSocketInt":
+            value = int(value)
+        elif item.socket_type != "NodeSocketString":
+            value = float(value)
+        old = mod.get(item.identifier)
+        if hasattr(old, "to_list"):
+            old = old.to_list()
+        if old != value:
+            mod[item.identifier] = value
+            changed = True
+    return changed
+
+
+def _show_attribute(obj):
+    """Meshes: a ``codim_shading`` colour attribute on the data, active, so Solid mode shows the
+    one the modifier stores (a bake's colours, when there are some, are kept)."""
+    data = obj.data
+    if obj.type != "MESH":
+        return
+    if ndstore.SHADING not in data.attributes:
+        data.color_attributes.new(ndstore.SHADING, "FLOAT_COLOR", "POINT")
+    materials.make_active(data)
+
+
+def group(scene):
+    """The scene's shading group, built (or rebuilt) for its current lamps."""
+    tree, _ = shading_nodes.ensure_group(scene, scene_data.lamps(scene))
+    return tree
+
+
+def sync(obj, scene=None):
+    """Bring ``obj``'s live modifier up to date with its settings (and its frames), or take it off
+    when the object can no longer be live. Returns the modifier or None."""
+    mod = modifier(obj)
+    if mod is None:
+        return None
+    reason = why_not_live(obj)
+    if reason is not None:
+        disable(obj)
+        obj.codim.note = f"Live off: {reason}"
+        return None
+    if scene is not None and mod.node_group is None:
+        mod.node_group = group(scene)
+    if mod.node_group is None:
+        return mod
+    if _set_inputs(mod, inputs(obj)):
+        obj.update_tag()
+    return mod
+
+
+def enable(obj, scene):
+    """Make ``obj`` live in ``scene`` (raises ValueError with :func:`why_not_live`'s reason)."""
+    reason = why_not_live(obj)
+    if reason is not None:
+        raise ValueError(f"'{obj.name}' cannot be live: {reason}")
+    if _analytic(obj):
+        ndview.write_tangents(obj)
+    mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
+    mod.node_group = group(scene)
+    move_last(obj)
+    _show_attribute(obj)
+    if not materials.has_display_material(obj):
+        materials.ensure_display_material(obj)
+    materials.use_standard_view(scene)
+    sync(obj)
+    if obj.codim.note.startswith("Live off"):
+        obj.codim.note = ""
+    return mod
+
+
+def disable(obj):
+    """Take the live modifier off ``obj``; nothing else changes."""
+    mod = modifier(obj)
+    if mod is not None:
+        obj.modifiers.remove(mod)
+
+
+def _scene(context):
+    return getattr(context, "scene", None) or bpy.context.scene
+
+
+_toggling = False
+
+
+def on_live_changed(obj, context):
+    """Update callback of ``Object.codim.live``: add or remove the modifier. A refusal turns the
+    toggle back off (without calling this again) and says why in the object's note."""
+    global _toggling
+    if _toggling:
+        return
+    _toggling = True
+    try:
+        if obj.codim.live:
+            try:
+                enable(obj, _scene(context))
+            except ValueError as error:
+                obj.codim.note = str(error)
+                obj.codim.live = False
+        else:
+            disable(obj)
+    finally:
+        _toggling = False
+
+
+def start(obj, scene):
+    """What the Add operators do with a new object: make it live when the scene wants new objects
+    live (``Scene.codim.live_new_objects``) and it can be."""
+    if scene.codim.live_new_objects and why_not_live(obj) is None:
+        obj.codim.live = True
+
+
+def live_objects(scene):
+    return [obj for obj in scene.objects if is_live(obj)]
+
+
+def update_scene(scene):
+    """Rebuild ``scene``'s group when its lamps changed. Returns whether it was rebuilt."""
+    if shading_nodes.find_group(scene) is None:
+        return False
+    _, rebuilt = shading_nodes.ensure_group(scene, scene_data.lamps(scene))
+    return rebuilt
+
+
+@persistent
+def _on_depsgraph_update(scene, depsgraph):
+    try:
+        update_scene(scene)
+        for update in depsgraph.updates:  # e.g. a modifier added before the live one: re-check inputs
+            obj = update.id.original
+            if isinstance(obj, bpy.types.Object) and is_live(obj):
+                sync(obj)
+    except Exception as error:  # a handler must never break the interface
+        print(f"Codim: updating live shading failed: {error}")
+
+
+@persistent
+def _on_load(*_args):
+    for scene in bpy.data.scenes:
+        try:
+            update_scene(scene)
+        except Exception as error:
+            print(f"Codim: updating live shading failed: {error}")
+
+
+class CODIM_OT_live_move_last(bpy.types.Operator):
+    """Move the Codim Shading modifier to the end of the stack, so it shades what Blender draws"""
+
+    bl_idname = "codim.live_move_last"
+    bl_label = "Move Codim Shading Last"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = getattr(context, "active_object", None)
+        return is_live(obj) and not is_last(obj)
+
+    def execute(self, context):
+        move_last(context.active_object)
+        return {"FINISHED"}
+
+
+_handlers = (
+    (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
+    (bpy.app.handlers.load_post, _on_load),
+)
+
+classes = (CODIM_OT_live_move_last,)
+
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    _register_classes()
+    for handlers, handler in _handlers:
+        if handler not in handlers:
+            handlers.append(handler)
+
+
+def unregister():
+    for handlers, handler in reversed(_handlers):
+        while handler in handlers:
+            handlers.remove(handler)
+    _unregister_classes()

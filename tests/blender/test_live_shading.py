@@ -1,0 +1,563 @@
+"""Live shading (``Object.codim.live``): the "Codim Shading" Geometry Nodes modifier lights what
+Blender draws, and must equal the numpy engine's bake of the same drawn geometry within one 8-bit
+level (1/255), for every kind of object, lamp and camera, follow lamps and cameras with no operator
+called, shade Blender's own procedural hair, and keep working in a Blender without Codim."""
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+SHADING = "codim_shading"
+LEVEL = 1.0 / 255.0
+
+
+# ------------------------------------------------------------------------------------------------
+# helpers
+
+
+def _link(obj):
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def _lamp(kind="SUN", location=(2.0, -3.0, 4.0), rotation=(0.6, 0.2, 0.4), color=(1.0, 1.0, 1.0), energy=None):
+    data = bpy.data.lights.new(kind.title(), kind)
+    data.color = color
+    data.energy = energy if energy is not None else (2.0 if kind == "SUN" else 800.0)
+    if kind == "SPOT":
+        data.spot_size = 1.2
+        data.spot_blend = 0.4
+    lamp = _link(bpy.data.objects.new(data.name, data))
+    lamp.location = location
+    lamp.rotation_euler = rotation
+    return lamp
+
+
+def _aim(obj, target=(0.0, 0.0, 0.0)):
+    """Turn ``obj`` (a lamp or camera, which look along -Z) toward ``target``."""
+    from mathutils import Vector
+
+    direction = Vector(target) - obj.location
+    obj.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+
+
+def _camera(kind="PERSP", location=(4.0, -5.0, 3.0)):
+    camera = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")))
+    camera.data.type = kind
+    camera.location = location
+    _aim(camera)
+    bpy.context.scene.camera = camera
+    return camera
+
+
+def _sphere(**settings):
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12)
+    obj = bpy.context.active_object
+    for key, value in settings.items():
+        setattr(obj.codim, key, value)
+    return obj
+
+
+def _evaluated(obj):
+    bpy.context.view_layer.update()
+    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+
+
+def live_colours(obj):
+    """The colours the live modifier stored on the evaluated geometry, (N, 4)."""
+    data = _evaluated(obj).data
+    attribute = data.attributes[SHADING]
+    assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT"
+    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+
+def baked(mods, obj):
+    """The numpy engine's bake of ``obj`` (nothing written)."""
+    bpy.context.view_layer.update()
+    rgba, _ = mods.bake.compute(obj, bpy.context.scene)
+    return rgba
+
+
+def applied_copy(obj):
+    """A plain copy of what ``obj`` draws (modifiers and shape keys applied), same transform and
+    Codim settings, without the live modifier."""
+    mesh = bpy.data.meshes.new_from_object(_evaluated(obj))
+    copy = _link(bpy.data.objects.new(obj.name + " applied", mesh))
+    copy.matrix_world = obj.matrix_world
+    for key in ("k_ambient", "k_diffuse", "k_specular", "shininess", "condition", "compensation", "space"):
+        setattr(copy.codim, key, getattr(obj.codim, key))
+    copy.codim.color = obj.codim.color
+    return copy
+
+
+def assert_close(live, reference):
+    assert live.shape == reference.shape
+    assert np.isfinite(live).all()
+    error = np.abs(live - reference).max()
+    assert error <= LEVEL, f"live differs from the bake by {error:.4g} (> 1/255)"
+    assert np.ptp(reference[:, :3]) > 0.05  # a lit, shaded object, not a flat colour
+
+
+# ------------------------------------------------------------------------------------------------
+# live equals the bake of what is drawn
+
+
+def test_live_adds_one_modifier_last_and_removes_only_it(mods):
+    _lamp()
+    obj = _sphere()
+    obj.modifiers.new("Bend", "SIMPLE_DEFORM")
+    obj.codim.live = True
+    assert [m.name for m in obj.modifiers] == ["Bend", "Codim Shading"]
+    assert obj.modifiers[-1].type == "NODES"
+    assert mods.materials.has_display_material(obj)
+    assert obj.data.color_attributes.active_color_name == SHADING
+    before = {a.name for a in obj.data.attributes}
+    obj.codim.live = False
+    assert [m.name for m in obj.modifiers] == ["Bend"]
+    assert {a.name for a in obj.data.attributes} == before
+
+
+def test_subdivided_mesh_matches_the_bake_of_an_applied_copy(mods):
+    _lamp()
+    _camera()
+    obj = _sphere(k_specular=0.4, shininess=12.0)
+    obj.modifiers.new("Subdivision", "SUBSURF").levels = 2
+    obj.codim.live = True
+    live = live_colours(obj)
+    assert len(live) > len(obj.data.vertices) * 3  # the drawn, subdivided points
+    assert_close(live, baked(mods, applied_copy(obj)))
+
+
+def test_shape_keyed_mesh_matches_the_bake_of_an_applied_copy(mods):
+    _lamp()
+    obj = _sphere()
+    obj.shape_key_add(name="Basis")
+    key = obj.shape_key_add(name="Squash")
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    key.data.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    co[:, 2] *= 0.3
+    co[:, 0] += 0.4 * co[:, 2]
+    key.data.foreach_set("co", co.ravel())
+    key.value = 0.8
+    obj.codim.live = True
+    live = live_colours(obj)
+    reference = baked(mods, applied_copy(obj))
+    assert_close(live, reference)
+    plain = _sphere()
+    plain.codim.live = True
+    assert np.abs(live_colours(plain) - live).max() > 0.05  # the shape key is seen
+
+
+@pytest.mark.parametrize("kind", ["SUN", "POINT", "SPOT", "AREA"])
+def test_each_lamp_type_in_colour(mods, kind):
+    lamp = _lamp(kind, location=(2.5, -2.0, 3.0), color=(1.0, 0.6, 0.3))
+    _aim(lamp, (0.3, 0.0, 0.0))
+    obj = _sphere()
+    obj.location = (0.3, 0.2, -0.1)
+    obj.codim.live = True
+    assert_close(live_colours(obj), baked(mods, obj))
+
+
+def test_several_lamps_and_specular_from_a_perspective_camera(mods):
+    for kind, place in (("SUN", (0, 0, 5)), ("POINT", (3, 1, 2)), ("SPOT", (-2, -3, 3)), ("AREA", (0, 4, 1))):
+        _aim(_lamp(kind, location=place, color=(0.9, 0.8, 1.0)))
+    _camera("PERSP")
+    obj = _sphere(k_specular=0.6, shininess=30.0)
+    obj.codim.live = True
+    assert_close(live_colours(obj), baked(mods, obj))
+
+
+def test_specular_from_an_orthographic_camera(mods):
+    _lamp()
+    camera = _camera("ORTHO")
+    obj = _sphere(k_specular=0.8, shininess=8.0)
+    obj.codim.live = True
+    ortho = live_colours(obj)
+    assert_close(ortho, baked(mods, obj))
+    camera.data.type = "PERSP"  # the camera type reaches the tree through a driver
+    persp = live_colours(obj)
+    assert_close(persp, baked(mods, obj))
+    assert np.abs(ortho - persp).max() > 0.01
+
+
+def test_codim_objects_use_their_analytic_frames(mods):
+    _lamp()
+    _camera()
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=24)
+    torus = bpy.context.active_object
+    torus.codim.k_specular = 0.3
+    bpy.ops.codim.add_torus_curve(dimension=3)
+    curve = bpy.context.active_object
+    curve.codim.compensation = "AUTO"
+    for obj in (torus, curve):
+        obj.codim.live = True
+        assert_close(live_colours(obj), baked(mods, obj))
+    torus.codim.rotation[0] = 0.8  # re-projected: positions and tangents follow
+    assert_close(live_colours(torus), baked(mods, torus))
+
+
+def test_fur_with_conditioning_and_attenuation(mods):
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _lamp("POINT", location=(-2.0, 1.0, 2.0))
+    _camera()
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    surface.scale = (1.5, 1.5, 1.5)
+    bpy.ops.codim.add_fur(count=1500, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    fur.codim.density = 0.6
+    fur.codim.k_specular = 0.2
+    fur.codim.live = True
+    live = live_colours(fur)
+    reference = baked(mods, fur)
+    assert_close(live, reference)
+    fur.codim.condition = False
+    assert np.abs(live_colours(fur) - live).max() > 0.05  # conditioning is on the live path
+    assert_close(live_colours(fur), baked(mods, fur))
+
+
+def test_linked_duplicates_are_each_lit_by_their_own_transform(mods):
+    _lamp()
+    first = _sphere()
+    first.codim.live = True
+    second = first.copy()  # Alt+D: the same mesh
+    _link(second)
+    second.location = (3.0, 0.0, 0.0)
+    second.rotation_euler = (1.2, 0.0, 0.7)
+    assert second.data is first.data
+    a, b = live_colours(first), live_colours(second)
+    assert_close(a, baked(mods, first))
+    assert_close(b, baked(mods, second))
+    assert np.abs(a - b).max() > 0.1
+
+
+# ------------------------------------------------------------------------------------------------
+# following the scene without an operator
+
+
+def test_colours_follow_a_turning_lamp_and_a_moving_camera(mods):
+    lamp = _lamp()
+    camera = _camera()
+    obj = _sphere(k_specular=0.7, shininess=10.0)
+    obj.codim.live = True
+    first = live_colours(obj)
+    lamp.rotation_euler = (-0.7, 0.9, 0.0)
+    turned = live_colours(obj)
+    assert np.abs(turned - first).max() > 0.1
+    assert_close(turned, baked(mods, obj))
+    lamp.data.color = (0.2, 0.5, 1.0)
+    lamp.data.energy = 3.0
+    recoloured = live_colours(obj)
+    assert np.abs(recoloured - turned).max() > 0.1
+    assert_close(recoloured, baked(mods, obj))
+    camera.location = (-5.0, 2.0, 1.0)
+    _aim(camera)
+    moved = live_colours(obj)
+    assert np.abs(moved - recoloured).max() > 0.02
+    assert_close(moved, baked(mods, obj))
+    obj.location = (1.0, 2.0, 0.5)
+    assert_close(live_colours(obj), baked(mods, obj))
+
+
+def test_adding_and_removing_a_lamp_relights(mods):
+    obj = _sphere()
+    _camera()
+    obj.codim.live = True
+    default = live_colours(obj)
+    assert_close(default, baked(mods, obj))  # the default light, from the camera
+    lamp = _lamp("POINT", location=(0.0, -3.0, 0.5))
+    lit = live_colours(obj)
+    assert np.abs(lit - default).max() > 0.1
+    assert_close(lit, baked(mods, obj))
+    bpy.data.objects.remove(lamp)
+    assert np.abs(live_colours(obj) - default).max() <= LEVEL
+
+
+def test_settings_reach_the_modifier(mods):
+    _lamp()
+    obj = _sphere()
+    obj.codim.live = True
+    before = live_colours(obj)
+    obj.codim.color = (0.1, 0.9, 0.2)
+    obj.codim.compensation = "CUSTOM"
+    obj.codim.exponent = 3.0
+    after = live_colours(obj)
+    assert np.abs(after - before).max() > 0.1
+    assert_close(after, baked(mods, obj))
+
+
+# ------------------------------------------------------------------------------------------------
+# what cannot be live, the stack, undo
+
+
+def test_objects_lit_in_n_space_are_not_live(mods):
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=12)
+    torus = bpy.context.active_object
+    torus.codim.space = "AMBIENT"
+    assert mods.live_shading.why_not_live(torus) == mods.live_shading.AMBIENT_NOTE
+    assert not mods.live_shading.is_live(torus)
+    torus.codim.live = True
+    assert not torus.codim.live and not mods.live_shading.is_live(torus)
+    assert "n-space" in torus.codim.note
+
+
+def test_a_modifier_added_after_it_is_reported_and_moved_last(mods):
+    obj = _sphere()
+    obj.codim.live = True
+    obj.modifiers.new("Later", "SIMPLE_DEFORM")
+    assert not mods.live_shading.is_last(obj)
+    with bpy.context.temp_override(active_object=obj, object=obj):
+        assert bpy.ops.codim.live_move_last() == {"FINISHED"}
+    assert [m.name for m in obj.modifiers] == ["Later", "Codim Shading"]
+
+
+def test_new_codim_objects_start_live_unless_the_scene_says_no(mods):
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=8)
+    assert mods.live_shading.is_live(bpy.context.active_object)
+    bpy.context.scene.codim.live_new_objects = False
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=8)
+    assert not mods.live_shading.is_live(bpy.context.active_object)
+
+
+def test_undo_and_redo_of_toggling_live():
+    assert bpy.ops.ed.undo_push(message="empty") == {"FINISHED"}  # 0
+    name = _sphere().name
+    assert bpy.ops.ed.undo_push(message="sphere") == {"FINISHED"}  # 1
+    bpy.data.objects[name].codim.live = True
+    assert bpy.ops.ed.undo_push(message="live") == {"FINISHED"}  # 2
+    assert bpy.ops.ed.undo_history(item=1) == {"FINISHED"}
+    obj = bpy.data.objects[name]
+    assert not obj.codim.live and "Codim Shading" not in obj.modifiers
+    assert bpy.ops.ed.undo_history(item=2) == {"FINISHED"}
+    obj = bpy.data.objects[name]
+    assert obj.codim.live and "Codim Shading" in obj.modifiers
+    assert SHADING in _evaluated(obj).data.attributes
+
+
+# ------------------------------------------------------------------------------------------------
+# Blender's own procedural hair
+
+
+def _hair_groups():
+    """Generate and Interpolate Hair Curves, appended from the Essentials library as a user does."""
+    root = pathlib.Path(bpy.utils.system_resource("DATAFILES")) / "assets"
+    path = next(p for p in (root / "nodes" / "procedural_hair_node_assets.blend",
+                            root / "geometry_nodes" / "procedural_hair_node_assets.blend") if p.exists())
+    with bpy.data.libraries.load(str(path)) as (_source, target):
+        target.node_groups = ["Generate Hair Curves", "Interpolate Hair Curves"]
+    return {group.name: group for group in target.node_groups}
+
+
+def _set_modifier_input(mod, name, value, kind=None):
+    item = next(i for i in mod.node_group.interface.items_tree
+                if i.item_type == "SOCKET" and i.in_out == "INPUT" and i.name == name
+                and (kind is None or i.socket_type == kind))
+    if item.socket_type == "NodeSocketVector":  # a field input: read the named attribute
+        mod[item.identifier + "_use_attribute"] = True
+        mod[item.identifier + "_attribute_name"] = value
+    else:
+        mod[item.identifier] = value
+
+
+def _hair_object(surface, name="Hair"):
+    curves = bpy.data.hair_curves.new(name)
+    curves.surface = surface
+    curves.surface_uv_map = "UVMap"
+    obj = _link(bpy.data.objects.new(name, curves))
+    obj.parent = surface
+    return obj
+
+
+def _uv_root_normals(surface, uv):
+    """Reference root normals (S, 3), world space: the surface's vertex normals interpolated in
+    the triangle of its UV map that contains each root's UV (numpy, independent of the nodes)."""
+    mesh = surface.data
+    mesh.calc_loop_triangles()
+    loops = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("loops", loops)
+    verts = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", verts)
+    uvs = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+    mesh.uv_layers["UVMap"].data.foreach_get("uv", uvs)
+    tri_uv = uvs.reshape(-1, 2)[loops].reshape(-1, 3, 2).astype(np.float64)
+    normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertex_normals.foreach_get("vector", normals)
+    tri_n = normals.reshape(-1, 3)[verts].reshape(-1, 3, 3).astype(np.float64)
+    a, b, c = tri_uv[None, :, 0], tri_uv[None, :, 1], tri_uv[None, :, 2]
+    p = uv[:, None, :2].astype(np.float64)
+    v0, v1, v2 = b - a, c - a, p - a
+    den = v0[..., 0] * v1[..., 1] - v1[..., 0] * v0[..., 1]
+    den = np.where(np.abs(den) > 1e-18, den, np.inf)
+    w1 = (v2[..., 0] * v1[..., 1] - v1[..., 0] * v2[..., 1]) / den
+    w2 = (v0[..., 0] * v2[..., 1] - v2[..., 0] * v0[..., 1]) / den
+    w0 = 1.0 - w1 - w2
+    inside = np.minimum(np.minimum(w0, w1), w2)
+    best = inside.argmax(axis=1)
+    rows = np.arange(len(uv))
+    assert (inside[rows, best] > -1e-4).all()  # every root lies on the UV map
+    bary = np.stack([w0[rows, best], w1[rows, best], w2[rows, best]], axis=1)
+    local = np.einsum("sk,skn->sn", bary, tri_n[best])
+    world = local @ np.linalg.inv(np.array(surface.matrix_world)[:3, :3])
+    return world / np.linalg.norm(world, axis=1, keepdims=True)
+
+
+def _engine_reference(mods, engine, obj, density):
+    """What the model gives for the drawn strands of ``obj``: the numpy engine on the evaluated
+    points, conditioned by the UV-sampled root normals and attenuated by the height of each point
+    below its strand's tip, above the root's tangent plane."""
+    data = _evaluated(obj).data
+    points = np.empty(len(data.points) * 3, dtype=np.float32)
+    data.position_data.foreach_get("vector", points)
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    points = (points.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+    offsets = np.empty(len(data.curves) + 1, dtype=np.int32)
+    data.curve_offset_data.foreach_get("value", offsets)
+    counts = np.diff(offsets)
+    uv = np.empty(len(data.curves) * 2, dtype=np.float32)
+    data.attributes["surface_uv_coordinate"].data.foreach_get("vector", uv)
+    normals = np.repeat(_uv_root_normals(obj.data.surface, uv.reshape(-1, 2)), counts, axis=0).astype(np.float32)
+    tips = np.repeat(points[offsets[1:] - 1], counts, axis=0)
+    height = np.maximum(np.einsum("ij,ij->i", tips - points, normals), 0.0).astype(np.float32)
+    tangent, _ = engine.frames.polyline_tangents(points, counts)
+    scene = bpy.context.scene
+    lights, _ = mods.scene_data.scene_lights(scene, 0.5 * (points.min(axis=0) + points.max(axis=0)))
+    material = mods.bake._material(obj.codim)
+    return engine.shading.shade(points, tangent, material, lights, eye=tuple(scene.camera.location),
+                                surface_normal=normals, condition=True, height=height, density=density,
+                                exponent=1.0)
+
+
+def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand(mods, engine):
+    _lamp("SUN", rotation=(0.7, -0.3, 0.2))
+    _lamp("POINT", location=(1.5, -2.0, 1.0))
+    _camera()
+    groups = _hair_groups()
+    surface = _sphere()
+    bpy.ops.object.shade_smooth()
+    surface.rotation_euler = (0.2, 0.0, 0.4)
+
+    generated = _hair_object(surface, "Generated")
+    mod = generated.modifiers.new("Generate", "NODES")
+    mod.node_group = groups["Generate Hair Curves"]
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mod, "Hair Length", 0.4)
+    _set_modifier_input(mod, "Density", 60.0)
+    _set_modifier_input(mod, "Control Points", 5)
+
+    guides = mods.fur.make_fur(surface, count=60, length=0.35, segments=3, direction_random=0.3)
+    mod = guides.modifiers.new("Interpolate", "NODES")
+    mod.node_group = groups["Interpolate Hair Curves"]
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mod, "Density", 80.0)
+
+    for obj in (generated, guides):
+        obj.codim.density = 0.5
+        obj.codim.live = True
+        assert obj.modifiers[-1].name == "Codim Shading"
+        drawn = _evaluated(obj).data
+        assert len(drawn.points) > 2 * max(len(obj.data.points), 100)  # the node groups' strands
+        live = live_colours(obj)
+        reference = _engine_reference(mods, engine, obj, 0.5)
+        assert_close(live, reference)
+        assert (live[:, :3].max(axis=1) > 0.0).all()  # no black points
+
+
+# ------------------------------------------------------------------------------------------------
+# a saved file, in a Blender without Codim
+
+_WITHOUT_CODIM = r"""
+import sys
+import bpy
+import numpy as np
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+obj = bpy.data.objects["Sphere"]
+out = {}
+
+def colours():
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    attribute = data.attributes["codim_shading"]
+    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+for frame in (1, 12):
+    scene.frame_set(frame)
+    out[f"frame{frame}"] = colours()
+bpy.data.objects["Point"].location = (-2.0, -2.0, 1.0)
+bpy.context.view_layer.update()
+out["moved"] = colours()
+scene.render.filepath = sys.argv[3]
+bpy.ops.render.render(write_still=True)
+np.savez(sys.argv[2], **out)
+"""
+
+
+def _render(scene, path):
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    scene.cycles.device = "CPU"
+    scene.render.resolution_x, scene.render.resolution_y = 48, 36
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.filepath = str(path)
+
+
+def _pixels(path):
+    image = bpy.data.images.load(str(path))
+    pixels = np.array(image.pixels[:], dtype=np.float32).reshape(image.size[1], image.size[0], 4)
+    bpy.data.images.remove(image)
+    return pixels
+
+
+def test_a_saved_file_relights_and_renders_without_codim(mods, tmp_path):
+    scene = bpy.context.scene
+    sun = _lamp("SUN")
+    sun.keyframe_insert("rotation_euler", frame=1)
+    sun.rotation_euler = (-0.8, 0.5, 0.0)
+    sun.keyframe_insert("rotation_euler", frame=12)
+    _lamp("POINT", location=(2.0, -2.0, 1.0), color=(0.3, 0.6, 1.0))
+    _camera()
+    obj = _sphere(k_specular=0.3)
+    obj.name = "Sphere"
+    obj.modifiers.new("Subdivision", "SUBSURF").levels = 1
+    obj.codim.live = True
+    blend = tmp_path / "live.blend"
+    _render(scene, tmp_path / "with.png")
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+
+    home = tmp_path / "home"
+    env = dict(os.environ, **{f"BLENDER_USER_{k}": str(home / k.lower()) for k in ("EXTENSIONS", "CONFIG", "SCRIPTS")})
+    result = subprocess.run([sys.executable, "-c", _WITHOUT_CODIM, str(blend), str(tmp_path / "out.npz"),
+                             str(tmp_path / "without.png")], env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    without = np.load(tmp_path / "out.npz")
+
+    for frame in (1, 12):
+        scene.frame_set(frame)
+        here = live_colours(obj)
+        assert np.abs(without[f"frame{frame}"] - here).max() <= LEVEL
+        assert_close(here, baked(mods, applied_copy(obj)))
+    assert np.abs(without["frame1"] - without["frame12"]).max() > 0.1  # the animated lamp re-lights
+    bpy.data.objects["Point"].location = (-2.0, -2.0, 1.0)
+    moved = live_colours(obj)
+    assert np.abs(without["moved"] - moved).max() <= LEVEL
+    assert np.abs(without["moved"] - without["frame12"]).max() > 0.02
+
+    scene.frame_set(12)
+    bpy.data.objects["Point"].location = (-2.0, -2.0, 1.0)
+    bpy.ops.render.render(write_still=True)
+    rendered = _pixels(tmp_path / "with.png")
+    assert rendered[..., :3].max() > 0.2
+    assert np.abs(_pixels(tmp_path / "without.png") - rendered).max() <= 2 * LEVEL
