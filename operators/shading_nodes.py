@@ -14,10 +14,11 @@ tangent, which equals ``frames.polyline_tangents`` wherever a strand's points ar
 depths (scaled by the object's scale, exact for rotations and uniform scales, the bake's usual
 case), or, for hair from Blender's own hair node groups and fur changed by modifiers, by the
 surface normal sampled at ``surface_uv_coordinate`` (Sample UV Surface; the surface nearest the
-root where the UV lookup fails) and the strand's height above its root's tangent plane. Lamps are the scene's (``scene_data``'s mapping: Sun, Point, Spot,
-Area, the falloff evaluated at the centre of the object's world bounding box): each is an Object
-Info node, so moving or turning one re-lights at once, and its colour, power and spot shape reach
-the tree through plain (non-expression) drivers, which Blender evaluates without Python. The view
+root where the UV lookup fails) and the strand's height above its root's tangent plane.
+Lamps are the scene's (``scene_data``'s mapping: Sun, Point, Spot, Area, the falloff evaluated at
+the centre of the object's world bounding box): each is an Object Info node, so moving or turning
+one re-lights at once, and its colour, power and spot shape reach the tree through plain
+(non-expression) drivers, which Blender evaluates without Python. The view
 is the Active Camera (perspective: per-point directions toward it; orthographic, read through a
 driver on the scene camera's type: its +Z axis). Terms a scene does not use are behind switches on
 single values, which Geometry Nodes evaluates lazily: no specular work when Specular is 0, no
