@@ -5,12 +5,17 @@ material under a sun and a camera) after the sun turns, through the installed ex
 
 The floor is what any re-bake must do on that many points: Blender reading the inputs and writing
 the colours (``foreach_get`` of the positions, ``foreach_set`` of ``codim_shading``) plus the
-engine's ``shading.shade`` alone on the very arrays the bake passes it (captured from a bake). The
-goal (issue 12) is a re-bake <= 1.5x the floor. Also measured: the same re-bake with the re-bake
-cache emptied first (what every re-bake cost before the cache), the shading time inside the timed
-re-bakes, and whether the cached colours equal an uncached computation bit for bit. Each
-repetition interleaves all of them (the machine is shared: medians of ``--repeat``). Prints a
-table and writes benchmarks/results/rebake.json (``--quick``: 100,000 strands, rebake_quick.json).
+engine's ``shading.shade`` alone on the very arrays the bake passes it (captured from the timed
+re-bake). The goal (issue 12) is a re-bake <= 1.5x the floor. The floor is measured twice: on
+arrays Blender owns alone (the strict floor), and "as met", right after the depsgraph evaluated
+the previous bake's write, which is how every re-bake finds the data: the evaluated copy then
+shares the attribute arrays, and Blender copies each one on its first access through the Python
+API. "All fur inputs" adds reading the root normals and coat depths a fur bake must read. Also
+measured: the same re-bake with the re-bake cache emptied first (what every re-bake cost before
+the cache), the shading time inside the timed re-bakes, the cache's size, and whether the cached
+colours equal an uncached computation bit for bit. Each repetition interleaves all of them (the
+machine is shared: medians of ``--repeat``). Prints a table and writes
+benchmarks/results/rebake.json (``--quick``: 100,000 strands, rebake_quick.json).
 
     .venv/bin/python benchmarks/bench_rebake.py [--repeat 7] [--quick]
 """
@@ -100,7 +105,6 @@ def main():
         bake.bake_object(obj, scene)  # first bake: the colour attribute, the material, the cache
         turn()
         bake.bake_object(obj, scene)  # warm
-        shade_args, shade_kwargs, _ = capture.calls[-1]
         positions = np.empty(points * 3, dtype=np.float32)
         attribute = data.attributes[ndstore.SHADING]
         colours = np.empty(points * 4, dtype=np.float32)
@@ -120,7 +124,8 @@ def main():
             turn()
             capture.calls.clear()
             timed("rebake", bake.bake_object, obj, scene)
-            times["rebake_shade"].append(capture.calls[-1][2])
+            shade_args, shade_kwargs, seconds = capture.calls[-1]  # the arrays the cache holds: no extra memory
+            times["rebake_shade"].append(seconds)
 
             # the floor as a re-bake meets the data: the depsgraph has evaluated the last write, so its
             # evaluated copy shares the attribute arrays and Blender copies each on its first access
@@ -134,10 +139,14 @@ def main():
             timed("read", data.attributes["position"].data.foreach_get, "vector", positions)
             timed("write", attribute.data.foreach_set, "color", colours)
             timed("shade", capture.shade, *shade_args, **shade_kwargs)
+            capture.calls.clear()
+            del shade_args, shade_kwargs
 
             turn()
             bake.clear_cache()
+            bake.shading.shade = capture.shade  # nothing kept alive: what a re-bake did before the cache
             timed("rebake_uncached", bake.bake_object, obj, scene)
+            bake.shading.shade = capture
         turn()
         bake.bake_object(obj, scene)
         cached, _ = bake.compute(obj, scene)

@@ -28,6 +28,7 @@ __all__ = [
     "mean_diffuse",
     "log_mean_diffuse",
     "compensation_exponent",
+    "diffuse_exponent",
     "compensated_diffuse",
     "conditioning",
     "attenuation",
@@ -264,6 +265,18 @@ def compensation_exponent(k, n) -> float:
     """
     k, n = _check_kn(k, n)
     return _solve_exponent(k, n)
+
+
+def diffuse_exponent(compensation, custom, k, n) -> float:
+    """The diffuse exponent p an object's Compensation setting asks for (eq. 5): 'AUTO' gives
+    p(k, n), 'CUSTOM' the ``custom`` exponent (floored at 1e-6, as p must be > 0), 'NONE' 1."""
+    if compensation == "AUTO":
+        return compensation_exponent(k, n)
+    if compensation == "CUSTOM":
+        return max(float(custom), 1e-6)
+    if compensation != "NONE":
+        raise ValueError(f"compensation must be 'NONE', 'AUTO' or 'CUSTOM', got {compensation!r}")
+    return 1.0
 
 
 def compensated_diffuse(sin_alpha, p) -> np.ndarray:

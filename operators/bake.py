@@ -41,9 +41,9 @@ every input they came from, and reused only when each input read again (position
 or strand offsets and closed flags, fur root normals and depths, the object matrix) is bitwise
 equal to the one kept, so a stale entry is never used; :func:`clear_cache` empties it, and so
 does loading a file. Reading and comparing the inputs costs a few memory passes; the polyline
-tangents, transforms and normalisations they replace cost many more (a fur coat of 4.8M points
-re-bakes in well under half the time). A mesh lit in object space ('AMBIENT') has nothing to
-reuse: it is lit with its data as read.
+tangents, transforms and normalisations they replace cost many more (the 4.8M-point fur coat of
+Illustration 3 re-bakes after a lamp turn in 0.35 s instead of 0.56 s, benchmarks/bench_rebake.py).
+A mesh lit in object space ('AMBIENT') has nothing to reuse: it is lit with its data as read.
 """
 
 import time
@@ -61,7 +61,7 @@ from . import objects as blender_objects
 PROGRESS_THRESHOLD = 300_000
 """Bakes of more points than this show window-manager progress in the operator."""
 
-LIVE_MODIFIER = "Codim Shading"
+LIVE_MODIFIER = ndstore.LIVE_MODIFIER
 """Name of Codim's own live-shading Geometry Nodes modifier: it never changes geometry, so it never
 makes an object count as deformed."""
 
@@ -120,12 +120,9 @@ def _material(settings):
                             shininess=settings.shininess, specular_color=tuple(settings.specular_color))
 
 
-def _exponent(settings, k, n):
-    if settings.compensation == "AUTO":
-        return model.compensation_exponent(k, n)
-    if settings.compensation == "CUSTOM":
-        return max(float(settings.exponent), 1e-6)
-    return 1.0
+def exponent(settings, k, n):
+    """The diffuse exponent p of ``settings`` for a k-manifold lit in n-space (eq. 5)."""
+    return model.diffuse_exponent(settings.compensation, settings.exponent, k, n)
 
 
 def _matrix(obj, depsgraph):
@@ -589,7 +586,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
             if depth is not None and settings.density > 0:
                 kwargs.update(height=depth, density=float(settings.density))
         rgba = shading.shade(points, basis, _material(settings), lights, frame_is_normal=is_normal,
-                             exponent=_exponent(settings, k, n), progress=progress, **view, **kwargs)
+                             exponent=exponent(settings, k, n), progress=progress, **view, **kwargs)
     except BakeError:
         raise
     except ValueError as error:
@@ -597,22 +594,11 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     return rgba, messages
 
 
-def _make_active(data):
-    colors = getattr(data, "color_attributes", None)
-    if colors is None or not hasattr(colors, "active_color_name"):
-        return  # hair curves (5.0) have no active colour attribute
-    if colors.active_color_name != ndstore.SHADING:
-        colors.active_color_name = ndstore.SHADING
-    index = colors.find(ndstore.SHADING)
-    if colors.render_color_index != index:
-        colors.render_color_index = index
-
-
 def _write(baked):
     obj = baked.obj
     data = obj.data
     ndstore.write_attribute(data, ndstore.SHADING, baked.rgba, "FLOAT_COLOR", "POINT")
-    _make_active(data)
+    materials.make_active(data)
     if not materials.has_display_material(obj):
         materials.ensure_display_material(obj)
     if obj.type == "CURVES":

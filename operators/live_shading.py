@@ -21,7 +21,7 @@ from bpy.app.handlers import persistent
 from ..codim_addon import model
 from . import materials, ndstore, ndview, scene_data, shading_nodes
 
-MODIFIER = "Codim Shading"
+MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
 AMBIENT_NOTE = ("lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), "
@@ -61,15 +61,6 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
-def exponent(settings, k, n):
-    """The diffuse exponent p of ``settings`` for a k-manifold lit in n-space (eq. 5)."""
-    if settings.compensation == "AUTO":
-        return model.compensation_exponent(k, n)
-    if settings.compensation == "CUSTOM":
-        return max(float(settings.exponent), 1e-6)
-    return 1.0
-
-
 def _analytic(obj):
     settings = obj.codim
     return (settings.kind != "NONE" and ndstore.ROOT_NORMAL not in obj.data.attributes
@@ -106,7 +97,7 @@ def inputs(obj):
         "Specular": settings.k_specular,
         "Shininess": settings.shininess,
         "Specular Color": (*settings.specular_color, 1.0),
-        "Exponent": exponent(settings, k, 3),
+        "Exponent": model.diffuse_exponent(settings.compensation, settings.exponent, k, 3),
         "Self-Shadowing": settings.condition,
         "Density": settings.density,
         "Analytic Frame": _analytic(obj),

@@ -18,6 +18,9 @@ import numpy as np
 
 SHADING = "codim_shading"
 """The baked colour: FLOAT_COLOR on the POINT domain."""
+LIVE_MODIFIER = "Codim Shading"
+"""The Geometry Nodes modifier of live shading (``live_shading``), which stores SHADING on the
+evaluated geometry and never moves a point."""
 ROOT_NORMAL = "codim_root_normal"
 """Fur: outward unit normal of the surface at the strand's root (FLOAT_VECTOR, POINT)."""
 COAT_DEPTH = "codim_depth"

@@ -337,3 +337,12 @@ def test_extremes_finite_bounded_and_float32_close(case):
     assert np.abs(sn32 - model.specular_from_normals(l64, v64, N64)).max() <= 1e-5
     if graze:
         np.testing.assert_allclose(model.diffuse(l, T), math.sin(graze), rtol=1e-9)
+
+
+def test_diffuse_exponent_follows_the_compensation_setting():
+    assert model.diffuse_exponent("AUTO", 9.0, 1, 4) == model.compensation_exponent(1, 4)
+    assert model.diffuse_exponent("CUSTOM", 3.5, 1, 4) == 3.5
+    assert model.diffuse_exponent("CUSTOM", 0.0, 1, 4) == 1e-6
+    assert model.diffuse_exponent("NONE", 3.5, 1, 4) == 1.0
+    with pytest.raises(ValueError, match="compensation"):
+        model.diffuse_exponent("SOMETIMES", 1.0, 1, 4)
