@@ -8,13 +8,12 @@ It reproduces, for 3-space lighting, exactly what ``bake.compute`` does with the
 positions go to world space by the object's own transform (Self Object), mesh normals by its
 inverse transpose; a surface's normal is Blender's vertex normal, or for Codim objects the cross
 product of the pushed-forward analytic tangents kept as ``ndstore.TANGENT`` attributes (turned to
-the side of the vertex normal); a fibre's tangent is the analytic one, or Blender's own curve
-tangent, which equals ``frames.polyline_tangents`` wherever a strand's points are evenly spaced
-(see :func:`_fibre_frame`). Fur is conditioned and attenuated by its stored root normals and coat
-depths (scaled by the object's scale, exact for rotations and uniform scales, the bake's usual
-case), or, for hair from Blender's own hair node groups and fur changed by modifiers, by the
-surface normal sampled at ``surface_uv_coordinate`` (Sample UV Surface; the surface nearest the
-root where the UV lookup fails) and the strand's height above its root's tangent plane.
+the side of the vertex normal); a fibre's tangent is the analytic one, or the chord-length
+central difference of ``frames.polyline_tangents``. Fur is conditioned and attenuated by its
+stored root normals and coat depths (scaled by the object's scale, exact for rotations and
+uniform scales, the bake's usual case), or, for hair from Blender's own hair node groups and fur
+changed by modifiers, by the surface normal sampled at ``surface_uv_coordinate`` (Sample UV
+Surface; the surface nearest the root where the UV lookup fails) and the strand's height above its root's tangent plane.
 Lamps are the scene's (``scene_data``'s mapping: Sun, Point, Spot, Area, the falloff evaluated at
 the centre of the object's world bounding box): each is an Object Info node, so moving or turning
 one re-lights at once, and its colour, power and spot shape reach the tree through plain
@@ -291,16 +290,26 @@ def _surface_frame(b, g, M, NM):
     return b.switch("VECTOR", g["Analytic Frame"], vertex, analytic)
 
 
-def _fibre_frame(b, g, M):
-    """Unit fibre tangents in world space: the analytic ones Codim keeps, or Blender's own curve
-    tangents (for polylines the bisector of the two chords, one-sided at the ends: the bake's
-    chord-length central difference wherever the points are evenly spaced, as on Codim's fur and
-    the strands of Blender's hair node groups; it is computed natively, 0.23 s less per update on
-    4.8M points than the same formula in nodes)."""
-    analytic = b.attribute(ndstore.TANGENT.format(0))
-    tangent = b.switch("VECTOR", g["Analytic Frame"], b.node("GeometryNodeInputTangent").outputs[0], analytic)
-    return b.unit(b.direction(M, tangent))
+def _polyline_tangent(b, P):
+    """frames.polyline_tangents inside a strand: h_b e_f + h_f e_b, one-sided at the ends."""
+    index = b.node("GeometryNodeInputIndex").outputs[0]
+    ahead = b.node("GeometryNodeOffsetPointInCurve", [("Point Index", index), ("Offset", 1)])
+    behind = b.node("GeometryNodeOffsetPointInCurve", [("Point Index", index), ("Offset", -1)])
+    forward = b.vec("SUBTRACT", b.at_index(P, ahead.outputs["Point Index"]), P)
+    backward = b.vec("SUBTRACT", P, b.at_index(P, behind.outputs["Point Index"]))
+    hf, hb = b.vec("LENGTH", forward), b.vec("LENGTH", backward)
+    middle = b.vec("ADD", b.scale(forward, b.math("DIVIDE", hb, hf)), b.scale(backward, b.math("DIVIDE", hf, hb)))
+    end = b.switch("VECTOR", ahead.outputs["Is Valid Offset"], backward, forward)
+    both = b.boolean("AND", ahead.outputs["Is Valid Offset"], behind.outputs["Is Valid Offset"])
+    return b.unit(b.switch("VECTOR", both, end, middle))
 
+
+def _fibre_frame(b, g, M, P):
+    """Unit fibre tangents in world space: the analytic ones Codim keeps, or the bake's polyline
+    tangents of the world points. (Blender's own curve tangent would save 0.23 s per update on 4.8M
+    points, but differs from the bake on Catmull-Rom hair, e.g. Generate Hair Curves on 4.2.)"""
+    analytic = b.unit(b.direction(M, b.attribute(ndstore.TANGENT.format(0))))
+    return b.switch("VECTOR", g["Analytic Frame"], _polyline_tangent(b, P), analytic)
 
 
 def _roots(b, g, M, NM, P):
@@ -343,7 +352,7 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
     NM = b.normal_matrix(M)
     P = b.point(M, b.node("GeometryNodeInputPosition").outputs[0])
     if fibres:
-        frame = _Frame(b, _fibre_frame(b, g, M), is_normal=False)
+        frame = _Frame(b, _fibre_frame(b, g, M, P), is_normal=False)
     else:
         frame = _Frame(b, _surface_frame(b, g, M, NM), is_normal=True)
 
