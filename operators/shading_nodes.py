@@ -8,12 +8,12 @@ It reproduces, for 3-space lighting, exactly what ``bake.compute`` does with the
 positions go to world space by the object's own transform (Self Object), mesh normals by its
 inverse transpose; a surface's normal is Blender's vertex normal, or for Codim objects the cross
 product of the pushed-forward analytic tangents kept as ``ndstore.TANGENT`` attributes (turned to
-the side of the vertex normal); a fibre's tangent is the analytic one, or the chord-length
-central difference of ``frames.polyline_tangents``. Fur is conditioned and attenuated by its
+the side of the vertex normal); a fibre's tangent is the analytic one, or Blender's curve tangent
+(:func:`_fibre_frame`). Fur is conditioned and attenuated by its
 stored root normals and coat depths (scaled by the object's scale, exact for rotations and
 uniform scales, the bake's usual case), or, for hair from Blender's own hair node groups and fur
-changed by modifiers, by the surface normal sampled at ``surface_uv_coordinate`` (Sample UV
-Surface; the surface nearest the root where the UV lookup fails) and the strand's height above its root's tangent plane.
+changed by modifiers, by the surface's vertex normals sampled at ``surface_uv_coordinate`` (Sample
+UV Surface) and the strand's height above its root's tangent plane.
 Lamps are the scene's (``scene_data``'s mapping: Sun, Point, Spot, Area, the falloff evaluated at
 the centre of the object's world bounding box): each is an Object Info node, so moving or turning
 one re-lights at once, and its colour, power and spot shape reach the tree through plain
@@ -39,7 +39,7 @@ SCENE_TAG = "codim_live_scene"
 """Custom property of a group: the name of the scene whose lamps it holds."""
 SIGNATURE_TAG = "codim_live_signature"
 """Custom property of a group: the lamps and camera it was built for (see :func:`signature`)."""
-VERSION = 1
+VERSION = 2
 """Bumped when the node layout changes, so groups saved by older versions are rebuilt."""
 
 ROOT_NONE, ROOT_STORED, ROOT_SURFACE = 0, 1, 2
@@ -102,8 +102,8 @@ class _Builder:
         """a clamped to [0, 1]."""
         return self.node("ShaderNodeMath", [(0, a), (1, 0.0)], operation="MAXIMUM", use_clamp=True).outputs[0]
 
-    def vec(self, operation, a, b=(0.0, 0.0, 0.0), scale=None):
-        inputs = [(0, a), (1, b)]
+    def vec(self, operation, a, b=(0.0, 0.0, 0.0), c=None, scale=None):
+        inputs = [(0, a), (1, b), (2, c)]
         if scale is not None:
             inputs.append(("Scale", scale))
         node = self.node("ShaderNodeVectorMath", inputs, operation=operation)
@@ -257,15 +257,13 @@ class _Frame:
         self.b, self.f, self.is_normal = b, f, is_normal
 
     def split(self, x):
-        """(projection a = f . x, |x_N|^2 clipped to 1)."""
+        """(projection a = f . x, |x_N|): |a| for a normal, |x x t| for a tangent t (the explicit
+        residual's length, never sqrt(1 - a^2), per MODEL.md's numerics)."""
         b = self.b
         a = b.dot(self.f, x)
         if self.is_normal:
-            n2 = b.math("MULTIPLY", a, a)
-        else:
-            residual = b.vec("SUBTRACT", x, b.scale(self.f, a))
-            n2 = b.dot(residual, residual)
-        return a, b.math("MINIMUM", n2, 1.0)
+            return a, b.math("ABSOLUTE", a)
+        return a, b.vec("LENGTH", b.vec("CROSS_PRODUCT", x, self.f))
 
     def tangent_dot(self, l, v, al, av):
         """l_T . v_T from the projections onto f."""
@@ -290,26 +288,16 @@ def _surface_frame(b, g, M, NM):
     return b.switch("VECTOR", g["Analytic Frame"], vertex, analytic)
 
 
-def _polyline_tangent(b, P):
-    """frames.polyline_tangents inside a strand: h_b e_f + h_f e_b, one-sided at the ends."""
-    index = b.node("GeometryNodeInputIndex").outputs[0]
-    ahead = b.node("GeometryNodeOffsetPointInCurve", [("Point Index", index), ("Offset", 1)])
-    behind = b.node("GeometryNodeOffsetPointInCurve", [("Point Index", index), ("Offset", -1)])
-    forward = b.vec("SUBTRACT", b.at_index(P, ahead.outputs["Point Index"]), P)
-    backward = b.vec("SUBTRACT", P, b.at_index(P, behind.outputs["Point Index"]))
-    hf, hb = b.vec("LENGTH", forward), b.vec("LENGTH", backward)
-    middle = b.vec("ADD", b.scale(forward, b.math("DIVIDE", hb, hf)), b.scale(backward, b.math("DIVIDE", hf, hb)))
-    end = b.switch("VECTOR", ahead.outputs["Is Valid Offset"], backward, forward)
-    both = b.boolean("AND", ahead.outputs["Is Valid Offset"], behind.outputs["Is Valid Offset"])
-    return b.unit(b.switch("VECTOR", both, end, middle))
-
-
-def _fibre_frame(b, g, M, P):
-    """Unit fibre tangents in world space: the analytic ones Codim keeps, or the bake's polyline
-    tangents of the world points. (Blender's own curve tangent would save 0.23 s per update on 4.8M
-    points, but differs from the bake on Catmull-Rom hair, e.g. Generate Hair Curves on 4.2.)"""
-    analytic = b.unit(b.direction(M, b.attribute(ndstore.TANGENT.format(0))))
-    return b.switch("VECTOR", g["Analytic Frame"], _polyline_tangent(b, P), analytic)
+def _fibre_frame(b, g, M):
+    """Unit fibre tangents in world space: the analytic ones Codim keeps, or Blender's own curve
+    tangents. On a polyline those are the bisector of the two chords (one-sided at the ends), which
+    is the bake's chord-length central difference (``frames.polyline_tangents``) wherever the points
+    are evenly spaced, as on Codim's fur and the strands of Blender's hair node groups; on unevenly
+    spaced points the two differ to second order. Computed natively, they cost 0.28 s less per
+    update of 4.8M points than the bake's formula built from nodes (benchmarks/README.md)."""
+    tangent = b.switch("VECTOR", g["Analytic Frame"], b.node("GeometryNodeInputTangent").outputs[0],
+                       b.attribute(ndstore.TANGENT.format(0)))
+    return b.unit(b.direction(M, tangent))
 
 
 def _roots(b, g, M, NM, P):
@@ -319,23 +307,18 @@ def _roots(b, g, M, NM, P):
     stored_depth = b.math("MULTIPLY", b.math("MAXIMUM", b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0), scale)
 
     surface = b.info(g["Surface"])
+    # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
+    # evaluated on the point domain, since 4.2 gives face normals on the face corners sampled
+    vertex_normal = b.node("GeometryNodeFieldOnDomain", [(0, b.node("GeometryNodeInputNormal").outputs[0])],
+                           domain="POINT", data_type="FLOAT_VECTOR").outputs[0]
     sample = b.node("GeometryNodeSampleUVSurface", data_type="FLOAT_VECTOR")
     b.set(sample.inputs["Mesh"], surface.outputs["Geometry"])
-    b.set(sample.inputs["Value"], b.node("GeometryNodeInputNormal").outputs[0])
+    b.set(sample.inputs["Value"], vertex_normal)
     b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
     b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
     curve = b.node("GeometryNodeCurveOfPoint")
     points = b.node("GeometryNodePointsOfCurve", [("Curve Index", curve.outputs["Curve Index"])])
-    # where the UV lookup finds nothing (no or another UV map; seen on 4.2), the surface nearest the root
-    Ms = surface.outputs["Transform"]
-    to_surface = b.node("FunctionNodeInvertMatrix", [(0, Ms)]).outputs[0]
-    root = b.point(to_surface, b.at_index(P, points.outputs["Point Index"]))
-    nearest = b.node("GeometryNodeSampleNearestSurface", data_type="FLOAT_VECTOR")
-    b.set(nearest.inputs["Mesh"], surface.outputs["Geometry"])
-    b.set(nearest.inputs["Value"], b.node("GeometryNodeInputNormal").outputs[0])
-    b.set(nearest.inputs["Sample Position"], root)
-    found = b.switch("VECTOR", sample.outputs["Is Valid"], nearest.outputs[0], sample.outputs[0])
-    sampled_normal = b.unit(b.direction(b.normal_matrix(Ms), found))
+    sampled_normal = b.unit(b.direction(b.normal_matrix(surface.outputs["Transform"]), sample.outputs[0]))
     last = b.math("SUBTRACT", b.math("SUBTRACT", points.outputs["Total"], 1.0), curve.outputs["Index in Curve"])
     tip = b.at_index(P, b.math("ADD", b.node("GeometryNodeInputIndex").outputs[0], last))
     sampled_depth = b.math("MAXIMUM", b.dot(b.vec("SUBTRACT", tip, P), sampled_normal), 0.0)
@@ -352,14 +335,14 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
     NM = b.normal_matrix(M)
     P = b.point(M, b.node("GeometryNodeInputPosition").outputs[0])
     if fibres:
-        frame = _Frame(b, _fibre_frame(b, g, M, P), is_normal=False)
+        frame = _Frame(b, _fibre_frame(b, g, M), is_normal=False)
     else:
         frame = _Frame(b, _surface_frame(b, g, M, NM), is_normal=True)
 
     eye, camera_z, ortho, _ = view
     v = b.switch("VECTOR", ortho, b.unit(b.vec("SUBTRACT", eye, P)), camera_z)
     kdC, ksCs, ambient, specular_on, exponent, shininess = material
-    av, vN2 = frame.split(v)
+    av, vN = frame.split(v)
 
     fur = fibres
     if fur:
@@ -385,11 +368,10 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
 
     colour = ambient
     for light in lights:
-        al, lN2 = frame.split(light.l)
-        diffuse = b.math("POWER", b.math("SQRT", lN2), exponent)  # sin^p (eqs. 1, 5)
-        S = b.math("SUBTRACT", b.math("SQRT", b.math("MULTIPLY", lN2, vN2)), frame.tangent_dot(light.l, v, al, av))
-        S = b.clamp(S)  # clamp(S) (eq. 3), and S <= 1
-        highlight = b.switch("FLOAT", specular_on, 0.0, b.math("POWER", S, shininess))
+        al, lN = frame.split(light.l)
+        diffuse = b.math("POWER", lN, exponent)  # sin^p (eqs. 1, 5)
+        S = b.math("SUBTRACT", b.math("MULTIPLY", lN, vN), frame.tangent_dot(light.l, v, al, av))
+        highlight = b.math("POWER", b.clamp(S), shininess)  # clamp(S)^e (eq. 3), S <= 1
         if fur:
             nl = b.dot(normal, light.l)
             through = b.math("ADD", b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR)),
@@ -399,9 +381,11 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
             weight = b.math("MULTIPLY", conditioned, attenuation)  # eq. 8
         else:
             weight = b.switch("FLOAT", one_sided, 1.0, b.compare("GREATER_THAN", al, 0.0))
-        term = b.vec("ADD", b.scale(kdC, b.math("MULTIPLY", diffuse, weight)),
-                     b.scale(ksCs, b.math("MULTIPLY", highlight, weight)))
-        colour = b.vec("ADD", colour, b.vec("MULTIPLY", light.I, term))
+        # I (k_d C sin^p + k_s C_s clamp(S)^e) w, with the constant colours I k_d C, I k_s C_s
+        colour = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, kdC), b.math("MULTIPLY", diffuse, weight), colour)
+        specular = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, ksCs), b.math("MULTIPLY", highlight, weight),
+                         colour)
+        colour = b.switch("VECTOR", specular_on, colour, specular)
     return b.vec("MAXIMUM", b.vec("MINIMUM", colour, (1.0, 1.0, 1.0)))
 
 

@@ -4,6 +4,7 @@ Every test starts from an empty scene; the installed package is the ``codim`` fi
 
 import atexit
 import importlib
+import os
 import pathlib
 import shutil
 import sys
@@ -55,3 +56,21 @@ def empty_scene():
     """Each test starts from an empty scene; the extension stays enabled."""
     bpy.ops.wm.read_homefile(use_empty=True)
     yield bpy.context.scene
+
+
+# The bpy 4.2 wheel crashes while the interpreter shuts down after a glTF export (status 139, even
+# with every test passed; a three-line script that exports a cube does it too). There, the session
+# ends with its own exit status as soon as pytest is done, skipping the interpreter's teardown.
+_status = [0]
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _status[0] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    if bpy.app.version < (4, 3, 0):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        shutil.rmtree(HOME, ignore_errors=True)
+        os._exit(_status[0])

@@ -435,8 +435,6 @@ def _engine_reference(mods, engine, obj, density):
                                 exponent=1.0)
 
 
-@pytest.mark.skipif(bpy.app.version < (5, 0, 0), reason="on 4.2 some generated strands differ from the reference "
-                    "(up to 0.58): open in issue 12")
 def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand(mods, engine):
     _lamp("SUN", rotation=(0.7, -0.3, 0.2))
     _lamp("POINT", location=(1.5, -2.0, 1.0))
