@@ -11,7 +11,7 @@ from . import add, bake, cli, export, fur, live, live_shading, ndview, panel, pr
 
 _modules = (properties, ndview, add, bake, export, fur, live, live_shading, panel, cli)
 """The submodules that register something, in order; the others (ndstore, objects, scene_data,
-materials, quality, shading_nodes) hold plain functions."""
+materials, quality, shading_nodes, handlers) hold plain functions."""
 
 
 def register():

@@ -55,7 +55,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model, projection, shading
-from . import materials, ndstore, ndview, quality, scene_data
+from . import handlers, materials, ndstore, ndview, quality, scene_data
 from . import objects as blender_objects
 
 PROGRESS_THRESHOLD = 300_000
@@ -360,13 +360,9 @@ def _same(a, b):
     if a.shape != b.shape or a.dtype != b.dtype:
         return False
     a, b = np.ascontiguousarray(a).reshape(-1), np.ascontiguousarray(b).reshape(-1)
-    if a.nbytes % 8 == 0:
-        word = np.uint64
-    elif a.dtype.itemsize in (1, 2, 4):
-        word = f"u{a.dtype.itemsize}"
-    else:
+    if a.dtype.itemsize not in (1, 2, 4, 8):
         return bool(np.array_equal(a, b))
-    a, b = a.view(word), b.view(word)
+    a, b = a.view(f"u{a.dtype.itemsize}"), b.view(f"u{a.dtype.itemsize}")
     equal = np.empty(min(len(a), _COMPARE_CHUNK), dtype=bool)
     for start in range(0, len(a), _COMPARE_CHUNK):
         stop = min(start + _COMPARE_CHUNK, len(a))
@@ -480,10 +476,7 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
 
     if codim and not fur_like and drawn is None:
         linear, offset = _matrix(obj, depsgraph)
-        positions, tangents = ndview.project_object(obj)
-        if tangents is None:
-            _, frame_nd, _, _ = ndview.nd_frames(obj)
-            positions, tangents = ndview.project_object(obj, tangents=frame_nd)
+        positions, tangents = ndview.projected_frames(obj)
         _finite(obj, positions)
         positions = positions.astype(np.float32)
         points = _transform(positions, linear, offset)
@@ -751,14 +744,15 @@ def _on_load(*_args):
     clear_cache()  # another file: what the cache keeps is another file's (never reused wrongly, but memory)
 
 
+_handlers = ((bpy.app.handlers.load_post, _on_load),)
+
+
 def register():
     _register_classes()
-    if _on_load not in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.append(_on_load)
+    handlers.attach(_handlers)
 
 
 def unregister():
-    while _on_load in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.remove(_on_load)
+    handlers.detach(_handlers)
     _unregister_classes()
     clear_cache()

@@ -23,7 +23,7 @@ import contextlib
 import bpy
 from bpy.app.handlers import persistent
 
-from . import live_shading, ndstore
+from . import handlers, live_shading, ndstore
 
 INTERVAL = 0.1
 """Seconds between two live re-bake batches (the throttle)."""
@@ -313,15 +313,11 @@ classes = ()
 def register():
     clear()
     reset_stats()
-    for handlers, handler in _handlers:
-        if handler not in handlers:
-            handlers.append(handler)
+    handlers.attach(_handlers)
 
 
 def unregister():
-    for handlers, handler in reversed(_handlers):
-        while handler in handlers:
-            handlers.remove(handler)
+    handlers.detach(_handlers)
     if bpy.app.timers.is_registered(_tick):
         bpy.app.timers.unregister(_tick)
     clear()

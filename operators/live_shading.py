@@ -19,7 +19,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import model
-from . import materials, ndstore, ndview, scene_data, shading_nodes
+from . import handlers, materials, ndstore, ndview, scene_data, shading_nodes
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -196,10 +196,16 @@ def enable(obj, scene):
 
 
 def disable(obj):
-    """Take the live modifier off ``obj``; nothing else changes."""
+    """Take the live modifier off ``obj``, and the tangents kept for it (so re-projections stop
+    writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
+    attributes = obj.data.attributes
+    for j in range(2):
+        attribute = attributes.get(ndstore.TANGENT.format(j))
+        if attribute is not None:
+            attributes.remove(attribute)
 
 
 def _scene(context):
@@ -298,13 +304,9 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    for handlers, handler in _handlers:
-        if handler not in handlers:
-            handlers.append(handler)
+    handlers.attach(_handlers)
 
 
 def unregister():
-    for handlers, handler in reversed(_handlers):
-        while handler in handlers:
-            handlers.remove(handler)
+    handlers.detach(_handlers)
     _unregister_classes()

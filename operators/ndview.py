@@ -25,7 +25,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, projection
-from . import ndstore, objects
+from . import handlers, ndstore, objects
 
 VIEW_KEY = "codim_view"
 """ID property on the object data: the view settings the positions were last projected with."""
@@ -326,11 +326,12 @@ def _discrete(obj, points, k):
 classes = ()
 
 
+_handlers = ((bpy.app.handlers.frame_change_post, _frame_change_post),)
+
+
 def register():
-    if _frame_change_post not in bpy.app.handlers.frame_change_post:
-        bpy.app.handlers.frame_change_post.append(_frame_change_post)
+    handlers.attach(_handlers)
 
 
 def unregister():
-    while _frame_change_post in bpy.app.handlers.frame_change_post:
-        bpy.app.handlers.frame_change_post.remove(_frame_change_post)
+    handlers.detach(_handlers)

@@ -202,6 +202,8 @@ def test_codim_objects_use_their_analytic_frames(mods):
         assert_close(live_colours(obj), baked(mods, obj))
     torus.codim.rotation[0] = 0.8  # re-projected: positions and tangents follow
     assert_close(live_colours(torus), baked(mods, torus))
+    torus.codim.live = False  # the tangents kept for live shading go with it
+    assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
 
 
 def test_fur_with_conditioning_and_attenuation(mods):
