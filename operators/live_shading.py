@@ -5,7 +5,9 @@ modifier named "Codim Shading", last in the object's stack (``shading_nodes`` bu
 On, the object gets the modifier (its inputs are the object's settings, re-synced whenever one
 changes), the "Codim Shading" display material, and, for meshes, a ``codim_shading`` colour
 attribute made active so Solid mode shows what the modifier stores; Codim objects also keep their
-pushed-forward tangents (``ndview.write_tangents``) for the analytic frames the bake uses. Off,
+pushed-forward tangents (``ndview.write_tangents``) for the analytic frames the bake uses while
+they are drawn as their data (deformed by modifiers or shape keys, both light the frames of what is
+drawn). Off,
 the modifier goes and nothing else of the user's changes. Objects lit in n-space ('AMBIENT') are
 not live: their light is the n-D light on n-D frames, which the bake (and Auto Re-Bake) computes;
 :func:`why_not_live` says so, as it says why any other object cannot be live. Blender re-evaluates
@@ -61,15 +63,19 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
+def _generated(obj):
+    """Whether modifiers other than the live one, or shape keys, may change what is drawn."""
+    keys = getattr(obj.data, "shape_keys", None)
+    return (keys is not None and len(keys.key_blocks) > 0) or any(
+        m.name != MODIFIER and m.show_viewport for m in obj.modifiers)
+
+
 def _analytic(obj):
+    """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
+    data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
     settings = obj.codim
     return (settings.kind != "NONE" and ndstore.ROOT_NORMAL not in obj.data.attributes
-            and ndstore.has_nd(obj.data, settings.ambient_dimension))
-
-
-def _generated(obj):
-    """Whether modifiers other than the live one may change what is drawn (e.g. hair node groups)."""
-    return any(m.name != MODIFIER and m.show_viewport for m in obj.modifiers)
+            and ndstore.has_nd(obj.data, settings.ambient_dimension) and not _generated(obj))
 
 
 def _root_normals(obj):

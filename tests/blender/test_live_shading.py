@@ -202,6 +202,11 @@ def test_codim_objects_use_their_analytic_frames(mods):
         assert_close(live_colours(obj), baked(mods, obj))
     torus.codim.rotation[0] = 0.8  # re-projected: positions and tangents follow
     assert_close(live_colours(torus), baked(mods, torus))
+    bend = torus.modifiers.new("Twist", "SIMPLE_DEFORM")  # deformed: the frames of what is drawn
+    bend.deform_method = "TWIST"
+    bend.angle = 1.2
+    mods.live_shading.move_last(torus)
+    assert_close(live_colours(torus), baked(mods, torus))
     torus.codim.live = False  # the tangents kept for live shading go with it
     assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
 
