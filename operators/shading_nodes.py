@@ -275,7 +275,8 @@ class _Frame:
 
 
 def _surface_frame(b, g, M, NM):
-    """Outward unit normals of a surface in world space, and the normal itself for one-sided light."""
+    """Unit normals of a surface in world space, turned outward (to the side of Blender's vertex
+    normals, which follow the face winding) for its one-sided light."""
     vertex = b.unit(b.direction(NM, b.node("GeometryNodeInputNormal").outputs[0]))
     t0 = b.direction(M, b.attribute(ndstore.TANGENT.format(0)))
     t1 = b.direction(M, b.attribute(ndstore.TANGENT.format(1)))
@@ -344,8 +345,7 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
     kdC, ksCs, ambient, specular_on, exponent, shininess = material
     av, vN = frame.split(v)
 
-    fur = fibres
-    if fur:
+    if fibres:
         fur_on = b.compare("GREATER_THAN", g["Root Normals"], 0.5)
         condition_on = b.boolean("AND", fur_on, g["Self-Shadowing"])
         attenuation_on = b.boolean("AND", fur_on, b.compare("GREATER_THAN", g["Density"], 0.0))
@@ -372,7 +372,7 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
         diffuse = b.math("POWER", lN, exponent)  # sin^p (eqs. 1, 5)
         S = b.math("SUBTRACT", b.math("MULTIPLY", lN, vN), frame.tangent_dot(light.l, v, al, av))
         highlight = b.math("POWER", b.clamp(S), shininess)  # clamp(S)^e (eq. 3), S <= 1
-        if fur:
+        if fibres:
             nl = b.dot(normal, light.l)
             through = b.math("ADD", b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR)),
                              inv_out)
