@@ -4,11 +4,13 @@ modifier named "Codim Shading", last in the object's stack (``shading_nodes`` bu
 
 On, the object gets the modifier (its inputs are the object's settings, re-synced whenever one
 changes), the "Codim Shading" display material, and, for meshes, a ``codim_shading`` colour
-attribute made active so Solid mode shows what the modifier stores; Codim objects also keep their
-pushed-forward tangents (``ndview.write_tangents``) for the analytic frames the bake uses while
-they are drawn as their data (deformed by modifiers or shape keys, both light the frames of what is
-drawn). Off,
-the modifier goes and nothing else of the user's changes. Objects lit in n-space ('AMBIENT') are
+attribute made active so Solid mode shows what the modifier stores. While an object is drawn as
+its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
+tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
+(:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed, so a
+lamp turn need not recompute them (deformed by modifiers or shape keys, objects are lit with the
+frames of what is drawn, as the bake does). Off, the modifier goes and nothing else of the
+user's changes. Objects lit in n-space ('AMBIENT') are
 not live: their light is the n-D light on n-D frames, which the bake (and Auto Re-Bake) computes;
 :func:`why_not_live` says so, as it says why any other object cannot be live. Blender re-evaluates
 the modifier itself whenever the object, its surface, a lamp or the camera changes; a
@@ -17,11 +19,13 @@ type (the only changes that need Python), and a ``load_post`` handler rebuilds g
 older version. A file saved with live objects shows, re-lights and renders them without Codim.
 """
 
+import zlib
+
 import bpy
 from bpy.app.handlers import persistent
 
-from ..codim_addon import model
-from . import handlers, materials, ndstore, ndview, scene_data, shading_nodes
+from ..codim_addon import frames, model
+from . import handlers, materials, ndstore, ndview, objects, scene_data, shading_nodes
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -78,6 +82,62 @@ def _analytic(obj):
             and ndstore.has_nd(obj.data, settings.ambient_dimension) and not _generated(obj))
 
 
+def _strands(obj):
+    """Whether ``obj`` is hair drawn as its data, whose fibre tangents live shading keeps."""
+    return obj.type == "CURVES" and not _generated(obj) and not _analytic(obj)
+
+
+_kept = {}
+"""Hair data (``session_uid``) -> CRC-32 of the positions its kept strand tangents were computed
+from, or None when they could not be (positions not finite)."""
+
+
+def keep_strand_tangents(obj, positions=None):
+    """Keep ``obj``'s strand tangents as the ``ndstore.TANGENT`` attribute (object space): the
+    bake's polyline tangents (``frames.polyline_tangents``), so Blender need not recompute its own
+    on every update (a lamp turn re-evaluates the modifier) and live equals the bake also on
+    unevenly spaced points. Returns whether they were kept."""
+    data = obj.data
+    if positions is None:
+        positions = ndstore.read_positions(data)
+    crc = zlib.crc32(positions)
+    try:
+        tangent, _ = frames.polyline_tangents(positions, objects.curve_counts(data), objects.curve_cyclic(data))
+    except ValueError:  # positions not finite: Blender's curve tangents, the bake refuses
+        _kept[data.session_uid] = None
+        return False
+    ndstore.write_attribute(data, ndstore.TANGENT.format(0), tangent[:, 0], "FLOAT_VECTOR")
+    _kept[data.session_uid] = crc
+    return True
+
+
+def _check_strand_tangents(obj, data_changed):
+    """Keep ``obj``'s strand tangents in step with its positions: recomputed when they changed
+    (``data_changed``: the depsgraph reported its data) or were never computed in this session
+    (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
+    them, so Blender's own curve tangents stand in until the object is back in Object Mode."""
+    uid = obj.data.session_uid
+    if uid in _kept and not data_changed:
+        return
+    positions = ndstore.read_positions(obj.data)
+    crc = zlib.crc32(positions)
+    if uid in _kept and _kept[uid] == crc:
+        return
+    if obj.mode == "OBJECT":
+        keep_strand_tangents(obj, positions)
+    else:
+        _kept.pop(uid, None)
+
+
+def _kept_frame(obj):
+    """Whether the modifier lights ``obj`` with the tangents Codim keeps: Codim's analytic ones,
+    or the strand tangents of hair whose positions they were computed from."""
+    if _analytic(obj):
+        return True
+    return (_strands(obj) and _kept.get(obj.data.session_uid) is not None
+            and ndstore.TANGENT.format(0) in obj.data.attributes)
+
+
 def _root_normals(obj):
     """Where fibres find their root normals: the stored ones of Codim fur drawn as it is (exact,
     also for n-D fur), else the surface sampled at ``surface_uv_coordinate`` (Blender's own hair,
@@ -106,7 +166,7 @@ def inputs(obj):
         "Exponent": model.diffuse_exponent(settings.compensation, settings.exponent, k, 3),
         "Self-Shadowing": settings.condition,
         "Density": settings.density,
-        "Analytic Frame": _analytic(obj),
+        "Analytic Frame": _kept_frame(obj),
         "Root Normals": _root_normals(obj),
         "Surface": None,
         "UV Map": "UVMap",
@@ -188,6 +248,8 @@ def enable(obj, scene):
         raise ValueError(f"'{obj.name}' cannot be live: {reason}")
     if _analytic(obj):
         ndview.write_tangents(obj)
+    elif _strands(obj):
+        keep_strand_tangents(obj)
     mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = group(scene)
     move_last(obj)
@@ -207,6 +269,7 @@ def disable(obj):
     mod = modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
+    _kept.pop(obj.data.session_uid, None)
     attributes = obj.data.attributes
     for j in range(2):
         attribute = attributes.get(ndstore.TANGENT.format(j))
@@ -264,9 +327,13 @@ def update_scene(scene):
 def _on_depsgraph_update(scene, depsgraph):
     try:
         update_scene(scene)
+        changed = {u.id.original for u in depsgraph.updates
+                   if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry}
         for update in depsgraph.updates:  # e.g. a modifier added before the live one: re-check inputs
             obj = update.id.original
             if isinstance(obj, bpy.types.Object) and is_live(obj):
+                if _strands(obj):
+                    _check_strand_tangents(obj, obj.data in changed)
                 sync(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: updating live shading failed: {error}")

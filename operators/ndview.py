@@ -140,6 +140,9 @@ def projected_frames(obj):
 
 
 def _write_tangents(data, tangents):
+    if tangents.shape[1] == 1:  # a fibre's: unit, as live shading reads it
+        length = np.linalg.norm(tangents[:, 0], axis=1, keepdims=True)
+        tangents = np.divide(tangents, length[:, None], out=np.zeros_like(tangents), where=length[:, None] > 0)
     for j in range(tangents.shape[1]):
         ndstore.write_attribute(data, ndstore.TANGENT.format(j), tangents[:, j], "FLOAT_VECTOR")
 

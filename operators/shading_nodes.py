@@ -4,16 +4,17 @@ built from Blender's own nodes, so Blender's compiled, multi-threaded evaluator 
 draws (after every modifier, per object, in every frame and render) with no Python running.
 
 It reproduces, for 3-space lighting, exactly what ``bake.compute`` does with the numpy engine
-(``codim_addon.shading.shade``), which is the reference the tests hold it to (within 1/255):
-positions go to world space by the object's own transform (Self Object), mesh normals by its
-inverse transpose; a surface's normal is Blender's vertex normal, or for Codim objects the cross
-product of the pushed-forward analytic tangents kept as ``ndstore.TANGENT`` attributes (turned to
-the side of the vertex normal); a fibre's tangent is the analytic one, or Blender's curve tangent
-(:func:`_fibre_frame`). Fur is conditioned and attenuated by its
-stored root normals and coat depths (scaled by the object's scale, exact for rotations and
-uniform scales, the bake's usual case), or, for hair from Blender's own hair node groups and fur
-changed by modifiers, by the surface's vertex normals sampled at ``surface_uv_coordinate`` (Sample
-UV Surface) and the strand's height above its root's tangent plane.
+(``codim_addon.shading.shade``), which is the reference the tests hold it to (within 1/255). The
+sum is evaluated in the object's own space when its transform (Self Object) is a similarity, the
+usual case, so that no point is transformed, else in world space (:class:`_Space`). A surface's
+normal is Blender's vertex normal, or for Codim objects the cross product of the pushed-forward
+analytic tangents kept as ``ndstore.TANGENT`` attributes (turned to the side of the vertex
+normal); a fibre's tangent is a kept one (analytic, or the bake's polyline tangent of hair drawn
+as its data) or Blender's curve tangent (:func:`_fibre_frame`). Fur is conditioned and attenuated
+by its stored root normals and coat depths, or, for hair from Blender's own hair node groups and
+fur changed by modifiers, by the surface's vertex normals sampled at ``surface_uv_coordinate``
+(Sample UV Surface) and the strand's height above its root's tangent plane. Costly operations
+(Power, Exponent, square roots) are kept to one per term: benchmarks/README.md has their costs.
 Lamps are the scene's (``scene_data``'s mapping: Sun, Point, Spot, Area, the falloff evaluated at
 the centre of the object's world bounding box): each is an Object Info node, so moving or turning
 one re-lights at once, and its colour, power and spot shape reach the tree through plain
@@ -39,7 +40,7 @@ SCENE_TAG = "codim_live_scene"
 """Custom property of a group: the name of the scene whose lamps it holds."""
 SIGNATURE_TAG = "codim_live_signature"
 """Custom property of a group: the lamps and camera it was built for (see :func:`signature`)."""
-VERSION = 2
+VERSION = 3
 """Bumped when the node layout changes, so groups saved by older versions are rebuilt."""
 
 ROOT_NONE, ROOT_STORED, ROOT_SURFACE = 0, 1, 2
@@ -56,7 +57,7 @@ INPUTS = (
     ("Exponent", "NodeSocketFloat", 1.0, "Diffuse exponent p (eq. 5): p(k, 3) for automatic compensation"),
     ("Self-Shadowing", "NodeSocketBool", True, "Surfaces lit one-sided, fibres conditioned by their root (eq. 6)"),
     ("Density", "NodeSocketFloat", 0.0, "Coat density rho of fur (eq. 8); 0 turns attenuation off"),
-    ("Analytic Frame", "NodeSocketBool", False, "Use the pushed-forward analytic tangents Codim keeps"),
+    ("Analytic Frame", "NodeSocketBool", False, "Use the tangents Codim keeps (analytic, or polyline)"),
     ("Root Normals", "NodeSocketInt", 0, "Fibres: 0 none, 1 stored with Codim fur, 2 sampled on the surface"),
     ("Surface", "NodeSocketObject", None, "The surface hair grows from (for sampled root normals)"),
     ("UV Map", "NodeSocketString", "UVMap", "The surface's UV map that surface_uv_coordinate refers to"),
@@ -114,7 +115,9 @@ class _Builder:
         return self.vec("DOT_PRODUCT", a, b)
 
     def unit(self, a):
-        return self.vec("NORMALIZE", a)
+        """a / |a| (0 for 0), by the inverse square root of a . a: half the cost of the Normalize
+        operation, whose per-element work Blender does not vectorise."""
+        return self.scale(a, self.math("INVERSE_SQRT", self.dot(a, a)))
 
     def scale(self, a, s):
         return self.vec("SCALE", a, scale=s)
@@ -144,6 +147,12 @@ class _Builder:
 
     def direction(self, matrix, vector):
         return self.node("FunctionNodeTransformDirection", [(0, vector), (1, matrix)]).outputs[0]
+
+    def inverse(self, matrix):
+        return self.node("FunctionNodeInvertMatrix", [(0, matrix)]).outputs[0]
+
+    def matmul(self, a, b):
+        return self.node("FunctionNodeMatrixMultiply", [(0, a), (1, b)]).outputs[0]
 
     def normal_matrix(self, matrix):
         inverse = self.node("FunctionNodeInvertMatrix", [(0, matrix)]).outputs[0]
@@ -214,13 +223,14 @@ def _lamp_constants(b, lamp, index):
     return lamp_constants
 
 
-def _lamp(b, lamp, P, centre):
-    """One lamp lighting the points P: scene_data's mapping, the falloff at the bounding-box centre."""
+def _lamp(b, lamp, space, P, centre):
+    """One lamp lighting the points P (in ``space``): scene_data's mapping, the falloff at the
+    centre of the world bounding box."""
     axis, rgb = lamp["axis"], lamp["rgb"]
     if lamp["type"] == "SUN":
-        return _Light(axis, b.vec("MAXIMUM", rgb))
+        return _Light(space.world_direction(axis), b.vec("MAXIMUM", rgb))
     position = lamp["position"]
-    direction = b.unit(b.vec("SUBTRACT", position, P))
+    direction = b.unit(b.vec("SUBTRACT", space.world_point(position), P))
     offset = b.vec("SUBTRACT", centre, position)
     r = b.math("MAXIMUM", b.vec("LENGTH", offset), _MIN_DISTANCE)
     r2 = b.math("MULTIPLY", r, r)
@@ -237,13 +247,71 @@ def _lamp(b, lamp, P, centre):
     return _Light(direction, b.vec("MAXIMUM", b.scale(rgb, factor)))
 
 
-def _default_light(b, scene, camera_transform):
+def _default_light(b, scene, camera_transform, space):
     if scene.camera is not None:
         s = 1.0 / math.sqrt(3.0)
         direction = b.unit(b.direction(camera_transform, (-s, s, s)))
     else:
         direction = tuple(c / math.sqrt(3.0) for c in (-1.0, -1.0, 1.0))
-    return _Light(direction, (1.0, 1.0, 1.0))
+    return _Light(space.world_direction(direction), (1.0, 1.0, 1.0))
+
+
+# ------------------------------------------------------------------------------------------------
+# where the sum is evaluated
+
+
+class _Space:
+    """The space the sum is evaluated in. Dot products of unit vectors, and with them every term of
+    the sum, are the same in world space and in the object's own space whenever the object's
+    transform M is a similarity (s times a rotation or reflection, the bake's ``_similarity_scale``
+    test): there the per-point work needs no transform at all, and only the lamps and the camera,
+    single values, are taken into the object's space. Any other M (a non-uniform scale, a shear)
+    is evaluated in world space, with positions and tangents through M and normals through its
+    inverse transpose, as the bake does. ``length`` turns the space's lengths into world lengths."""
+
+    def __init__(self, b, M, *, world, scale=None):
+        self.b, self.M, self.world = b, M, world
+        if world:
+            self.NM = b.normal_matrix(M)
+            self.length = 1.0
+        else:
+            self.inverse = b.inverse(M)
+            self.length = scale
+
+    def position(self, position):
+        return self.b.point(self.M, position) if self.world else position
+
+    def tangent(self, vector):
+        return self.b.direction(self.M, vector) if self.world else vector
+
+    def normal(self, vector):
+        return self.b.direction(self.NM, vector) if self.world else vector
+
+    def world_point(self, point):
+        """A world point (one value: a lamp's or the camera's position) in this space."""
+        return point if self.world else self.b.point(self.inverse, point)
+
+    def world_direction(self, direction):
+        """A world unit direction (one value) in this space, unit."""
+        return direction if self.world else self.b.unit(self.b.direction(self.inverse, direction))
+
+    def world_normal_matrix(self, normal_matrix):
+        """A matrix taking another object's normals to world space, composed to take them here."""
+        return normal_matrix if self.world else self.b.matmul(self.inverse, normal_matrix)
+
+
+def _similarity(b, M):
+    """(is M a similarity, its scale s): the bake's test, M^T M = s^2 I within 1e-6 s^2."""
+    columns = [b.direction(M, axis) for axis in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))]
+    squares = [b.dot(c, c) for c in columns]
+    s2 = b.math("DIVIDE", b.math("ADD", b.math("ADD", squares[0], squares[1]), squares[2]), 3.0)
+    error = 0.0
+    for value in [b.math("SUBTRACT", q, s2) for q in squares] + [
+            b.dot(columns[i], columns[j]) for i, j in ((0, 1), (0, 2), (1, 2))]:
+        error = b.math("MAXIMUM", error, b.math("ABSOLUTE", value))
+    similar = b.boolean("AND", b.compare("GREATER_THAN", s2, 0.0),
+                        b.compare("LESS_EQUAL", error, b.math("MULTIPLY", s2, 1e-6)))
+    return similar, b.math("SQRT", s2)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -251,35 +319,43 @@ def _default_light(b, scene, camera_transform):
 
 
 class _Frame:
-    """How one kind of geometry splits a direction x into tangent and normal parts (eqs. 1, 3)."""
+    """How one kind of geometry splits a direction x into tangent and normal parts (eqs. 1, 3),
+    with Blender's cheap operations: a cross product or a Power costs as much as ten additions."""
 
     def __init__(self, b, f, is_normal):
         self.b, self.f, self.is_normal = b, f, is_normal
 
     def split(self, x):
-        """(projection a = f . x, |x_N|): |a| for a normal, |x x t| for a tangent t (the explicit
-        residual's length, never sqrt(1 - a^2), per MODEL.md's numerics)."""
+        """(projection a = f . x, |x_N|^2): a^2 for a normal; for a tangent t, the explicit
+        residual x - a t squared (never 1 - a^2, per MODEL.md's numerics)."""
         b = self.b
         a = b.dot(self.f, x)
         if self.is_normal:
-            return a, b.math("ABSOLUTE", a)
-        return a, b.vec("LENGTH", b.vec("CROSS_PRODUCT", x, self.f))
+            return a, b.math("MULTIPLY", a, a)
+        residual = b.vec("MULTIPLY_ADD", self.f, b.math("MULTIPLY", a, -1.0), x)
+        return a, b.dot(residual, residual)
 
-    def tangent_dot(self, l, v, al, av):
-        """l_T . v_T from the projections onto f."""
+    def sin_power(self, square, p):
+        """|x_N|^p = (|x_N|^2)^(p/2) (eqs. 1, 5)."""
+        return self.b.math("POWER", square, self.b.math("MULTIPLY", p, 0.5))
+
+    def specular_cosine(self, al, l_square, av, v_square, l, v):
+        """S = |l_N| |v_N| - l_T . v_T (eq. 3), one square root for the product of the norms."""
         b = self.b
         product = b.math("MULTIPLY", al, av)
-        if self.is_normal:
-            return b.math("SUBTRACT", b.dot(l, v), product)
-        return product
+        if self.is_normal:  # |l_N| |v_N| = |a_l a_v|, and l_T . v_T = l . v - a_l a_v
+            return b.math("SUBTRACT", b.math("ABSOLUTE", product), b.math("SUBTRACT", b.dot(l, v), product))
+        return b.math("SUBTRACT", b.math("SQRT", b.math("MULTIPLY", l_square, v_square)), product)
 
 
-def _surface_frame(b, g, M, NM):
-    """Unit normals of a surface in world space, turned outward (to the side of Blender's vertex
-    normals, which follow the face winding) for its one-sided light."""
-    vertex = b.unit(b.direction(NM, b.node("GeometryNodeInputNormal").outputs[0]))
-    t0 = b.direction(M, b.attribute(ndstore.TANGENT.format(0)))
-    t1 = b.direction(M, b.attribute(ndstore.TANGENT.format(1)))
+def _surface_frame(b, g, space):
+    """Unit normals of a surface, turned outward (to the side of Blender's vertex normals, which
+    follow the face winding) for its one-sided light."""
+    vertex = b.node("GeometryNodeInputNormal").outputs[0]
+    if space.world:
+        vertex = b.unit(space.normal(vertex))
+    t0 = space.tangent(b.attribute(ndstore.TANGENT.format(0)))
+    t1 = space.tangent(b.attribute(ndstore.TANGENT.format(1)))
     cross = b.vec("CROSS_PRODUCT", t0, t1)
     analytic = b.unit(cross)
     degenerate = b.compare("LESS_EQUAL", b.vec("LENGTH", cross), 1e-20)
@@ -289,23 +365,35 @@ def _surface_frame(b, g, M, NM):
     return b.switch("VECTOR", g["Analytic Frame"], vertex, analytic)
 
 
-def _fibre_frame(b, g, M):
-    """Unit fibre tangents in world space: the analytic ones Codim keeps, or Blender's own curve
-    tangents. On a polyline those are the bisector of the two chords (one-sided at the ends), which
-    is the bake's chord-length central difference (``frames.polyline_tangents``) wherever the points
-    are evenly spaced, as on Codim's fur and the strands of Blender's hair node groups; on unevenly
-    spaced points the two differ to second order. Computed natively, they cost 0.28 s less per
-    update of 4.8M points than the bake's formula built from nodes (benchmarks/README.md)."""
-    tangent = b.switch("VECTOR", g["Analytic Frame"], b.node("GeometryNodeInputTangent").outputs[0],
-                       b.attribute(ndstore.TANGENT.format(0)))
-    return b.unit(b.direction(M, tangent))
+def _fibre_frame(b, g, space):
+    """Unit fibre tangents: the ones Codim keeps (``ndstore.TANGENT``, unit: the analytic tangents
+    of its n-D curves, or the bake's polyline tangents of hair drawn as its data, which
+    ``live_shading`` keeps in step with the positions), or Blender's own curve tangents for hair
+    that modifiers make or change. On a polyline those are the bisector of the two chords
+    (one-sided at the ends), which is the bake's chord-length central difference wherever the
+    points are evenly spaced, as on the strands of Blender's hair node groups; on unevenly spaced
+    points the two differ to second order. Reading kept tangents costs less than either: Blender
+    recomputes its curve tangents on every update, and the bake's formula built from nodes costs
+    0.28 s more per update of 4.8M points (benchmarks/README.md)."""
+    curve = b.node("GeometryNodeInputTangent").outputs[0]
+    kept = b.attribute(ndstore.TANGENT.format(0))  # unit (``ndview.write_tangents``, ``live_shading``)
+    if space.world:
+        curve, kept = b.unit(space.tangent(curve)), b.unit(space.tangent(kept))
+    return b.switch("VECTOR", g["Analytic Frame"], curve, kept)
 
 
-def _roots(b, g, M, NM, P):
-    """Root normals (world, unit) and coat depths h of fibres, stored or sampled on the surface."""
-    stored_normal = b.unit(b.direction(NM, b.attribute(ndstore.ROOT_NORMAL)))
-    scale = b.vec("LENGTH", b.direction(M, (1.0, 0.0, 0.0)))  # the bake's similarity scale s
-    stored_depth = b.math("MULTIPLY", b.math("MAXIMUM", b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0), scale)
+def _roots(b, g, space, P):
+    """Root normals (unit) and coat depths h (world lengths) of fibres, stored or sampled on the
+    surface. A stored depth is a displacement along the stored normal: in world space it scales
+    by the length of that normal through M (the bake's ``_fur_inputs``), by s in a similarity."""
+    local = b.unit(b.attribute(ndstore.ROOT_NORMAL))
+    depth = b.math("MAXIMUM", b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0)
+    if space.world:
+        stored_normal = b.unit(space.normal(local))
+        stored_depth = b.math("MULTIPLY", depth, b.vec("LENGTH", space.tangent(local)))
+    else:
+        stored_normal = local
+        stored_depth = b.math("MULTIPLY", depth, space.length)
 
     surface = b.info(g["Surface"])
     # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
@@ -319,64 +407,59 @@ def _roots(b, g, M, NM, P):
     b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
     curve = b.node("GeometryNodeCurveOfPoint")
     points = b.node("GeometryNodePointsOfCurve", [("Curve Index", curve.outputs["Curve Index"])])
-    sampled_normal = b.unit(b.direction(b.normal_matrix(surface.outputs["Transform"]), sample.outputs[0]))
+    to_here = space.world_normal_matrix(b.normal_matrix(surface.outputs["Transform"]))
+    sampled_normal = b.unit(b.direction(to_here, sample.outputs[0]))
     last = b.math("SUBTRACT", b.math("SUBTRACT", points.outputs["Total"], 1.0), curve.outputs["Index in Curve"])
     tip = b.at_index(P, b.math("ADD", b.node("GeometryNodeInputIndex").outputs[0], last))
     sampled_depth = b.math("MAXIMUM", b.dot(b.vec("SUBTRACT", tip, P), sampled_normal), 0.0)
+    if not space.world:
+        sampled_depth = b.math("MULTIPLY", sampled_depth, space.length)
 
     on_surface = b.compare("EQUAL", g["Root Normals"], float(ROOT_SURFACE))
     return (b.switch("VECTOR", on_surface, stored_normal, sampled_normal),
             b.switch("FLOAT", on_surface, stored_depth, sampled_depth))
 
 
-def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
-    """The colour field (RGB, clamped to [0, 1]) of one component: MODEL.md "Putting it together"."""
-    me = b.info(b.node("GeometryNodeSelfObject").outputs[0])
-    M = me.outputs["Transform"]
-    NM = b.normal_matrix(M)
-    P = b.point(M, b.node("GeometryNodeInputPosition").outputs[0])
+def _shade(b, g, space, centre, lamps, scene, view, material, *, fibres):
+    """The colour field (RGB, clamped to [0, 1]) of one component, evaluated in ``space``:
+    MODEL.md "Putting it together"."""
+    P = space.position(b.node("GeometryNodeInputPosition").outputs[0])
     if fibres:
-        frame = _Frame(b, _fibre_frame(b, g, M), is_normal=False)
+        frame = _Frame(b, _fibre_frame(b, g, space), is_normal=False)
     else:
-        frame = _Frame(b, _surface_frame(b, g, M, NM), is_normal=True)
+        frame = _Frame(b, _surface_frame(b, g, space), is_normal=True)
 
-    eye, camera_z, ortho, _ = view
-    v = b.switch("VECTOR", ortho, b.unit(b.vec("SUBTRACT", eye, P)), camera_z)
+    eye, camera_z, ortho, camera_transform = view
+    v = b.switch("VECTOR", ortho, b.unit(b.vec("SUBTRACT", space.world_point(eye), P)),
+                 space.world_direction(camera_z))
     kdC, ksCs, ambient, specular_on, exponent, shininess = material
-    av, vN = frame.split(v)
+    av, v_square = frame.split(v)
 
     if fibres:
         fur_on = b.compare("GREATER_THAN", g["Root Normals"], 0.5)
         condition_on = b.boolean("AND", fur_on, g["Self-Shadowing"])
         attenuation_on = b.boolean("AND", fur_on, b.compare("GREATER_THAN", g["Density"], 0.0))
-        normal, height = _roots(b, g, M, NM, P)
+        normal, height = _roots(b, g, space, P)
         log_keep = b.math("LOGARITHM", b.math("SUBTRACT", 1.0, g["Density"]), math.e)
         hl = b.math("MULTIPLY", height, log_keep)  # h log(1 - rho) <= 0
-        inv_out = b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", b.dot(normal, v)), _SIN_FLOOR))
+        out = b.math("DIVIDE", hl, b.math("MAXIMUM", b.math("ABSOLUTE", b.dot(normal, v)), _SIN_FLOOR))
     else:
         one_sided = g["Self-Shadowing"]
 
-    centre = None
-    if any(lamp["type"] != "SUN" for lamp in lamps):
-        statistic = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT_VECTOR", domain="POINT")
-        b.set(statistic.inputs["Geometry"], geometry)
-        b.set(next(s for s in statistic.inputs if s.name == "Attribute" and s.enabled), P)
-        centre = b.scale(b.vec("ADD", b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5)
-    lights = [_lamp(b, lamp, P, centre) for lamp in lamps]
+    lights = [_lamp(b, lamp, space, P, centre) for lamp in lamps]
     if not lights:
-        lights = [_default_light(b, scene, view[3])]
+        lights = [_default_light(b, scene, camera_transform, space)]
 
     colour = ambient
     for light in lights:
-        al, lN = frame.split(light.l)
-        diffuse = b.math("POWER", lN, exponent)  # sin^p (eqs. 1, 5)
-        S = b.math("SUBTRACT", b.math("MULTIPLY", lN, vN), frame.tangent_dot(light.l, v, al, av))
+        al, l_square = frame.split(light.l)
+        diffuse = frame.sin_power(l_square, exponent)  # sin^p (eqs. 1, 5)
+        S = frame.specular_cosine(al, l_square, av, v_square, light.l, v)
         highlight = b.math("POWER", b.clamp(S), shininess)  # clamp(S)^e (eq. 3), S <= 1
         if fibres:
             nl = b.dot(normal, light.l)
-            through = b.math("ADD", b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR)),
-                             inv_out)
-            attenuation = b.switch("FLOAT", attenuation_on, 1.0, b.math("EXPONENT", b.math("MULTIPLY", hl, through)))
+            into = b.math("DIVIDE", hl, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR))
+            attenuation = b.switch("FLOAT", attenuation_on, 1.0, b.math("EXPONENT", b.math("ADD", into, out)))
             conditioned = b.switch("FLOAT", condition_on, 1.0, b.math("MAXIMUM", nl, 0.0))  # eq. 6
             weight = b.math("MULTIPLY", conditioned, attenuation)  # eq. 8
         else:
@@ -387,6 +470,25 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
                          colour)
         colour = b.switch("VECTOR", specular_on, colour, specular)
     return b.vec("MAXIMUM", b.vec("MINIMUM", colour, (1.0, 1.0, 1.0)))
+
+
+def _colour(b, g, geometry, lamps, scene, view, material, *, fibres):
+    """The colour field of one component: in the object's own space when its transform is a
+    similarity, else in world space (:class:`_Space`); the switch on that one value is lazy, so
+    only one of the two is evaluated."""
+    M = b.info(b.node("GeometryNodeSelfObject").outputs[0]).outputs["Transform"]
+    centre = None
+    if any(lamp["type"] != "SUN" for lamp in lamps):  # falloff at the world bounding box's centre
+        statistic = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT_VECTOR", domain="POINT")
+        b.set(statistic.inputs["Geometry"], geometry)
+        b.set(next(s for s in statistic.inputs if s.name == "Attribute" and s.enabled),
+              b.point(M, b.node("GeometryNodeInputPosition").outputs[0]))
+        centre = b.scale(b.vec("ADD", b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5)
+    similar, scale = _similarity(b, M)
+    world = _shade(b, g, _Space(b, M, world=True), centre, lamps, scene, view, material, fibres=fibres)
+    local = _shade(b, g, _Space(b, M, world=False, scale=scale), centre, lamps, scene, view, material,
+                   fibres=fibres)
+    return b.switch("VECTOR", similar, world, local)
 
 
 def _interface(tree):
@@ -440,7 +542,7 @@ def build(tree, scene, lamps):
     join = b.node("GeometryNodeJoinGeometry")
     for component, fibres in (("Mesh", False), ("Curve", True)):
         geometry = parts.outputs[component]
-        colour = _shade(b, g, geometry, lights, scene, view, material, fibres=fibres)
+        colour = _colour(b, g, geometry, lights, scene, view, material, fibres=fibres)
         store = b.node("GeometryNodeStoreNamedAttribute", [(0, geometry)], data_type="FLOAT_COLOR", domain="POINT")
         b.set(store.inputs["Name"], ndstore.SHADING)
         b.set(next(s for s in store.inputs if s.name == "Value" and s.enabled), colour)

@@ -246,6 +246,69 @@ def test_linked_duplicates_are_each_lit_by_their_own_transform(mods):
     assert np.abs(a - b).max() > 0.1
 
 
+TRANSFORMS = {
+    # a similarity: lit in the object's own space, with no per-point transform
+    "rotated and scaled": ((0.7, -0.4, 1.1), (2.5, 2.5, 2.5)),
+    "mirrored": ((0.3, 0.2, 0.0), (-0.6, 0.6, 0.6)),
+    # anything else: lit in world space
+    "non-uniform scale": ((0.5, 0.0, 0.9), (1.0, 0.4, 2.2)),
+}
+
+
+@pytest.mark.parametrize("transform", list(TRANSFORMS))
+def test_any_object_transform_matches_the_bake(mods, transform):
+    rotation, scale = TRANSFORMS[transform]
+    _aim(_lamp("POINT", location=(3.0, -2.0, 2.5)))
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    obj = _sphere(k_specular=0.5, shininess=15.0)
+    obj.rotation_euler, obj.scale = rotation, scale
+    bpy.ops.codim.add_fur(count=800, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    fur.codim.density = 0.5
+    fur.codim.k_specular = 0.3
+    for each in (obj, fur):
+        each.codim.live = True
+        assert_close(live_colours(each), baked(mods, each))
+
+
+def _uneven_strands(count=60, seed=3):
+    """A plain hair curves object (no surface) with unevenly spaced points along bent strands,
+    where Blender's curve tangents (chord bisectors) and the bake's differ."""
+    rng = np.random.default_rng(seed)
+    curves = bpy.data.hair_curves.new("Uneven")
+    curves.add_curves([5] * count)
+    s = np.cumsum(rng.uniform(0.05, 0.6, (count, 5)), axis=1)
+    s -= s[:, :1]
+    angle = rng.uniform(0, 2 * np.pi, (count, 1))
+    points = np.stack([np.cos(angle) + 0.3 * s, np.sin(angle) + 0.6 * s ** 2, 0.8 * s], axis=-1)
+    curves.attributes["position"].data.foreach_set("vector", points.astype(np.float32).ravel())
+    return _link(bpy.data.objects.new("Uneven", curves))
+
+
+def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
+    _lamp("SUN", rotation=(1.1, 0.3, 0.2))
+    _camera()
+    obj = _uneven_strands()
+    obj.codim.k_specular = 0.4
+    obj.codim.live = True
+    live = live_colours(obj)
+    assert_close(live, baked(mods, obj))
+    assert mods.live_shading.inputs(obj)["Analytic Frame"]  # the kept tangents are in use
+    # an edit of the points in Object Mode: the kept tangents follow on the next update
+    position = obj.data.attributes["position"]
+    points = np.empty(len(position.data) * 3, dtype=np.float32)
+    position.data.foreach_get("vector", points)
+    points = points.reshape(-1, 3)
+    points[:, 2] *= -1.5
+    position.data.foreach_set("vector", points.ravel())
+    obj.data.update_tag()
+    bpy.context.view_layer.update()  # its handler recomputes the tangents
+    edited = live_colours(obj)
+    assert np.abs(edited - live).max() > 0.05
+    assert_close(edited, baked(mods, obj))
+
+
 # ------------------------------------------------------------------------------------------------
 # following the scene without an operator
 
