@@ -5,13 +5,17 @@ engine, in the same run, through the installed extension (tests/blender_wheel.st
 * the paper's largest scene: 2,408,448 fur strands (4,816,896 points) grown by ``make_fur`` on the
   bumpy torus; goal: the live update takes at most 1/3 of the re-bake;
 * a 100k-vertex mesh: the live update, in ms, against an update of the same mesh without the
-  modifier (the object re-evaluated, nothing shaded).
+  modifier (the object re-evaluated, nothing shaded);
+* what the group's operations cost on the coat's 4.8M points: a chain of ten of each, linked to
+  the stored colour, less the chain's input alone (the figures the group's design rests on).
 
 Each figure is the median of ``--repeat`` lamp turns (the re-bake includes the depsgraph update
-that shows its colours). Writes benchmarks/results/live.json and, with matplotlib,
-benchmarks/plots/live.png.
+that shows its colours); the live and re-bake figures are interleaved over ``--rounds`` rounds and
+the smallest round median is kept (the machine is shared). Also measured: the re-bake with its
+cache emptied, and the live update with Blender's own curve tangents instead of the kept ones.
+Writes benchmarks/results/live.json and, with matplotlib, benchmarks/plots/live.png.
 
-    .venv/bin/python benchmarks/bench_live.py [--repeat 5] [--strands 2408448]
+    .venv/bin/python benchmarks/bench_live.py [--repeat 5] [--rounds 3] [--strands 2408448]
 """
 
 import argparse
@@ -46,9 +50,61 @@ def _median_update(bpy, lamp, repeat, before=None, after=None):
     return statistics.median(times)
 
 
+COSTED = [("Math", op) for op in ("MULTIPLY", "DIVIDE", "MAXIMUM", "SQRT", "INVERSE_SQRT", "POWER", "EXPONENT")] + [
+    ("VectorMath", op) for op in ("ADD", "MULTIPLY_ADD", "SCALE", "DOT_PRODUCT", "CROSS_PRODUCT", "NORMALIZE")]
+
+
+def _node_costs(bpy, obj, modifier, lamp, repeat):
+    """ms per node of each operation in :data:`COSTED` on every point of ``obj``: a chain of ten,
+    linked to the colour its live modifier stores, less the chain's input alone (in a copy of the
+    group, so the live one is left as it was)."""
+    tree = modifier.node_group.copy()
+    group, modifier.node_group = modifier.node_group, tree
+    store = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeStoreNamedAttribute"
+                 and n.inputs[0].links and n.inputs[0].links[0].from_socket.name == "Curve")
+    value = next(s for s in store.inputs if s.name == "Value" and s.enabled)
+    position = tree.nodes.new("GeometryNodeInputPosition").outputs[0]
+    separate = tree.nodes.new("ShaderNodeSeparateXYZ")
+    tree.links.new(position, separate.inputs[0])
+
+    def timed(socket):
+        tree.links.new(socket, value)
+        obj.update_tag()
+        bpy.context.view_layer.update()
+        return min(_median_update(bpy, lamp, repeat) for _ in range(2))
+
+    def chain(kind, operation):
+        socket = position if kind == "VectorMath" else separate.outputs[0]
+        for _ in range(10):
+            node = tree.nodes.new(f"ShaderNode{kind}")
+            node.operation = operation
+            tree.links.new(socket, node.inputs[0])
+            if operation == "CROSS_PRODUCT":
+                tree.links.new(position, node.inputs[1])
+            elif kind == "Math":
+                node.inputs[1].default_value = 1.01
+            else:
+                node.inputs[1].default_value = (1.01, 1.0, 0.99)
+            socket = node.outputs["Value" if operation == "DOT_PRODUCT" else 0]
+            if operation == "DOT_PRODUCT":  # back to a vector for the next link
+                combine = tree.nodes.new("ShaderNodeCombineXYZ")
+                tree.links.new(socket, combine.inputs[0])
+                socket = combine.outputs[0]
+        return socket
+
+    base = {"VectorMath": timed(position), "Math": timed(separate.outputs[0])}
+    costs = {f"{kind} {operation}": round(max(timed(chain(kind, operation)) - base[kind], 0.0) * 1e3 / 10, 2)
+             for kind, operation in COSTED}
+    modifier.node_group = group
+    bpy.data.node_groups.remove(tree)
+    obj.update_tag()
+    return costs
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--strands", type=int, default=2_408_448)
     parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "live.json"))
     parser.add_argument("--plot", default=str(ROOT / "benchmarks" / "plots" / "live.png"))
@@ -78,17 +134,44 @@ def main():
     surface.hide_viewport = True
     points = len(coat.data.points)
     bake.bake_object(coat, scene)  # the first bake makes the attribute and material
+    live_shading = module("live_shading")
+    coat.codim.live = True
+    bpy.context.view_layer.update()
+    modifier = live_shading.modifier(coat)
 
     def rebake():
         bake.bake_object(coat, scene)
 
-    rebake_s = _median_update(bpy, lamp, args.repeat, before=rebake)
-    coat.codim.live = True
-    bpy.context.view_layer.update()
-    live_s = _median_update(bpy, lamp, args.repeat)
-    results["fur"] = {"strands": args.strands, "points": points, "rebake_s": round(rebake_s, 4),
-                      "live_s": round(live_s, 4), "live_over_rebake": round(live_s / rebake_s, 3),
+    def rebake_cold():
+        bake.clear_cache()
+        bake.bake_object(coat, scene)
+
+    def kept(on):
+        item = next(i for i in modifier.node_group.interface.items_tree
+                    if getattr(i, "name", "") == "Analytic Frame" and i.in_out == "INPUT")
+        modifier[item.identifier] = on
+        coat.update_tag()
+        bpy.context.view_layer.update()
+
+    rounds = {"rebake": [], "rebake_cold": [], "live": [], "live_blender_tangents": []}
+    for _ in range(args.rounds):
+        modifier.show_viewport = False  # the re-bake as without Live: no modifier evaluated
+        rounds["rebake"].append(_median_update(bpy, lamp, args.repeat, before=rebake))
+        rounds["rebake_cold"].append(_median_update(bpy, lamp, args.repeat, before=rebake_cold))
+        modifier.show_viewport = True
+        rounds["live"].append(_median_update(bpy, lamp, args.repeat))
+        kept(False)
+        rounds["live_blender_tangents"].append(_median_update(bpy, lamp, args.repeat))
+        kept(True)
+    best = {key: min(values) for key, values in rounds.items()}
+    results["fur"] = {"strands": args.strands, "points": points, "rebake_s": round(best["rebake"], 4),
+                      "rebake_cache_emptied_s": round(best["rebake_cold"], 4), "live_s": round(best["live"], 4),
+                      "live_blender_tangents_s": round(best["live_blender_tangents"], 4),
+                      "live_over_rebake": round(best["live"] / best["rebake"], 3),
+                      "live_over_rebake_cache_emptied": round(best["live"] / best["rebake_cold"], 3),
+                      "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
                       "goal": "live <= 1/3 of the re-bake"}
+    results["node_costs_ms"] = _node_costs(bpy, coat, modifier, lamp, args.repeat)
     bpy.data.objects.remove(coat)
     bpy.data.objects.remove(surface)
 
@@ -102,8 +185,11 @@ def main():
                        "live_update_ms": round(mesh_live_s * 1e3, 2)}
 
     fur_r, mesh_r = results["fur"], results["mesh"]
-    print(f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s, "
-          f"live {fur_r['live_s']:.3f} s, live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)")
+    print(f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s "
+          f"(cache emptied {fur_r['rebake_cache_emptied_s']:.3f} s), live {fur_r['live_s']:.3f} s "
+          f"(Blender's curve tangents {fur_r['live_blender_tangents_s']:.3f} s), "
+          f"live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)")
+    print("ms per node on every coat point: " + ", ".join(f"{k} {v}" for k, v in results["node_costs_ms"].items()))
     print(f"mesh {mesh_r['vertices']:,} vertices: update without the modifier "
           f"{mesh_r['update_without_modifier_ms']:.1f} ms, live update {mesh_r['live_update_ms']:.1f} ms")
     out = pathlib.Path(args.output)

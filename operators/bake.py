@@ -699,7 +699,7 @@ class _BakeOperator:
                 wm.progress_end()
         scene.codim.last_bake_seconds = summary.seconds
         scene.codim.last_bake_points = summary.points
-        materials.show_attribute_colors(context.screen)
+        materials.show_attribute_colors(context.screen, scene.codim.set_flat_lighting, scene)
         for message in summary.messages:
             self.report({"WARNING"}, message)
         plural = "s" if summary.objects != 1 else ""

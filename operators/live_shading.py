@@ -294,7 +294,9 @@ def on_live_changed(obj, context):
     try:
         if obj.codim.live:
             try:
-                enable(obj, _scene(context))
+                scene = _scene(context)
+                enable(obj, scene)
+                materials.show_attribute_colors(getattr(context, "screen", None), scene.codim.set_flat_lighting, scene)
             except ValueError as error:
                 obj.codim.note = str(error)
                 obj.codim.live = False

@@ -129,23 +129,21 @@ def use_standard_view(scene):
             "(set Color Management > View Transform to Standard)")
 
 
-def show_attribute_colors(screen, flat=True):
-    """Switch every 3D View of ``screen`` (None when headless: nothing to do) to show attribute
-    colours in Solid mode, with Flat lighting when ``flat`` (Studio lighting would light the baked
-    light a second time). Returns the number of views changed."""
-    if screen is None:
-        return 0
+def show_attribute_colors(screen, flat=True, scene=None):
+    """Switch every 3D View of ``screen`` (None when headless) to show attribute colours in Solid
+    mode, with Flat lighting when ``flat`` (Studio lighting would light the baked light a second
+    time); the same for ``scene``'s Workbench render settings, so a Workbench render shows what
+    Solid mode shows. Returns the number of views changed."""
+    shadings = [space.shading for area in (screen.areas if screen is not None else ())
+                if area.type == "VIEW_3D" for space in area.spaces if space.type == "VIEW_3D"]
+    views = len(shadings)
+    if scene is not None:
+        shadings.append(scene.display.shading)
     changed = 0
-    for area in screen.areas:
-        if area.type != "VIEW_3D":
-            continue
-        for space in area.spaces:
-            if space.type != "VIEW_3D":
-                continue
-            shading = space.shading
-            if shading.color_type != "VERTEX" or (flat and shading.light != "FLAT"):
-                shading.color_type = "VERTEX"
-                if flat:
-                    shading.light = "FLAT"
-                changed += 1
+    for i, shading in enumerate(shadings):
+        if shading.color_type != "VERTEX" or (flat and shading.light != "FLAT"):
+            shading.color_type = "VERTEX"
+            if flat:
+                shading.light = "FLAT"
+            changed += i < views
     return changed

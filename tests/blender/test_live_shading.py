@@ -309,6 +309,56 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     assert_close(edited, baked(mods, obj))
 
 
+def _workbench(tmp_path, name):
+    """A Workbench render (Solid mode's engine) of the scene as float RGB (H, W, 3), linear."""
+    scene = bpy.context.scene
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.render_aa = "OFF"
+    scene.render.dither_intensity = 0.0
+    scene.render.resolution_x = scene.render.resolution_y = 176
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.filepath = str(tmp_path / f"{name}.exr")
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(scene.render.filepath)
+    pixels = np.array(image.pixels[:], dtype=np.float32).reshape(176, 176, -1)[:, :, :3]
+    bpy.data.images.remove(image)
+    return pixels
+
+
+def test_solid_mode_shows_the_live_colours_as_they_are(mods, tmp_path):
+    """Live sets Solid mode (and Workbench renders) to Flat lighting with attribute colours, and
+    what Workbench draws is the live colour of each vertex: Studio lighting would light it again."""
+    _lamp("POINT", location=(0.4, -0.3, 0.9), energy=60.0)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=12, y_subdivisions=12, size=2.0)
+    grid = bpy.context.active_object
+    own = grid.data.color_attributes.new("Col", "BYTE_COLOR", "POINT")  # the user's own, active
+    grid.data.color_attributes.active_color = own
+    grid.codim.live = True
+    shading = bpy.context.scene.display.shading
+    assert (shading.light, shading.color_type) == ("FLAT", "VERTEX")
+    camera = _camera("ORTHO", location=(0.0, 0.0, 5.0))
+    camera.rotation_euler = (0.0, 0.0, 0.0)
+    camera.data.ortho_scale = 2.0  # the grid fills the frame
+    live = live_colours(grid)[:, :3]
+    assert np.ptp(live) > 0.1
+    co = np.empty(len(grid.data.vertices) * 3, dtype=np.float32)
+    grid.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    inner = np.flatnonzero((np.abs(co[:, 0]) < 0.95) & (np.abs(co[:, 1]) < 0.95))
+    # the four pixels around each inner vertex (rows from the bottom, as Blender stores images)
+    column = np.round((co[inner, 0] + 1.0) / 2.0 * 176).astype(int)
+    row = np.round((co[inner, 1] + 1.0) / 2.0 * 176).astype(int)
+
+    def around(pixels):
+        return 0.25 * sum(pixels[row + dr, column + dc] for dr in (-1, 0) for dc in (-1, 0))
+
+    flat = around(_workbench(tmp_path, "flat"))
+    error = np.abs(flat - live[inner]).max()
+    assert error <= 2.0 * LEVEL, f"Solid mode differs from the live colours by {error:.4g}"
+    shading.light = "STUDIO"
+    assert np.abs(around(_workbench(tmp_path, "studio")) - live[inner]).max() > 0.05
+
+
 # ------------------------------------------------------------------------------------------------
 # following the scene without an operator
 
