@@ -130,8 +130,10 @@ class _Builder:
         return node.outputs[0]
 
     def compare(self, operation, a, b):
-        return self.node("FunctionNodeCompare", [(0, a), (1, b)], data_type="FLOAT",
-                         operation=operation).outputs[0]
+        node = self.node("FunctionNodeCompare", [(0, a), (1, b)], data_type="FLOAT", operation=operation)
+        if operation in {"EQUAL", "NOT_EQUAL"}:
+            node.inputs["Epsilon"].default_value = 0.0
+        return node.outputs[0]
 
     def boolean(self, operation, a, b=False):
         return self.node("FunctionNodeBooleanMath", [(0, a), (1, b)], operation=operation).outputs[0]
@@ -335,9 +337,13 @@ class _Frame:
         residual = b.vec("MULTIPLY_ADD", self.f, b.math("MULTIPLY", a, -1.0), x)
         return a, b.dot(residual, residual)
 
-    def sin_power(self, square, p):
-        """|x_N|^p = (|x_N|^2)^(p/2) (eqs. 1, 5)."""
-        return self.b.math("POWER", square, self.b.math("MULTIPLY", p, 0.5))
+    def sin_power(self, a, square, p):
+        """|x_N|^p = (|x_N|^2)^(p/2) (eqs. 1, 5); for p = 1 (surfaces in 3-space, and any object
+        without compensation) the norm itself, with no Power."""
+        b = self.b
+        norm = b.math("ABSOLUTE", a) if self.is_normal else b.math("SQRT", square)
+        power = b.math("POWER", square, b.math("MULTIPLY", p, 0.5))
+        return b.switch("FLOAT", b.compare("EQUAL", p, 1.0), power, norm)
 
     def specular_cosine(self, al, l_square, av, v_square, l, v):
         """S = |l_N| |v_N| - l_T . v_T (eq. 3), one square root for the product of the norms."""
@@ -453,7 +459,7 @@ def _shade(b, g, space, centre, lamps, scene, view, material, *, fibres):
     colour = ambient
     for light in lights:
         al, l_square = frame.split(light.l)
-        diffuse = frame.sin_power(l_square, exponent)  # sin^p (eqs. 1, 5)
+        diffuse = frame.sin_power(al, l_square, exponent)  # sin^p (eqs. 1, 5)
         S = frame.specular_cosine(al, l_square, av, v_square, light.l, v)
         highlight = b.math("POWER", b.clamp(S), shininess)  # clamp(S)^e (eq. 3), S <= 1
         if fibres:
