@@ -135,9 +135,6 @@ def main():
     points = len(coat.data.points)
     bake.bake_object(coat, scene)  # the first bake makes the attribute and material
     live_shading = module("live_shading")
-    coat.codim.live = True
-    bpy.context.view_layer.update()
-    modifier = live_shading.modifier(coat)
 
     def rebake():
         bake.bake_object(coat, scene)
@@ -146,7 +143,7 @@ def main():
         bake.clear_cache()
         bake.bake_object(coat, scene)
 
-    def kept(on):
+    def kept(modifier, on):
         item = next(i for i in modifier.node_group.interface.items_tree
                     if getattr(i, "name", "") == "Analytic Frame" and i.in_out == "INPUT")
         modifier[item.identifier] = on
@@ -155,14 +152,17 @@ def main():
 
     rounds = {"rebake": [], "rebake_cold": [], "live": [], "live_blender_tangents": []}
     for _ in range(args.rounds):
-        modifier.show_viewport = False  # the re-bake as without Live: no modifier evaluated
+        coat.codim.live = False  # the re-bake as a user without Live has it
+        bpy.context.view_layer.update()
         rounds["rebake"].append(_median_update(bpy, lamp, args.repeat, before=rebake))
         rounds["rebake_cold"].append(_median_update(bpy, lamp, args.repeat, before=rebake_cold))
-        modifier.show_viewport = True
+        coat.codim.live = True
+        bpy.context.view_layer.update()
+        modifier = live_shading.modifier(coat)
         rounds["live"].append(_median_update(bpy, lamp, args.repeat))
-        kept(False)
+        kept(modifier, False)
         rounds["live_blender_tangents"].append(_median_update(bpy, lamp, args.repeat))
-        kept(True)
+        kept(modifier, True)
     best = {key: min(values) for key, values in rounds.items()}
     results["fur"] = {"strands": args.strands, "points": points, "rebake_s": round(best["rebake"], 4),
                       "rebake_cache_emptied_s": round(best["rebake_cold"], 4), "live_s": round(best["live"], 4),
@@ -171,7 +171,7 @@ def main():
                       "live_over_rebake_cache_emptied": round(best["live"] / best["rebake_cold"], 3),
                       "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
                       "goal": "live <= 1/3 of the re-bake"}
-    results["node_costs_ms"] = _node_costs(bpy, coat, modifier, lamp, args.repeat)
+    results["node_costs_ms"] = _node_costs(bpy, coat, live_shading.modifier(coat), lamp, args.repeat)
     bpy.data.objects.remove(coat)
     bpy.data.objects.remove(surface)
 

@@ -156,6 +156,68 @@ def test_shape_keyed_mesh_matches_the_bake_of_an_applied_copy(mods):
     assert np.abs(live_colours(plain) - live).max() > 0.05  # the shape key is seen
 
 
+def _armature_deformed(obj):
+    """``obj`` deformed by a posed one-bone armature (every vertex weighted to the bone)."""
+    armature = _link(bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig")))
+    bpy.context.view_layer.objects.active = armature
+    bpy.ops.object.mode_set(mode="EDIT")
+    bone = armature.data.edit_bones.new("Bone")
+    bone.head, bone.tail = (0.0, 0.0, -1.0), (0.0, 0.0, 1.0)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    group = obj.vertex_groups.new(name="Bone")
+    group.add(list(range(len(obj.data.vertices))), 1.0, "REPLACE")
+    obj.modifiers.new("Armature", "ARMATURE").object = armature
+    pose = armature.pose.bones["Bone"]
+    pose.rotation_mode = "XYZ"
+    pose.rotation_euler = (0.9, 0.0, 0.4)
+    pose.scale = (1.0, 1.6, 1.0)  # a stretch along the bone: the normals change, not only turn
+    return armature
+
+
+def _nodes_modifier(obj, build):
+    tree = bpy.data.node_groups.new("Deform", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    inp, out = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    tree.links.new(build(tree, inp.outputs[0]), out.inputs[0])
+    obj.modifiers.new("Deform", "NODES").node_group = tree
+
+
+def _stretch_and_subdivide(tree, geometry):
+    """Set Position by position * (0.5, -0.3, 0.8) (a deformation), then Subdivide Mesh (a generator)."""
+    nodes, links = tree.nodes, tree.links
+    scale = nodes.new("ShaderNodeVectorMath")
+    scale.operation = "MULTIPLY"
+    scale.inputs[1].default_value = (0.5, -0.3, 0.8)
+    links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
+    setter = nodes.new("GeometryNodeSetPosition")
+    links.new(geometry, setter.inputs["Geometry"])
+    links.new(scale.outputs[0], setter.inputs["Offset"])
+    subdivide = nodes.new("GeometryNodeSubdivideMesh")
+    links.new(setter.outputs[0], subdivide.inputs["Mesh"])
+    return subdivide.outputs[0]
+
+
+@pytest.mark.parametrize("deform", ["armature", "geometry nodes"])
+def test_armature_and_geometry_nodes_match_the_bake_of_an_applied_copy(mods, deform):
+    _lamp()
+    _camera()
+    obj = _sphere(k_specular=0.4, shininess=12.0)
+    obj.codim.live = True
+    before = live_colours(obj)
+    if deform == "armature":
+        _armature_deformed(obj)
+    else:
+        _nodes_modifier(obj, _stretch_and_subdivide)
+    mods.live_shading.move_last(obj)
+    live = live_colours(obj)
+    if deform == "geometry nodes":
+        assert len(live) > len(obj.data.vertices) * 3  # the generated points
+    else:
+        assert np.abs(live - before).max() > 0.1  # the pose is seen
+    assert_close(live, baked(mods, applied_copy(obj)))
+
+
 @pytest.mark.parametrize("kind", ["SUN", "POINT", "SPOT", "AREA"])
 def test_each_lamp_type_in_colour(mods, kind):
     lamp = _lamp(kind, location=(2.5, -2.0, 3.0), color=(1.0, 0.6, 0.3))
@@ -267,8 +329,13 @@ def test_any_object_transform_matches_the_bake(mods, transform):
     fur = bpy.context.active_object
     fur.codim.density = 0.5
     fur.codim.k_specular = 0.3
-    for each in (obj, fur):
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=24)  # analytic frames
+    torus = bpy.context.active_object
+    torus.rotation_euler, torus.scale = rotation, scale
+    torus.codim.k_specular = 0.3
+    for each in (obj, fur, torus):
         each.codim.live = True
+        assert mods.live_shading.inputs(each)["Analytic Frame"] == (each is not obj)
         assert_close(live_colours(each), baked(mods, each))
 
 
