@@ -374,6 +374,19 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     edited = live_colours(obj)
     assert np.abs(edited - live).max() > 0.05
     assert_close(edited, baked(mods, obj))
+    # in Edit Mode a stroke would wait for them: Blender's curve tangents stand in until Object Mode
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    points[:, 0] += 0.4 * points[:, 2] ** 2
+    position.data.foreach_set("vector", points.ravel())
+    obj.data.update_tag()
+    bpy.context.view_layer.update()
+    assert not mods.live_shading.inputs(obj)["Analytic Frame"]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.context.view_layer.update()
+    assert mods.live_shading.inputs(obj)["Analytic Frame"]
+    assert_close(live_colours(obj), baked(mods, obj))
 
 
 def _workbench(tmp_path, name):
