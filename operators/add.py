@@ -84,11 +84,6 @@ def _resolution(name, default, minimum=3):
 
 
 PRESET_NOTE = "; unless you set it, the scene's Quality preset chooses it (Codim sidebar: Add)"
-SAMPLING = "codim_sampling"
-"""Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',
-'bumpy_torus', 'torus_curve', 'meridian_fibres'); ``operators.quality`` checks it at bake time."""
-RESOLUTION = "codim_resolution"
-"""Object ID property: (nu, nv) of a surface, (points, turns) of a wound curve, (points per fibre,)."""
 
 
 def _preset_resolution(name, default):
@@ -118,8 +113,8 @@ def surface_resolution(op, context, surface, shininess=0.0):
 
 def tag(obj, sampling, resolution):
     """Record how ``obj`` was sampled, for the bake-time quality check."""
-    obj[SAMPLING] = sampling
-    obj[RESOLUTION] = [int(x) for x in resolution]
+    obj[ndstore.SAMPLING] = sampling
+    obj[ndstore.RESOLUTION] = [int(x) for x in resolution]
     return obj
 
 

@@ -105,11 +105,6 @@ def bakeable(obj):
         return False
 
 
-def _is_codim(obj):
-    settings = obj.codim
-    return settings.kind != "NONE" and ndstore.has_nd(obj.data, settings.ambient_dimension)
-
-
 def _is_fur(obj):
     return obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
 
@@ -460,7 +455,7 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
     """The :class:`_Geometry` of ``obj`` lit in ``space``. ``drawn``, ``local``: what
     :func:`_drawn` found (the evaluated data and its positions when deformed)."""
     settings = obj.codim
-    codim = _is_codim(obj)
+    codim = blender_objects.is_codim(obj) and ndstore.has_nd(obj.data, settings.ambient_dimension)
     fur_like = _is_fur(obj)
     n = settings.ambient_dimension if codim else 3
     if space == "AMBIENT":
@@ -662,10 +657,14 @@ def bake_objects(objects, scene, *, progress=None):
     return summary
 
 
+def in_bake_all(obj):
+    """Whether ``codim.bake_all`` bakes ``obj``: a bakeable Codim object, or one baked before."""
+    return bakeable(obj) and (blender_objects.is_codim(obj) or ndstore.SHADING in obj.data.attributes)
+
+
 def codim_objects(scene):
     """The objects ``codim.bake_all`` bakes: bakeable Codim objects of ``scene`` and any baked before."""
-    return [o for o in scene.objects
-            if bakeable(o) and (o.codim.kind != "NONE" or ndstore.SHADING in o.data.attributes)]
+    return [o for o in scene.objects if in_bake_all(o)]
 
 
 class _BakeOperator:

@@ -27,7 +27,8 @@ import time
 
 import bpy
 
-from . import ndstore
+from . import bake, live, ndstore
+from . import objects as blender_objects
 
 PROG = "blender -c codim"
 
@@ -146,14 +147,10 @@ def _scene(name):
 def codim_objects(scene):
     """Objects of ``scene`` the command line bakes by default: those made by Codim (or baked by it
     before) that can be baked."""
-    from . import live
-
     return live.codim_objects(scene)
 
 
 def _chosen(scene, names):
-    from . import bake
-
     if names is None:
         objects = codim_objects(scene)
         if not objects:
@@ -177,8 +174,6 @@ def _chosen(scene, names):
 
 def _bake_all(objects, scene, prefix=""):
     """Bake ``objects`` one by one with a progress line each; returns the total points."""
-    from . import bake, live
-
     total = 0
     with live.suspended():
         for index, obj in enumerate(objects, 1):
@@ -196,8 +191,6 @@ def _bake_all(objects, scene, prefix=""):
 @contextlib.contextmanager
 def _quiet_frames():
     """Frame changes bake nothing on their own (we bake explicitly after them)."""
-    from . import live
-
     with live.suspended():
         yield
 
@@ -259,18 +252,16 @@ def _cmd_render(args):
 
 
 def _cmd_info(args):
-    from . import panel
-
     path = _open(args.blend)
     scene = _scene(args.scene)
     objects = codim_objects(scene)
     print(f"{os.path.basename(path)}, scene {scene.name!r}: {len(objects)} Codim object(s)")
     for obj in objects:
         settings = obj.codim
-        k, n = panel.dimensions(obj)
+        k, n = blender_objects.dimensions(obj)
         baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
         print(f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
-              f"{settings.compensation} ({panel.compensation_text(obj)}), "
+              f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "
               f"{ndstore.point_count(obj.data):,} points, {baked}")
     return 0
 

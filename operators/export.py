@@ -30,7 +30,7 @@ import importlib.util
 import bpy
 import numpy as np
 
-from . import materials, ndstore
+from . import ndstore
 
 DISPLAY_COLOR = "displayColor"
 """The standard USD primvar authored from ``ndstore.SHADING``."""
@@ -112,7 +112,7 @@ class CodimUSDHook(bpy.types.USDHook):
 
     @staticmethod
     def on_material_export(export_context, bl_material, usd_material):
-        if bl_material is None or not bl_material.get(materials.TAG):
+        if bl_material is None or not bl_material.get(ndstore.MATERIAL_TAG):
             return False
         return author_preview_surface(export_context.get_stage(), usd_material)
 

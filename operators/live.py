@@ -23,7 +23,7 @@ import contextlib
 import bpy
 from bpy.app.handlers import persistent
 
-from . import handlers, live_shading, ndstore
+from . import bake, handlers, live_shading, ndstore
 
 INTERVAL = 0.1
 """Seconds between two live re-bake batches (the throttle)."""
@@ -47,29 +47,21 @@ _baking = False
 _suspended = 0
 
 
-def _bake_module():
-    from . import bake
-
-    return bake
-
-
-def is_codim(obj):
-    """Whether the live re-bake looks after ``obj``: a bakeable object made by Codim or baked before,
-    and not shaded live (its modifier follows the scene by itself)."""
+def looked_after(obj):
+    """Whether the live re-bake looks after ``obj``: one ``codim.bake_all`` bakes (a bakeable Codim
+    object, or one baked before), and not shaded live (its modifier follows the scene by itself)."""
     if obj is None or obj.type not in {"MESH", "CURVES"} or live_shading.is_live(obj):
         return False
     try:
-        if not _bake_module().bakeable(obj):
-            return False
-    except Exception:  # a half-deleted object, or no bake module yet
+        return bake.in_bake_all(obj)
+    except ReferenceError:  # a half-deleted object
         return False
-    return obj.codim.kind != "NONE" or ndstore.SHADING in obj.data.attributes
 
 
 def codim_objects(scene):
     """The objects of ``scene`` the live re-bake looks after: those ``codim.bake_all`` bakes, less
     those shaded live."""
-    return [obj for obj in _bake_module().codim_objects(scene) if not live_shading.is_live(obj)]
+    return [obj for obj in bake.codim_objects(scene) if not live_shading.is_live(obj)]
 
 
 def _with_fur(objects, scene):
@@ -78,7 +70,7 @@ def _with_fur(objects, scene):
     surfaces = set(result)
     for obj in scene.objects:
         surface = obj.codim.surface if obj.type == "CURVES" else None
-        if surface is not None and surface.name in surfaces and is_codim(obj):
+        if surface is not None and surface.name in surfaces and looked_after(obj):
             result[obj.name] = obj
     return list(result.values())
 
@@ -121,7 +113,6 @@ def _bake(obj, scene, depsgraph=None, frame=False):
     """Bake one object, marking the depsgraph updates it causes as our own. Returns its points or
     None when the bake failed (the reason goes to the object's note)."""
     global _baking
-    bake = _bake_module()
     _baking = True
     try:
         points = bake.bake_object(obj, scene, depsgraph=depsgraph)
@@ -149,7 +140,7 @@ def flush(scene=None):
     for name in names:
         owner = bpy.data.scenes.get(_dirty.pop(name))
         obj = bpy.data.objects.get(name)
-        if owner is None or obj is None or not is_codim(obj):
+        if owner is None or obj is None or not looked_after(obj):
             continue
         if ndstore.point_count(obj.data) > POINT_BUDGET:
             stats["skipped"] += 1
@@ -265,7 +256,7 @@ def _on_depsgraph_update(scene, depsgraph):
             moved = update.is_updated_transform or update.is_updated_geometry
             if data.type in {"LIGHT", "CAMERA"}:
                 everything = everything or moved
-            elif moved and is_codim(data):
+            elif moved and looked_after(data):
                 if data.name in own and (own[data.name] or not update.is_updated_transform):
                     continue  # the update our own bake (or this frame's bake) caused
                 changed.append(data)
@@ -289,7 +280,7 @@ def _context_scene(context):
 def on_setting_changed(obj, context):
     """``Object.codim`` changed (property update callback): queue ``obj`` and its fur when auto-bake is on."""
     scene = _context_scene(context)
-    if scene is None or not scene.codim.auto_bake or obj.name not in scene.objects or not is_codim(obj):
+    if scene is None or not scene.codim.auto_bake or obj.name not in scene.objects or not looked_after(obj):
         return
     mark_dirty(_with_fur([obj], scene), scene)
 

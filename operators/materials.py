@@ -22,12 +22,10 @@ import bpy
 from . import ndstore
 
 MATERIAL_NAME = "Codim Shading"
-TAG = "codim_display"
-"""Custom property marking the display material."""
 
 
 def _is_display(material):
-    return material is not None and bool(material.get(TAG))
+    return material is not None and bool(material.get(ndstore.MATERIAL_TAG))
 
 
 def _build_tree(material):
@@ -60,7 +58,7 @@ def display_material():
     material = next((m for m in bpy.data.materials if _is_display(m)), None)
     if material is None:
         material = bpy.data.materials.new(MATERIAL_NAME)
-        material[TAG] = 1
+        material[ndstore.MATERIAL_TAG] = 1
     if bpy.app.version < (5, 0, 0) and not material.use_nodes:  # always on (and deprecated) from 5.0
         material.use_nodes = True
     if not _tree_ok(material):

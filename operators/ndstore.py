@@ -10,8 +10,10 @@ change it, the derivatives are no longer exact and callers fall back to discrete
 (interpolated) n-D coordinates. Fur keeps, per point, the outward surface normal at its strand's
 root and the depth of the coat above the point; fur grown in n-space also keeps, per strand, its
 surface's n-D tangent plane at the root, so that root normal can follow the projection. Everything
-moves with ``foreach_get`` /
-``foreach_set`` on float32 arrays, never per element.
+moves with ``foreach_get`` / ``foreach_set`` on float32 arrays, never per element.
+
+This module owns every name Codim stores on Blender data (attributes and ID properties); the
+other modules import the names from here (docs/ARCHITECTURE.md, "Saved keys").
 """
 
 import numpy as np
@@ -29,6 +31,21 @@ COAT_DEPTH = "codim_depth"
 TANGENT = "codim_tangent_{}"
 """Codim objects with Live shading: tangent j (pushed forward to 3-space, object space) at the point
 (FLOAT_VECTOR, POINT), rewritten on every re-projection so the Geometry Nodes shading reads it."""
+
+SAMPLING = "codim_sampling"
+"""Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',
+'bumpy_torus', 'torus_curve', 'meridian_fibres'), written by the Add operators; ``quality`` checks
+it at bake time."""
+RESOLUTION = "codim_resolution"
+"""Object ID property: (nu, nv) of a surface, (points, turns) of a wound curve, (points per fibre,)."""
+VIEW_KEY = "codim_view"
+"""ID property on the object data: the view settings the positions were last projected with (``ndview``)."""
+VIEW_ERROR = "codim_view_error"
+"""ID property on the object data: why the last re-projection failed, while it stands (``ndview``)."""
+CYCLIC = "codim_cyclic"
+"""ID property on hair curves data: per-strand closed flags (the first point is repeated at the end)."""
+MATERIAL_TAG = "codim_display"
+"""Custom property marking Codim's display material (``materials``)."""
 
 _ROOT_FRAME = "codim_root_d{}_{}"
 """n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""

@@ -27,9 +27,6 @@ from bpy.app.handlers import persistent
 from ..codim_addon import frames, projection
 from . import handlers, ndstore, objects
 
-VIEW_KEY = "codim_view"
-"""ID property on the object data: the view settings the positions were last projected with."""
-_ERROR_KEY = "codim_view_error"
 EDITED_NOTE = "Mesh edited: using discrete frames from the n-D coordinates"
 EDITED_CURVES_NOTE = "Curves edited: using discrete tangents from the n-D coordinates"
 
@@ -183,12 +180,12 @@ def attached_fur(surface):
 def mark_projected(obj):
     """Record that ``obj``'s positions show its current view (for objects built already
     projected, e.g. by the Add operators), so the frame handler does not redo the work."""
-    obj.data[VIEW_KEY] = _view_key(obj)
+    obj.data[ndstore.VIEW_KEY] = _view_key(obj)
 
 
 def _set_error(obj, message):
     obj.codim.note = message
-    obj.data[_ERROR_KEY] = message
+    obj.data[ndstore.VIEW_ERROR] = message
 
 
 def reproject(obj, *, fur=True):
@@ -205,11 +202,11 @@ def reproject(obj, *, fur=True):
         _write_tangents(data, tangents)
     if normals is not None:
         ndstore.write_attribute(data, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
-    data[VIEW_KEY] = _view_key(obj)
-    if _ERROR_KEY in data:
-        if obj.codim.note == data[_ERROR_KEY]:
+    data[ndstore.VIEW_KEY] = _view_key(obj)
+    if ndstore.VIEW_ERROR in data:
+        if obj.codim.note == data[ndstore.VIEW_ERROR]:
             obj.codim.note = ""
-        del data[_ERROR_KEY]
+        del data[ndstore.VIEW_ERROR]
     if fur:
         for other in attached_fur(obj):
             _reproject_quietly(other)
@@ -251,7 +248,7 @@ def stale_objects(scene):
         if settings.kind == "NONE" or settings.ambient_dimension <= 3 or obj.type not in {"MESH", "CURVES"}:
             continue
         data = obj.data
-        if data.get(VIEW_KEY) != _view_key(obj) and ndstore.has_nd(data, settings.ambient_dimension):
+        if data.get(ndstore.VIEW_KEY) != _view_key(obj) and ndstore.has_nd(data, settings.ambient_dimension):
             out.append(obj)
     return out
 

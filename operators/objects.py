@@ -4,16 +4,44 @@
 ``Curves`` object for curves and fibres (with a per-point 'radius' so Cycles draws thin strands;
 closed curves repeat their first point at the end so the strand draws closed). Everything moves
 with numpy and ``foreach_set``; no per-element Python loops. These helpers register no classes:
-the Add operators, the fur operator and scripts import and call them.
+the Add operators, the fur operator and scripts import and call them. What an object is to Codim
+(:func:`is_codim`, the (k, n) it is lit with) is answered here too.
 """
 
 import bpy
 import numpy as np
 
+from ..codim_addon import model
 from . import ndstore
 
-CYCLIC = "codim_cyclic"
-"""ID property on hair curves data: per-strand closed flags (the first point is repeated at the end)."""
+
+def is_codim(obj):
+    """Whether ``obj`` is a Codim object: a mesh or hair curves object whose ``Object.codim.kind``
+    is set (made by an Add operator or the fur operator). An ordinary object that was only baked is
+    not one."""
+    return obj is not None and obj.type in {"MESH", "CURVES"} and obj.codim.kind != "NONE"
+
+
+def dimensions(obj):
+    """(k, n) the object is lit with: its Codim settings, or a surface / fibre in 3-space for an
+    ordinary mesh / curves object."""
+    if obj.codim.kind == "NONE":
+        return (2 if obj.type == "MESH" else 1), 3
+    return obj.codim.manifold_dimension, obj.codim.ambient_dimension
+
+
+def compensation_text(obj):
+    """The label telling what exponent of sin(alpha) the object's compensation uses."""
+    settings = obj.codim
+    if settings.compensation == "NONE":
+        return "Plain diffuse: p = 1"
+    if settings.compensation == "CUSTOM":
+        return f"Custom: p = {settings.exponent:.4g}"
+    k, n = dimensions(obj)
+    try:
+        return f"p({k}, {n}) = {model.compensation_exponent(k, n):.4g}"
+    except ValueError:
+        return f"k = {k} must be smaller than n = {n}"
 
 
 def _link(obj, collection):
@@ -101,7 +129,7 @@ def new_curves_object(name, points3d, counts, radius, collection=None, nd_points
     curves.add_curves(new_counts.tolist())
     curves.position_data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
     ndstore.write_attribute(curves, "radius", radius)
-    curves[CYCLIC] = closed.astype(int).tolist()
+    curves[ndstore.CYCLIC] = closed.astype(int).tolist()
 
     n = 3
     if nd_points is not None:
@@ -128,7 +156,7 @@ def curve_counts(curves):
 def curve_cyclic(curves):
     """Per-strand closed flags (S,) bool as stored by :func:`new_curves_object` (False when absent
     or when the strand count changed)."""
-    raw = curves.get(CYCLIC)
+    raw = curves.get(ndstore.CYCLIC)
     raw = [] if raw is None else (raw.to_list() if hasattr(raw, "to_list") else raw)
     flags = np.asarray(raw, dtype=bool).ravel()
     if flags.shape != (len(curves.curves),):

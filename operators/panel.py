@@ -11,8 +11,8 @@ draw settings; the work is done by the operators they show.
 
 import bpy
 
-from ..codim_addon import model, projection
-from . import live_shading
+from ..codim_addon import projection
+from . import live_shading, objects
 
 CATEGORY = "Codim"
 
@@ -44,32 +44,6 @@ def _operator(layout, idname, text, icon, properties):
 
 def _active(context):
     return getattr(context, "active_object", None) or getattr(context, "object", None)
-
-
-def _is_codim(obj):
-    return obj is not None and obj.type in {"MESH", "CURVES"} and obj.codim.kind != "NONE"
-
-
-def dimensions(obj):
-    """(k, n) the object is lit with: its Codim settings, or a surface / fibre in 3-space for an
-    ordinary mesh / curves object."""
-    if obj.codim.kind == "NONE":
-        return (2 if obj.type == "MESH" else 1), 3
-    return obj.codim.manifold_dimension, obj.codim.ambient_dimension
-
-
-def compensation_text(obj):
-    """The label telling what exponent of sin(alpha) the object's compensation uses."""
-    settings = obj.codim
-    if settings.compensation == "NONE":
-        return "Plain diffuse: p = 1"
-    if settings.compensation == "CUSTOM":
-        return f"Custom: p = {settings.exponent:.4g}"
-    k, n = dimensions(obj)
-    try:
-        return f"p({k}, {n}) = {model.compensation_exponent(k, n):.4g}"
-    except ValueError:
-        return f"k = {k} must be smaller than n = {n}"
 
 
 class _Panel:
@@ -139,7 +113,7 @@ class CODIM_PT_object(_Panel, bpy.types.Panel):
         column.prop(settings, "compensation")
         if settings.compensation == "CUSTOM":
             column.prop(settings, "exponent")
-        column.label(text=compensation_text(obj))
+        column.label(text=objects.compensation_text(obj))
 
         if obj.type == "CURVES" or settings.kind in {"CURVE", "FUR"}:
             column = layout.column(heading="Fibres")
@@ -158,7 +132,7 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
     @classmethod
     def poll(cls, context):
         obj = _active(context)
-        return _is_codim(obj) and obj.codim.ambient_dimension > 3
+        return objects.is_codim(obj) and obj.codim.ambient_dimension > 3
 
     def draw(self, context):
         settings = _active(context).codim
@@ -185,7 +159,7 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
     @classmethod
     def poll(cls, context):
         obj = _active(context)
-        return _is_codim(obj) and obj.codim.space == "AMBIENT"
+        return objects.is_codim(obj) and obj.codim.space == "AMBIENT"
 
     def draw(self, context):
         n = _active(context).codim.ambient_dimension

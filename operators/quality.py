@@ -4,12 +4,12 @@ scene's quality preset (``Scene.codim.quality``, numbers in ``codim_addon.preset
 benchmarks/accuracy.py) asks for its kind and material, and returns a short note for each object
 that is coarser, saying what may go wrong (highlights breaking up, steps along a curve, bands in a
 coat). Surfaces and curves are recognised by the ``codim_sampling`` tag the Add operators leave
-(``add.SAMPLING``); fur by its kind and points per strand. Objects Codim did not sample (imported
+(``ndstore.SAMPLING``); fur by its kind and points per strand. Objects Codim did not sample (imported
 or hand-made meshes) get no note. Reads only counts and settings; no per-element work.
 """
 
 from ..codim_addon import presets
-from .add import RESOLUTION, SAMPLING
+from . import ndstore
 
 _SURFACE_RISK = "shading may show facets"
 _HIGHLIGHT_RISK = "highlights may break up"
@@ -27,7 +27,7 @@ def _shininess(obj):
 def _surface_note(obj, sampling, quality):
     shininess = _shininess(obj) if sampling == "sphere" else 0.0
     required = presets.surface_resolution(sampling, quality.name, shininess)
-    resolution = tuple(int(x) for x in obj.get(RESOLUTION, ()))[:2]
+    resolution = tuple(int(x) for x in obj.get(ndstore.RESOLUTION, ()))[:2]
     vertices = len(obj.data.vertices) if obj.type == "MESH" else 0
     what = f" for shininess {shininess:g}" if shininess else ""
     risk = _HIGHLIGHT_RISK if shininess else _SURFACE_RISK
@@ -50,7 +50,7 @@ def _strands(obj):
 
 
 def _curve_note(obj, quality):
-    resolution = tuple(int(x) for x in obj.get(RESOLUTION, (0, 1)))
+    resolution = tuple(int(x) for x in obj.get(ndstore.RESOLUTION, (0, 1)))
     turns = resolution[1] if len(resolution) > 1 else 1
     _, points = _strands(obj)
     if points == resolution[0] + 1:  # a closed curve repeats its first point to draw closed
@@ -90,7 +90,7 @@ def notes(obj, scene) -> list:
     """Notes (strings) for ``obj`` when it is sampled more coarsely than ``scene``'s quality preset
     asks; an empty list when it is fine or Codim cannot tell."""
     quality = _quality(scene)
-    sampling = obj.get(SAMPLING)
+    sampling = obj.get(ndstore.SAMPLING)
     note = None
     if sampling in presets.SURFACES and obj.type == "MESH":
         note = _surface_note(obj, sampling, quality)

@@ -258,4 +258,4 @@ def test_objects_shaded_live_are_left_to_their_modifier(live):
     lamp.rotation_euler = (1.0, 0.0, 0.0)
     _update()
     assert live.pending() == []
-    assert not live.is_codim(obj)
+    assert not live.looked_after(obj)
