@@ -7,6 +7,7 @@ import hashlib
 import importlib
 import math
 
+import addon_utils
 import bpy
 import pytest
 
@@ -159,5 +160,14 @@ def test_bake_error_exits_1(cli, scene_file, tmp_path, capsys):
     assert not out.exists()
 
 
-def test_registered_as_a_blender_command(cli):
-    assert cli._handle is not None
+def test_registered_as_a_blender_command_while_enabled(cli, codim):
+    handle = cli._handle
+    assert type(handle).__name__ == "PyCapsule"  # what bpy.utils.register_cli_command returns
+    addon_utils.disable(codim.__name__, default_set=True)
+    try:
+        with pytest.raises(ValueError, match="already been removed"):  # disabling unregistered it
+            bpy.utils.unregister_cli_command(handle)
+    finally:
+        addon_utils.enable(codim.__name__, default_set=True)
+    fresh = importlib.import_module(cli.__name__)._handle
+    assert type(fresh).__name__ == "PyCapsule" and fresh is not handle

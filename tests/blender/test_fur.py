@@ -22,20 +22,9 @@ def nd(mods):
     return mods.ndstore
 
 
-def _bake_module(codim):
-    name = codim.__name__ + ".operators.bake"
-    if importlib.util.find_spec(name) is None:
-        return None
-    module = importlib.import_module(name)
-    return module if hasattr(module, "bake_object") else None
-
-
 @pytest.fixture
-def bake(codim):
-    module = _bake_module(codim)
-    if module is None:
-        pytest.skip("operators/bake.py (bake_object) is not there yet")
-    return module
+def bake(mods):
+    return mods.bake
 
 
 def _strands(nd, obj, per):

@@ -8,6 +8,8 @@ import blender_wheel
 import bpy
 
 MODULE = f"bl_ext.{blender_wheel.REPO}.codim"
+MENUS = ("VIEW3D_MT_add", "VIEW3D_MT_curve_add", "VIEW3D_MT_object", "TOPBAR_MT_file_export")
+"""Blender's menus Codim may add entries to (Add, Add > Curve where the fur entry lives, ...)."""
 
 
 def codim_classes():
@@ -26,7 +28,7 @@ def codim_state(classes):
         if "codim" in getattr(fn, "__module__", "")
     }
     menus = set()
-    for menu_name in ("VIEW3D_MT_add", "VIEW3D_MT_object", "TOPBAR_MT_file_export"):
+    for menu_name in MENUS:
         menu = getattr(bpy.types, menu_name)
         draw = getattr(menu.draw, "_draw_funcs", [])
         menus |= {(menu_name, fn.__module__, fn.__name__) for fn in draw if "codim" in fn.__module__}
@@ -48,6 +50,7 @@ def test_disable_then_enable_leaves_nothing_behind_and_restores_everything(codim
     enabled = codim_state(classes)
     assert enabled[0] == {cls.__name__ for cls in classes} and enabled[0], "classes not registered"
     assert enabled[3] == {("Object", "codim"), ("Scene", "codim")} and enabled[4]
+    assert {menu for menu, _module, _name in enabled[2]} >= {"VIEW3D_MT_add", "VIEW3D_MT_curve_add"}
     addon_utils.disable(MODULE, default_set=True)
     assert codim_state(classes) == (set(), set(), set(), set(), False)
     addon_utils.enable(MODULE, default_set=True)

@@ -8,43 +8,79 @@ import bpy
 import pytest
 
 ICONS = set(bpy.types.UILayout.bl_rna.functions["prop"].parameters["icon"].enum_items.keys())
+LAYOUT = bpy.types.UILayout.bl_rna
+"""What a real layout offers: its methods (``functions``) and settable properties."""
+
+
+class OperatorSettings:
+    """What ``Recorder.operator`` returns: records each property a panel sets on the button."""
+
+    def __init__(self, idname, log):
+        object.__setattr__(self, "_where", (idname, log))
+
+    def __setattr__(self, name, value):
+        idname, log = self._where
+        log.operator_props.append((idname, name, value))
 
 
 class Recorder:
-    """A stand-in for ``UILayout`` that records what a panel draws."""
+    """A stand-in for ``UILayout`` that records what a panel draws, and fails as a real layout
+    would: on a method or keyword ``UILayout`` does not have, or a layout property it does not have."""
 
     def __init__(self, log=None):
-        self.log = log if log is not None else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[])
+        log = log if log is not None else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[],
+                                                                operator_props=[])
+        object.__setattr__(self, "log", log)
 
-    def _icon(self, kwargs):
+    def _called(self, method, kwargs, positional=0):
+        assert method in LAYOUT.functions, f"UILayout has no method {method!r}"
+        parameters = list(LAYOUT.functions[method].parameters.keys())
+        unknown = set(kwargs) - set(parameters)
+        assert not unknown, f"UILayout.{method} has no keyword {sorted(unknown)}"
+        assert positional <= len(parameters), f"UILayout.{method} takes {len(parameters)} arguments"
         if "icon" in kwargs:
             self.log.icons.append(kwargs["icon"])
 
+    def __setattr__(self, name, value):
+        assert name in LAYOUT.properties, f"UILayout has no property {name!r}"
+        assert not LAYOUT.properties[name].is_readonly, f"UILayout.{name} is read-only"
+
     def prop(self, data, path, **kwargs):
-        self._icon(kwargs)
+        self._called("prop", kwargs, 2)
         self.log.props.append((data, path, kwargs))
 
     def operator(self, idname, **kwargs):
-        self._icon(kwargs)
+        self._called("operator", kwargs, 1)
         self.log.operators.append(idname)
-        return types.SimpleNamespace()
+        return OperatorSettings(idname, self.log)
 
     def label(self, **kwargs):
-        self._icon(kwargs)
+        self._called("label", kwargs)
         self.log.labels.append(kwargs.get("text", ""))
 
-    def row(self, **_kwargs):
-        return Recorder(self.log)
-
-    column = box = split = grid_flow = column_flow = row
-
-    def separator(self, **_kwargs):
-        pass
-
-    def __getattr__(self, name):  # menu, prop_enum, template_*: accept anything
+    def __getattr__(self, name):  # row, column, box, split, separator, menu, template_*: checked, recorded
         if name.startswith("__"):
             raise AttributeError(name)
-        return lambda *args, **kwargs: Recorder(self.log)
+
+        def method(*args, **kwargs):
+            self._called(name, kwargs, len(args))
+            return Recorder(self.log)
+
+        return method
+
+
+def test_recorder_fails_where_a_real_layout_would():
+    layout = Recorder()
+    layout.use_property_split = True
+    layout.column(align=True).row(heading="Fibres").separator()
+    with pytest.raises(AssertionError, match="no method 'propp'"):
+        layout.propp(bpy.context.scene, "frame_current")
+    with pytest.raises(AssertionError, match="no keyword"):
+        layout.column(aligned=True)
+    with pytest.raises(AssertionError, match="no property 'use_property_splt'"):
+        layout.use_property_splt = True
+    with pytest.raises(AssertionError, match="no keyword"):
+        layout.prop(bpy.context.scene, "frame_current", txt="Frame")
 
 
 @pytest.fixture
@@ -82,6 +118,9 @@ def _check(log):
         assert hasattr(bpy.types, "CODIM_OT_" + name)
     for icon in log.icons:
         assert icon in ICONS, icon
+    for idname, name, _value in log.operator_props:
+        rna = getattr(bpy.ops.codim, idname.split(".")[1]).get_rna_type()
+        assert name in rna.properties, f"{idname} has no property {name!r}"
 
 
 def _paths(log):
