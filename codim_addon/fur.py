@@ -17,13 +17,20 @@ from numbers import Integral, Real
 import numpy as np
 
 __all__ = [
+    "CHUNK",
+    "barycentric",
     "coat_depth",
+    "face_normals",
+    "grow_strands",
     "interpolate",
+    "root_normals",
     "sample_surface",
+    "seeds",
     "strand_directions",
     "strand_lengths",
     "strand_points",
     "triangle_areas",
+    "uv_tangents",
 ]
 
 
@@ -234,3 +241,138 @@ def coat_depth(points, roots, root_normals, counts):
     tips = np.cumsum(c) - 1
     H = y[tips]
     return np.maximum(H[strand] - y, 0.0)
+
+
+def seeds(seed):
+    """Three independent seeds (roots, directions, lengths) from one user seed, so the draws of
+    :func:`sample_surface`, :func:`strand_directions` and :func:`strand_lengths` do not correlate."""
+    return [int(s) for s in np.random.SeedSequence(int(seed) & 0xFFFFFFFF).generate_state(3)]
+
+
+def face_normals(points, triangles):
+    """Unit normals (T, 3) of triangles in 3-space, (b - a) x (c - a), winding kept; zero rows for
+    degenerate triangles (MODEL.md, "Fur attenuation": the normal of the tangent plane at a root)."""
+    p = _vectors("points", points)
+    tri = _triangles(triangles, len(p))
+    n = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+
+
+def root_normals(interpolated, points, triangles, tri_index):
+    """Unit outward normals (S, 3) at fur roots (MODEL.md eq. 6, "Fur attenuation"): the roots'
+    barycentric vertex normals ``interpolated`` (S, 3) normalised, and where they cancel
+    (|n| <= 1e-12) the normal of the root's triangle (zero if that is degenerate too). Normalises
+    ``interpolated`` in place when it is a float64 array, and returns it."""
+    nrm = interpolated if isinstance(interpolated, np.ndarray) and interpolated.dtype == np.float64 \
+        else _vectors("interpolated", interpolated)
+    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+    bad = length[:, 0] <= 1e-12
+    if np.any(bad):
+        nrm[bad] = face_normals(points, np.asarray(triangles)[np.asarray(tri_index)[bad]])
+        length[bad] = np.maximum(np.linalg.norm(nrm[bad], axis=1, keepdims=True), 1e-300)
+    nrm /= length
+    return nrm
+
+
+def uv_tangents(points, triangles, uv, uv_triangles):
+    """Per-triangle d position / d u (T, 3) from a UV map (MODEL.md eq. 6: a tangent field for the
+    strands to follow): ``uv`` (L, 2) per corner, ``uv_triangles`` (T, 3) the corners of each
+    triangle. Zero where the triangle's UVs are degenerate."""
+    co = _vectors("points", points)
+    tri = _triangles(triangles, len(co))
+    uv = _vectors("uv", uv)
+    corners = _triangles(uv_triangles, len(uv))
+    e1 = co[tri[:, 1]] - co[tri[:, 0]]
+    e2 = co[tri[:, 2]] - co[tri[:, 0]]
+    d1 = uv[corners[:, 1]] - uv[corners[:, 0]]
+    d2 = uv[corners[:, 2]] - uv[corners[:, 0]]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    t = e1 * d2[:, 1:2] - e2 * d1[:, 1:2]
+    ok = np.abs(det) > 1e-20
+    return np.divide(t, det[:, None], out=np.zeros_like(t), where=ok[:, None])
+
+
+def barycentric(points, triangles, tri_index, near):
+    """Barycentric coordinates (S, 3) of the points ``near`` (S, 3) in triangles ``tri_index``
+    (MODEL.md, "Fur attenuation": a converted strand's root on its surface), from the normal
+    equations of near - a = w1 (b - a) + w2 (c - a); clipped to [0, 1] and renormalised, so a point
+    off the triangle gets the nearest convex combination's weights."""
+    co = _vectors("points", points)
+    tri = _triangles(triangles, len(co))
+    index = np.asarray(tri_index)
+    near = _vectors("near", near)
+    a, b, c = co[tri[index, 0]], co[tri[index, 1]], co[tri[index, 2]]
+    v0, v1, v2 = b - a, c - a, near - a
+    d00, d01, d11 = (np.einsum("ij,ij->i", x, y) for x, y in ((v0, v0), (v0, v1), (v1, v1)))
+    d20, d21 = np.einsum("ij,ij->i", v2, v0), np.einsum("ij,ij->i", v2, v1)
+    den = d00 * d11 - d01 * d01
+    den = np.where(np.abs(den) > 0, den, 1.0)
+    w1 = (d11 * d20 - d01 * d21) / den
+    w2 = (d00 * d21 - d01 * d20) / den
+    bary = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=1), 0.0, 1.0)
+    bary /= bary.sum(axis=1, keepdims=True)
+    return bary
+
+
+CHUNK = 1 << 18
+"""Strands :func:`grow_strands` makes per chunk: keeps the float64 temporaries in cache-sized
+blocks, and fixes how the jitter's random stream is split, so results do not depend on the machine."""
+
+FIELD_DOMAINS = ("CONSTANT", "TRIANGLE", "VERTEX")
+"""Where a tangent field lives: one vector for every root, one per triangle, one per vertex."""
+
+
+def grow_strands(points, triangles, normals, tri_index, barycentric, lengths, segments, *, field=None,
+                 field_domain="VERTEX", blend=0.0, jitter=0.0, seed=0, uv=None, uv_triangles=None):
+    """Straight strands on a surface in 3-space (MODEL.md eqs. 6-8, "Fur attenuation"), chunk by
+    chunk (:data:`CHUNK` strands) into float32 arrays. Roots at ``tri_index`` / ``barycentric`` on
+    the mesh ``points`` (V, 3), ``triangles`` (T, 3) with vertex ``normals`` (V, 3); ``lengths``
+    (S,); ``segments`` per strand. Each strand leaves along its root normal (:func:`root_normals`),
+    turned toward the tangent ``field`` (None: the normal; a (3,) vector for every root, or (T, 3)
+    per triangle or (V, 3) per vertex as ``field_domain`` says) so that ``blend`` 0 lies along the
+    field and 1 stands along the normal, then tilted by a random angle up to ``jitter``, seeded by
+    ``seed`` per chunk. Returns points (S (segments + 1), 3), per-point root normals (same shape),
+    coat depths (S (segments + 1),) (eqs. 7-8, equal to :func:`coat_depth` of these strands) and
+    the roots' UVs (S, 2) when ``uv`` (L, 2) and ``uv_triangles`` (T, 3) are given, else None."""
+    co = _vectors("points", points)
+    nrm_v = _vectors("normals", normals)
+    if field_domain not in FIELD_DOMAINS:
+        raise ValueError(f"field_domain must be one of {list(FIELD_DOMAINS)}, got {field_domain!r}")
+    segments = _count("segments", segments)
+    tris, index, bary = np.asarray(triangles), np.asarray(tri_index), np.asarray(barycentric)
+    lengths = np.asarray(lengths, dtype=np.float64)
+    count, per = len(index), segments + 1
+    out_points = np.empty((count, per, 3), dtype=np.float32)
+    point_normals = np.empty((count, per, 3), dtype=np.float32)
+    depth = np.empty((count, per), dtype=np.float32)
+    root_uv = None if uv is None else np.empty((count, 2), dtype=np.float32)
+    rest = 1.0 - np.linspace(0.0, 1.0, per)
+    both = np.concatenate([co, nrm_v], axis=1)  # one gather for positions and normals
+    engine_blend = 0.0 if field is None else 1.0 - float(blend)
+    chunk_seeds = np.random.SeedSequence(seed).spawn(-(-count // CHUNK))
+    for c, start in enumerate(range(0, count, CHUNK)):
+        sl = slice(start, min(start + CHUNK, count))
+        idx, bc = index[sl], bary[sl]
+        pn = interpolate(both, tris, idx, bc)
+        roots = pn[:, :3]
+        nrm = root_normals(pn[:, 3:], co, tris, idx)
+        tangents = None
+        if field is not None and field_domain == "CONSTANT":
+            tangents = np.broadcast_to(np.asarray(field, dtype=np.float64), nrm.shape)
+        elif field is not None and field_domain == "TRIANGLE":
+            tangents = field[idx]
+        elif field is not None:
+            tangents = interpolate(field, tris, idx, bc)
+        chunk_seed = int(chunk_seeds[c].generate_state(1)[0])
+        d = strand_directions(nrm, tangents, blend=engine_blend, jitter=jitter, seed=chunk_seed)
+        out_points[sl] = strand_points(roots, d, lengths[sl], segments).reshape(-1, per, 3)
+        point_normals[sl] = nrm[:, None, :]
+        # coat_depth for straight strands in closed form: the tip's height above the root's
+        # tangent plane is H = length (d . n) and a point a fraction t along sits at t H, so
+        # h = (1 - t) H (clipped at 0 like coat_depth; tests check the two agree)
+        height = lengths[sl] * np.einsum("ij,ij->i", d, nrm)
+        np.maximum(height[:, None] * rest[None, :], 0.0, out=depth[sl], casting="unsafe")
+        if uv is not None:
+            root_uv[sl] = interpolate(uv, uv_triangles, idx, bc)
+    return out_points.reshape(-1, 3), point_normals.reshape(-1, 3), depth.ravel(), root_uv

@@ -95,41 +95,6 @@ def _vertex_vectors(mesh, name):
 # geometry helpers (vectorised)
 
 
-def _face_normals(co, tris):
-    n = np.cross(co[tris[:, 1]] - co[tris[:, 0]], co[tris[:, 2]] - co[tris[:, 0]])
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
-
-
-def _root_normals(co, tris, normals, index, bary):
-    """Unit normals at the roots: barycentric vertex normals, the face normal where they cancel."""
-    nrm = engine.interpolate(normals, tris, index, bary)
-    length = np.linalg.norm(nrm, axis=1, keepdims=True)
-    bad = length[:, 0] <= 1e-12
-    if np.any(bad):
-        nrm[bad] = _face_normals(co, tris)[index[bad]]
-        length[bad] = np.linalg.norm(nrm[bad], axis=1, keepdims=True)
-        length[length == 0] = 1.0
-    return nrm / length
-
-
-def _uv_tangents(co, tris, uv, loop_tris):
-    """Per-triangle d position / d u from the UV map (T, 3); zero where the UVs are degenerate."""
-    e1 = co[tris[:, 1]] - co[tris[:, 0]]
-    e2 = co[tris[:, 2]] - co[tris[:, 0]]
-    d1 = uv[loop_tris[:, 1]] - uv[loop_tris[:, 0]]
-    d2 = uv[loop_tris[:, 2]] - uv[loop_tris[:, 0]]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    t = e1 * d2[:, 1:2] - e2 * d1[:, 1:2]
-    ok = np.abs(det) > 1e-20
-    return np.divide(t, det[:, None], out=np.zeros_like(t), where=ok[:, None])
-
-
-def _seeds(seed):
-    """Independent seeds for roots, directions and lengths, so the draws do not correlate."""
-    return [int(s) for s in np.random.SeedSequence(int(seed) & 0xFFFFFFFF).generate_state(3)]
-
-
 def _world_area(obj, co, tris, weights):
     m = np.array(obj.matrix_world, dtype=np.float64)
     world = co @ m[:3, :3].T + m[:3, 3]
@@ -221,57 +186,6 @@ def _write_fur_attributes(curves, root_normals, depth):
     ndstore.write_attribute(curves, ndstore.COAT_DEPTH, depth)
 
 
-CHUNK = 1 << 18
-"""Strands generated per chunk: keeps the float64 temporaries in cache-sized blocks, and fixes how
-the jitter's random stream is split, so results do not depend on the machine."""
-
-
-def _grow(co, tris, loop_tris, normals, uv, index, bary, lengths, segments, direction, field, blend, jitter,
-          seed):
-    """Straight strands on a 3D mesh, chunk by chunk, into float32 arrays: points (P, 3), per-point
-    root normals (P, 3), coat depths (P,) and root UVs (S, 2) or None. ``field`` is the per-triangle
-    (UV) or per-vertex (attribute) tangent field, or None (normal, meridian)."""
-    count, per = len(index), segments + 1
-    points = np.empty((count, per, 3), dtype=np.float32)
-    point_normals = np.empty((count, per, 3), dtype=np.float32)
-    depth = np.empty((count, per), dtype=np.float32)
-    root_uv = None if uv is None else np.empty((count, 2), dtype=np.float32)
-    rest = 1.0 - np.linspace(0.0, 1.0, per)
-    both = np.concatenate([co, normals], axis=1)  # one gather for positions and normals
-    chunk_seeds = np.random.SeedSequence(seed).spawn(-(-count // CHUNK))
-    for c, start in enumerate(range(0, count, CHUNK)):
-        sl = slice(start, min(start + CHUNK, count))
-        idx, bc = index[sl], bary[sl]
-        pn = engine.interpolate(both, tris, idx, bc)
-        roots, nrm = pn[:, :3], pn[:, 3:]
-        length = np.linalg.norm(nrm, axis=1, keepdims=True)
-        bad = length[:, 0] <= 1e-12
-        if np.any(bad):
-            nrm[bad] = _face_normals(co, tris)[idx[bad]]
-            length[bad] = np.maximum(np.linalg.norm(nrm[bad], axis=1, keepdims=True), 1e-300)
-        nrm /= length
-        tangents = None
-        if direction == "MERIDIAN":
-            tangents = np.broadcast_to(np.array([0.0, 0.0, 1.0]), nrm.shape)
-        elif direction == "UV":
-            tangents = field[idx]
-        elif direction == "ATTRIBUTE":
-            tangents = engine.interpolate(field, tris, idx, bc)
-        engine_blend = 0.0 if tangents is None else 1.0 - blend
-        chunk_seed = int(chunk_seeds[c].generate_state(1)[0])
-        d = engine.strand_directions(nrm, tangents, blend=engine_blend, jitter=jitter, seed=chunk_seed)
-        points[sl] = engine.strand_points(roots, d, lengths[sl], segments).reshape(-1, per, 3)
-        point_normals[sl] = nrm[:, None, :]
-        # engine.coat_depth for straight strands in closed form: the height of the tip above the
-        # root's tangent plane is H = length (d . n) and a point a fraction t along sits at t H,
-        # so h = (1 - t) H (clipped at 0 like coat_depth; tests check the two agree)
-        height = lengths[sl] * np.einsum("ij,ij->i", d, nrm)
-        np.maximum(height[:, None] * rest[None, :], 0.0, out=depth[sl], casting="unsafe")
-        if uv is not None:
-            root_uv[sl] = engine.interpolate(uv, loop_tris, idx, bc)
-    return points.reshape(-1, 3), point_normals.reshape(-1, 3), depth.ravel(), root_uv
-
-
 def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, direction="NORMAL",
              direction_attribute="", blend=0.0, length_random=0.0, direction_random=0.0, radius=0.002,
              seed=0, vertex_group="", name=None, collection=None):
@@ -340,7 +254,7 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
     count, segments = int(count), int(segments)
     if segments < 1:
         raise ValueError(f"segments must be at least 1, got {segments!r}")
-    seed_roots, seed_dirs, seed_lengths = _seeds(seed)
+    seed_roots, seed_dirs, seed_lengths = engine.seeds(seed)
 
     index, bary = engine.sample_surface(co, tris, count, seed=seed_roots, weights=weights)
     lengths = engine.strand_lengths(count, float(length), randomness=float(length_random), seed=seed_lengths)
@@ -363,14 +277,17 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
         if direction == "UV":
             if uv is None:
                 raise ValueError(f"direction 'UV' needs a UV map on '{surface_obj.name}'")
-            field = _uv_tangents(co, tris, uv, loop_tris)
+            field = engine.uv_tangents(co, tris, uv, loop_tris)
         elif direction == "ATTRIBUTE":
             if not direction_attribute:
                 raise ValueError("direction 'ATTRIBUTE' needs the name of a vector attribute")
             field = _vertex_vectors(mesh, direction_attribute)
-        points, point_normals, depth, root_uv = _grow(
-            co, tris, loop_tris, normals, uv, index, bary, lengths, segments, direction, field, float(blend),
-            float(direction_random), seed_dirs)
+        domain = {"MERIDIAN": "CONSTANT", "UV": "TRIANGLE"}.get(direction, "VERTEX")
+        if direction == "MERIDIAN":
+            field = np.array([0.0, 0.0, 1.0])
+        points, point_normals, depth, root_uv = engine.grow_strands(
+            co, tris, normals, index, bary, lengths, segments, field=field, field_domain=domain, blend=float(blend),
+            jitter=float(direction_random), seed=seed_dirs, uv=uv, uv_triangles=loop_tris)
     del index, bary, lengths
 
     curves = bpy.data.hair_curves.new(name or f"{surface_obj.name} Fur")
@@ -416,7 +333,7 @@ def _hair_system(obj, name):
 def _nearest_roots(surface_obj, roots):
     """Triangle index and barycentric coordinates of the surface point nearest each root. The
     nearest-point query is a BVH tree lookup per root (mathutils offers no batched query); the
-    rest (barycentric coordinates, normal interpolation) is vectorised. Only run when converting
+    rest (``engine.barycentric``) is vectorised. Only run when converting
     particle hair, never when baking."""
     from mathutils.bvhtree import BVHTree
 
@@ -427,16 +344,7 @@ def _nearest_roots(surface_obj, roots):
     if np.any(index < 0):
         raise ValueError("some hair roots are not near the emitter surface")
     near = np.array([f[0][:] for f in found], dtype=np.float64)
-    a, b, c = co[tris[index, 0]], co[tris[index, 1]], co[tris[index, 2]]
-    v0, v1, v2 = b - a, c - a, near - a
-    d00, d01, d11 = (np.einsum("ij,ij->i", x, y) for x, y in ((v0, v0), (v0, v1), (v1, v1)))
-    d20, d21 = np.einsum("ij,ij->i", v2, v0), np.einsum("ij,ij->i", v2, v1)
-    den = d00 * d11 - d01 * d01
-    den = np.where(np.abs(den) > 0, den, 1.0)
-    w1 = (d11 * d20 - d01 * d21) / den
-    w2 = (d00 * d21 - d01 * d20) / den
-    bary = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=1), 0.0, 1.0)
-    bary /= bary.sum(axis=1, keepdims=True)
+    bary = engine.barycentric(co, tris, index, near)
     return co, tris, normals, index, bary
 
 
@@ -474,7 +382,7 @@ def convert_particle_hair(emitter, *, particle_system="", radius=None, hide_part
         points = points @ local[:3, :3].T + local[:3, 3]
         roots = points[offsets[:-1]]
         co, tris, normals, index, bary = _nearest_roots(emitter, roots)
-        root_normals = _root_normals(co, tris, normals, index, bary)
+        root_normals = engine.root_normals(engine.interpolate(normals, tris, index, bary), co, tris, index)
         depth = engine.coat_depth(points, roots, root_normals, counts)
         uv_name, uv = _uv_arrays(emitter.data)
     except Exception:

@@ -191,3 +191,80 @@ def test_end_to_end_fur_on_satin_sphere_is_vectorised_and_fast():
     assert time.perf_counter() - start < 5.0
     assert pts.shape == (800_000, 3) and h.shape == (800_000,)
     assert np.all(h >= 0) and np.all(h <= 0.1 + 1e-12)
+
+
+# ---- moved from the Blender layer: seeds, normals, UV tangents, barycentric solve, strand growth
+
+
+def test_seeds_are_fixed_and_independent():
+    assert fur.seeds(7) == fur.seeds(7) and len(set(fur.seeds(7))) == 3
+    assert fur.seeds(7) != fur.seeds(8)
+    assert fur.seeds(-1) == fur.seeds(0xFFFFFFFF)  # the seed is taken modulo 2^32
+
+
+def test_face_normals_follow_the_winding_and_are_zero_when_degenerate():
+    pts = np.vstack([POINTS, [[7, 0, 0], [8, 0, 0]]])
+    n = fur.face_normals(pts, np.array([[0, 1, 2], [0, 2, 1], [5, 6, 7]]))
+    np.testing.assert_array_equal(n, [[0, 0, 1], [0, 0, -1], [0, 0, 0]])
+
+
+def test_root_normals_normalise_and_fall_back_to_the_face_normal_where_vertex_normals_cancel():
+    normals = np.array([[0, 0, 2.0], [0, 0, 2.0], [0, 0, 2.0], [0, 1, 0], [0, -1, 0], [0, 0, 0]])
+    idx = np.array([0, 1])
+    interpolated = fur.interpolate(normals, TRIS, idx, np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.0, 0.5]]))
+    got = fur.root_normals(interpolated, POINTS, TRIS, idx)
+    np.testing.assert_allclose(got, [[0, 0, 1], [0, 0, 1]])  # the second: triangle (3, 5, 4)'s normal
+    assert got is interpolated  # normalised in place
+
+
+def test_uv_tangents_are_d_position_d_u():
+    tris = np.array([[0, 1, 2]])
+    pts = np.array([[0, 0, 0], [2.0, 0, 0], [0, 3.0, 0]])
+    uv = np.array([[0, 0], [1.0, 0], [0, 1.0]])
+    np.testing.assert_allclose(fur.uv_tangents(pts, tris, uv, tris), [[2, 0, 0]])
+    swapped = uv[:, ::-1].copy()  # u now runs along y
+    np.testing.assert_allclose(fur.uv_tangents(pts, tris, swapped, tris), [[0, 3, 0]])
+    np.testing.assert_array_equal(fur.uv_tangents(pts, tris, np.zeros((3, 2)), tris), [[0, 0, 0]])
+
+
+def test_barycentric_recovers_sampled_roots_and_clips_points_off_the_triangle():
+    idx, bary = fur.sample_surface(POINTS, TRIS, 500, seed=3)
+    near = fur.interpolate(POINTS, TRIS, idx, bary)
+    np.testing.assert_allclose(fur.barycentric(POINTS, TRIS, idx, near), bary, atol=1e-12)
+    off = fur.barycentric(POINTS, TRIS, np.array([0]), np.array([[2.0, -1.0, 0.0]]))
+    np.testing.assert_allclose(off, [[0, 1, 0]])
+
+
+def test_grow_strands_matches_the_engine_step_by_step():
+    s = geometry.satin_sphere(nu=16, nv=8)
+    tris = geometry.fan_triangulate(s.loops, s.loop_totals)
+    normals, _ = geometry.surface_normals(s)
+    idx, bary = fur.sample_surface(s.points, tris, 300, seed=1)
+    lengths = fur.strand_lengths(300, 0.2, randomness=0.5, seed=2)
+    points, point_normals, depth, root_uv = fur.grow_strands(s.points, tris, normals, idx, bary, lengths, 3)
+    assert points.dtype == np.float32 and points.shape == (1200, 3) and root_uv is None
+    nrm = fur.root_normals(fur.interpolate(normals, tris, idx, bary), s.points, tris, idx)
+    roots = fur.interpolate(s.points, tris, idx, bary)
+    expected = fur.strand_points(roots, fur.strand_directions(nrm), lengths, 3)
+    np.testing.assert_allclose(points, expected, atol=1e-6)
+    np.testing.assert_allclose(point_normals, np.repeat(nrm, 4, axis=0), atol=1e-7)
+    np.testing.assert_allclose(depth, fur.coat_depth(expected, roots, nrm, np.full(300, 4)), atol=1e-6)
+
+
+def test_grow_strands_follows_a_field_and_reports_root_uvs():
+    pts = np.array([[0, 0, 0], [1.0, 0, 0], [0, 1.0, 0]])
+    tris = np.array([[0, 1, 2]])
+    normals = np.tile([0, 0, 1.0], (3, 1))
+    idx, bary = fur.sample_surface(pts, tris, 50, seed=4)
+    lengths = np.ones(50)
+    flat, _, depth, root_uv = fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.array([1.0, 0, 0]),
+                                               field_domain="CONSTANT", blend=0.0, uv=pts[:, :2], uv_triangles=tris)
+    step = flat[1::2] - flat[0::2]
+    np.testing.assert_allclose(step, np.tile([1, 0, 0], (50, 1)), atol=1e-6)  # blend 0: along the field
+    np.testing.assert_allclose(depth, 0.0, atol=1e-6)  # lying flat: no coat above the surface
+    np.testing.assert_allclose(root_uv, fur.interpolate(pts, tris, idx, bary)[:, :2], atol=1e-7)
+    half, _, _, _ = fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.tile([1.0, 0, 0], (1, 1)),
+                                     field_domain="TRIANGLE", blend=0.5)
+    np.testing.assert_allclose(half[1::2] - half[0::2], np.tile([np.sqrt(0.5), 0, np.sqrt(0.5)], (50, 1)), atol=1e-6)
+    with pytest.raises(ValueError, match="field_domain"):
+        fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.ones(3), field_domain="EDGE")
