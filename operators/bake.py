@@ -54,7 +54,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames, model, projection, shading
+from ..codim_addon import frames, model, projection, shading, transforms
 from . import handlers, materials, ndstore, ndview, quality, scene_data
 from . import objects as blender_objects
 
@@ -140,35 +140,6 @@ def _finite(obj, array, what="coordinates"):
                         "(NaN or infinity): fix the geometry before baking")
 
 
-def _transform(rows, matrix, offset=None):
-    """``rows`` (..., d) mapped by the d x d ``matrix`` (x -> M x), plus ``offset``, in float32,
-    into one new array (the offset is added in place: every fresh array of 4.8M points costs
-    tens of milliseconds of page faults)."""
-    d = rows.shape[-1]
-    flat = np.dot(np.asarray(rows, dtype=np.float32).reshape(-1, d), np.ascontiguousarray(matrix.T, dtype=np.float32))
-    if offset is not None:
-        flat += offset
-    return flat.reshape(rows.shape)
-
-
-def _unit_rows(v):
-    """Normalise the rows of ``v`` (N, 3) in place (zero rows stay zero) and return it."""
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))
-    np.maximum(length, 1e-30, out=length)
-    v /= length[:, None]
-    return v
-
-
-def _similarity_scale(linear):
-    """s when ``linear`` is s times a rotation (or reflection): then normals turn with it unchanged
-    in length and lengths scale by s; None for a shear or a non-uniform scale."""
-    gram = linear.T.astype(np.float64) @ linear
-    s2 = float(np.trace(gram)) / 3.0
-    if s2 > 0 and np.allclose(gram, s2 * np.eye(3), rtol=0.0, atol=1e-6 * s2):
-        return float(np.sqrt(s2))
-    return None
-
-
 def _vertex_normals(mesh):
     normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertex_normals.foreach_get("vector", normals)
@@ -194,29 +165,6 @@ def _cyclic(obj, curves):
 def _read_fur(data):
     """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
     return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
-
-
-def _fur_inputs(obj, normal, depth, linear=None):
-    """Root normals (N, 3) and coat depths (N,) of fur from the stored ``normal`` (normalised in
-    place) and ``depth``, in world space when ``linear`` is given."""
-    _finite(obj, normal, "root normals")
-    normal = _unit_rows(normal)
-    if depth is not None:
-        _finite(obj, depth, "coat depths")
-        depth = np.maximum(depth, 0.0)
-    if linear is None:
-        return normal, depth
-    scale = _similarity_scale(linear)
-    if scale is not None:  # the usual case (rotation and uniform scale): one product, or none
-        if not np.allclose(linear, scale * np.eye(3), rtol=0.0, atol=1e-6 * scale):
-            normal = _transform(normal, linear / scale)
-        if depth is not None and scale != 1.0:
-            depth *= np.float32(scale)
-        return normal, depth
-    if depth is not None:  # the depth is a displacement along the local normal
-        displaced = _transform(normal, linear)
-        depth = depth * np.sqrt(np.einsum("ij,ij->i", displaced, displaced))
-    return _unit_rows(_transform(normal, np.linalg.inv(linear).T)), depth
 
 
 @dataclass
@@ -436,16 +384,19 @@ def _from_positions(obj, space, depsgraph, drawn=None, local=None):
         return geometry
 
     _finite(obj, local)
-    points = local if linear is None else _transform(local, linear, offset)
+    points = local if linear is None else transforms.apply(local, linear, offset)
     if mesh:
-        normal = _unit_rows(_transform(normals, np.linalg.inv(linear).T))
+        normal = transforms.unit_rows(transforms.apply(normals, np.linalg.inv(linear).T))
         geometry = _Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
     else:
         tangent, _ = frames.polyline_tangents(points, np.diff(offsets).astype(np.int64), cyclic)
         fur = None
         if fur_like:
             normal, depth = inputs[-2:]
-            fur = _fur_inputs(obj, normal.copy(), depth, linear)  # normalised in a copy: the input is kept
+            _finite(obj, normal, "root normals")
+            if depth is not None:
+                _finite(obj, depth, "coat depths")
+            fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
         geometry = _Geometry(points, tangent, False, 1, 3, fur=fur)
     _keep(key, inputs, geometry)
     return geometry
@@ -463,8 +414,8 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
             points, frame, _, _ = ndview.nd_frames(obj)
             _finite(obj, points)
             R = ndview.view_rotation(obj)
-            points = _transform(points, R)
-            frame = _transform(frame, R)
+            points = transforms.apply(points, R)
+            frame = transforms.apply(frame, R)
             basis, is_normal = frames.smaller_space(frame)
             return _Geometry(points, basis, is_normal, frame.shape[1], n)
         return _from_positions(obj, space, depsgraph, drawn, local)
@@ -474,8 +425,8 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
         positions, tangents = ndview.projected_frames(obj)
         _finite(obj, positions)
         positions = positions.astype(np.float32)
-        points = _transform(positions, linear, offset)
-        frame, _ = frames.tangent_frame(_transform(tangents.astype(np.float32), linear))
+        points = transforms.apply(positions, linear, offset)
+        frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
         basis, is_normal = frames.smaller_space(frame)
         return _Geometry(points, basis, is_normal, frame.shape[1], 3)
     return _from_positions(obj, space, depsgraph, drawn, local)
@@ -488,7 +439,7 @@ def _outward(obj, basis, space, depsgraph):
     reference = _vertex_normals(obj.data)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
-        reference = _transform(reference, np.linalg.inv(linear).T)
+        reference = transforms.apply(reference, np.linalg.inv(linear).T)
     normal = basis[:, 0, :]
     inward = np.einsum("ij,ij->i", normal, reference) < 0
     return np.where(inward[:, None], -normal, normal)

@@ -1,0 +1,62 @@
+"""Affine maps of the arrays a bake lights, from an object's local space into world space: points
+and tangent rows by x -> M x (+ t), normals by the inverse transpose, and fur's root normals and
+coat depths (MODEL.md, "Fur attenuation, equations (7) and (8)": h is a length along the root
+normal, so it scales with the map along that normal). All in float32, the precision Blender
+stores, into fresh arrays or in place where the docstring says so.
+"""
+
+import numpy as np
+
+__all__ = ["apply", "fur_to_world", "similarity_scale", "unit_rows"]
+
+
+def apply(rows, matrix, offset=None):
+    """``rows`` (..., d) mapped by the d x d ``matrix`` (x -> M x), plus ``offset``, in float32,
+    into one new array (the offset is added in place: every fresh array of 4.8M points costs
+    tens of milliseconds of page faults)."""
+    d = rows.shape[-1]
+    flat = np.dot(np.asarray(rows, dtype=np.float32).reshape(-1, d), np.ascontiguousarray(matrix.T, dtype=np.float32))
+    if offset is not None:
+        flat += offset
+    return flat.reshape(rows.shape)
+
+
+def unit_rows(v):
+    """Normalise the rows of ``v`` (N, 3) in place (zero rows stay zero) and return it."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
+    np.maximum(length, 1e-30, out=length)
+    v /= length[:, None]
+    return v
+
+
+def similarity_scale(linear):
+    """s when ``linear`` (3, 3) is s times a rotation (or reflection): then normals turn with it
+    unchanged in length and lengths scale by s; None for a shear or a non-uniform scale."""
+    gram = linear.T.astype(np.float64) @ linear
+    s2 = float(np.trace(gram)) / 3.0
+    if s2 > 0 and np.allclose(gram, s2 * np.eye(3), rtol=0.0, atol=1e-6 * s2):
+        return float(np.sqrt(s2))
+    return None
+
+
+def fur_to_world(normal, depth, linear=None):
+    """Fur's unit root normals (N, 3) and coat depths h (N,) >= 0 (MODEL.md eqs. 7-8) from the
+    stored ``normal`` (N, 3) float32, normalised in place, and ``depth`` (N,) or None, mapped by
+    the 3 x 3 ``linear`` part of the object's matrix when it is given: the normal by the inverse
+    transpose, the depth by how much the map stretches a displacement along the local normal."""
+    normal = unit_rows(normal)
+    if depth is not None:
+        depth = np.maximum(depth, 0.0)
+    if linear is None:
+        return normal, depth
+    scale = similarity_scale(linear)
+    if scale is not None:  # the usual case (rotation and uniform scale): one product, or none
+        if not np.allclose(linear, scale * np.eye(3), rtol=0.0, atol=1e-6 * scale):
+            normal = apply(normal, linear / scale)
+        if depth is not None and scale != 1.0:
+            depth *= np.float32(scale)
+        return normal, depth
+    if depth is not None:  # the depth is a displacement along the local normal
+        displaced = apply(normal, linear)
+        depth = depth * np.sqrt(np.einsum("ij,ij->i", displaced, displaced))
+    return unit_rows(apply(normal, np.linalg.inv(linear).T)), depth
