@@ -94,7 +94,7 @@ def surface_case(sampled, surface_map, uv_to_params, material, lights, *, expone
     'discrete' = frames.mesh_tangent_frames of the vertex positions (what a bake of an edited or
     imported mesh uses). dtype = float32 runs frames and shading in float32."""
     L = len(sampled.loops)
-    tri_loops = geometry.fan_triangulate(np.arange(L, dtype=np.int32), sampled.loop_totals)
+    tri_loops = frames.triangulate_polygons(np.arange(L, dtype=np.int32), sampled.loop_totals)
     tri_verts = sampled.loops[tri_loops]
     rng = np.random.default_rng(seed)
     if len(tri_loops) > max_tris:  # a seeded subset keeps the reference cost bounded

@@ -18,7 +18,6 @@ __all__ = [
     "tangent_frame",
     "polyline_tangents",
     "mesh_tangent_frames",
-    "triangulate",
     "triangulate_polygons",
     "normal_frame",
     "smaller_space",
@@ -467,21 +466,10 @@ def _polyline_general(p, c, cyc, thr):
     return tangent, degenerate
 
 
-def triangulate(faces):
-    """Fan triangulation of same-size polygons (MODEL.md, "Geometry of the paper's figures": the
-    paper's surfaces are quad grids). ``faces`` (F, m) int, m >= 3 -> (F (m - 2), 3) int, the
-    triangles of each face consecutive; a quad (a, b, c, d) gives (a, b, c), (a, c, d)."""
-    f = np.asarray(faces)
-    if f.ndim != 2 or f.shape[1] < 3 or (f.size and f.dtype.kind not in "iu"):
-        raise ValueError(f"faces must be an (F, m) integer array with m >= 3, got shape {f.shape}")
-    m = f.shape[1]
-    tris = [np.stack([f[:, 0], f[:, j], f[:, j + 1]], axis=1) for j in range(1, m - 1)]
-    return np.stack(tris, axis=1).reshape(-1, 3)
-
-
 def triangulate_polygons(loop_vertices, loop_counts):
-    """Fan triangulation of mixed polygons stored the way Blender stores them (MODEL.md,
-    "Geometry of the paper's figures"): ``loop_vertices`` (L,) vertex index per corner,
+    """The engine's one triangulation: polygons fanned from each one's first corner (winding kept),
+    stored the way Blender stores them (MODEL.md, "Geometry of the paper's figures"; fur roots
+    are sampled on triangles, "Fur attenuation"): ``loop_vertices`` (L,) vertex index per corner,
     ``loop_counts`` (F,) corners per polygon (each >= 3, summing to L) -> (sum(count - 2), 3) int.
     Vectorised with index arithmetic, no loop over polygons."""
     lv = np.asarray(loop_vertices)

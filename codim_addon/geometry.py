@@ -23,6 +23,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from .formula import compile_formula
+from .frames import triangulate_polygons
 
 __all__ = [
     "Sampled",
@@ -30,7 +31,6 @@ __all__ = [
     "bumpy_torus_map",
     "clifford_torus",
     "clifford_torus_map",
-    "fan_triangulate",
     "meridian_field",
     "parametric",
     "satin_fibres",
@@ -461,24 +461,7 @@ def satin_fibres(*, radius=1.0, meridians=64, samples=33, pole_gap=0.0) -> Sampl
 
 
 # ------------------------------------------------------------------------------------------------
-# normals and triangulation
-
-
-def fan_triangulate(loops, loop_totals):
-    """Triangles (T, 3) int32 of polygons given as Blender loops, fanned from each face's first
-    corner (winding preserved) (MODEL.md, "Fur attenuation": fur roots are sampled on triangles)."""
-    loops = np.asarray(loops, np.int64)
-    totals = np.asarray(loop_totals, np.int64)
-    if np.any(totals < 3):
-        raise ValueError("every polygon needs at least 3 corners")
-    if totals.sum() != len(loops):
-        raise ValueError("loop_totals do not add up to the number of loops")
-    starts = np.concatenate([[0], np.cumsum(totals)[:-1]])
-    ntri = totals - 2
-    face = np.repeat(np.arange(len(totals)), ntri)
-    local = np.arange(ntri.sum()) - np.repeat(np.cumsum(ntri) - ntri, ntri)
-    first = starts[face]
-    return np.stack([loops[first], loops[first + local + 1], loops[first + local + 2]], axis=1).astype(np.int32)
+# normals
 
 
 def surface_normals(sampled: Sampled, *, tol=1e-12):
@@ -501,7 +484,7 @@ def surface_normals(sampled: Sampled, *, tol=1e-12):
     if np.any(degenerate):
         fallback = np.zeros_like(cross)
         if sampled.loops is not None:
-            tri = fan_triangulate(sampled.loops, sampled.loop_totals)
+            tri = triangulate_polygons(sampled.loops, sampled.loop_totals)
             p = sampled.points
             face_n = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
             for c in range(3):

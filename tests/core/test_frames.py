@@ -39,7 +39,7 @@ def sphere_grid(nu, nv, radius=1.0, poles=False):
     a, b = idx[:-1], np.roll(idx, -1, axis=1)[:-1]
     c, d = np.roll(idx, -1, axis=1)[1:], idx[1:]
     quads = np.stack([a, d, c, b], axis=-1).reshape(-1, 4)
-    tris = frames.triangulate(quads)
+    tris = frames.triangulate_polygons(quads.ravel(), np.full(len(quads), 4))
     if poles:
         north, south = len(pts), len(pts) + 1
         pts = np.vstack([pts, [[0, 0, radius], [0, 0, -radius]]])
@@ -408,13 +408,14 @@ def test_polyline_bad_input(pts, counts, cyclic, match):
 
 def test_triangulate_quads_and_polygons():
     quads = np.array([[0, 1, 2, 3], [4, 5, 6, 7]])
-    assert frames.triangulate(quads).tolist() == [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]]
+    got = frames.triangulate_polygons(quads.ravel(), np.full(len(quads), 4))
+    assert got.tolist() == [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]]
     tri = np.array([[0, 1, 2]])
-    assert frames.triangulate(tri).tolist() == [[0, 1, 2]]
+    assert frames.triangulate_polygons(tri.ravel(), [3]).tolist() == [[0, 1, 2]]
     got = frames.triangulate_polygons([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [3, 4, 5])
     assert got.tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
     with pytest.raises(ValueError):
-        frames.triangulate(np.zeros((2, 2), dtype=int))
+        frames.triangulate_polygons(np.zeros(4, dtype=float), [4])
     with pytest.raises(ValueError):
         frames.triangulate_polygons([0, 1, 2, 3], [2, 2])
 
@@ -427,7 +428,7 @@ def plane_mesh(n, rng, jitter=0.3):
     pts = rng.normal(size=n) + uv @ basis
     idx = np.arange(g * g).reshape(g, g)
     quads = np.stack([idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]], -1).reshape(-1, 4)
-    return pts, frames.triangulate(quads), basis
+    return pts, frames.triangulate_polygons(quads.ravel(), np.full(len(quads), 4)), basis
 
 
 @pytest.mark.parametrize("n", [3, 4, 6])

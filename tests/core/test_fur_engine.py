@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from codim_addon import fur, geometry
+from codim_addon import frames, fur, geometry
 
 # Two triangles with areas 1 : 3 (a unit right triangle and one three times larger).
 POINTS = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [3, 0, 0], [3, 2, 0], [6, 0, 0]], dtype=float)
@@ -87,7 +87,7 @@ def test_sample_errors():
 
 def test_sample_generated_torus():
     t = geometry.torus3(nu=24, nv=12)
-    tris = geometry.fan_triangulate(t.loops, t.loop_totals)
+    tris = frames.triangulate_polygons(t.loops, t.loop_totals)
     idx, bary = fur.sample_surface(t.points, tris, 3000, seed=5)
     roots = fur.interpolate(t.points, tris, idx, bary)
     normals, _ = geometry.surface_normals(t)
@@ -177,7 +177,7 @@ def test_end_to_end_fur_on_satin_sphere_is_vectorised_and_fast():
     import time
 
     s = geometry.satin_sphere(nu=64, nv=32)
-    tris = geometry.fan_triangulate(s.loops, s.loop_totals)
+    tris = frames.triangulate_polygons(s.loops, s.loop_totals)
     normals, _ = geometry.surface_normals(s)
     start = time.perf_counter()
     idx, bary = fur.sample_surface(s.points, tris, 100_000, seed=0)
@@ -237,7 +237,7 @@ def test_barycentric_recovers_sampled_roots_and_clips_points_off_the_triangle():
 
 def test_grow_strands_matches_the_engine_step_by_step():
     s = geometry.satin_sphere(nu=16, nv=8)
-    tris = geometry.fan_triangulate(s.loops, s.loop_totals)
+    tris = frames.triangulate_polygons(s.loops, s.loop_totals)
     normals, _ = geometry.surface_normals(s)
     idx, bary = fur.sample_surface(s.points, tris, 300, seed=1)
     lengths = fur.strand_lengths(300, 0.2, randomness=0.5, seed=2)

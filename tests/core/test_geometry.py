@@ -5,6 +5,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from codim_addon import frames
 from codim_addon import geometry as g
 
 H = 1e-6
@@ -256,15 +257,15 @@ def test_bumpy_torus():
 # ---- triangulation and normals ------------------------------------------------------------
 
 
-def test_fan_triangulate():
+def test_triangulation_fans_from_the_first_corner_keeping_the_winding():
     s = g.satin_sphere(nu=6, nv=4)
-    tri = g.fan_triangulate(s.loops, s.loop_totals)
-    assert tri.shape == (2 * 6 + 2 * 6 * 2, 3) and tri.dtype == np.int32
+    tri = frames.triangulate_polygons(s.loops, s.loop_totals)
+    assert tri.shape == (2 * 6 + 2 * 6 * 2, 3) and tri.dtype.kind in "iu"
     p = s.points
     fn = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
     assert np.all(np.einsum("ij,ij->i", fn, p[tri].mean(axis=1)) > 0)  # winding kept: outward
     with pytest.raises(ValueError, match="at least 3"):
-        g.fan_triangulate([0, 1], [2])
+        frames.triangulate_polygons([0, 1], [2])
 
 
 def test_surface_normals_needs_surface_in_3_space():
