@@ -1,6 +1,13 @@
-"""Input checks the engine's modules share: real arrays kept in float32 or float64 (other real
-dtypes become float64), and finite values, each failure a ValueError that names the argument, so
-every public function reports bad input the same way (ARCHITECTURE.md, "Conventions")."""
+"""Input checks every engine module shares, so every public function reports bad input the same
+way (docs/ARCHITECTURE.md, "Conventions"): real arrays kept in float32 or float64 (other real
+dtypes become float64) with finite values, real numbers in a range, integers with a minimum. Each
+failure is a ValueError that names the argument, in one wording per kind of failure:
+``<name> must be a real numeric array, got dtype ...``, ``<name> must be a 2-D array, got shape ...``,
+``<name> contains non-finite values (NaN or inf) in N row(s)``,
+``<name> must be a finite real number >= lo and < hi, got ...``, ``<name> must be an integer >= m, got ...``.
+"""
+
+from numbers import Integral, Real
 
 import numpy as np
 
@@ -19,5 +26,48 @@ def as_float(x, name):
 def check_finite(a, name):
     """ValueError naming ``name`` and how many rows (first axis) hold NaN or inf."""
     if a.size and not np.all(np.isfinite(a)):
-        rows = int(np.count_nonzero(~np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1)))
+        flat = np.atleast_1d(a)
+        rows = int(np.count_nonzero(~np.isfinite(flat.reshape(flat.shape[0], -1)).all(axis=1)))
         raise ValueError(f"{name} contains non-finite values (NaN or inf) in {rows} row(s)")
+
+
+def real_array(x, name, dtype=None, ndim=None):
+    """``x`` as a finite real array (:func:`as_float`, then ``dtype`` when given, without a copy
+    when it already has it), of ``ndim`` dimensions when given."""
+    a = as_float(x, name)
+    if dtype is not None:
+        a = a.astype(dtype, copy=False)
+    if ndim is not None and a.ndim != ndim:
+        raise ValueError(f"{name} must be a {ndim}-D array, got shape {a.shape}")
+    check_finite(a, name)
+    return a
+
+
+def _bound(value):
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def real_number(x, name, *, lo=None, lo_open=False, hi=None, hi_open=False):
+    """``x`` as a float: a finite real number (not a bool) with lo <= x (lo < x when ``lo_open``)
+    and x <= hi (x < hi when ``hi_open``) for the bounds given."""
+    ok = not isinstance(x, bool) and isinstance(x, Real) and np.isfinite(x)
+    if ok and lo is not None:
+        ok = x > lo if lo_open else x >= lo
+    if ok and hi is not None:
+        ok = x < hi if hi_open else x <= hi
+    if not ok:
+        bounds = []
+        if lo is not None:
+            bounds.append(f"{'>' if lo_open else '>='} {_bound(lo)}")
+        if hi is not None:
+            bounds.append(f"{'<' if hi_open else '<='} {_bound(hi)}")
+        text = (" " + " and ".join(bounds)) if bounds else ""
+        raise ValueError(f"{name} must be a finite real number{text}, got {x!r}")
+    return float(x)
+
+
+def integer(x, name, minimum):
+    """``x`` as an int: an integer (not a bool) >= ``minimum``."""
+    if isinstance(x, bool) or not isinstance(x, Integral) or x < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {x!r}")
+    return int(x)

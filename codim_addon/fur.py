@@ -12,9 +12,9 @@ perpendicular to the tangent plane at the root. Everything is vectorised numpy, 
 
 from __future__ import annotations
 
-from numbers import Integral, Real
-
 import numpy as np
+
+from .arrays import integer, real_array, real_number
 
 __all__ = [
     "CHUNK",
@@ -32,21 +32,6 @@ __all__ = [
     "triangle_areas",
     "uv_tangents",
 ]
-
-
-def _count(name, value, minimum=1):
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _vectors(name, value, ndim=2):
-    a = np.asarray(value, dtype=np.float64)
-    if a.ndim != ndim:
-        raise ValueError(f"{name} must be a {ndim}-D array, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return a
 
 
 def _unit_rows(name, a):
@@ -72,7 +57,7 @@ def _triangles(triangles, nverts):
 def triangle_areas(points, triangles):
     """Areas (T,) of triangles in any dimension n >= 2, from the Gram determinant
     0.5 sqrt(|a|^2 |b|^2 - (a.b)^2) (MODEL.md, "Fur attenuation": roots uniform by area)."""
-    p = _vectors("points", points)
+    p = real_array(points, "points", np.float64, 2)
     tri = _triangles(triangles, len(p))
     a = p[tri[:, 1]] - p[tri[:, 0]]
     b = p[tri[:, 2]] - p[tri[:, 0]]
@@ -90,9 +75,9 @@ def sample_surface(points, triangles, count, *, seed=0, weights=None, area_weigh
     vertex group): the counts per triangle are one multinomial draw, and the roots come grouped by
     triangle. The point is uniform inside its triangle (barycentric (1 - s, s (1 - r), s r),
     s = sqrt of a uniform). A triangle whose vertices all have weight 0 gets no roots."""
-    p = _vectors("points", points)
+    p = real_array(points, "points", np.float64, 2)
     tri = _triangles(triangles, len(p))
-    count = _count("count", count)
+    count = integer(count, "count", 1)
     prob = triangle_areas(p, tri) if area_weighted else np.ones(len(tri))
     if area_weighted and not prob.sum() > 0:
         raise ValueError("the surface has zero total area")
@@ -122,10 +107,10 @@ def sample_surface(points, triangles, count, *, seed=0, weights=None, area_weigh
 def interpolate(values, triangles, tri_index, barycentric):
     """Barycentric interpolation of per-vertex ``values`` (V, d) at sampled roots: (count, d)
     (MODEL.md, "Fur attenuation"; e.g. root positions, or vertex normals to renormalise)."""
-    vals = _vectors("values", values)
+    vals = real_array(values, "values", np.float64, 2)
     tri = _triangles(triangles, len(vals))
     idx = np.asarray(tri_index)
-    bary = _vectors("barycentric", barycentric)
+    bary = real_array(barycentric, "barycentric", np.float64, 2)
     if bary.shape != (len(idx), 3):
         raise ValueError(f"barycentric must have shape ({len(idx)}, 3), got {bary.shape}")
     if len(idx) and (idx.min() < 0 or idx.max() >= len(tri)):
@@ -159,16 +144,14 @@ def strand_directions(normals, tangents=None, *, blend=0.0, jitter=0.0, seed=0):
     direction stays the normal). jitter in [0, pi] tilts each direction by a seeded random angle
     phi with cos(phi) uniform in [cos(jitter), 1] (uniform over the spherical cap in 3-space)
     toward a random perpendicular."""
-    nrm = _unit_rows("normals", _vectors("normals", normals))
-    if isinstance(blend, bool) or not isinstance(blend, Real) or not 0.0 <= blend <= 1.0:
-        raise ValueError(f"blend must be in [0, 1], got {blend!r}")
-    if isinstance(jitter, bool) or not isinstance(jitter, Real) or not 0.0 <= jitter <= np.pi:
-        raise ValueError(f"jitter must be an angle in [0, pi], got {jitter!r}")
+    nrm = _unit_rows("normals", real_array(normals, "normals", np.float64, 2))
+    blend = real_number(blend, "blend", lo=0.0, hi=1.0)
+    jitter = real_number(jitter, "jitter", lo=0.0, hi=np.pi)
     d = nrm
     if blend > 0.0:
         if tangents is None:
             raise ValueError("blend > 0 needs a tangent field (tangents)")
-        tan = _vectors("tangents", tangents)
+        tan = real_array(tangents, "tangents", np.float64, 2)
         if tan.shape != nrm.shape:
             raise ValueError(f"tangents shape {tan.shape} does not match normals {nrm.shape}")
         t = tan - np.einsum("ij,ij->i", tan, nrm)[:, None] * nrm
@@ -189,11 +172,9 @@ def strand_directions(normals, tangents=None, *, blend=0.0, jitter=0.0, seed=0):
 def strand_lengths(count, length, *, randomness=0.0, seed=0):
     """Seeded strand lengths (count,) = length * (1 - randomness * U), U uniform in [0, 1)
     (MODEL.md, "Fur attenuation": the tip height H follows the length). randomness in [0, 1]."""
-    count = _count("count", count)
-    if isinstance(length, bool) or not isinstance(length, Real) or not (np.isfinite(length) and length > 0):
-        raise ValueError(f"length must be a positive finite number, got {length!r}")
-    if isinstance(randomness, bool) or not isinstance(randomness, Real) or not 0.0 <= randomness <= 1.0:
-        raise ValueError(f"randomness must be in [0, 1], got {randomness!r}")
+    count = integer(count, "count", 1)
+    length = real_number(length, "length", lo=0.0, lo_open=True)
+    randomness = real_number(randomness, "randomness", lo=0.0, hi=1.0)
     if randomness == 0.0:
         return np.full(count, float(length))
     rng = np.random.default_rng(seed)
@@ -204,10 +185,10 @@ def strand_points(roots, directions, lengths, segments):
     """Points (S * (segments + 1), n) of straight strands root + t * length * direction,
     t = 0, 1/segments, ..., 1, strand after strand (every strand has segments + 1 points, the
     root first, the tip last) (MODEL.md, "Fur attenuation", Illustration 3)."""
-    r = _vectors("roots", roots)
-    d = _vectors("directions", directions)
+    r = real_array(roots, "roots", np.float64, 2)
+    d = real_array(directions, "directions", np.float64, 2)
     ln = np.asarray(lengths, dtype=np.float64)
-    segments = _count("segments", segments)
+    segments = integer(segments, "segments", 1)
     if d.shape != r.shape:
         raise ValueError(f"directions shape {d.shape} does not match roots {r.shape}")
     if ln.shape != (len(r),):
@@ -224,9 +205,9 @@ def coat_depth(points, roots, root_normals, counts):
     y = (p - root) . n the point's height above the tangent plane at its root (n = unit root
     normal) and H the height of the strand's tip (its last point); clipped to >= 0. So h = H at
     the root and 0 at the tip. points (P, n) concatenated strands, counts (S,) points per strand."""
-    p = _vectors("points", points)
-    r = _vectors("roots", roots)
-    nrm = _unit_rows("root_normals", _vectors("root_normals", root_normals))
+    p = real_array(points, "points", np.float64, 2)
+    r = real_array(roots, "roots", np.float64, 2)
+    nrm = _unit_rows("root_normals", real_array(root_normals, "root_normals", np.float64, 2))
     c = np.asarray(counts)
     if not np.issubdtype(c.dtype, np.integer) or c.shape != (len(r),):
         raise ValueError(f"counts must be ({len(r)},) integers, got shape {c.shape}, dtype {c.dtype}")
@@ -252,7 +233,7 @@ def seeds(seed):
 def face_normals(points, triangles):
     """Unit normals (T, 3) of triangles in 3-space, (b - a) x (c - a), winding kept; zero rows for
     degenerate triangles (MODEL.md, "Fur attenuation": the normal of the tangent plane at a root)."""
-    p = _vectors("points", points)
+    p = real_array(points, "points", np.float64, 2)
     tri = _triangles(triangles, len(p))
     n = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
     length = np.linalg.norm(n, axis=1, keepdims=True)
@@ -265,7 +246,7 @@ def root_normals(interpolated, points, triangles, tri_index):
     (|n| <= 1e-12) the normal of the root's triangle (zero if that is degenerate too). Normalises
     ``interpolated`` in place when it is a float64 array, and returns it."""
     nrm = interpolated if isinstance(interpolated, np.ndarray) and interpolated.dtype == np.float64 \
-        else _vectors("interpolated", interpolated)
+        else real_array(interpolated, "interpolated", np.float64, 2)
     length = np.linalg.norm(nrm, axis=1, keepdims=True)
     bad = length[:, 0] <= 1e-12
     if np.any(bad):
@@ -279,9 +260,9 @@ def uv_tangents(points, triangles, uv, uv_triangles):
     """Per-triangle d position / d u (T, 3) from a UV map (MODEL.md eq. 6: a tangent field for the
     strands to follow): ``uv`` (L, 2) per corner, ``uv_triangles`` (T, 3) the corners of each
     triangle. Zero where the triangle's UVs are degenerate."""
-    co = _vectors("points", points)
+    co = real_array(points, "points", np.float64, 2)
     tri = _triangles(triangles, len(co))
-    uv = _vectors("uv", uv)
+    uv = real_array(uv, "uv", np.float64, 2)
     corners = _triangles(uv_triangles, len(uv))
     e1 = co[tri[:, 1]] - co[tri[:, 0]]
     e2 = co[tri[:, 2]] - co[tri[:, 0]]
@@ -298,10 +279,10 @@ def barycentric(points, triangles, tri_index, near):
     (MODEL.md, "Fur attenuation": a converted strand's root on its surface), from the normal
     equations of near - a = w1 (b - a) + w2 (c - a); clipped to [0, 1] and renormalised, so a point
     off the triangle gets the nearest convex combination's weights."""
-    co = _vectors("points", points)
+    co = real_array(points, "points", np.float64, 2)
     tri = _triangles(triangles, len(co))
     index = np.asarray(tri_index)
-    near = _vectors("near", near)
+    near = real_array(near, "near", np.float64, 2)
     a, b, c = co[tri[index, 0]], co[tri[index, 1]], co[tri[index, 2]]
     v0, v1, v2 = b - a, c - a, near - a
     d00, d01, d11 = (np.einsum("ij,ij->i", x, y) for x, y in ((v0, v0), (v0, v1), (v1, v1)))
@@ -335,11 +316,11 @@ def grow_strands(points, triangles, normals, tri_index, barycentric, lengths, se
     ``seed`` per chunk. Returns points (S (segments + 1), 3), per-point root normals (same shape),
     coat depths (S (segments + 1),) (eqs. 7-8, equal to :func:`coat_depth` of these strands) and
     the roots' UVs (S, 2) when ``uv`` (L, 2) and ``uv_triangles`` (T, 3) are given, else None."""
-    co = _vectors("points", points)
-    nrm_v = _vectors("normals", normals)
+    co = real_array(points, "points", np.float64, 2)
+    nrm_v = real_array(normals, "normals", np.float64, 2)
     if field_domain not in FIELD_DOMAINS:
         raise ValueError(f"field_domain must be one of {list(FIELD_DOMAINS)}, got {field_domain!r}")
-    segments = _count("segments", segments)
+    segments = integer(segments, "segments", 1)
     tris, index, bary = np.asarray(triangles), np.asarray(tri_index), np.asarray(barycentric)
     lengths = np.asarray(lengths, dtype=np.float64)
     count, per = len(index), segments + 1

@@ -22,6 +22,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from .arrays import integer, real_number
 from .formula import compile_formula
 from .frames import triangulate_polygons
 
@@ -114,18 +115,6 @@ class Sampled:
 # validation helpers
 
 
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return float(value)
-
-
-def _resolution(name, value, minimum=3):
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _grid(u, v):
     uu, vv = np.meshgrid(np.asarray(u, np.float64), np.asarray(v, np.float64), indexing="ij")
     return uu.ravel(), vv.ravel()
@@ -183,8 +172,8 @@ def clifford_torus_map(u, w, r1=1.0, r2=1.0):
 def clifford_torus(*, r1=1.0, r2=1.0, nu=64, nv=64) -> Sampled:
     """Clifford torus surface in R^4 (k=2, n=4) on a closed nu x nv grid (MODEL.md, "Geometry").
     It lies on the 3-sphere of radius sqrt(r1^2 + r2^2)."""
-    r1, r2 = _positive("r1", r1), _positive("r2", r2)
-    nu, nv = _resolution("nu", nu), _resolution("nv", nv)
+    r1, r2 = real_number(r1, "r1", lo=0.0, lo_open=True), real_number(r2, "r2", lo=0.0, lo_open=True)
+    nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
     uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = clifford_torus_map(uu, vv, r1, r2)
     return _surface(points, derivs, uu, vv, nu, nv)
@@ -195,7 +184,7 @@ def clifford_torus(*, r1=1.0, r2=1.0, nu=64, nv=64) -> Sampled:
 
 
 def _check_torus_radii(R, r, amplitude=0.0):
-    R, r = _positive("R", R), _positive("r", r)
+    R, r = real_number(R, "R", lo=0.0, lo_open=True), real_number(r, "r", lo=0.0, lo_open=True)
     if R <= r * (1.0 + abs(amplitude)):
         raise ValueError(
             f"major radius R={R:g} must exceed the largest minor radius {r * (1 + abs(amplitude)):g} "
@@ -242,7 +231,7 @@ def torus3(*, R=1.5, r=0.75, nu=64, nv=32) -> Sampled:
     """Ordinary torus in R^3 (k=2, n=3), closed nu x nv grid, faces wound so du x dv (outward)
     is the face normal (MODEL.md, "Geometry"). Defaults are the paper's radii 1.5 and 0.75."""
     R, r = _check_torus_radii(R, r)
-    nu, nv = _resolution("nu", nu), _resolution("nv", nv)
+    nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
     uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = torus3_map(uu, vv, R, r)
     return _surface(points, derivs, uu, vv, nu, nv)
@@ -254,10 +243,9 @@ def bumpy_torus(*, R=1.5, r=0.75, bumps=(8, 4), amplitude=0.1, nu=128, nv=64) ->
     R > r (1 + |amplitude|) (MODEL.md, "Geometry")."""
     if len(tuple(bumps)) != 2 or not all(isinstance(b, Integral) and not isinstance(b, bool) and b >= 0 for b in bumps):
         raise ValueError(f"bumps must be two non-negative integers, got {bumps!r}")
-    if isinstance(amplitude, bool) or not isinstance(amplitude, Real) or not abs(amplitude) < 1.0:
-        raise ValueError(f"amplitude must be a number with |amplitude| < 1, got {amplitude!r}")
+    amplitude = real_number(amplitude, "amplitude", lo=-1.0, lo_open=True, hi=1.0, hi_open=True)
     R, r = _check_torus_radii(R, r, amplitude)
-    nu, nv = _resolution("nu", nu), _resolution("nv", nv)
+    nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
     uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = bumpy_torus_map(uu, vv, R, r, tuple(int(b) for b in bumps), float(amplitude))
     return _surface(points, derivs, uu, vv, nu, nv)
@@ -297,7 +285,7 @@ def torus_curve(*, dimension=4, winding=(3, 2), samples=None, r1=1.0, r2=1.0, R=
     a, b = A.numerator, A.denominator
     if samples is None:
         samples = 64 * max(abs(a), b, 1)
-    samples = _resolution("samples", samples)
+    samples = integer(samples, "samples", 3)
     u = np.arange(samples) * (TWO_PI * b / samples)
     points, derivs = _curve_on_torus(u, float(A), dimension, r1, r2, R, r)
     return Sampled(
@@ -312,7 +300,8 @@ def torus_curve(*, dimension=4, winding=(3, 2), samples=None, r1=1.0, r2=1.0, R=
 def _curve_on_torus(u, A, dimension, r1, r2, R, r):
     u = np.asarray(u, np.float64)
     if dimension == 4:
-        p, d = clifford_torus_map(u, A * u, _positive("r1", r1), _positive("r2", r2))
+        r1, r2 = real_number(r1, "r1", lo=0.0, lo_open=True), real_number(r2, "r2", lo=0.0, lo_open=True)
+        p, d = clifford_torus_map(u, A * u, r1, r2)
     else:
         R, r = _check_torus_radii(R, r)
         p, d = torus3_map(u, A * u, R, r)
@@ -353,8 +342,8 @@ def satin_sphere(*, radius=1.0, nu=64, nv=32) -> Sampled:
     nv latitude bands: nu * (nv - 1) ring vertices plus a single vertex per pole (index 0 = south
     pole, last = north pole), nu * (nv - 2) quads and 2 nu pole-fan triangles. The poles are
     flagged in ``poles``; their derivatives are those of u = 0 (du = 0 there)."""
-    radius = _positive("radius", radius)
-    nu, nv = _resolution("nu", nu), _resolution("nv", nv)
+    radius = real_number(radius, "radius", lo=0.0, lo_open=True)
+    nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
     rings = nv - 1
     lon = np.arange(nu) * (TWO_PI / nu)
     lat = -0.5 * np.pi + np.pi * np.arange(1, nv) / nv
@@ -440,11 +429,10 @@ def satin_fibres(*, radius=1.0, meridians=64, samples=33, pole_gap=0.0) -> Sampl
     the poles, which are flagged in ``poles``. params (N, 1) hold the latitude; the derivatives
     d/dv are finite everywhere (each strand is a smooth great half-circle). Outward surface
     normals: :func:`sphere_normal`."""
-    radius = _positive("radius", radius)
-    meridians = _resolution("meridians", meridians, minimum=1)
-    samples = _resolution("samples", samples, minimum=2)
-    if isinstance(pole_gap, bool) or not isinstance(pole_gap, Real) or not 0.0 <= pole_gap < 0.5 * np.pi:
-        raise ValueError(f"pole_gap must be in [0, pi/2), got {pole_gap!r}")
+    radius = real_number(radius, "radius", lo=0.0, lo_open=True)
+    meridians = integer(meridians, "meridians", 1)
+    samples = integer(samples, "samples", 2)
+    pole_gap = real_number(pole_gap, "pole_gap", lo=0.0, hi=0.5 * np.pi, hi_open=True)
     lon = np.arange(meridians) * (TWO_PI / meridians)
     lat = np.linspace(-0.5 * np.pi + pole_gap, 0.5 * np.pi - pole_gap, samples)
     uu, vv = _grid(lon, lat)
@@ -537,7 +525,7 @@ def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> 
     resolution = tuple(resolution)
     if len(resolution) != k:
         raise ValueError(f"resolution must be an int or {k} ints")
-    res = tuple(_resolution("resolution", r, minimum=3) for r in resolution)
+    res = tuple(integer(r, "resolution", 3) for r in resolution)
     if closed is None:
         closed = (False,) * k
     elif isinstance(closed, bool):

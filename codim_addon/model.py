@@ -20,6 +20,8 @@ import numbers
 
 import numpy as np
 
+from .arrays import real_array, real_number
+
 __all__ = [
     "diffuse",
     "specular",
@@ -52,16 +54,9 @@ def result_dtype(*arrays) -> np.dtype:
 
 
 def _as_float(x, name: str, dtype=None) -> np.ndarray:
-    a = np.asarray(x)
-    if a.dtype.kind not in "biuf":
-        raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}")
-    if dtype is not None:
-        a = a.astype(dtype, copy=False)
-    elif a.dtype not in (np.float32, np.float64):
-        a = a.astype(result_dtype(a), copy=False)
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains non-finite values (NaN or inf)")
-    return a
+    """``x`` as a finite real array (``arrays.real_array``) in ``dtype``, by default float32 when
+    it is float32 or float16 and float64 otherwise (:func:`result_dtype`). (Helper, no equation.)"""
+    return real_array(x, name, dtype if dtype is not None else result_dtype(x))
 
 
 def _check_vector(a: np.ndarray, name: str) -> int:
@@ -191,11 +186,7 @@ def specular_from_normals(l, v, N) -> np.ndarray:
 # ----------------------------------------------------------------------------- compensation, eq. (5)
 
 def _check_p(p, c: int) -> float:
-    if isinstance(p, bool) or not isinstance(p, numbers.Real):
-        raise ValueError(f"p must be a real number, got {p!r}")
-    p = float(p)
-    if not math.isfinite(p):
-        raise ValueError(f"p must be finite, got {p}")
+    p = real_number(p, "p")
     if c + p <= 0:
         raise ValueError(f"p must exceed -c = {-c} for the mean to exist, got {p}")
     return p
@@ -282,8 +273,7 @@ def diffuse_exponent(compensation, custom, k, n) -> float:
 def compensated_diffuse(sin_alpha, p) -> np.ndarray:
     """sin^p(alpha), the compensated diffuse factor (eq. 5 applied to eq. 1); result in [0, 1]."""
     s = _as_float(sin_alpha, "sin_alpha")
-    if isinstance(p, bool) or not isinstance(p, numbers.Real) or not math.isfinite(p) or p <= 0:
-        raise ValueError(f"exponent p must be a finite number > 0, got {p!r}")
+    p = real_number(p, "exponent p", lo=0, lo_open=True)
     if np.any(s < 0) or np.any(s > 1):
         raise ValueError("sin_alpha must lie in [0, 1]")
     return np.power(s, s.dtype.type(p))

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import model
+from .arrays import real_number
 
 __all__ = ["Material", "Light", "Plan", "plan", "shade", "DEFAULT_CHUNK_SIZE"]
 
@@ -32,19 +33,6 @@ DEFAULT_CHUNK_SIZE = 32768
 
 _SIN_FLOOR = model.SIN_FLOOR
 _DIST2_FLOOR = 1e-30  # floor on |eye - p|^2, |light - p|^2 so a coincident point gives v = 0, not NaN
-
-
-def _real(x, name: str, *, lo=None, lo_open=False, hi=None, hi_open=False) -> float:
-    if isinstance(x, bool) or not isinstance(x, numbers.Real):
-        raise ValueError(f"{name} must be a real number, got {x!r}")
-    x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    if lo is not None and (x < lo or (lo_open and x == lo)):
-        raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {x}")
-    if hi is not None and (x > hi or (hi_open and x == hi)):
-        raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {x}")
-    return x
 
 
 def _rgb(x, name: str) -> tuple[float, float, float]:
@@ -83,7 +71,7 @@ class Material:
         object.__setattr__(self, "color", _rgb(self.color, "Material.color"))
         object.__setattr__(self, "specular_color", _rgb(self.specular_color, "Material.specular_color"))
         for f in ("k_ambient", "k_diffuse", "k_specular", "shininess"):
-            object.__setattr__(self, f, _real(getattr(self, f), f"Material.{f}", lo=0.0))
+            object.__setattr__(self, f, real_number(getattr(self, f), f"Material.{f}", lo=0.0))
 
 
 @dataclass(frozen=True)
@@ -164,7 +152,7 @@ def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition
             raise ValueError(f"lights[{i}] must be a shading.Light, got {type(li).__name__}")
         if li.dimension != n:
             raise ValueError(f"lights[{i}] has dimension {li.dimension} but the ambient dimension is n={n}")
-    p = _real(exponent, "exponent", lo=0.0, lo_open=True)
+    p = real_number(exponent, "exponent", lo=0.0, lo_open=True)
     if view is not None and eye is not None:
         raise ValueError("give either view (a direction toward the eye) or eye (a position), not both")
     if view is not None:
@@ -492,7 +480,7 @@ def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.
     if not 1 <= m < n:
         raise ValueError(f"frame must have 1 <= rows < n, got {m} rows in R^{n}")
     k = n - m if frame_is_normal else m
-    fur = height is not None and _real(density, "density", lo=0.0, hi=1.0, hi_open=True) > 0
+    fur = height is not None and real_number(density, "density", lo=0.0, hi=1.0, hi_open=True) > 0
     pl = plan(material, lights, k=k, n=n, exponent=exponent, view=view, eye=eye,
               condition=condition, one_sided=one_sided, fur=fur)
     nrm = None

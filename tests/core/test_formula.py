@@ -258,4 +258,4 @@ def test_random_smooth_trees_derivatives_match_finite_differences(tree):
     for ad, fd in ((du, fd_u), (dv, fd_v)):
         fd = np.broadcast_to(fd, u.shape)
         ok = np.isfinite(fd) & (np.abs(fd) < 1e6)
-        np.testing.assert_allclose(ad[ok], fd[ok], rtol=1e-4, atol=1e-4 * scale[ok].max())
+        np.testing.assert_allclose(ad[ok], fd[ok], rtol=1e-4, atol=1e-4 * scale[ok].max(initial=1.0))

@@ -115,7 +115,7 @@ def test_face_winding_matches_outward_normal():
 
 
 def test_torus_validation():
-    with pytest.raises(ValueError, match="r must be a positive"):
+    with pytest.raises(ValueError, match="r must be a finite real number > 0"):
         g.torus3(r=0)
     with pytest.raises(ValueError, match="intersects itself"):
         g.torus3(R=0.5, r=0.75)
@@ -123,7 +123,7 @@ def test_torus_validation():
         g.torus3(nu=2)
     with pytest.raises(ValueError, match="nv must be an integer"):
         g.clifford_torus(nv=4.0)
-    with pytest.raises(ValueError, match="r1 must be a positive"):
+    with pytest.raises(ValueError, match="r1 must be a finite real number > 0"):
         g.clifford_torus(r1=-1)
     with pytest.raises(TypeError):
         g.torus3(1.5, 0.75)  # keyword-only
