@@ -366,6 +366,34 @@ class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
         return [add_sampled("Parametric", sampled, radius=self.radius)]
 
 
+ADD_ENTRIES = (
+    # (operator, label, icon, properties); None draws a separator
+    ("codim.add_torus", "Clifford Torus (4D)", "MESH_TORUS", {"dimension": 4}),
+    ("codim.add_torus", "Torus (3D)", "MESH_TORUS", {"dimension": 3}),
+    ("codim.add_torus_curve", "Torus Curve (4D)", "CURVE_BEZCIRCLE", {"dimension": 4}),
+    ("codim.add_torus_curve", "Torus Curve (3D)", "CURVE_BEZCIRCLE", {"dimension": 3}),
+    None,
+    ("codim.add_satin_sphere", "Satin Sphere", "MESH_UVSPHERE", {}),
+    ("codim.add_bumpy_torus", "Bumpy Torus", "MOD_NOISE", {}),
+    None,
+    ("codim.add_parametric", "Parametric", "SCRIPT", {}),
+)
+"""Codim's generators as the Add > Codim menu and the sidebar's Add panel both show them."""
+
+
+def draw_entries(layout, entries, prefix=""):
+    """Draw a table of entries (:data:`ADD_ENTRIES`, ``fur.FUR_ENTRIES``) into ``layout``: one
+    operator button per entry, its label after ``prefix``, its properties set."""
+    for entry in entries:
+        if entry is None:
+            layout.separator()
+            continue
+        idname, label, icon, properties = entry
+        button = layout.operator(idname, text=prefix + label, icon=icon)
+        for key, value in properties.items():
+            setattr(button, key, value)
+
+
 class VIEW3D_MT_codim_add(bpy.types.Menu):
     """Codim's entries in the Add menu"""
 
@@ -375,17 +403,7 @@ class VIEW3D_MT_codim_add(bpy.types.Menu):
     def draw(self, context):
         layout = self.layout
         layout.operator_context = "EXEC_REGION_WIN"
-        layout.operator(CODIM_OT_add_torus.bl_idname, text="Clifford Torus (4D)", icon="MESH_TORUS").dimension = 4
-        layout.operator(CODIM_OT_add_torus.bl_idname, text="Torus (3D)", icon="MESH_TORUS").dimension = 3
-        op = layout.operator(CODIM_OT_add_torus_curve.bl_idname, text="Torus Curve (4D)", icon="CURVE_NCIRCLE")
-        op.dimension = 4
-        op = layout.operator(CODIM_OT_add_torus_curve.bl_idname, text="Torus Curve (3D)", icon="CURVE_NCIRCLE")
-        op.dimension = 3
-        layout.separator()
-        layout.operator(CODIM_OT_add_satin_sphere.bl_idname, icon="MESH_UVSPHERE")
-        layout.operator(CODIM_OT_add_bumpy_torus.bl_idname, icon="MESH_TORUS")
-        layout.separator()
-        layout.operator(CODIM_OT_add_parametric.bl_idname, icon="FORCE_HARMONIC")
+        draw_entries(layout, ADD_ENTRIES)
 
 
 def menu_func(self, context):

@@ -21,7 +21,7 @@ from mathutils import Matrix
 
 from ..codim_addon import frames, presets
 from ..codim_addon import fur as engine
-from . import live_shading, ndstore, ndview
+from . import add, live_shading, ndstore, ndview
 
 DIRECTIONS = (
     ("NORMAL", "Normal", "Strands stand along the surface normal (the paper's straight fibres)"),
@@ -521,10 +521,17 @@ class CODIM_OT_convert_particle_hair(bpy.types.Operator):
         return {"FINISHED"}
 
 
+FUR_ENTRIES = (
+    # (operator, label, icon, properties), as add.ADD_ENTRIES
+    ("codim.add_fur", "Fur", "STRANDS", {}),
+    ("codim.convert_particle_hair", "Fur from Particle Hair", "PARTICLES", {}),
+)
+"""Fur's entries, in Add > Curve (as "Codim Fur", ...) and in the sidebar's Add panel."""
+
+
 def _menu(self, context):
     self.layout.separator()
-    self.layout.operator(CODIM_OT_add_fur.bl_idname, text="Codim Fur", icon="CURVES_DATA")
-    self.layout.operator(CODIM_OT_convert_particle_hair.bl_idname, text="Codim Fur from Particle Hair")
+    add.draw_entries(self.layout, FUR_ENTRIES, prefix="Codim ")
 
 
 classes = (CODIM_OT_add_fur, CODIM_OT_convert_particle_hair)

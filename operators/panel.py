@@ -12,35 +12,9 @@ draw settings; the work is done by the operators they show.
 import bpy
 
 from ..codim_addon import projection
-from . import live_shading, objects
+from . import add, fur, live_shading, objects
 
 CATEGORY = "Codim"
-
-ADD_BUTTONS = (
-    # (operator, label, icon, properties)
-    ("codim.add_torus", "Clifford Torus (4D)", "MESH_TORUS", {"dimension": 4}),
-    ("codim.add_torus", "Torus (3D)", "MESH_TORUS", {"dimension": 3}),
-    ("codim.add_torus_curve", "Torus Curve (4D)", "CURVE_BEZCIRCLE", {"dimension": 4}),
-    ("codim.add_torus_curve", "Torus Curve (3D)", "CURVE_BEZCIRCLE", {"dimension": 3}),
-    ("codim.add_satin_sphere", "Satin Sphere", "MESH_UVSPHERE", {}),
-    ("codim.add_bumpy_torus", "Bumpy Torus", "MOD_NOISE", {}),
-    ("codim.add_parametric", "Parametric", "SCRIPT", {}),
-)
-FUR_BUTTONS = (
-    ("codim.add_fur", "Add Fur", "STRANDS", {}),
-    ("codim.convert_particle_hair", "Convert Particle Hair", "PARTICLES", {}),
-)
-
-
-def _operator(layout, idname, text, icon, properties):
-    props = layout.operator(idname, text=text, icon=icon)
-    for key, value in properties.items():
-        try:
-            setattr(props, key, value)
-        except (AttributeError, TypeError):  # operator not registered (yet) or property renamed
-            pass
-    return props
-
 
 def _active(context):
     return getattr(context, "active_object", None) or getattr(context, "object", None)
@@ -60,13 +34,10 @@ class CODIM_PT_add(_Panel, bpy.types.Panel):
 
     def draw(self, context):
         self.layout.prop(context.scene.codim, "quality")
-        column = self.layout.column(align=True)
-        for idname, text, icon, properties in ADD_BUTTONS:
-            _operator(column, idname, text, icon, properties)
+        add.draw_entries(self.layout.column(align=True), add.ADD_ENTRIES)
         column = self.layout.column(align=True)
         column.label(text="Fur on the active mesh:")
-        for idname, text, icon, properties in FUR_BUTTONS:
-            _operator(column, idname, text, icon, properties)
+        add.draw_entries(column, fur.FUR_ENTRIES)
 
 
 class CODIM_PT_object(_Panel, bpy.types.Panel):

@@ -298,3 +298,16 @@ def test_every_operator_property_has_a_tooltip():
         for prop in getattr(bpy.ops.codim, name).get_rna_type().properties:
             if prop.identifier != "rna_type":
                 assert prop.description.strip(), f"codim.{name}: {prop.identifier} has no tooltip"
+
+
+def test_add_menus_and_the_add_panel_show_the_same_entries_and_icons(panel, mods):
+    menu, curve = Recorder(), Recorder()
+    mods.add.VIEW3D_MT_codim_add.draw(types.SimpleNamespace(layout=menu), bpy.context)
+    mods.fur._menu(types.SimpleNamespace(layout=curve), bpy.context)
+    side = _draw(panel.CODIM_PT_add, None)
+    for log in (menu.log, curve.log, side):
+        _check(log)
+    assert len(menu.log.operators) == 7 and len(curve.log.operators) == 2
+    assert side.operators == menu.log.operators + curve.log.operators
+    assert [i for i in side.icons if i != "NONE"] == menu.log.icons + curve.log.icons
+    assert side.operator_props == menu.log.operator_props + curve.log.operator_props
