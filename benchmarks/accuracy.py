@@ -31,7 +31,6 @@ import tracemalloc
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
 import accuracy_scenes as A  # noqa: E402
 from accuracy_scenes import frames, geometry, model, shading  # noqa: E402
 

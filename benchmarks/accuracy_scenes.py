@@ -17,15 +17,12 @@ from __future__ import annotations
 
 import math
 import pathlib
-import sys
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from codim_addon import frames, fur, geometry, model, shading  # noqa: E402
 

@@ -1,4 +1,4 @@
-"""Bake benchmark: end-to-end bakes through the installed extension (tests/blender_wheel.start()),
+"""Bake benchmark: end-to-end bakes through the installed extension (tools/blender_wheel.start()),
 split into read (Blender data -> numpy frames), shade (engine) and write (colour attribute and
 display material), medians of several runs, for a 1M-vertex mesh, 4.8M hair-curve points
 (600k strands x 8) and the re-bake of a 100k-vertex mesh (goal: < 30 ms). One Sun lamp, diffuse and
@@ -13,11 +13,9 @@ import json
 import os
 import pathlib
 import statistics
-import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 import blender_wheel  # noqa: E402
 
 

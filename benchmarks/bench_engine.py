@@ -24,14 +24,12 @@ import os
 import pathlib
 import platform
 import statistics
-import sys
 import time
 import tracemalloc
 
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from codim_addon import shading  # noqa: E402
 

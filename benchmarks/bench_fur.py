@@ -44,7 +44,6 @@ def _rss_mib():
 
 
 def _start(zip_path):
-    sys.path.insert(0, str(ROOT / "tests"))
     import blender_wheel
 
     codim = blender_wheel.start(zip_path=zip_path)
@@ -206,7 +205,6 @@ def main():
     if args.case:
         return _child(args)
 
-    sys.path.insert(0, str(ROOT / "tests"))
     import blender_wheel
 
     zip_path = blender_wheel.build(tempfile.mkdtemp(prefix="codim-bench-fur-"))

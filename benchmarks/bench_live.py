@@ -1,6 +1,6 @@
 """Live shading benchmark: one depsgraph update after a lamp turns, with the "Codim Shading"
 Geometry Nodes modifier (``Object.codim.live``) against a re-bake of the same object by the numpy
-engine, in the same run, through the installed extension (tests/blender_wheel.start()):
+engine, in the same run, through the installed extension (tools/blender_wheel.start()):
 
 * the paper's largest scene: 2,408,448 fur strands (4,816,896 points) grown by ``make_fur`` on the
   bumpy torus; goal: the live update takes at most 1/3 of the re-bake;
@@ -20,12 +20,9 @@ import json
 import os
 import pathlib
 import statistics
-import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 import blender_wheel  # noqa: E402
 from bench_bake import grid_mesh  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Re-bake benchmark: the re-bake of Illustration 3's coat (2,408,448 one-segment fur strands,
 4,816,896 points, on the bumpy torus, as bench_fur.py builds it, with the paper's furry-torus
 material under a sun and a camera) after the sun turns, through the installed extension
-(tests/blender_wheel.start()), against its floor.
+(tools/blender_wheel.start()), against its floor.
 
 The floor is what any re-bake must do on that many points: Blender reading the inputs and writing
 the colours (``foreach_get`` of the positions, ``foreach_set`` of ``codim_shading``) plus the
@@ -32,8 +32,6 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 import bench_fur  # noqa: E402
 import blender_wheel  # noqa: E402
 

@@ -36,7 +36,6 @@ def _status(key):
 
 def _build(case, points, bpy, np, codim):
     """The object to bake, with about ``points`` points."""
-    sys.path.insert(0, str(HERE))
     import bench_bake
 
     scene = bpy.context.scene
@@ -69,7 +68,6 @@ def _build(case, points, bpy, np, codim):
 
 def run_case(case, points, repeat):
     """In this (fresh) process: build, bake, print one JSON line."""
-    sys.path.insert(0, str(ROOT / "tests"))
     import blender_wheel
 
     codim = blender_wheel.start()

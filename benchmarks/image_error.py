@@ -1,7 +1,7 @@
 """Image-space error of the quality presets (issue 9): what Draft, Preview and Final look like in a render.
 
 Run from the repository root: ``.venv/bin/python benchmarks/image_error.py [--samples 64] [--size 240x135]``
-(runs in the bpy wheel with the built extension, ``tests/blender_wheel.start()``). For each paper scene
+(runs in the bpy wheel with the built extension, ``tools/blender_wheel.start()``). For each paper scene
 (``sample_scenes/illustration_1/2/3.build``, labels off) it builds the scene at each quality, bakes it
 (``codim.bake_all``) and renders it with Cycles (emission only: max bounces 0, fixed seed, no denoising,
 view transform Standard, 16-bit PNG), and compares the pixels with a reference render of the same scene
@@ -27,19 +27,16 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 import blender_wheel  # noqa: E402
 
 CODIM = blender_wheel.start()
 
 import bpy  # noqa: E402
-import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "sample_scenes"))
 import common  # noqa: E402
 import illustration_1  # noqa: E402
 import illustration_2  # noqa: E402
 import illustration_3  # noqa: E402
+import numpy as np  # noqa: E402
 
 presets = importlib.import_module(CODIM.__name__ + ".codim_addon.presets")
 QUALITIES = presets.QUALITIES

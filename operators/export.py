@@ -22,7 +22,7 @@ The hook uses USD's Python bindings (``pxr``) that Blender bundles; the extensio
 else. It is registered only when ``pxr`` can be imported: Blender hands a registered hook its export
 context through ``pxr`` and aborts the whole process when it cannot. Blender 4.2 and 5.0 bundle
 ``pxr``; the bpy 4.2 wheels have none, and the bpy 5.0 wheel ships it off ``sys.path`` (in its
-bundled Python's site-packages, which ``tests/blender_wheel.py`` adds as Blender does).
+bundled Python's site-packages, which ``tools/blender_wheel.py`` adds as Blender does).
 """
 
 import importlib.util

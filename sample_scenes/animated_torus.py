@@ -14,14 +14,11 @@ import pathlib
 import sys
 
 if __name__ == "__main__" and "bpy" not in sys.modules:  # from the venv: install the extension first
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     import blender_wheel
 
     blender_wheel.start()
 
 import bpy  # noqa: E402
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 FRAMES = 48

@@ -9,18 +9,14 @@ Run standalone: ``.venv/bin/python sample_scenes/artist_fur.py [strands]``.
 """
 
 import math
-import pathlib
 import sys
 
 if __name__ == "__main__" and "bpy" not in sys.modules:  # from the venv: install the extension first
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     import blender_wheel
 
     blender_wheel.start()
 
 import bpy  # noqa: E402
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 STRANDS = 40_000

@@ -5,7 +5,7 @@ shows the baked colours exactly (CPU, view transform 'Standard', no denoising).
 
 The scenes build their geometry only with the public operators (``bpy.ops.codim.*``); this module
 adds what plain Blender offers around them (cameras, lamps, placement, render settings). Import it
-after the extension is enabled (``tests/blender_wheel.py``) or inside Blender.
+after the extension is enabled (``tools/blender_wheel.py``) or inside Blender.
 """
 
 import contextlib
@@ -258,8 +258,10 @@ def image_pixels(path):
 
 def main(build, name, *, samples=16, resolution=(480, 270)):
     """Standalone entry of a scene script: inside Blender (a ``bpy`` already imported with the
-    extension enabled) or from the repository's venv (``.venv/bin/python sample_scenes/<name>.py``,
-    which installs the built extension first). Builds on an empty scene, bakes, saves
+    extension enabled, and this folder on ``PYTHONPATH`` so the scripts find this module:
+    ``PYTHONPATH=sample_scenes blender --python sample_scenes/<name>.py``) or from the
+    repository's venv (``.venv/bin/python sample_scenes/<name>.py``, which installs the built
+    extension first). Builds on an empty scene, bakes, saves
     ``out/<name>.blend`` and renders ``out/<name>.png``."""
     fresh_scene()
     build()

@@ -9,15 +9,11 @@ a surface in 3-space: 1/2. Used by ``demo.py``; import after the extension is en
 """
 
 import math
-import pathlib
-import sys
 
 import bpy
-import numpy as np
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
 import illustration_1  # noqa: E402
+import numpy as np
 
 
 def mean_power(k, n, p):

@@ -17,16 +17,13 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 import blender_wheel  # noqa: E402
 
 CODIM = blender_wheel.start()
 
-import bpy  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "sample_scenes"))
 import animated_torus  # noqa: E402
 import artist_fur  # noqa: E402
+import bpy  # noqa: E402
 import common  # noqa: E402
 import compensation  # noqa: E402
 import illustration_1  # noqa: E402

@@ -15,20 +15,16 @@ Run standalone: ``.venv/bin/python sample_scenes/illustration_2.py`` (writes out
 """
 
 import math
-import pathlib
 import sys
 
 if __name__ == "__main__" and "bpy" not in sys.modules:  # from the venv: install the extension first
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     import blender_wheel
 
     blender_wheel.start()
 
 import bpy  # noqa: E402
-from mathutils import Vector  # noqa: E402
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mathutils import Vector  # noqa: E402
 
 MATERIAL = dict(k_ambient=0.1, k_diffuse=0.5, k_specular=1.0, shininess=20.0, color=(1.0, 0.25, 0.30))
 """The satin ball's material (the paper, section 4)."""

@@ -16,20 +16,16 @@ Run standalone: ``.venv/bin/python sample_scenes/illustration_3.py [strands]``.
 """
 
 import math
-import pathlib
 import sys
 
 if __name__ == "__main__" and "bpy" not in sys.modules:  # from the venv: install the extension first
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     import blender_wheel
 
     blender_wheel.start()
 
 import bpy  # noqa: E402
-from mathutils import Vector  # noqa: E402
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mathutils import Vector  # noqa: E402
 
 FIBRE_MATERIAL = dict(k_ambient=0.1, k_diffuse=0.9, k_specular=0.1, shininess=20.0, color=(0.9, 0.62, 0.36))
 """The fibres' material (the paper, section 5; colour and shininess are not given)."""

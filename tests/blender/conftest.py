@@ -1,5 +1,5 @@
 """Blender tests run against the extension as a user gets it: built into a zip by Blender's own
-tool, installed into a temporary user extensions folder and enabled (see tests/blender_wheel.py).
+tool, installed into a temporary user extensions folder and enabled (see tools/blender_wheel.py).
 Every test starts from an empty scene; the installed package is the ``codim`` fixture."""
 
 import atexit
@@ -10,10 +10,8 @@ import shutil
 import sys
 import tempfile
 
+import blender_wheel
 import pytest
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-import blender_wheel  # noqa: E402
 
 HOME = pathlib.Path(tempfile.mkdtemp(prefix="codim-tests-"))
 atexit.register(shutil.rmtree, HOME, ignore_errors=True)

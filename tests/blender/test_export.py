@@ -30,7 +30,7 @@ TOLERANCE = 1.0 / 255.0
 TOOLS = pathlib.Path(__file__).resolve().parents[1] / "tools"
 HAS_PXR = importlib.util.find_spec("pxr") is not None
 """USD's Python bindings in this Blender: Blender 4.2 and 5.0 bundle them, and so does the bpy 5.0
-wheel (put on sys.path by tests/blender_wheel.py, as Blender does); the bpy 4.2 wheels have none,
+wheel (put on sys.path by tools/blender_wheel.py, as Blender does); the bpy 4.2 wheels have none,
 and there the extension registers no USD hook and exports no displayColor."""
 CURVES_COLOURS_IN_USD = bpy.app.version >= (5, 0, 0)
 """Blender 4.2's USD exporter writes no colour attributes of hair curves."""
@@ -325,7 +325,7 @@ def test_usd_carries_live_hair_curves(tmp_path):
 def test_usd_hook_is_registered_exactly_when_blender_has_pxr(mods):
     # a hook registered without pxr would make every USD export abort the process
     if bpy.app.version >= (5, 0, 0):
-        assert HAS_PXR, "the bpy 5.0 wheel bundles pxr: tests/blender_wheel.py should have put it on sys.path"
+        assert HAS_PXR, "the bpy 5.0 wheel bundles pxr: tools/blender_wheel.py should have put it on sys.path"
     assert mods.export.usd_python_available() == HAS_PXR
     assert mods.export.CodimUSDHook.is_registered == HAS_PXR
 

@@ -7,7 +7,6 @@ attenuation), and one tiny Cycles render per illustration is not blank. Full ren
 import importlib
 import math
 import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -18,7 +17,6 @@ SCENES = pathlib.Path(__file__).resolve().parents[2] / "sample_scenes"
 
 @pytest.fixture(scope="module")
 def scenes(codim):
-    sys.path.insert(0, str(SCENES))
     names = ("common", "illustration_1", "illustration_2", "illustration_3", "animated_torus", "artist_fur",
              "compensation")
     modules = {name: importlib.import_module(name) for name in names}
