@@ -2,7 +2,7 @@
 """Codim's settings: ``Object.codim`` (what an object is and how it is lit and viewed) and
 ``Scene.codim`` (the n-D light, baking options).
 
-The property names are the scripting API named in ARCHITECTURE.md and stay stable. Changing a view
+The property names are the scripting API named in docs/ARCHITECTURE.md and stay stable. Changing a view
 setting re-projects the object from its stored n-D coordinates; changing any other setting asks
 the live re-bake (when the user turned it on) to refresh the object. Both callbacks are looked up
 lazily so this module can be registered first.
