@@ -44,3 +44,15 @@ def test_engine_module_has_docstring(path):
 def test_layout_check_sees_a_blender_import(tmp_path):
     bad = ast.parse("import numpy\nfrom mathutils import Vector\n")
     assert ("mathutils", 0) in set(imported_names(bad))
+
+
+def test_no_file_points_outside_the_repository():
+    root = ENGINE.parent
+    texts = [p for pattern in ("*.py", "*.md", "*.toml") for p in root.rglob(pattern)
+             if not {".git", "node_modules"} & set(p.relative_to(root).parts)
+             and not any(part.startswith(".venv") for part in p.relative_to(root).parts)]
+    texts += [root / "codim", root / ".ci" / "run"]
+    needles = ["shared" + "/", "/" + "work/", "](" + "../"]  # spelt in pieces so this file does not match
+    outside = [f"{p.relative_to(root)}: {needle}" for p in texts for needle in needles
+               if needle in p.read_text(errors="replace")]
+    assert not outside, outside
