@@ -51,11 +51,24 @@ def timed(fn, repeats):
 def run_case(records, scene, knob, value, variant, case, repeats, **extra):
     t, colours = timed(case.bake, repeats)
     rms, mx, p99 = case.evaluate(colours)
-    rec = dict(scene=scene, knob=knob, value=value, variant=variant, points=case.points, ms=1e3 * t,
-               rms=rms, max=mx, p99=p99, **extra)
+    rec = dict(
+        scene=scene,
+        knob=knob,
+        value=value,
+        variant=variant,
+        points=case.points,
+        ms=1e3 * t,
+        rms=rms,
+        max=mx,
+        p99=p99,
+        **extra,
+    )
     records.append(rec)
-    print(f"  {scene:28s} {knob}={value!s:>10} {variant:14s} N={case.points:>8d} {1e3 * t:8.2f} ms "
-          f"rms {rms:.2e} p99 {p99:.2e} max {mx:.2e}", flush=True)
+    print(
+        f"  {scene:28s} {knob}={value!s:>10} {variant:14s} N={case.points:>8d} {1e3 * t:8.2f} ms "
+        f"rms {rms:.2e} p99 {p99:.2e} max {mx:.2e}",
+        flush=True,
+    )
     return rec
 
 
@@ -63,8 +76,11 @@ def run_case(records, scene, knob, value, variant, case, repeats, **extra):
 
 
 def sweep_ill1(records, quick, repeats):
-    samples = [160, 320, 640, 1280, 2560, 5120, 10240] if quick else \
-        [160, 320, 640, 1280, 2560, 3840, 5120, 7680, 10240, 20480, 40960]
+    samples = (
+        [160, 320, 640, 1280, 2560, 5120, 10240]
+        if quick
+        else [160, 320, 640, 1280, 2560, 3840, 5120, 7680, 10240, 20480, 40960]
+    )
     res = [16, 32, 48, 64, 96, 128, 192] if quick else [16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512]
     variant_at = set(samples[1::2] + res[1::2]) if quick else None
     for n in (3, 4):
@@ -72,13 +88,28 @@ def sweep_ill1(records, quick, repeats):
             p = model.compensation_exponent(1, n) if row == "compensated" else 1.0
             scene = f"ill1 curve k=1 n={n} {row}"
             for s in samples:
-                run_case(records, scene, "points per curve", s, "analytic f64", A.wound_curve(n, s, exponent=p),
-                         repeats)
+                run_case(
+                    records, scene, "points per curve", s, "analytic f64", A.wound_curve(n, s, exponent=p), repeats
+                )
                 if variant_at is None or s in variant_at:
-                    run_case(records, scene, "points per curve", s, "discrete f64",
-                             A.wound_curve(n, s, exponent=p, frame_kind="discrete"), repeats)
-                    run_case(records, scene, "points per curve", s, "analytic f32",
-                             A.wound_curve(n, s, exponent=p, dtype=np.float32), repeats)
+                    run_case(
+                        records,
+                        scene,
+                        "points per curve",
+                        s,
+                        "discrete f64",
+                        A.wound_curve(n, s, exponent=p, frame_kind="discrete"),
+                        repeats,
+                    )
+                    run_case(
+                        records,
+                        scene,
+                        "points per curve",
+                        s,
+                        "analytic f32",
+                        A.wound_curve(n, s, exponent=p, dtype=np.float32),
+                        repeats,
+                    )
     for n in (3, 4):
         for row in ("plain", "compensated") if n == 4 else ("plain",):  # p(2, 3) = 1: compensated == plain
             p = model.compensation_exponent(2, n) if row == "compensated" else 1.0
@@ -93,13 +124,34 @@ def sweep_ill1(records, quick, repeats):
                 kw = dict(exponent=p)
                 lights = [A.ill1_light(n)]
                 value = f"{s.points.shape[0] // r}x{r}"
-                run_case(records, scene, "mesh resolution", value, "analytic f64",
-                         A.surface_case(*args, A.ILL1_MATERIAL, lights, **kw), repeats)
+                run_case(
+                    records,
+                    scene,
+                    "mesh resolution",
+                    value,
+                    "analytic f64",
+                    A.surface_case(*args, A.ILL1_MATERIAL, lights, **kw),
+                    repeats,
+                )
                 if variant_at is None or r in variant_at:
-                    run_case(records, scene, "mesh resolution", value, "discrete f64",
-                             A.surface_case(*args, A.ILL1_MATERIAL, lights, frame_kind="discrete", **kw), repeats)
-                    run_case(records, scene, "mesh resolution", value, "analytic f32",
-                             A.surface_case(*args, A.ILL1_MATERIAL, lights, dtype=np.float32, **kw), repeats)
+                    run_case(
+                        records,
+                        scene,
+                        "mesh resolution",
+                        value,
+                        "discrete f64",
+                        A.surface_case(*args, A.ILL1_MATERIAL, lights, frame_kind="discrete", **kw),
+                        repeats,
+                    )
+                    run_case(
+                        records,
+                        scene,
+                        "mesh resolution",
+                        value,
+                        "analytic f32",
+                        A.surface_case(*args, A.ILL1_MATERIAL, lights, dtype=np.float32, **kw),
+                        repeats,
+                    )
 
 
 def sweep_ill2(records, quick, repeats):
@@ -114,14 +166,34 @@ def sweep_ill2(records, quick, repeats):
             s = geometry.satin_sphere(nu=2 * r, nv=r)
             args = (s, geometry.sphere_map, A.sphere_uv, mat, lights)
             value = f"{2 * r}x{r}"
-            run_case(records, scene, "mesh resolution", value, "analytic f64",
-                     A.surface_case(*args, eye=tuple(eye), normal_fn=A.sphere_normal_any), repeats)
+            run_case(
+                records,
+                scene,
+                "mesh resolution",
+                value,
+                "analytic f64",
+                A.surface_case(*args, eye=tuple(eye), normal_fn=A.sphere_normal_any),
+                repeats,
+            )
             if variant_at is None or r in variant_at:
-                run_case(records, scene, "mesh resolution", value, "discrete f64",
-                         A.surface_case(*args, eye=tuple(eye), frame_kind="discrete"), repeats)
-                run_case(records, scene, "mesh resolution", value, "analytic f32",
-                         A.surface_case(*args, eye=tuple(eye), normal_fn=A.sphere_normal_any, dtype=np.float32),
-                         repeats)
+                run_case(
+                    records,
+                    scene,
+                    "mesh resolution",
+                    value,
+                    "discrete f64",
+                    A.surface_case(*args, eye=tuple(eye), frame_kind="discrete"),
+                    repeats,
+                )
+                run_case(
+                    records,
+                    scene,
+                    "mesh resolution",
+                    value,
+                    "analytic f32",
+                    A.surface_case(*args, eye=tuple(eye), normal_fn=A.sphere_normal_any, dtype=np.float32),
+                    repeats,
+                )
     # panel D: meridian fibres on the sphere, conditioned (eq. 6)
     mat = shading.Material(shininess=20.0, **A.SATIN)
     meridians = 96 if quick else 360
@@ -131,9 +203,10 @@ def sweep_ill2(records, quick, repeats):
         def fmap(v):
             p, d = geometry.sphere_map(lon_all, v)
             return p, d[..., 1:2, :]
+
         return fmap
 
-    for samples in ([9, 17, 33, 65, 129] if quick else [9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257]):
+    for samples in [9, 17, 33, 65, 129] if quick else [9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257]:
         lat = np.linspace(-0.5 * math.pi, 0.5 * math.pi, samples)
         V = np.tile(lat, (meridians, 1))
         t = np.arange(1, 8) / 8
@@ -152,12 +225,30 @@ def _fibre_case(V, lon_v, lon_ref, fibre_map_for, mat, lights, eye, t, cond):
     def cmap(v):
         return maps[len(v)](v)
 
-    ref_case = A.curve_case(V, cmap, mat, lights, cyclic=False, eye=tuple(eye),
-                            surface_normal_fn=A.sphere_normal_any, condition=True, per_segment=len(t) + 1)
+    ref_case = A.curve_case(
+        V,
+        cmap,
+        mat,
+        lights,
+        cyclic=False,
+        eye=tuple(eye),
+        surface_normal_fn=A.sphere_normal_any,
+        condition=True,
+        per_segment=len(t) + 1,
+    )
     if cond:
         return ref_case
-    bake_case = A.curve_case(V, cmap, mat, lights, cyclic=False, eye=tuple(eye),
-                             surface_normal_fn=A.sphere_normal_any, condition=False, per_segment=len(t) + 1)
+    bake_case = A.curve_case(
+        V,
+        cmap,
+        mat,
+        lights,
+        cyclic=False,
+        eye=tuple(eye),
+        surface_normal_fn=A.sphere_normal_any,
+        condition=False,
+        per_segment=len(t) + 1,
+    )
     return A.Case(bake_case.points, bake_case.bake, ref_case.evaluate)
 
 
@@ -167,26 +258,59 @@ def sweep_ill3(records, quick, repeats):
     res = [16, 32, 48, 64, 96, 128, 192] if quick else [16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512]
     for r in res:
         s = geometry.bumpy_torus(nu=2 * r, nv=r)
-        case = A.surface_case(s, geometry.bumpy_torus_map, A.torus_uv, A.ILL1_MATERIAL,
-                              [shading.Light(direction=tuple(light))])
+        case = A.surface_case(
+            s, geometry.bumpy_torus_map, A.torus_uv, A.ILL1_MATERIAL, [shading.Light(direction=tuple(light))]
+        )
         run_case(records, "ill3 bumpy torus", "mesh resolution", f"{2 * r}x{r}", "analytic f64", case, repeats)
     roots = A.fur_roots(4000 if quick else 20000)
     for density in (0.9, 0.02):
         scene = f"ill3 fur C rho={density:g}"
-        for seg in ([1, 2, 3, 4, 8, 16] if quick else [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]):
+        for seg in [1, 2, 3, 4, 8, 16] if quick else [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]:
             kw = dict(density=density, eye=eye, light=light)
-            run_case(records, scene, "segments per strand", seg, "analytic f64", A.fur_case(roots, seg, **kw), repeats,
-                     strands=len(roots[0]))
+            run_case(
+                records,
+                scene,
+                "segments per strand",
+                seg,
+                "analytic f64",
+                A.fur_case(roots, seg, **kw),
+                repeats,
+                strands=len(roots[0]),
+            )
             if seg in (1, 3, 8):
-                run_case(records, scene, "segments per strand", seg, "discrete f64",
-                         A.fur_case(roots, seg, frame_kind="discrete", **kw), repeats, strands=len(roots[0]))
-                run_case(records, scene, "segments per strand", seg, "analytic f32",
-                         A.fur_case(roots, seg, dtype=np.float32, **kw), repeats, strands=len(roots[0]))
+                run_case(
+                    records,
+                    scene,
+                    "segments per strand",
+                    seg,
+                    "discrete f64",
+                    A.fur_case(roots, seg, frame_kind="discrete", **kw),
+                    repeats,
+                    strands=len(roots[0]),
+                )
+                run_case(
+                    records,
+                    scene,
+                    "segments per strand",
+                    seg,
+                    "analytic f32",
+                    A.fur_case(roots, seg, dtype=np.float32, **kw),
+                    repeats,
+                    strands=len(roots[0]),
+                )
                 # leaving conditioning out (panel C without eq. 6): error against the conditioned reference
                 ref = A.fur_case(roots, seg, **kw)
                 nocond = A.fur_case(roots, seg, condition=False, **kw)
-                run_case(records, scene, "segments per strand", seg, "no conditioning",
-                         A.Case(nocond.points, nocond.bake, ref.evaluate), repeats, strands=len(roots[0]))
+                run_case(
+                    records,
+                    scene,
+                    "segments per strand",
+                    seg,
+                    "no conditioning",
+                    A.Case(nocond.points, nocond.bake, ref.evaluate),
+                    repeats,
+                    strands=len(roots[0]),
+                )
 
 
 def exponent_study():
@@ -210,14 +334,28 @@ def _scale_inputs(kind, N, rng):
     t = rng.standard_normal((N, 1, 3)).astype(np.float32)
     t /= np.linalg.norm(t, axis=2, keepdims=True)
     if kind == "curve k=1 n=3":
-        return dict(points=pts, frame=t, material=A.ILL1_MATERIAL, lights=[A.ill1_light(3)],
-                    exponent=model.compensation_exponent(1, 3))
+        return dict(
+            points=pts,
+            frame=t,
+            material=A.ILL1_MATERIAL,
+            lights=[A.ill1_light(3)],
+            exponent=model.compensation_exponent(1, 3),
+        )
     nrm = rng.standard_normal((N, 3)).astype(np.float32)
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     h = (rng.random(N) * 0.2).astype(np.float32)
     light, eye = A.camera(50.0)
-    return dict(points=pts, frame=t, material=A.FUR_MATERIAL, lights=[shading.Light(direction=tuple(light))],
-                eye=tuple(eye), surface_normal=nrm, condition=True, height=h, density=0.9)
+    return dict(
+        points=pts,
+        frame=t,
+        material=A.FUR_MATERIAL,
+        lights=[shading.Light(direction=tuple(light))],
+        eye=tuple(eye),
+        surface_normal=nrm,
+        condition=True,
+        height=h,
+        density=0.9,
+    )
 
 
 def scale_study(quick):
@@ -233,10 +371,20 @@ def scale_study(quick):
             shading.shade(**kw)
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
-            rows.append(dict(case=kind, points=N, ms=1e3 * t, ns_per_point=1e9 * t / N, peak_mib=peak / 2**20,
-                             output_mib=N * 16 / 2**20))
-            print(f"  scale {kind:20s} N={N:>8d} {1e3 * t:9.3f} ms {1e9 * t / N:7.1f} ns/pt "
-                  f"peak {peak / 2**20:7.1f} MiB", flush=True)
+            rows.append(
+                dict(
+                    case=kind,
+                    points=N,
+                    ms=1e3 * t,
+                    ns_per_point=1e9 * t / N,
+                    peak_mib=peak / 2**20,
+                    output_mib=N * 16 / 2**20,
+                )
+            )
+            print(
+                f"  scale {kind:20s} N={N:>8d} {1e3 * t:9.3f} ms {1e9 * t / N:7.1f} ns/pt peak {peak / 2**20:7.1f} MiB",
+                flush=True,
+            )
     return rows
 
 
@@ -265,9 +413,14 @@ def python_loop_fur(points, tangents, normals, heights, light, eye, mat, rho):
         cond = max(nl, 0.0)
         d = h / max(abs(nl), 1e-30) + h / max(abs(nv), 1e-30)
         w = cond * math.exp(d * log_keep)
-        out.append((min(ka * C[0] + w * (kd * C[0] * ln + spec), 1.0),
-                    min(ka * C[1] + w * (kd * C[1] * ln + spec), 1.0),
-                    min(ka * C[2] + w * (kd * C[2] * ln + spec), 1.0), 1.0))
+        out.append(
+            (
+                min(ka * C[0] + w * (kd * C[0] * ln + spec), 1.0),
+                min(ka * C[1] + w * (kd * C[1] * ln + spec), 1.0),
+                min(ka * C[2] + w * (kd * C[2] * ln + spec), 1.0),
+                1.0,
+            )
+        )
     return out
 
 
@@ -276,16 +429,34 @@ def baseline_study(quick):
     kw = _scale_inputs("fur k=1 cond+atten", N, np.random.default_rng(2))
     kw64 = {k: (v.astype(np.float64) if isinstance(v, np.ndarray) else v) for k, v in kw.items()}
     light = kw["lights"][0].direction
-    args = (kw64["points"].tolist(), kw64["frame"][:, 0, :].tolist(), kw64["surface_normal"].tolist(),
-            kw64["height"].tolist(), light, kw["eye"], kw["material"], kw["density"])
+    args = (
+        kw64["points"].tolist(),
+        kw64["frame"][:, 0, :].tolist(),
+        kw64["surface_normal"].tolist(),
+        kw64["height"].tolist(),
+        light,
+        kw["eye"],
+        kw["material"],
+        kw["density"],
+    )
     t_py, res = timed(lambda: python_loop_fur(*args), 1 if quick else 3)
     t_np32, c32 = timed(lambda: shading.shade(**kw), 9)
     t_np64, c64 = timed(lambda: shading.shade(**kw64), 9)
     diff = float(np.abs(np.asarray(res) - c64).max())
-    row = dict(points=N, python_ns=1e9 * t_py / N, engine_f32_ns=1e9 * t_np32 / N, engine_f64_ns=1e9 * t_np64 / N,
-               speedup_f32=t_py / t_np32, speedup_f64=t_py / t_np64, max_abs_diff_vs_f64=diff)
-    print(f"  baseline fur N={N}: python {row['python_ns']:.0f} ns/pt, engine f32 {row['engine_f32_ns']:.1f}, "
-          f"f64 {row['engine_f64_ns']:.1f} ns/pt; x{row['speedup_f32']:.0f}; |diff| {diff:.1e}", flush=True)
+    row = dict(
+        points=N,
+        python_ns=1e9 * t_py / N,
+        engine_f32_ns=1e9 * t_np32 / N,
+        engine_f64_ns=1e9 * t_np64 / N,
+        speedup_f32=t_py / t_np32,
+        speedup_f64=t_py / t_np64,
+        max_abs_diff_vs_f64=diff,
+    )
+    print(
+        f"  baseline fur N={N}: python {row['python_ns']:.0f} ns/pt, engine f32 {row['engine_f32_ns']:.1f}, "
+        f"f64 {row['engine_f64_ns']:.1f} ns/pt; x{row['speedup_f32']:.0f}; |diff| {diff:.1e}",
+        flush=True,
+    )
     return row
 
 
@@ -333,22 +504,32 @@ def plots(records, scale_rows, outdir):
         fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 3.8), squeeze=False)
         for ax, scene in zip(axes[0], scenes):
             rs = [r for r in records if r["scene"] == scene]
-            for variant, marker in (("analytic f64", "o"), ("discrete f64", "s"), ("analytic f32", "^"),
-                                    ("no conditioning", "x")):
+            for variant, marker in (
+                ("analytic f64", "o"),
+                ("discrete f64", "s"),
+                ("analytic f32", "^"),
+                ("no conditioning", "x"),
+            ):
                 vs = [r for r in rs if r["variant"] == variant]
                 if vs:
-                    ax.loglog([r["ms"] for r in vs], [r["max"] for r in vs], marker, ms=4, label=f"{variant} max",
-                              alpha=0.8)
+                    ax.loglog(
+                        [r["ms"] for r in vs], [r["max"] for r in vs], marker, ms=4, label=f"{variant} max", alpha=0.8
+                    )
             main = [r for r in rs if r["variant"] == "analytic f64"]
             ax.loglog([r["ms"] for r in main], [r["rms"] for r in main], ".:", color="gray", label="analytic f64 rms")
             cand = [r for r in rs if r["variant"] != "no conditioning"]
             pts = [(r["ms"], r["max"]) for r in cand]
             front = [cand[i] for i in pareto(pts)]
-            ax.loglog([r["ms"] for r in front], [r["max"] for r in front], "-", color="red", lw=1.2,
-                      label="Pareto front (max)")
+            ax.loglog(
+                [r["ms"] for r in front],
+                [r["max"] for r in front],
+                "-",
+                color="red",
+                lw=1.2,
+                label="Pareto front (max)",
+            )
             for r in main[:: max(1, len(main) // 5)]:
-                ax.annotate(str(r["value"]), (r["ms"], r["max"]), fontsize=6, xytext=(2, 3),
-                            textcoords="offset points")
+                ax.annotate(str(r["value"]), (r["ms"], r["max"]), fontsize=6, xytext=(2, 3), textcoords="offset points")
             ax.axhline(LSB, color="k", lw=0.8, ls="--")
             ax.text(ax.get_xlim()[0], LSB * 1.1, " 1/255", fontsize=7)
             ax.set_title(scene, fontsize=8)
@@ -401,13 +582,21 @@ def main(argv=None):
     print("scale", flush=True)
     scale_rows = scale_study(args.quick)
     base = baseline_study(args.quick)
-    results = dict(machine=dict(platform=platform.platform(), cpus=os.cpu_count(), numpy=np.__version__),
-                   quick=args.quick, repeats=repeats, records=records, exponent=exps, scale=scale_rows,
-                   baseline=base)
+    results = dict(
+        machine=dict(platform=platform.platform(), cpus=os.cpu_count(), numpy=np.__version__),
+        quick=args.quick,
+        repeats=repeats,
+        records=records,
+        exponent=exps,
+        scale=scale_rows,
+        baseline=base,
+    )
     for metric in ("max", "p99", "rms"):
         best = cheapest(records, metric)
-        results[f"cheapest_{metric}"] = [dict(scene=k[0], variant=k[1], **{x: v[x] for x in ("knob", "value",
-                                          "points", "ms", "rms", "p99", "max")}) for k, v in best.items()]
+        results[f"cheapest_{metric}"] = [
+            dict(scene=k[0], variant=k[1], **{x: v[x] for x in ("knob", "value", "points", "ms", "rms", "p99", "max")})
+            for k, v in best.items()
+        ]
     print(f"\ncheapest setting with error < 1/255 (analytic f64 frames); total {time.perf_counter() - t0:.0f} s")
     best = {m: cheapest(records, m) for m in ("max", "p99", "rms")}
     print(f"{'scene':32s}" + "".join(f" | {m + ' < 1/255':>22s} {'ms':>7s}" for m in best))
@@ -415,12 +604,16 @@ def main(argv=None):
         line = f"{scene:32s}"
         for m in best:
             a = best[m].get((scene, "analytic f64"))
-            line += f" | {a['knob'].split()[0] + ' ' + str(a['value']) if a else 'none measured':>22s} " \
-                    f"{a['ms'] if a else float('nan'):7.2f}"
+            line += (
+                f" | {a['knob'].split()[0] + ' ' + str(a['value']) if a else 'none measured':>22s} "
+                f"{a['ms'] if a else float('nan'):7.2f}"
+            )
         print(line)
     for e in exps:
-        print(f"exponent k={e['k']} n={e['n']}: solved {e['solved']:.7f} table {e['table']} "
-              f"max colour diff {e['max_colour_difference']:.1e}")
+        print(
+            f"exponent k={e['k']} n={e['n']}: solved {e['solved']:.7f} table {e['table']} "
+            f"max colour diff {e['max_colour_difference']:.1e}"
+        )
     results["total_s"] = time.perf_counter() - t0
     out = HERE / "results" / ("accuracy_quick.json" if args.quick else "accuracy.json")
     out.parent.mkdir(exist_ok=True)

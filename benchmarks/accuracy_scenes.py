@@ -32,8 +32,7 @@ PAPER_LIGHT = (0.7, 0.6, 0.38)
 TABLE_1 = {(1, 3): 4.7635, (1, 4): 7.6737, (2, 3): 1.0, (2, 4): 2.0}
 ILL1_MATERIAL = shading.Material(color=(1.0, 0.85, 0.55), k_ambient=0.05, k_diffuse=0.95, k_specular=0.0)
 SATIN = dict(color=(1.0, 0.25, 0.30), k_ambient=0.1, k_diffuse=0.5, k_specular=1.0)
-FUR_MATERIAL = shading.Material(color=(0.9, 0.62, 0.36), k_ambient=0.1, k_diffuse=0.9, k_specular=0.1,
-                                shininess=20.0)
+FUR_MATERIAL = shading.Material(color=(0.9, 0.62, 0.36), k_ambient=0.1, k_diffuse=0.9, k_specular=0.1, shininess=20.0)
 WINDING = (20, 1)
 CLIFFORD_R = 1.4
 
@@ -81,9 +80,23 @@ def _lattice(m):
 # ------------------------------------------------------------------------------------------ surfaces
 
 
-def surface_case(sampled, surface_map, uv_to_params, material, lights, *, exponent=1.0, view=None,
-                 eye=None, frame_kind="analytic", dtype=np.float64, normal_fn=None, max_tris=60000,
-                 lattice=4, seed=0):
+def surface_case(
+    sampled,
+    surface_map,
+    uv_to_params,
+    material,
+    lights,
+    *,
+    exponent=1.0,
+    view=None,
+    eye=None,
+    frame_kind="analytic",
+    dtype=np.float64,
+    normal_fn=None,
+    max_tris=60000,
+    lattice=4,
+    seed=0,
+):
     """A mesh bake of ``sampled`` (a geometry.Sampled surface) against the analytic surface.
 
     frame_kind 'analytic' = frames.tangent_frame of the analytic derivatives at the vertices (or
@@ -109,8 +122,9 @@ def surface_case(sampled, surface_map, uv_to_params, material, lights, *, expone
     def bake():
         if frame_kind == "analytic":
             if normal_fn is not None:
-                return shading.shade(pts, normal_fn(pts)[:, None, :], material, lights, frame_is_normal=True,
-                                     **shade_kw)
+                return shading.shade(
+                    pts, normal_fn(pts)[:, None, :], material, lights, frame_is_normal=True, **shade_kw
+                )
             fr, _ = frames.tangent_frame(derivs)
         else:
             fr, _ = frames.mesh_tangent_frames(pts, tri_verts)
@@ -151,9 +165,23 @@ def sphere_normal_any(p):
 # ------------------------------------------------------------------------------------------ curves
 
 
-def curve_case(u_vertices, curve_map, material, lights, *, cyclic=True, exponent=1.0, view=None, eye=None,
-               frame_kind="analytic", dtype=np.float64, surface_normal_fn=None, condition=False,
-               per_segment=8, strands=None):
+def curve_case(
+    u_vertices,
+    curve_map,
+    material,
+    lights,
+    *,
+    cyclic=True,
+    exponent=1.0,
+    view=None,
+    eye=None,
+    frame_kind="analytic",
+    dtype=np.float64,
+    surface_normal_fn=None,
+    condition=False,
+    per_segment=8,
+    strands=None,
+):
     """A curve bake: colours at parameter values ``u_vertices`` (S, m) (one row per strand; closed
     when ``cyclic``), linearly interpolated per segment, against the exact model at ``per_segment - 1``
     points inside each segment. frame_kind 'analytic' = tangent_frame of the map's derivatives,
@@ -206,8 +234,10 @@ def curve_case(u_vertices, curve_map, material, lights, *, cyclic=True, exponent
 
 def wound_curve(n, samples, **kw):
     """Illustration 1's curve w = 20 u on the ordinary (n=3) or Clifford (n=4, r1 = r2 = 1.4) torus."""
+
     def cmap(u):
         return geometry.torus_curve_map(u, dimension=n, winding=WINDING, r1=CLIFFORD_R, r2=CLIFFORD_R)
+
     u = np.arange(samples) * (TWO_PI / samples)
     return curve_case(u[None, :], cmap, ILL1_MATERIAL, [ill1_light(n)], **kw)
 
@@ -234,8 +264,18 @@ def fur_roots(strands, seed=3, length=0.2, randomness=0.3, jitter_deg=12.0):
     return p, nrm, direction, lengths
 
 
-def fur_case(roots, segments, *, density, condition=True, eye=None, light=None, dtype=np.float64,
-             frame_kind="analytic", per_segment=8):
+def fur_case(
+    roots,
+    segments,
+    *,
+    density,
+    condition=True,
+    eye=None,
+    light=None,
+    dtype=np.float64,
+    frame_kind="analytic",
+    per_segment=8,
+):
     """Straight strands of ``segments`` segments: colours at the strand points (coat depth from
     fur.coat_depth), linearly interpolated, against the exact model (exact h = (1 - t) H) at points
     inside each segment. frame_kind 'discrete' = polyline_tangents of the strand points."""
@@ -291,5 +331,5 @@ def exponent_table_error(k, n):
     difference for Illustration 1's material), and the solved p."""
     p = model.compensation_exponent(k, n)
     s = np.linspace(0.0, 1.0, 200001)
-    d = np.abs(s ** p - s ** TABLE_1[(k, n)]) * ILL1_MATERIAL.k_diffuse * max(ILL1_MATERIAL.color)
+    d = np.abs(s**p - s ** TABLE_1[(k, n)]) * ILL1_MATERIAL.k_diffuse * max(ILL1_MATERIAL.color)
     return p, float(d.max())

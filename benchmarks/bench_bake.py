@@ -76,8 +76,11 @@ def measure(bake, obj, scene, repeat):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "bake.json"),
-                        help="results file (default benchmarks/results/bake.json)")
+    parser.add_argument(
+        "--output",
+        default=str(ROOT / "benchmarks" / "results" / "bake.json"),
+        help="results file (default benchmarks/results/bake.json)",
+    )
     args = parser.parse_args()
     codim = blender_wheel.start()
     import bpy
@@ -101,18 +104,35 @@ def main():
         bpy.context.view_layer.update()
         bake.bake_object(obj, scene)  # first bake: creates the attribute and material, caches normals
         timing = measure(bake, obj, scene, args.repeat)
-        results.append({"case": label, "points": len(obj.data.attributes["position"].data),
-                        **{f"{k}_ms": round(v * 1e3, 2) for k, v in timing.items()}})
+        results.append(
+            {
+                "case": label,
+                "points": len(obj.data.attributes["position"].data),
+                **{f"{k}_ms": round(v * 1e3, 2) for k, v in timing.items()},
+            }
+        )
         bpy.data.objects.remove(obj)
 
     print(f"{'case':32s} {'points':>10s} {'read ms':>9s} {'shade ms':>9s} {'write ms':>9s} {'total ms':>9s}")
     for r in results:
-        print(f"{r['case']:32s} {r['points']:>10,d} {r['read_ms']:9.1f} {r['shade_ms']:9.1f} "
-              f"{r['write_ms']:9.1f} {r['total_ms']:9.1f}")
+        print(
+            f"{r['case']:32s} {r['points']:>10,d} {r['read_ms']:9.1f} {r['shade_ms']:9.1f} "
+            f"{r['write_ms']:9.1f} {r['total_ms']:9.1f}"
+        )
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"repeat": args.repeat, "cpu_count": os.cpu_count(), "results": results,
-                               "goal": "re-bake of a 100k-vertex mesh < 30 ms"}, indent=2) + "\n")
+    out.write_text(
+        json.dumps(
+            {
+                "repeat": args.repeat,
+                "cpu_count": os.cpu_count(),
+                "results": results,
+                "goal": "re-bake of a 100k-vertex mesh < 30 ms",
+            },
+            indent=2,
+        )
+        + "\n"
+    )
     print(f"wrote {out}")
 
 

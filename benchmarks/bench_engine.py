@@ -82,9 +82,10 @@ def plain_numpy(points, frame, normal, height, mat, light_dir, eye, rho):
         att = np.exp(d * np.log1p(-rho).astype(dt))
     wgt = np.clip(nl, 0, 1) * att
     C = np.asarray(mat.color, dtype=dt)
-    rgb = mat.k_ambient * C + wgt[:, None] * (mat.k_diffuse * C * lN[:, None]
-                                              + mat.k_specular * np.asarray(mat.specular_color, dtype=dt)
-                                              * (S ** dt.type(mat.shininess))[:, None])
+    rgb = mat.k_ambient * C + wgt[:, None] * (
+        mat.k_diffuse * C * lN[:, None]
+        + mat.k_specular * np.asarray(mat.specular_color, dtype=dt) * (S ** dt.type(mat.shininess))[:, None]
+    )
     out = np.empty((len(points), 4), dtype=dt)
     out[:, :3] = np.clip(rgb, 0, 1)
     out[:, 3] = 1
@@ -181,6 +182,7 @@ def clifford_case(N, repeats):
     out = np.empty((N, 4), np.float32)
     res = {"points": N, "dtype": "float32"}
     for name, frame, is_normal in (("tangent_rows", T, False), ("normal_rows", Nf, True)):
+
         def run(frame=frame, is_normal=is_normal):
             shading.shade(pts, frame, mat, lights, frame_is_normal=is_normal, exponent=2.0, eye=eye, out=out)
 
@@ -202,9 +204,14 @@ def main(argv=None):
     repeats = args.repeats or (3 if args.quick else 7)
     N = FUR_POINTS // scale
     results = {
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "numpy": np.__version__,
-                    "python": platform.python_version()},
-        "quick": args.quick, "repeats": repeats,
+        "machine": {
+            "cpus": os.cpu_count(),
+            "platform": platform.platform(),
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "quick": args.quick,
+        "repeats": repeats,
         "chunk_size": shading.DEFAULT_CHUNK_SIZE,
     }
     results["fur_float32"] = fur_case(N, np.float32, repeats)
@@ -219,29 +226,46 @@ def main(argv=None):
     fl32, fl64, flc = f32["floor_read_write_s"], f64["floor_read_write_s"], cl["floor_read_write_s"]
     rows = [
         ("fur k=1 n=3 f32: memory floor (read+write)", fl32, f32["floor_ns_per_point"], 1.0),
-        ("fur k=1 n=3 f32: copy floor (copy+write)", f32["floor_copy_write_s"], None,
-         f32["floor_copy_write_s"] / fl32),
+        ("fur k=1 n=3 f32: copy floor (copy+write)", f32["floor_copy_write_s"], None, f32["floor_copy_write_s"] / fl32),
         ("fur k=1 n=3 f32: shade, 2 threads", f32["shade_s"], f32["shade_ns_per_point"], f32["ratio_to_floor"]),
         ("fur k=1 n=3 f32: shade, 1 thread", f1["shade_s"], f1["shade_ns_per_point"], f1["shade_s"] / fl32),
-        ("fur k=1 n=3 f32: plain numpy (unchunked)", f32["plain_s"], f32["plain_ns_per_point"],
-         f32["plain_ratio_to_floor"]),
+        (
+            "fur k=1 n=3 f32: plain numpy (unchunked)",
+            f32["plain_s"],
+            f32["plain_ns_per_point"],
+            f32["plain_ratio_to_floor"],
+        ),
         ("fur k=1 n=3 f64: memory floor", fl64, f64["floor_ns_per_point"], 1.0),
         ("fur k=1 n=3 f64: shade, 2 threads", f64["shade_s"], f64["shade_ns_per_point"], f64["ratio_to_floor"]),
-        ("fur k=1 n=3 f64: plain numpy (unchunked)", f64["plain_s"], f64["plain_ns_per_point"],
-         f64["plain_ratio_to_floor"]),
-        ("clifford k=2 n=4 f32: 2 tangent rows", cl["tangent_rows_s"], cl["tangent_rows_ns_per_point"],
-         cl["tangent_rows_s"] / flc),
-        ("clifford k=2 n=4 f32: 2 normal rows", cl["normal_rows_s"], cl["normal_rows_ns_per_point"],
-         cl["normal_rows_s"] / flc),
+        (
+            "fur k=1 n=3 f64: plain numpy (unchunked)",
+            f64["plain_s"],
+            f64["plain_ns_per_point"],
+            f64["plain_ratio_to_floor"],
+        ),
+        (
+            "clifford k=2 n=4 f32: 2 tangent rows",
+            cl["tangent_rows_s"],
+            cl["tangent_rows_ns_per_point"],
+            cl["tangent_rows_s"] / flc,
+        ),
+        (
+            "clifford k=2 n=4 f32: 2 normal rows",
+            cl["normal_rows_s"],
+            cl["normal_rows_ns_per_point"],
+            cl["normal_rows_s"] / flc,
+        ),
     ]
     for name, t, ns, ratio in rows:
         ns_s = f"{ns:8.2f}" if ns is not None else f"{'':8s}"
         print(f"{name:44s} {t * 1e3:9.1f} {ns_s} {ratio:8.2f}")
-    print(f"fur f32: {f32['points']:,} points, inputs {f32['input_bytes'] * MB:.0f} MiB,"
-          f" output {f32['output_bytes'] * MB:.0f} MiB;"
-          f" peak extra memory of shade with out given {f32['peak_extra_bytes_out_preallocated'] * MB:.2f} MiB,"
-          f" without {f32['peak_bytes_with_output'] * MB:.1f} MiB; speed-up vs plain {f32['speedup_vs_plain']:.1f}x;"
-          f" max |diff| vs plain {f32['max_abs_diff_vs_plain']:.2e}")
+    print(
+        f"fur f32: {f32['points']:,} points, inputs {f32['input_bytes'] * MB:.0f} MiB,"
+        f" output {f32['output_bytes'] * MB:.0f} MiB;"
+        f" peak extra memory of shade with out given {f32['peak_extra_bytes_out_preallocated'] * MB:.2f} MiB,"
+        f" without {f32['peak_bytes_with_output'] * MB:.1f} MiB; speed-up vs plain {f32['speedup_vs_plain']:.1f}x;"
+        f" max |diff| vs plain {f32['max_abs_diff_vs_plain']:.2e}"
+    )
     print(f"fur f64: peak extra memory with out given {f64['peak_extra_bytes_out_preallocated'] * MB:.2f} MiB")
     outdir = ROOT / "benchmarks" / "results"
     outdir.mkdir(parents=True, exist_ok=True)

@@ -112,15 +112,21 @@ def main():
         }
         row["speedup"] = row["before_ms"] / row["after_ms"]
         rows.append(row)
-        print(f"{name:34s} {row['points']:>10,d}  before {row['before_ms']:8.1f} ms  "
-              f"after {row['after_ms']:7.1f} ms  x{row['speedup']:4.1f}  peak MiB "
-              f"{row['before_peak_mib']:6.0f} -> {row['after_peak_mib']:5.0f}  "
-              f"{'identical' if same else ('close' if close else 'DIFFERENT')}", flush=True)
+        print(
+            f"{name:34s} {row['points']:>10,d}  before {row['before_ms']:8.1f} ms  "
+            f"after {row['after_ms']:7.1f} ms  x{row['speedup']:4.1f}  peak MiB "
+            f"{row['before_peak_mib']:6.0f} -> {row['after_peak_mib']:5.0f}  "
+            f"{'identical' if same else ('close' if close else 'DIFFERENT')}",
+            flush=True,
+        )
     res = ROOT / "benchmarks" / "results"
     res.mkdir(exist_ok=True)
     out = res / ("frames_quick.json" if args.quick else "frames.json")
-    out.write_text(json.dumps({"machine": platform.platform(), "numpy": np.__version__,
-                               "repeat": args.repeat, "rows": rows}, indent=1))
+    out.write_text(
+        json.dumps(
+            {"machine": platform.platform(), "numpy": np.__version__, "repeat": args.repeat, "rows": rows}, indent=1
+        )
+    )
     print(f"wrote {out.relative_to(ROOT)}")
 
 

@@ -52,8 +52,7 @@ def _start(zip_path):
     import bpy
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    mods = {name: importlib.import_module(f"{codim.__name__}.operators.{name}")
-            for name in ("fur", "add", "ndstore")}
+    mods = {name: importlib.import_module(f"{codim.__name__}.operators.{name}") for name in ("fur", "add", "ndstore")}
     try:
         mods["bake"] = importlib.import_module(f"{codim.__name__}.operators.bake")
     except ImportError:
@@ -101,8 +100,14 @@ def case_generate(zip_path, count):
         data = obj.data
         bpy.data.objects.remove(obj)
         bpy.data.hair_curves.remove(data)
-    return {"generate_s": statistics.median(times), "generate_min_s": min(times), "points": points,
-            "rss_before_mib": rss_before, "rss_peak_mib": rss_peak, "rss_growth_mib": rss_peak - rss_before}
+    return {
+        "generate_s": statistics.median(times),
+        "generate_min_s": min(times),
+        "points": points,
+        "rss_before_mib": rss_before,
+        "rss_peak_mib": rss_peak,
+        "rss_growth_mib": rss_peak - rss_before,
+    }
 
 
 def _lit_scene(bpy, scene):
@@ -159,8 +164,11 @@ def case_bake(zip_path, count, render, images=None):
         t = time.perf_counter()
         bake(obj, scene)
         rebake.append(time.perf_counter() - t)
-    out = {"bake_s": statistics.median(times), "rebake_after_light_move_s": statistics.median(rebake),
-           "bake_rss_peak_mib": _rss_mib()}
+    out = {
+        "bake_s": statistics.median(times),
+        "rebake_after_light_move_s": statistics.median(rebake),
+        "bake_rss_peak_mib": _rss_mib(),
+    }
     if not render:
         return out
     r = scene.render
@@ -185,9 +193,11 @@ def case_bake(zip_path, count, render, images=None):
 
 def _child(args):
     count = args.count
-    result = {"floor": lambda: case_floor(args.zip, count),
-              "generate": lambda: case_generate(args.zip, count),
-              "bake": lambda: case_bake(args.zip, count, not args.no_render, args.images)}[args.case]()
+    result = {
+        "floor": lambda: case_floor(args.zip, count),
+        "generate": lambda: case_generate(args.zip, count),
+        "bake": lambda: case_bake(args.zip, count, not args.no_render, args.images),
+    }[args.case]()
     print("RESULT " + json.dumps(result), flush=True)
 
 
@@ -208,8 +218,13 @@ def main():
     import blender_wheel
 
     zip_path = blender_wheel.build(tempfile.mkdtemp(prefix="codim-bench-fur-"))
-    results = {"segments": args.count, "strands": args.count, "segments_per_strand": 1,
-               "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)", "python": platform.python_version()}
+    results = {
+        "segments": args.count,
+        "strands": args.count,
+        "segments_per_strand": 1,
+        "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)",
+        "python": platform.python_version(),
+    }
     for case in ("floor", "generate", "bake"):
         command = [sys.executable, __file__, "--case", case, "--zip", str(zip_path), "--count", str(args.count)]
         if args.no_render:
@@ -221,7 +236,7 @@ def main():
         if done.returncode != 0 or not lines:
             results[case] = f"failed: {done.stderr.strip().splitlines()[-1:] or done.returncode}"
             continue
-        results.update(json.loads(lines[-1][len("RESULT "):]))
+        results.update(json.loads(lines[-1][len("RESULT ") :]))
 
     rows = [
         ("Blender floor: add_curves + foreach_set", "floor_s", "s", None),

@@ -83,9 +83,14 @@ def main():
     coat.codim.live = True
     bpy.context.view_layer.update()
     live_s = _median_update(bpy, lamp, args.repeat)
-    results["fur"] = {"strands": args.strands, "points": points, "rebake_s": round(rebake_s, 4),
-                      "live_s": round(live_s, 4), "live_over_rebake": round(live_s / rebake_s, 3),
-                      "goal": "live <= 1/3 of the re-bake"}
+    results["fur"] = {
+        "strands": args.strands,
+        "points": points,
+        "rebake_s": round(rebake_s, 4),
+        "live_s": round(live_s, 4),
+        "live_over_rebake": round(live_s / rebake_s, 3),
+        "goal": "live <= 1/3 of the re-bake",
+    }
     bpy.data.objects.remove(coat)
     bpy.data.objects.remove(surface)
 
@@ -95,14 +100,21 @@ def main():
     mesh.codim.live = True
     bpy.context.view_layer.update()
     mesh_live_s = _median_update(bpy, lamp, args.repeat)
-    results["mesh"] = {"vertices": len(mesh.data.vertices), "update_without_modifier_ms": round(plain_s * 1e3, 2),
-                       "live_update_ms": round(mesh_live_s * 1e3, 2)}
+    results["mesh"] = {
+        "vertices": len(mesh.data.vertices),
+        "update_without_modifier_ms": round(plain_s * 1e3, 2),
+        "live_update_ms": round(mesh_live_s * 1e3, 2),
+    }
 
     fur_r, mesh_r = results["fur"], results["mesh"]
-    print(f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s, "
-          f"live {fur_r['live_s']:.3f} s, live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)")
-    print(f"mesh {mesh_r['vertices']:,} vertices: update without the modifier "
-          f"{mesh_r['update_without_modifier_ms']:.1f} ms, live update {mesh_r['live_update_ms']:.1f} ms")
+    print(
+        f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s, "
+        f"live {fur_r['live_s']:.3f} s, live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)"
+    )
+    print(
+        f"mesh {mesh_r['vertices']:,} vertices: update without the modifier "
+        f"{mesh_r['update_without_modifier_ms']:.1f} ms, live update {mesh_r['live_update_ms']:.1f} ms"
+    )
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")
@@ -116,14 +128,18 @@ def main():
         print("matplotlib not installed: no plot (pip install -r benchmarks/requirements.txt)")
         return
     figure, (left, right) = plt.subplots(1, 2, figsize=(8, 3.2))
-    left.bar(["re-bake (numpy)", "live (Geometry Nodes)"], [fur_r["rebake_s"], fur_r["live_s"]],
-             color=["#888888", "#d04050"])
+    left.bar(
+        ["re-bake (numpy)", "live (Geometry Nodes)"], [fur_r["rebake_s"], fur_r["live_s"]], color=["#888888", "#d04050"]
+    )
     left.axhline(fur_r["rebake_s"] / 3, color="k", ls="--", lw=1, label="goal: 1/3 of the re-bake")
     left.set_ylabel("seconds per lamp turn")
     left.set_title(f"fur, {fur_r['strands']:,} strands", fontsize=10)
     left.legend(fontsize=8)
-    right.bar(["no modifier", "live"], [mesh_r["update_without_modifier_ms"], mesh_r["live_update_ms"]],
-              color=["#888888", "#d04050"])
+    right.bar(
+        ["no modifier", "live"],
+        [mesh_r["update_without_modifier_ms"], mesh_r["live_update_ms"]],
+        color=["#888888", "#d04050"],
+    )
     right.set_ylabel("ms per update")
     right.set_title(f"mesh, {mesh_r['vertices']:,} vertices", fontsize=10)
     figure.tight_layout()

@@ -61,26 +61,30 @@ def _cache_mib(bake):
             if hasattr(a, "nbytes") and id(a) not in seen:
                 seen.add(id(a))
                 total += a.nbytes
-    return total / 2 ** 20
+    return total / 2**20
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--quick", action="store_true", help="100,000 strands instead of 2,408,448")
-    parser.add_argument("--output", help="results file (default benchmarks/results/rebake.json, "
-                                         "rebake_quick.json with --quick)")
+    parser.add_argument(
+        "--output", help="results file (default benchmarks/results/rebake.json, rebake_quick.json with --quick)"
+    )
     args = parser.parse_args()
     count = 100_000 if args.quick else bench_fur.SEGMENTS
-    output = pathlib.Path(args.output or ROOT / "benchmarks" / "results" /
-                          ("rebake_quick.json" if args.quick else "rebake.json"))
+    output = pathlib.Path(
+        args.output or ROOT / "benchmarks" / "results" / ("rebake_quick.json" if args.quick else "rebake.json")
+    )
 
     codim = blender_wheel.start()
     import bpy
     import numpy as np
 
-    mods = {name: importlib.import_module(f"{codim.__name__}.operators.{name}")
-            for name in ("fur", "add", "ndstore", "bake")}
+    mods = {
+        name: importlib.import_module(f"{codim.__name__}.operators.{name}")
+        for name in ("fur", "add", "ndstore", "bake")
+    }
     bake, ndstore = mods["bake"], mods["ndstore"]
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -109,8 +113,17 @@ def main():
         attribute.data.foreach_get("color", colours)  # the baked colours, written back as the bake does
         normals = np.empty(points * 3, dtype=np.float32)
         depths = np.empty(points, dtype=np.float32)
-        keys = ("rebake", "rebake_shade", "rebake_uncached", "read", "write", "read_met", "write_met",
-                "read_fur_met", "shade")
+        keys = (
+            "rebake",
+            "rebake_shade",
+            "rebake_uncached",
+            "read",
+            "write",
+            "read_met",
+            "write_met",
+            "read_fur_met",
+            "shade",
+        )
         times = {k: [] for k in keys}
 
         def timed(key, f, *f_args, **f_kwargs):
@@ -130,8 +143,13 @@ def main():
             data.update_tag()
             turn()
             timed("read_met", data.attributes["position"].data.foreach_get, "vector", positions)
-            timed("read_fur_met", lambda: (data.attributes[ndstore.ROOT_NORMAL].data.foreach_get("vector", normals),
-                                           data.attributes[ndstore.COAT_DEPTH].data.foreach_get("value", depths)))
+            timed(
+                "read_fur_met",
+                lambda: (
+                    data.attributes[ndstore.ROOT_NORMAL].data.foreach_get("vector", normals),
+                    data.attributes[ndstore.COAT_DEPTH].data.foreach_get("value", depths),
+                ),
+            )
             timed("write_met", attribute.data.foreach_set, "color", colours)
             # the strict floor: the same, on arrays Blender owns alone
             timed("read", data.attributes["position"].data.foreach_get, "vector", positions)
@@ -161,8 +179,11 @@ def main():
     floor_fur = floor_met + ms["read_fur_met"]
     r = {key: round(value, 1) for key, value in ms.items()}
     results = {
-        "strands": count, "points": points, "repeat": args.repeat,
-        "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)", "python": platform.python_version(),
+        "strands": count,
+        "points": points,
+        "repeat": args.repeat,
+        "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)",
+        "python": platform.python_version(),
         "rebake_ms": r["rebake"],
         "rebake_shade_ms": r["rebake_shade"],
         "rebake_other_ms": round(ms["rebake"] - ms["rebake_shade"], 1),
@@ -186,10 +207,12 @@ def main():
         "cached_equals_uncached": bool(np.array_equal(cached, uncached)),
         "cache_mib": round(cache_mib, 1),
         "cache_stats_last_run": stats,
-        "notes": ("floor: foreach_get/foreach_set on arrays Blender owns alone. as met: the same right after the "
-                  "depsgraph evaluated the previous bake's write, as every re-bake finds the data (the evaluated "
-                  "copy shares the arrays and Blender copies each one on its first RNA access). all fur inputs: "
-                  "plus the root normals and coat depths a fur bake must read."),
+        "notes": (
+            "floor: foreach_get/foreach_set on arrays Blender owns alone. as met: the same right after the "
+            "depsgraph evaluated the previous bake's write, as every re-bake finds the data (the evaluated "
+            "copy shares the arrays and Blender copies each one on its first RNA access). all fur inputs: "
+            "plus the root normals and coat depths a fur bake must read."
+        ),
     }
     rows = [
         ("re-bake after a sun turn (cache warm)", "rebake_ms"),
@@ -208,8 +231,10 @@ def main():
     print(f"\nRe-bake of {count:,} fur strands ({points:,} points), medians of {args.repeat} ({results['machine']})")
     for label, key in rows:
         print(f"{label:42s} {results[key]:9.1f} ms")
-    print(f"{'ratio to the floor (goal <= ' + str(GOAL) + ')':42s} {results['ratio_to_floor']:9.2f}"
-          f"   (cache emptied: {results['uncached_ratio_to_floor']:.2f})")
+    print(
+        f"{'ratio to the floor (goal <= ' + str(GOAL) + ')':42s} {results['ratio_to_floor']:9.2f}"
+        f"   (cache emptied: {results['uncached_ratio_to_floor']:.2f})"
+    )
     print(f"{'ratio to the floor as met':42s} {results['ratio_to_floor_as_met']:9.2f}")
     print(f"{'ratio to the floor with all fur inputs':42s} {results['ratio_to_floor_all_fur_inputs_as_met']:9.2f}")
     print(f"{'cached colours == uncached':42s} {results['cached_equals_uncached']!s:>9s}")

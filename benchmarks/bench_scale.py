@@ -47,7 +47,7 @@ def _build(case, points, bpy, np, codim):
     scene.collection.objects.link(camera)
     scene.camera = camera
     if case == "mesh":
-        obj = bench_bake.grid_mesh(bpy, np, max(int(round(points ** 0.5)), 2), "Mesh")
+        obj = bench_bake.grid_mesh(bpy, np, max(int(round(points**0.5)), 2), "Mesh")
     else:
         per = 8 if case == "curves" else 2
         obj = bench_bake.hair(bpy, np, max(points // per, 1), per, case)
@@ -89,8 +89,17 @@ def run_case(case, points, repeat):
         done = bake.bake_object(obj, scene)
         times.append(time.perf_counter() - t0)
     peak = _status("VmHWM")
-    print(json.dumps({"case": case, "points": int(done), "seconds": statistics.median(times),
-                      "extra_bytes": max(peak - before, 0), "rss_bytes": before}))
+    print(
+        json.dumps(
+            {
+                "case": case,
+                "points": int(done),
+                "seconds": statistics.median(times),
+                "extra_bytes": max(peak - before, 0),
+                "rss_bytes": before,
+            }
+        )
+    )
 
 
 def plot(rows, path):
@@ -108,7 +117,7 @@ def plot(rows, path):
         n = [r["points"] for r in mine]
         left.loglog(n, [1e9 * r["seconds"] / r["points"] for r in mine], "o-", label=case)
         grown = [r for r in mine if r["extra_bytes"] > 0]  # small bakes reuse freed memory: nothing new
-        right.loglog([r["points"] for r in grown], [r["extra_bytes"] / 2 ** 20 for r in grown], "o-", label=case)
+        right.loglog([r["points"] for r in grown], [r["extra_bytes"] / 2**20 for r in grown], "o-", label=case)
     left.set(xlabel="points", ylabel="bake time per point (ns)", title="bake_object, median")
     right.set(xlabel="points", ylabel="peak extra memory (MiB)", title="during the bake (0 not shown)")
     for axis in (left, right):
@@ -133,8 +142,12 @@ def main(argv=None):
     print(f"{'case':8s} {'points':>10s} {'ms':>9s} {'ns/pt':>8s} {'extra MiB':>10s} {'B/pt':>6s}")
     for case in CASES:
         for size in QUICK_SIZES if args.quick else SIZES:
-            done = subprocess.run([sys.executable, __file__, "--repeat", str(args.repeat), "--case", case, str(size)],
-                                  capture_output=True, text=True, cwd=ROOT)
+            done = subprocess.run(
+                [sys.executable, __file__, "--repeat", str(args.repeat), "--case", case, str(size)],
+                capture_output=True,
+                text=True,
+                cwd=ROOT,
+            )
             lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
             if done.returncode != 0 or not lines:
                 print(f"{case} {size}: failed\n{done.stdout[-2000:]}{done.stderr[-2000:]}")
@@ -142,8 +155,11 @@ def main(argv=None):
             row = json.loads(lines[-1])
             rows.append(row)
             per_point = 1e9 * row["seconds"] / row["points"]
-            print(f"{case:8s} {row['points']:10,d} {1e3 * row['seconds']:9.2f} {per_point:8.1f}"
-                  f" {row['extra_bytes'] / 2 ** 20:10.1f} {row['extra_bytes'] / row['points']:6.1f}", flush=True)
+            print(
+                f"{case:8s} {row['points']:10,d} {1e3 * row['seconds']:9.2f} {per_point:8.1f}"
+                f" {row['extra_bytes'] / 2**20:10.1f} {row['extra_bytes'] / row['points']:6.1f}",
+                flush=True,
+            )
     name = "scale_quick.json" if args.quick else "scale.json"
     out = HERE / "results" / name
     out.write_text(json.dumps({"repeat": args.repeat, "cpu_count": os.cpu_count(), "rows": rows}, indent=2) + "\n")

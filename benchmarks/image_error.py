@@ -41,9 +41,11 @@ import numpy as np  # noqa: E402
 presets = importlib.import_module(CODIM.__name__ + ".codim_addon.presets")
 QUALITIES = presets.QUALITIES
 REFERENCE = "REFERENCE"
-PRESET_KEYS = {"codim.add_torus": ("resolution_u", "resolution_v"),
-               "codim.add_torus_curve": ("samples",),
-               "codim.add_satin_sphere": ("resolution_u", "resolution_v", "fibre_samples")}
+PRESET_KEYS = {
+    "codim.add_torus": ("resolution_u", "resolution_v"),
+    "codim.add_torus_curve": ("samples",),
+    "codim.add_satin_sphere": ("resolution_u", "resolution_v", "fibre_samples"),
+}
 
 
 def _reference_kwargs(idname, kwargs):
@@ -56,8 +58,9 @@ def _reference_kwargs(idname, kwargs):
         return dict(samples=4 * presets.curve_samples("FINAL", turns))
     if idname == "codim.add_satin_sphere":
         nu, nv = presets.surface_resolution("sphere", "FINAL", illustration_2.MATERIAL["shininess"])
-        return dict(resolution_u=2 * nu, resolution_v=2 * nv,
-                    fibre_samples=4 * (presets.fibre_samples("FINAL") - 1) + 1)
+        return dict(
+            resolution_u=2 * nu, resolution_v=2 * nv, fibre_samples=4 * (presets.fibre_samples("FINAL") - 1) + 1
+        )
     return {}
 
 
@@ -69,6 +72,7 @@ def _patched_run_add(original, mode):
         if mode == REFERENCE:
             kwargs.update(_reference_kwargs(idname, kwargs))
         return original(operator, **kwargs)
+
     return run_add
 
 
@@ -114,8 +118,9 @@ def build_scene(name, mode, strands):
             illustration_2.build(labels=False)
         else:
             density = illustration_3.DENSITY
-            segments = 4 * presets.fur_segments("FINAL", density) if mode == REFERENCE else \
-                presets.fur_segments(mode, density)
+            segments = (
+                4 * presets.fur_segments("FINAL", density) if mode == REFERENCE else presets.fur_segments(mode, density)
+            )
             illustration_3.build(strands=strands, segments=segments, labels=False)
     finally:
         common.run_add = original
@@ -132,16 +137,24 @@ def measure(name, mode, args, outdir, seed=0):
     points = _points(scene)
     pixels = _render(scene, outdir / f"{name}_{mode.lower()}_{seed}.png", args.size, args.samples, seed)
     t_total = time.perf_counter() - t0
-    return pixels, dict(points=points, build_s=t_build, bake_s=t_bake, render_s=t_total - t_build - t_bake,
-                        total_s=t_total)
+    return pixels, dict(
+        points=points, build_s=t_build, bake_s=t_bake, render_s=t_total - t_build - t_bake, total_s=t_total
+    )
 
 
 def error(a, b):
     d = np.abs(a - b)
     rms, mx = float(np.sqrt(np.mean(d * d))), float(d.max())
     p99 = float(np.percentile(d.max(axis=-1), 99.0))
-    return dict(rms=rms, max=mx, p99=p99, rms_levels=255 * rms, max_levels=255 * mx, p99_levels=255 * p99,
-                pixels_over_1_level=float(np.mean(d.max(axis=-1) > 1.0 / 255.0)))
+    return dict(
+        rms=rms,
+        max=mx,
+        p99=p99,
+        rms_levels=255 * rms,
+        max_levels=255 * mx,
+        p99_levels=255 * p99,
+        pixels_over_1_level=float(np.mean(d.max(axis=-1) > 1.0 / 255.0)),
+    )
 
 
 def main(argv=None):
@@ -160,16 +173,22 @@ def main(argv=None):
         ref, ref_info = measure(name, REFERENCE, args, outdir)
         noise, _ = measure(name, REFERENCE, args, outdir, seed=1)
         rows = {REFERENCE: dict(ref_info, noise_floor=error(ref, noise))}
-        print(f"{name}: reference {ref_info['points']:,} points, {ref_info['total_s']:.1f} s; noise floor "
-              f"rms {rows[REFERENCE]['noise_floor']['rms_levels']:.3f} max "
-              f"{rows[REFERENCE]['noise_floor']['max_levels']:.2f} levels", flush=True)
+        print(
+            f"{name}: reference {ref_info['points']:,} points, {ref_info['total_s']:.1f} s; noise floor "
+            f"rms {rows[REFERENCE]['noise_floor']['rms_levels']:.3f} max "
+            f"{rows[REFERENCE]['noise_floor']['max_levels']:.2f} levels",
+            flush=True,
+        )
         for q in QUALITIES:
             px, info = measure(name, q, args, outdir)
             rows[q] = dict(info, **error(ref, px))
             r = rows[q]
-            print(f"  {q:8s} {r['points']:>10,d} pts  rms {r['rms_levels']:6.3f}  p99 {r['p99_levels']:6.2f}  "
-                  f"max {r['max_levels']:6.1f} levels  >1 level {100 * r['pixels_over_1_level']:5.2f} % px  "
-                  f"build {r['build_s']:5.2f} bake {r['bake_s']:5.2f} render {r['render_s']:5.2f} s", flush=True)
+            print(
+                f"  {q:8s} {r['points']:>10,d} pts  rms {r['rms_levels']:6.3f}  p99 {r['p99_levels']:6.2f}  "
+                f"max {r['max_levels']:6.1f} levels  >1 level {100 * r['pixels_over_1_level']:5.2f} % px  "
+                f"build {r['build_s']:5.2f} bake {r['bake_s']:5.2f} render {r['render_s']:5.2f} s",
+                flush=True,
+            )
         results["scenes"][name] = rows
     out = ROOT / "benchmarks" / "results" / "image_error.json"
     out.parent.mkdir(exist_ok=True)

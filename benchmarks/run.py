@@ -48,8 +48,19 @@ def ensure_matplotlib():
     if importlib.util.find_spec("matplotlib") is not None:
         return
     print("bench: installing benchmarks/requirements.txt (matplotlib, for the accuracy plots)", flush=True)
-    subprocess.run([sys.executable, "-m", "pip", "install", "--disable-pip-version-check", "-q", "-r",
-                    str(HERE / "requirements.txt")], check=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--disable-pip-version-check",
+            "-q",
+            "-r",
+            str(HERE / "requirements.txt"),
+        ],
+        check=True,
+    )
 
 
 def run(script, args, result):
@@ -72,8 +83,12 @@ def headlines(script, data):
     out = []
     if script == "bench_engine.py":
         f = data["fur_float32"]
-        out.append((f"shade, fur {f['points']:,} pts f32", f"{_ms(f['shade_s'])}, {f['shade_ns_per_point']:.1f} "
-                    f"ns/pt, {f['ratio_to_floor']:.1f}x memory floor"))
+        out.append(
+            (
+                f"shade, fur {f['points']:,} pts f32",
+                f"{_ms(f['shade_s'])}, {f['shade_ns_per_point']:.1f} ns/pt, {f['ratio_to_floor']:.1f}x memory floor",
+            )
+        )
         out.append(("shade vs plain numpy", f"{f['speedup_vs_plain']:.1f}x faster"))
     elif script == "bench_frames.py":
         for r in data["rows"]:
@@ -82,26 +97,38 @@ def headlines(script, data):
         for r in data["results"]:
             out.append((f"bake {r['case']}", f"{r['total_ms']:.1f} ms total"))
     elif script == "bench_fur.py":
-        for key, label in (("generate_s", "make_fur"), ("bake_s", "bake fur"),
-                           ("render_baked_emission_s", "render fur (emission)")):
+        for key, label in (
+            ("generate_s", "make_fur"),
+            ("bake_s", "bake fur"),
+            ("render_baked_emission_s", "render fur (emission)"),
+        ):
             if isinstance(data.get(key), (int, float)):
                 out.append((f"{label}, {data['segments']:,} segments", f"{data[key]:.2f} s"))
     elif script == "bench_scale.py":
         for r in data["rows"]:
             if r["points"] >= 1_000_000 or r["points"] == max(x["points"] for x in data["rows"]):
-                out.append((f"bake {r['case']} {r['points']:,} pts", f"{1e3 * r['seconds']:.1f} ms, "
-                            f"{r['extra_bytes'] / 2 ** 20:.0f} MiB extra"))
+                out.append(
+                    (
+                        f"bake {r['case']} {r['points']:,} pts",
+                        f"{1e3 * r['seconds']:.1f} ms, {r['extra_bytes'] / 2**20:.0f} MiB extra",
+                    )
+                )
     elif script == "accuracy.py":
         for row in data.get("cheapest_p99", []):
             if row["variant"] == "analytic f64":
-                out.append((f"p99 < 1/255: {row['scene']}", f"{row['value']} ({row['points']:,} pts, "
-                            f"{row['ms']:.2f} ms)"))
+                out.append(
+                    (f"p99 < 1/255: {row['scene']}", f"{row['value']} ({row['points']:,} pts, {row['ms']:.2f} ms)")
+                )
     elif script == "image_error.py":
         for scene, rows in data["scenes"].items():
             for q in ("DRAFT", "PREVIEW", "FINAL"):
                 r = rows[q]
-                out.append((f"{scene} {q.lower()}", f"rms {r['rms_levels']:.2f} / max {r['max_levels']:.1f} "
-                            f"levels, {r['total_s']:.1f} s"))
+                out.append(
+                    (
+                        f"{scene} {q.lower()}",
+                        f"rms {r['rms_levels']:.2f} / max {r['max_levels']:.1f} levels, {r['total_s']:.1f} s",
+                    )
+                )
     return out
 
 
@@ -127,8 +154,10 @@ def main(argv=None):
             rows = [("(results not understood)", repr(error))]
         summary.append((script, f"{seconds:.0f} s", f"results/{result}"))
         summary.extend(("  " + figure, value, "") for figure, value in rows)
-    print(f"\n{'Codim benchmarks (' + ('full' if args.full else 'quick') + ')':60s}"
-          f" total {time.perf_counter() - t0:.0f} s")
+    print(
+        f"\n{'Codim benchmarks (' + ('full' if args.full else 'quick') + ')':60s}"
+        f" total {time.perf_counter() - t0:.0f} s"
+    )
     width = max(len(r[0]) for r in summary)
     for figure, value, extra in summary:
         print(f"{figure:{width}s}  {value}  {extra}".rstrip())

@@ -402,16 +402,20 @@ def _pow(a, b):
 
 def _pow_const(fa, c):
     if c == 0.0:
+
         def one(env):
             x, dx = fa(env)
             return np.ones_like(np.asarray(x, dtype=np.float64)), tuple(0.0 for _ in dx)
+
         return one
     if c == 1.0:
         return fa
     if c == 2.0:
+
         def square(env):
             x, dx = fa(env)
             return x * x, _scale(dx, 2.0 * x)
+
         return square
 
     def power(env):

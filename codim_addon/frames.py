@@ -44,9 +44,7 @@ def _check_frame(frame, name="frame"):
     if k < 1:
         raise ValueError(f"{name} must have at least one row (k >= 1), got k={k}")
     if k >= n:
-        raise ValueError(
-            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
-        )
+        raise ValueError(f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)")
     check_finite(f, name)
     return f
 
@@ -118,9 +116,7 @@ def _tangent_inputs(derivatives, tol):
     if k < 1:
         raise ValueError(f"derivatives must have at least one row (k >= 1), got k={k}")
     if k >= n:
-        raise ValueError(
-            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
-        )
+        raise ValueError(f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)")
     check_finite(d, "derivatives")
     return d, _check_tol(tol, d.dtype)
 
@@ -300,8 +296,7 @@ def _polyline_fast(p, c, cyc, thr, block=None):
     for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         lo, hi = int(first[s0]), int(end[s1 - 1])
         if hi - lo >= 2 and m != 1:
-            _polyline_block(p[lo:hi], c[s0:s1], cyc[s0:s1], m, thr, special[s0:s1], tangent[lo:hi],
-                            degenerate[lo:hi])
+            _polyline_block(p[lo:hi], c[s0:s1], cyc[s0:s1], m, thr, special[s0:s1], tangent[lo:hi], degenerate[lo:hi])
     s = np.flatnonzero(special & (c > 0))
     if s.size:
         sc = c[s]
@@ -474,8 +469,11 @@ def triangulate_polygons(loop_vertices, loop_counts):
     Vectorised with index arithmetic, no loop over polygons."""
     lv = np.asarray(loop_vertices)
     lc = np.asarray(loop_counts)
-    if lv.ndim != 1 or lc.ndim != 1 or (lv.size and lv.dtype.kind not in "iu") or (
-        lc.size and lc.dtype.kind not in "iu"
+    if (
+        lv.ndim != 1
+        or lc.ndim != 1
+        or (lv.size and lv.dtype.kind not in "iu")
+        or (lc.size and lc.dtype.kind not in "iu")
     ):
         raise ValueError("loop_vertices and loop_counts must be 1-D integer arrays")
     lc = lc.astype(np.int64)

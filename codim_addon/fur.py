@@ -245,8 +245,11 @@ def root_normals(interpolated, points, triangles, tri_index):
     barycentric vertex normals ``interpolated`` (S, 3) normalised, and where they cancel
     (|n| <= 1e-12) the normal of the root's triangle (zero if that is degenerate too). Normalises
     ``interpolated`` in place when it is a float64 array, and returns it."""
-    nrm = interpolated if isinstance(interpolated, np.ndarray) and interpolated.dtype == np.float64 \
+    nrm = (
+        interpolated
+        if isinstance(interpolated, np.ndarray) and interpolated.dtype == np.float64
         else real_array(interpolated, "interpolated", np.float64, 2)
+    )
     length = np.linalg.norm(nrm, axis=1, keepdims=True)
     bad = length[:, 0] <= 1e-12
     if np.any(bad):
@@ -304,8 +307,23 @@ FIELD_DOMAINS = ("CONSTANT", "TRIANGLE", "VERTEX")
 """Where a tangent field lives: one vector for every root, one per triangle, one per vertex."""
 
 
-def grow_strands(points, triangles, normals, tri_index, barycentric, lengths, segments, *, field=None,
-                 field_domain="VERTEX", blend=0.0, jitter=0.0, seed=0, uv=None, uv_triangles=None):
+def grow_strands(
+    points,
+    triangles,
+    normals,
+    tri_index,
+    barycentric,
+    lengths,
+    segments,
+    *,
+    field=None,
+    field_domain="VERTEX",
+    blend=0.0,
+    jitter=0.0,
+    seed=0,
+    uv=None,
+    uv_triangles=None,
+):
     """Straight strands on a surface in 3-space (MODEL.md eqs. 6-8, "Fur attenuation"), chunk by
     chunk (:data:`CHUNK` strands) into float32 arrays. Roots at ``tri_index`` / ``barycentric`` on
     the mesh ``points`` (V, 3), ``triangles`` (T, 3) with vertex ``normals`` (V, 3); ``lengths``

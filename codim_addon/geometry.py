@@ -313,7 +313,6 @@ def torus_curve_map(u, *, dimension=4, winding=(3, 2), r1=1.0, r2=1.0, R=1.5, r=
     return _curve_on_torus(u, float(winding_fraction(winding)), dimension, r1, r2, R, r)
 
 
-
 # ------------------------------------------------------------------------------------------------
 # satin ball: sphere and meridian fibres (Illustration 2)
 
@@ -362,9 +361,7 @@ def satin_sphere(*, radius=1.0, nu=64, nv=32) -> Sampled:
     rr, ii = np.meshgrid(np.arange(rings - 1), np.arange(nu), indexing="ij")
     rr, ii = rr.ravel(), ii.ravel()
     i1 = (ii + 1) % nu
-    quad = np.stack(
-        [1 + rr * nu + ii, 1 + rr * nu + i1, 1 + (rr + 1) * nu + i1, 1 + (rr + 1) * nu + ii], axis=1
-    )
+    quad = np.stack([1 + rr * nu + ii, 1 + rr * nu + i1, 1 + (rr + 1) * nu + i1, 1 + (rr + 1) * nu + ii], axis=1)
     quad_uv_u = np.stack([ii, ii + 1, ii + 1, ii], axis=1) / nu
     quad_uv_v = np.stack([rr + 1, rr + 1, rr + 2, rr + 2], axis=1) / nv
     i = np.arange(nu)

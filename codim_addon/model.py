@@ -40,6 +40,7 @@ __all__ = [
 
 # ----------------------------------------------------------------------------- validation helpers
 
+
 def result_dtype(*arrays) -> np.dtype:
     """Float dtype of a computation on ``arrays``: float32 only if every float input is float32.
 
@@ -70,13 +71,9 @@ def _check_frame(F: np.ndarray, name: str, n: int | None = None) -> tuple[int, i
         raise ValueError(f"{name} must have shape (..., rows, n), got shape {F.shape}")
     rows, dim = F.shape[-2], F.shape[-1]
     if n is not None and dim != n:
-        raise ValueError(
-            f"dimension mismatch: {name} rows have length {dim} but the vectors have length {n}"
-        )
+        raise ValueError(f"dimension mismatch: {name} rows have length {dim} but the vectors have length {n}")
     if rows < 1 or rows >= dim:
-        raise ValueError(
-            f"{name} must have 1 <= rows < n (a proper subspace of R^n), got {rows} rows in R^{dim}"
-        )
+        raise ValueError(f"{name} must have 1 <= rows < n (a proper subspace of R^n), got {rows} rows in R^{dim}")
     return rows, dim
 
 
@@ -136,6 +133,7 @@ def _inputs(function, frame_label, frame, l, v=None):
 
 # ----------------------------------------------------------------------------- diffuse, eq. (1)
 
+
 def diffuse(l, T) -> np.ndarray:
     """sin(alpha) = |l_N| for l (..., n) unit and T (..., k, n) orthonormal tangent rows (eq. 1).
 
@@ -157,6 +155,7 @@ def diffuse_from_normals(l, N) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- specular, eqs. (2)-(3)
+
 
 def specular(l, v, T) -> np.ndarray:
     """S = |l_N||v_N| - l_T . v_T, the cosine between v and the nearest reflection (eqs. 2-3).
@@ -185,6 +184,7 @@ def specular_from_normals(l, v, N) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- compensation, eq. (5)
 
+
 def _check_p(p, c: int) -> float:
     p = real_number(p, "p")
     if c + p <= 0:
@@ -197,8 +197,7 @@ def log_mean_diffuse(k, n, p=1.0) -> float:
     k, n = _check_kn(k, n)
     c = n - k
     p = _check_p(p, c)
-    return (math.lgamma((c + p) / 2) + math.lgamma(n / 2)
-            - math.lgamma(c / 2) - math.lgamma((n + p) / 2))
+    return math.lgamma((c + p) / 2) + math.lgamma(n / 2) - math.lgamma(c / 2) - math.lgamma((n + p) / 2)
 
 
 def mean_diffuse(k, n, p=1.0) -> float:
@@ -280,6 +279,7 @@ def compensated_diffuse(sin_alpha, p) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- eqs. (6)-(8)
+
 
 def conditioning(normal, l) -> np.ndarray:
     """clamp(n . l) = max(n . l, 0): self-shadowing inherited from the underlying surface (eq. 6).

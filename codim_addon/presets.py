@@ -44,24 +44,39 @@ class Preset:
 
 
 DRAFT = Preset(
-    name="DRAFT", label="Draft", criterion="RMS < 1/255",
-    torus3=(96, 48), clifford=(48, 48), bumpy_torus=(192, 96),
+    name="DRAFT",
+    label="Draft",
+    criterion="RMS < 1/255",
+    torus3=(96, 48),
+    clifford=(48, 48),
+    bumpy_torus=(192, 96),
     sphere=((20.0, (96, 48)), (100.0, (128, 64)), (500.0, (192, 96))),
-    curve_per_turn=64, fibre_samples=49,
+    curve_per_turn=64,
+    fibre_samples=49,
     fur_segments=((0.02, 2), (0.9, 8)),
 )
 PREVIEW = Preset(
-    name="PREVIEW", label="Preview", criterion="p99 < 1/255",
-    torus3=(256, 128), clifford=(96, 96), bumpy_torus=(512, 256),
+    name="PREVIEW",
+    label="Preview",
+    criterion="p99 < 1/255",
+    torus3=(256, 128),
+    clifford=(96, 96),
+    bumpy_torus=(512, 256),
     sphere=((20.0, (256, 128)), (100.0, (192, 96)), (500.0, (192, 96))),
-    curve_per_turn=128, fibre_samples=129,
+    curve_per_turn=128,
+    fibre_samples=129,
     fur_segments=((0.02, 2), (0.9, 12)),
 )
 FINAL = Preset(
-    name="FINAL", label="Final", criterion="max < 1/255 where reached, else Preview x 2",
-    torus3=(512, 256), clifford=(512, 512), bumpy_torus=(1024, 512),
+    name="FINAL",
+    label="Final",
+    criterion="max < 1/255 where reached, else Preview x 2",
+    torus3=(512, 256),
+    clifford=(512, 512),
+    bumpy_torus=(1024, 512),
     sphere=((20.0, (512, 256)), (100.0, (384, 192)), (500.0, (384, 192))),
-    curve_per_turn=256, fibre_samples=257,
+    curve_per_turn=256,
+    fibre_samples=257,
     fur_segments=((0.02, 4), (0.9, 24)),
 )
 PRESETS = {p.name: p for p in (DRAFT, PREVIEW, FINAL)}

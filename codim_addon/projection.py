@@ -91,14 +91,15 @@ def _parse_plane(key, n):
             pair = (int(match.group(1)), int(match.group(2)))
         elif n <= len(AXIS_LETTERS) and len(name) == 2 and all(ch in AXIS_LETTERS[:n] for ch in name):
             pair = (AXIS_LETTERS.index(name[0]), AXIS_LETTERS.index(name[1]))
-    elif isinstance(key, tuple) and len(key) == 2 and all(
-        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in key
+    elif (
+        isinstance(key, tuple)
+        and len(key) == 2
+        and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in key)
     ):
         pair = (int(key[0]), int(key[1]))
     if pair is None or pair[0] == pair[1] or not all(0 <= v < n for v in pair):
         raise ValueError(
-            f"unknown rotation plane {key!r} for n={n}; use (i, j) with 0 <= i != j < {n} "
-            f"or one of {plane_names(n)}"
+            f"unknown rotation plane {key!r} for n={n}; use (i, j) with 0 <= i != j < {n} or one of {plane_names(n)}"
         )
     i, j = pair
     return (i, j, 1.0) if i < j else (j, i, -1.0)
@@ -227,9 +228,7 @@ def project(
         if t.ndim != 3 or t.shape[0] != count or t.shape[2] != n:
             raise ValueError(f"tangents must have shape ({count}, k, {n}), got shape {t.shape}")
         if t.shape[1] < 1 or t.shape[1] >= n:
-            raise ValueError(
-                f"tangent count k={t.shape[1]} must satisfy 1 <= k < n={n} (k >= n is not a manifold)"
-            )
+            raise ValueError(f"tangent count k={t.shape[1]} must satisfy 1 <= k < n={n} (k >= n is not a manifold)")
         check_finite(t, "tangents")
         dtype = np.result_type(p.dtype, t.dtype)
         p, t = p.astype(dtype, copy=False), t.astype(dtype, copy=False)

@@ -131,8 +131,9 @@ class Plan:
         return tuple(t for t in names if getattr(self, t))
 
 
-def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition=False, one_sided=False,
-         fur=False) -> Plan:
+def plan(
+    material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition=False, one_sided=False, fur=False
+) -> Plan:
     """Decide which terms of MODEL.md's "Putting it together" sum (eqs. 1, 3, 5, 6, 8) are needed.
 
     Lights of zero colour are dropped. Specular needs k_s > 0 and a non-black C_s; compensation
@@ -170,7 +171,8 @@ def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition
         needed = "specular" if specular else "fur attenuation"
         raise ValueError(f"{needed} needs a view direction (view=...) or an eye position (eye=...)")
     return Plan(
-        k=k, n=n,
+        k=k,
+        n=n,
         ambient=m.k_ambient > 0 and any(c > 0 for c in m.color),
         diffuse=diffuse,
         specular=specular,
@@ -188,6 +190,7 @@ def plan(material, lights, *, k, n, exponent=1.0, view=None, eye=None, condition
 
 
 # ----------------------------------------------------------------------------- chunk kernel
+
 
 class _Workspace:
     """Scratch buffers of one worker thread, allocated once for the largest chunk."""
@@ -424,8 +427,7 @@ def _raise_nonfinite(job, s, e):
 
 def _coefficients(material, pl, dtype):
     """Rows of the (ncol, 4) matrix taking [1, w d_1, w s_1, ...] to RGBA."""
-    rows = [list(material.k_ambient * np.asarray(material.color)) + [1.0]] if pl.ambient else \
-        [[0.0, 0.0, 0.0, 1.0]]
+    rows = [list(material.k_ambient * np.asarray(material.color)) + [1.0]] if pl.ambient else [[0.0, 0.0, 0.0, 1.0]]
     C = np.asarray(material.color)
     Cs = np.asarray(material.specular_color)
     for li in pl.lights:
@@ -437,9 +439,26 @@ def _coefficients(material, pl, dtype):
     return np.asarray(rows, dtype=dtype)
 
 
-def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.0, view=None, eye=None,
-          surface_normal=None, condition=False, one_sided=False, height=None, density=0.0, out=None,
-          chunk_size=None, threads=None, progress=None) -> np.ndarray:
+def shade(
+    points,
+    frame,
+    material,
+    lights,
+    *,
+    frame_is_normal=False,
+    exponent=1.0,
+    view=None,
+    eye=None,
+    surface_normal=None,
+    condition=False,
+    one_sided=False,
+    height=None,
+    density=0.0,
+    out=None,
+    chunk_size=None,
+    threads=None,
+    progress=None,
+) -> np.ndarray:
     """RGBA colours (N, 4) of MODEL.md's "Putting it together" sum (eqs. 1, 3, 5, 6, 8).
 
     points (N, n); frame (N, k, n) orthonormal tangent rows, or (N, c, n) orthonormal normal rows
@@ -481,8 +500,18 @@ def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.
         raise ValueError(f"frame must have 1 <= rows < n, got {m} rows in R^{n}")
     k = n - m if frame_is_normal else m
     fur = height is not None and real_number(density, "density", lo=0.0, hi=1.0, hi_open=True) > 0
-    pl = plan(material, lights, k=k, n=n, exponent=exponent, view=view, eye=eye,
-              condition=condition, one_sided=one_sided, fur=fur)
+    pl = plan(
+        material,
+        lights,
+        k=k,
+        n=n,
+        exponent=exponent,
+        view=view,
+        eye=eye,
+        condition=condition,
+        one_sided=one_sided,
+        fur=fur,
+    )
     nrm = None
     if condition or fur:
         if surface_normal is None:
@@ -528,10 +557,25 @@ def shade(points, frame, material, lights, *, frame_is_normal=False, exponent=1.
     def col(x):
         return None if x is None else np.asarray(x, dtype=dtype)[:, None]
 
-    job = _Job(dtype=dtype, plan=pl, n=n, m=m, frame_is_normal=bool(frame_is_normal), points=pts, frame=fr,
-               normal=nrm, height=h, log_keep=log_keep, view=col(vdir), eye=col(eyep), out=out, coef=coef,
-               ncol=coef.shape[0], clamp=bool(coef[:, :3].sum(axis=0).max() > 1.0 - 1e-3),
-               light_cols=[col(li.position if li.positional else li.direction) for li in pl.lights])
+    job = _Job(
+        dtype=dtype,
+        plan=pl,
+        n=n,
+        m=m,
+        frame_is_normal=bool(frame_is_normal),
+        points=pts,
+        frame=fr,
+        normal=nrm,
+        height=h,
+        log_keep=log_keep,
+        view=col(vdir),
+        eye=col(eyep),
+        out=out,
+        coef=coef,
+        ncol=coef.shape[0],
+        clamp=bool(coef[:, :3].sum(axis=0).max() > 1.0 - 1e-3),
+        light_cols=[col(li.position if li.positional else li.direction) for li in pl.lights],
+    )
     starts = list(range(0, N, chunk))
     nthreads = int(min(threads, len(starts)))
     pool = queue.SimpleQueue()

@@ -33,14 +33,20 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
     nothing, when the default view cannot show it (points behind the n-D eye). Returns the
     object; its positions are relative to its origin."""
     angles = np.zeros(sampled.n * (sampled.n - 1) // 2)
-    positions, _ = ndview.project_points(sampled.points, None, angles, _default("projection"),
-                                         _default("eye_distance"))
+    positions, _ = ndview.project_points(sampled.points, None, angles, _default("projection"), _default("eye_distance"))
     if sampled.k == 2:
         obj = objects.new_mesh_object(name, sampled, positions, collection)
     elif sampled.k == 1:
-        obj = objects.new_curves_object(name, positions, sampled.counts, radius, collection,
-                                        nd_points=sampled.points, nd_derivatives=sampled.derivatives,
-                                        cyclic=sampled.cyclic)
+        obj = objects.new_curves_object(
+            name,
+            positions,
+            sampled.counts,
+            radius,
+            collection,
+            nd_points=sampled.points,
+            nd_derivatives=sampled.derivatives,
+            cyclic=sampled.cyclic,
+        )
     else:
         raise ValueError(f"Codim can add curves (k = 1) and surfaces (k = 2), not k = {sampled.k}")
     ndview.mark_projected(obj)
@@ -79,8 +85,14 @@ class _AddOperator:
 
 
 def _resolution(name, default, minimum=3):
-    return IntProperty(name=name, default=default, min=minimum, soft_max=512, max=4096,
-                       description=f"Number of samples along {name.split()[-1]}")
+    return IntProperty(
+        name=name,
+        default=default,
+        min=minimum,
+        soft_max=512,
+        max=4096,
+        description=f"Number of samples along {name.split()[-1]}",
+    )
 
 
 PRESET_NOTE = "; unless you set it, the scene's Quality preset chooses it (Codim sidebar: Add)"
@@ -89,8 +101,15 @@ PRESET_NOTE = "; unless you set it, the scene's Quality preset chooses it (Codim
 def _preset_resolution(name, default):
     """A resolution the quality preset chooses unless the caller sets it (not remembered between
     calls, so the preset, not the last value, applies next time)."""
-    return IntProperty(name=name, default=default, min=3, soft_max=512, max=4096, options={"SKIP_SAVE"},
-                       description=f"Number of samples along {name.split()[-1]}{PRESET_NOTE}")
+    return IntProperty(
+        name=name,
+        default=default,
+        min=3,
+        soft_max=512,
+        max=4096,
+        options={"SKIP_SAVE"},
+        description=f"Number of samples along {name.split()[-1]}{PRESET_NOTE}",
+    )
 
 
 def scene_quality(context):
@@ -134,9 +153,13 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
     bl_idname = "codim.add_torus"
     bl_label = "Torus (n-D)"
 
-    dimension: IntProperty(name="Dimension (n)", default=4, min=3, max=4,
-                           description="4: the Clifford torus (r1 cos u, r1 sin u, r2 cos v, r2 sin v); "
-                                       "3: the ordinary torus")
+    dimension: IntProperty(
+        name="Dimension (n)",
+        default=4,
+        min=3,
+        max=4,
+        description="4: the Clifford torus (r1 cos u, r1 sin u, r2 cos v, r2 sin v); 3: the ordinary torus",
+    )
     radius_1: _length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
     radius_2: _length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
     major_radius: _length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
@@ -171,20 +194,49 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
     bl_idname = "codim.add_torus_curve"
     bl_label = "Torus Curve (n-D)"
 
-    dimension: IntProperty(name="Dimension (n)", default=4, min=3, max=4,
-                           description="4: wound on the Clifford torus; 3: wound on the ordinary torus")
-    winding: FloatProperty(name="Winding", default=1.5, soft_min=-8.0, soft_max=8.0,
-                           description="Slope A of w = A u, turned into the nearest fraction a/b with "
-                                       "b <= 64 (the curve closes after b turns around u)")
-    winding_a: IntProperty(name="Winding a", default=0, soft_min=-16, soft_max=16,
-                           description="Numerator a of A = a/b; used instead of Winding when b is not 0")
-    winding_b: IntProperty(name="Winding b", default=0, min=0, soft_max=16,
-                           description="Denominator b of A = a/b; 0 uses Winding instead")
-    samples: IntProperty(name="Samples", default=0, min=0, soft_max=4096, max=1 << 20, options={"SKIP_SAVE"},
-                         description="Points on the curve; 0 (or unset) lets the scene's Quality preset choose "
-                                     "them per turn (Preview: 128 per turn)")
-    radius: FloatProperty(name="Strand Radius", default=0.01, min=1e-5, soft_max=0.1, unit="LENGTH",
-                          description="Radius Cycles draws the curve with")
+    dimension: IntProperty(
+        name="Dimension (n)",
+        default=4,
+        min=3,
+        max=4,
+        description="4: wound on the Clifford torus; 3: wound on the ordinary torus",
+    )
+    winding: FloatProperty(
+        name="Winding",
+        default=1.5,
+        soft_min=-8.0,
+        soft_max=8.0,
+        description="Slope A of w = A u, turned into the nearest fraction a/b with "
+        "b <= 64 (the curve closes after b turns around u)",
+    )
+    winding_a: IntProperty(
+        name="Winding a",
+        default=0,
+        soft_min=-16,
+        soft_max=16,
+        description="Numerator a of A = a/b; used instead of Winding when b is not 0",
+    )
+    winding_b: IntProperty(
+        name="Winding b", default=0, min=0, soft_max=16, description="Denominator b of A = a/b; 0 uses Winding instead"
+    )
+    samples: IntProperty(
+        name="Samples",
+        default=0,
+        min=0,
+        soft_max=4096,
+        max=1 << 20,
+        options={"SKIP_SAVE"},
+        description="Points on the curve; 0 (or unset) lets the scene's Quality preset choose "
+        "them per turn (Preview: 128 per turn)",
+    )
+    radius: FloatProperty(
+        name="Strand Radius",
+        default=0.01,
+        min=1e-5,
+        soft_max=0.1,
+        unit="LENGTH",
+        description="Radius Cycles draws the curve with",
+    )
     radius_1: _length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
     radius_2: _length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
     major_radius: _length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
@@ -210,8 +262,10 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
         if not self.samples:
             turns = max(abs(fraction.numerator), fraction.denominator, 1)
             quality = scene_quality(context)
-            layout.label(text=f"Using {presets.curve_samples(quality, turns)} points "
-                              f"({presets.preset(quality).label} preset)", icon="INFO")
+            layout.label(
+                text=f"Using {presets.curve_samples(quality, turns)} points ({presets.preset(quality).label} preset)",
+                icon="INFO",
+            )
         layout.prop(self, "radius")
         _draw_radii(layout, self)
 
@@ -219,8 +273,15 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
         fraction = geometry.winding_fraction(self.winding_value())
         turns = max(abs(fraction.numerator), fraction.denominator, 1)
         samples = self.samples or presets.curve_samples(scene_quality(context), turns)
-        sampled = geometry.torus_curve(dimension=self.dimension, winding=fraction, samples=samples,
-                                       r1=self.radius_1, r2=self.radius_2, R=self.major_radius, r=self.minor_radius)
+        sampled = geometry.torus_curve(
+            dimension=self.dimension,
+            winding=fraction,
+            samples=samples,
+            r1=self.radius_1,
+            r2=self.radius_2,
+            R=self.major_radius,
+            r=self.minor_radius,
+        )
         name = f"Torus Curve {fraction.numerator}/{fraction.denominator}"
         return [tag(add_sampled(name, sampled, radius=self.radius), "torus_curve", (samples, turns))]
 
@@ -234,16 +295,37 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
     radius: _length("Radius", 1.0, "Radius of the sphere")
     resolution_u: _preset_resolution("Resolution u", 64)
     resolution_v: _preset_resolution("Resolution v", 32)
-    fibres: BoolProperty(name="Fibres", default=True,
-                         description="Add the meridian fibres as a hair curves object on the sphere")
-    meridians: IntProperty(name="Meridians", default=128, min=1, soft_max=4096, max=1 << 20,
-                           description="Number of fibres")
-    fibre_samples: IntProperty(name="Fibre Samples", default=33, min=2, soft_max=256, max=4096,
-                               options={"SKIP_SAVE"}, description=f"Points per fibre{PRESET_NOTE}")
-    fibre_radius: FloatProperty(name="Fibre Radius", default=0.004, min=1e-5, soft_max=0.05, unit="LENGTH",
-                                description="Thickness of the meridian fibres as Cycles draws them")
-    pole_gap: FloatProperty(name="Pole Gap", default=0.0, min=0.0, max=1.5, unit="ROTATION",
-                            description="Latitude left bare around each pole (the field is singular there)")
+    fibres: BoolProperty(
+        name="Fibres", default=True, description="Add the meridian fibres as a hair curves object on the sphere"
+    )
+    meridians: IntProperty(
+        name="Meridians", default=128, min=1, soft_max=4096, max=1 << 20, description="Number of fibres"
+    )
+    fibre_samples: IntProperty(
+        name="Fibre Samples",
+        default=33,
+        min=2,
+        soft_max=256,
+        max=4096,
+        options={"SKIP_SAVE"},
+        description=f"Points per fibre{PRESET_NOTE}",
+    )
+    fibre_radius: FloatProperty(
+        name="Fibre Radius",
+        default=0.004,
+        min=1e-5,
+        soft_max=0.05,
+        unit="LENGTH",
+        description="Thickness of the meridian fibres as Cycles draws them",
+    )
+    pole_gap: FloatProperty(
+        name="Pole Gap",
+        default=0.0,
+        min=0.0,
+        max=1.5,
+        unit="ROTATION",
+        description="Latitude left bare around each pole (the field is singular there)",
+    )
 
     def build(self, context):
         # a new object has the default material: shininess 20, no specular term
@@ -253,14 +335,19 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
         fibres = None
         if self.fibres:
             # the fibres sit on the sphere: their axes one fibre radius above it
-            fibres = geometry.satin_fibres(radius=self.radius + self.fibre_radius, meridians=self.meridians,
-                                           samples=samples, pole_gap=self.pole_gap)
+            fibres = geometry.satin_fibres(
+                radius=self.radius + self.fibre_radius,
+                meridians=self.meridians,
+                samples=samples,
+                pole_gap=self.pole_gap,
+            )
             normals = geometry.sphere_normal(fibres.points)
         sphere_obj = tag(add_sampled("Satin Sphere", sphere), "sphere", (nu, nv))
         created = [sphere_obj]
         if fibres is not None:
-            fibre_obj = tag(add_sampled("Satin Fibres", fibres, radius=self.fibre_radius), "meridian_fibres",
-                            (samples,))
+            fibre_obj = tag(
+                add_sampled("Satin Fibres", fibres, radius=self.fibre_radius), "meridian_fibres", (samples,)
+            )
             fibre_obj.codim.kind = "FUR"
             fibre_obj.codim.surface = sphere_obj
             fibre_obj.data.surface = sphere_obj
@@ -279,19 +366,26 @@ class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
 
     major_radius: _length("Major Radius", 1.5, "Radius R of the central circle (the paper's figure: 1.5)")
     minor_radius: _length("Minor Radius", 0.75, "Mean radius r of the bumpy tube (the paper's figure: 0.75)")
-    bumps_u: IntProperty(name="Bumps Around", default=8, min=0, soft_max=64,
-                         description="Bumps around the central circle")
-    bumps_v: IntProperty(name="Bumps Across", default=4, min=0, soft_max=32,
-                         description="Bumps around the tube")
-    amplitude: FloatProperty(name="Amplitude", default=0.1, min=-0.99, max=0.99,
-                             description="Bump height as a fraction of the minor radius")
+    bumps_u: IntProperty(
+        name="Bumps Around", default=8, min=0, soft_max=64, description="Bumps around the central circle"
+    )
+    bumps_v: IntProperty(name="Bumps Across", default=4, min=0, soft_max=32, description="Bumps around the tube")
+    amplitude: FloatProperty(
+        name="Amplitude", default=0.1, min=-0.99, max=0.99, description="Bump height as a fraction of the minor radius"
+    )
     resolution_u: _preset_resolution("Resolution u", 128)
     resolution_v: _preset_resolution("Resolution v", 64)
 
     def build(self, context):
         nu, nv = surface_resolution(self, context, "bumpy_torus")
-        sampled = geometry.bumpy_torus(R=self.major_radius, r=self.minor_radius, bumps=(self.bumps_u, self.bumps_v),
-                                       amplitude=self.amplitude, nu=nu, nv=nv)
+        sampled = geometry.bumpy_torus(
+            R=self.major_radius,
+            r=self.minor_radius,
+            bumps=(self.bumps_u, self.bumps_v),
+            amplitude=self.amplitude,
+            nu=nu,
+            nv=nv,
+        )
         return [tag(add_sampled("Bumpy Torus", sampled), "bumpy_torus", (nu, nv))]
 
 
@@ -299,10 +393,14 @@ _FORMULA_DEFAULTS = ("cos(u)", "sin(u)", "cos(v)", "sin(v)", "0", "0", "0", "0")
 
 
 def _formula(i):
-    return StringProperty(name=f"x{i + 1}", default=_FORMULA_DEFAULTS[i], maxlen=1000,
-                          description=f"Coordinate x{i + 1} as a formula of u (and v for a surface); "
-                                      "numbers, + - * / ** %, pi, e, tau and functions such as sin, cos, "
-                                      "exp, sqrt, atan2")
+    return StringProperty(
+        name=f"x{i + 1}",
+        default=_FORMULA_DEFAULTS[i],
+        maxlen=1000,
+        description=f"Coordinate x{i + 1} as a formula of u (and v for a surface); "
+        "numbers, + - * / ** %, pi, e, tau and functions such as sin, cos, "
+        "exp, sqrt, atan2",
+    )
 
 
 class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
@@ -311,10 +409,16 @@ class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
     bl_idname = "codim.add_parametric"
     bl_label = "Parametric (n-D)"
 
-    dimension: IntProperty(name="Dimension (n)", default=4, min=2, max=MAX_DIMENSION,
-                           description="Number of coordinates: the formulas x1 .. xn are used")
-    manifold_dimension: IntProperty(name="Manifold Dimension (k)", default=2, min=1, max=2,
-                                    description="1: a curve in u; 2: a surface in u and v")
+    dimension: IntProperty(
+        name="Dimension (n)",
+        default=4,
+        min=2,
+        max=MAX_DIMENSION,
+        description="Number of coordinates: the formulas x1 .. xn are used",
+    )
+    manifold_dimension: IntProperty(
+        name="Manifold Dimension (k)", default=2, min=1, max=2, description="1: a curve in u; 2: a surface in u and v"
+    )
     x1: _formula(0)
     x2: _formula(1)
     x3: _formula(2)
@@ -329,12 +433,20 @@ class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
     v_max: FloatProperty(name="v To", default=2.0 * math.pi, description="End of the range of v (surfaces)")
     resolution_u: _resolution("Resolution u", 64)
     resolution_v: _resolution("Resolution v", 64)
-    closed_u: BoolProperty(name="Closed in u", default=True,
-                           description="The formulas agree at both ends of u: join them (checked)")
-    closed_v: BoolProperty(name="Closed in v", default=True,
-                           description="The formulas agree at both ends of v: join them (checked)")
-    radius: FloatProperty(name="Strand Radius", default=0.01, min=1e-5, soft_max=0.1, unit="LENGTH",
-                          description="Radius Cycles draws a curve with")
+    closed_u: BoolProperty(
+        name="Closed in u", default=True, description="The formulas agree at both ends of u: join them (checked)"
+    )
+    closed_v: BoolProperty(
+        name="Closed in v", default=True, description="The formulas agree at both ends of v: join them (checked)"
+    )
+    radius: FloatProperty(
+        name="Strand Radius",
+        default=0.01,
+        min=1e-5,
+        soft_max=0.1,
+        unit="LENGTH",
+        description="Radius Cycles draws a curve with",
+    )
 
     def formulas(self):
         """The formula strings x1 .. xn."""

@@ -110,9 +110,14 @@ def _is_fur(obj):
 
 
 def _material(settings):
-    return shading.Material(color=tuple(settings.color), k_ambient=settings.k_ambient,
-                            k_diffuse=settings.k_diffuse, k_specular=settings.k_specular,
-                            shininess=settings.shininess, specular_color=tuple(settings.specular_color))
+    return shading.Material(
+        color=tuple(settings.color),
+        k_ambient=settings.k_ambient,
+        k_diffuse=settings.k_diffuse,
+        k_specular=settings.k_specular,
+        shininess=settings.shininess,
+        specular_color=tuple(settings.specular_color),
+    )
 
 
 def exponent(settings, k, n):
@@ -136,8 +141,10 @@ def _matrix(obj, depsgraph):
 def _finite(obj, array, what="coordinates"):
     if not np.isfinite(array).all():
         bad = int(np.count_nonzero(~np.isfinite(array).reshape(len(array), -1).all(axis=1)))
-        raise BakeError(f"'{obj.name}': {bad} point{'s have' if bad != 1 else ' has'} non-finite {what} "
-                        "(NaN or infinity): fix the geometry before baking")
+        raise BakeError(
+            f"'{obj.name}': {bad} point{'s have' if bad != 1 else ' has'} non-finite {what} "
+            "(NaN or infinity): fix the geometry before baking"
+        )
 
 
 def _vertex_normals(mesh):
@@ -200,8 +207,11 @@ class _Geometry:
 def _deforming_modifiers(obj):
     """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
     renders, except Codim's own live-shading modifier."""
-    return [m for m in obj.modifiers
-            if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)]
+    return [
+        m
+        for m in obj.modifiers
+        if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)
+    ]
 
 
 def _may_deform(obj):
@@ -238,12 +248,19 @@ def _count(data):
 def _changes_count(obj, count):
     modifiers = [m.name for m in _deforming_modifiers(obj)]
     names = ", ".join(f"'{name}'" for name in modifiers)
-    what = (f"its modifier {names} changes" if len(modifiers) == 1 else
-            f"its modifiers {names} change" if modifiers else "what it draws changes")
+    what = (
+        f"its modifier {names} changes"
+        if len(modifiers) == 1
+        else f"its modifiers {names} change"
+        if modifiers
+        else "what it draws changes"
+    )
     expected = ndstore.point_count(obj.data)
-    return BakeError(f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
-                     "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
-                     "sidebar's Bake panel) or apply the modifiers")
+    return BakeError(
+        f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
+        "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
+        "sidebar's Bake panel) or apply the modifiers"
+    )
 
 
 def _drawn(obj, scene, depsgraph):
@@ -255,8 +272,10 @@ def _drawn(obj, scene, depsgraph):
     try:
         evaluated = obj.evaluated_get(_depsgraph(scene, depsgraph))
     except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
-        raise BakeError(f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
-                        "bake it in a scene with a view layer, or apply them") from error
+        raise BakeError(
+            f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
+            "bake it in a scene with a view layer, or apply them"
+        ) from error
     data = evaluated.data
     count = _count(data) if data is not None else 0
     if count != ndstore.point_count(obj.data):
@@ -309,7 +328,7 @@ def _same(a, b):
     equal = np.empty(min(len(a), _COMPARE_CHUNK), dtype=bool)
     for start in range(0, len(a), _COMPARE_CHUNK):
         stop = min(start + _COMPARE_CHUNK, len(a))
-        part = equal[:stop - start]
+        part = equal[: stop - start]
         np.equal(a[start:stop], b[start:stop], out=part)
         if not part.all():
             return False
@@ -448,8 +467,10 @@ def _outward(obj, basis, space, depsgraph):
 def _nd_light(obj, scene, n):
     direction = np.asarray(scene.codim.light_direction[:n], dtype=np.float64)
     if not np.linalg.norm(direction) > 0:
-        raise BakeError(f"'{obj.name}' is lit in {n}-space but the n-D Light Direction has no components "
-                        f"in its first {n} axes: set Scene > Codim > n-D Light Direction")
+        raise BakeError(
+            f"'{obj.name}' is lit in {n}-space but the n-D Light Direction has no components "
+            f"in its first {n} axes: set Scene > Codim > n-D Light Direction"
+        )
     intensity = float(scene.codim.light_intensity)
     return shading.Light(color=(intensity,) * 3, direction=tuple(direction))
 
@@ -479,8 +500,10 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     modifiers and shape keys (default ``bpy.context.evaluated_depsgraph_get()``, asked for only
     when the object has any). Raises BakeError."""
     if not bakeable(obj):
-        raise BakeError(f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
-                        "with at least one point")
+        raise BakeError(
+            f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
+            "with at least one point"
+        )
     settings = obj.codim
     space = settings.space
     messages = quality.notes(obj, scene)
@@ -488,20 +511,28 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     if space == "PROJECTED" and scene.camera is None:
         term = _needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
         if term is not None:
-            raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) "
-                            f"or set {term} to 0")
+            raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) or set {term} to 0")
     try:
         drawn, local = _drawn(obj, scene, depsgraph)
         geometry = _geometry(obj, space, depsgraph, drawn, local)
-        points, basis, is_normal, k, n, fur = (geometry.points, geometry.basis, geometry.is_normal, geometry.k,
-                                               geometry.n, geometry.fur)
+        points, basis, is_normal, k, n, fur = (
+            geometry.points,
+            geometry.basis,
+            geometry.is_normal,
+            geometry.k,
+            geometry.n,
+            geometry.fur,
+        )
         if space == "AMBIENT":
             if drawn is not None and n > 3:
-                messages.append(f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
-                                "modifiers or shape keys draw in 3-space is not lit")
+                messages.append(
+                    f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
+                    "modifiers or shape keys draw in 3-space is not lit"
+                )
             if fur_like and fur is None and n > 3:
-                messages.append(f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated "
-                                "(its root normals are 3-D)")
+                messages.append(
+                    f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated (its root normals are 3-D)"
+                )
             lights = [_nd_light(obj, scene, n)]
             view = _nd_view(obj, n)
         else:
@@ -524,8 +555,17 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
             kwargs.update(surface_normal=normal, condition=bool(settings.condition))
             if depth is not None and settings.density > 0:
                 kwargs.update(height=depth, density=float(settings.density))
-        rgba = shading.shade(points, basis, _material(settings), lights, frame_is_normal=is_normal,
-                             exponent=exponent(settings, k, n), progress=progress, **view, **kwargs)
+        rgba = shading.shade(
+            points,
+            basis,
+            _material(settings),
+            lights,
+            frame_is_normal=is_normal,
+            exponent=exponent(settings, k, n),
+            progress=progress,
+            **view,
+            **kwargs,
+        )
     except BakeError:
         raise
     except ValueError as error:
@@ -589,8 +629,10 @@ def bake_objects(objects, scene, *, progress=None):
     for obj, size in zip(todo, sizes):
         report = None
         if progress is not None:
+
             def report(d, _t, base=done):
                 progress(base + d, total)
+
         results.append(_Baked(obj, *compute(obj, scene, progress=report)))
         done += size
     for baked in results:
@@ -639,6 +681,7 @@ class _BakeOperator:
 
             def progress(done, all_points):
                 wm.progress_update(int(100 * done / max(all_points, 1)))
+
         try:
             summary = bake_objects(targets, scene, progress=progress)
         except BakeError as error:
@@ -653,8 +696,9 @@ class _BakeOperator:
         for message in summary.messages:
             self.report({"WARNING"}, message)
         plural = "s" if summary.objects != 1 else ""
-        self.report({"INFO"}, f"Baked {summary.objects} object{plural}, {summary.points:,} points "
-                              f"in {summary.seconds:.2f} s")
+        self.report(
+            {"INFO"}, f"Baked {summary.objects} object{plural}, {summary.points:,} points in {summary.seconds:.2f} s"
+        )
         return {"FINISHED"}
 
 

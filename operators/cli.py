@@ -51,27 +51,40 @@ def _parser():
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
 
-    bake = commands.add_parser("bake", help="bake Codim objects and save the result to a new file",
-                               description="Open BLEND, bake its Codim objects and save a copy to --output.")
+    bake = commands.add_parser(
+        "bake",
+        help="bake Codim objects and save the result to a new file",
+        description="Open BLEND, bake its Codim objects and save a copy to --output.",
+    )
     bake.add_argument("blend", help="the .blend file to read (never written unless --output names it)")
     bake.add_argument("--output", "-o", required=True, help="the .blend file to write")
     bake.add_argument("--objects", help="comma-separated object names (default: every Codim object)")
     bake.add_argument("--frame", type=int, help="bake at this frame (default: the file's current frame)")
     bake.add_argument("--scene", help="scene name (default: the file's active scene)")
 
-    render = commands.add_parser("render", help="bake and render a frame range",
-                                 description="Open BLEND and, for every frame, bake and render it to a file.")
+    render = commands.add_parser(
+        "render",
+        help="bake and render a frame range",
+        description="Open BLEND and, for every frame, bake and render it to a file.",
+    )
     render.add_argument("blend", help="the .blend file to read (never written)")
-    render.add_argument("--frames", required=True, type=_frame_range,
-                        help="frame range A-B (inclusive) or a single frame N")
-    render.add_argument("--output", "-o", required=True,
-                        help="file name pattern; the run of # becomes the zero-padded frame number, "
-                             "e.g. out/frame_####.png")
+    render.add_argument(
+        "--frames", required=True, type=_frame_range, help="frame range A-B (inclusive) or a single frame N"
+    )
+    render.add_argument(
+        "--output",
+        "-o",
+        required=True,
+        help="file name pattern; the run of # becomes the zero-padded frame number, e.g. out/frame_####.png",
+    )
     render.add_argument("--samples", type=_positive, help="render samples (Cycles and EEVEE)")
     render.add_argument("--scene", help="scene name (default: the file's active scene)")
 
-    info = commands.add_parser("info", help="list the Codim objects of a file",
-                               description="List the Codim objects of BLEND with their settings.")
+    info = commands.add_parser(
+        "info",
+        help="list the Codim objects of a file",
+        description="List the Codim objects of BLEND with their settings.",
+    )
     info.add_argument("blend", help="the .blend file to read")
     info.add_argument("--scene", help="scene name (default: the file's active scene)")
     return parser
@@ -107,15 +120,23 @@ def frame_filename(pattern, frame):
     if runs:
         run = runs[-1]
         number = f"{frame:0{len(run.group())}d}"
-        name = name[:run.start()] + number + name[run.end():]
+        name = name[: run.start()] + number + name[run.end() :]
     else:
         stem, extension = os.path.splitext(name)
         name = f"{stem}_{frame:04d}{extension}"
     return os.path.join(directory, name)
 
 
-_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".exr": "OPEN_EXR", ".tif": "TIFF",
-            ".tiff": "TIFF", ".bmp": "BMP", ".webp": "WEBP"}
+_FORMATS = {
+    ".png": "PNG",
+    ".jpg": "JPEG",
+    ".jpeg": "JPEG",
+    ".exr": "OPEN_EXR",
+    ".tif": "TIFF",
+    ".tiff": "TIFF",
+    ".bmp": "BMP",
+    ".webp": "WEBP",
+}
 
 
 def _say(text):
@@ -183,8 +204,10 @@ def _bake_all(objects, scene, prefix=""):
             except bake.BakeError as error:
                 raise UserError(f"baking {obj.name!r} failed: {error}") from None
             total += int(points or 0)
-            _say(f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
-                 f"{time.perf_counter() - started:.2f} s")
+            _say(
+                f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
+                f"{time.perf_counter() - started:.2f} s"
+            )
     return total
 
 
@@ -260,9 +283,11 @@ def _cmd_info(args):
         settings = obj.codim
         k, n = blender_objects.dimensions(obj)
         baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
-        print(f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
-              f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "
-              f"{ndstore.point_count(obj.data):,} points, {baked}")
+        print(
+            f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
+            f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "
+            f"{ndstore.point_count(obj.data):,} points, {baked}"
+        )
     return 0
 
 

@@ -91,8 +91,7 @@ def author_preview_surface(stage, usd_material):
     surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0))
     surface.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
     surface.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0))
-    surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
-        reader.ConnectableAPI(), "result")
+    surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(reader.ConnectableAPI(), "result")
     surface.CreateOutput("surface", Sdf.ValueTypeNames.Token)
     usd_material.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
     return True

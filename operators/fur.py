@@ -52,8 +52,12 @@ def _mesh_arrays(obj):
     mesh.loop_triangles.foreach_get("loops", loops)
     normals = np.empty(nv * 3, dtype=np.float32)
     mesh.vertex_normals.foreach_get("vector", normals)
-    return (co.reshape(-1, 3).astype(np.float64), tris.reshape(-1, 3), loops.reshape(-1, 3),
-            normals.reshape(-1, 3).astype(np.float64))
+    return (
+        co.reshape(-1, 3).astype(np.float64),
+        tris.reshape(-1, 3),
+        loops.reshape(-1, 3),
+        normals.reshape(-1, 3).astype(np.float64),
+    )
 
 
 def _uv_arrays(mesh):
@@ -186,9 +190,24 @@ def _write_fur_attributes(curves, root_normals, depth):
     ndstore.write_attribute(curves, ndstore.COAT_DEPTH, depth)
 
 
-def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, direction="NORMAL",
-             direction_attribute="", blend=0.0, length_random=0.0, direction_random=0.0, radius=0.002,
-             seed=0, vertex_group="", name=None, collection=None):
+def make_fur(
+    surface_obj,
+    *,
+    count=None,
+    density=None,
+    length=0.1,
+    segments=1,
+    direction="NORMAL",
+    direction_attribute="",
+    blend=0.0,
+    length_random=0.0,
+    direction_random=0.0,
+    radius=0.002,
+    seed=0,
+    vertex_group="",
+    name=None,
+    collection=None,
+):
     """Grow straight fur on ``surface_obj`` (a mesh with faces) and return the new hair ``Curves``
     object (MODEL.md, "Mixed dimensions" and "Fur attenuation").
 
@@ -266,7 +285,8 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
         if direction != "NORMAL":
             raise ValueError("fur on an n-D surface grows along its normal space: use direction 'NORMAL'")
         nd_points, nd_normals, nd_roots, root_frame = _nd_strands(
-            surface_obj, tris, index, bary, lengths, segments, float(direction_random), seed_dirs)
+            surface_obj, tris, index, bary, lengths, segments, float(direction_random), seed_dirs
+        )
         points = project_like(surface_obj, nd_points).astype(np.float32)
         depth = engine.coat_depth(nd_points, nd_roots, nd_normals, np.full(count, per)).astype(np.float32)
         del nd_normals, nd_roots
@@ -286,8 +306,21 @@ def make_fur(surface_obj, *, count=None, density=None, length=0.1, segments=1, d
         if direction == "MERIDIAN":
             field = np.array([0.0, 0.0, 1.0])
         points, point_normals, depth, root_uv = engine.grow_strands(
-            co, tris, normals, index, bary, lengths, segments, field=field, field_domain=domain, blend=float(blend),
-            jitter=float(direction_random), seed=seed_dirs, uv=uv, uv_triangles=loop_tris)
+            co,
+            tris,
+            normals,
+            index,
+            bary,
+            lengths,
+            segments,
+            field=field,
+            field_domain=domain,
+            blend=float(blend),
+            jitter=float(direction_random),
+            seed=seed_dirs,
+            uv=uv,
+            uv_triangles=loop_tris,
+        )
     del index, bary, lengths
 
     curves = bpy.data.hair_curves.new(name or f"{surface_obj.name} Fur")
@@ -359,8 +392,9 @@ def convert_particle_hair(emitter, *, particle_system="", radius=None, hide_part
     system = _hair_system(emitter, particle_system)
     before = set(bpy.data.objects)
     view_layer = bpy.context.view_layer
-    with bpy.context.temp_override(active_object=emitter, object=emitter, selected_objects=[emitter],
-                                   selected_editable_objects=[emitter]):
+    with bpy.context.temp_override(
+        active_object=emitter, object=emitter, selected_objects=[emitter], selected_editable_objects=[emitter]
+    ):
         previous = emitter.particle_systems.active_index
         emitter.particle_systems.active_index = list(emitter.particle_systems).index(system)
         result = bpy.ops.curves.convert_from_particle_system()
@@ -425,30 +459,62 @@ class CODIM_OT_add_fur(bpy.types.Operator):
     bl_label = "Add Codim Fur"
     bl_options = {"REGISTER", "UNDO"}
 
-    count: IntProperty(name="Count", min=1, soft_max=1_000_000, default=10_000,
-                       description="Number of strands")
-    length: FloatProperty(name="Length", min=1e-6, soft_max=1.0, default=0.1, subtype="DISTANCE",
-                          description="Strand length in the surface's local units")
-    segments: IntProperty(name="Segments", min=1, soft_max=16, default=1, options={"SKIP_SAVE"},
-                          description="Straight segments per strand (1: the paper's straight vectors); unless "
-                                      "you set it, the scene's Quality preset chooses it for a coat without "
-                                      "attenuation (Coat Density 0)")
-    direction: EnumProperty(name="Direction", items=DIRECTIONS, default="NORMAL",
-                            description="Field the strands follow")
-    direction_attribute: StringProperty(name="Attribute", default="",
-                                        description="Per-vertex vector attribute for the Attribute direction")
-    blend: FloatProperty(name="Lift", min=0.0, max=1.0, default=0.0, subtype="FACTOR",
-                         description="Blend the tangent field with the normal: 0 lies along the field, "
-                                     "1 stands along the normal")
-    length_random: FloatProperty(name="Length Randomness", min=0.0, max=1.0, default=0.0, subtype="FACTOR",
-                                 description="Shorten each strand by a random fraction up to this")
-    direction_random: FloatProperty(name="Direction Randomness", min=0.0, max=np.pi, default=0.0,
-                                    subtype="ANGLE", description="Tilt each strand by a random angle up to this")
-    radius: FloatProperty(name="Radius", min=1e-7, soft_max=0.05, default=0.002, subtype="DISTANCE",
-                          description="Strand radius")
+    count: IntProperty(name="Count", min=1, soft_max=1_000_000, default=10_000, description="Number of strands")
+    length: FloatProperty(
+        name="Length",
+        min=1e-6,
+        soft_max=1.0,
+        default=0.1,
+        subtype="DISTANCE",
+        description="Strand length in the surface's local units",
+    )
+    segments: IntProperty(
+        name="Segments",
+        min=1,
+        soft_max=16,
+        default=1,
+        options={"SKIP_SAVE"},
+        description="Straight segments per strand (1: the paper's straight vectors); unless "
+        "you set it, the scene's Quality preset chooses it for a coat without "
+        "attenuation (Coat Density 0)",
+    )
+    direction: EnumProperty(
+        name="Direction", items=DIRECTIONS, default="NORMAL", description="Field the strands follow"
+    )
+    direction_attribute: StringProperty(
+        name="Attribute", default="", description="Per-vertex vector attribute for the Attribute direction"
+    )
+    blend: FloatProperty(
+        name="Lift",
+        min=0.0,
+        max=1.0,
+        default=0.0,
+        subtype="FACTOR",
+        description="Blend the tangent field with the normal: 0 lies along the field, 1 stands along the normal",
+    )
+    length_random: FloatProperty(
+        name="Length Randomness",
+        min=0.0,
+        max=1.0,
+        default=0.0,
+        subtype="FACTOR",
+        description="Shorten each strand by a random fraction up to this",
+    )
+    direction_random: FloatProperty(
+        name="Direction Randomness",
+        min=0.0,
+        max=np.pi,
+        default=0.0,
+        subtype="ANGLE",
+        description="Tilt each strand by a random angle up to this",
+    )
+    radius: FloatProperty(
+        name="Radius", min=1e-7, soft_max=0.05, default=0.002, subtype="DISTANCE", description="Strand radius"
+    )
     seed: IntProperty(name="Seed", min=0, default=0, description="Random seed: the same seed gives the same fur")
-    vertex_group: StringProperty(name="Vertex Group", default="",
-                                 description="Grow fur only where this vertex group has weight (optional)")
+    vertex_group: StringProperty(
+        name="Vertex Group", default="", description="Grow fur only where this vertex group has weight (optional)"
+    )
 
     @classmethod
     def poll(cls, context):
@@ -477,11 +543,21 @@ class CODIM_OT_add_fur(bpy.types.Operator):
             segments = self.segments
             if not self.properties.is_property_set("segments"):
                 segments = presets.fur_segments(context.scene.codim.quality, 0.0)  # a new coat has rho = 0
-            obj = make_fur(context.active_object, count=self.count, length=self.length, segments=segments,
-                           direction=self.direction, direction_attribute=self.direction_attribute,
-                           blend=self.blend, length_random=self.length_random,
-                           direction_random=self.direction_random, radius=self.radius, seed=self.seed,
-                           vertex_group=self.vertex_group, collection=context.collection)
+            obj = make_fur(
+                context.active_object,
+                count=self.count,
+                length=self.length,
+                segments=segments,
+                direction=self.direction,
+                direction_attribute=self.direction_attribute,
+                blend=self.blend,
+                length_random=self.length_random,
+                direction_random=self.direction_random,
+                radius=self.radius,
+                seed=self.seed,
+                vertex_group=self.vertex_group,
+                collection=context.collection,
+            )
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -504,8 +580,9 @@ class CODIM_OT_convert_particle_hair(bpy.types.Operator):
     bl_label = "Convert Particle Hair to Codim Fur"
     bl_options = {"REGISTER", "UNDO"}
 
-    particle_system: StringProperty(name="Particle System", default="",
-                                    description="Hair particle system to convert (empty: the first)")
+    particle_system: StringProperty(
+        name="Particle System", default="", description="Hair particle system to convert (empty: the first)"
+    )
 
     @classmethod
     def poll(cls, context):

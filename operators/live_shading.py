@@ -26,8 +26,7 @@ from . import handlers, materials, ndstore, ndview, scene_data, shading_nodes
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
-AMBIENT_NOTE = ("lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), "
-                "or set Lit In to 3-Space")
+AMBIENT_NOTE = "lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
 
 
 def why_not_live(obj):
@@ -67,15 +66,20 @@ def _generated(obj):
     """Whether modifiers other than the live one, or shape keys, may change what is drawn."""
     keys = getattr(obj.data, "shape_keys", None)
     return (keys is not None and len(keys.key_blocks) > 0) or any(
-        m.name != MODIFIER and m.show_viewport for m in obj.modifiers)
+        m.name != MODIFIER and m.show_viewport for m in obj.modifiers
+    )
 
 
 def _analytic(obj):
     """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
     data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
     settings = obj.codim
-    return (settings.kind != "NONE" and ndstore.ROOT_NORMAL not in obj.data.attributes
-            and ndstore.has_nd(obj.data, settings.ambient_dimension) and not _generated(obj))
+    return (
+        settings.kind != "NONE"
+        and ndstore.ROOT_NORMAL not in obj.data.attributes
+        and ndstore.has_nd(obj.data, settings.ambient_dimension)
+        and not _generated(obj)
+    )
 
 
 def _root_normals(obj):

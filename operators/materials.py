@@ -48,8 +48,12 @@ def _tree_ok(material):
     tree = material.node_tree
     if tree is None:
         return False
-    return any(node.bl_idname == "ShaderNodeAttribute" and node.attribute_name == ndstore.SHADING
-               and node.outputs["Color"].is_linked for node in tree.nodes)
+    return any(
+        node.bl_idname == "ShaderNodeAttribute"
+        and node.attribute_name == ndstore.SHADING
+        and node.outputs["Color"].is_linked
+        for node in tree.nodes
+    )
 
 
 def display_material():
@@ -123,8 +127,10 @@ def use_standard_view(scene):
     if scene.codim.set_standard_view:
         settings.view_transform = "Standard"
         return None
-    return (f"view transform is {settings.view_transform}: renders will not show the baked colours exactly "
-            "(set Color Management > View Transform to Standard)")
+    return (
+        f"view transform is {settings.view_transform}: renders will not show the baked colours exactly "
+        "(set Color Management > View Transform to Standard)"
+    )
 
 
 def show_attribute_colors(screen, flat=True):

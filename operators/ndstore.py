@@ -97,8 +97,7 @@ def read_positions(data):
 
 def write_positions(data, positions):
     """Set the 3D positions Blender draws from an (N, 3) array."""
-    data.attributes["position"].data.foreach_set(
-        "vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    data.attributes["position"].data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
     data.update_tag()
 
 

@@ -86,8 +86,9 @@ def project_points(points, derivatives, angles, mode, distance):
     if n <= 3:
         pad = 3 - n
         positions = np.pad(points, ((0, 0), (0, pad)))
-        tangents = None if derivatives is None else np.pad(np.asarray(derivatives, np.float64),
-                                                           ((0, 0), (0, 0), (0, pad)))
+        tangents = (
+            None if derivatives is None else np.pad(np.asarray(derivatives, np.float64), ((0, 0), (0, 0), (0, pad)))
+        )
         return positions, tangents
     R = projection.rotation_matrix(n, angles)
     rotated = projection.rotate(points, R)
@@ -172,9 +173,15 @@ def fur_root_normals(obj, positions):
 
 def attached_fur(surface):
     """Fur objects whose ``Object.codim.surface`` is ``surface`` and that keep n-D data."""
-    return [o for o in bpy.data.objects
-            if o is not surface and o.codim.kind == "FUR" and o.codim.surface == surface
-            and o.type == "CURVES" and ndstore.has_nd(o.data, o.codim.ambient_dimension)]
+    return [
+        o
+        for o in bpy.data.objects
+        if o is not surface
+        and o.codim.kind == "FUR"
+        and o.codim.surface == surface
+        and o.type == "CURVES"
+        and ndstore.has_nd(o.data, o.codim.ambient_dimension)
+    ]
 
 
 def mark_projected(obj):

@@ -104,8 +104,9 @@ def close_strands(values, counts, cyclic):
     return out, counts + closed
 
 
-def new_curves_object(name, points3d, counts, radius, collection=None, nd_points=None, nd_derivatives=None,
-                      *, cyclic=False, kind="CURVE"):
+def new_curves_object(
+    name, points3d, counts, radius, collection=None, nd_points=None, nd_derivatives=None, *, cyclic=False, kind="CURVE"
+):
     """A hair ``Curves`` object with strands of ``counts`` (S,) points each, drawn at ``points3d``
     (P, 3) (the strands concatenated), with a per-point 'radius' attribute (a number or (P,)
     array), linked to ``collection`` (default: the context collection).

@@ -16,6 +16,7 @@ from . import add, fur, live_shading, objects
 
 CATEGORY = "Codim"
 
+
 def _active(context):
     return getattr(context, "active_object", None) or getattr(context, "object", None)
 

@@ -83,107 +83,229 @@ KINDS = (
 class CODIM_PG_object(bpy.types.PropertyGroup):
     """Per-object Codim settings (``Object.codim``)."""
 
-    kind: EnumProperty(name="Kind", items=KINDS, default="NONE",
-                       description="What Codim made this object as; set by the Add operators")
+    kind: EnumProperty(
+        name="Kind", items=KINDS, default="NONE", description="What Codim made this object as; set by the Add operators"
+    )
     ambient_dimension: IntProperty(
-        name="Ambient Dimension (n)", min=2, max=MAX_DIMENSION, default=3,
-        description="Dimension n of the space the object lives in")
+        name="Ambient Dimension (n)",
+        min=2,
+        max=MAX_DIMENSION,
+        default=3,
+        description="Dimension n of the space the object lives in",
+    )
     manifold_dimension: IntProperty(
-        name="Manifold Dimension (k)", min=1, max=MAX_DIMENSION - 1, default=2,
-        description="Dimension k of the object itself: 1 for a curve or fibre, 2 for a surface")
-    space: EnumProperty(name="Lit In", items=SPACES, default="PROJECTED", update=_setting_changed,
-                        description="Where the illumination is computed")
+        name="Manifold Dimension (k)",
+        min=1,
+        max=MAX_DIMENSION - 1,
+        default=2,
+        description="Dimension k of the object itself: 1 for a curve or fibre, 2 for a surface",
+    )
+    space: EnumProperty(
+        name="Lit In",
+        items=SPACES,
+        default="PROJECTED",
+        update=_setting_changed,
+        description="Where the illumination is computed",
+    )
 
     color: FloatVectorProperty(
-        name="Colour", subtype="COLOR", size=3, min=0.0, max=1.0, default=(1.0, 0.25, 0.30),
-        update=_setting_changed, description="Base colour C of the diffuse and ambient terms")
+        name="Colour",
+        subtype="COLOR",
+        size=3,
+        min=0.0,
+        max=1.0,
+        default=(1.0, 0.25, 0.30),
+        update=_setting_changed,
+        description="Base colour C of the diffuse and ambient terms",
+    )
     specular_color: FloatVectorProperty(
-        name="Specular Colour", subtype="COLOR", size=3, min=0.0, max=1.0, default=(1.0, 1.0, 1.0),
-        update=_setting_changed, description="Colour of the highlight")
-    k_ambient: FloatProperty(name="Ambient", min=0.0, soft_max=1.0, default=0.1, update=_setting_changed,
-                             description="Ambient coefficient k_a: light everywhere, never shadowed")
-    k_diffuse: FloatProperty(name="Diffuse", min=0.0, soft_max=1.0, default=0.5, update=_setting_changed,
-                             description="Diffuse coefficient k_d: brightness that depends on the light only")
-    k_specular: FloatProperty(name="Specular", min=0.0, soft_max=1.0, default=0.0, update=_setting_changed,
-                              description="Specular coefficient k_s: highlights that depend on light and view "
-                                          "(needs a camera); 0 skips the term")
-    shininess: FloatProperty(name="Shininess", min=1.0, soft_max=500.0, max=1.0e4, default=20.0,
-                             update=_setting_changed,
-                             description="Specular exponent e: higher gives smaller, sharper highlights")
+        name="Specular Colour",
+        subtype="COLOR",
+        size=3,
+        min=0.0,
+        max=1.0,
+        default=(1.0, 1.0, 1.0),
+        update=_setting_changed,
+        description="Colour of the highlight",
+    )
+    k_ambient: FloatProperty(
+        name="Ambient",
+        min=0.0,
+        soft_max=1.0,
+        default=0.1,
+        update=_setting_changed,
+        description="Ambient coefficient k_a: light everywhere, never shadowed",
+    )
+    k_diffuse: FloatProperty(
+        name="Diffuse",
+        min=0.0,
+        soft_max=1.0,
+        default=0.5,
+        update=_setting_changed,
+        description="Diffuse coefficient k_d: brightness that depends on the light only",
+    )
+    k_specular: FloatProperty(
+        name="Specular",
+        min=0.0,
+        soft_max=1.0,
+        default=0.0,
+        update=_setting_changed,
+        description="Specular coefficient k_s: highlights that depend on light and view "
+        "(needs a camera); 0 skips the term",
+    )
+    shininess: FloatProperty(
+        name="Shininess",
+        min=1.0,
+        soft_max=500.0,
+        max=1.0e4,
+        default=20.0,
+        update=_setting_changed,
+        description="Specular exponent e: higher gives smaller, sharper highlights",
+    )
 
-    compensation: EnumProperty(name="Compensation", items=COMPENSATIONS, default="NONE",
-                               update=_setting_changed,
-                               description="Correct the excess brightness of high codimension (eq. 5)")
-    exponent: FloatProperty(name="Exponent", min=0.0, soft_max=20.0, max=50.0, default=1.0,
-                            update=_setting_changed,
-                            description="Custom exponent p of sin(alpha) when Compensation is Custom")
+    compensation: EnumProperty(
+        name="Compensation",
+        items=COMPENSATIONS,
+        default="NONE",
+        update=_setting_changed,
+        description="Correct the excess brightness of high codimension (eq. 5)",
+    )
+    exponent: FloatProperty(
+        name="Exponent",
+        min=0.0,
+        soft_max=20.0,
+        max=50.0,
+        default=1.0,
+        update=_setting_changed,
+        description="Custom exponent p of sin(alpha) when Compensation is Custom",
+    )
 
-    condition: BoolProperty(name="Self-Shadowing", default=True, update=_setting_changed,
-                            description="Dark where the surface faces away from the light (eq. 6): fibres "
-                                        "inherit it from their surface, a surface in 3-space is lit one-sided. "
-                                        "Off: two-sided light, as the paper's local model (eq. 1)")
-    density: FloatProperty(name="Coat Density", min=0.0, max=0.999, soft_max=0.2, default=0.0,
-                           update=_setting_changed,
-                           description="Fraction of light the coat absorbs per unit length (rho): fur "
-                                       "darkens toward its roots (eqs. 7-8); 0 turns attenuation off")
+    condition: BoolProperty(
+        name="Self-Shadowing",
+        default=True,
+        update=_setting_changed,
+        description="Dark where the surface faces away from the light (eq. 6): fibres "
+        "inherit it from their surface, a surface in 3-space is lit one-sided. "
+        "Off: two-sided light, as the paper's local model (eq. 1)",
+    )
+    density: FloatProperty(
+        name="Coat Density",
+        min=0.0,
+        max=0.999,
+        soft_max=0.2,
+        default=0.0,
+        update=_setting_changed,
+        description="Fraction of light the coat absorbs per unit length (rho): fur "
+        "darkens toward its roots (eqs. 7-8); 0 turns attenuation off",
+    )
 
     rotation: FloatVectorProperty(
-        name="n-D Rotation", size=MAX_PLANES, subtype="NONE", unit="ROTATION", default=(0.0,) * MAX_PLANES,
+        name="n-D Rotation",
+        size=MAX_PLANES,
+        subtype="NONE",
+        unit="ROTATION",
+        default=(0.0,) * MAX_PLANES,
         update=_view_changed,
         description="Rotation angle in each coordinate plane of n-space (for n = 4: xw, yw, zw, xy, xz, yz), "
-                    "applied before projecting to 3-space")
-    projection: EnumProperty(name="Projection", items=PROJECTIONS, default="PERSPECTIVE", update=_view_changed,
-                             description="How the extra dimensions are projected away")
-    eye_distance: FloatProperty(name="Eye Distance", min=0.01, soft_max=20.0, default=4.0, update=_view_changed,
-                                description="Distance of the n-D eye from the origin along each extra axis; "
-                                            "every point must lie nearer than the eye")
+        "applied before projecting to 3-space",
+    )
+    projection: EnumProperty(
+        name="Projection",
+        items=PROJECTIONS,
+        default="PERSPECTIVE",
+        update=_view_changed,
+        description="How the extra dimensions are projected away",
+    )
+    eye_distance: FloatProperty(
+        name="Eye Distance",
+        min=0.01,
+        soft_max=20.0,
+        default=4.0,
+        update=_view_changed,
+        description="Distance of the n-D eye from the origin along each extra axis; "
+        "every point must lie nearer than the eye",
+    )
 
     live: BoolProperty(
-        name="Live", default=False, update=_live_changed,
-        description="Shade what Blender draws with a Geometry Nodes modifier (\"Codim Shading\", last in the "
-                    "stack): follows modifiers, shape keys, lamps and the camera at once, in every frame and "
-                    "render, also in a Blender without Codim. For objects lit in 3-space")
+        name="Live",
+        default=False,
+        update=_live_changed,
+        description='Shade what Blender draws with a Geometry Nodes modifier ("Codim Shading", last in the '
+        "stack): follows modifiers, shape keys, lamps and the camera at once, in every frame and "
+        "render, also in a Blender without Codim. For objects lit in 3-space",
+    )
 
-    surface: PointerProperty(type=bpy.types.Object, name="Surface",
-                             description="For fur: the surface the fibres grow from")
-    note: StringProperty(name="Note", default="",
-                         description="Last message from Codim about this object (e.g. a fallback it used)")
+    surface: PointerProperty(
+        type=bpy.types.Object, name="Surface", description="For fur: the surface the fibres grow from"
+    )
+    note: StringProperty(
+        name="Note", default="", description="Last message from Codim about this object (e.g. a fallback it used)"
+    )
 
 
 class CODIM_PG_scene(bpy.types.PropertyGroup):
     """Scene-wide Codim settings (``Scene.codim``)."""
 
     light_direction: FloatVectorProperty(
-        name="n-D Light Direction", size=MAX_DIMENSION, subtype="NONE",
-        default=(0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0), update=_scene_setting_changed,
+        name="n-D Light Direction",
+        size=MAX_DIMENSION,
+        subtype="NONE",
+        default=(0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0),
+        update=_scene_setting_changed,
         description="Direction toward the light for objects lit in n-space (normalised; the first n "
-                    "components are used). The default is the light of the paper's Illustration 1")
-    light_intensity: FloatProperty(name="n-D Light Strength", min=0.0, soft_max=4.0, default=1.0,
-                                   update=_scene_setting_changed,
-                                   description="Intensity I_source of the n-D light")
-    auto_bake: BoolProperty(name="Auto Re-Bake", default=False,
-                            description="Re-bake Codim objects when lights, camera or Codim settings change")
+        "components are used). The default is the light of the paper's Illustration 1",
+    )
+    light_intensity: FloatProperty(
+        name="n-D Light Strength",
+        min=0.0,
+        soft_max=4.0,
+        default=1.0,
+        update=_scene_setting_changed,
+        description="Intensity I_source of the n-D light",
+    )
+    auto_bake: BoolProperty(
+        name="Auto Re-Bake",
+        default=False,
+        description="Re-bake Codim objects when lights, camera or Codim settings change",
+    )
     set_standard_view: BoolProperty(
-        name="Use Standard View Transform", default=True,
+        name="Use Standard View Transform",
+        default=True,
         description="On bake, set the scene's view transform to Standard so renders show the baked colours "
-                    "exactly (AgX and Filmic change them)")
+        "exactly (AgX and Filmic change them)",
+    )
     set_flat_lighting: BoolProperty(
-        name="Use Flat Lighting", default=True,
+        name="Use Flat Lighting",
+        default=True,
         description="On bake or Live, set Solid mode to Flat lighting with attribute colours, so the viewport "
-                    "shows the Codim colours as they are (Studio lighting lights them a second time)")
+        "shows the Codim colours as they are (Studio lighting lights them a second time)",
+    )
     live_new_objects: BoolProperty(
-        name="New Objects Live", default=True,
-        description="Objects Codim adds (tori, curves, fur) start with Live shading when they are lit in 3-space")
-    last_bake_seconds: FloatProperty(name="Last Bake Time", default=0.0, options={"SKIP_SAVE"},
-                                     description="Seconds the last bake from the Bake buttons took")
-    last_bake_points: IntProperty(name="Last Bake Points", default=0, options={"SKIP_SAVE"},
-                                  description="Number of points the last bake from the Bake buttons coloured")
+        name="New Objects Live",
+        default=True,
+        description="Objects Codim adds (tori, curves, fur) start with Live shading when they are lit in 3-space",
+    )
+    last_bake_seconds: FloatProperty(
+        name="Last Bake Time",
+        default=0.0,
+        options={"SKIP_SAVE"},
+        description="Seconds the last bake from the Bake buttons took",
+    )
+    last_bake_points: IntProperty(
+        name="Last Bake Points",
+        default=0,
+        options={"SKIP_SAVE"},
+        description="Number of points the last bake from the Bake buttons coloured",
+    )
     quality: EnumProperty(
-        name="Quality", items=QUALITIES, default="PREVIEW",
+        name="Quality",
+        items=QUALITIES,
+        default="PREVIEW",
         description="How finely new Codim objects are sampled when you do not set their resolution, and what "
-                    "the bake checks objects against (measured in benchmarks/README.md). Preview, the default, "
-                    "keeps 99 % of an object within one 8-bit level of the exact model (p99 < 1/255) at a few "
-                    "ms per bake; Draft only keeps the RMS error below 1/255 (edges and highlights show facets)")
+        "the bake checks objects against (measured in benchmarks/README.md). Preview, the default, "
+        "keeps 99 % of an object within one 8-bit level of the exact model (p99 < 1/255) at a few "
+        "ms per bake; Draft only keeps the RMS error below 1/255 (edges and highlights show facets)",
+    )
 
 
 classes = (CODIM_PG_object, CODIM_PG_scene)
@@ -202,4 +324,3 @@ def unregister():
     del bpy.types.Scene.codim
     del bpy.types.Object.codim
     _unregister_classes()
-

@@ -34,13 +34,17 @@ def _surface_note(obj, sampling, quality):
     if len(resolution) == 2 and presets.vertex_count(sampling, resolution) == vertices:
         if not presets.coarser(resolution, required):
             return None
-        return (f"'{obj.name}': {resolution[0]}x{resolution[1]} is coarser than the {quality.label} preset"
-                f"{what} ({required[0]}x{required[1]}): {risk}")
+        return (
+            f"'{obj.name}': {resolution[0]}x{resolution[1]} is coarser than the {quality.label} preset"
+            f"{what} ({required[0]}x{required[1]}): {risk}"
+        )
     needed = presets.vertex_count(sampling, required)  # edited since it was added: compare counts
     if vertices >= needed:
         return None
-    return (f"'{obj.name}': {vertices:,} vertices is coarser than the {quality.label} preset{what} "
-            f"({required[0]}x{required[1]}, {needed:,} vertices): {risk}")
+    return (
+        f"'{obj.name}': {vertices:,} vertices is coarser than the {quality.label} preset{what} "
+        f"({required[0]}x{required[1]}, {needed:,} vertices): {risk}"
+    )
 
 
 def _strands(obj):
@@ -58,8 +62,10 @@ def _curve_note(obj, quality):
     required = presets.curve_samples(quality.name, turns)
     if points >= required:
         return None
-    return (f"'{obj.name}': {points:,} points ({points / turns:.0f} per turn) is coarser than the {quality.label} "
-            f"preset ({required:,}, {quality.curve_per_turn} per turn): the colour along it may show steps")
+    return (
+        f"'{obj.name}': {points:,} points ({points / turns:.0f} per turn) is coarser than the {quality.label} "
+        f"preset ({required:,}, {quality.curve_per_turn} per turn): the colour along it may show steps"
+    )
 
 
 def _fibre_note(obj, quality):
@@ -68,8 +74,10 @@ def _fibre_note(obj, quality):
     required = presets.fibre_samples(quality.name)
     if per >= required:
         return None
-    return (f"'{obj.name}': {per} points per fibre is coarser than the {quality.label} preset ({required}): "
-            f"the colour along the fibres may show steps near the poles")
+    return (
+        f"'{obj.name}': {per} points per fibre is coarser than the {quality.label} preset ({required}): "
+        f"the colour along the fibres may show steps near the poles"
+    )
 
 
 def _fur_note(obj, quality):
@@ -82,8 +90,10 @@ def _fur_note(obj, quality):
     if segments >= required:
         return None
     plural = "s" if segments != 1 else ""
-    return (f"'{obj.name}': {segments} segment{plural} per strand is coarser than the {quality.label} preset for "
-            f"coat density {density:g} ({required}): the darkening toward the roots may show bands")
+    return (
+        f"'{obj.name}': {segments} segment{plural} per strand is coarser than the {quality.label} preset for "
+        f"coat density {density:g} ({required}): the darkening toward the roots may show bands"
+    )
 
 
 def notes(obj, scene) -> list:

@@ -59,8 +59,11 @@ def _visible(obj):
 def lamps(scene):
     """The lamp objects of ``scene`` that light a bake: every Sun, Point, Spot and Area lamp not
     hidden in the viewport or in renders."""
-    return [o for o in scene.objects
-            if o.type == "LIGHT" and o.data.type in {"SUN", "POINT", "SPOT", "AREA"} and _visible(o)]
+    return [
+        o
+        for o in scene.objects
+        if o.type == "LIGHT" and o.data.type in {"SUN", "POINT", "SPOT", "AREA"} and _visible(o)
+    ]
 
 
 def _unit(v):

@@ -127,8 +127,7 @@ class _Builder:
         return node.outputs[0]
 
     def compare(self, operation, a, b):
-        return self.node("FunctionNodeCompare", [(0, a), (1, b)], data_type="FLOAT",
-                         operation=operation).outputs[0]
+        return self.node("FunctionNodeCompare", [(0, a), (1, b)], data_type="FLOAT", operation=operation).outputs[0]
 
     def boolean(self, operation, a, b=False):
         return self.node("FunctionNodeBooleanMath", [(0, a), (1, b)], operation=operation).outputs[0]
@@ -196,9 +195,13 @@ def _lamp_constants(b, lamp, index):
     data = lamp.data
     info = b.info(lamp)
     prefix = f"Lamp {index}"
-    rgb = b.node("ShaderNodeCombineXYZ", [
-        (i, b.driven_value(f"{prefix} {c}", float(data.color[i]), "LIGHT", data, f"color[{i}]"))
-        for i, c in enumerate("RGB")]).outputs[0]
+    rgb = b.node(
+        "ShaderNodeCombineXYZ",
+        [
+            (i, b.driven_value(f"{prefix} {c}", float(data.color[i]), "LIGHT", data, f"color[{i}]"))
+            for i, c in enumerate("RGB")
+        ],
+    ).outputs[0]
     lamp_constants = {
         "type": data.type,
         "axis": b.unit(b.direction(info.outputs["Transform"], (0.0, 0.0, 1.0))),  # it shines along -Z
@@ -296,8 +299,12 @@ def _fibre_frame(b, g, M):
     are evenly spaced, as on Codim's fur and the strands of Blender's hair node groups; on unevenly
     spaced points the two differ to second order. Computed natively, they cost 0.28 s less per
     update of 4.8M points than the bake's formula built from nodes (benchmarks/README.md)."""
-    tangent = b.switch("VECTOR", g["Analytic Frame"], b.node("GeometryNodeInputTangent").outputs[0],
-                       b.attribute(ndstore.TANGENT.format(0)))
+    tangent = b.switch(
+        "VECTOR",
+        g["Analytic Frame"],
+        b.node("GeometryNodeInputTangent").outputs[0],
+        b.attribute(ndstore.TANGENT.format(0)),
+    )
     return b.unit(b.direction(M, tangent))
 
 
@@ -310,8 +317,12 @@ def _roots(b, g, M, NM, P):
     surface = b.info(g["Surface"])
     # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
     # evaluated on the point domain, since 4.2 gives face normals on the face corners sampled
-    vertex_normal = b.node("GeometryNodeFieldOnDomain", [(0, b.node("GeometryNodeInputNormal").outputs[0])],
-                           domain="POINT", data_type="FLOAT_VECTOR").outputs[0]
+    vertex_normal = b.node(
+        "GeometryNodeFieldOnDomain",
+        [(0, b.node("GeometryNodeInputNormal").outputs[0])],
+        domain="POINT",
+        data_type="FLOAT_VECTOR",
+    ).outputs[0]
     sample = b.node("GeometryNodeSampleUVSurface", data_type="FLOAT_VECTOR")
     b.set(sample.inputs["Mesh"], surface.outputs["Geometry"])
     b.set(sample.inputs["Value"], vertex_normal)
@@ -325,8 +336,10 @@ def _roots(b, g, M, NM, P):
     sampled_depth = b.math("MAXIMUM", b.dot(b.vec("SUBTRACT", tip, P), sampled_normal), 0.0)
 
     on_surface = b.compare("EQUAL", g["Root Normals"], float(ROOT_SURFACE))
-    return (b.switch("VECTOR", on_surface, stored_normal, sampled_normal),
-            b.switch("FLOAT", on_surface, stored_depth, sampled_depth))
+    return (
+        b.switch("VECTOR", on_surface, stored_normal, sampled_normal),
+        b.switch("FLOAT", on_surface, stored_depth, sampled_depth),
+    )
 
 
 def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
@@ -374,8 +387,9 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
         highlight = b.math("POWER", b.clamp(S), shininess)  # clamp(S)^e (eq. 3), S <= 1
         if fibres:
             nl = b.dot(normal, light.l)
-            through = b.math("ADD", b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR)),
-                             inv_out)
+            through = b.math(
+                "ADD", b.math("DIVIDE", 1.0, b.math("MAXIMUM", b.math("ABSOLUTE", nl), _SIN_FLOOR)), inv_out
+            )
             attenuation = b.switch("FLOAT", attenuation_on, 1.0, b.math("EXPONENT", b.math("MULTIPLY", hl, through)))
             conditioned = b.switch("FLOAT", condition_on, 1.0, b.math("MAXIMUM", nl, 0.0))  # eq. 6
             weight = b.math("MULTIPLY", conditioned, attenuation)  # eq. 8
@@ -383,8 +397,9 @@ def _shade(b, g, geometry, lamps, scene, view, material, *, fibres):
             weight = b.switch("FLOAT", one_sided, 1.0, b.compare("GREATER_THAN", al, 0.0))
         # I (k_d C sin^p + k_s C_s clamp(S)^e) w, with the constant colours I k_d C, I k_s C_s
         colour = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, kdC), b.math("MULTIPLY", diffuse, weight), colour)
-        specular = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, ksCs), b.math("MULTIPLY", highlight, weight),
-                         colour)
+        specular = b.vec(
+            "MULTIPLY_ADD", b.vec("MULTIPLY", light.I, ksCs), b.math("MULTIPLY", highlight, weight), colour
+        )
         colour = b.switch("VECTOR", specular_on, colour, specular)
     return b.vec("MAXIMUM", b.vec("MINIMUM", colour, (1.0, 1.0, 1.0)))
 
@@ -394,8 +409,9 @@ def _interface(tree):
     modifiers hold for them (stored by socket identifier) survive a rebuild."""
     wanted = [("Geometry", "INPUT", "NodeSocketGeometry")] + [(name, "INPUT", kind) for name, kind, _, _ in INPUTS]
     wanted.append(("Geometry", "OUTPUT", "NodeSocketGeometry"))
-    have = [(item.name, item.in_out, item.socket_type)
-            for item in tree.interface.items_tree if item.item_type == "SOCKET"]
+    have = [
+        (item.name, item.in_out, item.socket_type) for item in tree.interface.items_tree if item.item_type == "SOCKET"
+    ]
     if sorted(have) == sorted(wanted):
         return
     tree.interface.clear()
@@ -457,8 +473,9 @@ def build(tree, scene, lamps):
 
 def find_group(scene):
     """The shading group of ``scene``, or None."""
-    return next((t for t in bpy.data.node_groups if t.get(SCENE_TAG) == scene.name
-                 and t.bl_idname == "GeometryNodeTree"), None)
+    return next(
+        (t for t in bpy.data.node_groups if t.get(SCENE_TAG) == scene.name and t.bl_idname == "GeometryNodeTree"), None
+    )
 
 
 def ensure_group(scene, lamps):

@@ -58,14 +58,36 @@ def build(scene=None, *, frames=FRAMES):
     frames 1 .. ``frames`` loop the rotation."""
     with common.in_scene(scene) as scene:
         scene.codim.light_direction[:4] = (0.7, 0.6, 0.38, 0.0)
-        torus = common.run_add(bpy.ops.codim.add_torus, dimension=4, radius_1=1.0, radius_2=1.0,
-                               resolution_u=96, resolution_v=96)[0]
-        common.set_codim(torus, space="AMBIENT", compensation="AUTO", k_ambient=0.08, k_diffuse=0.9,
-                         k_specular=0.0, color=(0.35, 0.55, 1.0))
-        curve = common.run_add(bpy.ops.codim.add_torus_curve, dimension=4, winding_a=7, winding_b=2,
-                               radius=0.03, radius_1=1.0, radius_2=1.0)[0]
-        common.set_codim(curve, space="AMBIENT", compensation="AUTO", k_ambient=0.08, k_diffuse=0.92,
-                         k_specular=0.0, color=(1.0, 0.8, 0.3))
+        torus = common.run_add(
+            bpy.ops.codim.add_torus, dimension=4, radius_1=1.0, radius_2=1.0, resolution_u=96, resolution_v=96
+        )[0]
+        common.set_codim(
+            torus,
+            space="AMBIENT",
+            compensation="AUTO",
+            k_ambient=0.08,
+            k_diffuse=0.9,
+            k_specular=0.0,
+            color=(0.35, 0.55, 1.0),
+        )
+        curve = common.run_add(
+            bpy.ops.codim.add_torus_curve,
+            dimension=4,
+            winding_a=7,
+            winding_b=2,
+            radius=0.03,
+            radius_1=1.0,
+            radius_2=1.0,
+        )[0]
+        common.set_codim(
+            curve,
+            space="AMBIENT",
+            compensation="AUTO",
+            k_ambient=0.08,
+            k_diffuse=0.92,
+            k_specular=0.0,
+            color=(1.0, 0.8, 0.3),
+        )
         for obj in (torus, curve):
             obj.rotation_euler = (math.radians(55.0), 0.0, 0.0)
             _keyframe(obj, frames)

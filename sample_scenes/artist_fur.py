@@ -20,8 +20,9 @@ import bpy  # noqa: E402
 import common  # noqa: E402
 
 STRANDS = 40_000
-FUR_MATERIAL = dict(k_ambient=0.08, k_diffuse=0.85, k_specular=0.15, shininess=30.0, color=(0.75, 0.5, 0.3),
-                    condition=True, density=0.8)
+FUR_MATERIAL = dict(
+    k_ambient=0.08, k_diffuse=0.85, k_specular=0.15, shininess=30.0, color=(0.75, 0.5, 0.3), condition=True, density=0.8
+)
 HEAD_MATERIAL = dict(k_ambient=0.08, k_diffuse=0.7, k_specular=0.0, color=(0.4, 0.25, 0.15))
 
 
@@ -40,8 +41,17 @@ def build(scene=None, *, strands=STRANDS):
             bpy.ops.object.modifier_apply(modifier=modifier.name)
             bpy.ops.object.shade_smooth()
         common.set_codim(head, space="PROJECTED", **HEAD_MATERIAL)
-        fur = common.add_fur(head, count=int(strands), length=0.07, segments=3, direction="NORMAL",
-                             length_random=0.4, direction_random=math.radians(20.0), radius=0.0025, seed=7)
+        fur = common.add_fur(
+            head,
+            count=int(strands),
+            length=0.07,
+            segments=3,
+            direction="NORMAL",
+            length_random=0.4,
+            direction_random=math.radians(20.0),
+            radius=0.0025,
+            seed=7,
+        )
         common.set_codim(fur, space="PROJECTED", **FUR_MATERIAL)
         cam = common.add_camera(scene, (1.5, -9.0, 1.6), (0.0, 0.0, 0.0), lens=75.0)
         sun = common.add_sun(scene, (-0.6, -0.5, 0.8), strength=1.6, name="Key Sun")

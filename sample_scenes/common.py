@@ -88,8 +88,9 @@ def bake(objects):
     when the operator cancels."""
     objects = list(objects)
     view_layer = bpy.context.view_layer
-    with bpy.context.temp_override(selected_objects=objects, selected_editable_objects=objects,
-                                   active_object=objects[0], object=objects[0]):
+    with bpy.context.temp_override(
+        selected_objects=objects, selected_editable_objects=objects, active_object=objects[0], object=objects[0]
+    ):
         result = bpy.ops.codim.bake()
     if result != {"FINISHED"}:
         raise RuntimeError(f"codim.bake failed for {[o.name for o in objects]}")
@@ -185,8 +186,10 @@ def grid_positions(columns, rows, spacing, *, centre=(0.0, 0.0, 0.0), right=(1.0
     ``positions[row][column]``."""
     centre, right, up = Vector(centre), Vector(right), Vector(up)
     dx, dy = spacing
-    return [[centre + right * dx * (c - (columns - 1) / 2.0) + up * dy * ((rows - 1) / 2.0 - r)
-             for c in range(columns)] for r in range(rows)]
+    return [
+        [centre + right * dx * (c - (columns - 1) / 2.0) + up * dy * ((rows - 1) / 2.0 - r) for c in range(columns)]
+        for r in range(rows)
+    ]
 
 
 def set_background(scene, color=BACKGROUND):
@@ -272,6 +275,24 @@ def main(build, name, *, samples=16, resolution=(480, 270)):
     print(render(out / f"{name}.png", samples, resolution))
 
 
-__all__ = ["fresh_scene", "in_scene", "set_codim", "run_add", "add_fur", "bake", "look_at", "add_camera",
-           "add_sun", "add_point", "add_label", "label_material", "camera_axes", "grid_positions",
-           "set_background", "setup_render", "render", "image_pixels", "main"]
+__all__ = [
+    "fresh_scene",
+    "in_scene",
+    "set_codim",
+    "run_add",
+    "add_fur",
+    "bake",
+    "look_at",
+    "add_camera",
+    "add_sun",
+    "add_point",
+    "add_label",
+    "label_material",
+    "camera_axes",
+    "grid_positions",
+    "set_background",
+    "setup_render",
+    "render",
+    "image_pixels",
+    "main",
+]

@@ -110,9 +110,11 @@ def compensation_markdown(rows, lights):
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for k, n, p, fig_plain, fig_comp, (uni_plain, se_plain), (uni_comp, se_comp) in rows:
-        lines.append(f"| {k} | {n} | {p:g} | {fig_plain:.3f} | {fig_comp:.3f} "
-                     f"| {uni_plain:.3f} ± {se_plain:.3f} | {mean_power(k, n, 1):.3f} "
-                     f"| {uni_comp:.3f} ± {se_comp:.3f} | {mean_power(k, n, p):.3f} |")
+        lines.append(
+            f"| {k} | {n} | {p:g} | {fig_plain:.3f} | {fig_comp:.3f} "
+            f"| {uni_plain:.3f} ± {se_plain:.3f} | {mean_power(k, n, 1):.3f} "
+            f"| {uni_comp:.3f} ± {se_comp:.3f} | {mean_power(k, n, p):.3f} |"
+        )
     spread = [max(r[i] for r in rows) - min(r[i] for r in rows) for i in (3, 4)]
     spread += [max(r[i][0] for r in rows) - min(r[i][0] for r in rows) for i in (5, 6)]
     lines += [

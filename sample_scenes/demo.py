@@ -69,7 +69,7 @@ def run(out, *, docs=False, lights=1024, strands=illustration_3.STRANDS, samples
         pngs.append(_save_and_render(name, out, samples, resolution))
         if name == "animated_torus":
             pngs += [pathlib.Path(p) for p in animated_torus.render_frames(out, ANIMATION_FRAMES, 8, resolution)]
-            for p in pngs[-len(ANIMATION_FRAMES):]:
+            for p in pngs[-len(ANIMATION_FRAMES) :]:
                 print(p, flush=True)
         print(f"{name}: {time.perf_counter() - started:.1f} s", flush=True)
     started = time.perf_counter()

@@ -51,12 +51,27 @@ def name(k, n, row):
 
 def _add(k, n):
     if k == 1:
-        return common.run_add(bpy.ops.codim.add_torus_curve, dimension=n, winding_a=WINDING[0],
-                              winding_b=WINDING[1], radius=0.035, radius_1=CLIFFORD_RADIUS,
-                              radius_2=CLIFFORD_RADIUS, major_radius=1.5, minor_radius=0.75)[0]
-    return common.run_add(bpy.ops.codim.add_torus, dimension=n, radius_1=CLIFFORD_RADIUS,
-                          radius_2=CLIFFORD_RADIUS, major_radius=1.5, minor_radius=0.75,
-                          resolution_u=96, resolution_v=64)[0]
+        return common.run_add(
+            bpy.ops.codim.add_torus_curve,
+            dimension=n,
+            winding_a=WINDING[0],
+            winding_b=WINDING[1],
+            radius=0.035,
+            radius_1=CLIFFORD_RADIUS,
+            radius_2=CLIFFORD_RADIUS,
+            major_radius=1.5,
+            minor_radius=0.75,
+        )[0]
+    return common.run_add(
+        bpy.ops.codim.add_torus,
+        dimension=n,
+        radius_1=CLIFFORD_RADIUS,
+        radius_2=CLIFFORD_RADIUS,
+        major_radius=1.5,
+        minor_radius=0.75,
+        resolution_u=96,
+        resolution_v=64,
+    )[0]
 
 
 def build(scene=None, *, light=LIGHT, labels=True):
@@ -72,8 +87,9 @@ def build(scene=None, *, light=LIGHT, labels=True):
             for c, (k, n) in enumerate(COLUMNS):
                 obj = _add(k, n)
                 obj.name = f"{'Curve' if k == 1 else 'Torus'} k={k} n={n} {row}"
-                common.set_codim(obj, space="AMBIENT", compensation="NONE" if row == "plain" else "AUTO",
-                                 condition=False, **MATERIAL)  # local model, no self-shadowing
+                common.set_codim(
+                    obj, space="AMBIENT", compensation="NONE" if row == "plain" else "AUTO", condition=False, **MATERIAL
+                )  # local model, no self-shadowing
                 obj.location = positions[r][c]
                 obj.rotation_euler = (TILT, 0.0, 0.0)
                 created[name(k, n, row)] = obj

@@ -53,8 +53,16 @@ def build(scene=None, *, meridians=720, sparse_meridians=48, labels=True):
             fibres = panel != "B"
             count = sparse_meridians if panel == "A" else meridians
             radius = 0.012 if panel == "A" else 0.0035
-            objs = common.run_add(bpy.ops.codim.add_satin_sphere, radius=1.0, resolution_u=96, resolution_v=48,
-                                  fibres=fibres, meridians=count, fibre_samples=49, fibre_radius=radius)
+            objs = common.run_add(
+                bpy.ops.codim.add_satin_sphere,
+                radius=1.0,
+                resolution_u=96,
+                resolution_v=48,
+                fibres=fibres,
+                meridians=count,
+                fibre_samples=49,
+                fibre_radius=radius,
+            )
             sphere = next(o for o in objs if o.type == "MESH")
             sphere.name = f"Satin Sphere {panel}"
             sphere.location = position
@@ -68,8 +76,11 @@ def build(scene=None, *, meridians=720, sparse_meridians=48, labels=True):
             if panel == "A":  # the field alone: the sphere is not drawn, but hides the far side's fibres
                 sphere.is_holdout = True
         cam = created["camera"] = common.add_camera(
-            scene, (0.0, -20.0 * math.cos(ELEVATION), 20.0 * math.sin(ELEVATION)), (0.0, 0.0, 0.0),
-            ortho_scale=SPACING * len(PANELS) + 0.3)
+            scene,
+            (0.0, -20.0 * math.cos(ELEVATION), 20.0 * math.sin(ELEVATION)),
+            (0.0, 0.0, 0.0),
+            ortho_scale=SPACING * len(PANELS) + 0.3,
+        )
         _, up = common.camera_axes(cam)
         back = cam.rotation_euler.to_matrix() @ Vector((0.0, 0.0, 1.0))
         if labels:

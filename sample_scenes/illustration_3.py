@@ -48,21 +48,40 @@ def build(scene=None, *, strands=STRANDS, density=DENSITY, length=LENGTH, segmen
     with common.in_scene(scene) as scene:
         created = {}
         distance = 30.0
-        cam = common.add_camera(scene, (0.0, -distance * math.cos(ELEVATION), distance * math.sin(ELEVATION)),
-                                (0.0, 0.0, 0.0), ortho_scale=SPACING * len(PANELS) + 0.2)
+        cam = common.add_camera(
+            scene,
+            (0.0, -distance * math.cos(ELEVATION), distance * math.sin(ELEVATION)),
+            (0.0, 0.0, 0.0),
+            ortho_scale=SPACING * len(PANELS) + 0.2,
+        )
         right, up = common.camera_axes(cam)
         positions = common.grid_positions(len(PANELS), 1, (SPACING, 0.0), right=right, up=up)[0]
         for panel, position in zip(PANELS, positions):
-            torus = common.run_add(bpy.ops.codim.add_bumpy_torus, major_radius=1.5, minor_radius=0.75,
-                                   resolution_u=160, resolution_v=80)[0]
+            torus = common.run_add(
+                bpy.ops.codim.add_bumpy_torus, major_radius=1.5, minor_radius=0.75, resolution_u=160, resolution_v=80
+            )[0]
             torus.name = f"Bumpy Torus {panel}"
             torus.location = position
             common.set_codim(torus, space="PROJECTED", **SURFACE_MATERIAL)
-            fur = common.add_fur(torus, count=int(strands), length=length, segments=segments, direction="NORMAL",
-                                 length_random=0.3, direction_random=math.radians(12.0), radius=0.004, seed=3)
+            fur = common.add_fur(
+                torus,
+                count=int(strands),
+                length=length,
+                segments=segments,
+                direction="NORMAL",
+                length_random=0.3,
+                direction_random=math.radians(12.0),
+                radius=0.004,
+                seed=3,
+            )
             fur.name = f"Fur {panel}"
-            common.set_codim(fur, space="PROJECTED", condition=panel != "A",
-                             density=float(density) if panel == "C" else 0.0, **FIBRE_MATERIAL)
+            common.set_codim(
+                fur,
+                space="PROJECTED",
+                condition=panel != "A",
+                density=float(density) if panel == "C" else 0.0,
+                **FIBRE_MATERIAL,
+            )
             created[f"{panel}_torus"] = torus
             created[f"{panel}_fur"] = fur
         created["camera"] = cam

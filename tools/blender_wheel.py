@@ -111,10 +111,10 @@ def start(home=None, zip_path=None):
     add_bundled_python_packages(bpy)  # before the extension registers: it looks for pxr then
 
     bpy.context.preferences.extensions.repos.new(
-        name=REPO, module=REPO, custom_directory=str(home / "repo"), source="USER")
+        name=REPO, module=REPO, custom_directory=str(home / "repo"), source="USER"
+    )
     with _quiet_stdout():  # Blender reports 'STATUS Installed "codim"' on stdout: keep it for errors only
-        result = bpy.ops.extensions.package_install_files(
-            filepath=str(zip_path), repo=REPO, enable_on_install=True)
+        result = bpy.ops.extensions.package_install_files(filepath=str(zip_path), repo=REPO, enable_on_install=True)
     if result != {"FINISHED"}:
         raise RuntimeError(f"installing {zip_path} failed: {result}")
     return importlib.import_module(f"bl_ext.{REPO}.codim")

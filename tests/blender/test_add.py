@@ -70,7 +70,7 @@ def test_add_torus_builds_a_closed_quad_mesh_with_nd_data(mods, dimension):
     else:  # an ordinary torus: the positions are the points themselves
         assert np.allclose(positions(obj, mods), points, atol=1e-5)
         ring = np.hypot(points[:, 0], points[:, 1])
-        assert np.allclose((ring - 1.5) ** 2 + points[:, 2] ** 2, 0.75 ** 2, atol=1e-5)
+        assert np.allclose((ring - 1.5) ** 2 + points[:, 2] ** 2, 0.75**2, atol=1e-5)
 
 
 def test_analytic_derivatives_agree_with_finite_differences(mods):
@@ -116,7 +116,7 @@ def test_add_torus_curve_with_integer_winding_closes_after_b_turns(mods):
     points, derivs = mods["ndstore"].read_nd(obj.data, 3, 1)
     assert len(points) == 301 and np.allclose(points[0], points[-1])
     ring = np.hypot(points[:, 0], points[:, 1])
-    assert np.allclose((ring - 1.5) ** 2 + points[:, 2] ** 2, 0.75 ** 2, atol=1e-5)
+    assert np.allclose((ring - 1.5) ** 2 + points[:, 2] ** 2, 0.75**2, atol=1e-5)
     # u runs over two turns: the curve's azimuth winds 2 times around the z axis
     azimuth = np.unwrap(np.arctan2(points[:, 1], points[:, 0]))
     assert abs(azimuth[-1] - azimuth[0]) == pytest.approx(2 * 2 * math.pi, rel=1e-3)
@@ -186,9 +186,17 @@ def test_add_parametric_surface_and_curve(mods):
     obj = bpy.context.active_object
     assert obj.type == "MESH" and (obj.codim.ambient_dimension, obj.codim.manifold_dimension) == (4, 2)
     assert_closed_quads(obj.data, 80)
-    assert bpy.ops.codim.add_parametric(dimension=5, manifold_dimension=1, x1="cos(u)", x2="sin(u)",
-                                        x3="cos(2*u)", x4="sin(2*u)", x5="0.3*cos(3*u)",
-                                        resolution_u=50, closed_u=True) == {"FINISHED"}
+    assert bpy.ops.codim.add_parametric(
+        dimension=5,
+        manifold_dimension=1,
+        x1="cos(u)",
+        x2="sin(u)",
+        x3="cos(2*u)",
+        x4="sin(2*u)",
+        x5="0.3*cos(3*u)",
+        resolution_u=50,
+        closed_u=True,
+    ) == {"FINISHED"}
     curve = bpy.context.active_object
     assert curve.type == "CURVES" and (curve.codim.ambient_dimension, curve.codim.manifold_dimension) == (5, 1)
     points, derivs = mods["ndstore"].read_nd(curve.data, 5, 1)
@@ -214,9 +222,13 @@ def test_the_add_operators_are_in_the_add_menu(codim, mods):
     # (undo: tests/blender/test_undo.py)
     add = mods["add"]
     operators = [cls for cls in add.classes if issubclass(cls, bpy.types.Operator)]
-    assert {cls.bl_idname for cls in operators} >= {"codim.add_torus", "codim.add_torus_curve",
-                                                     "codim.add_satin_sphere", "codim.add_bumpy_torus",
-                                                     "codim.add_parametric"}
+    assert {cls.bl_idname for cls in operators} >= {
+        "codim.add_torus",
+        "codim.add_torus_curve",
+        "codim.add_satin_sphere",
+        "codim.add_bumpy_torus",
+        "codim.add_parametric",
+    }
     draw_funcs = getattr(bpy.types.VIEW3D_MT_add.draw, "_draw_funcs", [])
     assert add.menu_func in draw_funcs
     assert hasattr(bpy.types, "VIEW3D_MT_codim_add")

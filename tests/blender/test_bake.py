@@ -55,8 +55,7 @@ def _clifford(mods, engine, nu=24, nv=24):
 
 def _strands(mods, nd_points, counts, name="Strands", kind="CURVE"):
     nd_points = np.asarray(nd_points, dtype=np.float64)
-    return mods.objects.new_curves_object(name, nd_points[:, :3], counts, 0.01, nd_points=nd_points,
-                                          kind=kind)
+    return mods.objects.new_curves_object(name, nd_points[:, :3], counts, 0.01, nd_points=nd_points, kind=kind)
 
 
 def test_mesh_bake_writes_active_point_colour_attribute(mods):
@@ -266,10 +265,10 @@ def test_fur_is_conditioned_attenuated_and_finite(mods):
     _sun((0.6, -0.3, 0.75))
     up, down = (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)
     strands = [
-        ([[0, 0, 0], [0, 0, 0.5], [0, 0, 1.0]], up),        # upright fibre, lit side
-        ([[1, 0, 0], [1, 0, 0.5], [1, 0, 1.0]], down),      # root normal facing away: shadowed
-        ([[2, 0, 0], [2.5, 0, 0], [3.0, 0, 0]], up),        # lying in the surface
-        ([[4, 0, 0], [4, 0, 0], [4, 0, 0]], up),            # singular: all points coincide
+        ([[0, 0, 0], [0, 0, 0.5], [0, 0, 1.0]], up),  # upright fibre, lit side
+        ([[1, 0, 0], [1, 0, 0.5], [1, 0, 1.0]], down),  # root normal facing away: shadowed
+        ([[2, 0, 0], [2.5, 0, 0], [3.0, 0, 0]], up),  # lying in the surface
+        ([[4, 0, 0], [4, 0, 0], [4, 0, 0]], up),  # singular: all points coincide
     ]
     pts = np.array([p for s, _ in strands for p in s], dtype=np.float64)
     normals = np.repeat(np.array([n for _, n in strands], dtype=np.float32), 3, axis=0)
@@ -353,8 +352,9 @@ def test_transformed_fur_bakes_like_the_same_fur_in_world_space(mods, scale):
     world_normals /= np.linalg.norm(world_normals, axis=1, keepdims=True)
     colours = []
     for name, points, nrm, dep, transform in (
-            ("Local", pts, point_normals, depth, matrix),
-            ("World", pts @ linear.T + m[:3, 3], world_normals, depth * stretch, Matrix.Identity(4))):
+        ("Local", pts, point_normals, depth, matrix),
+        ("World", pts @ linear.T + m[:3, 3], world_normals, depth * stretch, Matrix.Identity(4)),
+    ):
         obj = _strands(mods, points, [3] * 40, name=name, kind="FUR")
         obj.matrix_world = transform
         mods.ndstore.write_attribute(obj.data, mods.ndstore.ROOT_NORMAL, nrm, "FLOAT_VECTOR")

@@ -86,8 +86,9 @@ def _applied_copy(obj, name):
     copy.data = obj.data.copy()
     copy.name = name
     bpy.context.scene.collection.objects.link(copy)
-    with bpy.context.temp_override(active_object=copy, object=copy, selected_objects=[copy],
-                                   selected_editable_objects=[copy]):
+    with bpy.context.temp_override(
+        active_object=copy, object=copy, selected_objects=[copy], selected_editable_objects=[copy]
+    ):
         assert bpy.ops.object.convert(target="MESH") == {"FINISHED"}
     copy = bpy.data.objects[name]
     assert len(copy.modifiers) == 0 and copy.data.shape_keys is None
@@ -175,8 +176,9 @@ def _fur(mods, name="Fur", strands=300, seed=4):
     pts = (roots[:, None, :] + 0.4 * t * normals[:, None, :] + t * t * bend[:, None, :]).reshape(-1, 3)
     obj = mods.objects.new_curves_object(name, pts, [4] * strands, 0.01, kind="FUR")
     mods.ndstore.write_attribute(obj.data, mods.ndstore.ROOT_NORMAL, np.repeat(normals, 4, axis=0), "FLOAT_VECTOR")
-    mods.ndstore.write_attribute(obj.data, mods.ndstore.COAT_DEPTH, np.tile(np.float32([0.4, 0.26, 0.12, 0.0]),
-                                                                            strands))
+    mods.ndstore.write_attribute(
+        obj.data, mods.ndstore.COAT_DEPTH, np.tile(np.float32([0.4, 0.26, 0.12, 0.0]), strands)
+    )
     s = obj.codim
     s.k_ambient, s.k_diffuse, s.k_specular, s.shininess = 0.1, 0.8, 0.3, 10.0
     s.condition, s.density = True, 0.5
@@ -187,8 +189,11 @@ def _fur(mods, name="Fur", strands=300, seed=4):
 
 def _snapshot(obj):
     data = obj.data
-    return ([(a.name, a.data_type, a.domain) for a in data.attributes],
-            [s.material for s in obj.material_slots], [m for m in data.materials])
+    return (
+        [(a.name, a.data_type, a.domain) for a in data.attributes],
+        [s.material for s in obj.material_slots],
+        [m for m in data.materials],
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -247,8 +252,10 @@ def test_deformed_fur_bakes_its_drawn_points_with_its_stored_root_normals(mods):
     drawn = mods.ndstore.read_positions(fur.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
     copy = _fur(mods, name="Drawn Fur")
     mods.ndstore.write_positions(copy.data, drawn)
-    np.testing.assert_array_equal(mods.ndstore.read_attribute(copy.data, mods.ndstore.ROOT_NORMAL, 3),
-                                  mods.ndstore.read_attribute(fur.data, mods.ndstore.ROOT_NORMAL, 3))
+    np.testing.assert_array_equal(
+        mods.ndstore.read_attribute(copy.data, mods.ndstore.ROOT_NORMAL, 3),
+        mods.ndstore.read_attribute(fur.data, mods.ndstore.ROOT_NORMAL, 3),
+    )
     applied = _compute(mods, copy)
     assert np.abs(baked - applied).max() <= LEVEL
     assert np.abs(baked - undeformed).max() > 0.1
@@ -339,8 +346,11 @@ def test_an_object_of_another_scene_is_evaluated_in_its_own_scene(mods):
     """Baking an object of a scene other than the window's evaluates that scene's modifiers."""
     other = bpy.data.scenes.new("Other")
     mesh = bpy.data.meshes.new("Cube")
-    mesh.from_pydata([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], [],
-                     [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)])
+    mesh.from_pydata(
+        [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)],
+        [],
+        [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)],
+    )
     obj = bpy.data.objects.new("Cube", mesh)
     obj.codim.k_specular = 0.0  # no camera in that scene
     other.collection.objects.link(obj)
@@ -426,8 +436,19 @@ def _reverse_a_strand(mods, obj):
     obj.data.update_tag()
 
 
-@pytest.mark.parametrize("change", [_move_a_vertex, _flip_the_faces, _move_the_object, _turn_the_twist, _more_shape,
-                                    _scale_the_root_normals, _deepen_the_coat, _reverse_a_strand])
+@pytest.mark.parametrize(
+    "change",
+    [
+        _move_a_vertex,
+        _flip_the_faces,
+        _move_the_object,
+        _turn_the_twist,
+        _more_shape,
+        _scale_the_root_normals,
+        _deepen_the_coat,
+        _reverse_a_strand,
+    ],
+)
 def test_rebake_cache_is_invalidated_when_the_geometry_changes(mods, change):
     _lit_scene()
     fur_change = change in (_scale_the_root_normals, _deepen_the_coat, _reverse_a_strand)

@@ -108,11 +108,19 @@ def test_info_lists_codim_objects(cli, scene_file, capsys):
     assert "Cube" not in printed
 
 
-@pytest.mark.parametrize("argv", [
-    [], ["paint"], ["bake"], ["bake", "x.blend"], ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
-    ["render", "x.blend", "--frames", "a-b", "--output", "f.png"], ["info", "x.blend", "--bogus"],
-    ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["paint"],
+        ["bake"],
+        ["bake", "x.blend"],
+        ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
+        ["render", "x.blend", "--frames", "a-b", "--output", "f.png"],
+        ["info", "x.blend", "--bogus"],
+        ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
+    ],
+)
 def test_bad_usage_exits_2(cli, argv, capsys):
     assert cli.main(argv) == 2
     assert "usage:" in capsys.readouterr().err

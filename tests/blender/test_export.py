@@ -118,8 +118,9 @@ def validate_gltf(path):
     """The Khronos glTF Validator's report (a dict) for ``path``."""
     node = os.environ.get("CODIM_NODE") or "node"
     script = TOOLS / "validate_gltf.mjs"
-    assert (TOOLS / "node_modules" / "gltf-validator").is_dir(), \
+    assert (TOOLS / "node_modules" / "gltf-validator").is_dir(), (
         "the glTF validator is not installed: run the tests through ./codim test (it installs it)"
+    )
     done = subprocess.run([node, str(script), str(path)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, f"{script} failed:\n{done.stdout}{done.stderr}"
     return json.loads(done.stdout)
@@ -136,7 +137,7 @@ def read_gltf(path):
     chunks, offset = {}, 12
     while offset < length:
         size, kind = struct.unpack_from("<II", data, offset)
-        chunks[kind] = data[offset + 8:offset + 8 + size]
+        chunks[kind] = data[offset + 8 : offset + 8 + size]
         offset += 8 + size
     return json.loads(chunks[0x4E4F534A]), [chunks.get(0x004E4942, b"")]
 
@@ -145,8 +146,11 @@ def accessor(document, buffers, index):
     """(accessor dict, values (count, width)) of accessor ``index``, in its stored component type."""
     acc = document["accessors"][index]
     view = document["bufferViews"][acc["bufferView"]]
-    dtype = np.dtype({5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
-                      5126: np.float32}[acc["componentType"]])
+    dtype = np.dtype(
+        {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}[
+            acc["componentType"]
+        ]
+    )
     width = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}[acc["type"]]
     item = dtype.itemsize * width
     stride = view.get("byteStride", item)
@@ -159,9 +163,14 @@ def accessor(document, buffers, index):
 def export_gltf(obj, path, apply_modifiers=False):
     _select_only(obj)
     fmt = "GLB" if pathlib.Path(path).suffix == ".glb" else "GLTF_SEPARATE"
-    done = bpy.ops.export_scene.gltf(filepath=str(path), export_format=fmt, use_selection=True,
-                                     export_vertex_color="ACTIVE", export_apply=apply_modifiers,
-                                     export_yup=False)  # positions as in Blender, to match points
+    done = bpy.ops.export_scene.gltf(
+        filepath=str(path),
+        export_format=fmt,
+        use_selection=True,
+        export_vertex_color="ACTIVE",
+        export_apply=apply_modifiers,
+        export_yup=False,
+    )  # positions as in Blender, to match points
     assert done == {"FINISHED"}
     return path
 
@@ -206,10 +215,12 @@ def check_gltf(obj, path, apply_modifiers=False):
 def read_usd(path, *primvars):
     """What tests/tools/read_usd.py (usd-core, in its own venv) reads from ``path``: a dict."""
     python = os.environ.get("CODIM_USD_PYTHON") or str(pathlib.Path(sys.prefix) / "usd" / "bin" / "python")
-    assert pathlib.Path(python).exists(), \
+    assert pathlib.Path(python).exists(), (
         f"usd-core's Python {python} is missing: run the tests through ./codim test (it installs it)"
-    done = subprocess.run([python, str(TOOLS / "read_usd.py"), str(path), *primvars],
-                          capture_output=True, text=True, timeout=300)
+    )
+    done = subprocess.run(
+        [python, str(TOOLS / "read_usd.py"), str(path), *primvars], capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     return json.loads(done.stdout)
 
@@ -217,8 +228,13 @@ def read_usd(path, *primvars):
 def export_usd(obj, path):
     _select_only(obj)
     # Blender's USD exporter always writes evaluated geometry (modifiers applied, Render settings)
-    assert bpy.ops.wm.usd_export(filepath=str(path), selected_objects_only=True, export_mesh_colors=True,
-                                 export_curves=True, export_materials=True) == {"FINISHED"}
+    assert bpy.ops.wm.usd_export(
+        filepath=str(path),
+        selected_objects_only=True,
+        export_mesh_colors=True,
+        export_curves=True,
+        export_materials=True,
+    ) == {"FINISHED"}
     return path
 
 

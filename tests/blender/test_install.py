@@ -23,7 +23,8 @@ def codim_state(classes):
     classes = {cls.__name__ for cls in classes if cls.is_registered}
     handlers = {
         (kind, getattr(fn, "__module__", ""), getattr(fn, "__name__", ""))
-        for kind in dir(bpy.app.handlers) if not kind.startswith("_")
+        for kind in dir(bpy.app.handlers)
+        if not kind.startswith("_")
         for fn in (getattr(bpy.app.handlers, kind) if isinstance(getattr(bpy.app.handlers, kind), list) else ())
         if "codim" in getattr(fn, "__module__", "")
     }
@@ -71,8 +72,9 @@ def test_zip_holds_exactly_the_runtime_files(extension_zip):
     root = blender_wheel.ROOT
     expected = {"blender_manifest.toml", "__init__.py", "LICENSE"}
     for package in ("codim_addon", "operators"):
-        expected |= {p.relative_to(root).as_posix() for p in (root / package).rglob("*.py")
-                     if "__pycache__" not in p.parts}
+        expected |= {
+            p.relative_to(root).as_posix() for p in (root / package).rglob("*.py") if "__pycache__" not in p.parts
+        }
     with zipfile.ZipFile(extension_zip) as archive:
         names = {n for n in archive.namelist() if not n.endswith("/")}
     assert names == expected

@@ -243,8 +243,11 @@ def test_handlers_run_after_ndview_and_unregister_cleanly(live, codim):
     try:
         assert not bpy.app.timers.is_registered(live._tick)
         assert live.pending() == []
-        for handlers in (bpy.app.handlers.frame_change_post, bpy.app.handlers.depsgraph_update_post,
-                         bpy.app.handlers.load_post):
+        for handlers in (
+            bpy.app.handlers.frame_change_post,
+            bpy.app.handlers.depsgraph_update_post,
+            bpy.app.handlers.load_post,
+        ):
             assert not any(getattr(h, "__module__", "") == live.__name__ for h in handlers)
     finally:
         live.register()

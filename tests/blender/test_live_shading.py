@@ -356,17 +356,28 @@ def test_undo_and_redo_of_toggling_live():
 def _hair_groups():
     """Generate and Interpolate Hair Curves, appended from the Essentials library as a user does."""
     root = pathlib.Path(bpy.utils.system_resource("DATAFILES")) / "assets"
-    path = next(p for p in (root / "nodes" / "procedural_hair_node_assets.blend",
-                            root / "geometry_nodes" / "procedural_hair_node_assets.blend") if p.exists())
+    path = next(
+        p
+        for p in (
+            root / "nodes" / "procedural_hair_node_assets.blend",
+            root / "geometry_nodes" / "procedural_hair_node_assets.blend",
+        )
+        if p.exists()
+    )
     with bpy.data.libraries.load(str(path)) as (_source, target):
         target.node_groups = ["Generate Hair Curves", "Interpolate Hair Curves"]
     return {group.name: group for group in target.node_groups}
 
 
 def _set_modifier_input(mod, name, value, kind=None):
-    item = next(i for i in mod.node_group.interface.items_tree
-                if i.item_type == "SOCKET" and i.in_out == "INPUT" and i.name == name
-                and (kind is None or i.socket_type == kind))
+    item = next(
+        i
+        for i in mod.node_group.interface.items_tree
+        if i.item_type == "SOCKET"
+        and i.in_out == "INPUT"
+        and i.name == name
+        and (kind is None or i.socket_type == kind)
+    )
     if item.socket_type == "NodeSocketVector":  # a field input: read the named attribute
         mod[item.identifier + "_use_attribute"] = True
         mod[item.identifier + "_attribute_name"] = value
@@ -437,9 +448,18 @@ def _engine_reference(mods, engine, obj, density):
     scene = bpy.context.scene
     lights, _ = mods.scene_data.scene_lights(scene, 0.5 * (points.min(axis=0) + points.max(axis=0)))
     material = mods.bake._material(obj.codim)
-    return engine.shading.shade(points, tangent, material, lights, eye=tuple(scene.camera.location),
-                                surface_normal=normals, condition=True, height=height, density=density,
-                                exponent=1.0)
+    return engine.shading.shade(
+        points,
+        tangent,
+        material,
+        lights,
+        eye=tuple(scene.camera.location),
+        surface_normal=normals,
+        condition=True,
+        height=height,
+        density=density,
+        exponent=1.0,
+    )
 
 
 def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand(mods, engine):
@@ -546,8 +566,13 @@ def test_a_saved_file_relights_and_renders_without_codim(mods, tmp_path):
 
     home = tmp_path / "home"
     env = dict(os.environ, **{f"BLENDER_USER_{k}": str(home / k.lower()) for k in ("EXTENSIONS", "CONFIG", "SCRIPTS")})
-    result = subprocess.run([sys.executable, "-c", _WITHOUT_CODIM, str(blend), str(tmp_path / "out.npz"),
-                             str(tmp_path / "without.png")], env=env, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-c", _WITHOUT_CODIM, str(blend), str(tmp_path / "out.npz"), str(tmp_path / "without.png")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     without = np.load(tmp_path / "out.npz")
 

@@ -69,8 +69,7 @@ def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     assert np.allclose(after, expected_positions(obj, mods, projection, angles), atol=1e-5)
     assert obj.codim.note == ""
     obj.codim.projection = "ORTHOGRAPHIC"
-    assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"),
-                       atol=1e-5)
+    assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"), atol=1e-5)
 
 
 def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
@@ -146,8 +145,9 @@ def test_fur_follows_its_surface_view(mods, projection):
     roots = points[::7]
     nd = np.repeat(roots, 2, axis=0)
     nd[1::2] *= 1.1
-    fur = mods["objects"].new_curves_object("Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01,
-                                            nd_points=nd, kind="FUR")
+    fur = mods["objects"].new_curves_object(
+        "Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01, nd_points=nd, kind="FUR"
+    )
     fur.codim.surface = surface
     assert fur.codim.kind == "FUR" and fur.codim.ambient_dimension == 4
     surface.codim.rotation[2] = 0.5
@@ -196,8 +196,9 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     assert not degenerate.any()
     # at the original vertices the discrete plane is close to the analytic tangent plane
     u, w = np.arctan2(points[:, 1], points[:, 0]), np.arctan2(points[:, 3], points[:, 2])
-    tangent = np.stack([np.stack([-np.sin(u), np.cos(u), 0 * u, 0 * u], 1),
-                        np.stack([0 * u, 0 * u, -np.sin(w), np.cos(w)], 1)], 1)
+    tangent = np.stack(
+        [np.stack([-np.sin(u), np.cos(u), 0 * u, 0 * u], 1), np.stack([0 * u, 0 * u, -np.sin(w), np.cos(w)], 1)], 1
+    )
     residual = tangent - np.einsum("pkn,pjn,pjm->pkm", tangent, frame, frame)
     assert np.median(np.linalg.norm(residual, axis=2)) < 0.05
     # the edited mesh still re-projects from its interpolated n-D coordinates

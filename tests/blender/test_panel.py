@@ -28,8 +28,11 @@ class Recorder:
     would: on a method or keyword ``UILayout`` does not have, or a layout property it does not have."""
 
     def __init__(self, log=None):
-        log = log if log is not None else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[],
-                                                                operator_props=[])
+        log = (
+            log
+            if log is not None
+            else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[], operator_props=[])
+        )
         object.__setattr__(self, "log", log)
 
     def _called(self, method, kwargs, positional=0):
@@ -133,8 +136,14 @@ def _objects(objects_module, engine):
     surface = geometry.clifford_torus(nu=8, nv=8)
     mesh = objects_module.new_mesh_object("Torus4", surface, surface.points[:, :3])
     curve = geometry.torus_curve(dimension=4, samples=32)
-    curves = objects_module.new_curves_object("Curve4", curve.points[:, :3], [len(curve.points)], 0.01,
-                                              nd_points=curve.points, nd_derivatives=curve.derivatives)
+    curves = objects_module.new_curves_object(
+        "Curve4",
+        curve.points[:, :3],
+        [len(curve.points)],
+        0.01,
+        nd_points=curve.points,
+        nd_derivatives=curve.derivatives,
+    )
     fur = objects_module.new_curves_object("Fur", [[0, 0, 0], [0, 0, 1]], [2], 0.01, kind="FUR")
     fur.codim.surface = mesh
     bpy.ops.mesh.primitive_cube_add()
@@ -162,8 +171,15 @@ def test_every_panel_draws_real_properties_operators_and_icons(panel, objects_mo
 def test_add_panel_offers_every_generator(panel):
     log = _draw(panel.CODIM_PT_add, None)
     _check(log)
-    expected = {"codim.add_torus", "codim.add_torus_curve", "codim.add_satin_sphere", "codim.add_bumpy_torus",
-                "codim.add_parametric", "codim.add_fur", "codim.convert_particle_hair"}
+    expected = {
+        "codim.add_torus",
+        "codim.add_torus_curve",
+        "codim.add_satin_sphere",
+        "codim.add_bumpy_torus",
+        "codim.add_parametric",
+        "codim.add_fur",
+        "codim.convert_particle_hair",
+    }
     assert expected <= set(log.operators)
 
 
@@ -197,8 +213,10 @@ def test_polls(panel, objects_module, engine):
     found = _objects(objects_module, engine)
     found["mesh"].codim.space = "AMBIENT"
     found["plain"].codim.space = "AMBIENT"  # ignored: an ordinary mesh is lit in 3-space
-    shown = {name: {cls.bl_idname for cls in panel.classes if not hasattr(cls, "poll") or cls.poll(_context(obj))}
-             for name, obj in found.items()}
+    shown = {
+        name: {cls.bl_idname for cls in panel.classes if not hasattr(cls, "poll") or cls.poll(_context(obj))}
+        for name, obj in found.items()
+    }
     always = {"CODIM_PT_add", "CODIM_PT_bake"}
     assert shown["mesh"] == always | {"CODIM_PT_object", "CODIM_PT_view", "CODIM_PT_light"}
     assert shown["curve"] == always | {"CODIM_PT_object", "CODIM_PT_view"}
@@ -214,8 +232,19 @@ def test_object_panel_contents(panel, objects_module, engine):
     curve.codim.compensation = "AUTO"
     log = _draw(panel.CODIM_PT_object, curve)
     paths = _paths(log)
-    assert {"manifold_dimension", "ambient_dimension", "space", "color", "k_ambient", "k_diffuse", "k_specular",
-            "shininess", "compensation", "condition", "density"} <= set(paths)
+    assert {
+        "manifold_dimension",
+        "ambient_dimension",
+        "space",
+        "color",
+        "k_ambient",
+        "k_diffuse",
+        "k_specular",
+        "shininess",
+        "compensation",
+        "condition",
+        "density",
+    } <= set(paths)
     assert "exponent" not in paths
     p = engine.model.compensation_exponent(1, 4)
     assert any(f"{p:.4g}" in text for text in log.labels)

@@ -3,7 +3,6 @@ values win, a remembered last value does not override the preset, and operators.
 flags objects coarser than the preset (a coarse shiny sphere, a coarse curve, thin fur with a dense
 coat) and stays quiet for fine ones."""
 
-
 import bpy
 import pytest
 

@@ -17,8 +17,15 @@ SCENES = pathlib.Path(__file__).resolve().parents[2] / "sample_scenes"
 
 @pytest.fixture(scope="module")
 def scenes(codim):
-    names = ("common", "illustration_1", "illustration_2", "illustration_3", "animated_torus", "artist_fur",
-             "compensation")
+    names = (
+        "common",
+        "illustration_1",
+        "illustration_2",
+        "illustration_3",
+        "animated_torus",
+        "artist_fur",
+        "compensation",
+    )
     modules = {name: importlib.import_module(name) for name in names}
     for name, module in modules.items():  # a same-named module from elsewhere would shadow a scene
         assert pathlib.Path(module.__file__).parent == SCENES, f"{name} imported from {module.__file__}"
@@ -109,8 +116,17 @@ def test_illustration_1_renders(scenes, tmp_path):
 def test_illustration_2_objects_and_settings(scenes):
     ill = scenes["illustration_2"]
     created = ill.build(meridians=40, sparse_meridians=12)
-    assert set(created) == {"A_sphere", "A_fibres", "B_sphere", "C_sphere", "C_fibres", "D_sphere", "D_fibres",
-                            "camera", "sun"}
+    assert set(created) == {
+        "A_sphere",
+        "A_fibres",
+        "B_sphere",
+        "C_sphere",
+        "C_fibres",
+        "D_sphere",
+        "D_fibres",
+        "camera",
+        "sun",
+    }
     assert created["A_sphere"].is_holdout and not created["B_sphere"].is_holdout
     assert created["sun"].data.type == "SUN"
     for key, obj in created.items():
@@ -241,8 +257,8 @@ def test_measure_weights_are_the_n_d_length_and_area(scenes):
     created = ill.build(labels=False)
     r, (a, b) = ill.CLIFFORD_RADIUS, ill.WINDING
     total = {key: comp.point_measure(obj).sum() for key, obj in created.items() if key != "camera"}
-    assert total["k2_n4_plain"] == pytest.approx(4 * math.pi ** 2 * r * r, rel=2e-3)  # flat Clifford torus
-    assert total["k2_n3_plain"] == pytest.approx(4 * math.pi ** 2 * 1.5 * 0.75, rel=2e-3)
+    assert total["k2_n4_plain"] == pytest.approx(4 * math.pi**2 * r * r, rel=2e-3)  # flat Clifford torus
+    assert total["k2_n3_plain"] == pytest.approx(4 * math.pi**2 * 1.5 * 0.75, rel=2e-3)
     assert total["k1_n4_plain"] == pytest.approx(2 * math.pi * b * math.hypot(r, a / b * r), rel=2e-3)
 
 

@@ -25,8 +25,9 @@ def _positions(name):
 
 def test_every_codim_operator_declares_undo():
     """Every Codim operator changes data, so each one must push an undo step in the interface."""
-    operators = [cls for cls in bpy.types.Operator.__subclasses__()
-                 if getattr(cls, "bl_idname", "").startswith("codim.")]
+    operators = [
+        cls for cls in bpy.types.Operator.__subclasses__() if getattr(cls, "bl_idname", "").startswith("codim.")
+    ]
     names = {cls.bl_idname.split(".")[1] for cls in operators}
     assert {"add_torus", "add_torus_curve", "add_fur", "bake", "bake_all"} <= names
     assert names == {name for name in dir(bpy.ops.codim) if not name.startswith("_")}

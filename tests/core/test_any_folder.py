@@ -19,8 +19,13 @@ def tracked_files(root):
     if done.returncode == 0 and done.stdout:
         return [root / name for name in done.stdout.split("\0") if name]
     skip = {".git", "dist", "out", "node_modules", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
-    return [p for p in root.rglob("*") if p.is_file() and not (set(p.relative_to(root).parts) & skip)
-            and not any(part.startswith(".venv") for part in p.relative_to(root).parts)]
+    return [
+        p
+        for p in root.rglob("*")
+        if p.is_file()
+        and not (set(p.relative_to(root).parts) & skip)
+        and not any(part.startswith(".venv") for part in p.relative_to(root).parts)
+    ]
 
 
 def copy_tree(root, target):
@@ -34,8 +39,12 @@ def copy_tree(root, target):
 def test_the_suite_passes_in_a_folder_whose_name_is_not_an_identifier(tmp_path):
     tree = copy_tree(ROOT, tmp_path / "codim-main")
     here = pathlib.Path(__file__).relative_to(ROOT).as_posix()
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *SUBSET,
-                           "--deselect", here], cwd=tree, capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *SUBSET, "--deselect", here],
+        cwd=tree,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
     assert " passed" in done.stdout and " error" not in done.stdout
     assert "codim-main" not in done.stdout  # no test was collected as a module of the folder's package

@@ -9,25 +9,33 @@ from codim_addon import arrays, frames, fur, geometry, model, shading
 NAN_ROW = np.array([[1.0, 0.0, 0.0], [np.nan, 0.0, 0.0]])
 
 
-@pytest.mark.parametrize("call", [
-    lambda: model.diffuse(NAN_ROW, np.array([[[0.0, 1.0, 0.0]], [[0.0, 1.0, 0.0]]])),
-    lambda: frames.tangent_frame(NAN_ROW[:, None, :]),
-    lambda: fur.interpolate(NAN_ROW, [[0, 1, 1]], [0], [[1.0, 0.0, 0.0]]),
-    lambda: fur.strand_points(NAN_ROW, NAN_ROW, [1.0, 1.0], 1),
-], ids=["model", "frames", "fur.interpolate", "fur.strand_points"])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: model.diffuse(NAN_ROW, np.array([[[0.0, 1.0, 0.0]], [[0.0, 1.0, 0.0]]])),
+        lambda: frames.tangent_frame(NAN_ROW[:, None, :]),
+        lambda: fur.interpolate(NAN_ROW, [[0, 1, 1]], [0], [[1.0, 0.0, 0.0]]),
+        lambda: fur.strand_points(NAN_ROW, NAN_ROW, [1.0, 1.0], 1),
+    ],
+    ids=["model", "frames", "fur.interpolate", "fur.strand_points"],
+)
 def test_a_non_finite_array_is_refused_in_one_wording(call):
     with pytest.raises(ValueError, match=r"^\w+.* contains non-finite values \(NaN or inf\) in 1 row\(s\)$"):
         call()
 
 
-@pytest.mark.parametrize("call, name", [
-    (lambda: shading.Material(k_diffuse=-1.0), "Material.k_diffuse"),
-    (lambda: geometry.torus3(R=-1.0), "R"),
-    (lambda: fur.strand_lengths(3, 0.0), "length"),
-    (lambda: fur.strand_directions(np.eye(3), blend=2.0), "blend"),
-    (lambda: model.compensated_diffuse(0.5, float("nan")), "exponent p"),
-    (lambda: geometry.satin_fibres(pole_gap=True), "pole_gap"),
-], ids=["shading", "geometry", "fur.length", "fur.blend", "model", "bool"])
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: shading.Material(k_diffuse=-1.0), "Material.k_diffuse"),
+        (lambda: geometry.torus3(R=-1.0), "R"),
+        (lambda: fur.strand_lengths(3, 0.0), "length"),
+        (lambda: fur.strand_directions(np.eye(3), blend=2.0), "blend"),
+        (lambda: model.compensated_diffuse(0.5, float("nan")), "exponent p"),
+        (lambda: geometry.satin_fibres(pole_gap=True), "pole_gap"),
+    ],
+    ids=["shading", "geometry", "fur.length", "fur.blend", "model", "bool"],
+)
 def test_a_bad_number_is_refused_in_one_wording(call, name):
     bounds = r"( [<>]=? \S+( and [<>]=? \S+)?)?"
     with pytest.raises(ValueError, match=rf"^{name} must be a finite real number{bounds}, got "):
@@ -35,8 +43,7 @@ def test_a_bad_number_is_refused_in_one_wording(call, name):
 
 
 def test_integers_and_arrays_one_wording():
-    for call in (lambda: fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], 0),
-                 lambda: geometry.torus3(nu=2)):
+    for call in (lambda: fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], 0), lambda: geometry.torus3(nu=2)):
         with pytest.raises(ValueError, match=r"^\w+ must be an integer >= \d+, got "):
             call()
     with pytest.raises(ValueError, match=r"^values must be a 2-D array, got shape \(3,\)$"):

@@ -27,29 +27,51 @@ CASES = [
     ("u**v", lambda u, v: u**v, lambda u, v: v * u ** (v - 1), lambda u, v: u**v * np.log(u)),
     ("2**u", lambda u, v: 2**u, lambda u, v: 2**u * np.log(2), lambda u, v: 0 * u),
     ("u % 0.3", lambda u, v: np.mod(u, 0.3), lambda u, v: 1 + 0 * u, lambda u, v: 0 * u),
-    ("sin(u)*cos(v)", lambda u, v: np.sin(u) * np.cos(v), lambda u, v: np.cos(u) * np.cos(v),
-     lambda u, v: -np.sin(u) * np.sin(v)),
+    (
+        "sin(u)*cos(v)",
+        lambda u, v: np.sin(u) * np.cos(v),
+        lambda u, v: np.cos(u) * np.cos(v),
+        lambda u, v: -np.sin(u) * np.sin(v),
+    ),
     ("tan(u)", lambda u, v: np.tan(u), lambda u, v: 1 / np.cos(u) ** 2, lambda u, v: 0 * u),
-    ("asin(u) + acos(v)", lambda u, v: np.arcsin(u) + np.arccos(v), lambda u, v: 1 / np.sqrt(1 - u**2),
-     lambda u, v: -1 / np.sqrt(1 - v**2)),
-    ("atan(u*v)", lambda u, v: np.arctan(u * v), lambda u, v: v / (1 + (u * v) ** 2),
-     lambda u, v: u / (1 + (u * v) ** 2)),
-    ("atan2(v, u)", lambda u, v: np.arctan2(v, u), lambda u, v: -v / (u**2 + v**2),
-     lambda u, v: u / (u**2 + v**2)),
-    ("sinh(u) + cosh(v) + tanh(u)", lambda u, v: np.sinh(u) + np.cosh(v) + np.tanh(u),
-     lambda u, v: np.cosh(u) + 1 - np.tanh(u) ** 2, lambda u, v: np.sinh(v)),
+    (
+        "asin(u) + acos(v)",
+        lambda u, v: np.arcsin(u) + np.arccos(v),
+        lambda u, v: 1 / np.sqrt(1 - u**2),
+        lambda u, v: -1 / np.sqrt(1 - v**2),
+    ),
+    (
+        "atan(u*v)",
+        lambda u, v: np.arctan(u * v),
+        lambda u, v: v / (1 + (u * v) ** 2),
+        lambda u, v: u / (1 + (u * v) ** 2),
+    ),
+    ("atan2(v, u)", lambda u, v: np.arctan2(v, u), lambda u, v: -v / (u**2 + v**2), lambda u, v: u / (u**2 + v**2)),
+    (
+        "sinh(u) + cosh(v) + tanh(u)",
+        lambda u, v: np.sinh(u) + np.cosh(v) + np.tanh(u),
+        lambda u, v: np.cosh(u) + 1 - np.tanh(u) ** 2,
+        lambda u, v: np.sinh(v),
+    ),
     ("exp(u*v)", lambda u, v: np.exp(u * v), lambda u, v: v * np.exp(u * v), lambda u, v: u * np.exp(u * v)),
     ("log(u)", lambda u, v: np.log(u), lambda u, v: 1 / u, lambda u, v: 0 * u),
-    ("sqrt(u + v)", lambda u, v: np.sqrt(u + v), lambda u, v: 0.5 / np.sqrt(u + v),
-     lambda u, v: 0.5 / np.sqrt(u + v)),
+    ("sqrt(u + v)", lambda u, v: np.sqrt(u + v), lambda u, v: 0.5 / np.sqrt(u + v), lambda u, v: 0.5 / np.sqrt(u + v)),
     ("abs(u - v)", lambda u, v: np.abs(u - v), lambda u, v: np.sign(u - v), lambda u, v: -np.sign(u - v)),
     ("hypot(u, v)", lambda u, v: np.hypot(u, v), lambda u, v: u / np.hypot(u, v), lambda u, v: v / np.hypot(u, v)),
     ("min(u, v)", lambda u, v: np.minimum(u, v), lambda u, v: (u <= v) * 1.0, lambda u, v: (v < u) * 1.0),
-    ("max(u, v, 0.5)", lambda u, v: np.maximum(np.maximum(u, v), 0.5),
-     lambda u, v: ((u >= v) & (u >= 0.5)) * 1.0, lambda u, v: ((v > u) & (v >= 0.5)) * 1.0),
+    (
+        "max(u, v, 0.5)",
+        lambda u, v: np.maximum(np.maximum(u, v), 0.5),
+        lambda u, v: ((u >= v) & (u >= 0.5)) * 1.0,
+        lambda u, v: ((v > u) & (v >= 0.5)) * 1.0,
+    ),
     ("pi*u + tau + e", lambda u, v: np.pi * u + 2 * np.pi + np.e, lambda u, v: np.pi + 0 * u, lambda u, v: 0 * u),
-    ("(1.5 + 0.75*cos(v))*cos(u)", lambda u, v: (1.5 + 0.75 * np.cos(v)) * np.cos(u),
-     lambda u, v: -(1.5 + 0.75 * np.cos(v)) * np.sin(u), lambda u, v: -0.75 * np.sin(v) * np.cos(u)),
+    (
+        "(1.5 + 0.75*cos(v))*cos(u)",
+        lambda u, v: (1.5 + 0.75 * np.cos(v)) * np.cos(u),
+        lambda u, v: -(1.5 + 0.75 * np.cos(v)) * np.sin(u),
+        lambda u, v: -0.75 * np.sin(v) * np.cos(u),
+    ),
     ("u**0", lambda u, v: 1 + 0 * u, lambda u, v: 0 * u, lambda u, v: 0 * u),
 ]
 
@@ -181,19 +203,35 @@ def test_no_eval_in_module():
 
 # (formula template, numpy reference) for smooth functions, then non-smooth ones
 SMOOTH_UNARY = [
-    ("sin({})", np.sin), ("cos({})", np.cos), ("exp({})", np.exp), ("tanh({})", np.tanh),
-    ("atan({})", np.arctan), ("-({})", np.negative), ("sinh({})", np.sinh),
+    ("sin({})", np.sin),
+    ("cos({})", np.cos),
+    ("exp({})", np.exp),
+    ("tanh({})", np.tanh),
+    ("atan({})", np.arctan),
+    ("-({})", np.negative),
+    ("sinh({})", np.sinh),
 ]
 ROUGH_UNARY = [
-    ("sqrt({})", np.sqrt), ("log({})", np.log), ("abs({})", np.abs), ("tan({})", np.tan),
-    ("asin({})", np.arcsin), ("acos({})", np.arccos), ("cosh({})", np.cosh),
+    ("sqrt({})", np.sqrt),
+    ("log({})", np.log),
+    ("abs({})", np.abs),
+    ("tan({})", np.tan),
+    ("asin({})", np.arcsin),
+    ("acos({})", np.arccos),
+    ("cosh({})", np.cosh),
 ]
 SMOOTH_BINARY = [
-    ("({}) + ({})", np.add), ("({}) - ({})", np.subtract), ("({}) * ({})", np.multiply),
+    ("({}) + ({})", np.add),
+    ("({}) - ({})", np.subtract),
+    ("({}) * ({})", np.multiply),
 ]
 ROUGH_BINARY = [
-    ("({}) / ({})", np.divide), ("({}) ** 2", lambda a, b: a**2), ("atan2({}, {})", np.arctan2),
-    ("hypot({}, {})", np.hypot), ("min({}, {})", np.minimum), ("max({}, {})", np.maximum),
+    ("({}) / ({})", np.divide),
+    ("({}) ** 2", lambda a, b: a**2),
+    ("atan2({}, {})", np.arctan2),
+    ("hypot({}, {})", np.hypot),
+    ("min({}, {})", np.minimum),
+    ("max({}, {})", np.maximum),
     ("({}) % 1.5", lambda a, b: np.mod(a, 1.5)),
 ]
 
@@ -201,17 +239,26 @@ ROUGH_BINARY = [
 def trees(smooth_only):
     unary = SMOOTH_UNARY + ([] if smooth_only else ROUGH_UNARY)
     binary = SMOOTH_BINARY + ([] if smooth_only else ROUGH_BINARY)
-    leaves = st.sampled_from([
-        ("u", lambda u, v: u), ("v", lambda u, v: v), ("0.5", lambda u, v: 0.5 + 0 * u),
-        ("pi", lambda u, v: np.pi + 0 * u), ("2", lambda u, v: 2.0 + 0 * u),
-    ])
+    leaves = st.sampled_from(
+        [
+            ("u", lambda u, v: u),
+            ("v", lambda u, v: v),
+            ("0.5", lambda u, v: 0.5 + 0 * u),
+            ("pi", lambda u, v: np.pi + 0 * u),
+            ("2", lambda u, v: 2.0 + 0 * u),
+        ]
+    )
 
     def extend(children):
         un = st.tuples(st.sampled_from(unary), children).map(
-            lambda t: (t[0][0].format(t[1][0]), lambda u, v, f=t[0][1], g=t[1][1]: f(g(u, v))))
+            lambda t: (t[0][0].format(t[1][0]), lambda u, v, f=t[0][1], g=t[1][1]: f(g(u, v)))
+        )
         bi = st.tuples(st.sampled_from(binary), children, children).map(
-            lambda t: (t[0][0].format(t[1][0], t[2][0]),
-                       lambda u, v, f=t[0][1], a=t[1][1], b=t[2][1]: f(a(u, v), b(u, v))))
+            lambda t: (
+                t[0][0].format(t[1][0], t[2][0]),
+                lambda u, v, f=t[0][1], a=t[1][1], b=t[2][1]: f(a(u, v), b(u, v)),
+            )
+        )
         return un | bi
 
     return st.recursive(leaves, extend, max_leaves=6)

@@ -32,9 +32,7 @@ def sphere_grid(nu, nv, radius=1.0, poles=False):
     theta = np.linspace(0, np.pi, nv + 2)[1:-1]
     phi = np.linspace(0, 2 * np.pi, nu, endpoint=False)
     tt, pp = np.meshgrid(theta, phi, indexing="ij")
-    pts = radius * np.stack(
-        [np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], axis=-1
-    ).reshape(-1, 3)
+    pts = radius * np.stack([np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], axis=-1).reshape(-1, 3)
     idx = np.arange(nv * nu).reshape(nv, nu)
     a, b = idx[:-1], np.roll(idx, -1, axis=1)[:-1]
     c, d = np.roll(idx, -1, axis=1)[1:], idx[1:]
@@ -254,8 +252,12 @@ def test_polyline_degenerate_strands_flagged_and_filled():
     pts = np.array(
         [
             [1.0, 2, 3],  # single point
-            [4.0, 4, 4], [4.0, 4, 4], [4.0, 4, 4],  # collapsed strand
-            [0.0, 0, 0], [1.0, 0, 0], [0.0, 0, 0],  # cusp in the middle
+            [4.0, 4, 4],
+            [4.0, 4, 4],
+            [4.0, 4, 4],  # collapsed strand
+            [0.0, 0, 0],
+            [1.0, 0, 0],
+            [0.0, 0, 0],  # cusp in the middle
         ]
     )
     for dtype in (np.float32, np.float64):
@@ -315,9 +317,7 @@ def _random_strands(rng, counts, n, dtype, dup_rate, cusps=0):
     cyclic=st.sampled_from(["open", "closed", "mixed"]),
     block=st.sampled_from([2, 3, 7, 16, 1 << 16]),
 )
-def test_polyline_fast_path_equals_general_path(
-    seed, equal, m, strands, n, dtype, dup_rate, cusps, cyclic, block
-):
+def test_polyline_fast_path_equals_general_path(seed, equal, m, strands, n, dtype, dup_rate, cusps, cyclic, block):
     # every fast path (equal counts incl. two-point strands, blocks, loops, duplicates sent back to
     # the general path) is bit-identical to the general index-arithmetic path for n < 8
     rng = np.random.default_rng(seed)

@@ -257,14 +257,36 @@ def test_grow_strands_follows_a_field_and_reports_root_uvs():
     normals = np.tile([0, 0, 1.0], (3, 1))
     idx, bary = fur.sample_surface(pts, tris, 50, seed=4)
     lengths = np.ones(50)
-    flat, _, depth, root_uv = fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.array([1.0, 0, 0]),
-                                               field_domain="CONSTANT", blend=0.0, uv=pts[:, :2], uv_triangles=tris)
+    flat, _, depth, root_uv = fur.grow_strands(
+        pts,
+        tris,
+        normals,
+        idx,
+        bary,
+        lengths,
+        1,
+        field=np.array([1.0, 0, 0]),
+        field_domain="CONSTANT",
+        blend=0.0,
+        uv=pts[:, :2],
+        uv_triangles=tris,
+    )
     step = flat[1::2] - flat[0::2]
     np.testing.assert_allclose(step, np.tile([1, 0, 0], (50, 1)), atol=1e-6)  # blend 0: along the field
     np.testing.assert_allclose(depth, 0.0, atol=1e-6)  # lying flat: no coat above the surface
     np.testing.assert_allclose(root_uv, fur.interpolate(pts, tris, idx, bary)[:, :2], atol=1e-7)
-    half, _, _, _ = fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.tile([1.0, 0, 0], (1, 1)),
-                                     field_domain="TRIANGLE", blend=0.5)
+    half, _, _, _ = fur.grow_strands(
+        pts,
+        tris,
+        normals,
+        idx,
+        bary,
+        lengths,
+        1,
+        field=np.tile([1.0, 0, 0], (1, 1)),
+        field_domain="TRIANGLE",
+        blend=0.5,
+    )
     np.testing.assert_allclose(half[1::2] - half[0::2], np.tile([np.sqrt(0.5), 0, np.sqrt(0.5)], (50, 1)), atol=1e-6)
     with pytest.raises(ValueError, match="field_domain"):
         fur.grow_strands(pts, tris, normals, idx, bary, lengths, 1, field=np.ones(3), field_domain="EDGE")

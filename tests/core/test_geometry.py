@@ -280,7 +280,10 @@ def test_parametric_surface_matches_torus3():
     R, r = 1.5, 0.75
     s = g.parametric(
         [f"({R} + {r}*cos(v))*cos(u)", f"({R} + {r}*cos(v))*sin(u)", f"{r}*sin(v)"],
-        k=2, ranges=[(0, 2 * np.pi), (0, 2 * np.pi)], resolution=(16, 8), closed=(True, True),
+        k=2,
+        ranges=[(0, 2 * np.pi), (0, 2 * np.pi)],
+        resolution=(16, 8),
+        closed=(True, True),
     )
     t = g.torus3(R=R, r=r, nu=16, nv=8)
     np.testing.assert_allclose(s.points, t.points, atol=1e-12)

@@ -45,7 +45,7 @@ def find_cycle(graph):
         state[node] = "open"
         for nxt in sorted(graph[node]):
             if state.get(nxt) == "open":
-                return path[path.index(nxt):] + [nxt]
+                return path[path.index(nxt) :] + [nxt]
             if nxt not in state:
                 cycle = visit(nxt, path + [nxt])
                 if cycle:
@@ -70,8 +70,9 @@ def test_every_module_has_a_layer_and_imports_none_above_it():
     graph = import_graph(OPERATORS)
     layer = {name: index for index, names in enumerate(LAYERS) for name in names}
     assert set(graph) == set(layer), "place new modules in LAYERS (and in docs/ARCHITECTURE.md)"
-    upward = [f"{name} -> {other}" for name, imported in graph.items() for other in imported
-              if layer[other] > layer[name]]
+    upward = [
+        f"{name} -> {other}" for name, imported in graph.items() for other in imported if layer[other] > layer[name]
+    ]
     assert not upward, f"imports from a higher layer: {upward}"
 
 

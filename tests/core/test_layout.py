@@ -19,7 +19,9 @@ def imported_names(tree):
         elif isinstance(node, ast.ImportFrom):
             yield node.module or "", node.level
         elif isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", "")) in {
-                "__import__", "import_module"}:
+            "__import__",
+            "import_module",
+        }:
             for arg in node.args[:1]:
                 if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
                     yield arg.value, 0
@@ -48,11 +50,19 @@ def test_layout_check_sees_a_blender_import(tmp_path):
 
 def test_no_file_points_outside_the_repository():
     root = ENGINE.parent
-    texts = [p for pattern in ("*.py", "*.md", "*.toml") for p in root.rglob(pattern)
-             if not {".git", "node_modules"} & set(p.relative_to(root).parts)
-             and not any(part.startswith(".venv") for part in p.relative_to(root).parts)]
+    texts = [
+        p
+        for pattern in ("*.py", "*.md", "*.toml")
+        for p in root.rglob(pattern)
+        if not {".git", "node_modules"} & set(p.relative_to(root).parts)
+        and not any(part.startswith(".venv") for part in p.relative_to(root).parts)
+    ]
     texts += [root / "codim", root / ".ci" / "run"]
     needles = ["shared" + "/", "/" + "work/", "](" + "../"]  # spelt in pieces so this file does not match
-    outside = [f"{p.relative_to(root)}: {needle}" for p in texts for needle in needles
-               if needle in p.read_text(errors="replace")]
+    outside = [
+        f"{p.relative_to(root)}: {needle}"
+        for p in texts
+        for needle in needles
+        if needle in p.read_text(errors="replace")
+    ]
     assert not outside, outside

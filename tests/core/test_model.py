@@ -25,14 +25,16 @@ def unit(rng, n, size=()):
 
 # ----------------------------------------------------------------------------- eq. 5, Table 1
 
+
 @pytest.mark.parametrize("k,n,p", [(1, 2, 2.0), (1, 3, 4.7635), (1, 4, 7.6737), (2, 3, 1.0), (2, 4, 2.0)])
 def test_table1(k, n, p):
     assert round(model.compensation_exponent(k, n), 4) == p
     assert model.mean_diffuse(k, n, model.compensation_exponent(k, n)) == pytest.approx(0.5, abs=1e-12)
 
 
-@pytest.mark.parametrize("k,n,mean", [(2, 3, 0.5), (1, 3, math.pi / 4), (1, 4, 8 / (3 * math.pi)),
-                                      (2, 4, 2 / 3), (1, 2, 2 / math.pi)])
+@pytest.mark.parametrize(
+    "k,n,mean", [(2, 3, 0.5), (1, 3, math.pi / 4), (1, 4, 8 / (3 * math.pi)), (2, 4, 2 / 3), (1, 2, 2 / math.pi)]
+)
 def test_section3_means(k, n, mean):
     assert model.mean_diffuse(k, n) == pytest.approx(mean, rel=1e-12)
 
@@ -88,6 +90,7 @@ def test_mean_diffuse_rejects_bad_p():
 
 # ----------------------------------------------------------------------------- eq. 1
 
+
 def test_diffuse_surface_in_3space_is_two_sided_lambert():
     rng = np.random.default_rng(1)
     T, N = frames(rng, 3, 2, (500,))
@@ -135,6 +138,7 @@ def test_diffuse_broadcasts_one_light_over_many_frames():
 
 
 # ----------------------------------------------------------------------------- eqs. 2-3
+
 
 def test_specular_surface_in_3space_is_phong_same_side():
     rng = np.random.default_rng(5)
@@ -221,6 +225,7 @@ def test_invariance_under_rotation_and_change_of_basis():
 
 # ----------------------------------------------------------------------------- dtypes and errors
 
+
 def test_dtypes_follow_inputs():
     rng = np.random.default_rng(9)
     T, N = frames(rng, 4, 1, (10,))
@@ -234,27 +239,31 @@ def test_dtypes_follow_inputs():
     assert model.diffuse([1, 0, 0], [[1, 0, 0]]).dtype == np.float64
 
 
-@pytest.mark.parametrize("call,match", [
-    (lambda: model.diffuse(np.ones(3) / 3 ** .5, np.eye(4)[:1]), "dimension mismatch"),
-    (lambda: model.diffuse(np.ones(3) / 3 ** .5, np.eye(3)), "rows < n"),
-    (lambda: model.diffuse(np.ones(3) / 3 ** .5, np.eye(3)[0]), "shape"),
-    (lambda: model.diffuse(np.array([np.nan, 0, 0]), np.eye(3)[:1]), "non-finite"),
-    (lambda: model.diffuse(np.ones((5, 3)), np.ones((4, 1, 3))), "broadcast"),
-    (lambda: model.specular(np.ones(3), np.ones(4), np.eye(3)[:1]), "dimension mismatch"),
-    (lambda: model.specular(np.ones(3), np.array([0, np.inf, 0]), np.eye(3)[:1]), "non-finite"),
-    (lambda: model.specular_from_normals(np.ones(3), np.ones(3), np.eye(3)), "rows < n"),
-    (lambda: model.diffuse(np.float64(1.0), np.eye(3)[:1]), "scalar"),
-    (lambda: model.attenuation(-1.0, 0.5, 0.5, 0.1), "h"),
-    (lambda: model.attenuation(1.0, 0.5, 0.5, 1.0), "rho"),
-    (lambda: model.attenuation(1.0, 0.5, 0.5, -0.1), "rho"),
-    (lambda: model.conditioning(np.ones(3), np.ones(4)), "dimension mismatch"),
-])
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: model.diffuse(np.ones(3) / 3**0.5, np.eye(4)[:1]), "dimension mismatch"),
+        (lambda: model.diffuse(np.ones(3) / 3**0.5, np.eye(3)), "rows < n"),
+        (lambda: model.diffuse(np.ones(3) / 3**0.5, np.eye(3)[0]), "shape"),
+        (lambda: model.diffuse(np.array([np.nan, 0, 0]), np.eye(3)[:1]), "non-finite"),
+        (lambda: model.diffuse(np.ones((5, 3)), np.ones((4, 1, 3))), "broadcast"),
+        (lambda: model.specular(np.ones(3), np.ones(4), np.eye(3)[:1]), "dimension mismatch"),
+        (lambda: model.specular(np.ones(3), np.array([0, np.inf, 0]), np.eye(3)[:1]), "non-finite"),
+        (lambda: model.specular_from_normals(np.ones(3), np.ones(3), np.eye(3)), "rows < n"),
+        (lambda: model.diffuse(np.float64(1.0), np.eye(3)[:1]), "scalar"),
+        (lambda: model.attenuation(-1.0, 0.5, 0.5, 0.1), "h"),
+        (lambda: model.attenuation(1.0, 0.5, 0.5, 1.0), "rho"),
+        (lambda: model.attenuation(1.0, 0.5, 0.5, -0.1), "rho"),
+        (lambda: model.conditioning(np.ones(3), np.ones(4)), "dimension mismatch"),
+    ],
+)
 def test_bad_input_raises_valueerror(call, match):
     with pytest.raises(ValueError, match=match):
         call()
 
 
 # ----------------------------------------------------------------------------- eqs. 6-8
+
 
 def test_conditioning_clamps():
     nrm = np.array([[0.0, 0.0, 1.0]] * 3)
@@ -264,7 +273,7 @@ def test_conditioning_clamps():
 
 def test_attenuation_values_and_edges():
     # (1 - rho)^(h/sin_in + h/sin_out)
-    assert float(model.attenuation(0.5, 0.5, 1.0, 0.2)) == pytest.approx(0.8 ** 1.5)
+    assert float(model.attenuation(0.5, 0.5, 1.0, 0.2)) == pytest.approx(0.8**1.5)
     h = np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1e6, 0.0])
     si = np.array([0.0, 1.0, 0.0, 1e-30, 0.5, 1e-6, 1e-300])
     so = np.array([0.0, 0.0, 1.0, 1.0, 0.5, 1.0, 0.0])
@@ -290,6 +299,7 @@ def test_compensated_diffuse():
 
 
 # ----------------------------------------------------------------------------- extremes (hypothesis)
+
 
 @st.composite
 def cases(draw):

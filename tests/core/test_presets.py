@@ -15,8 +15,12 @@ RECORDS = [r for r in json.loads(RESULTS.read_text())["records"] if r["variant"]
 LSB = 1.0 / 255.0
 METRIC = {"DRAFT": "rms", "PREVIEW": "p99"}
 
-CURVES = ["ill1 curve k=1 n=3 plain", "ill1 curve k=1 n=3 compensated", "ill1 curve k=1 n=4 plain",
-          "ill1 curve k=1 n=4 compensated"]
+CURVES = [
+    "ill1 curve k=1 n=3 plain",
+    "ill1 curve k=1 n=3 compensated",
+    "ill1 curve k=1 n=4 plain",
+    "ill1 curve k=1 n=4 compensated",
+]
 TORUS3 = ["ill1 torus k=2 n=3 plain"]
 CLIFFORD = ["ill1 torus k=2 n=4 plain", "ill1 torus k=2 n=4 compensated"]
 BUMPY = ["ill3 bumpy torus"]
@@ -50,8 +54,9 @@ def cheapest(scenes, metric):
         if hit is None:
             return None
         value = _key(hit["value"])
-        best = value if best is None else (tuple(map(max, best, value)) if isinstance(value, tuple)
-                                           else max(best, value))
+        best = (
+            value if best is None else (tuple(map(max, best, value)) if isinstance(value, tuple) else max(best, value))
+        )
     return best
 
 

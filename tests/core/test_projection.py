@@ -160,15 +160,12 @@ def test_pushforward_matches_finite_differences(n):
     rng = np.random.default_rng(n)
     u = np.linspace(0.1, 6.0, 25)
     h = 1e-5
+
     # a curve in n-space: the Clifford curve plus small extra coordinates, then rotated
     def curve(uu):
         p, t = clifford_curve(uu)
         extra = np.stack([0.3 * np.sin((m + 2) * uu) for m in range(n - 4)], -1) if n > 4 else None
-        dextra = (
-            np.stack([0.3 * (m + 2) * np.cos((m + 2) * uu) for m in range(n - 4)], -1)
-            if n > 4
-            else None
-        )
+        dextra = np.stack([0.3 * (m + 2) * np.cos((m + 2) * uu) for m in range(n - 4)], -1) if n > 4 else None
         if extra is not None:
             p, t = np.hstack([p, extra]), np.hstack([t, dextra])
         return p, t
@@ -197,8 +194,7 @@ def test_pushforward_of_surface_frame_spans_projected_tangent_plane():
     assert f.shape == (50, 2, 3) and not deg.any()
     h = 1e-6
     fd_u = (
-        projection.project(p + h * du, distance=3.0).points
-        - projection.project(p - h * du, distance=3.0).points
+        projection.project(p + h * du, distance=3.0).points - projection.project(p - h * du, distance=3.0).points
     ) / (2 * h)
     # the finite-difference direction lies in the projected tangent plane
     resid = fd_u - np.einsum("nki,nk->ni", f, np.einsum("nki,ni->nk", f, fd_u))
@@ -215,8 +211,11 @@ def test_behind_eye_flagged_finite_and_raise():
             assert arr.dtype == dtype and np.all(np.isfinite(arr))
         assert np.all(res.points[1:] == 0) and np.all(res.tangents[1:] == 0)
         assert np.all(res.scale[1:] == 0)
-    with pytest.raises(ValueError, match=r"3 points lie at or behind the 4D eye \(distance 2\); "
-                       "increase the eye distance"):
+    with pytest.raises(
+        ValueError,
+        match=r"3 points lie at or behind the 4D eye \(distance 2\); "
+        "increase the eye distance",
+    ):
         projection.project(pts, tan, distance=2.0, on_behind="raise")
     with pytest.raises(ValueError, match="1 point lie"):
         projection.project(pts[:2], distance=2.0, on_behind="raise")

@@ -23,8 +23,9 @@ def unit(rng, n, size=None):
     return x / np.linalg.norm(x, axis=-1, keepdims=True)
 
 
-def reference(points, T, mat, lights, *, p=1.0, view=None, eye=None, nrm=None, condition=False,
-              height=None, density=0.0):
+def reference(
+    points, T, mat, lights, *, p=1.0, view=None, eye=None, nrm=None, condition=False, height=None, density=0.0
+):
     """The MODEL.md sum written directly with codim_addon.model, float64, no chunks."""
     C, Cs = np.asarray(mat.color), np.asarray(mat.specular_color)
     rgb = np.tile(mat.k_ambient * C, (len(points), 1))
@@ -44,12 +45,13 @@ def reference(points, T, mat, lights, *, p=1.0, view=None, eye=None, nrm=None, c
             w = w * model.conditioning(nrm, l)
         if height is not None and density > 0:
             vv = np.broadcast_to(v, points.shape)
-            w = w * model.attenuation(height, np.abs(np.einsum("mi,mi->m", nrm, l)),
-                                      np.abs(np.einsum("mi,mi->m", nrm, vv)), density)
+            w = w * model.attenuation(
+                height, np.abs(np.einsum("mi,mi->m", nrm, l)), np.abs(np.einsum("mi,mi->m", nrm, vv)), density
+            )
         term = mat.k_diffuse * C * model.diffuse(l, T)[:, None] ** p
         if mat.k_specular > 0:
             S = np.clip(model.specular(l, np.broadcast_to(v, points.shape), T), 0, 1)
-            term = term + mat.k_specular * Cs * (S ** mat.shininess)[:, None]
+            term = term + mat.k_specular * Cs * (S**mat.shininess)[:, None]
         rgb = rgb + np.asarray(li.color) * w[:, None] * term
     return np.clip(rgb, 0, 1)
 
@@ -63,13 +65,13 @@ def scene(rng, N, n, k, dtype=np.float64):
 
 # ----------------------------------------------------------------------------- plan
 
+
 def test_plan_terms():
     L = [Light(direction=(0, 0, 1))]
     p = shading.plan(Material(), L, k=1, n=3)
     assert p.terms == ("ambient", "diffuse")
     assert not p.specular and not p.compensation and not p.attenuation and not p.needs_view
-    p = shading.plan(Material(k_specular=0.5), L, k=1, n=3, exponent=4.76, view=(0, 0, 1),
-                     condition=True, fur=True)
+    p = shading.plan(Material(k_specular=0.5), L, k=1, n=3, exponent=4.76, view=(0, 0, 1), condition=True, fur=True)
     assert p.terms == ("ambient", "diffuse", "compensation", "specular", "condition", "attenuation")
     assert p.needs_view and not p.per_point_view
     p = shading.plan(Material(k_specular=0.5), L, k=1, n=3, eye=(0, 0, 5))
@@ -77,8 +79,9 @@ def test_plan_terms():
     # k_s > 0 but black specular colour: no specular work
     assert not shading.plan(Material(k_specular=0.5, specular_color=(0, 0, 0)), L, k=1, n=3).specular
     # no lights (or black lights): ambient only, nothing else is evaluated
-    p = shading.plan(Material(k_specular=1.0), [Light(color=(0, 0, 0), direction=(0, 0, 1))], k=2, n=3,
-                     condition=True, fur=True)
+    p = shading.plan(
+        Material(k_specular=1.0), [Light(color=(0, 0, 0), direction=(0, 0, 1))], k=2, n=3, condition=True, fur=True
+    )
     assert p.terms == ("ambient",)
     assert shading.plan(Material(), [Light(position=(0, 0, 3))], k=2, n=3).per_point_light
 
@@ -125,6 +128,7 @@ def test_material_and_light_validation():
 
 # ----------------------------------------------------------------------------- the sum
 
+
 @pytest.mark.parametrize("n,k", [(3, 1), (3, 2), (4, 1), (4, 2), (5, 3), (8, 7)])
 @pytest.mark.parametrize("normal_frame", [False, True])
 def test_shade_matches_reference(n, k, normal_frame):
@@ -132,14 +136,27 @@ def test_shade_matches_reference(n, k, normal_frame):
     N = 3000
     pts, T, Nf, nrm = scene(rng, N, n, k)
     mat = Material(color=(1.0, 0.25, 0.3), k_ambient=0.1, k_diffuse=0.5, k_specular=0.4, shininess=12.0)
-    lights = [Light(color=(0.6, 0.5, 0.4), direction=unit(rng, n)),
-              Light(color=(0.3, 0.3, 0.5), position=3 * unit(rng, n))]
+    lights = [
+        Light(color=(0.6, 0.5, 0.4), direction=unit(rng, n)),
+        Light(color=(0.3, 0.3, 0.5), position=3 * unit(rng, n)),
+    ]
     eye = 5 * unit(rng, n)
     p = model.compensation_exponent(k, n)
     h = rng.uniform(0, 0.3, N)
-    out = shading.shade(pts, Nf if normal_frame else T, mat, lights, frame_is_normal=normal_frame,
-                        exponent=p, eye=eye, surface_normal=nrm, condition=True, height=h, density=0.3,
-                        chunk_size=512)
+    out = shading.shade(
+        pts,
+        Nf if normal_frame else T,
+        mat,
+        lights,
+        frame_is_normal=normal_frame,
+        exponent=p,
+        eye=eye,
+        surface_normal=nrm,
+        condition=True,
+        height=h,
+        density=0.3,
+        chunk_size=512,
+    )
     ref = reference(pts, T, mat, lights, p=p, eye=eye, nrm=nrm, condition=True, height=h, density=0.3)
     np.testing.assert_allclose(out[:, :3], ref, atol=1e-10)
     assert (out[:, 3] == 1).all()
@@ -192,6 +209,7 @@ def test_fur_attenuation_root_darker_than_tip():
 
 # ----------------------------------------------------------------------------- chunks, threads, dtypes
 
+
 def test_chunked_equals_unchunked_and_progress():
     rng = np.random.default_rng(3)
     N = 10_001
@@ -203,8 +221,17 @@ def test_chunked_equals_unchunked_and_progress():
     for cs, th in [(1000, 1), (1000, 2), (7, 2), (4096, 2), (N + 5, 2)]:
         calls = []
         out = np.empty((N, 4))
-        res = shading.shade(pts, T, mat, L, chunk_size=cs, threads=th, out=out,
-                            progress=lambda d, t, calls=calls: calls.append((d, t)), **kw)
+        res = shading.shade(
+            pts,
+            T,
+            mat,
+            L,
+            chunk_size=cs,
+            threads=th,
+            out=out,
+            progress=lambda d, t, calls=calls: calls.append((d, t)),
+            **kw,
+        )
         assert res is out
         np.testing.assert_array_equal(out, full)
         assert calls[-1] == (N, N) and len(calls) == -(-N // cs)
@@ -216,8 +243,9 @@ def test_float32_close_to_float64_and_keeps_dtype():
     pts, T, _, nrm = scene(rng, 5000, 3, 1, np.float32)
     mat = Material(k_specular=0.3, shininess=20)
     L = [Light(direction=(1, 2, 3))]
-    kw = dict(eye=(3.0, 2.0, 1.0), surface_normal=nrm, condition=True, height=np.full(5000, 0.1, np.float32),
-              density=0.05)
+    kw = dict(
+        eye=(3.0, 2.0, 1.0), surface_normal=nrm, condition=True, height=np.full(5000, 0.1, np.float32), density=0.05
+    )
     o32 = shading.shade(pts, T, mat, L, **kw)
     assert o32.dtype == np.float32
     kw64 = dict(kw, surface_normal=nrm.astype(np.float64), height=kw["height"].astype(np.float64))
@@ -245,6 +273,7 @@ def test_positional_light_and_eye_are_per_point():
 
 # ----------------------------------------------------------------------------- errors
 
+
 def test_shade_bad_input():
     rng = np.random.default_rng(5)
     pts, T, _, nrm = scene(rng, 50, 3, 1)
@@ -257,21 +286,33 @@ def test_shade_bad_input():
         (lambda: shading.shade(pts[:, 0], T, m, L), "points must have shape"),
         (lambda: shading.shade(pts, T, m, L, condition=True), "surface_normal"),
         (lambda: shading.shade(pts, T, m, L, condition=True, surface_normal=nrm[:10]), "surface_normal"),
-        (lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=np.ones(50), density=1.0, view=(0, 0, 1)),
-         "density"),
-        (lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=-np.ones(50), density=0.1, view=(0, 0, 1)),
-         "height must be >= 0"),
-        (lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=np.ones(3), density=0.1, view=(0, 0, 1)),
-         "height must have shape"),
+        (
+            lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=np.ones(50), density=1.0, view=(0, 0, 1)),
+            "density",
+        ),
+        (
+            lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=-np.ones(50), density=0.1, view=(0, 0, 1)),
+            "height must be >= 0",
+        ),
+        (
+            lambda: shading.shade(pts, T, m, L, surface_normal=nrm, height=np.ones(3), density=0.1, view=(0, 0, 1)),
+            "height must have shape",
+        ),
         (lambda: shading.shade(pts, T, m, L, out=np.empty((50, 4), np.float32)), "out must be"),
         (lambda: shading.shade(pts, T, m, L, exponent=0.0), "exponent"),
         (lambda: shading.shade(pts, T, m, L, chunk_size=0), "chunk_size"),
         (lambda: shading.shade(pts, T, m, L, view=(0, 0, 1, 0)), "view"),
         (lambda: shading.shade(pts, np.where(np.arange(50)[:, None, None] == 7, np.nan, T), m, L), "frame"),
-        (lambda: shading.shade(np.where(np.arange(50)[:, None] == 9, np.inf, pts), T, Material(k_specular=1.0),
-                               L, eye=(0, 0, 5)), "points"),
-        (lambda: shading.shade(pts, T, m, L, surface_normal=np.full((50, 3), np.nan), condition=True),
-         "surface_normal"),
+        (
+            lambda: shading.shade(
+                np.where(np.arange(50)[:, None] == 9, np.inf, pts), T, Material(k_specular=1.0), L, eye=(0, 0, 5)
+            ),
+            "points",
+        ),
+        (
+            lambda: shading.shade(pts, T, m, L, surface_normal=np.full((50, 3), np.nan), condition=True),
+            "surface_normal",
+        ),
     ]
     for call, match in cases:
         with pytest.raises(ValueError, match=match):
@@ -279,6 +320,7 @@ def test_shade_bad_input():
 
 
 # ----------------------------------------------------------------------------- extremes
+
 
 @st.composite
 def extreme_scenes(draw):
@@ -321,8 +363,19 @@ def test_shade_extremes_finite_and_bounded(case):
     L = [Light(direction=ldir), Light(position=unit(rng, n) * scale * 2)]
     outs = {}
     for dt in (np.float64, np.float32):
-        outs[dt] = shading.shade(pts.astype(dt), T.astype(dt), mat, L, exponent=p, eye=eye, surface_normal=nrm,
-                                 condition=True, height=h, density=rho, chunk_size=128)
+        outs[dt] = shading.shade(
+            pts.astype(dt),
+            T.astype(dt),
+            mat,
+            L,
+            exponent=p,
+            eye=eye,
+            surface_normal=nrm,
+            condition=True,
+            height=h,
+            density=rho,
+            chunk_size=128,
+        )
         o = outs[dt]
         assert o.dtype == dt
         assert np.isfinite(o).all()
@@ -331,6 +384,7 @@ def test_shade_extremes_finite_and_bounded(case):
 
 
 # ----------------------------------------------------------------------------- the fur case's input paths
+
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 @pytest.mark.parametrize("scale", [1e-6, 1.0, 1e6])
@@ -347,8 +401,17 @@ def test_eye_with_directional_lights_matches_reference(dtype, scale):
     kw = dict(eye=eye, surface_normal=nrm.astype(dtype), condition=True, height=h.astype(dtype), density=0.02)
     out = shading.shade(pts.astype(dtype), T.astype(dtype), mat, L, chunk_size=300, **kw)
     p64, T64 = pts.astype(dtype).astype(np.float64), T.astype(dtype).astype(np.float64)
-    ref = reference(p64, T64, mat, L, eye=eye, nrm=nrm.astype(dtype).astype(np.float64), condition=True,
-                    height=h.astype(dtype).astype(np.float64), density=0.02)
+    ref = reference(
+        p64,
+        T64,
+        mat,
+        L,
+        eye=eye,
+        nrm=nrm.astype(dtype).astype(np.float64),
+        condition=True,
+        height=h.astype(dtype).astype(np.float64),
+        density=0.02,
+    )
     np.testing.assert_allclose(out[:, :3], ref, atol=1e-10 if dtype == np.float64 else 2e-5)
 
 
@@ -386,14 +449,22 @@ def test_one_sided_surface_is_lit_by_clamp_of_n_dot_l_on_its_outward_side_only()
     kw = dict(frame_is_normal=True, surface_normal=normal, condition=True, eye=(0.0, 0.0, 10.0))
     one = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)], one_sided=True, **kw)
     two = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)], **kw)
-    plain = shading.shade(points, normal[:, None, :], material, [shading.Light(direction=light)],
-                          frame_is_normal=True, eye=(0.0, 0.0, 10.0))
+    plain = shading.shade(
+        points,
+        normal[:, None, :],
+        material,
+        [shading.Light(direction=light)],
+        frame_is_normal=True,
+        eye=(0.0, 0.0, 10.0),
+    )
     nl = normal @ (light / np.linalg.norm(light))
     back = nl <= 0
     np.testing.assert_allclose(one[back, :3], 0.1, atol=1e-12)
     np.testing.assert_allclose(one[~back], plain[~back], atol=1e-12)  # the lit side: the plain model
     np.testing.assert_allclose(two[~back, :3], 0.1 + (plain[~back, :3] - 0.1) * nl[~back, None], atol=1e-12)
-    assert shading.plan(material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10), condition=True,
-                        one_sided=True).one_sided
-    assert not shading.plan(material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10),
-                            one_sided=True).one_sided  # one_sided refines conditioning only
+    assert shading.plan(
+        material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10), condition=True, one_sided=True
+    ).one_sided
+    assert not shading.plan(
+        material, [shading.Light(direction=light)], k=2, n=3, eye=(0, 0, 10), one_sided=True
+    ).one_sided  # one_sided refines conditioning only

@@ -24,9 +24,15 @@ def test_unit_rows_normalises_in_place_and_keeps_zero_rows():
     np.testing.assert_allclose(v, [[0.6, 0.8, 0.0], [0.0, 0.0, 0.0]])
 
 
-@pytest.mark.parametrize("linear, expected", [(2.0 * ROTATION, 2.0), (np.diag([-3.0, 3.0, 3.0]), 3.0),
-                                              (np.diag([1.0, 2.0, 1.0]), None),
-                                              (np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), None)])
+@pytest.mark.parametrize(
+    "linear, expected",
+    [
+        (2.0 * ROTATION, 2.0),
+        (np.diag([-3.0, 3.0, 3.0]), 3.0),
+        (np.diag([1.0, 2.0, 1.0]), None),
+        (np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), None),
+    ],
+)
 def test_similarity_scale_only_for_a_scaled_rotation_or_reflection(linear, expected):
     got = transforms.similarity_scale(linear)
     assert got == pytest.approx(expected) if expected is not None else got is None

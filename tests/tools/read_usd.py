@@ -83,8 +83,11 @@ def main(argv):
                 "points": None if points is None else len(points),
                 "material": str(material.GetPath()) if material else None,
                 # authored ones only: a schema's built-in primvars (displayColor) always "exist"
-                "primvars": {name: _primvar(api.GetPrimvar(name)) for name in names
-                             if api.HasPrimvar(name) and api.GetPrimvar(name).HasAuthoredValue()},
+                "primvars": {
+                    name: _primvar(api.GetPrimvar(name))
+                    for name in names
+                    if api.HasPrimvar(name) and api.GetPrimvar(name).HasAuthoredValue()
+                },
             }
         elif prim.IsA(UsdShade.Material):
             material = UsdShade.Material(prim)
@@ -92,10 +95,16 @@ def main(argv):
             shaders = {}
             if source:
                 _network(source, shaders)
-            materials[str(prim.GetPath())] = {"surface": str(source.GetPath()) if source else None,
-                                              "shaders": shaders}
-    json.dump({"usd_version": list(Usd.GetVersion()), "prims": prims, "materials": materials,
-               "validation_errors": _validation_errors(stage)}, sys.stdout)
+            materials[str(prim.GetPath())] = {"surface": str(source.GetPath()) if source else None, "shaders": shaders}
+    json.dump(
+        {
+            "usd_version": list(Usd.GetVersion()),
+            "prims": prims,
+            "materials": materials,
+            "validation_errors": _validation_errors(stage),
+        },
+        sys.stdout,
+    )
     return 0
 
 
