@@ -21,7 +21,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import model
-from . import handlers, materials, ndstore, ndview, scene_data, shading_nodes
+from . import handlers, materials, modifier_inputs, ndstore, ndview, scene_data, shading_nodes
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -139,12 +139,7 @@ def _set_inputs(mod, values):
             value = int(value)
         elif item.socket_type != "NodeSocketString":
             value = float(value)
-        old = mod.get(item.identifier)
-        if hasattr(old, "to_list"):
-            old = old.to_list()
-        if old != value:
-            mod[item.identifier] = value
-            changed = True
+        changed = modifier_inputs.write(mod, item.identifier, value) or changed
     return changed
 
 

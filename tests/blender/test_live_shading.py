@@ -369,20 +369,32 @@ def _hair_groups():
     return {group.name: group for group in target.node_groups}
 
 
-def _set_modifier_input(mod, name, value, kind=None):
+def _modifier_inputs():
+    """The installed extension's ``operators.modifier_inputs`` (inputs differ by Blender version)."""
+    suffix = ".codim.operators.modifier_inputs"
+    return next(m for key, m in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix))
+
+
+def _set_modifier_input(mod, name, value, kind=None, optional=False):
+    """Set the group input ``name``; ``optional``: skip it when this Blender's group has none."""
     item = next(
-        i
-        for i in mod.node_group.interface.items_tree
-        if i.item_type == "SOCKET"
-        and i.in_out == "INPUT"
-        and i.name == name
-        and (kind is None or i.socket_type == kind)
+        (
+            i
+            for i in mod.node_group.interface.items_tree
+            if i.item_type == "SOCKET"
+            and i.in_out == "INPUT"
+            and i.name == name
+            and (kind is None or i.socket_type == kind)
+        ),
+        None,
     )
+    if item is None and optional:
+        return
+    assert item is not None, f"{mod.node_group.name} has no input {name!r}"
     if item.socket_type == "NodeSocketVector":  # a field input: read the named attribute
-        mod[item.identifier + "_use_attribute"] = True
-        mod[item.identifier + "_attribute_name"] = value
+        _modifier_inputs().read_attribute(mod, item.identifier, value)
     else:
-        mod[item.identifier] = value
+        _modifier_inputs().write(mod, item.identifier, value)
 
 
 def _hair_object(surface, name="Hair"):
@@ -483,8 +495,9 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
     guides = mods.fur.make_fur(surface, count=60, length=0.35, segments=3, direction_random=0.3)
     mod = guides.modifiers.new("Interpolate", "NODES")
     mod.node_group = groups["Interpolate Hair Curves"]
-    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
-    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    # from 5.2 the group takes the guides' attached surface and has no surface inputs
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject", optional=bpy.app.version >= (5, 2, 0))
+    _set_modifier_input(mod, "Surface UV Map", "UVMap", optional=bpy.app.version >= (5, 2, 0))
     _set_modifier_input(mod, "Density", 80.0)
 
     for obj in (generated, guides):

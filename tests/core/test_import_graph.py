@@ -8,7 +8,7 @@ import pathlib
 
 OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
-    {"ndstore", "handlers"},  # the saved keys and moving arrays; handler bookkeeping
+    {"ndstore", "handlers", "modifier_inputs"},  # saved keys, arrays; handlers; modifier inputs
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
     {"quality", "materials", "scene_data"},  # bake-time notes, the display material, lights and eye
     {"live_shading"},  # live shading: the model as a modifier, never through the bake
