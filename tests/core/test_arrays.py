@@ -43,7 +43,11 @@ def test_a_bad_number_is_refused_in_one_wording(call, name):
 
 
 def test_integers_and_arrays_one_wording():
-    for call in (lambda: fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], 0), lambda: geometry.torus3(nu=2)):
+    for call in (
+        lambda: fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], 0),
+        lambda: fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], True),  # a bool is no integer
+        lambda: geometry.torus3(nu=2),
+    ):
         with pytest.raises(ValueError, match=r"^\w+ must be an integer >= \d+, got "):
             call()
     with pytest.raises(ValueError, match=r"^values must be a 2-D array, got shape \(3,\)$"):

@@ -200,6 +200,7 @@ def test_seeds_are_fixed_and_independent():
     assert fur.seeds(7) == fur.seeds(7) and len(set(fur.seeds(7))) == 3
     assert fur.seeds(7) != fur.seeds(8)
     assert fur.seeds(-1) == fur.seeds(0xFFFFFFFF)  # the seed is taken modulo 2^32
+    assert fur.seeds(1 << 16) != fur.seeds(0) and fur.seeds(1 << 32) == fur.seeds(0)
 
 
 def test_face_normals_follow_the_winding_and_are_zero_when_degenerate():
