@@ -32,8 +32,8 @@ HAS_PXR = importlib.util.find_spec("pxr") is not None
 """USD's Python bindings in this Blender: Blender 4.2 and 5.0 bundle them, and so does the bpy 5.0
 wheel (put on sys.path by tools/blender_wheel.py, as Blender does); the bpy 4.2 wheels have none,
 and there the extension registers no USD hook and exports no displayColor."""
-CURVES_COLOURS_IN_USD = bpy.app.version >= (5, 0, 0)
-"""Blender 4.2's USD exporter writes no colour attributes of hair curves."""
+CURVES_COLOURS_IN_USD = bpy.app.version >= (4, 5, 0)
+"""Blender 4.2's USD exporter writes no colour attributes of hair curves (4.5 does)."""
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -259,7 +259,7 @@ def check_usd(obj, path, prim_type="Mesh"):
     assert shading is not None, f"no primvars:{SHADING}: {sorted(prim['primvars'])}"
     assert (shading["interpolation"], shading["element_size"]) == ("vertex", 1)
     values = np.asarray(shading["values"], dtype=np.float32)
-    width = 4 if bpy.app.version >= (5, 0, 0) else 3
+    width = 4 if bpy.app.version >= (4, 5, 0) else 3  # 4.2 writes RGB, 4.5 and newer RGBA
     assert shading["type"] == f"color{width}f[]" and values.shape == (len(colours), width)
     assert np.abs(values - colours[:, :width]).max() <= TOLERANCE
 
