@@ -5,7 +5,8 @@ denoising: about a minute on two cores), plus a few frames of the animated torus
 paper's compensation claim on Illustration 1 (``compensation.py``), print the table and write
 ``out/compensation.md``. Exits non-zero when anything fails.
 
-Options: ``--docs`` also copies the renders into docs/images (the README gallery);
+Options: ``--docs`` renders at 1280 x 720 (DOCS_RESOLUTION) and copies the renders into
+docs/images (the README gallery);
 ``--lights N`` random lights for the measurement (default 1024); ``--strands N`` fibres per torus
 in Illustration 3; ``--samples N`` Cycles samples.
 """
@@ -31,6 +32,8 @@ import illustration_2  # noqa: E402
 import illustration_3  # noqa: E402
 
 RESOLUTION = (480, 270)
+DOCS_RESOLUTION = (1280, 720)
+"""``--docs`` renders at this size, large enough to show single strands in the README gallery."""
 SAMPLES = 32
 ANIMATION_FRAMES = (1, 9, 17, 25, 33, 41)
 DOC_IMAGES = {"illustration_1", "illustration_2", "illustration_3", "artist_fur", "animated_torus_009"}
@@ -100,7 +103,14 @@ def main(argv=None):
     args = parser.parse_args(argv)
     started = time.perf_counter()
     try:
-        run(pathlib.Path(args.out), docs=args.docs, lights=args.lights, strands=args.strands, samples=args.samples)
+        run(
+            pathlib.Path(args.out),
+            docs=args.docs,
+            lights=args.lights,
+            strands=args.strands,
+            samples=args.samples,
+            resolution=DOCS_RESOLUTION if args.docs else RESOLUTION,
+        )
     except Exception as error:  # a demo that fails must say so and exit non-zero
         import traceback
 
