@@ -24,12 +24,9 @@ import json
 import os
 import pathlib
 import statistics
-import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 import blender_wheel  # noqa: E402
 from bench_bake import grid_mesh  # noqa: E402
 
@@ -51,7 +48,8 @@ def _median_update(bpy, lamp, repeat, before=None, after=None):
 
 
 COSTED = [("Math", op) for op in ("MULTIPLY", "DIVIDE", "MAXIMUM", "SQRT", "INVERSE_SQRT", "POWER", "EXPONENT")] + [
-    ("VectorMath", op) for op in ("ADD", "MULTIPLY_ADD", "SCALE", "DOT_PRODUCT", "CROSS_PRODUCT", "NORMALIZE")]
+    ("VectorMath", op) for op in ("ADD", "MULTIPLY_ADD", "SCALE", "DOT_PRODUCT", "CROSS_PRODUCT", "NORMALIZE")
+]
 
 
 def _node_costs(bpy, obj, modifier, lamp, repeat):
@@ -60,8 +58,13 @@ def _node_costs(bpy, obj, modifier, lamp, repeat):
     group, so the live one is left as it was)."""
     tree = modifier.node_group.copy()
     group, modifier.node_group = modifier.node_group, tree
-    store = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeStoreNamedAttribute"
-                 and n.inputs[0].links and n.inputs[0].links[0].from_socket.name == "Curve")
+    store = next(
+        n
+        for n in tree.nodes
+        if n.bl_idname == "GeometryNodeStoreNamedAttribute"
+        and n.inputs[0].links
+        and n.inputs[0].links[0].from_socket.name == "Curve"
+    )
     value = next(s for s in store.inputs if s.name == "Value" and s.enabled)
     position = tree.nodes.new("GeometryNodeInputPosition").outputs[0]
     separate = tree.nodes.new("ShaderNodeSeparateXYZ")
@@ -93,8 +96,10 @@ def _node_costs(bpy, obj, modifier, lamp, repeat):
         return socket
 
     base = {"VectorMath": timed(position), "Math": timed(separate.outputs[0])}
-    costs = {f"{kind} {operation}": round(max(timed(chain(kind, operation)) - base[kind], 0.0) * 1e3 / 10, 2)
-             for kind, operation in COSTED}
+    costs = {
+        f"{kind} {operation}": round(max(timed(chain(kind, operation)) - base[kind], 0.0) * 1e3 / 10, 2)
+        for kind, operation in COSTED
+    }
     modifier.node_group = group
     bpy.data.node_groups.remove(tree)
     obj.update_tag()
@@ -144,8 +149,11 @@ def main():
         bake.bake_object(coat, scene)
 
     def kept(modifier, on):
-        item = next(i for i in modifier.node_group.interface.items_tree
-                    if getattr(i, "name", "") == "Analytic Frame" and i.in_out == "INPUT")
+        item = next(
+            i
+            for i in modifier.node_group.interface.items_tree
+            if getattr(i, "name", "") == "Analytic Frame" and i.in_out == "INPUT"
+        )
         modifier[item.identifier] = on
         coat.update_tag()
         bpy.context.view_layer.update()
@@ -164,13 +172,18 @@ def main():
         rounds["live_blender_tangents"].append(_median_update(bpy, lamp, args.repeat))
         kept(modifier, True)
     best = {key: min(values) for key, values in rounds.items()}
-    results["fur"] = {"strands": args.strands, "points": points, "rebake_s": round(best["rebake"], 4),
-                      "rebake_cache_emptied_s": round(best["rebake_cold"], 4), "live_s": round(best["live"], 4),
-                      "live_blender_tangents_s": round(best["live_blender_tangents"], 4),
-                      "live_over_rebake": round(best["live"] / best["rebake"], 3),
-                      "live_over_rebake_cache_emptied": round(best["live"] / best["rebake_cold"], 3),
-                      "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
-                      "goal": "live <= 1/3 of the re-bake"}
+    results["fur"] = {
+        "strands": args.strands,
+        "points": points,
+        "rebake_s": round(best["rebake"], 4),
+        "rebake_cache_emptied_s": round(best["rebake_cold"], 4),
+        "live_s": round(best["live"], 4),
+        "live_blender_tangents_s": round(best["live_blender_tangents"], 4),
+        "live_over_rebake": round(best["live"] / best["rebake"], 3),
+        "live_over_rebake_cache_emptied": round(best["live"] / best["rebake_cold"], 3),
+        "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
+        "goal": "live <= 1/3 of the re-bake",
+    }
     results["node_costs_ms"] = _node_costs(bpy, coat, live_shading.modifier(coat), lamp, args.repeat)
     bpy.data.objects.remove(coat)
     bpy.data.objects.remove(surface)
@@ -181,17 +194,24 @@ def main():
     mesh.codim.live = True
     bpy.context.view_layer.update()
     mesh_live_s = _median_update(bpy, lamp, args.repeat)
-    results["mesh"] = {"vertices": len(mesh.data.vertices), "update_without_modifier_ms": round(plain_s * 1e3, 2),
-                       "live_update_ms": round(mesh_live_s * 1e3, 2)}
+    results["mesh"] = {
+        "vertices": len(mesh.data.vertices),
+        "update_without_modifier_ms": round(plain_s * 1e3, 2),
+        "live_update_ms": round(mesh_live_s * 1e3, 2),
+    }
 
     fur_r, mesh_r = results["fur"], results["mesh"]
-    print(f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s "
-          f"(cache emptied {fur_r['rebake_cache_emptied_s']:.3f} s), live {fur_r['live_s']:.3f} s "
-          f"(Blender's curve tangents {fur_r['live_blender_tangents_s']:.3f} s), "
-          f"live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)")
+    print(
+        f"fur {fur_r['strands']:,} strands ({fur_r['points']:,} points): re-bake {fur_r['rebake_s']:.3f} s "
+        f"(cache emptied {fur_r['rebake_cache_emptied_s']:.3f} s), live {fur_r['live_s']:.3f} s "
+        f"(Blender's curve tangents {fur_r['live_blender_tangents_s']:.3f} s), "
+        f"live / re-bake = {fur_r['live_over_rebake']:.2f} (goal <= 0.33)"
+    )
     print("ms per node on every coat point: " + ", ".join(f"{k} {v}" for k, v in results["node_costs_ms"].items()))
-    print(f"mesh {mesh_r['vertices']:,} vertices: update without the modifier "
-          f"{mesh_r['update_without_modifier_ms']:.1f} ms, live update {mesh_r['live_update_ms']:.1f} ms")
+    print(
+        f"mesh {mesh_r['vertices']:,} vertices: update without the modifier "
+        f"{mesh_r['update_without_modifier_ms']:.1f} ms, live update {mesh_r['live_update_ms']:.1f} ms"
+    )
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")
@@ -205,14 +225,18 @@ def main():
         print("matplotlib not installed: no plot (pip install -r benchmarks/requirements.txt)")
         return
     figure, (left, right) = plt.subplots(1, 2, figsize=(8, 3.2))
-    left.bar(["re-bake (numpy)", "live (Geometry Nodes)"], [fur_r["rebake_s"], fur_r["live_s"]],
-             color=["#888888", "#d04050"])
+    left.bar(
+        ["re-bake (numpy)", "live (Geometry Nodes)"], [fur_r["rebake_s"], fur_r["live_s"]], color=["#888888", "#d04050"]
+    )
     left.axhline(fur_r["rebake_s"] / 3, color="k", ls="--", lw=1, label="goal: 1/3 of the re-bake")
     left.set_ylabel("seconds per lamp turn")
     left.set_title(f"fur, {fur_r['strands']:,} strands", fontsize=10)
     left.legend(fontsize=8)
-    right.bar(["no modifier", "live"], [mesh_r["update_without_modifier_ms"], mesh_r["live_update_ms"]],
-              color=["#888888", "#d04050"])
+    right.bar(
+        ["no modifier", "live"],
+        [mesh_r["update_without_modifier_ms"], mesh_r["live_update_ms"]],
+        color=["#888888", "#d04050"],
+    )
     right.set_ylabel("ms per update")
     right.set_title(f"mesh, {mesh_r['vertices']:,} vertices", fontsize=10)
     figure.tight_layout()

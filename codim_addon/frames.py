@@ -18,7 +18,6 @@ __all__ = [
     "tangent_frame",
     "polyline_tangents",
     "mesh_tangent_frames",
-    "triangulate",
     "triangulate_polygons",
     "normal_frame",
     "smaller_space",
@@ -45,9 +44,7 @@ def _check_frame(frame, name="frame"):
     if k < 1:
         raise ValueError(f"{name} must have at least one row (k >= 1), got k={k}")
     if k >= n:
-        raise ValueError(
-            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
-        )
+        raise ValueError(f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)")
     check_finite(f, name)
     return f
 
@@ -119,9 +116,7 @@ def _tangent_inputs(derivatives, tol):
     if k < 1:
         raise ValueError(f"derivatives must have at least one row (k >= 1), got k={k}")
     if k >= n:
-        raise ValueError(
-            f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)"
-        )
+        raise ValueError(f"manifold dimension k={k} must be less than the ambient dimension n={n} (k >= n)")
     check_finite(d, "derivatives")
     return d, _check_tol(tol, d.dtype)
 
@@ -301,8 +296,7 @@ def _polyline_fast(p, c, cyc, thr, block=None):
     for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         lo, hi = int(first[s0]), int(end[s1 - 1])
         if hi - lo >= 2 and m != 1:
-            _polyline_block(p[lo:hi], c[s0:s1], cyc[s0:s1], m, thr, special[s0:s1], tangent[lo:hi],
-                            degenerate[lo:hi])
+            _polyline_block(p[lo:hi], c[s0:s1], cyc[s0:s1], m, thr, special[s0:s1], tangent[lo:hi], degenerate[lo:hi])
     s = np.flatnonzero(special & (c > 0))
     if s.size:
         sc = c[s]
@@ -467,27 +461,19 @@ def _polyline_general(p, c, cyc, thr):
     return tangent, degenerate
 
 
-def triangulate(faces):
-    """Fan triangulation of same-size polygons (MODEL.md, "Geometry of the paper's figures": the
-    paper's surfaces are quad grids). ``faces`` (F, m) int, m >= 3 -> (F (m - 2), 3) int, the
-    triangles of each face consecutive; a quad (a, b, c, d) gives (a, b, c), (a, c, d)."""
-    f = np.asarray(faces)
-    if f.ndim != 2 or f.shape[1] < 3 or (f.size and f.dtype.kind not in "iu"):
-        raise ValueError(f"faces must be an (F, m) integer array with m >= 3, got shape {f.shape}")
-    m = f.shape[1]
-    tris = [np.stack([f[:, 0], f[:, j], f[:, j + 1]], axis=1) for j in range(1, m - 1)]
-    return np.stack(tris, axis=1).reshape(-1, 3)
-
-
 def triangulate_polygons(loop_vertices, loop_counts):
-    """Fan triangulation of mixed polygons stored the way Blender stores them (MODEL.md,
-    "Geometry of the paper's figures"): ``loop_vertices`` (L,) vertex index per corner,
+    """The engine's one triangulation: polygons fanned from each one's first corner (winding kept),
+    stored the way Blender stores them (MODEL.md, "Geometry of the paper's figures"; fur roots
+    are sampled on triangles, "Fur attenuation"): ``loop_vertices`` (L,) vertex index per corner,
     ``loop_counts`` (F,) corners per polygon (each >= 3, summing to L) -> (sum(count - 2), 3) int.
     Vectorised with index arithmetic, no loop over polygons."""
     lv = np.asarray(loop_vertices)
     lc = np.asarray(loop_counts)
-    if lv.ndim != 1 or lc.ndim != 1 or (lv.size and lv.dtype.kind not in "iu") or (
-        lc.size and lc.dtype.kind not in "iu"
+    if (
+        lv.ndim != 1
+        or lc.ndim != 1
+        or (lv.size and lv.dtype.kind not in "iu")
+        or (lc.size and lc.dtype.kind not in "iu")
     ):
         raise ValueError("loop_vertices and loop_counts must be 1-D integer arrays")
     lc = lc.astype(np.int64)

@@ -20,6 +20,8 @@ import numbers
 
 import numpy as np
 
+from .arrays import real_array, real_number
+
 __all__ = [
     "diffuse",
     "specular",
@@ -38,6 +40,7 @@ __all__ = [
 
 # ----------------------------------------------------------------------------- validation helpers
 
+
 def result_dtype(*arrays) -> np.dtype:
     """Float dtype of a computation on ``arrays``: float32 only if every float input is float32.
 
@@ -52,16 +55,9 @@ def result_dtype(*arrays) -> np.dtype:
 
 
 def _as_float(x, name: str, dtype=None) -> np.ndarray:
-    a = np.asarray(x)
-    if a.dtype.kind not in "biuf":
-        raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}")
-    if dtype is not None:
-        a = a.astype(dtype, copy=False)
-    elif a.dtype not in (np.float32, np.float64):
-        a = a.astype(result_dtype(a), copy=False)
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains non-finite values (NaN or inf)")
-    return a
+    """``x`` as a finite real array (``arrays.real_array``) in ``dtype``, by default float32 when
+    it is float32 or float16 and float64 otherwise (:func:`result_dtype`). (Helper, no equation.)"""
+    return real_array(x, name, dtype if dtype is not None else result_dtype(x))
 
 
 def _check_vector(a: np.ndarray, name: str) -> int:
@@ -75,13 +71,9 @@ def _check_frame(F: np.ndarray, name: str, n: int | None = None) -> tuple[int, i
         raise ValueError(f"{name} must have shape (..., rows, n), got shape {F.shape}")
     rows, dim = F.shape[-2], F.shape[-1]
     if n is not None and dim != n:
-        raise ValueError(
-            f"dimension mismatch: {name} rows have length {dim} but the vectors have length {n}"
-        )
+        raise ValueError(f"dimension mismatch: {name} rows have length {dim} but the vectors have length {n}")
     if rows < 1 or rows >= dim:
-        raise ValueError(
-            f"{name} must have 1 <= rows < n (a proper subspace of R^n), got {rows} rows in R^{dim}"
-        )
+        raise ValueError(f"{name} must have 1 <= rows < n (a proper subspace of R^n), got {rows} rows in R^{dim}")
     return rows, dim
 
 
@@ -141,6 +133,7 @@ def _inputs(function, frame_label, frame, l, v=None):
 
 # ----------------------------------------------------------------------------- diffuse, eq. (1)
 
+
 def diffuse(l, T) -> np.ndarray:
     """sin(alpha) = |l_N| for l (..., n) unit and T (..., k, n) orthonormal tangent rows (eq. 1).
 
@@ -162,6 +155,7 @@ def diffuse_from_normals(l, N) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- specular, eqs. (2)-(3)
+
 
 def specular(l, v, T) -> np.ndarray:
     """S = |l_N||v_N| - l_T . v_T, the cosine between v and the nearest reflection (eqs. 2-3).
@@ -190,12 +184,9 @@ def specular_from_normals(l, v, N) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- compensation, eq. (5)
 
+
 def _check_p(p, c: int) -> float:
-    if isinstance(p, bool) or not isinstance(p, numbers.Real):
-        raise ValueError(f"p must be a real number, got {p!r}")
-    p = float(p)
-    if not math.isfinite(p):
-        raise ValueError(f"p must be finite, got {p}")
+    p = real_number(p, "p")
     if c + p <= 0:
         raise ValueError(f"p must exceed -c = {-c} for the mean to exist, got {p}")
     return p
@@ -206,8 +197,7 @@ def log_mean_diffuse(k, n, p=1.0) -> float:
     k, n = _check_kn(k, n)
     c = n - k
     p = _check_p(p, c)
-    return (math.lgamma((c + p) / 2) + math.lgamma(n / 2)
-            - math.lgamma(c / 2) - math.lgamma((n + p) / 2))
+    return math.lgamma((c + p) / 2) + math.lgamma(n / 2) - math.lgamma(c / 2) - math.lgamma((n + p) / 2)
 
 
 def mean_diffuse(k, n, p=1.0) -> float:
@@ -282,14 +272,14 @@ def diffuse_exponent(compensation, custom, k, n) -> float:
 def compensated_diffuse(sin_alpha, p) -> np.ndarray:
     """sin^p(alpha), the compensated diffuse factor (eq. 5 applied to eq. 1); result in [0, 1]."""
     s = _as_float(sin_alpha, "sin_alpha")
-    if isinstance(p, bool) or not isinstance(p, numbers.Real) or not math.isfinite(p) or p <= 0:
-        raise ValueError(f"exponent p must be a finite number > 0, got {p!r}")
+    p = real_number(p, "exponent p", lo=0, lo_open=True)
     if np.any(s < 0) or np.any(s > 1):
         raise ValueError("sin_alpha must lie in [0, 1]")
     return np.power(s, s.dtype.type(p))
 
 
 # ----------------------------------------------------------------------------- eqs. (6)-(8)
+
 
 def conditioning(normal, l) -> np.ndarray:
     """clamp(n . l) = max(n . l, 0): self-shadowing inherited from the underlying surface (eq. 6).

@@ -54,7 +54,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames, model, projection, shading
+from ..codim_addon import frames, model, projection, shading, transforms
 from . import handlers, materials, ndstore, ndview, quality, scene_data
 from . import objects as blender_objects
 
@@ -105,19 +105,19 @@ def bakeable(obj):
         return False
 
 
-def _is_codim(obj):
-    settings = obj.codim
-    return settings.kind != "NONE" and ndstore.has_nd(obj.data, settings.ambient_dimension)
-
-
 def _is_fur(obj):
     return obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
 
 
 def _material(settings):
-    return shading.Material(color=tuple(settings.color), k_ambient=settings.k_ambient,
-                            k_diffuse=settings.k_diffuse, k_specular=settings.k_specular,
-                            shininess=settings.shininess, specular_color=tuple(settings.specular_color))
+    return shading.Material(
+        color=tuple(settings.color),
+        k_ambient=settings.k_ambient,
+        k_diffuse=settings.k_diffuse,
+        k_specular=settings.k_specular,
+        shininess=settings.shininess,
+        specular_color=tuple(settings.specular_color),
+    )
 
 
 def exponent(settings, k, n):
@@ -141,37 +141,10 @@ def _matrix(obj, depsgraph):
 def _finite(obj, array, what="coordinates"):
     if not np.isfinite(array).all():
         bad = int(np.count_nonzero(~np.isfinite(array).reshape(len(array), -1).all(axis=1)))
-        raise BakeError(f"'{obj.name}': {bad} point{'s have' if bad != 1 else ' has'} non-finite {what} "
-                        "(NaN or infinity): fix the geometry before baking")
-
-
-def _transform(rows, matrix, offset=None):
-    """``rows`` (..., d) mapped by the d x d ``matrix`` (x -> M x), plus ``offset``, in float32,
-    into one new array (the offset is added in place: every fresh array of 4.8M points costs
-    tens of milliseconds of page faults)."""
-    d = rows.shape[-1]
-    flat = np.dot(np.asarray(rows, dtype=np.float32).reshape(-1, d), np.ascontiguousarray(matrix.T, dtype=np.float32))
-    if offset is not None:
-        flat += offset
-    return flat.reshape(rows.shape)
-
-
-def _unit_rows(v):
-    """Normalise the rows of ``v`` (N, 3) in place (zero rows stay zero) and return it."""
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))
-    np.maximum(length, 1e-30, out=length)
-    v /= length[:, None]
-    return v
-
-
-def _similarity_scale(linear):
-    """s when ``linear`` is s times a rotation (or reflection): then normals turn with it unchanged
-    in length and lengths scale by s; None for a shear or a non-uniform scale."""
-    gram = linear.T.astype(np.float64) @ linear
-    s2 = float(np.trace(gram)) / 3.0
-    if s2 > 0 and np.allclose(gram, s2 * np.eye(3), rtol=0.0, atol=1e-6 * s2):
-        return float(np.sqrt(s2))
-    return None
+        raise BakeError(
+            f"'{obj.name}': {bad} point{'s have' if bad != 1 else ' has'} non-finite {what} "
+            "(NaN or infinity): fix the geometry before baking"
+        )
 
 
 def _vertex_normals(mesh):
@@ -199,29 +172,6 @@ def _cyclic(obj, curves):
 def _read_fur(data):
     """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
     return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
-
-
-def _fur_inputs(obj, normal, depth, linear=None):
-    """Root normals (N, 3) and coat depths (N,) of fur from the stored ``normal`` (normalised in
-    place) and ``depth``, in world space when ``linear`` is given."""
-    _finite(obj, normal, "root normals")
-    normal = _unit_rows(normal)
-    if depth is not None:
-        _finite(obj, depth, "coat depths")
-        depth = np.maximum(depth, 0.0)
-    if linear is None:
-        return normal, depth
-    scale = _similarity_scale(linear)
-    if scale is not None:  # the usual case (rotation and uniform scale): one product, or none
-        if not np.allclose(linear, scale * np.eye(3), rtol=0.0, atol=1e-6 * scale):
-            normal = _transform(normal, linear / scale)
-        if depth is not None and scale != 1.0:
-            depth *= np.float32(scale)
-        return normal, depth
-    if depth is not None:  # the depth is a displacement along the local normal
-        displaced = _transform(normal, linear)
-        depth = depth * np.sqrt(np.einsum("ij,ij->i", displaced, displaced))
-    return _unit_rows(_transform(normal, np.linalg.inv(linear).T)), depth
 
 
 @dataclass
@@ -257,8 +207,11 @@ class _Geometry:
 def _deforming_modifiers(obj):
     """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
     renders, except Codim's own live-shading modifier."""
-    return [m for m in obj.modifiers
-            if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)]
+    return [
+        m
+        for m in obj.modifiers
+        if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)
+    ]
 
 
 def _may_deform(obj):
@@ -295,12 +248,19 @@ def _count(data):
 def _changes_count(obj, count):
     modifiers = [m.name for m in _deforming_modifiers(obj)]
     names = ", ".join(f"'{name}'" for name in modifiers)
-    what = (f"its modifier {names} changes" if len(modifiers) == 1 else
-            f"its modifiers {names} change" if modifiers else "what it draws changes")
+    what = (
+        f"its modifier {names} changes"
+        if len(modifiers) == 1
+        else f"its modifiers {names} change"
+        if modifiers
+        else "what it draws changes"
+    )
     expected = ndstore.point_count(obj.data)
-    return BakeError(f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
-                     "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
-                     "sidebar's Bake panel) or apply the modifiers")
+    return BakeError(
+        f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
+        "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
+        "sidebar's Bake panel) or apply the modifiers"
+    )
 
 
 def _drawn(obj, scene, depsgraph):
@@ -312,8 +272,10 @@ def _drawn(obj, scene, depsgraph):
     try:
         evaluated = obj.evaluated_get(_depsgraph(scene, depsgraph))
     except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
-        raise BakeError(f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
-                        "bake it in a scene with a view layer, or apply them") from error
+        raise BakeError(
+            f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
+            "bake it in a scene with a view layer, or apply them"
+        ) from error
     data = evaluated.data
     count = _count(data) if data is not None else 0
     if count != ndstore.point_count(obj.data):
@@ -366,7 +328,7 @@ def _same(a, b):
     equal = np.empty(min(len(a), _COMPARE_CHUNK), dtype=bool)
     for start in range(0, len(a), _COMPARE_CHUNK):
         stop = min(start + _COMPARE_CHUNK, len(a))
-        part = equal[:stop - start]
+        part = equal[: stop - start]
         np.equal(a[start:stop], b[start:stop], out=part)
         if not part.all():
             return False
@@ -441,16 +403,19 @@ def _from_positions(obj, space, depsgraph, drawn=None, local=None):
         return geometry
 
     _finite(obj, local)
-    points = local if linear is None else _transform(local, linear, offset)
+    points = local if linear is None else transforms.apply(local, linear, offset)
     if mesh:
-        normal = _unit_rows(_transform(normals, np.linalg.inv(linear).T))
+        normal = transforms.unit_rows(transforms.apply(normals, np.linalg.inv(linear).T))
         geometry = _Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
     else:
         tangent, _ = frames.polyline_tangents(points, np.diff(offsets).astype(np.int64), cyclic)
         fur = None
         if fur_like:
             normal, depth = inputs[-2:]
-            fur = _fur_inputs(obj, normal.copy(), depth, linear)  # normalised in a copy: the input is kept
+            _finite(obj, normal, "root normals")
+            if depth is not None:
+                _finite(obj, depth, "coat depths")
+            fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
         geometry = _Geometry(points, tangent, False, 1, 3, fur=fur)
     _keep(key, inputs, geometry)
     return geometry
@@ -460,7 +425,7 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
     """The :class:`_Geometry` of ``obj`` lit in ``space``. ``drawn``, ``local``: what
     :func:`_drawn` found (the evaluated data and its positions when deformed)."""
     settings = obj.codim
-    codim = _is_codim(obj)
+    codim = blender_objects.is_codim(obj) and ndstore.has_nd(obj.data, settings.ambient_dimension)
     fur_like = _is_fur(obj)
     n = settings.ambient_dimension if codim else 3
     if space == "AMBIENT":
@@ -468,8 +433,8 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
             points, frame, _, _ = ndview.nd_frames(obj)
             _finite(obj, points)
             R = ndview.view_rotation(obj)
-            points = _transform(points, R)
-            frame = _transform(frame, R)
+            points = transforms.apply(points, R)
+            frame = transforms.apply(frame, R)
             basis, is_normal = frames.smaller_space(frame)
             return _Geometry(points, basis, is_normal, frame.shape[1], n)
         return _from_positions(obj, space, depsgraph, drawn, local)
@@ -479,8 +444,8 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
         positions, tangents = ndview.projected_frames(obj)
         _finite(obj, positions)
         positions = positions.astype(np.float32)
-        points = _transform(positions, linear, offset)
-        frame, _ = frames.tangent_frame(_transform(tangents.astype(np.float32), linear))
+        points = transforms.apply(positions, linear, offset)
+        frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
         basis, is_normal = frames.smaller_space(frame)
         return _Geometry(points, basis, is_normal, frame.shape[1], 3)
     return _from_positions(obj, space, depsgraph, drawn, local)
@@ -493,7 +458,7 @@ def _outward(obj, basis, space, depsgraph):
     reference = _vertex_normals(obj.data)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
-        reference = _transform(reference, np.linalg.inv(linear).T)
+        reference = transforms.apply(reference, np.linalg.inv(linear).T)
     normal = basis[:, 0, :]
     inward = np.einsum("ij,ij->i", normal, reference) < 0
     return np.where(inward[:, None], -normal, normal)
@@ -502,8 +467,10 @@ def _outward(obj, basis, space, depsgraph):
 def _nd_light(obj, scene, n):
     direction = np.asarray(scene.codim.light_direction[:n], dtype=np.float64)
     if not np.linalg.norm(direction) > 0:
-        raise BakeError(f"'{obj.name}' is lit in {n}-space but the n-D Light Direction has no components "
-                        f"in its first {n} axes: set Scene > Codim > n-D Light Direction")
+        raise BakeError(
+            f"'{obj.name}' is lit in {n}-space but the n-D Light Direction has no components "
+            f"in its first {n} axes: set Scene > Codim > n-D Light Direction"
+        )
     intensity = float(scene.codim.light_intensity)
     return shading.Light(color=(intensity,) * 3, direction=tuple(direction))
 
@@ -533,8 +500,10 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     modifiers and shape keys (default ``bpy.context.evaluated_depsgraph_get()``, asked for only
     when the object has any). Raises BakeError."""
     if not bakeable(obj):
-        raise BakeError(f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
-                        "with at least one point")
+        raise BakeError(
+            f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
+            "with at least one point"
+        )
     settings = obj.codim
     space = settings.space
     messages = quality.notes(obj, scene)
@@ -542,20 +511,28 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     if space == "PROJECTED" and scene.camera is None:
         term = _needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
         if term is not None:
-            raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) "
-                            f"or set {term} to 0")
+            raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) or set {term} to 0")
     try:
         drawn, local = _drawn(obj, scene, depsgraph)
         geometry = _geometry(obj, space, depsgraph, drawn, local)
-        points, basis, is_normal, k, n, fur = (geometry.points, geometry.basis, geometry.is_normal, geometry.k,
-                                               geometry.n, geometry.fur)
+        points, basis, is_normal, k, n, fur = (
+            geometry.points,
+            geometry.basis,
+            geometry.is_normal,
+            geometry.k,
+            geometry.n,
+            geometry.fur,
+        )
         if space == "AMBIENT":
             if drawn is not None and n > 3:
-                messages.append(f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
-                                "modifiers or shape keys draw in 3-space is not lit")
+                messages.append(
+                    f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
+                    "modifiers or shape keys draw in 3-space is not lit"
+                )
             if fur_like and fur is None and n > 3:
-                messages.append(f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated "
-                                "(its root normals are 3-D)")
+                messages.append(
+                    f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated (its root normals are 3-D)"
+                )
             lights = [_nd_light(obj, scene, n)]
             view = _nd_view(obj, n)
         else:
@@ -578,8 +555,17 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
             kwargs.update(surface_normal=normal, condition=bool(settings.condition))
             if depth is not None and settings.density > 0:
                 kwargs.update(height=depth, density=float(settings.density))
-        rgba = shading.shade(points, basis, _material(settings), lights, frame_is_normal=is_normal,
-                             exponent=exponent(settings, k, n), progress=progress, **view, **kwargs)
+        rgba = shading.shade(
+            points,
+            basis,
+            _material(settings),
+            lights,
+            frame_is_normal=is_normal,
+            exponent=exponent(settings, k, n),
+            progress=progress,
+            **view,
+            **kwargs,
+        )
     except BakeError:
         raise
     except ValueError as error:
@@ -643,8 +629,10 @@ def bake_objects(objects, scene, *, progress=None):
     for obj, size in zip(todo, sizes):
         report = None
         if progress is not None:
+
             def report(d, _t, base=done):
                 progress(base + d, total)
+
         results.append(_Baked(obj, *compute(obj, scene, progress=report)))
         done += size
     for baked in results:
@@ -662,10 +650,14 @@ def bake_objects(objects, scene, *, progress=None):
     return summary
 
 
+def in_bake_all(obj):
+    """Whether ``codim.bake_all`` bakes ``obj``: a bakeable Codim object, or one baked before."""
+    return bakeable(obj) and (blender_objects.is_codim(obj) or ndstore.SHADING in obj.data.attributes)
+
+
 def codim_objects(scene):
     """The objects ``codim.bake_all`` bakes: bakeable Codim objects of ``scene`` and any baked before."""
-    return [o for o in scene.objects
-            if bakeable(o) and (o.codim.kind != "NONE" or ndstore.SHADING in o.data.attributes)]
+    return [o for o in scene.objects if in_bake_all(o)]
 
 
 class _BakeOperator:
@@ -689,6 +681,7 @@ class _BakeOperator:
 
             def progress(done, all_points):
                 wm.progress_update(int(100 * done / max(all_points, 1)))
+
         try:
             summary = bake_objects(targets, scene, progress=progress)
         except BakeError as error:
@@ -703,8 +696,9 @@ class _BakeOperator:
         for message in summary.messages:
             self.report({"WARNING"}, message)
         plural = "s" if summary.objects != 1 else ""
-        self.report({"INFO"}, f"Baked {summary.objects} object{plural}, {summary.points:,} points "
-                              f"in {summary.seconds:.2f} s")
+        self.report(
+            {"INFO"}, f"Baked {summary.objects} object{plural}, {summary.points:,} points in {summary.seconds:.2f} s"
+        )
         return {"FINISHED"}
 
 

@@ -27,7 +27,8 @@ import time
 
 import bpy
 
-from . import ndstore
+from . import bake, live, ndstore
+from . import objects as blender_objects
 
 PROG = "blender -c codim"
 
@@ -50,27 +51,40 @@ def _parser():
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
 
-    bake = commands.add_parser("bake", help="bake Codim objects and save the result to a new file",
-                               description="Open BLEND, bake its Codim objects and save a copy to --output.")
+    bake = commands.add_parser(
+        "bake",
+        help="bake Codim objects and save the result to a new file",
+        description="Open BLEND, bake its Codim objects and save a copy to --output.",
+    )
     bake.add_argument("blend", help="the .blend file to read (never written unless --output names it)")
     bake.add_argument("--output", "-o", required=True, help="the .blend file to write")
     bake.add_argument("--objects", help="comma-separated object names (default: every Codim object)")
     bake.add_argument("--frame", type=int, help="bake at this frame (default: the file's current frame)")
     bake.add_argument("--scene", help="scene name (default: the file's active scene)")
 
-    render = commands.add_parser("render", help="bake and render a frame range",
-                                 description="Open BLEND and, for every frame, bake and render it to a file.")
+    render = commands.add_parser(
+        "render",
+        help="bake and render a frame range",
+        description="Open BLEND and, for every frame, bake and render it to a file.",
+    )
     render.add_argument("blend", help="the .blend file to read (never written)")
-    render.add_argument("--frames", required=True, type=_frame_range,
-                        help="frame range A-B (inclusive) or a single frame N")
-    render.add_argument("--output", "-o", required=True,
-                        help="file name pattern; the run of # becomes the zero-padded frame number, "
-                             "e.g. out/frame_####.png")
+    render.add_argument(
+        "--frames", required=True, type=_frame_range, help="frame range A-B (inclusive) or a single frame N"
+    )
+    render.add_argument(
+        "--output",
+        "-o",
+        required=True,
+        help="file name pattern; the run of # becomes the zero-padded frame number, e.g. out/frame_####.png",
+    )
     render.add_argument("--samples", type=_positive, help="render samples (Cycles and EEVEE)")
     render.add_argument("--scene", help="scene name (default: the file's active scene)")
 
-    info = commands.add_parser("info", help="list the Codim objects of a file",
-                               description="List the Codim objects of BLEND with their settings.")
+    info = commands.add_parser(
+        "info",
+        help="list the Codim objects of a file",
+        description="List the Codim objects of BLEND with their settings.",
+    )
     info.add_argument("blend", help="the .blend file to read")
     info.add_argument("--scene", help="scene name (default: the file's active scene)")
     return parser
@@ -106,15 +120,23 @@ def frame_filename(pattern, frame):
     if runs:
         run = runs[-1]
         number = f"{frame:0{len(run.group())}d}"
-        name = name[:run.start()] + number + name[run.end():]
+        name = name[: run.start()] + number + name[run.end() :]
     else:
         stem, extension = os.path.splitext(name)
         name = f"{stem}_{frame:04d}{extension}"
     return os.path.join(directory, name)
 
 
-_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".exr": "OPEN_EXR", ".tif": "TIFF",
-            ".tiff": "TIFF", ".bmp": "BMP", ".webp": "WEBP"}
+_FORMATS = {
+    ".png": "PNG",
+    ".jpg": "JPEG",
+    ".jpeg": "JPEG",
+    ".exr": "OPEN_EXR",
+    ".tif": "TIFF",
+    ".tiff": "TIFF",
+    ".bmp": "BMP",
+    ".webp": "WEBP",
+}
 
 
 def _say(text):
@@ -146,14 +168,10 @@ def _scene(name):
 def codim_objects(scene):
     """Objects of ``scene`` the command line bakes by default: those made by Codim (or baked by it
     before) that can be baked."""
-    from . import live
-
     return live.codim_objects(scene)
 
 
 def _chosen(scene, names):
-    from . import bake
-
     if names is None:
         objects = codim_objects(scene)
         if not objects:
@@ -177,8 +195,6 @@ def _chosen(scene, names):
 
 def _bake_all(objects, scene, prefix=""):
     """Bake ``objects`` one by one with a progress line each; returns the total points."""
-    from . import bake, live
-
     total = 0
     with live.suspended():
         for index, obj in enumerate(objects, 1):
@@ -188,16 +204,16 @@ def _bake_all(objects, scene, prefix=""):
             except bake.BakeError as error:
                 raise UserError(f"baking {obj.name!r} failed: {error}") from None
             total += int(points or 0)
-            _say(f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
-                 f"{time.perf_counter() - started:.2f} s")
+            _say(
+                f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
+                f"{time.perf_counter() - started:.2f} s"
+            )
     return total
 
 
 @contextlib.contextmanager
 def _quiet_frames():
     """Frame changes bake nothing on their own (we bake explicitly after them)."""
-    from . import live
-
     with live.suspended():
         yield
 
@@ -259,19 +275,19 @@ def _cmd_render(args):
 
 
 def _cmd_info(args):
-    from . import panel
-
     path = _open(args.blend)
     scene = _scene(args.scene)
     objects = codim_objects(scene)
     print(f"{os.path.basename(path)}, scene {scene.name!r}: {len(objects)} Codim object(s)")
     for obj in objects:
         settings = obj.codim
-        k, n = panel.dimensions(obj)
+        k, n = blender_objects.dimensions(obj)
         baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
-        print(f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
-              f"{settings.compensation} ({panel.compensation_text(obj)}), "
-              f"{ndstore.point_count(obj.data):,} points, {baked}")
+        print(
+            f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
+            f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "
+            f"{ndstore.point_count(obj.data):,} points, {baked}"
+        )
     return 0
 
 

@@ -22,7 +22,7 @@ The hook uses USD's Python bindings (``pxr``) that Blender bundles; the extensio
 else. It is registered only when ``pxr`` can be imported: Blender hands a registered hook its export
 context through ``pxr`` and aborts the whole process when it cannot. Blender 4.2 and 5.0 bundle
 ``pxr``; the bpy 4.2 wheels have none, and the bpy 5.0 wheel ships it off ``sys.path`` (in its
-bundled Python's site-packages, which ``tests/blender_wheel.py`` adds as Blender does).
+bundled Python's site-packages, which ``tools/blender_wheel.py`` adds as Blender does).
 """
 
 import importlib.util
@@ -30,7 +30,7 @@ import importlib.util
 import bpy
 import numpy as np
 
-from . import materials, ndstore
+from . import ndstore
 
 DISPLAY_COLOR = "displayColor"
 """The standard USD primvar authored from ``ndstore.SHADING``."""
@@ -91,8 +91,7 @@ def author_preview_surface(stage, usd_material):
     surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0))
     surface.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
     surface.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0))
-    surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
-        reader.ConnectableAPI(), "result")
+    surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(reader.ConnectableAPI(), "result")
     surface.CreateOutput("surface", Sdf.ValueTypeNames.Token)
     usd_material.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
     return True
@@ -112,7 +111,7 @@ class CodimUSDHook(bpy.types.USDHook):
 
     @staticmethod
     def on_material_export(export_context, bl_material, usd_material):
-        if bl_material is None or not bl_material.get(materials.TAG):
+        if bl_material is None or not bl_material.get(ndstore.MATERIAL_TAG):
             return False
         return author_preview_surface(export_context.get_stage(), usd_material)
 

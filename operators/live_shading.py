@@ -25,13 +25,12 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model
-from . import handlers, materials, ndstore, ndview, objects, scene_data, shading_nodes
+from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
-AMBIENT_NOTE = ("lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), "
-                "or set Lit In to 3-Space")
+AMBIENT_NOTE = "lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
 
 
 def why_not_live(obj):
@@ -71,15 +70,20 @@ def _generated(obj):
     """Whether modifiers other than the live one, or shape keys, may change what is drawn."""
     keys = getattr(obj.data, "shape_keys", None)
     return (keys is not None and len(keys.key_blocks) > 0) or any(
-        m.name != MODIFIER and m.show_viewport for m in obj.modifiers)
+        m.name != MODIFIER and m.show_viewport for m in obj.modifiers
+    )
 
 
 def _analytic(obj):
     """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
     data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
     settings = obj.codim
-    return (settings.kind != "NONE" and ndstore.ROOT_NORMAL not in obj.data.attributes
-            and ndstore.has_nd(obj.data, settings.ambient_dimension) and not _generated(obj))
+    return (
+        settings.kind != "NONE"
+        and ndstore.ROOT_NORMAL not in obj.data.attributes
+        and ndstore.has_nd(obj.data, settings.ambient_dimension)
+        and not _generated(obj)
+    )
 
 
 def _strands(obj):
@@ -134,8 +138,11 @@ def _kept_frame(obj):
     or the strand tangents of hair whose positions they were computed from."""
     if _analytic(obj):
         return True
-    return (_strands(obj) and _kept.get(obj.data.session_uid) is not None
-            and ndstore.TANGENT.format(0) in obj.data.attributes)
+    return (
+        _strands(obj)
+        and _kept.get(obj.data.session_uid) is not None
+        and ndstore.TANGENT.format(0) in obj.data.attributes
+    )
 
 
 def _root_normals(obj):
@@ -195,12 +202,7 @@ def _set_inputs(mod, values):
             value = int(value)
         elif item.socket_type != "NodeSocketString":
             value = float(value)
-        old = mod.get(item.identifier)
-        if hasattr(old, "to_list"):
-            old = old.to_list()
-        if old != value:
-            mod[item.identifier] = value
-            changed = True
+        changed = modifier_inputs.write(mod, item.identifier, value) or changed
     return changed
 
 
@@ -329,8 +331,9 @@ def update_scene(scene):
 def _on_depsgraph_update(scene, depsgraph):
     try:
         update_scene(scene)
-        changed = {u.id.original for u in depsgraph.updates
-                   if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry}
+        changed = {
+            u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry
+        }
         for update in depsgraph.updates:  # e.g. a modifier added before the live one: re-check inputs
             obj = update.id.original
             if isinstance(obj, bpy.types.Object) and is_live(obj):

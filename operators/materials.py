@@ -22,12 +22,10 @@ import bpy
 from . import ndstore
 
 MATERIAL_NAME = "Codim Shading"
-TAG = "codim_display"
-"""Custom property marking the display material."""
 
 
 def _is_display(material):
-    return material is not None and bool(material.get(TAG))
+    return material is not None and bool(material.get(ndstore.MATERIAL_TAG))
 
 
 def _build_tree(material):
@@ -50,8 +48,12 @@ def _tree_ok(material):
     tree = material.node_tree
     if tree is None:
         return False
-    return any(node.bl_idname == "ShaderNodeAttribute" and node.attribute_name == ndstore.SHADING
-               and node.outputs["Color"].is_linked for node in tree.nodes)
+    return any(
+        node.bl_idname == "ShaderNodeAttribute"
+        and node.attribute_name == ndstore.SHADING
+        and node.outputs["Color"].is_linked
+        for node in tree.nodes
+    )
 
 
 def display_material():
@@ -60,7 +62,7 @@ def display_material():
     material = next((m for m in bpy.data.materials if _is_display(m)), None)
     if material is None:
         material = bpy.data.materials.new(MATERIAL_NAME)
-        material[TAG] = 1
+        material[ndstore.MATERIAL_TAG] = 1
     if bpy.app.version < (5, 0, 0) and not material.use_nodes:  # always on (and deprecated) from 5.0
         material.use_nodes = True
     if not _tree_ok(material):
@@ -125,8 +127,10 @@ def use_standard_view(scene):
     if scene.codim.set_standard_view:
         settings.view_transform = "Standard"
         return None
-    return (f"view transform is {settings.view_transform}: renders will not show the baked colours exactly "
-            "(set Color Management > View Transform to Standard)")
+    return (
+        f"view transform is {settings.view_transform}: renders will not show the baked colours exactly "
+        "(set Color Management > View Transform to Standard)"
+    )
 
 
 def show_attribute_colors(screen, flat=True, scene=None):
@@ -134,8 +138,13 @@ def show_attribute_colors(screen, flat=True, scene=None):
     mode, with Flat lighting when ``flat`` (Studio lighting would light the baked light a second
     time); the same for ``scene``'s Workbench render settings, so a Workbench render shows what
     Solid mode shows. Returns the number of views changed."""
-    shadings = [space.shading for area in (screen.areas if screen is not None else ())
-                if area.type == "VIEW_3D" for space in area.spaces if space.type == "VIEW_3D"]
+    shadings = [
+        space.shading
+        for area in (screen.areas if screen is not None else ())
+        if area.type == "VIEW_3D"
+        for space in area.spaces
+        if space.type == "VIEW_3D"
+    ]
     views = len(shadings)
     if scene is not None:
         shadings.append(scene.display.shading)

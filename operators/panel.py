@@ -11,65 +11,14 @@ draw settings; the work is done by the operators they show.
 
 import bpy
 
-from ..codim_addon import model, projection
-from . import live_shading
+from ..codim_addon import projection
+from . import add, fur, live_shading, objects
 
 CATEGORY = "Codim"
-
-ADD_BUTTONS = (
-    # (operator, label, icon, properties)
-    ("codim.add_torus", "Clifford Torus (4D)", "MESH_TORUS", {"dimension": 4}),
-    ("codim.add_torus", "Torus (3D)", "MESH_TORUS", {"dimension": 3}),
-    ("codim.add_torus_curve", "Torus Curve (4D)", "CURVE_BEZCIRCLE", {"dimension": 4}),
-    ("codim.add_torus_curve", "Torus Curve (3D)", "CURVE_BEZCIRCLE", {"dimension": 3}),
-    ("codim.add_satin_sphere", "Satin Sphere", "MESH_UVSPHERE", {}),
-    ("codim.add_bumpy_torus", "Bumpy Torus", "MOD_NOISE", {}),
-    ("codim.add_parametric", "Parametric", "SCRIPT", {}),
-)
-FUR_BUTTONS = (
-    ("codim.add_fur", "Add Fur", "STRANDS", {}),
-    ("codim.convert_particle_hair", "Convert Particle Hair", "PARTICLES", {}),
-)
-
-
-def _operator(layout, idname, text, icon, properties):
-    props = layout.operator(idname, text=text, icon=icon)
-    for key, value in properties.items():
-        try:
-            setattr(props, key, value)
-        except (AttributeError, TypeError):  # operator not registered (yet) or property renamed
-            pass
-    return props
 
 
 def _active(context):
     return getattr(context, "active_object", None) or getattr(context, "object", None)
-
-
-def _is_codim(obj):
-    return obj is not None and obj.type in {"MESH", "CURVES"} and obj.codim.kind != "NONE"
-
-
-def dimensions(obj):
-    """(k, n) the object is lit with: its Codim settings, or a surface / fibre in 3-space for an
-    ordinary mesh / curves object."""
-    if obj.codim.kind == "NONE":
-        return (2 if obj.type == "MESH" else 1), 3
-    return obj.codim.manifold_dimension, obj.codim.ambient_dimension
-
-
-def compensation_text(obj):
-    """The label telling what exponent of sin(alpha) the object's compensation uses."""
-    settings = obj.codim
-    if settings.compensation == "NONE":
-        return "Plain diffuse: p = 1"
-    if settings.compensation == "CUSTOM":
-        return f"Custom: p = {settings.exponent:.4g}"
-    k, n = dimensions(obj)
-    try:
-        return f"p({k}, {n}) = {model.compensation_exponent(k, n):.4g}"
-    except ValueError:
-        return f"k = {k} must be smaller than n = {n}"
 
 
 class _Panel:
@@ -86,13 +35,10 @@ class CODIM_PT_add(_Panel, bpy.types.Panel):
 
     def draw(self, context):
         self.layout.prop(context.scene.codim, "quality")
-        column = self.layout.column(align=True)
-        for idname, text, icon, properties in ADD_BUTTONS:
-            _operator(column, idname, text, icon, properties)
+        add.draw_entries(self.layout.column(align=True), add.ADD_ENTRIES)
         column = self.layout.column(align=True)
         column.label(text="Fur on the active mesh:")
-        for idname, text, icon, properties in FUR_BUTTONS:
-            _operator(column, idname, text, icon, properties)
+        add.draw_entries(column, fur.FUR_ENTRIES)
 
 
 class CODIM_PT_object(_Panel, bpy.types.Panel):
@@ -139,7 +85,7 @@ class CODIM_PT_object(_Panel, bpy.types.Panel):
         column.prop(settings, "compensation")
         if settings.compensation == "CUSTOM":
             column.prop(settings, "exponent")
-        column.label(text=compensation_text(obj))
+        column.label(text=objects.compensation_text(obj))
 
         if obj.type == "CURVES" or settings.kind in {"CURVE", "FUR"}:
             column = layout.column(heading="Fibres")
@@ -158,7 +104,7 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
     @classmethod
     def poll(cls, context):
         obj = _active(context)
-        return _is_codim(obj) and obj.codim.ambient_dimension > 3
+        return objects.is_codim(obj) and obj.codim.ambient_dimension > 3
 
     def draw(self, context):
         settings = _active(context).codim
@@ -185,7 +131,7 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
     @classmethod
     def poll(cls, context):
         obj = _active(context)
-        return _is_codim(obj) and obj.codim.space == "AMBIENT"
+        return objects.is_codim(obj) and obj.codim.space == "AMBIENT"
 
     def draw(self, context):
         n = _active(context).codim.ambient_dimension

@@ -4,12 +4,12 @@ scene's quality preset (``Scene.codim.quality``, numbers in ``codim_addon.preset
 benchmarks/accuracy.py) asks for its kind and material, and returns a short note for each object
 that is coarser, saying what may go wrong (highlights breaking up, steps along a curve, bands in a
 coat). Surfaces and curves are recognised by the ``codim_sampling`` tag the Add operators leave
-(``add.SAMPLING``); fur by its kind and points per strand. Objects Codim did not sample (imported
+(``ndstore.SAMPLING``); fur by its kind and points per strand. Objects Codim did not sample (imported
 or hand-made meshes) get no note. Reads only counts and settings; no per-element work.
 """
 
 from ..codim_addon import presets
-from .add import RESOLUTION, SAMPLING
+from . import ndstore
 
 _SURFACE_RISK = "shading may show facets"
 _HIGHLIGHT_RISK = "highlights may break up"
@@ -27,20 +27,24 @@ def _shininess(obj):
 def _surface_note(obj, sampling, quality):
     shininess = _shininess(obj) if sampling == "sphere" else 0.0
     required = presets.surface_resolution(sampling, quality.name, shininess)
-    resolution = tuple(int(x) for x in obj.get(RESOLUTION, ()))[:2]
+    resolution = tuple(int(x) for x in obj.get(ndstore.RESOLUTION, ()))[:2]
     vertices = len(obj.data.vertices) if obj.type == "MESH" else 0
     what = f" for shininess {shininess:g}" if shininess else ""
     risk = _HIGHLIGHT_RISK if shininess else _SURFACE_RISK
     if len(resolution) == 2 and presets.vertex_count(sampling, resolution) == vertices:
         if not presets.coarser(resolution, required):
             return None
-        return (f"'{obj.name}': {resolution[0]}x{resolution[1]} is coarser than the {quality.label} preset"
-                f"{what} ({required[0]}x{required[1]}): {risk}")
+        return (
+            f"'{obj.name}': {resolution[0]}x{resolution[1]} is coarser than the {quality.label} preset"
+            f"{what} ({required[0]}x{required[1]}): {risk}"
+        )
     needed = presets.vertex_count(sampling, required)  # edited since it was added: compare counts
     if vertices >= needed:
         return None
-    return (f"'{obj.name}': {vertices:,} vertices is coarser than the {quality.label} preset{what} "
-            f"({required[0]}x{required[1]}, {needed:,} vertices): {risk}")
+    return (
+        f"'{obj.name}': {vertices:,} vertices is coarser than the {quality.label} preset{what} "
+        f"({required[0]}x{required[1]}, {needed:,} vertices): {risk}"
+    )
 
 
 def _strands(obj):
@@ -50,7 +54,7 @@ def _strands(obj):
 
 
 def _curve_note(obj, quality):
-    resolution = tuple(int(x) for x in obj.get(RESOLUTION, (0, 1)))
+    resolution = tuple(int(x) for x in obj.get(ndstore.RESOLUTION, (0, 1)))
     turns = resolution[1] if len(resolution) > 1 else 1
     _, points = _strands(obj)
     if points == resolution[0] + 1:  # a closed curve repeats its first point to draw closed
@@ -58,8 +62,10 @@ def _curve_note(obj, quality):
     required = presets.curve_samples(quality.name, turns)
     if points >= required:
         return None
-    return (f"'{obj.name}': {points:,} points ({points / turns:.0f} per turn) is coarser than the {quality.label} "
-            f"preset ({required:,}, {quality.curve_per_turn} per turn): the colour along it may show steps")
+    return (
+        f"'{obj.name}': {points:,} points ({points / turns:.0f} per turn) is coarser than the {quality.label} "
+        f"preset ({required:,}, {quality.curve_per_turn} per turn): the colour along it may show steps"
+    )
 
 
 def _fibre_note(obj, quality):
@@ -68,8 +74,10 @@ def _fibre_note(obj, quality):
     required = presets.fibre_samples(quality.name)
     if per >= required:
         return None
-    return (f"'{obj.name}': {per} points per fibre is coarser than the {quality.label} preset ({required}): "
-            f"the colour along the fibres may show steps near the poles")
+    return (
+        f"'{obj.name}': {per} points per fibre is coarser than the {quality.label} preset ({required}): "
+        f"the colour along the fibres may show steps near the poles"
+    )
 
 
 def _fur_note(obj, quality):
@@ -82,15 +90,17 @@ def _fur_note(obj, quality):
     if segments >= required:
         return None
     plural = "s" if segments != 1 else ""
-    return (f"'{obj.name}': {segments} segment{plural} per strand is coarser than the {quality.label} preset for "
-            f"coat density {density:g} ({required}): the darkening toward the roots may show bands")
+    return (
+        f"'{obj.name}': {segments} segment{plural} per strand is coarser than the {quality.label} preset for "
+        f"coat density {density:g} ({required}): the darkening toward the roots may show bands"
+    )
 
 
 def notes(obj, scene) -> list:
     """Notes (strings) for ``obj`` when it is sampled more coarsely than ``scene``'s quality preset
     asks; an empty list when it is fine or Codim cannot tell."""
     quality = _quality(scene)
-    sampling = obj.get(SAMPLING)
+    sampling = obj.get(ndstore.SAMPLING)
     note = None
     if sampling in presets.SURFACES and obj.type == "MESH":
         note = _surface_note(obj, sampling, quality)

@@ -207,9 +207,13 @@ def _lamp_constants(b, lamp, index):
     data = lamp.data
     info = b.info(lamp)
     prefix = f"Lamp {index}"
-    rgb = b.node("ShaderNodeCombineXYZ", [
-        (i, b.driven_value(f"{prefix} {c}", float(data.color[i]), "LIGHT", data, f"color[{i}]"))
-        for i, c in enumerate("RGB")]).outputs[0]
+    rgb = b.node(
+        "ShaderNodeCombineXYZ",
+        [
+            (i, b.driven_value(f"{prefix} {c}", float(data.color[i]), "LIGHT", data, f"color[{i}]"))
+            for i, c in enumerate("RGB")
+        ],
+    ).outputs[0]
     lamp_constants = {
         "type": data.type,
         "axis": b.unit(b.direction(info.outputs["Transform"], (0.0, 0.0, 1.0))),  # it shines along -Z
@@ -309,10 +313,12 @@ def _similarity(b, M):
     s2 = b.math("DIVIDE", b.math("ADD", b.math("ADD", squares[0], squares[1]), squares[2]), 3.0)
     error = 0.0
     for value in [b.math("SUBTRACT", q, s2) for q in squares] + [
-            b.dot(columns[i], columns[j]) for i, j in ((0, 1), (0, 2), (1, 2))]:
+        b.dot(columns[i], columns[j]) for i, j in ((0, 1), (0, 2), (1, 2))
+    ]:
         error = b.math("MAXIMUM", error, b.math("ABSOLUTE", value))
-    similar = b.boolean("AND", b.compare("GREATER_THAN", s2, 0.0),
-                        b.compare("LESS_EQUAL", error, b.math("MULTIPLY", s2, 1e-6)))
+    similar = b.boolean(
+        "AND", b.compare("GREATER_THAN", s2, 0.0), b.compare("LESS_EQUAL", error, b.math("MULTIPLY", s2, 1e-6))
+    )
     return similar, b.math("SQRT", s2)
 
 
@@ -404,8 +410,12 @@ def _roots(b, g, space, P):
     surface = b.info(g["Surface"])
     # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
     # evaluated on the point domain, since 4.2 gives face normals on the face corners sampled
-    vertex_normal = b.node("GeometryNodeFieldOnDomain", [(0, b.node("GeometryNodeInputNormal").outputs[0])],
-                           domain="POINT", data_type="FLOAT_VECTOR").outputs[0]
+    vertex_normal = b.node(
+        "GeometryNodeFieldOnDomain",
+        [(0, b.node("GeometryNodeInputNormal").outputs[0])],
+        domain="POINT",
+        data_type="FLOAT_VECTOR",
+    ).outputs[0]
     sample = b.node("GeometryNodeSampleUVSurface", data_type="FLOAT_VECTOR")
     b.set(sample.inputs["Mesh"], surface.outputs["Geometry"])
     b.set(sample.inputs["Value"], vertex_normal)
@@ -422,8 +432,10 @@ def _roots(b, g, space, P):
         sampled_depth = b.math("MULTIPLY", sampled_depth, space.length)
 
     on_surface = b.compare("EQUAL", g["Root Normals"], float(ROOT_SURFACE))
-    return (b.switch("VECTOR", on_surface, stored_normal, sampled_normal),
-            b.switch("FLOAT", on_surface, stored_depth, sampled_depth))
+    return (
+        b.switch("VECTOR", on_surface, stored_normal, sampled_normal),
+        b.switch("FLOAT", on_surface, stored_depth, sampled_depth),
+    )
 
 
 def _shade(b, g, space, centre, lamps, scene, view, material, *, fibres):
@@ -436,8 +448,7 @@ def _shade(b, g, space, centre, lamps, scene, view, material, *, fibres):
         frame = _Frame(b, _surface_frame(b, g, space), is_normal=True)
 
     eye, camera_z, ortho, camera_transform = view
-    v = b.switch("VECTOR", ortho, b.unit(b.vec("SUBTRACT", space.world_point(eye), P)),
-                 space.world_direction(camera_z))
+    v = b.switch("VECTOR", ortho, b.unit(b.vec("SUBTRACT", space.world_point(eye), P)), space.world_direction(camera_z))
     kdC, ksCs, ambient, specular_on, exponent, shininess = material
     av, v_square = frame.split(v)
 
@@ -472,8 +483,9 @@ def _shade(b, g, space, centre, lamps, scene, view, material, *, fibres):
             weight = b.switch("FLOAT", one_sided, 1.0, b.compare("GREATER_THAN", al, 0.0))
         # I (k_d C sin^p + k_s C_s clamp(S)^e) w, with the constant colours I k_d C, I k_s C_s
         colour = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, kdC), b.math("MULTIPLY", diffuse, weight), colour)
-        specular = b.vec("MULTIPLY_ADD", b.vec("MULTIPLY", light.I, ksCs), b.math("MULTIPLY", highlight, weight),
-                         colour)
+        specular = b.vec(
+            "MULTIPLY_ADD", b.vec("MULTIPLY", light.I, ksCs), b.math("MULTIPLY", highlight, weight), colour
+        )
         colour = b.switch("VECTOR", specular_on, colour, specular)
     return b.vec("MAXIMUM", b.vec("MINIMUM", colour, (1.0, 1.0, 1.0)))
 
@@ -487,13 +499,14 @@ def _colour(b, g, geometry, lamps, scene, view, material, *, fibres):
     if any(lamp["type"] != "SUN" for lamp in lamps):  # falloff at the world bounding box's centre
         statistic = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT_VECTOR", domain="POINT")
         b.set(statistic.inputs["Geometry"], geometry)
-        b.set(next(s for s in statistic.inputs if s.name == "Attribute" and s.enabled),
-              b.point(M, b.node("GeometryNodeInputPosition").outputs[0]))
+        b.set(
+            next(s for s in statistic.inputs if s.name == "Attribute" and s.enabled),
+            b.point(M, b.node("GeometryNodeInputPosition").outputs[0]),
+        )
         centre = b.scale(b.vec("ADD", b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5)
     similar, scale = _similarity(b, M)
     world = _shade(b, g, _Space(b, M, world=True), centre, lamps, scene, view, material, fibres=fibres)
-    local = _shade(b, g, _Space(b, M, world=False, scale=scale), centre, lamps, scene, view, material,
-                   fibres=fibres)
+    local = _shade(b, g, _Space(b, M, world=False, scale=scale), centre, lamps, scene, view, material, fibres=fibres)
     return b.switch("VECTOR", similar, world, local)
 
 
@@ -502,8 +515,9 @@ def _interface(tree):
     modifiers hold for them (stored by socket identifier) survive a rebuild."""
     wanted = [("Geometry", "INPUT", "NodeSocketGeometry")] + [(name, "INPUT", kind) for name, kind, _, _ in INPUTS]
     wanted.append(("Geometry", "OUTPUT", "NodeSocketGeometry"))
-    have = [(item.name, item.in_out, item.socket_type)
-            for item in tree.interface.items_tree if item.item_type == "SOCKET"]
+    have = [
+        (item.name, item.in_out, item.socket_type) for item in tree.interface.items_tree if item.item_type == "SOCKET"
+    ]
     if sorted(have) == sorted(wanted):
         return
     tree.interface.clear()
@@ -565,8 +579,9 @@ def build(tree, scene, lamps):
 
 def find_group(scene):
     """The shading group of ``scene``, or None."""
-    return next((t for t in bpy.data.node_groups if t.get(SCENE_TAG) == scene.name
-                 and t.bl_idname == "GeometryNodeTree"), None)
+    return next(
+        (t for t in bpy.data.node_groups if t.get(SCENE_TAG) == scene.name and t.bl_idname == "GeometryNodeTree"), None
+    )
 
 
 def ensure_group(scene, lamps):

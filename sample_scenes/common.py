@@ -5,7 +5,7 @@ shows the baked colours exactly (CPU, view transform 'Standard', no denoising).
 
 The scenes build their geometry only with the public operators (``bpy.ops.codim.*``); this module
 adds what plain Blender offers around them (cameras, lamps, placement, render settings). Import it
-after the extension is enabled (``tests/blender_wheel.py``) or inside Blender.
+after the extension is enabled (``tools/blender_wheel.py``) or inside Blender.
 """
 
 import contextlib
@@ -88,8 +88,9 @@ def bake(objects):
     when the operator cancels."""
     objects = list(objects)
     view_layer = bpy.context.view_layer
-    with bpy.context.temp_override(selected_objects=objects, selected_editable_objects=objects,
-                                   active_object=objects[0], object=objects[0]):
+    with bpy.context.temp_override(
+        selected_objects=objects, selected_editable_objects=objects, active_object=objects[0], object=objects[0]
+    ):
         result = bpy.ops.codim.bake()
     if result != {"FINISHED"}:
         raise RuntimeError(f"codim.bake failed for {[o.name for o in objects]}")
@@ -185,8 +186,10 @@ def grid_positions(columns, rows, spacing, *, centre=(0.0, 0.0, 0.0), right=(1.0
     ``positions[row][column]``."""
     centre, right, up = Vector(centre), Vector(right), Vector(up)
     dx, dy = spacing
-    return [[centre + right * dx * (c - (columns - 1) / 2.0) + up * dy * ((rows - 1) / 2.0 - r)
-             for c in range(columns)] for r in range(rows)]
+    return [
+        [centre + right * dx * (c - (columns - 1) / 2.0) + up * dy * ((rows - 1) / 2.0 - r) for c in range(columns)]
+        for r in range(rows)
+    ]
 
 
 def set_background(scene, color=BACKGROUND):
@@ -258,8 +261,10 @@ def image_pixels(path):
 
 def main(build, name, *, samples=16, resolution=(480, 270)):
     """Standalone entry of a scene script: inside Blender (a ``bpy`` already imported with the
-    extension enabled) or from the repository's venv (``.venv/bin/python sample_scenes/<name>.py``,
-    which installs the built extension first). Builds on an empty scene, bakes, saves
+    extension enabled, and this folder on ``PYTHONPATH`` so the scripts find this module:
+    ``PYTHONPATH=sample_scenes blender --python sample_scenes/<name>.py``) or from the
+    repository's venv (``.venv/bin/python sample_scenes/<name>.py``, which installs the built
+    extension first). Builds on an empty scene, bakes, saves
     ``out/<name>.blend`` and renders ``out/<name>.png``."""
     fresh_scene()
     build()
@@ -270,6 +275,24 @@ def main(build, name, *, samples=16, resolution=(480, 270)):
     print(render(out / f"{name}.png", samples, resolution))
 
 
-__all__ = ["fresh_scene", "in_scene", "set_codim", "run_add", "add_fur", "bake", "look_at", "add_camera",
-           "add_sun", "add_point", "add_label", "label_material", "camera_axes", "grid_positions",
-           "set_background", "setup_render", "render", "image_pixels", "main"]
+__all__ = [
+    "fresh_scene",
+    "in_scene",
+    "set_codim",
+    "run_add",
+    "add_fur",
+    "bake",
+    "look_at",
+    "add_camera",
+    "add_sun",
+    "add_point",
+    "add_label",
+    "label_material",
+    "camera_axes",
+    "grid_positions",
+    "set_background",
+    "setup_render",
+    "render",
+    "image_pixels",
+    "main",
+]

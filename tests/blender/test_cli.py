@@ -7,6 +7,7 @@ import hashlib
 import importlib
 import math
 
+import addon_utils
 import bpy
 import pytest
 
@@ -107,11 +108,19 @@ def test_info_lists_codim_objects(cli, scene_file, capsys):
     assert "Cube" not in printed
 
 
-@pytest.mark.parametrize("argv", [
-    [], ["paint"], ["bake"], ["bake", "x.blend"], ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
-    ["render", "x.blend", "--frames", "a-b", "--output", "f.png"], ["info", "x.blend", "--bogus"],
-    ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["paint"],
+        ["bake"],
+        ["bake", "x.blend"],
+        ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
+        ["render", "x.blend", "--frames", "a-b", "--output", "f.png"],
+        ["info", "x.blend", "--bogus"],
+        ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
+    ],
+)
 def test_bad_usage_exits_2(cli, argv, capsys):
     assert cli.main(argv) == 2
     assert "usage:" in capsys.readouterr().err
@@ -159,5 +168,14 @@ def test_bake_error_exits_1(cli, scene_file, tmp_path, capsys):
     assert not out.exists()
 
 
-def test_registered_as_a_blender_command(cli):
-    assert cli._handle is not None
+def test_registered_as_a_blender_command_while_enabled(cli, codim):
+    handle = cli._handle
+    assert type(handle).__name__ == "PyCapsule"  # what bpy.utils.register_cli_command returns
+    addon_utils.disable(codim.__name__, default_set=True)
+    try:
+        with pytest.raises(ValueError, match="already been removed"):  # disabling unregistered it
+            bpy.utils.unregister_cli_command(handle)
+    finally:
+        addon_utils.enable(codim.__name__, default_set=True)
+    fresh = importlib.import_module(cli.__name__)._handle
+    assert type(fresh).__name__ == "PyCapsule" and fresh is not handle

@@ -243,8 +243,11 @@ def test_handlers_run_after_ndview_and_unregister_cleanly(live, codim):
     try:
         assert not bpy.app.timers.is_registered(live._tick)
         assert live.pending() == []
-        for handlers in (bpy.app.handlers.frame_change_post, bpy.app.handlers.depsgraph_update_post,
-                         bpy.app.handlers.load_post):
+        for handlers in (
+            bpy.app.handlers.frame_change_post,
+            bpy.app.handlers.depsgraph_update_post,
+            bpy.app.handlers.load_post,
+        ):
             assert not any(getattr(h, "__module__", "") == live.__name__ for h in handlers)
     finally:
         live.register()
@@ -258,4 +261,4 @@ def test_objects_shaded_live_are_left_to_their_modifier(live):
     lamp.rotation_euler = (1.0, 0.0, 0.0)
     _update()
     assert live.pending() == []
-    assert not live.is_codim(obj)
+    assert not live.looked_after(obj)

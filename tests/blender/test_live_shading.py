@@ -348,7 +348,7 @@ def _uneven_strands(count=60, seed=3):
     s = np.cumsum(rng.uniform(0.05, 0.6, (count, 5)), axis=1)
     s -= s[:, :1]
     angle = rng.uniform(0, 2 * np.pi, (count, 1))
-    points = np.stack([np.cos(angle) + 0.3 * s, np.sin(angle) + 0.6 * s ** 2, 0.8 * s], axis=-1)
+    points = np.stack([np.cos(angle) + 0.3 * s, np.sin(angle) + 0.6 * s**2, 0.8 * s], axis=-1)
     curves.attributes["position"].data.foreach_set("vector", points.astype(np.float32).ravel())
     return _link(bpy.data.objects.new("Uneven", curves))
 
@@ -549,22 +549,45 @@ def test_undo_and_redo_of_toggling_live():
 def _hair_groups():
     """Generate and Interpolate Hair Curves, appended from the Essentials library as a user does."""
     root = pathlib.Path(bpy.utils.system_resource("DATAFILES")) / "assets"
-    path = next(p for p in (root / "nodes" / "procedural_hair_node_assets.blend",
-                            root / "geometry_nodes" / "procedural_hair_node_assets.blend") if p.exists())
+    path = next(
+        p
+        for p in (
+            root / "nodes" / "procedural_hair_node_assets.blend",
+            root / "geometry_nodes" / "procedural_hair_node_assets.blend",
+        )
+        if p.exists()
+    )
     with bpy.data.libraries.load(str(path)) as (_source, target):
         target.node_groups = ["Generate Hair Curves", "Interpolate Hair Curves"]
     return {group.name: group for group in target.node_groups}
 
 
-def _set_modifier_input(mod, name, value, kind=None):
-    item = next(i for i in mod.node_group.interface.items_tree
-                if i.item_type == "SOCKET" and i.in_out == "INPUT" and i.name == name
-                and (kind is None or i.socket_type == kind))
+def _modifier_inputs():
+    """The installed extension's ``operators.modifier_inputs`` (inputs differ by Blender version)."""
+    suffix = ".codim.operators.modifier_inputs"
+    return next(m for key, m in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix))
+
+
+def _set_modifier_input(mod, name, value, kind=None, optional=False):
+    """Set the group input ``name``; ``optional``: skip it when this Blender's group has none."""
+    item = next(
+        (
+            i
+            for i in mod.node_group.interface.items_tree
+            if i.item_type == "SOCKET"
+            and i.in_out == "INPUT"
+            and i.name == name
+            and (kind is None or i.socket_type == kind)
+        ),
+        None,
+    )
+    if item is None and optional:
+        return
+    assert item is not None, f"{mod.node_group.name} has no input {name!r}"
     if item.socket_type == "NodeSocketVector":  # a field input: read the named attribute
-        mod[item.identifier + "_use_attribute"] = True
-        mod[item.identifier + "_attribute_name"] = value
+        _modifier_inputs().read_attribute(mod, item.identifier, value)
     else:
-        mod[item.identifier] = value
+        _modifier_inputs().write(mod, item.identifier, value)
 
 
 def _hair_object(surface, name="Hair"):
@@ -630,9 +653,18 @@ def _engine_reference(mods, engine, obj, density):
     scene = bpy.context.scene
     lights, _ = mods.scene_data.scene_lights(scene, 0.5 * (points.min(axis=0) + points.max(axis=0)))
     material = mods.bake._material(obj.codim)
-    return engine.shading.shade(points, tangent, material, lights, eye=tuple(scene.camera.location),
-                                surface_normal=normals, condition=True, height=height, density=density,
-                                exponent=1.0)
+    return engine.shading.shade(
+        points,
+        tangent,
+        material,
+        lights,
+        eye=tuple(scene.camera.location),
+        surface_normal=normals,
+        condition=True,
+        height=height,
+        density=density,
+        exponent=1.0,
+    )
 
 
 def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand(mods, engine):
@@ -656,8 +688,9 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
     guides = mods.fur.make_fur(surface, count=60, length=0.35, segments=3, direction_random=0.3)
     mod = guides.modifiers.new("Interpolate", "NODES")
     mod.node_group = groups["Interpolate Hair Curves"]
-    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
-    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    # from 5.2 the group takes the guides' attached surface and has no surface inputs
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject", optional=bpy.app.version >= (5, 2, 0))
+    _set_modifier_input(mod, "Surface UV Map", "UVMap", optional=bpy.app.version >= (5, 2, 0))
     _set_modifier_input(mod, "Density", 80.0)
 
     for obj in (generated, guides):
@@ -739,8 +772,13 @@ def test_a_saved_file_relights_and_renders_without_codim(mods, tmp_path):
 
     home = tmp_path / "home"
     env = dict(os.environ, **{f"BLENDER_USER_{k}": str(home / k.lower()) for k in ("EXTENSIONS", "CONFIG", "SCRIPTS")})
-    result = subprocess.run([sys.executable, "-c", _WITHOUT_CODIM, str(blend), str(tmp_path / "out.npz"),
-                             str(tmp_path / "without.png")], env=env, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-c", _WITHOUT_CODIM, str(blend), str(tmp_path / "out.npz"), str(tmp_path / "without.png")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     without = np.load(tmp_path / "out.npz")
 

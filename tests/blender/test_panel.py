@@ -8,43 +8,82 @@ import bpy
 import pytest
 
 ICONS = set(bpy.types.UILayout.bl_rna.functions["prop"].parameters["icon"].enum_items.keys())
+LAYOUT = bpy.types.UILayout.bl_rna
+"""What a real layout offers: its methods (``functions``) and settable properties."""
+
+
+class OperatorSettings:
+    """What ``Recorder.operator`` returns: records each property a panel sets on the button."""
+
+    def __init__(self, idname, log):
+        object.__setattr__(self, "_where", (idname, log))
+
+    def __setattr__(self, name, value):
+        idname, log = self._where
+        log.operator_props.append((idname, name, value))
 
 
 class Recorder:
-    """A stand-in for ``UILayout`` that records what a panel draws."""
+    """A stand-in for ``UILayout`` that records what a panel draws, and fails as a real layout
+    would: on a method or keyword ``UILayout`` does not have, or a layout property it does not have."""
 
     def __init__(self, log=None):
-        self.log = log if log is not None else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[])
+        log = (
+            log
+            if log is not None
+            else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[], operator_props=[])
+        )
+        object.__setattr__(self, "log", log)
 
-    def _icon(self, kwargs):
+    def _called(self, method, kwargs, positional=0):
+        assert method in LAYOUT.functions, f"UILayout has no method {method!r}"
+        parameters = list(LAYOUT.functions[method].parameters.keys())
+        unknown = set(kwargs) - set(parameters)
+        assert not unknown, f"UILayout.{method} has no keyword {sorted(unknown)}"
+        assert positional <= len(parameters), f"UILayout.{method} takes {len(parameters)} arguments"
         if "icon" in kwargs:
             self.log.icons.append(kwargs["icon"])
 
+    def __setattr__(self, name, value):
+        assert name in LAYOUT.properties, f"UILayout has no property {name!r}"
+        assert not LAYOUT.properties[name].is_readonly, f"UILayout.{name} is read-only"
+
     def prop(self, data, path, **kwargs):
-        self._icon(kwargs)
+        self._called("prop", kwargs, 2)
         self.log.props.append((data, path, kwargs))
 
     def operator(self, idname, **kwargs):
-        self._icon(kwargs)
+        self._called("operator", kwargs, 1)
         self.log.operators.append(idname)
-        return types.SimpleNamespace()
+        return OperatorSettings(idname, self.log)
 
     def label(self, **kwargs):
-        self._icon(kwargs)
+        self._called("label", kwargs)
         self.log.labels.append(kwargs.get("text", ""))
 
-    def row(self, **_kwargs):
-        return Recorder(self.log)
-
-    column = box = split = grid_flow = column_flow = row
-
-    def separator(self, **_kwargs):
-        pass
-
-    def __getattr__(self, name):  # menu, prop_enum, template_*: accept anything
+    def __getattr__(self, name):  # row, column, box, split, separator, menu, template_*: checked, recorded
         if name.startswith("__"):
             raise AttributeError(name)
-        return lambda *args, **kwargs: Recorder(self.log)
+
+        def method(*args, **kwargs):
+            self._called(name, kwargs, len(args))
+            return Recorder(self.log)
+
+        return method
+
+
+def test_recorder_fails_where_a_real_layout_would():
+    layout = Recorder()
+    layout.use_property_split = True
+    layout.column(align=True).row(heading="Fibres").separator()
+    with pytest.raises(AssertionError, match="no method 'propp'"):
+        layout.propp(bpy.context.scene, "frame_current")
+    with pytest.raises(AssertionError, match="no keyword"):
+        layout.column(aligned=True)
+    with pytest.raises(AssertionError, match="no property 'use_property_splt'"):
+        layout.use_property_splt = True
+    with pytest.raises(AssertionError, match="no keyword"):
+        layout.prop(bpy.context.scene, "frame_current", txt="Frame")
 
 
 @pytest.fixture
@@ -82,6 +121,9 @@ def _check(log):
         assert hasattr(bpy.types, "CODIM_OT_" + name)
     for icon in log.icons:
         assert icon in ICONS, icon
+    for idname, name, _value in log.operator_props:
+        rna = getattr(bpy.ops.codim, idname.split(".")[1]).get_rna_type()
+        assert name in rna.properties, f"{idname} has no property {name!r}"
 
 
 def _paths(log):
@@ -94,8 +136,14 @@ def _objects(objects_module, engine):
     surface = geometry.clifford_torus(nu=8, nv=8)
     mesh = objects_module.new_mesh_object("Torus4", surface, surface.points[:, :3])
     curve = geometry.torus_curve(dimension=4, samples=32)
-    curves = objects_module.new_curves_object("Curve4", curve.points[:, :3], [len(curve.points)], 0.01,
-                                              nd_points=curve.points, nd_derivatives=curve.derivatives)
+    curves = objects_module.new_curves_object(
+        "Curve4",
+        curve.points[:, :3],
+        [len(curve.points)],
+        0.01,
+        nd_points=curve.points,
+        nd_derivatives=curve.derivatives,
+    )
     fur = objects_module.new_curves_object("Fur", [[0, 0, 0], [0, 0, 1]], [2], 0.01, kind="FUR")
     fur.codim.surface = mesh
     bpy.ops.mesh.primitive_cube_add()
@@ -123,8 +171,15 @@ def test_every_panel_draws_real_properties_operators_and_icons(panel, objects_mo
 def test_add_panel_offers_every_generator(panel):
     log = _draw(panel.CODIM_PT_add, None)
     _check(log)
-    expected = {"codim.add_torus", "codim.add_torus_curve", "codim.add_satin_sphere", "codim.add_bumpy_torus",
-                "codim.add_parametric", "codim.add_fur", "codim.convert_particle_hair"}
+    expected = {
+        "codim.add_torus",
+        "codim.add_torus_curve",
+        "codim.add_satin_sphere",
+        "codim.add_bumpy_torus",
+        "codim.add_parametric",
+        "codim.add_fur",
+        "codim.convert_particle_hair",
+    }
     assert expected <= set(log.operators)
 
 
@@ -158,8 +213,10 @@ def test_polls(panel, objects_module, engine):
     found = _objects(objects_module, engine)
     found["mesh"].codim.space = "AMBIENT"
     found["plain"].codim.space = "AMBIENT"  # ignored: an ordinary mesh is lit in 3-space
-    shown = {name: {cls.bl_idname for cls in panel.classes if not hasattr(cls, "poll") or cls.poll(_context(obj))}
-             for name, obj in found.items()}
+    shown = {
+        name: {cls.bl_idname for cls in panel.classes if not hasattr(cls, "poll") or cls.poll(_context(obj))}
+        for name, obj in found.items()
+    }
     always = {"CODIM_PT_add", "CODIM_PT_bake"}
     assert shown["mesh"] == always | {"CODIM_PT_object", "CODIM_PT_view", "CODIM_PT_light"}
     assert shown["curve"] == always | {"CODIM_PT_object", "CODIM_PT_view"}
@@ -175,8 +232,19 @@ def test_object_panel_contents(panel, objects_module, engine):
     curve.codim.compensation = "AUTO"
     log = _draw(panel.CODIM_PT_object, curve)
     paths = _paths(log)
-    assert {"manifold_dimension", "ambient_dimension", "space", "color", "k_ambient", "k_diffuse", "k_specular",
-            "shininess", "compensation", "condition", "density"} <= set(paths)
+    assert {
+        "manifold_dimension",
+        "ambient_dimension",
+        "space",
+        "color",
+        "k_ambient",
+        "k_diffuse",
+        "k_specular",
+        "shininess",
+        "compensation",
+        "condition",
+        "density",
+    } <= set(paths)
     assert "exponent" not in paths
     p = engine.model.compensation_exponent(1, 4)
     assert any(f"{p:.4g}" in text for text in log.labels)
@@ -259,3 +327,16 @@ def test_every_operator_property_has_a_tooltip():
         for prop in getattr(bpy.ops.codim, name).get_rna_type().properties:
             if prop.identifier != "rna_type":
                 assert prop.description.strip(), f"codim.{name}: {prop.identifier} has no tooltip"
+
+
+def test_add_menus_and_the_add_panel_show_the_same_entries_and_icons(panel, mods):
+    menu, curve = Recorder(), Recorder()
+    mods.add.VIEW3D_MT_codim_add.draw(types.SimpleNamespace(layout=menu), bpy.context)
+    mods.fur._menu(types.SimpleNamespace(layout=curve), bpy.context)
+    side = _draw(panel.CODIM_PT_add, None)
+    for log in (menu.log, curve.log, side):
+        _check(log)
+    assert len(menu.log.operators) == 7 and len(curve.log.operators) == 2
+    assert side.operators == menu.log.operators + curve.log.operators
+    assert [i for i in side.icons if i != "NONE"] == menu.log.icons + curve.log.icons
+    assert side.operator_props == menu.log.operator_props + curve.log.operator_props

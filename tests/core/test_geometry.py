@@ -5,6 +5,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from codim_addon import frames
 from codim_addon import geometry as g
 
 H = 1e-6
@@ -114,7 +115,7 @@ def test_face_winding_matches_outward_normal():
 
 
 def test_torus_validation():
-    with pytest.raises(ValueError, match="r must be a positive"):
+    with pytest.raises(ValueError, match="r must be a finite real number > 0"):
         g.torus3(r=0)
     with pytest.raises(ValueError, match="intersects itself"):
         g.torus3(R=0.5, r=0.75)
@@ -122,7 +123,7 @@ def test_torus_validation():
         g.torus3(nu=2)
     with pytest.raises(ValueError, match="nv must be an integer"):
         g.clifford_torus(nv=4.0)
-    with pytest.raises(ValueError, match="r1 must be a positive"):
+    with pytest.raises(ValueError, match="r1 must be a finite real number > 0"):
         g.clifford_torus(r1=-1)
     with pytest.raises(TypeError):
         g.torus3(1.5, 0.75)  # keyword-only
@@ -256,15 +257,15 @@ def test_bumpy_torus():
 # ---- triangulation and normals ------------------------------------------------------------
 
 
-def test_fan_triangulate():
+def test_triangulation_fans_from_the_first_corner_keeping_the_winding():
     s = g.satin_sphere(nu=6, nv=4)
-    tri = g.fan_triangulate(s.loops, s.loop_totals)
-    assert tri.shape == (2 * 6 + 2 * 6 * 2, 3) and tri.dtype == np.int32
+    tri = frames.triangulate_polygons(s.loops, s.loop_totals)
+    assert tri.shape == (2 * 6 + 2 * 6 * 2, 3) and tri.dtype.kind in "iu"
     p = s.points
     fn = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
     assert np.all(np.einsum("ij,ij->i", fn, p[tri].mean(axis=1)) > 0)  # winding kept: outward
     with pytest.raises(ValueError, match="at least 3"):
-        g.fan_triangulate([0, 1], [2])
+        frames.triangulate_polygons([0, 1], [2])
 
 
 def test_surface_normals_needs_surface_in_3_space():
@@ -279,7 +280,10 @@ def test_parametric_surface_matches_torus3():
     R, r = 1.5, 0.75
     s = g.parametric(
         [f"({R} + {r}*cos(v))*cos(u)", f"({R} + {r}*cos(v))*sin(u)", f"{r}*sin(v)"],
-        k=2, ranges=[(0, 2 * np.pi), (0, 2 * np.pi)], resolution=(16, 8), closed=(True, True),
+        k=2,
+        ranges=[(0, 2 * np.pi), (0, 2 * np.pi)],
+        resolution=(16, 8),
+        closed=(True, True),
     )
     t = g.torus3(R=R, r=r, nu=16, nv=8)
     np.testing.assert_allclose(s.points, t.points, atol=1e-12)
