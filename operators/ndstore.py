@@ -29,8 +29,14 @@ COAT_DEPTH = "codim_depth"
 """Fur: thickness h = H - y of the coat above the point, along the root normal (FLOAT, POINT)."""
 
 TANGENT = "codim_tangent_{}"
-"""Codim objects with Live shading: tangent j (pushed forward to 3-space, object space) at the point
-(FLOAT_VECTOR, POINT), rewritten on every re-projection so the Geometry Nodes shading reads it."""
+"""Live objects drawn as their data: unit tangent j at the point, object space (FLOAT_VECTOR,
+POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents,
+rewritten on every re-projection, and hair's polyline tangent (j = 0), rewritten when its points
+change (``live_shading.keep_strand_tangents``)."""
+LIVE_SCENE = "codim_live_scene"
+"""Custom property of the live shading node group: the name of the scene whose lamps it holds."""
+LIVE_SIGNATURE = "codim_live_signature"
+"""Custom property of the live shading node group: the lamps and camera it was built for."""
 
 SAMPLING = "codim_sampling"
 """Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',

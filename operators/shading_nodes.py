@@ -36,10 +36,8 @@ import bpy
 from . import ndstore
 
 GROUP_NAME = "Codim Shading"
-SCENE_TAG = "codim_live_scene"
-"""Custom property of a group: the name of the scene whose lamps it holds."""
-SIGNATURE_TAG = "codim_live_signature"
-"""Custom property of a group: the lamps and camera it was built for (see :func:`signature`)."""
+SCENE_TAG = ndstore.LIVE_SCENE
+SIGNATURE_TAG = ndstore.LIVE_SIGNATURE  # see :func:`signature`
 VERSION = 3
 """Bumped when the node layout changes, so groups saved by older versions are rebuilt."""
 
