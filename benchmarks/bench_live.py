@@ -130,7 +130,7 @@ def main():
     scene.collection.objects.link(camera)
     camera.location = (0.0, -6.0, 3.0)
     scene.camera = camera
-    results = {"repeat": args.repeat, "cpu_count": os.cpu_count()}
+    results = {"blender": bpy.app.version_string, "repeat": args.repeat, "cpu_count": os.cpu_count()}
 
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
     coat = fur.make_fur(surface, count=args.strands, length=0.15, segments=1, radius=0.002, seed=1)
@@ -154,7 +154,7 @@ def main():
             for i in modifier.node_group.interface.items_tree
             if getattr(i, "name", "") == "Analytic Frame" and i.in_out == "INPUT"
         )
-        modifier[item.identifier] = on
+        module("modifier_inputs").write(modifier, item.identifier, on)
         coat.update_tag()
         bpy.context.view_layer.update()
 
@@ -230,7 +230,7 @@ def main():
     )
     left.axhline(fur_r["rebake_s"] / 3, color="k", ls="--", lw=1, label="goal: 1/3 of the re-bake")
     left.set_ylabel("seconds per lamp turn")
-    left.set_title(f"fur, {fur_r['strands']:,} strands", fontsize=10)
+    left.set_title(f"fur, {fur_r['strands']:,} strands (Blender {results['blender']})", fontsize=10)
     left.legend(fontsize=8)
     right.bar(
         ["no modifier", "live"],

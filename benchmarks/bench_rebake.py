@@ -184,6 +184,7 @@ def main():
         "points": points,
         "repeat": args.repeat,
         "machine": f"{platform.machine()} {os.cpu_count()} cpus (shared)",
+        "blender": bpy.app.version_string,
         "python": platform.python_version(),
         "rebake_ms": r["rebake"],
         "rebake_shade_ms": r["rebake_shade"],
