@@ -22,6 +22,7 @@ __all__ = [
     "triangulate_polygons",
     "normal_frame",
     "smaller_space",
+    "edge_tangents",
 ]
 
 # Largest number of elements of an (chunk, n, n) temporary before work is split into chunks.
@@ -610,3 +611,34 @@ def smaller_space(frame):
     if n - k < k:
         return normal_frame(f), True
     return f, False
+
+
+def edge_tangents(points, edges):
+    """Unit tangent lines (k = 1, MODEL.md "Notation and convention") at the vertices of a mesh of
+    loose edges, a graph rather than strands: at each vertex the principal direction of its edges,
+    the leading eigenvector of sum_e u_e u_e^T over the unit edge directions u_e at the vertex. The
+    sign of u_e does not matter, so Blender's arbitrary edge order does not; along a chain it is
+    the direction of p[i+1] - p[i-1] for even spacing, at an end its one edge. ``points`` (P, n),
+    ``edges`` (E, 2) vertex indices. Returns ``(tangent (P, 1, n), degenerate (P,) bool)``:
+    vertices on no edge (or only zero-length ones) are flagged and get the first axis."""
+    p = as_float(points, "points")
+    if p.ndim != 2:
+        raise ValueError(f"points must have shape (P, n), got {p.shape}")
+    check_finite(p, "points")
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if len(e) and (e.min() < 0 or e.max() >= len(p)):
+        raise ValueError("edges index vertices that do not exist")
+    total, n = p.shape
+    u = p[e[:, 1]] - p[e[:, 0]]
+    length = np.sqrt(np.einsum("ij,ij->i", u, u))
+    keep = length > 0
+    u = u[keep] / length[keep, None]
+    outer = np.einsum("ei,ej->eij", u, u)
+    scatter = np.zeros((total, n, n), dtype=np.float64)
+    np.add.at(scatter, e[keep, 0], outer)
+    np.add.at(scatter, e[keep, 1], outer)
+    degenerate = np.einsum("pii->p", scatter) <= 0
+    scatter[degenerate, 0, 0] = 1.0
+    _, vectors = np.linalg.eigh(scatter)
+    tangent = vectors[:, :, -1].astype(p.dtype)
+    return tangent[:, None, :], degenerate

@@ -27,6 +27,7 @@ __all__ = [
     "project",
     "eye_position",
     "view_directions",
+    "embed",
 ]
 
 AXIS_LETTERS = "xyzwvuts"
@@ -303,3 +304,22 @@ def view_directions(points, *, mode="PERSPECTIVE", distance=DEFAULT_DISTANCE):
     length = np.linalg.norm(v, axis=1, keepdims=True)
     ok = length > 0
     return np.where(ok, v / np.where(ok, length, 1), axis)
+
+
+def embed(positions, R):
+    """Points drawn in 3-space placed into n-space where the view shows them (MODEL.md, "Projection
+    from n-space", inverted on the 3-flat the eye looks along): in view coordinates they get
+    x_4 = ... = x_n = 0, where every perspective factor s = d / (d - 0) is 1 and orthographic
+    projection drops zeros, so projecting them with the same view gives ``positions`` back for any
+    eye distance; then the view rotation is undone (x = R^T y). ``positions`` (N, 3), ``R`` the
+    (n, n) view rotation, n >= 3. Returns (N, n) in the dtype of ``positions``."""
+    p = as_float(positions, "positions")
+    r = as_float(R, "R")
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"positions must have shape (N, 3), got {p.shape}")
+    if r.ndim != 2 or r.shape[0] != r.shape[1] or r.shape[0] < 3:
+        raise ValueError(f"R must be a square (n, n) matrix with n >= 3, got shape {r.shape}")
+    check_finite(p, "positions")
+    view = np.zeros((len(p), r.shape[0]), dtype=p.dtype)
+    view[:, :3] = p
+    return view @ r.astype(p.dtype)

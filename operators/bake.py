@@ -55,7 +55,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model, projection, shading
-from . import handlers, materials, ndstore, ndview, quality, scene_data
+from . import checks, embedding, handlers, materials, ndstore, ndview, quality, scene_data
 from . import objects as blender_objects
 
 PROGRESS_THRESHOLD = 300_000
@@ -133,7 +133,7 @@ def _matrix(obj, depsgraph):
             pass
     m = np.array(obj.matrix_world, dtype=np.float64)
     linear = m[:3, :3]
-    if not np.isfinite(m).all() or abs(np.linalg.det(linear)) < 1e-12:
+    if not np.isfinite(m).all() or np.linalg.det(linear) == 0:  # the size-relative test: checks.refusal
         raise BakeError(f"'{obj.name}' has a zero or invalid scale: apply a non-zero scale before baking")
     return linear.astype(np.float32), m[:3, 3].astype(np.float32)
 
@@ -463,6 +463,8 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
     codim = _is_codim(obj)
     fur_like = _is_fur(obj)
     n = settings.ambient_dimension if codim else 3
+    if checks.is_wire(obj):
+        return _from_edges(obj, space, depsgraph, drawn, local)
     if space == "AMBIENT":
         if codim and not (fur_like and n == 3) and (drawn is None or n > 3):
             points, frame, _, _ = ndview.nd_frames(obj)
@@ -484,6 +486,22 @@ def _geometry(obj, space, depsgraph, drawn=None, local=None):
         basis, is_normal = frames.smaller_space(frame)
         return _Geometry(points, basis, is_normal, frame.shape[1], 3)
     return _from_positions(obj, space, depsgraph, drawn, local)
+
+
+def _from_edges(obj, space, depsgraph, drawn=None, local=None):
+    """:class:`_Geometry` of a mesh of loose edges (no faces): curves, k = 1 in 3-space, with the
+    tangent lines of its edges (``frames.edge_tangents``), not Blender's meaningless loose-vertex
+    normals; in world space for 'PROJECTED', in object space for 'AMBIENT'."""
+    source = obj.data if drawn is None else drawn
+    if local is None:
+        local = ndstore.read_positions(obj.data)
+    _finite(obj, local)
+    points = local
+    if space == "PROJECTED":
+        linear, offset = _matrix(obj, depsgraph)
+        points = _transform(local, linear, offset)
+    tangent, _ = frames.edge_tangents(points, checks.edges(source))
+    return _Geometry(points, tangent.astype(np.float32), False, 1, 3)
 
 
 def _outward(obj, basis, space, depsgraph):
@@ -535,6 +553,9 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     if not bakeable(obj):
         raise BakeError(f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
                         "with at least one point")
+    reason = checks.refusal(obj)
+    if reason is not None:
+        raise BakeError(reason)
     settings = obj.codim
     space = settings.space
     messages = quality.notes(obj, scene)
@@ -555,7 +576,8 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
                                 "modifiers or shape keys draw in 3-space is not lit")
             if fur_like and fur is None and n > 3:
                 messages.append(f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated "
-                                "(its root normals are 3-D)")
+                                "(its root normals are 3-D): Self-Shadowing and Coat Density act when it is "
+                                "lit in 3-Space")
             lights = [_nd_light(obj, scene, n)]
             view = _nd_view(obj, n)
         else:
@@ -583,7 +605,8 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     except BakeError:
         raise
     except ValueError as error:
-        raise BakeError(f"'{obj.name}': {error}") from error
+        text = str(error)
+        raise BakeError(text if text.startswith(f"'{obj.name}'") else f"'{obj.name}': {text}") from error
     return rgba, messages
 
 
@@ -605,10 +628,55 @@ def bake_object(obj, scene, *, depsgraph=None, progress=None):
     """Bake ``obj`` under ``scene``'s lights (or the n-D light), write ``codim_shading`` and make
     the display material show it. ``progress(done_points, total_points)`` is called while shading.
     Returns the number of points baked; raises BakeError leaving the object untouched."""
+    prepared = _prepare(obj)
     baked = _Baked(obj, *compute(obj, scene, depsgraph=depsgraph, progress=progress))
-    _write(baked)
+    for chosen in _one_per_data([baked], scene, depsgraph):
+        _write_local(chosen)
     materials.use_standard_view(scene)
+    if prepared:
+        obj.codim.note = prepared[0]
     return len(baked.rgba)
+
+
+def _prepare(obj):
+    """What a bake repairs before it reads ``obj``: points joined into an n-D object get n-D
+    coordinates (``embedding``). Returns the messages for the user."""
+    return [obj.codim.note] if embedding.embed_joined(obj) else []
+
+
+def _one_per_data(results, scene, depsgraph=None):
+    """The :class:`_Baked` of ``results`` to write, one per mesh or curves data (linked duplicates
+    share theirs): the colours of one not shaded live, when there is one. Raises BakeError (see
+    ``checks.shared_refusal``) when another object of ``scene`` not shaded live draws that data
+    with other colours (computed for objects not in ``results``)."""
+    groups = {}
+    for baked in results:
+        groups.setdefault(baked.obj.data.name_full, []).append(baked)
+    chosen = []
+    for group in groups.values():
+        unlit = [b for b in group if not checks._is_live(b.obj)]
+        writer = (unlit or group)[-1]
+        known = {b.obj.name_full: b.rgba for b in group}
+        others = []
+        for other in checks.sharers(writer.obj, scene):
+            rgba = known.get(other.name_full)
+            if rgba is None:
+                rgba, _ = compute(other, scene, depsgraph=depsgraph)
+            others.append((other, rgba))
+        reason = checks.shared_refusal(writer.obj, writer.rgba, others)
+        if reason is not None:
+            raise BakeError(reason)
+        chosen.append(writer)
+    return chosen
+
+
+def _write_local(baked):
+    """:func:`_write`, after giving an object whose data is linked a local copy to hold the colours
+    (``checks.make_data_local``); its message is added to the baked messages."""
+    message = checks.make_data_local(baked.obj)
+    if message:
+        baked.messages.append(message)
+    _write(baked)
 
 
 def _update_transforms(scene):
@@ -636,6 +704,8 @@ def bake_objects(objects, scene, *, progress=None):
                 todo.append(obj)
         elif obj is not None:
             summary.messages.append(f"'{obj.name}' skipped: Codim bakes mesh and hair curves objects")
+    for obj in todo:
+        summary.messages.extend(_prepare(obj))
     sizes = [ndstore.point_count(o.data) for o in todo]
     total = sum(sizes)
     results = []
@@ -647,8 +717,10 @@ def bake_objects(objects, scene, *, progress=None):
                 progress(base + d, total)
         results.append(_Baked(obj, *compute(obj, scene, progress=report)))
         done += size
+    written = _one_per_data(results, scene)
+    for baked in written:
+        _write_local(baked)
     for baked in results:
-        _write(baked)
         summary.messages.extend(baked.messages)
         summary.names.append(baked.obj.name)
         summary.points += len(baked.rgba)
@@ -675,6 +747,10 @@ class _BakeOperator:
         raise NotImplementedError
 
     def execute(self, context):
+        with checks.object_mode(context):  # Bake pressed in Edit Mode bakes the mesh as edited
+            return self._run(context)
+
+    def _run(self, context):
         targets = self.targets(context)
         if not targets:
             self.report({"ERROR"}, "Nothing to bake: select a mesh or hair curves object")

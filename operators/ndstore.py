@@ -139,3 +139,24 @@ def read_root_frame(curves, n, dtype=np.float64):
     if any(c is None for row in parts for c in row):
         return None
     return np.stack([np.stack(row, axis=1) for row in parts], axis=1)
+
+
+def counts(data):
+    """[points, faces or strands] of ``data`` now (what :func:`write_nd` stamps)."""
+    return _counts(data)
+
+
+def stored_dimension(data, most=16):
+    """n of the n-D coordinates stored on ``data`` (``codim_p0`` ...), 0 when there are none."""
+    n = 0
+    while n <= most and _POSITION.format(n) in data.attributes:
+        n += 1
+    return n
+
+
+def write_nd_points(data, points):
+    """Rewrite the stored n-D coordinates (N, n) alone, keeping the stamp: derivatives written for
+    other counts stay unused (see :func:`read_nd`)."""
+    points = np.asarray(points)
+    for i in range(points.shape[1]):
+        write_attribute(data, _POSITION.format(i), points[:, i])

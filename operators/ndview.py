@@ -30,6 +30,9 @@ from . import handlers, ndstore, objects
 VIEW_KEY = "codim_view"
 """ID property on the object data: the view settings the positions were last projected with."""
 _ERROR_KEY = "codim_view_error"
+JOINED_KEY = "codim_joined"
+"""ID property on the object data: [points, faces, points placed] when ``embedding`` last looked for
+points that came without n-D coordinates (its note, not :data:`EDITED_NOTE`, then tells the user)."""
 EDITED_NOTE = "Mesh edited: using discrete frames from the n-D coordinates"
 EDITED_CURVES_NOTE = "Curves edited: using discrete tangents from the n-D coordinates"
 
@@ -196,6 +199,9 @@ def reproject(obj, *, fur=True):
     to it when ``fur``). Raises ValueError, leaving the object unchanged, when it cannot be
     projected; a note left by an earlier failed projection is cleared on success. Returns the
     positions written."""
+    from . import embedding
+
+    embedding.embed_joined(obj)  # points joined in 3-space first get n-D coordinates of where they are drawn
     data = obj.data
     live = ndstore.TANGENT.format(0) in data.attributes and obj.codim.kind != "FUR"
     positions, tangents = projected_frames(obj) if live else project_object(obj, with_tangents=False)
@@ -305,7 +311,7 @@ def nd_frames(obj):
         return points, frame, degenerate, True
 
     frame, degenerate = _discrete(obj, points, k)
-    if ndstore.edited(data):
+    if ndstore.edited(data) and not list(data.get(JOINED_KEY, []))[2:] > [0]:  # else embedding's note
         settings.note = EDITED_NOTE if obj.type == "MESH" else EDITED_CURVES_NOTE
     return points, frame, degenerate, False
 

@@ -121,8 +121,8 @@ class CODIM_PT_object(_Panel, bpy.types.Panel):
             layout.label(text=f"Ordinary object: lit as {what} in 3-space")
         else:
             column = layout.column()
-            column.prop(settings, "manifold_dimension", text="k")
-            column.prop(settings, "ambient_dimension", text="n")
+            # k and n describe the data Codim made (the bake refuses them once changed): shown, not edited
+            column.label(text=f"k = {settings.manifold_dimension}, n = {settings.ambient_dimension}")
             column.prop(settings, "space")
 
         column = layout.column()

@@ -76,6 +76,9 @@ def _fur_note(obj, quality):
     density = float(obj.codim.density)
     if density <= 0.0:  # no attenuation: a straight strand's colour hardly changes along it
         return None
+    if obj.codim.space == "AMBIENT" and obj.codim.ambient_dimension > 3:
+        return None  # lit in n-space, fur is not attenuated at all: the bake says so, once
+
     strands, points = _strands(obj)
     segments = points // max(strands, 1) - 1
     required = presets.fur_segments(quality.name, density)

@@ -10,6 +10,7 @@ import shutil
 import sys
 import tempfile
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
@@ -74,3 +75,32 @@ def pytest_unconfigure(config):
         sys.stderr.flush()
         shutil.rmtree(HOME, ignore_errors=True)
         os._exit(_status[0])
+
+
+def _state(obj):
+    """Everything of ``obj`` a bake could change, as bytes: each attribute of its data (name, type,
+    domain, values), its materials and modifiers, its Codim note and its world matrix."""
+    data = obj.data
+    attributes = []
+    for attribute in sorted(data.attributes, key=lambda a: a.name):
+        key = {"FLOAT_COLOR": "color", "BYTE_COLOR": "color", "FLOAT_VECTOR": "vector", "FLOAT2": "vector",
+               "FLOAT": "value", "INT": "value", "BOOLEAN": "value", "INT8": "value"}.get(attribute.data_type)
+        values = b""
+        if key is not None and len(attribute.data):
+            width = {"color": 4, "vector": 3 if attribute.data_type == "FLOAT_VECTOR" else 2}.get(key, 1)
+            dtype = {"INT": np.int32, "BOOLEAN": bool, "INT8": np.int32}.get(attribute.data_type, np.float32)
+            array = np.empty(len(attribute.data) * width, dtype=dtype)
+            attribute.data.foreach_get(key, array)
+            values = array.tobytes()
+        attributes.append((attribute.name, attribute.data_type, attribute.domain, values))
+    materials = [slot.material.name if slot.material else None for slot in obj.material_slots]
+    return {"data": data.name_full, "attributes": attributes, "materials": materials,
+            "modifiers": [(m.name, m.type) for m in obj.modifiers], "note": obj.codim.note,
+            "matrix": np.array(obj.matrix_world).tobytes(), "active_colour": getattr(
+                getattr(data, "color_attributes", None), "active_color_name", None)}
+
+
+@pytest.fixture(scope="session")
+def snapshot():
+    """``snapshot(obj)``: the state of ``obj`` a refusal must leave byte for byte as it was."""
+    return _state

@@ -175,8 +175,11 @@ def test_object_panel_contents(panel, objects_module, engine):
     curve.codim.compensation = "AUTO"
     log = _draw(panel.CODIM_PT_object, curve)
     paths = _paths(log)
-    assert {"manifold_dimension", "ambient_dimension", "space", "color", "k_ambient", "k_diffuse", "k_specular",
+    assert {"space", "color", "k_ambient", "k_diffuse", "k_specular",
             "shininess", "compensation", "condition", "density"} <= set(paths)
+    # k and n describe the data Codim made: shown, not edited (a bake refuses them once changed)
+    assert not {"manifold_dimension", "ambient_dimension"} & set(paths)
+    assert any("k = 1" in text and "n = 4" in text for text in log.labels)
     assert "exponent" not in paths
     p = engine.model.compensation_exponent(1, 4)
     assert any(f"{p:.4g}" in text for text in log.labels)
