@@ -6,7 +6,12 @@ frame, and saves a copy to ``--output`` (the input is never written unless ``--o
 ``render`` renders a frame range, baking every frame, to files named from a ``####`` pattern;
 ``info`` lists the Codim objects. One progress line per object or frame goes to stdout, errors to
 stderr. Exit status: 0 done, 1 a user error (missing file, not a .blend, unknown object, failed
-bake or render), 2 bad usage.
+bake or render, an output that cannot be written), 2 bad usage; never a Python traceback.
+
+Paths take the forms Blender takes: absolute, relative to the folder the command was started in
+(``CODIM_CALLER_CWD`` when set: ``./codim`` changes folder and passes the caller's on; else the
+current one), ``~`` for the home folder, and for outputs ``//`` relative to the folder of the input
+.blend (Blender's blend-relative prefix).
 
 Render farms: ``render`` writes each frame to a name that depends only on the pattern and the frame
 number (``frame_####.png`` -> ``frame_0007.png``), so a manager such as Flamenco can split a range
@@ -121,8 +126,36 @@ def _say(text):
     print(f"codim: {text}", flush=True)
 
 
+CALLER_CWD = "CODIM_CALLER_CWD"
+"""Environment variable naming the folder relative paths are resolved in (set by ``./codim``)."""
+
+
+def resolve(text, blend=None):
+    """The absolute path ``text`` names: ``~`` expanded; ``//`` relative to the folder of the .blend
+    file ``blend`` (a UserError without one); other relative paths in :data:`CALLER_CWD` or, when
+    that is not set, the current folder."""
+    if text.startswith("//"):
+        if blend is None:
+            raise UserError(f"{text!r} starts with //, Blender's prefix for a path relative to the open .blend "
+                            "file, but no file is open yet: give the input as a relative or absolute path")
+        return os.path.normpath(os.path.join(os.path.dirname(blend), text[2:]))
+    path = os.path.expanduser(text)
+    if not os.path.isabs(path):
+        path = os.path.join(os.environ.get(CALLER_CWD) or os.getcwd(), path)
+    return os.path.normpath(path)
+
+
+def writable_folder(folder, what):
+    """Raise UserError unless ``folder`` is an existing folder this process can write into."""
+    if not os.path.isdir(folder):
+        problem = "is a file, not a folder" if os.path.exists(folder) else "does not exist"
+        raise UserError(f"the folder of {what} {problem}: {folder}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UserError(f"the folder of {what} is not writable: {folder}")
+
+
 def _open(path):
-    path = os.path.abspath(path)
+    path = resolve(path)
     if not os.path.isfile(path):
         raise UserError(f"no such file: {path}")
     if not path.lower().endswith(".blend"):
@@ -202,13 +235,32 @@ def _quiet_frames():
         yield
 
 
-def _cmd_bake(args):
-    output = os.path.abspath(args.output)
+def _check_output(output):
     if not output.lower().endswith(".blend"):
         raise UserError(f"--output must name a .blend file: {output}")
-    if not os.path.isdir(os.path.dirname(output)):
-        raise UserError(f"the folder of --output does not exist: {os.path.dirname(output)}")
+    if os.path.isdir(output):
+        raise UserError(f"--output names a folder, not a .blend file: {output}")
+    writable_folder(os.path.dirname(output), "--output")
+    if os.path.exists(output) and not os.access(output, os.W_OK):
+        raise UserError(f"--output exists and cannot be overwritten: {output}")
+
+
+def _save_copy(output):
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=output, copy=True)
+    except RuntimeError as error:
+        raise UserError(f"could not write {output}: {str(error).strip()}") from None
+    if not os.path.isfile(output):
+        raise UserError(f"could not write {output}")
+
+
+def _cmd_bake(args):
+    blend_relative = args.output.startswith("//")
+    if not blend_relative:  # checked before the work; a //-path once the input names its folder
+        _check_output(resolve(args.output))
     path = _open(args.blend)
+    output = resolve(args.output, path)
+    _check_output(output)
     scene = _scene(args.scene)
     if args.frame is not None:
         with _quiet_frames():
@@ -216,7 +268,7 @@ def _cmd_bake(args):
     objects = _chosen(scene, args.objects)
     _say(f"baking {len(objects)} object(s) of {os.path.basename(path)} at frame {scene.frame_current}")
     points = _bake_all(objects, scene)
-    bpy.ops.wm.save_as_mainfile(filepath=output, copy=True)
+    _save_copy(output)
     _say(f"saved {output} ({points:,} points baked)")
     return 0
 
@@ -227,9 +279,13 @@ def _cmd_render(args):
     if scene.camera is None:
         raise UserError(f"scene {scene.name!r} has no camera to render with")
     start, end = args.frames
-    pattern = os.path.abspath(args.output)
+    pattern = resolve(args.output, path)
     folder = os.path.dirname(frame_filename(pattern, start))
-    os.makedirs(folder, exist_ok=True)
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot make the folder of --output {folder}: {error.strerror or error}") from None
+    writable_folder(folder, "--output")
     extension = os.path.splitext(pattern)[1].lower()
     if extension in _FORMATS:
         scene.render.image_settings.file_format = _FORMATS[extension]
@@ -287,6 +343,9 @@ def main(argv):
     try:
         return _COMMANDS[args.command](args)
     except UserError as error:
+        print(f"codim: error: {error}", file=sys.stderr, flush=True)
+        return 1
+    except OSError as error:  # a file system failure we did not foresee: still a message, not a traceback
         print(f"codim: error: {error}", file=sys.stderr, flush=True)
         return 1
 

@@ -161,3 +161,66 @@ def test_bake_error_exits_1(cli, scene_file, tmp_path, capsys):
 
 def test_registered_as_a_blender_command(cli):
     assert cli._handle is not None
+
+
+# ------------------------------------------------------------------------------------------------
+# paths in the forms Blender takes, resolved where the user typed them (issue 13)
+
+
+def test_relative_paths_resolve_in_the_callers_folder(cli, scene_file, tmp_path, monkeypatch):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # as ./codim does: the process runs in another folder
+    monkeypatch.setenv(cli.CALLER_CWD, str(tmp_path))
+    assert cli.main(["bake", scene_file.name, "--output", "baked.blend"]) == 0
+    assert (tmp_path / "baked.blend").is_file() and not (elsewhere / "baked.blend").exists()
+    assert cli.main(["info", "baked.blend"]) == 0
+    assert cli.main(["render", scene_file.name, "--frames", "1", "--output", "shots/f_##.png", "--samples", "1"]) == 0
+    assert (tmp_path / "shots" / "f_01.png").is_file()
+
+
+def test_blend_relative_and_home_paths(cli, scene_file, tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert cli.main(["bake", "~/scene.blend", "--output", "//next_to_it.blend"]) == 0
+    assert (scene_file.parent / "next_to_it.blend").is_file()
+    assert cli.main(["bake", str(scene_file), "-o", "~/home.blend"]) == 0
+    assert (tmp_path / "home.blend").is_file()
+    assert cli.main(["render", str(scene_file), "--frames", "2", "-o", "//frames/f_####.png", "--samples", "1"]) == 0
+    assert (scene_file.parent / "frames" / "f_0002.png").is_file()
+
+
+@pytest.mark.parametrize("output", ["{file}/o.blend", "{dir}", "{missing}/o.blend"])
+def test_an_output_that_cannot_be_written_is_a_clear_error(cli, scene_file, tmp_path, capsys, output):
+    (tmp_path / "plain.txt").write_text("x")
+    (tmp_path / "taken.blend").mkdir()
+    target = output.format(file=tmp_path / "plain.txt", dir=tmp_path / "taken.blend", missing=tmp_path / "nope")
+    assert cli.main(["bake", str(scene_file), "--output", target]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("codim: error:") and "Traceback" not in err and "--output" in err
+
+
+def test_a_render_output_under_a_file_is_a_clear_error(cli, scene_file, tmp_path, capsys):
+    (tmp_path / "plain.txt").write_text("x")
+    assert cli.main(["render", str(scene_file), "--frames", "1", "-o", str(tmp_path / "plain.txt" / "f_#.png")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("codim: error:") and "Traceback" not in err
+
+
+def test_an_input_with_the_blend_relative_prefix_is_refused(cli, capsys):
+    assert cli.main(["info", "//scene.blend"]) == 1
+    assert "//" in capsys.readouterr().err
+
+
+def test_the_codim_script_passes_the_callers_folder(scene_file, tmp_path):
+    """``./codim`` itself, from another folder: relative paths name files there."""
+    import pathlib  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+
+    script = pathlib.Path(__file__).resolve().parents[2] / "codim"
+    done = subprocess.run([str(script), "info", scene_file.name], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "Torus:" in done.stdout
+    missing = subprocess.run([str(script), "bake", scene_file.name, "-o", "x/y.blend"], cwd=tmp_path,
+                             capture_output=True, text=True, timeout=300)
+    assert missing.returncode == 1 and "Traceback" not in missing.stderr and str(tmp_path / "x") in missing.stderr
