@@ -79,9 +79,14 @@ def read_positions(data):
 
 
 def write_positions(data, positions):
-    """Set the 3D positions Blender draws from an (N, 3) array."""
-    data.attributes["position"].data.foreach_set(
-        "vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    """Set the 3D positions Blender draws from an (N, 3) array. Meshes take them through their
+    vertices, which also marks the vertex normals for recomputing (written through the "position"
+    attribute, the mesh keeps the normals of its old positions until it is reloaded)."""
+    values = np.ascontiguousarray(positions, dtype=np.float32).ravel()
+    if hasattr(data, "vertices"):
+        data.vertices.foreach_set("co", values)
+    else:
+        data.attributes["position"].data.foreach_set("vector", values)
     data.update_tag()
 
 

@@ -349,3 +349,29 @@ def test_4d_fur_with_a_coat_density_gets_one_consistent_message(mods, no_live):
     about = [m for m in summary.messages if "ensity" in m or "attenuat" in m or "darkening" in m]
     assert len(about) == 1, summary.messages
     assert "not conditioned or attenuated" in about[0] and "3-Space" in about[0]
+
+
+# ------------------------------------------------------------------------------------------------
+# found by the stateful test (test_stateful.py)
+
+
+def test_a_turn_lights_with_the_normals_of_the_turned_surface(mods, no_live, tmp_path):
+    """Positions written by an n-D turn must reach Blender's vertex normals (which orient the
+    one-sided light): the bake before saving equals the bake after reopening."""
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=10)
+    torus = bpy.context.active_object
+    name = torus.name
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.3, 0.2)
+    assert _bake(torus)[0] == {"FINISHED"}  # Blender now keeps the normals of the unturned positions
+    torus.codim.rotation[0] = -4.0238
+    result, _ = _bake(torus)
+    assert result == {"FINISHED"}
+    before = _colours(torus)
+    path = tmp_path / "turned.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    torus = bpy.data.objects[name]
+    again, _ = mods.bake.compute(torus, bpy.context.scene)
+    np.testing.assert_allclose(again, before, atol=1e-6)

@@ -1,0 +1,390 @@
+"""Random sequences of what users do, through the real operators (issue 13): a hypothesis
+``RuleBasedStateMachine`` adds every Codim object, fur, Subdivision and Geometry Nodes modifiers,
+link-duplicates, joins, scales (0 and 1e-6 included), bakes in and out of Edit Mode, turns the n-D
+view, edits settings (k, n and extreme values), toggles Live, bakes, undoes and redoes, saves and
+reopens. After every step:
+
+- no exception but a reported user error (a Codim operator's ERROR report, never a traceback);
+- every reported bake success leaves every drawn point of the baked objects shaded (the evaluated
+  geometry's ``codim_shading``), finite and in [0, 1], and what a bake wrote is what the model
+  computes for every object drawn with that data and not shaded live;
+- a refused bake changes nothing (``snapshot`` of every object, byte for byte);
+- a saved and reopened file draws the colours that were drawn before saving.
+
+``./codim test`` runs a few sequences; the soak run ``CODIM_SOAK=500 ./codim test
+tests/blender/test_stateful.py -s`` runs that many (40 steps each) and prints its figures.
+Undo steps are pushed after every step, as the interface does for operators with the UNDO flag,
+and undo and redo move along them with ``ed.undo_history`` (see test_undo.py)."""
+
+import os
+import tempfile
+
+import bpy
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
+
+SHADING = "codim_shading"
+SOAK = int(os.environ.get("CODIM_SOAK", "0") or 0)
+FIGURES = {"sequences": 0, "steps": 0, "bakes": 0, "refusals": 0, "reopened": 0}
+
+ADDERS = [
+    ("add_torus", {"dimension": 4, "resolution_u": 12, "resolution_v": 10}),
+    ("add_torus", {"dimension": 3, "resolution_u": 12, "resolution_v": 10}),
+    ("add_torus_curve", {"dimension": 4, "samples": 64}),
+    ("add_torus_curve", {"dimension": 3, "samples": 64}),
+    ("add_satin_sphere", {"meridians": 8, "fibre_samples": 5}),
+    ("add_bumpy_torus", {}),
+    ("add_parametric", {"dimension": 5, "manifold_dimension": 1, "resolution_u": 48, "x1": "cos(u)",
+                        "x2": "sin(u)", "x3": "cos(2*u)", "x4": "sin(2*u)", "x5": "cos(3*u)"}),
+    ("add_parametric", {"dimension": 4, "manifold_dimension": 2, "resolution_u": 12, "resolution_v": 12}),
+]
+SCALES = [(0.0, 0.0, 0.0), (1e-6,) * 3, (1e-3,) * 3, (1.0, 1.0, 1.0), (1e4,) * 3, (1.0, 1.0, 1e-3),
+          (1.0, 0.0, 1.0), (2.0, 0.5, 1.0)]
+SETTINGS = [
+    ("manifold_dimension", st.integers(1, 7)), ("ambient_dimension", st.integers(2, 8)),
+    ("space", st.sampled_from(["AMBIENT", "PROJECTED"])), ("k_diffuse", st.sampled_from([0.0, 0.5, 1.0, 1e3])),
+    ("k_specular", st.sampled_from([0.0, 0.5, 1e3])), ("shininess", st.sampled_from([1.0, 20.0, 1e4])),
+    ("compensation", st.sampled_from(["NONE", "AUTO", "CUSTOM"])), ("exponent", st.sampled_from([0.0, 1.0, 50.0])),
+    ("density", st.sampled_from([0.0, 0.1, 0.999])), ("condition", st.booleans()),
+    ("eye_distance", st.sampled_from([0.01, 1.0, 4.0, 1e3])), ("projection", st.sampled_from(["PERSPECTIVE",
+                                                                                              "ORTHOGRAPHIC"])),
+]
+PICK = st.integers(0, 1 << 16)
+FIXTURES = {}
+"""The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
+
+
+def _objects(types=("MESH", "CURVES")):
+    return sorted(o.name for o in bpy.context.scene.objects if o.type in types)
+
+
+def _select(names):
+    layer = bpy.context.view_layer
+    for obj in layer.objects:
+        obj.select_set(False)
+    for name in names:
+        layer.objects[name].select_set(True)
+    layer.objects.active = layer.objects[names[0]] if names else None
+
+
+def _run(operator, **kwargs):
+    """Run a Codim operator as the interface does: its result, or CANCELLED for a reported error
+    (anything else, a traceback above all, fails the test)."""
+    try:
+        return operator(**kwargs)
+    except RuntimeError as error:
+        text = str(error)
+        assert text.startswith("Error:") and "Traceback" not in text, text
+        return {"CANCELLED"}
+
+
+def _blender(operator, **kwargs):
+    """Run one of Blender's own operators; its poll failing or its own error is no finding."""
+    try:
+        return operator(**kwargs)
+    except RuntimeError:
+        return {"CANCELLED"}
+
+
+def _drawn(obj, depsgraph):
+    """The evaluated ``codim_shading`` (N, 4) of ``obj`` and its drawn point count, or (None, count)."""
+    data = obj.evaluated_get(depsgraph).data
+    count = len(data.attributes["position"].data) if "position" in data.attributes else 0
+    attribute = data.attributes.get(SHADING)
+    if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT_COLOR":
+        return None, count
+    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4), count
+
+
+def _pass_through_nodes():
+    """A Geometry Nodes group that lifts every point by 0.05 along z (a deform: same points)."""
+    tree = bpy.data.node_groups.get("Lift")
+    if tree is not None:
+        return tree
+    tree = bpy.data.node_groups.new("Lift", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    given, result = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    lift = tree.nodes.new("GeometryNodeSetPosition")
+    lift.inputs["Offset"].default_value = (0.0, 0.0, 0.05)
+    tree.links.new(given.outputs[0], lift.inputs["Geometry"])
+    tree.links.new(lift.outputs["Geometry"], result.inputs[0])
+    return tree
+
+
+class UserSession(RuleBasedStateMachine):
+    def __init__(self):
+        super().__init__()
+        self.folder = tempfile.mkdtemp(prefix="codim-stateful-")
+        self.position = 0
+        self.top = 0
+
+    @initialize()
+    def start(self):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        scene = bpy.context.scene
+        sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+        scene.collection.objects.link(sun)
+        sun.rotation_euler = (0.7, 0.3, 0.2)
+        camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+        scene.collection.objects.link(camera)
+        camera.location = (0.0, -12.0, 2.0)
+        camera.rotation_euler = (1.45, 0.0, 0.0)
+        scene.camera = camera
+        FIGURES["sequences"] += 1
+        self._push("start", first=True)
+
+    def _push(self, name, first=False):
+        bpy.context.view_layer.update()
+        assert bpy.ops.ed.undo_push(message=name) == {"FINISHED"}
+        self.position = 0 if first else self.position + 1
+        self.top = self.position
+        FIGURES["steps"] += 0 if first else 1
+
+    # -------------------------------------------------------------------------------- adding
+
+    @rule(which=st.sampled_from(range(len(ADDERS))), live=st.booleans())
+    def add_codim_object(self, which, live):
+        name, kwargs = ADDERS[which]
+        bpy.context.scene.codim.live_new_objects = live
+        result = _run(getattr(bpy.ops.codim, name), **kwargs)
+        assert result == {"FINISHED"}, name
+        self._push(name)
+
+    @rule(kind=st.sampled_from(["sphere", "cube", "wire", "dots"]))
+    def add_plain_object(self, kind):
+        if kind == "sphere":
+            bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=6, location=(2.0, 0.0, 0.0))
+        elif kind == "cube":
+            bpy.ops.mesh.primitive_cube_add(size=0.6, location=(-2.0, 0.0, 0.0))
+        else:
+            mesh = bpy.data.meshes.new(kind)
+            vertices = [(np.cos(t), np.sin(t), 0.3 * t) for t in np.linspace(0.0, 6.0, 12)]
+            edges = [(i, i + 1) for i in range(11)] if kind == "wire" else []
+            mesh.from_pydata(vertices, edges, [])
+            mesh.update()
+            obj = bpy.data.objects.new(kind.title(), mesh)
+            bpy.context.scene.collection.objects.link(obj)
+        self._push("add " + kind)
+
+    @precondition(lambda self: _objects(("MESH",)))
+    @rule(pick=PICK)
+    def add_fur(self, pick):
+        meshes = _objects(("MESH",))
+        _select([meshes[pick % len(meshes)]])
+        _run(bpy.ops.codim.add_fur, count=40, length=0.1)
+        self._push("fur")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, kind=st.sampled_from(["SUBSURF", "NODES"]))
+    def add_modifier(self, pick, kind):
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        if kind == "SUBSURF" and obj.type != "MESH":
+            kind = "NODES"
+        modifier = obj.modifiers.new("Subdivision" if kind == "SUBSURF" else "Lift", kind)
+        if kind == "SUBSURF":
+            modifier.levels = 1
+        else:
+            modifier.node_group = _pass_through_nodes()
+        self._push("modifier")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, turn=st.floats(-3.0, 3.0))
+    def link_duplicate(self, pick, turn):
+        names = _objects()
+        _select([names[pick % len(names)]])
+        _blender(bpy.ops.object.duplicate_move_linked)
+        obj = bpy.context.active_object
+        if obj is not None:
+            obj.location.x += 2.5
+            obj.rotation_euler.z = turn
+        self._push("duplicate")
+
+    @precondition(lambda self: len(_objects(("MESH",))) >= 2)
+    @rule(pick=PICK, other=PICK)
+    def join(self, pick, other):
+        meshes = _objects(("MESH",))
+        first, second = meshes[pick % len(meshes)], meshes[other % len(meshes)]
+        if first == second:
+            return
+        _select([first, second])
+        _blender(bpy.ops.object.join)
+        self._push("join")
+
+    # -------------------------------------------------------------------------------- changing
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, scale=st.sampled_from(SCALES))
+    def scale(self, pick, scale):
+        names = _objects()
+        bpy.data.objects[names[pick % len(names)]].scale = scale
+        self._push("scale")
+
+    @precondition(lambda self: _objects(("MESH",)))
+    @rule(pick=PICK, subdivide=st.booleans(), bake=st.booleans())
+    def edit_mode(self, pick, subdivide, bake):
+        meshes = _objects(("MESH",))
+        name = meshes[pick % len(meshes)]
+        _select([name])
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        if subdivide:
+            bpy.ops.mesh.select_all(action="SELECT")
+            _blender(bpy.ops.mesh.subdivide)
+        if bake:
+            self._bake([name], in_edit_mode=True)
+        assert bpy.context.mode == "EDIT_MESH"  # a bake in Edit Mode returns to it
+        bpy.ops.object.mode_set(mode="OBJECT")
+        self._push("edit")
+
+    @precondition(lambda self: any(bpy.data.objects[n].codim.ambient_dimension > 3 for n in _objects()))
+    @rule(pick=PICK, plane=st.integers(0, 27), angle=st.floats(-7.0, 7.0))
+    def turn(self, pick, plane, angle):
+        names = [n for n in _objects() if bpy.data.objects[n].codim.ambient_dimension > 3]
+        bpy.data.objects[names[pick % len(names)]].codim.rotation[plane] = angle
+        self._push("turn")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, data=st.data())
+    def edit_setting(self, pick, data):
+        names = _objects()
+        settings_ = bpy.data.objects[names[pick % len(names)]].codim
+        name, values = data.draw(st.sampled_from(SETTINGS))
+        setattr(settings_, name, data.draw(values))
+        self._push("setting")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK)
+    def toggle_live(self, pick):
+        names = _objects()
+        settings_ = bpy.data.objects[names[pick % len(names)]].codim
+        settings_.live = not settings_.live
+        self._push("live")
+
+    # -------------------------------------------------------------------------------- baking
+
+    def _snapshot(self):
+        return {name: FIXTURES["snapshot"](bpy.data.objects[name]) for name in _objects()}
+
+    def _bake(self, names, in_edit_mode=False, everything=False):
+        before = None if in_edit_mode else self._snapshot()
+        if not everything:
+            _select(names)
+        result = _run(bpy.ops.codim.bake_all if everything else bpy.ops.codim.bake)
+        if result == {"FINISHED"}:
+            FIGURES["bakes"] += 1
+            if in_edit_mode:
+                bpy.ops.object.mode_set(mode="OBJECT")
+            bake = FIXTURES["mods"].bake
+            targets = bake.codim_objects(bpy.context.scene) if everything else (
+                [bpy.data.objects[n] for n in names if bake.bakeable(bpy.data.objects[n])])
+            self._check_baked(bake, targets)
+            if in_edit_mode:
+                bpy.ops.object.mode_set(mode="EDIT")
+        else:
+            FIGURES["refusals"] += 1
+            if before is not None:
+                assert self._snapshot() == before, "a refused bake changed the scene"
+
+    def _check_baked(self, bake, targets):
+        scene = bpy.context.scene
+        bpy.context.view_layer.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        live_shading = FIXTURES["mods"].live_shading
+        for obj in targets:
+            rgba, count = _drawn(obj, depsgraph)
+            assert rgba is not None and len(rgba) == count, f"'{obj.name}' reported baked but not shaded"
+            assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0, obj.name
+            if live_shading.is_live(obj):
+                continue
+            users = [o for o in scene.objects if o.data == obj.data and not live_shading.is_live(o)]
+            for user in users:  # what is drawn is what the model gives, for every object drawing this data
+                expected, _ = bake.compute(user, scene)
+                stored, _ = _drawn(user, depsgraph)
+                np.testing.assert_allclose(stored, expected, atol=1.0 / 255, err_msg=f"'{user.name}' shows "
+                                           "colours that are not its own")
+
+    @precondition(lambda self: _objects())
+    @rule(picks=st.lists(PICK, min_size=1, max_size=3))
+    def bake(self, picks):
+        names = _objects()
+        self._bake(sorted({names[p % len(names)] for p in picks}))
+        self._push("bake")
+
+    @rule()
+    def bake_all(self):
+        self._bake([], everything=True)
+        self._push("bake all")
+
+    # -------------------------------------------------------------------------------- history, files
+
+    @precondition(lambda self: self.position > 0)
+    @rule()
+    def undo(self):
+        self.position -= 1
+        assert bpy.ops.ed.undo_history(item=self.position) == {"FINISHED"}
+
+    @precondition(lambda self: self.position < self.top)
+    @rule()
+    def redo(self):
+        self.position += 1
+        assert bpy.ops.ed.undo_history(item=self.position) == {"FINISHED"}
+
+    @rule()
+    def save_and_reopen(self):
+        bpy.context.view_layer.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        shown = {name: _drawn(bpy.data.objects[name], depsgraph) for name in _objects()}
+        path = os.path.join(self.folder, "session.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        FIGURES["reopened"] += 1
+        bpy.context.view_layer.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        assert _objects() == sorted(shown)
+        for name, (rgba, count) in shown.items():
+            again, count_again = _drawn(bpy.data.objects[name], depsgraph)
+            assert count_again == count, name
+            if rgba is None:
+                assert again is None, name
+            else:
+                np.testing.assert_allclose(again, rgba, atol=1e-5, err_msg=f"'{name}' after reopening")
+        self._push("reopened", first=True)
+
+    # -------------------------------------------------------------------------------- always
+
+    @invariant()
+    def drawn_colours_are_finite_and_in_range(self):
+        if bpy.context.mode != "OBJECT":
+            return
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for name in _objects():
+            rgba, _ = _drawn(bpy.data.objects[name], depsgraph)
+            if rgba is not None:
+                assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0, name
+
+
+UserSession.TestCase.settings = settings(
+    max_examples=SOAK or 8, stateful_step_count=40 if SOAK else 20, deadline=None, derandomize=not SOAK,
+    suppress_health_check=list(HealthCheck), print_blob=True,
+    phases=[p for p in Phase if p != Phase.shrink or not os.environ.get("CODIM_NO_SHRINK")])
+TestUserSession = UserSession.TestCase
+
+
+@pytest.fixture(autouse=True)
+def _fixtures(mods, snapshot):
+    FIXTURES.update(mods=mods, snapshot=snapshot)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _figures():
+    yield
+    if SOAK:
+        print(f"\ncodim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
+              f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens")
