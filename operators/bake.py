@@ -46,6 +46,7 @@ Illustration 3 re-bakes after a lamp turn in 0.35 s instead of 0.56 s, benchmark
 A mesh lit in object space ('AMBIENT') has nothing to reuse: it is lit with its data as read.
 """
 
+import contextlib
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -679,6 +680,20 @@ def _write_local(baked):
     _write(baked)
 
 
+@contextlib.contextmanager
+def _notes_kept_on_error(objects):
+    """Reading frames may leave a note on an object (``ndview.nd_frames``): when the bake is refused
+    (BakeError), every object's note is put back, so a refusal changes nothing."""
+    notes = [(obj, obj.codim.note) for obj in objects]
+    try:
+        yield
+    except BakeError:
+        for obj, note in notes:
+            if obj.codim.note != note:
+                obj.codim.note = note
+        raise
+
+
 def _update_transforms(scene):
     """Evaluate the view layer so objects, lamps and cameras a script just moved have current
     world matrices (the interface keeps them current; scripts often do not)."""
@@ -710,14 +725,15 @@ def bake_objects(objects, scene, *, progress=None):
     total = sum(sizes)
     results = []
     done = 0
-    for obj, size in zip(todo, sizes):
-        report = None
-        if progress is not None:
-            def report(d, _t, base=done):
-                progress(base + d, total)
-        results.append(_Baked(obj, *compute(obj, scene, progress=report)))
-        done += size
-    written = _one_per_data(results, scene)
+    with _notes_kept_on_error(todo):
+        for obj, size in zip(todo, sizes):
+            report = None
+            if progress is not None:
+                def report(d, _t, base=done):
+                    progress(base + d, total)
+            results.append(_Baked(obj, *compute(obj, scene, progress=report)))
+            done += size
+        written = _one_per_data(results, scene)
     for baked in written:
         _write_local(baked)
     for baked in results:

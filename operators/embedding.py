@@ -45,7 +45,7 @@ def _candidate(obj):
         return False
     settings = obj.codim
     data = obj.data
-    if settings.kind not in {"SURFACE", "CURVE"} or data.library is not None:
+    if settings.kind not in {"SURFACE", "CURVE"} or data.library is not None or "position" not in data.attributes:
         return False
     if not ndstore.edited(data) or list(data.get(ndview.JOINED_KEY, []))[:2] == ndstore.counts(data):
         return False

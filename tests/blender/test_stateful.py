@@ -16,7 +16,9 @@ tests/blender/test_stateful.py -s`` runs that many (40 steps each) and prints it
 Undo steps are pushed after every step, as the interface does for operators with the UNDO flag,
 and undo and redo move along them with ``ed.undo_history`` (see test_undo.py)."""
 
+import collections
 import os
+import re
 import tempfile
 
 import bpy
@@ -28,6 +30,8 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 SHADING = "codim_shading"
 SOAK = int(os.environ.get("CODIM_SOAK", "0") or 0)
+REASONS = collections.Counter()
+"""The refusals met, by message with names and numbers left out (printed by the soak run)."""
 FIGURES = {"sequences": 0, "steps": 0, "bakes": 0, "refusals": 0, "reopened": 0}
 
 ADDERS = [
@@ -61,6 +65,15 @@ def _objects(types=("MESH", "CURVES")):
     return sorted(o.name for o in bpy.context.scene.objects if o.type in types)
 
 
+LARGEST = 4000
+"""Objects with more points than this are not subdivided further (a long sequence stays quick)."""
+
+
+def _points(name):
+    data = bpy.data.objects[name].data
+    return len(data.attributes["position"].data) if "position" in data.attributes else 0
+
+
 def _select(names):
     layer = bpy.context.view_layer
     for obj in layer.objects:
@@ -78,6 +91,7 @@ def _run(operator, **kwargs):
     except RuntimeError as error:
         text = str(error)
         assert text.startswith("Error:") and "Traceback" not in text, text
+        REASONS[re.sub(r"'[^']*'", "'…'", re.sub(r"[\d.,]+", "#", text.split(":", 1)[1]))[:90]] += 1
         return {"CANCELLED"}
 
 
@@ -185,7 +199,8 @@ class UserSession(RuleBasedStateMachine):
     def add_modifier(self, pick, kind):
         names = _objects()
         obj = bpy.data.objects[names[pick % len(names)]]
-        if kind == "SUBSURF" and obj.type != "MESH":
+        if kind == "SUBSURF" and (obj.type != "MESH" or _points(obj.name) >= LARGEST
+                                  or any(m.type == "SUBSURF" for m in obj.modifiers)):
             kind = "NODES"
         modifier = obj.modifiers.new("Subdivision" if kind == "SUBSURF" else "Lift", kind)
         if kind == "SUBSURF":
@@ -211,7 +226,7 @@ class UserSession(RuleBasedStateMachine):
     def join(self, pick, other):
         meshes = _objects(("MESH",))
         first, second = meshes[pick % len(meshes)], meshes[other % len(meshes)]
-        if first == second:
+        if first == second or _points(first) + _points(second) > 4 * LARGEST:
             return
         _select([first, second])
         _blender(bpy.ops.object.join)
@@ -234,7 +249,7 @@ class UserSession(RuleBasedStateMachine):
         _select([name])
         if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
             return
-        if subdivide:
+        if subdivide and _points(name) < LARGEST:
             bpy.ops.mesh.select_all(action="SELECT")
             _blender(bpy.ops.mesh.subdivide)
         if bake:
@@ -290,7 +305,12 @@ class UserSession(RuleBasedStateMachine):
         else:
             FIGURES["refusals"] += 1
             if before is not None:
-                assert self._snapshot() == before, "a refused bake changed the scene"
+                after = self._snapshot()
+                changed = sorted((name, key, [a[0] for a in after.get(name, {}).get(key, [])
+                                              if key == "attributes" and a not in state.get(key, [])])
+                                 for name, state in before.items() for key in state
+                                 if after.get(name, {}).get(key) != state[key])
+                assert after == before, f"a refused bake changed {changed}"
 
     def _check_baked(self, bake, targets):
         scene = bpy.context.scene
@@ -388,3 +408,5 @@ def _figures():
     if SOAK:
         print(f"\ncodim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
               f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens")
+        for reason, count in REASONS.most_common(12):
+            print(f"  {count:5d} x {reason}")
