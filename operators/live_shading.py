@@ -38,6 +38,8 @@ def why_not_live(obj):
         return "linked from a library: make a Library Override to shade it live"
     if obj.codim.space == "AMBIENT":
         return AMBIENT_NOTE
+    if obj.type == "MESH" and not len(obj.data.polygons):
+        return "a mesh without faces: Live shades surfaces; bake it (loose edges are lit as curves)"
     return None
 
 

@@ -300,6 +300,13 @@ def test_loose_edges_are_lit_as_curves(mods, engine):
     np.testing.assert_allclose(rgba, expected[:40], atol=2e-3)
 
 
+def test_a_mesh_without_faces_is_not_live():
+    wire = _mesh("Wire", [(0, 0, 0), (1, 0, 0), (1, 1, 0)], [(0, 1), (1, 2)])
+    wire.codim.live = True  # Live's nodes light surfaces: refused, and the toggle goes back off
+    assert not wire.codim.live and "without faces" in wire.codim.note
+    assert not wire.modifiers
+
+
 def test_loose_vertices_are_refused(snapshot):
     dots = _mesh("Dots", [(0, 0, 0), (1, 0, 0), (0, 1, 0)])
     before = snapshot(dots)
