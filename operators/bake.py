@@ -655,7 +655,7 @@ def _one_per_data(results, scene, depsgraph=None):
         groups.setdefault(baked.obj.data.name_full, []).append(baked)
     chosen = []
     for group in groups.values():
-        unlit = [b for b in group if not checks._is_live(b.obj)]
+        unlit = [b for b in group if not checks.shaded_live(b.obj)]
         writer = (unlit or group)[-1]
         known = {b.obj.name_full: b.rgba for b in group}
         others = []

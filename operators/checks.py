@@ -94,7 +94,8 @@ def edges(mesh):
 # linked duplicates
 
 
-def _is_live(obj):
+def shaded_live(obj):
+    """Whether ``obj`` is shaded by its live modifier (it never shows a baked attribute)."""
     from . import live_shading
 
     return live_shading.is_live(obj)
@@ -105,7 +106,7 @@ def sharers(obj, scene):
     shade themselves and never show the baked attribute)."""
     if obj.data.users < 2:
         return []
-    return [o for o in scene.objects if o is not obj and o.data == obj.data and not _is_live(o)]
+    return [o for o in scene.objects if o is not obj and o.data == obj.data and not shaded_live(o)]
 
 
 def shared_refusal(obj, rgba, others):
