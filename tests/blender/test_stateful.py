@@ -377,6 +377,12 @@ class UserSession(RuleBasedStateMachine):
                 np.testing.assert_allclose(again, rgba, atol=1e-5, err_msg=f"'{name}' after reopening")
         self._push("reopened", first=True)
 
+    def teardown(self):
+        if SOAK:  # a running total, so a soak stopped by a time limit still has its figures
+            print(_figures_line(), flush=True)
+            if FIGURES["sequences"] % 50 == 0:
+                _print_reasons()
+
     # -------------------------------------------------------------------------------- always
 
     @invariant()
@@ -402,11 +408,19 @@ def _fixtures(mods, snapshot):
     FIXTURES.update(mods=mods, snapshot=snapshot)
 
 
+def _figures_line():
+    return (f"codim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
+            f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens")
+
+
 @pytest.fixture(autouse=True, scope="module")
 def _figures():
     yield
     if SOAK:
-        print(f"\ncodim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
-              f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens")
-        for reason, count in REASONS.most_common(12):
-            print(f"  {count:5d} x {reason}")
+        print("\n" + _figures_line())
+        _print_reasons()
+
+
+def _print_reasons():
+    for reason, count in REASONS.most_common(12):
+        print(f"  {count:5d} x {reason}", flush=True)
