@@ -11,8 +11,10 @@ reopens. After every step:
 - a refused bake changes nothing (``snapshot`` of every object, byte for byte);
 - a saved and reopened file draws the colours that were drawn before saving.
 
-``./codim test`` runs a few sequences; the soak run ``CODIM_SOAK=500 ./codim test
-tests/blender/test_stateful.py -s`` runs that many (40 steps each) and prints its figures.
+``./codim test`` runs 25 sequences of up to 25 steps (the same ones every time: derandomized,
+about half a minute); the soak run ``CODIM_SOAK=500 ./codim test tests/blender/test_stateful.py -s``
+runs that many random sequences of up to 40 steps and prints its figures after each one
+(``CODIM_NO_SHRINK=1`` skips shrinking a failure, which can take many minutes).
 Undo steps are pushed after every step, as the interface does for operators with the UNDO flag,
 and undo and redo move along them with ``ed.undo_history`` (see test_undo.py)."""
 
@@ -397,7 +399,7 @@ class UserSession(RuleBasedStateMachine):
 
 
 UserSession.TestCase.settings = settings(
-    max_examples=SOAK or 8, stateful_step_count=40 if SOAK else 20, deadline=None, derandomize=not SOAK,
+    max_examples=SOAK or 25, stateful_step_count=40 if SOAK else 25, deadline=None, derandomize=not SOAK,
     suppress_health_check=list(HealthCheck), print_blob=True,
     phases=[p for p in Phase if p != Phase.shrink or not os.environ.get("CODIM_NO_SHRINK")])
 TestUserSession = UserSession.TestCase
