@@ -118,9 +118,9 @@ def shared_refusal(obj, rgba, others):
         return None
     names = ", ".join(f"'{o.name}'" for o in differ)
     return (f"'{obj.name}' shares its {obj.type.lower()} '{obj.data.name}' with {names} (linked duplicates), "
-            "and they are lit differently: one mesh holds one bake. Turn on Live shading for them (each is then "
-            "lit where it stands), or make them single-user (Object > Relations > Make Single User > "
-            "Object & Data) and bake again")
+            f"and they are lit differently: one {obj.type.lower()} data-block holds one bake. Turn on Live "
+            "shading for them (each is then lit where it stands), or make them single-user (Object > "
+            "Relations > Make Single User > Object & Data) and bake again")
 
 
 # ------------------------------------------------------------------------------------------------

@@ -339,6 +339,7 @@ class UserSession(RuleBasedStateMachine):
         self._bake(sorted({names[p % len(names)] for p in picks}))
         self._push("bake")
 
+    @precondition(lambda self: _objects())
     @rule()
     def bake_all(self):
         self._bake([], everything=True)
