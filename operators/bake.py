@@ -725,7 +725,7 @@ def bake_objects(objects, scene, *, progress=None):
     total = sum(sizes)
     results = []
     done = 0
-    with _notes_kept_on_error(todo):
+    with _notes_kept_on_error([o for o in scene.objects if o.type in {"MESH", "CURVES"}]):  # linked duplicates too
         for obj, size in zip(todo, sizes):
             report = None
             if progress is not None:

@@ -382,3 +382,24 @@ def test_a_turn_lights_with_the_normals_of_the_turned_surface(mods, no_live, tmp
     torus = bpy.data.objects[name]
     again, _ = mods.bake.compute(torus, bpy.context.scene)
     np.testing.assert_allclose(again, before, atol=1e-6)
+
+
+def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
+    """Reading the frames of an edited Codim surface leaves a note: a refused bake puts it back, on
+    the duplicate the refusal computed as well as on the object baked."""
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+    torus = bpy.context.active_object
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="SELECT")
+    bpy.ops.mesh.subdivide()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    _select(torus)
+    bpy.ops.object.duplicate_move_linked()
+    twin = bpy.context.active_object
+    twin.rotation_euler = (0.0, 2.0, 0.0)
+    torus.codim.note = twin.codim.note = ""
+    bpy.context.view_layer.update()
+    before = [snapshot(torus), snapshot(twin)]
+    result, text = _bake(torus)
+    assert result == {"CANCELLED"} and "linked duplicates" in text
+    assert [snapshot(torus), snapshot(twin)] == before
