@@ -143,6 +143,7 @@ class UserSession(RuleBasedStateMachine):
     @initialize()
     def start(self):
         bpy.ops.wm.read_homefile(use_empty=True)
+        bpy.context.preferences.edit.undo_steps = 256  # every step of a sequence stays undoable (default 32)
         scene = bpy.context.scene
         sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
         scene.collection.objects.link(sun)
