@@ -652,7 +652,7 @@ def _one_per_data(results, scene, depsgraph=None):
     with other colours (computed for objects not in ``results``)."""
     groups = {}
     for baked in results:
-        groups.setdefault(baked.obj.data.name_full, []).append(baked)
+        groups.setdefault((baked.obj.type, baked.obj.data.name_full), []).append(baked)  # meshes and curves share names
     chosen = []
     for group in groups.values():
         unlit = [b for b in group if not checks.shaded_live(b.obj)]

@@ -403,3 +403,18 @@ def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
     result, text = _bake(torus)
     assert result == {"CANCELLED"} and "linked duplicates" in text
     assert [snapshot(torus), snapshot(twin)] == before
+
+
+def test_a_mesh_and_curves_of_the_same_name_are_each_baked(mods, no_live):
+    """Meshes and hair curves have separate name spaces: a mesh 'Shape' and curves 'Shape' are two
+    data-blocks, each baked, not one shared by linked duplicates (found by the soak run)."""
+    ball = _sphere("Ball")
+    ball.data.name = "Shape"
+    curves = mods.objects.new_curves_object("Strands", [[0, 0, 0], [0, 0, 1], [1, 0, 1]], [3], 0.01, kind="NONE")
+    curves.data.name = "Shape"
+    assert ball.data.name_full == curves.data.name_full
+    result, _ = _bake(ball, curves)
+    assert result == {"FINISHED"}
+    for obj in (ball, curves):
+        expected, _ = mods.bake.compute(obj, bpy.context.scene)
+        np.testing.assert_array_equal(_colours(obj), expected)
