@@ -378,7 +378,8 @@ class UserSession(RuleBasedStateMachine):
             if rgba is None:
                 assert again is None, name
             else:
-                np.testing.assert_allclose(again, rgba, atol=1e-5, err_msg=f"'{name}' after reopening")
+                # live objects are evaluated again: float rounding (seen: 1.4e-5), far below an 8-bit level
+                np.testing.assert_allclose(again, rgba, atol=1e-4, err_msg=f"'{name}' after reopening")
         self._push("reopened", first=True)
 
     def teardown(self):
