@@ -48,6 +48,9 @@ VIEW_KEY = "codim_view"
 """ID property on the object data: the view settings the positions were last projected with (``ndview``)."""
 VIEW_ERROR = "codim_view_error"
 """ID property on the object data: why the last re-projection failed, while it stands (``ndview``)."""
+JOINED = "codim_joined"
+"""ID property on the object data: [points, faces, points placed] when ``ndview.embed_joined`` last looked for
+points that came without n-D coordinates (its note, not ``ndview.EDITED_NOTE``, then tells the user)."""
 CYCLIC = "codim_cyclic"
 """ID property on hair curves data: per-strand closed flags (the first point is repeated at the end)."""
 MATERIAL_TAG = "codim_display"
@@ -102,8 +105,14 @@ def read_positions(data):
 
 
 def write_positions(data, positions):
-    """Set the 3D positions Blender draws from an (N, 3) array."""
-    data.attributes["position"].data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    """Set the 3D positions Blender draws from an (N, 3) array. Meshes take them through their
+    vertices, which also marks the vertex normals for recomputing (written through the "position"
+    attribute, the mesh keeps the normals of its old positions until it is reloaded)."""
+    values = np.ascontiguousarray(positions, dtype=np.float32).ravel()
+    if hasattr(data, "vertices"):
+        data.vertices.foreach_set("co", values)
+    else:
+        data.attributes["position"].data.foreach_set("vector", values)
     data.update_tag()
 
 
@@ -161,3 +170,24 @@ def read_root_frame(curves, n, dtype=np.float64):
     if any(c is None for row in parts for c in row):
         return None
     return np.stack([np.stack(row, axis=1) for row in parts], axis=1)
+
+
+def counts(data):
+    """[points, faces or strands] of ``data`` now (what :func:`write_nd` stamps)."""
+    return _counts(data)
+
+
+def stored_dimension(data, most=16):
+    """n of the n-D coordinates stored on ``data`` (``codim_p0`` ...), 0 when there are none."""
+    n = 0
+    while n <= most and _POSITION.format(n) in data.attributes:
+        n += 1
+    return n
+
+
+def write_nd_points(data, points):
+    """Rewrite the stored n-D coordinates (N, n) alone, keeping the stamp: derivatives written for
+    other counts stay unused (see :func:`read_nd`)."""
+    points = np.asarray(points)
+    for i in range(points.shape[1]):
+        write_attribute(data, _POSITION.format(i), points[:, i])

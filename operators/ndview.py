@@ -17,7 +17,8 @@ change settings without callbacks, so a ``frame_change_post`` handler re-project
 object whose view differs from the one it was last projected with (a key of the view settings is
 kept on the object data), which needs no knowledge of Blender's animation data layout. A view
 that puts points at or behind the n-D eye leaves the object as it was and says why in
-``Object.codim.note``. For n <= 3 the 3D positions are the points themselves.
+``Object.codim.note``. For n <= 3 the 3D positions are the points themselves. Points joined in
+from 3-space (Ctrl+J) are first placed in n-space where they are drawn (:func:`embed_joined`).
 """
 
 import bpy
@@ -203,6 +204,7 @@ def reproject(obj, *, fur=True):
     to it when ``fur``). Raises ValueError, leaving the object unchanged, when it cannot be
     projected; a note left by an earlier failed projection is cleared on success. Returns the
     positions written."""
+    embed_joined(obj)  # points joined in 3-space first get n-D coordinates of where they are drawn
     data = obj.data
     live = ndstore.TANGENT.format(0) in data.attributes and obj.codim.kind != "FUR"
     positions, tangents = projected_frames(obj) if live else project_object(obj, with_tangents=False)
@@ -312,7 +314,7 @@ def nd_frames(obj):
         return points, frame, degenerate, True
 
     frame, degenerate = _discrete(obj, points, k)
-    if ndstore.edited(data):
+    if ndstore.edited(data) and not list(data.get(ndstore.JOINED, []))[2:] > [0]:  # else embed_joined's note
         settings.note = EDITED_NOTE if obj.type == "MESH" else EDITED_CURVES_NOTE
     return points, frame, degenerate, False
 
@@ -333,7 +335,87 @@ def _discrete(obj, points, k):
 classes = ()
 
 
-_handlers = ((bpy.app.handlers.frame_change_post, _frame_change_post),)
+# ------------------------------------------------------------------------------------------------
+# points joined in 3-space: e.g. an ordinary mesh joined into a Clifford torus with Ctrl+J. Blender
+# fills their n-D coordinates with zeros, so the next n-D turn would draw them all at the origin:
+# embed_joined places them at x_4 = ... = x_n = 0 in the coordinates of the view they were joined in
+# (projection.embed), which that view projects back exactly, so nothing moves until the next turn,
+# which then turns them with the object. (A drawn point is the image of a whole line of n-D points;
+# the 3-flat the eye looks along is the one choice that needs no depth.) Their derivatives stay
+# unknown: the object is lit with discrete frames, as after any edit. It runs when an edited Codim
+# object's geometry changes (a depsgraph handler), before a re-projection and before a bake, once
+# per change of the point count (kept in ndstore.JOINED).
+
+
+def joined_view_rotation(obj):
+    """The n x n rotation of the view ``obj``'s positions were last projected with (read from
+    ``ndstore.VIEW_KEY``; the current view when that is missing or for another n)."""
+    n = obj.codim.ambient_dimension
+    key = str(obj.data.get(ndstore.VIEW_KEY, ""))
+    parts = key.split("|")
+    if n > 3 and len(parts) == 4 and parts[0] == str(n):
+        try:
+            angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
+            if len(angles) == n * (n - 1) // 2:
+                return projection.rotation_matrix(n, angles)
+        except ValueError:
+            pass
+    return view_rotation(obj)
+
+
+def _candidate(obj):
+    if obj is None or obj.type not in {"MESH", "CURVES"} or obj.mode == "EDIT" or obj.library is not None:
+        return False
+    settings = obj.codim
+    data = obj.data
+    if settings.kind not in {"SURFACE", "CURVE"} or data.library is not None or "position" not in data.attributes:
+        return False
+    if not ndstore.edited(data) or list(data.get(ndstore.JOINED, []))[:2] == ndstore.counts(data):
+        return False
+    return ndstore.has_nd(data, settings.ambient_dimension)
+
+
+def embed_joined(obj):
+    """Give the points of ``obj`` that have no n-D coordinates (all zero) but are drawn away from
+    the origin the n-D coordinates of where they are drawn. Returns how many were placed (0 when
+    none, or ``obj`` is not an edited Codim surface or curve) and says so in ``obj.codim.note``."""
+    if not _candidate(obj):
+        return 0
+    data = obj.data
+    n = obj.codim.ambient_dimension
+    points, _ = ndstore.read_nd(data, n)
+    drawn = ndstore.read_positions(data).astype(np.float64)
+    placed = ~points.any(axis=1) & drawn.any(axis=1)
+    count = int(np.count_nonzero(placed))
+    data[ndstore.JOINED] = ndstore.counts(data) + [count]
+    if not count:
+        return 0
+    points[placed] = projection.embed(drawn[placed], joined_view_rotation(obj))
+    ndstore.write_nd_points(data, points)
+    plural = "s" if count != 1 else ""
+    obj.codim.note = (
+        f"{count:,} joined point{plural} had no {n}-D coordinates: placed in {n}-space where "
+        f"{'they are' if plural else 'it is'} drawn, so n-D turns move them with the object "
+        "(lit with discrete frames)"
+    )
+    return count
+
+
+@persistent
+def _embed_joined_on_update(scene, depsgraph):
+    try:
+        for update in depsgraph.updates:
+            obj = update.id.original
+            if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
+                embed_joined(obj)
+    except Exception as error:  # a handler must never break the interface
+        print(f"Codim: placing joined points in n-space failed: {error}")
+
+
+_handlers = (
+    (bpy.app.handlers.frame_change_post, _frame_change_post),
+    (bpy.app.handlers.depsgraph_update_post, _embed_joined_on_update),
+)
 
 
 def register():

@@ -11,7 +11,7 @@ LAYERS = (
     {"ndstore", "handlers", "modifier_inputs"},  # saved keys, arrays; handlers; modifier inputs
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
     {"quality", "materials", "scene_data"},  # bake-time notes, the display material, lights and eye
-    {"live_shading"},  # live shading: the model as a modifier, never through the bake
+    {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
     {"bake"},  # the bake
     {"live", "cli", "export"},  # live re-bake and animation; the command line; export hooks
     {"panel", "properties", "add", "fur"},  # the user interface: panels, settings, operators
