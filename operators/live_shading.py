@@ -7,9 +7,9 @@ changes), the "Codim Shading" display material, and, for meshes, a ``codim_shadi
 attribute made active so Solid mode shows what the modifier stores. While an object is drawn as
 its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
 tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
-(:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed, so a
-lamp turn need not recompute them (deformed by modifiers or shape keys, objects are lit with the
-frames of what is drawn, as the bake does). Off, the modifier goes and nothing else of the
+(:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
+(deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
+bake does). Off, the modifier goes and nothing else of the
 user's changes. Objects lit in n-space ('AMBIENT') are
 not live: their light is the n-D light on n-D frames, which the bake (and Auto Re-Bake) computes;
 :func:`why_not_live` says so, as it says why any other object cannot be live. Blender re-evaluates
@@ -100,9 +100,9 @@ from, or None when they could not be (positions not finite)."""
 
 def keep_strand_tangents(obj, positions=None):
     """Keep ``obj``'s strand tangents as the ``ndstore.TANGENT`` attribute (object space): the
-    bake's polyline tangents (``frames.polyline_tangents``), so Blender need not recompute its own
-    on every update (a lamp turn re-evaluates the modifier) and live equals the bake also on
-    unevenly spaced points. Returns whether they were kept."""
+    bake's polyline tangents (``frames.polyline_tangents``), so live equals the bake also on
+    unevenly spaced points, where Blender's curve tangents (chord bisectors) differ by more than
+    an 8-bit level. Returns whether they were kept."""
     data = obj.data
     if positions is None:
         positions = ndstore.read_positions(data)

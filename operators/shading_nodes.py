@@ -382,9 +382,9 @@ def _fibre_frame(b, g, space):
     that modifiers make or change. On a polyline those are the bisector of the two chords
     (one-sided at the ends), which is the bake's chord-length central difference wherever the
     points are evenly spaced, as on the strands of Blender's hair node groups; on unevenly spaced
-    points the two differ to second order. Reading kept tangents costs less than either: Blender
-    recomputes its curve tangents on every update, and the bake's formula built from nodes costs
-    0.28 s more per update of 4.8M points (benchmarks/README.md)."""
+    points the two differ to second order, by more than 1/255 on bent strands. Reading kept
+    tangents costs what Blender's own cost (benchmarks/README.md); the bake's formula built from
+    nodes cost 0.28 s more per update of 4.8M points."""
     curve = b.node("GeometryNodeInputTangent").outputs[0]
     kept = b.attribute(ndstore.TANGENT.format(0))  # unit (``ndview.write_tangents``, ``live_shading``)
     if space.world:
