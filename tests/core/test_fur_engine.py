@@ -173,13 +173,13 @@ def test_coat_depth_clips_and_validates():
         fur.strand_points(np.zeros((1, 3)), np.ones((1, 3)), [1.0], 0)
 
 
-def test_end_to_end_fur_on_satin_sphere_is_vectorised_and_fast():
-    import time
-
+def test_end_to_end_fur_on_satin_sphere():
+    """100,000 strands of 8 points grown on the satin sphere (speed is benchmarks/bench_fur.py's):
+    each strand starts at its root, and the coat depth h (eq. 8) runs down the strand from its
+    tip's height above the root's tangent plane to 0 at the tip."""
     s = geometry.satin_sphere(nu=64, nv=32)
     tris = frames.triangulate_polygons(s.loops, s.loop_totals)
     normals, _ = geometry.surface_normals(s)
-    start = time.perf_counter()
     idx, bary = fur.sample_surface(s.points, tris, 100_000, seed=0)
     roots = fur.interpolate(s.points, tris, idx, bary)
     rn = fur.interpolate(normals, tris, idx, bary)
@@ -188,9 +188,13 @@ def test_end_to_end_fur_on_satin_sphere_is_vectorised_and_fast():
     ln = fur.strand_lengths(len(roots), 0.1, randomness=0.3, seed=2)
     pts = fur.strand_points(roots, d, ln, 7)
     h = fur.coat_depth(pts, roots, rn, np.full(len(roots), 8))
-    assert time.perf_counter() - start < 5.0
     assert pts.shape == (800_000, 3) and h.shape == (800_000,)
     assert np.all(h >= 0) and np.all(h <= 0.1 + 1e-12)
+    strands, depth = pts.reshape(-1, 8, 3), h.reshape(-1, 8)
+    np.testing.assert_array_equal(strands[:, 0], roots)
+    tip_height = np.einsum("ij,ij->i", strands[:, -1] - roots, rn)
+    np.testing.assert_allclose(depth[:, 0], tip_height, atol=1e-12)
+    assert np.all(depth[:, -1] == 0.0) and np.all(np.diff(depth, axis=1) <= 1e-12)
 
 
 # ---- moved from the Blender layer: seeds, normals, UV tangents, barycentric solve, strand growth
