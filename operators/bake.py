@@ -516,13 +516,19 @@ def _needs_view(settings, fur):
 def compute(obj, scene, *, depsgraph=None, progress=None):
     """The baked colours (N, 4) float32 of ``obj`` and the messages for the user, without writing
     anything. What is lit is what Blender draws (see the module notes): ``depsgraph`` evaluates the
-    modifiers and shape keys (default ``bpy.context.evaluated_depsgraph_get()``, asked for only
-    when the object has any). Raises BakeError."""
+    modifiers, shape keys and transforms (default ``bpy.context.evaluated_depsgraph_get()``, so a
+    script that moved the object, a lamp or the camera need not update the view layer first).
+    Raises BakeError."""
     if not bakeable(obj):
         raise BakeError(
             f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
             "with at least one point"
         )
+    if depsgraph is None and obj.codim.space == "PROJECTED":
+        try:  # the object, its lamps and the camera where they are now, not where last drawn
+            depsgraph = _depsgraph(scene, None)
+        except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError):
+            depsgraph = None  # no view layer to evaluate: the transforms as last evaluated
     reason = checks.refusal(obj)
     if reason is not None:
         raise BakeError(reason)

@@ -176,6 +176,26 @@ def test_two_lamps_add(mods):
     np.testing.assert_allclose(results["AB"], results["A"] + results["B"] - ambient, atol=2e-5)
 
 
+def test_a_script_need_not_update_the_view_layer_before_a_bake(mods):
+    """Moving the object, a lamp and the camera from a script, then baking at once, bakes them
+    where they are now (Blender updates world matrices only when the depsgraph is evaluated)."""
+    obj = _sphere()
+    obj.codim.k_specular, obj.codim.shininess = 0.5, 10.0
+    lamp = _sun((0.4, -0.3, 0.8))
+    camera = _camera()
+    _bake(mods, obj)
+    before = _colors(obj, mods)
+    obj.location = (0.5, 0.2, -0.3)
+    obj.rotation_euler = (0.4, 0.0, 0.9)
+    lamp.rotation_quaternion = Vector((-0.5, 0.4, 0.6)).normalized().to_track_quat("Z", "Y")
+    camera.location = (3.0, -4.0, 2.0)
+    mods.bake.bake_object(obj, bpy.context.scene)  # no view_layer.update() in between
+    moved = _colors(obj, mods)
+    assert np.abs(moved - before).max() > 0.1
+    _bake(mods, obj)  # the same, after an update
+    np.testing.assert_array_equal(moved, _colors(obj, mods))
+
+
 def test_point_lamp_matches_the_documented_sun_equivalent(mods):
     """Point lamp of P watts at distance r lights like a Sun of strength P / (4 pi r^2)."""
     scene = bpy.context.scene

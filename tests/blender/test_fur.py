@@ -414,10 +414,14 @@ def test_bake_conditioning_shadows_the_far_side(bake, fur, nd, empty_scene):
 def test_bake_coat_darkens_roots(bake, fur, nd, empty_scene):
     surface = _sphere()
     _sun_from_top(empty_scene)
+    # seen from the top, as lit; strands seen edge-on are left out: there the view term
+    # 1 / |n . v| of eq. 8 changes from one point of a strand to the next as fast as the depth does
+    empty_scene.camera.location, empty_scene.camera.rotation_euler = (0.0, 0.0, 6.0), (0.0, 0.0, 0.0)
     obj = fur.make_fur(surface, count=400, length=0.5, segments=2)
     _fibre_settings(obj, density=0.0)
     colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 3, 4)[:, :, :3].sum(axis=2)
-    lit = colour[:, -1] > 0.1 * 1.8 + 0.05  # tips well above ambient
+    facing = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).reshape(-1, 3, 3)[:, 0, 2] > 0.3
+    lit = (colour[:, -1] > 0.1 * 1.8 + 0.05) & facing  # tips well above ambient, not seen edge-on
     assert lit.sum() > 50
     assert np.allclose(colour[lit, 0], colour[lit, -1], atol=1e-5)  # no coat: uniform along the strand
     _fibre_settings(obj, density=0.5)
