@@ -326,7 +326,8 @@ def _similarity(b, M):
 
 class _Frame:
     """How one kind of geometry splits a direction x into tangent and normal parts (eqs. 1, 3),
-    with Blender's cheap operations: a cross product or a Power costs as much as ten additions."""
+    with Blender's cheap operations: a cross product or a Power costs seven to nine vector additions
+    (benchmarks/README.md, "Live shading")."""
 
     def __init__(self, b, f, is_normal):
         self.b, self.f, self.is_normal = b, f, is_normal
