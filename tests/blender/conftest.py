@@ -57,9 +57,11 @@ def empty_scene():
     yield bpy.context.scene
 
 
-# The bpy 4.2 wheel crashes while the interpreter shuts down after a glTF export (status 139, even
-# with every test passed; a three-line script that exports a cube does it too). There, the session
-# ends with its own exit status as soon as pytest is done, skipping the interpreter's teardown.
+# The 4.x bpy wheels do not shut down cleanly: 4.2 crashes while the interpreter shuts down after a
+# glTF export (status 139, even with every test passed; a three-line script that exports a cube
+# does it too), and 4.5 hangs after the whole Blender suite (Blender's own exit has run: its
+# leak report is printed; seen in .ci/run, not with any half of the suite). There, the session ends
+# with its own exit status as soon as pytest is done, skipping the interpreter's teardown.
 _status = [0]
 
 
@@ -68,7 +70,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    if bpy.app.version < (4, 3, 0):
+    if bpy.app.version < (5, 0, 0):
         sys.stdout.flush()
         sys.stderr.flush()
         shutil.rmtree(HOME, ignore_errors=True)
