@@ -113,6 +113,7 @@ def keep_strand_tangents(obj, positions=None):
         _kept[data.session_uid] = None
         return False
     ndstore.write_attribute(data, ndstore.TANGENT.format(0), tangent[:, 0], "FLOAT_VECTOR")
+    data.update_tag()  # 4.2 does not re-evaluate for an attribute written from a handler alone
     _kept[data.session_uid] = crc
     return True
 
