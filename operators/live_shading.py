@@ -9,11 +9,10 @@ its data, Codim keeps its tangents as attributes: Codim objects their pushed-for
 tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
 (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
 (deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
-bake does). Off, the modifier goes and nothing else of the
-user's changes. Objects lit in n-space ('AMBIENT') are
-not live: their light is the n-D light on n-D frames, which the bake (and Auto Re-Bake) computes;
-:func:`why_not_live` says so, as it says why any other object cannot be live. Blender re-evaluates
-the modifier itself whenever the object, its surface, a lamp or the camera changes; a
+bake does). Off, the modifier goes and nothing else of the user's changes. Objects lit in
+n-space ('AMBIENT') are not live: their light is the n-D light on n-D frames, which the bake
+(and Auto Re-Bake) computes; :func:`why_not_live` says so, as it says why any other object cannot
+be live. Blender re-evaluates the modifier itself whenever the object, its surface, a lamp or the camera changes; a
 ``depsgraph_update_post`` handler rebuilds a scene's group when lamps are added, removed or change
 type (the only changes that need Python), and a ``load_post`` handler rebuilds groups saved by an
 older version. A file saved with live objects shows, re-lights and renders them without Codim.
@@ -98,15 +97,17 @@ _kept = {}
 from, or None when they could not be (positions not finite)."""
 
 
-def keep_strand_tangents(obj, positions=None):
+def keep_strand_tangents(obj, positions=None, crc=None):
     """Keep ``obj``'s strand tangents as the ``ndstore.TANGENT`` attribute (object space): the
     bake's polyline tangents (``frames.polyline_tangents``), so live equals the bake also on
     unevenly spaced points, where Blender's curve tangents (chord bisectors) differ by more than
-    an 8-bit level. Returns whether they were kept."""
+    an 8-bit level. ``positions`` and their ``crc`` when the caller has them. Returns whether
+    they were kept."""
     data = obj.data
     if positions is None:
         positions = ndstore.read_positions(data)
-    crc = zlib.crc32(positions)
+    if crc is None:
+        crc = zlib.crc32(positions)
     try:
         tangent, _ = frames.polyline_tangents(positions, objects.curve_counts(data), objects.curve_cyclic(data))
     except ValueError:  # positions not finite: Blender's curve tangents, the bake refuses
@@ -131,7 +132,7 @@ def _check_strand_tangents(obj, data_changed):
     if uid in _kept and _kept[uid] == crc:
         return
     if obj.mode == "OBJECT":
-        keep_strand_tangents(obj, positions)
+        keep_strand_tangents(obj, positions, crc)
     else:
         _kept.pop(uid, None)
 
