@@ -334,7 +334,6 @@ def update_scene(scene):
 @persistent
 def _on_depsgraph_update(scene, depsgraph):
     try:
-        update_scene(scene)
         changed = {
             u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry
         }
@@ -344,6 +343,7 @@ def _on_depsgraph_update(scene, depsgraph):
                 if _strands(obj):
                     _check_strand_tangents(obj, obj.data in changed)
                 sync(obj)
+        update_scene(scene)  # last: a rebuild removes the old groups, which the updates may name
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: updating live shading failed: {error}")
 

@@ -2,9 +2,9 @@
 """Reading the scene's lamps and camera into the engine's lights and view, in world space.
 
 Every lamp visible in the viewport and in renders counts; its colour times its strength, mapped to
-the model's I_source as Cycles would brighten a white diffuse surface relative to a Sun of
-strength 1 (measured on Cycles 5.0: a point lamp of P watts at distance r lights like a Sun of
-strength P / (4 pi r^2); a small area lamp facing the surface like one of P / (pi r^2)):
+the model's I_source as Cycles would brighten a white diffuse surface relative to a Sun of strength
+1 (measured on Cycles 5.0: a point lamp of P watts at distance r lights like a Sun of strength P /
+(4 pi r^2); a small area lamp facing the surface like one of P / (pi r^2)):
 
 - Sun: directional, toward the light = the lamp's +Z axis (it shines along -Z); I_source = strength.
 - Point: positional (per point l = normalize(lamp - p)); I_source = P / (4 pi r^2).
@@ -12,30 +12,25 @@ strength P / (4 pi r^2); a small area lamp facing the surface like one of P / (p
 - Area: positional at its centre; I_source = P max(cos theta, 0) / (pi r^2), theta the angle between
   its -Z axis and the object (one-sided, shape and spread ignored).
 
-The engine takes one colour per light, so the falloff with distance, the spot mask and the area
-cosine are evaluated once per object, at r = the distance from the lamp to the centre of the object's
-bounding box (at least ``MIN_DISTANCE``), not per point; the lamp's soft-shadow radius is ignored.
-A scene without lamps gets :data:`DEFAULT_LIGHT`: white, I_source = 1, directional from the upper
-left in front of the camera (the light of the paper's figures), or from the front upper left of the
-world (-X, -Y, +Z) when there is no camera either; callers say so to the user. The view is the scene
-camera: perspective (and panoramic) cameras give an eye position (per-point view directions),
-orthographic ones a single direction toward the camera (its +Z axis).
+The mapping is described once, in ``codim_addon.equations.lamp``, which live shading's nodes
+evaluate too; here it is evaluated with numpy. The engine takes one colour per light, so the falloff
+with distance, the spot mask and the area cosine are evaluated once per object, at r = the distance
+from the lamp to the centre of the object's bounding box (at least ``equations.MIN_DISTANCE``), not
+per point; the lamp's soft-shadow radius is ignored. A scene without lamps gets
+:data:`DEFAULT_LIGHT`: white, I_source = 1, directional from the upper left in front of the camera
+(the light of the paper's figures), or from the front upper left of the world (-X, -Y, +Z) when
+there is no camera either; callers say so to the user. The view is the scene camera: perspective
+(and panoramic) cameras give an eye position (per-point view directions), orthographic ones a single
+direction toward the camera (its +Z axis).
 """
-
-import math
 
 import numpy as np
 
-from ..codim_addon import shading
-
-MIN_DISTANCE = 1e-3
-"""Smallest lamp-to-object distance (metres) used in the falloff, so a lamp inside an object stays finite."""
+from ..codim_addon import equations, shading
+from ..codim_addon.numpy_builder import NumpyBuilder
 
 DEFAULT_LIGHT = "no lamps in the scene: lit by a default white light from the upper left"
 """The note given when the default light is used."""
-
-_DEFAULT_CAMERA_DIRECTION = np.array([-1.0, 1.0, 1.0]) / math.sqrt(3.0)  # camera space: left, up, toward viewer
-_DEFAULT_WORLD_DIRECTION = np.array([-1.0, -1.0, 1.0]) / math.sqrt(3.0)  # world: left, front, up
 
 
 def _matrix(obj, depsgraph=None):
@@ -72,48 +67,35 @@ def _unit(v):
     return v / length if length > 0 else v
 
 
-def _smoothstep(edge0, edge1, x):
-    if edge1 <= edge0:
-        return 1.0 if x >= edge0 else 0.0
-    t = min(max((x - edge0) / (edge1 - edge0), 0.0), 1.0)
-    return t * t * (3.0 - 2.0 * t)
+def _light(lamp, centre):
+    """The engine's light of ``lamp`` (an ``equations.Lamp`` of numbers), by ``equations.lamp``."""
+    b = NumpyBuilder()
+    direction, colour = equations.lamp(
+        b, lamp.kind, lamp.colour, lamp.power, lamp.matrix, lamp.axis, lamp.spot_size, lamp.spot_blend,
+        centre, np.zeros(3), None,
+    )  # fmt: skip
+    colour = tuple(float(c) for c in colour)
+    if lamp.kind == equations.SUN:
+        return shading.Light(color=colour, direction=tuple(float(c) for c in direction))
+    return shading.Light(color=colour, position=tuple(float(c) for c in b.transform_point(lamp.matrix, np.zeros(3))))
 
 
 def _lamp_light(lamp, centre, depsgraph=None):
     data = lamp.data
-    m = _matrix(lamp, depsgraph)
-    rgb = np.asarray(data.color, dtype=np.float64) * float(data.energy)
-    if data.type == "SUN":
-        return shading.Light(color=tuple(np.maximum(rgb, 0.0)), direction=tuple(_unit(m[:3, 2])))
-    position = m[:3, 3]
-    offset = np.asarray(centre, dtype=np.float64) - position
-    r = max(float(np.linalg.norm(offset)), MIN_DISTANCE)
-    toward_object = offset / r
-    axis = _unit(-m[:3, 2])  # the lamp shines along its -Z axis
-    cos_theta = float(np.dot(axis, toward_object))
-    if data.type == "AREA":
-        factor = max(cos_theta, 0.0) / (math.pi * r * r)
-    else:
-        factor = 1.0 / (4.0 * math.pi * r * r)
-        if data.type == "SPOT":
-            cos_half = math.cos(0.5 * float(data.spot_size))
-            smooth = (1.0 - cos_half) * float(data.spot_blend)
-            if cos_theta <= cos_half:
-                factor = 0.0
-            elif smooth > 0.0:
-                factor *= _smoothstep(0.0, smooth, cos_theta - cos_half)
-    return shading.Light(color=tuple(np.maximum(rgb * factor, 0.0)), position=tuple(position))
+    spot = {}
+    if data.type == "SPOT":
+        spot = {"spot_size": float(data.spot_size), "spot_blend": float(data.spot_blend)}
+    described = equations.Lamp(
+        equations.LAMP_TYPES[data.type], tuple(data.color), float(data.energy), _matrix(lamp, depsgraph), **spot
+    )
+    return _light(described, np.asarray(centre, dtype=np.float64))
 
 
 def default_light(scene, depsgraph=None):
     """The light used when the scene has no lamps (see the module docstring)."""
     camera = scene.camera
-    if camera is not None:
-        m = _matrix(camera, depsgraph)
-        direction = _unit(m[:3, :3] @ _DEFAULT_CAMERA_DIRECTION)
-    else:
-        direction = _DEFAULT_WORLD_DIRECTION
-    return shading.Light(color=(1.0, 1.0, 1.0), direction=tuple(direction))
+    lamp = equations.default_lamp(None if camera is None else _matrix(camera, depsgraph))
+    return _light(lamp, np.zeros(3))
 
 
 def scene_lights(scene, centre=(0.0, 0.0, 0.0), depsgraph=None):

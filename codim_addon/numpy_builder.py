@@ -1,0 +1,157 @@
+"""The numpy backend of ``equations``: each builder operation evaluated at once on numpy arrays, with
+the safe conventions of Blender's math nodes (a division by 0 gives 0, the inverse square root of 0
+gives 0, the square root and logarithm of a non-positive number 0), so the values equal what the
+node tree computes. Per-point scalars have shape (N, 1), vectors (N, 3); single values are Python
+numbers, shape (1,) scalars, (3,) vectors and (4, 4) matrices (None, an unlinked matrix socket, is
+the identity), so numpy's broadcasting mixes them as Geometry Nodes mixes fields and single values.
+A condition that is a single value picks its branch; a per-point one selects per point. Frames and
+labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the exact reference;
+float32 is Blender's precision.
+"""
+
+import contextlib
+
+import numpy as np
+
+
+class NumpyBuilder:
+    def __init__(self, dtype=np.float64):
+        self.dtype = np.dtype(dtype)
+
+    def _a(self, x):
+        if isinstance(x, np.ndarray) and x.dtype == bool:
+            return x
+        return np.asarray(x, dtype=self.dtype)
+
+    # structure: nothing to build
+    def frame(self, label):
+        return contextlib.nullcontext()
+
+    def name(self, value, label):
+        return value
+
+    def call(self, group, **inputs):
+        return group.function(self, **inputs)
+
+    # scalars (and, elementwise, vectors)
+    def add(self, a, b):
+        return self._a(a) + self._a(b)
+
+    def sub(self, a, b):
+        return self._a(a) - self._a(b)
+
+    def mul(self, a, b):
+        return self._a(a) * self._a(b)
+
+    def div(self, a, b):
+        a, b = np.broadcast_arrays(self._a(a), self._a(b))
+        with np.errstate(all="ignore"):
+            return np.where(b == 0, self.dtype.type(0), a / np.where(b == 0, 1, b))
+
+    def maximum(self, a, b):
+        return np.maximum(self._a(a), self._a(b))
+
+    def minimum(self, a, b):
+        return np.minimum(self._a(a), self._a(b))
+
+    def absolute(self, a):
+        return np.abs(self._a(a))
+
+    def sqrt(self, a):
+        return np.sqrt(np.maximum(self._a(a), 0))
+
+    def inverse_sqrt(self, a):
+        a = self._a(a)
+        with np.errstate(all="ignore"):
+            return np.where(a > 0, 1 / np.sqrt(np.where(a > 0, a, 1)), self.dtype.type(0))
+
+    def power(self, a, b):
+        a, b = np.broadcast_arrays(self._a(a), self._a(b))
+        with np.errstate(all="ignore"):
+            return np.where((a < 0) & (b != np.round(b)), self.dtype.type(0), np.power(a, b))
+
+    def exp(self, a):
+        with np.errstate(over="ignore"):
+            return np.exp(self._a(a))
+
+    def log(self, a):
+        a = self._a(a)
+        with np.errstate(all="ignore"):
+            return np.where(a > 0, np.log(np.where(a > 0, a, 1)), self.dtype.type(0))
+
+    def cos(self, a):
+        return np.cos(self._a(a))
+
+    def clamp01(self, a):
+        return np.clip(self._a(a), 0, 1)
+
+    # comparisons and logic
+    def greater(self, a, b):
+        return np.asarray(self._a(a) > self._a(b))
+
+    def less_equal(self, a, b):
+        return np.asarray(self._a(a) <= self._a(b))
+
+    def equal(self, a, b):
+        return np.asarray(self._a(a) == self._a(b))
+
+    def logical_and(self, a, b):
+        return np.logical_and(a, b)
+
+    def logical_not(self, a):
+        return np.logical_not(a)
+
+    def select(self, condition, false, true):
+        c = np.asarray(condition)
+        if c.size == 1:
+            return self._a(true if bool(c.reshape(-1)[0]) else false)
+        return np.where(c, self._a(true), self._a(false))
+
+    # vectors
+    def dot(self, a, b):
+        return np.sum(self._a(a) * self._a(b), axis=-1, keepdims=True)
+
+    def length(self, a):
+        return np.sqrt(self.dot(a, a))
+
+    def unit(self, a):
+        return self._a(a) * self.inverse_sqrt(self.dot(a, a))
+
+    def vadd(self, a, b):
+        return self._a(a) + self._a(b)
+
+    def vsub(self, a, b):
+        return self._a(a) - self._a(b)
+
+    def vmul(self, a, b):
+        return self._a(a) * self._a(b)
+
+    def vscale(self, a, s):
+        return self._a(a) * self._a(s)
+
+    def vmul_add(self, a, b, c):
+        return self._a(a) * self._a(b) + self._a(c)
+
+    def vmaximum(self, a, b):
+        return np.maximum(self._a(a), self._a(b))
+
+    def vminimum(self, a, b):
+        return np.minimum(self._a(a), self._a(b))
+
+    def cross(self, a, b):
+        return np.cross(self._a(a), self._a(b))
+
+    # matrices (4 x 4, acting on column vectors)
+    def transform_point(self, matrix, p):
+        if matrix is None:  # an unlinked matrix socket: the identity
+            return self._a(p)
+        m = self._a(matrix)
+        return self._a(p) @ m[:3, :3].T + m[:3, 3]
+
+    def transform_direction(self, matrix, d):
+        if matrix is None:
+            return self._a(d)
+        return self._a(d) @ self._a(matrix)[:3, :3].T
+
+    def invert(self, matrix):
+        return np.linalg.inv(self._a(matrix))
