@@ -61,7 +61,7 @@ SPLIT = Group(
     "Codim Split",
     inputs=(("f", "VECTOR", (0.0, 0.0, 1.0)), ("x", "VECTOR", (0.0, 0.0, 1.0)), ("Fibre", "BOOLEAN", False)),
     outputs=(("a", "FLOAT", 0.0), ("x_N^2", "FLOAT", 0.0)),
-    function=lambda b, f, x, Fibre: _split(b, f, x, Fibre),
+    function=lambda b, **i: _split(b, i["f"], i["x"], i["Fibre"]),
     description="eqs. 1, 3: a unit direction x split by the frame vector f (a surface's normal, a fibre's tangent)",
 )
 

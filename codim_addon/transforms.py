@@ -9,6 +9,9 @@ determinant.
 
 import numpy as np
 
+from . import equations
+from .numpy_builder import NumpyBuilder
+
 __all__ = ["FLOAT32_AXES", "apply", "fur_to_world", "scale_problem", "similarity_scale", "unit_rows"]
 
 
@@ -33,12 +36,11 @@ def unit_rows(v):
 
 def similarity_scale(linear):
     """s when ``linear`` (3, 3) is s times a rotation (or reflection): then normals turn with it
-    unchanged in length and lengths scale by s; None for a shear or a non-uniform scale."""
-    gram = linear.T.astype(np.float64) @ linear
-    s2 = float(np.trace(gram)) / 3.0
-    if s2 > 0 and np.allclose(gram, s2 * np.eye(3), rtol=0.0, atol=1e-6 * s2):
-        return float(np.sqrt(s2))
-    return None
+    unchanged in length and lengths scale by s; None for a shear or a non-uniform scale. The test
+    is ``equations.similarity``, the one live shading's nodes evaluate."""
+    columns = np.asarray(linear, dtype=np.float64).T
+    similar, s = equations.similarity(NumpyBuilder(), *columns)
+    return float(np.reshape(s, -1)[0]) if bool(similar) else None
 
 
 def fur_to_world(normal, depth, linear=None):
