@@ -184,14 +184,12 @@ def _lamp_term(b, **i):
             b.select(i["Attenuated"], 1.0, attenuation(b, i["h log(1 - rho)"], path_factor(b, nl), i["1/sin_out"])),
         )
         w = b.name(b.select(fibre, b.select(i["Self-Shadowing"], 1.0, one_sided(b, al)), fur), "w")
+    S = specular_cosine(b, al, l_N2, i["a_v"], i["v_N^2"], l, i["v"], fibre)
     with b.frame("I (k_d C sin^p + k_s C_s clamp(S)^e) w"):
         colour = b.vmul_add(b.vmul(intensity, i["k_d C"]), b.mul(sin_p, w), i["Colour In"])
-    with_specular = b.vmul_add(
-        b.vmul(intensity, i["k_s C_s"]),
-        b.mul(highlight(b, specular_cosine(b, al, l_N2, i["a_v"], i["v_N^2"], l, i["v"], fibre), i["e"]), w),
-        colour,
-    )
-    return {"Colour Out": b.select(i["Specular"], colour, with_specular)}
+        specular = b.mul(highlight(b, S, i["e"]), w)
+        with_specular = b.vmul_add(b.vmul(intensity, i["k_s C_s"]), specular, colour)
+        return {"Colour Out": b.name(b.select(i["Specular"], colour, with_specular), "colour")}
 
 
 _V = (0.0, 0.0, 0.0)

@@ -323,11 +323,24 @@ def live_objects(scene):
     return [obj for obj in scene.objects if is_live(obj)]
 
 
-def update_scene(scene):
-    """Rebuild ``scene``'s group when its lamps changed. Returns whether it was rebuilt."""
+BUILD_FAILED = "Live shading could not follow the scene's lamps ({error}); it shows the light of the lamps before"
+
+
+def update_scene(scene, check_content=False):
+    """Rebuild ``scene``'s group when its lamps changed (with ``check_content`` also when it is not
+    what this version builds: a file saved by another version). Returns whether it was rebuilt. A
+    failed rebuild leaves the group as it was and says why in the note of the scene's live objects."""
     if shading_nodes.find_group(scene) is None:
         return False
-    _, rebuilt = shading_nodes.ensure_group(scene, scene_data.lamps(scene))
+    try:
+        _, rebuilt = shading_nodes.ensure_group(scene, scene_data.lamps(scene), check_content=check_content)
+    except shading_nodes.BuildError as error:
+        for obj in live_objects(scene):
+            obj.codim.note = BUILD_FAILED.format(error=error)
+        raise
+    for obj in live_objects(scene):
+        if obj.codim.note.startswith(BUILD_FAILED.partition("(")[0]):
+            obj.codim.note = ""
     return rebuilt
 
 
@@ -352,7 +365,7 @@ def _on_depsgraph_update(scene, depsgraph):
 def _on_load(*_args):
     for scene in bpy.data.scenes:
         try:
-            update_scene(scene)
+            update_scene(scene, check_content=True)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
 

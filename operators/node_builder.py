@@ -406,6 +406,7 @@ def build_group(group, groups):
     """The node group of the described ``group``: an existing one of the same content, or the
     one just built. Recorded in ``groups``."""
     tree = bpy.data.node_groups.new(group.name, "GeometryNodeTree")
+    tree[GROUP_TAG] = group.name
     try:
         tree.description = group.description
         new_interface(tree, group.inputs, group.outputs)
@@ -426,7 +427,6 @@ def build_group(group, groups):
         bpy.data.node_groups.remove(tree)
         tree = same
     else:
-        tree[GROUP_TAG] = group.name
         tree[HASH_TAG] = digest
     groups[group.name] = tree
     return tree
