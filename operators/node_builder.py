@@ -402,9 +402,29 @@ def fill(tree, inputs, outputs, function, groups):
     return b
 
 
+_digests = {}
+"""``equations.Group`` name -> the content hash of its group as this session builds it."""
+
+
+def _existing(name, digest, exclude=None):
+    return next(
+        (
+            t
+            for t in bpy.data.node_groups
+            if t != exclude and t.get(GROUP_TAG) == name and t.get(HASH_TAG) == digest and t.library is None
+        ),
+        None,
+    )
+
+
 def build_group(group, groups):
     """The node group of the described ``group``: an existing one of the same content, or the
-    one just built. Recorded in ``groups``."""
+    one just built (once per session, the content is known and a group of it is reused without
+    building). Recorded in ``groups``."""
+    tree = _existing(group.name, _digests[group.name]) if group.name in _digests else None
+    if tree is not None:
+        groups[group.name] = tree
+        return tree
     tree = bpy.data.node_groups.new(group.name, "GeometryNodeTree")
     tree[GROUP_TAG] = group.name
     try:
@@ -414,15 +434,8 @@ def build_group(group, groups):
     except BaseException:
         bpy.data.node_groups.remove(tree)
         raise
-    digest = content_hash(tree)
-    same = next(
-        (
-            t
-            for t in bpy.data.node_groups
-            if t != tree and t.get(GROUP_TAG) == group.name and t.get(HASH_TAG) == digest and t.library is None
-        ),
-        None,
-    )
+    digest = _digests[group.name] = content_hash(tree)
+    same = _existing(group.name, digest, exclude=tree)
     if same is not None:
         bpy.data.node_groups.remove(tree)
         tree = same

@@ -46,11 +46,12 @@ def blender_ext(*args):
     return subprocess.run(command, capture_output=True, text=True)
 
 
-def build(output_dir):
-    """Build and validate the extension zip into ``output_dir``; returns its path."""
+def build(output_dir, source_dir=ROOT):
+    """Build and validate the extension zip of ``source_dir`` (this checkout) into ``output_dir``;
+    returns its path."""
     output_dir = pathlib.Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    done = blender_ext("build", "--source-dir", str(ROOT), "--output-dir", str(output_dir))
+    done = blender_ext("build", "--source-dir", str(source_dir), "--output-dir", str(output_dir))
     zips = sorted(output_dir.glob("codim-*.zip"), key=lambda p: p.stat().st_mtime)
     if done.returncode != 0 or not zips:
         raise RuntimeError(f"blender_ext build failed:\n{done.stdout}{done.stderr}")
