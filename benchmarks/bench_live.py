@@ -12,10 +12,13 @@ engine, in the same run, through the installed extension (tests/blender_wheel.st
 Each figure is the median of ``--repeat`` lamp turns (the re-bake includes the depsgraph update
 that shows its colours); the live and re-bake figures are interleaved over ``--rounds`` rounds and
 the smallest round median is kept (the machine is shared). Also measured: the re-bake with its
-cache emptied, and the live update with Blender's own curve tangents instead of the kept ones.
+cache emptied, the live update with Blender's own curve tangents instead of the kept ones, and the
+Geometry Nodes floor (:func:`_floor_group`) for the same lamp turn. ``--baseline REV`` measures
+this checkout and REV each in processes of their own, interleaved, in one run.
 Writes benchmarks/results/live.json and, with matplotlib, benchmarks/plots/live.png.
 
-    .venv/bin/python benchmarks/bench_live.py [--repeat 5] [--rounds 3] [--strands 2408448]
+    .venv/bin/python benchmarks/bench_live.py [--repeat 5] [--rounds 3] [--strands 2408448] [--segments 1]
+        [--baseline ec07e6e]
 """
 
 import argparse
@@ -24,6 +27,8 @@ import json
 import os
 import pathlib
 import statistics
+import sys
+import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -106,15 +111,70 @@ def _node_costs(bpy, obj, modifier, lamp, repeat):
     return costs
 
 
+def _floor_group(bpy, lamp):
+    """The Geometry Nodes floor: one colour per point stored, depending on the lamp (the point's
+    position plus the lamp's rotation, from Object Info), nothing else computed."""
+    tree = bpy.data.node_groups.new("Floor", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    group_in, group_out = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    info = tree.nodes.new("GeometryNodeObjectInfo")
+    info.inputs["Object"].default_value = lamp
+    add = tree.nodes.new("ShaderNodeVectorMath")
+    tree.links.new(tree.nodes.new("GeometryNodeInputPosition").outputs[0], add.inputs[0])
+    tree.links.new(info.outputs["Rotation"], add.inputs[1])
+    store = tree.nodes.new("GeometryNodeStoreNamedAttribute")
+    store.data_type, store.domain = "FLOAT_COLOR", "POINT"
+    store.inputs["Name"].default_value = "codim_shading"
+    tree.links.new(group_in.outputs[0], store.inputs[0])
+    tree.links.new(add.outputs[0], next(s for s in store.inputs if s.name == "Value" and s.enabled))
+    tree.links.new(store.outputs[0], group_out.inputs[0])
+    return tree
+
+
+def _compare(args):
+    """This checkout and ``--baseline`` each measured in a process of its own, in this run."""
+    import revisions
+
+    work = pathlib.Path(tempfile.mkdtemp(prefix="codim-bench-live-"))
+    zips = {"current": revisions.build_zip(None, work), "baseline": revisions.build_zip(args.baseline, work)}
+    passed = ["--repeat", str(args.repeat), "--rounds", "1", "--strands", str(args.strands)]
+    passed += ["--segments", str(args.segments)]
+    rounds = {"current": [], "baseline": []}
+    for _ in range(args.rounds):  # interleaved: the machine is shared
+        for label, zip_path in zips.items():
+            rounds[label].append(revisions.child(__file__, zip_path, passed))
+    best = {label: min(runs, key=lambda r: r["fur"]["live_s"]) for label, runs in rounds.items()}
+    results = {"baseline_revision": args.baseline, "command": " ".join(sys.argv[1:]), **best}
+    results["live_current_over_baseline"] = round(
+        best["current"]["fur"]["live_s"] / best["baseline"]["fur"]["live_s"], 3
+    )
+    out = pathlib.Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    for label, r in best.items():
+        fur_r = r["fur"]
+        print(
+            f"{label}: live {fur_r['live_s'] * 1e3:.0f} ms, floor {fur_r.get('floor_s', float('nan')) * 1e3:.0f} ms, "
+            f"live / floor {fur_r.get('live_over_floor', float('nan')):.2f}, mesh live {r['mesh']['live_update_ms']} ms"
+        )
+    print(f"live, this checkout / {args.baseline}: {results['live_current_over_baseline']:.3f}; wrote {out}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--strands", type=int, default=2_408_448)
+    parser.add_argument("--segments", type=int, default=1, help="segments per strand (Codim's default is 2)")
+    parser.add_argument("--zip", help="measure this extension zip instead of this checkout's")
+    parser.add_argument("--baseline", help="a git revision to measure too, in processes of their own")
     parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "live.json"))
     parser.add_argument("--plot", default=str(ROOT / "benchmarks" / "plots" / "live.png"))
     args = parser.parse_args()
-    codim = blender_wheel.start()
+    if args.baseline:
+        return _compare(args)
+    codim = blender_wheel.start(zip_path=args.zip)
     import bpy
 
     def module(name):
@@ -133,7 +193,7 @@ def main():
     results = {"blender": bpy.app.version_string, "repeat": args.repeat, "cpu_count": os.cpu_count()}
 
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
-    coat = fur.make_fur(surface, count=args.strands, length=0.15, segments=1, radius=0.002, seed=1)
+    coat = fur.make_fur(surface, count=args.strands, length=0.15, segments=args.segments, radius=0.002, seed=1)
     coat.codim.density = 0.5
     coat.codim.k_specular = 0.1
     surface.hide_viewport = True
@@ -158,12 +218,18 @@ def main():
         coat.update_tag()
         bpy.context.view_layer.update()
 
-    rounds = {"rebake": [], "rebake_cold": [], "live": [], "live_blender_tangents": []}
+    rounds = {"rebake": [], "rebake_cold": [], "floor": [], "live": [], "live_blender_tangents": []}
+    floor_group = _floor_group(bpy, lamp)
     for _ in range(args.rounds):
         coat.codim.live = False  # the re-bake as a user without Live has it
         bpy.context.view_layer.update()
         rounds["rebake"].append(_median_update(bpy, lamp, args.repeat, before=rebake))
         rounds["rebake_cold"].append(_median_update(bpy, lamp, args.repeat, before=rebake_cold))
+        floor = coat.modifiers.new("Floor", "NODES")
+        floor.node_group = floor_group
+        bpy.context.view_layer.update()
+        rounds["floor"].append(_median_update(bpy, lamp, args.repeat))
+        coat.modifiers.remove(floor)
         coat.codim.live = True
         bpy.context.view_layer.update()
         modifier = live_shading.modifier(coat)
@@ -180,6 +246,8 @@ def main():
         "live_s": round(best["live"], 4),
         "live_blender_tangents_s": round(best["live_blender_tangents"], 4),
         "live_over_rebake": round(best["live"] / best["rebake"], 3),
+        "floor_s": round(best["floor"], 4),
+        "live_over_floor": round(best["live"] / best["floor"], 3),
         "live_over_rebake_cache_emptied": round(best["live"] / best["rebake_cold"], 3),
         "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
         "goal": "live <= 1/3 of the re-bake",
@@ -216,6 +284,8 @@ def main():
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {out}")
+    if not args.plot:
+        return
     try:
         import matplotlib
 

@@ -8,7 +8,7 @@ import pathlib
 
 OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
-    {"ndstore", "handlers", "modifier_inputs"},  # saved keys, arrays; handlers; modifier inputs
+    {"ndstore", "handlers", "modifier_inputs", "node_builder"},  # saved keys; handlers; modifier inputs; nodes
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
     {"quality", "materials", "scene_data"},  # bake-time notes, the display material, lights and eye
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
