@@ -39,6 +39,9 @@ class Group:
     outputs: tuple
     function: object
     description: str = ""
+    shared: bool = True
+    """Whether the group's content depends only on the description (one node group for every
+    scene), not on what it was made for (a scene's lamps)."""
 
 
 # ------------------------------------------------------------------------------------------------
@@ -265,6 +268,45 @@ def default_lamp(camera_matrix):
 # the sum
 
 
+LAMPS_PER_GROUP = 8
+"""Lamp terms per "Codim Lamps" group: a node tree's links cost more the more sockets it holds,
+so many lamps are built as several small trees (benchmarks/README.md, "Lamps")."""
+
+_LAMP_INPUTS = ("Type", "Colour", "Power", "Lamp", "Axis", "Spot Size", "Spot Blend")
+_SHARED_INPUTS = tuple(item for item in LAMP_TERM.inputs if item[0] not in _LAMP_INPUTS)
+
+
+def lamps_group(lamps, first=0):
+    """The terms of ``lamps`` (numbered from ``first``), each added to ``Colour In`` in turn: a
+    group of its own, whose inputs are what every lamp term shares. A lamp may be a function of
+    the builder returning its :class:`Lamp`, for values that must be made where the term is."""
+
+    def function(b, **shared):
+        colour = shared["Colour In"]
+        for lamp_ in lamps:
+            lamp_ = lamp_(b) if callable(lamp_) else lamp_
+            own = {
+                "Type": lamp_.kind,
+                "Colour": lamp_.colour,
+                "Power": lamp_.power,
+                "Lamp": lamp_.matrix,
+                "Axis": lamp_.axis,
+                "Spot Size": lamp_.spot_size,
+                "Spot Blend": lamp_.spot_blend,
+            }
+            colour = b.call(LAMP_TERM, **{**shared, **own, "Colour In": colour})["Colour Out"]
+        return {"Colour Out": colour}
+
+    return Group(
+        f"Codim Lamps {first + 1}-{first + len(lamps)}",
+        inputs=_SHARED_INPUTS,
+        outputs=LAMP_TERM.outputs,
+        function=function,
+        description="The terms of the scene's lamps, one Lamp Term each",
+        shared=False,
+    )
+
+
 def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shadowing, h=0.0, rho=0.0):
     """RGB of MODEL.md's "Putting it together", clamped to [0, 1]:
     k_a C + sum_i I_i cond_i atten_i (k_d C sin^p(alpha_i) + k_s C_s clamp(S_i)^e).
@@ -274,7 +316,9 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
     values there. Fibres with a root normal ``n`` are conditioned (eq. 6) when ``self_shadowing``,
     attenuated (eq. 8) by a coat of density ``rho`` > 0 above them (depth ``h``); surfaces are lit
     one-sided (eq. 6a) when ``self_shadowing``. ``material`` is a dict: C, k_a, k_d, k_s, e (the
-    shininess), C_s, p (the diffuse exponent), Root Normals (whether fibres have roots)."""
+    shininess), C_s, p (the diffuse exponent), Root Normals (whether fibres have roots). ``lamps``
+    are :class:`Lamp` (or functions of the builder returning one, see :func:`lamps_group`), at
+    least one."""
     m = material
     with b.frame("material"):
         kdC = b.name(b.vscale(m["C"], m["k_d"]), "k_d C")
@@ -288,39 +332,31 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
         attenuated = b.name(b.logical_and(roots, b.greater(rho, 0.0)), "attenuated")
         h_log = b.name(b.mul(h, log_keep(b, rho)), "h log(1 - rho)")
         out_factor = b.name(path_factor(b, b.dot(n, v)), "1/sin_out")
-    for lamp_ in lamps:
-        colour = b.call(
-            LAMP_TERM,
-            **{
-                "Colour In": colour,
-                "Type": lamp_.kind,
-                "Colour": lamp_.colour,
-                "Power": lamp_.power,
-                "Lamp": lamp_.matrix,
-                "Axis": lamp_.axis,
-                "Spot Size": lamp_.spot_size,
-                "Spot Blend": lamp_.spot_blend,
-                "Centre": centre,
-                "To Space": to_space,
-                "P": P,
-                "f": f,
-                "Fibre": fibre,
-                "v": v,
-                "a_v": a_v,
-                "v_N^2": v_N2,
-                "n": n,
-                "Self-Shadowing": self_shadowing,
-                "Conditioned": conditioned,
-                "Attenuated": attenuated,
-                "h log(1 - rho)": h_log,
-                "1/sin_out": out_factor,
-                "p": m["p"],
-                "e": m["e"],
-                "Specular": specular,
-                "k_d C": kdC,
-                "k_s C_s": ksCs,
-            },
-        )["Colour Out"]
+    shared = {
+        "Colour In": colour,
+        "Centre": centre,
+        "To Space": to_space,
+        "P": P,
+        "f": f,
+        "Fibre": fibre,
+        "v": v,
+        "a_v": a_v,
+        "v_N^2": v_N2,
+        "n": n,
+        "Self-Shadowing": self_shadowing,
+        "Conditioned": conditioned,
+        "Attenuated": attenuated,
+        "h log(1 - rho)": h_log,
+        "1/sin_out": out_factor,
+        "p": m["p"],
+        "e": m["e"],
+        "Specular": specular,
+        "k_d C": kdC,
+        "k_s C_s": ksCs,
+    }
+    for first in range(0, len(lamps), LAMPS_PER_GROUP):
+        shared["Colour In"] = b.call(lamps_group(lamps[first : first + LAMPS_PER_GROUP], first), **shared)["Colour Out"]
+    colour = shared["Colour In"]
     with b.frame("clamp to [0, 1]"):
         return b.name(b.vmaximum(b.vminimum(colour, (1.0, 1.0, 1.0)), (0.0, 0.0, 0.0)), "colour")
 

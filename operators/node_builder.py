@@ -97,6 +97,8 @@ class NodeBuilder:
 
     def set(self, socket, value):
         if isinstance(value, bpy.types.NodeSocket):
+            if value.id_data != self.tree:
+                raise ValueError(f"{value.node.name}.{value.name} is in {value.id_data.name}, not {self.tree.name}")
             self.tree.links.new(value, socket)
         elif isinstance(value, Driven):
             socket.default_value = _socket_value(socket, value.default)
@@ -421,7 +423,7 @@ def build_group(group, groups):
     """The node group of the described ``group``: an existing one of the same content, or the
     one just built (once per session, the content is known and a group of it is reused without
     building). Recorded in ``groups``."""
-    tree = _existing(group.name, _digests[group.name]) if group.name in _digests else None
+    tree = _existing(group.name, _digests[group.name]) if group.shared and group.name in _digests else None
     if tree is not None:
         groups[group.name] = tree
         return tree
@@ -434,8 +436,11 @@ def build_group(group, groups):
     except BaseException:
         bpy.data.node_groups.remove(tree)
         raise
-    digest = _digests[group.name] = content_hash(tree)
-    same = _existing(group.name, digest, exclude=tree)
+    digest = content_hash(tree)
+    same = None
+    if group.shared:
+        _digests[group.name] = digest
+        same = _existing(group.name, digest, exclude=tree)
     if same is not None:
         bpy.data.node_groups.remove(tree)
         tree = same

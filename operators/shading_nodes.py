@@ -179,7 +179,7 @@ def _view(b, scene, to_space, P):
         ortho = b.equal(camera_type, 1.0)  # 'PERSP' 0, 'ORTHO' 1, 'PANO' 2
         eye = b.transform_point(to_space, b.output(camera, "Location"))
         axis = b.transform_direction(to_space, b.transform_direction(b.output(camera, "Transform"), _Z))
-        return b.name(b.select(ortho, b.unit(b.vsub(eye, P)), b.unit(axis)), "v"), b.output(camera, "Transform")
+        return b.name(b.select(ortho, b.unit(b.vsub(eye, P)), b.unit(axis)), "v")
 
 
 def _centre(b, geometry, M):
@@ -212,11 +212,13 @@ def _lamp(b, lamp):
     return equations.Lamp(kind, colour, power, b.output(info, "Transform"), **spot)
 
 
-def _default_lamp(scene, camera_transform):
-    """``scene_data.default_light``: white, from the camera's upper left, or the world's."""
-    if scene.camera is not None:
-        return equations.default_lamp(camera_transform)
-    return equations.default_lamp(None)
+def _default_lamp(b, scene):
+    """``scene_data.default_light``: white, from the Active Camera's upper left, or the world's."""
+    if scene.camera is None:
+        return equations.default_lamp(None)
+    camera = b.node("GeometryNodeObjectInfo", transform_space="ORIGINAL")
+    b.set(camera.inputs["Object"], b.node("GeometryNodeInputActiveCamera").outputs[0])
+    return equations.default_lamp(b.output(camera, "Transform"))
 
 
 def _sum(scene, lamps):
@@ -231,8 +233,9 @@ def _sum(scene, lamps):
             P = b.name(_in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P")
         f = b.select(fibre, _surface_frame(b, g, similar, M, NM), _fibre_frame(b, g, similar, M))
         n, h = _roots(b, g, similar, M, NM, to_space, length, P)
-        v, camera_transform = _view(b, scene, to_space, P)
-        found = [_lamp(b, lamp) for lamp in lamps] or [_default_lamp(scene, camera_transform)]
+        v = _view(b, scene, to_space, P)
+        # each lamp's Object Info and drivers are made in the Lamps group that lights with it
+        found = [lambda b, lamp=lamp: _lamp(b, lamp) for lamp in lamps] or [lambda b: _default_lamp(b, scene)]
         centre = (0.0, 0.0, 0.0)
         if any(lamp.data.type != "SUN" for lamp in lamps):
             centre = _centre(b, g["Geometry"], M)
@@ -350,9 +353,7 @@ def _swap(old, new):
                         modifier_inputs.write(mod, new_ids[name], value)
     name = old.name
     bpy.data.node_groups.remove(old)
-    for tree in list(bpy.data.node_groups):  # the old sum, and shared groups no longer used
-        if tree.get(node_builder.GROUP_TAG) and tree.users == 0 and tree.library is None:
-            bpy.data.node_groups.remove(tree)
+    _remove_unused(keep={new, _sum_of(new)})
     new.name = name
     sum_tree = _sum_of(new)
     if sum_tree is not None:
@@ -383,18 +384,32 @@ def build(scene, lamps):
 def stale(tree, scene, lamps):
     """Whether the saved ``tree`` differs from what this version builds for ``scene`` and ``lamps``
     (its text dump, so any change of layout counts). Builds a candidate, and removes it."""
-    groups_before = set(bpy.data.node_groups)
+    before = set(bpy.data.node_groups)
     candidate = _build(scene, lamps)
     try:
         return node_builder.dump(candidate) != node_builder.dump(tree)
     finally:
-        _sum = _sum_of(candidate)
         bpy.data.node_groups.remove(candidate)
-        if _sum is not None:
-            bpy.data.node_groups.remove(_sum)
-        for t in set(bpy.data.node_groups) - groups_before:
-            if t.users == 0:
-                bpy.data.node_groups.remove(t)
+        _remove_unused(only=set(bpy.data.node_groups) - before)
+
+
+def _remove_unused(keep=(), only=None):
+    """Remove Codim's node groups that nothing uses (in ``only`` when given), but ``keep``: what a
+    removed group used may become unused in turn."""
+    while True:
+        unused = [
+            t
+            for t in bpy.data.node_groups
+            if t not in keep
+            and (only is None or t in only)
+            and t.get(node_builder.GROUP_TAG)
+            and t.users == 0
+            and t.library is None
+        ]
+        if not unused:
+            return
+        for tree in unused:
+            bpy.data.node_groups.remove(tree)
 
 
 def ensure_group(scene, lamps, check_content=False):

@@ -57,7 +57,8 @@ def test_the_tree_reads_like_model(mods):
     obj = _sphere(k_specular=0.5)
     obj.codim.live = True
     main, sum_tree = _trees(mods, bpy.context.scene)
-    lamp_term = bpy.data.node_groups[_group_nodes(sum_tree, "Codim Lamp Term")[0].node_tree.name]
+    lamps = _group_nodes(sum_tree, "Codim Lamps 1-4")[0].node_tree
+    lamp_term = _group_nodes(lamps, "Codim Lamp Term")[0].node_tree
     frames = {n.label for tree in (sum_tree, lamp_term) for n in tree.nodes if n.bl_idname == "NodeFrame"}
     frames |= {n.label for n in bpy.data.node_groups["Codim Split"].nodes if n.bl_idname == "NodeFrame"}
     assert set(EQUATIONS) <= frames, f"missing frames: {set(EQUATIONS) - frames}"
@@ -77,22 +78,27 @@ def test_the_tree_reads_like_model(mods):
 
 
 def test_lamps_cost_what_they_add(mods):
-    """Each lamp adds an Object Info and a Lamp Term group node to the sum, and its drivers; the
-    lamp term itself is one shared group."""
+    """Each lamp adds an Object Info, a Lamp Term group node and its drivers (to a "Codim Lamps"
+    group of up to eight), not another copy of the sum; the lamp term is one shared group."""
     obj = _sphere()
     _camera()
     counts = []
-    for i in range(4):
+    for i in range(11):
         _lamp("POINT" if i % 2 else "SUN", location=(i, -3.0, 2.0))
         if i == 0:
             obj.codim.live = True
         bpy.context.view_layer.update()
         _main, sum_tree = _trees(mods, bpy.context.scene)
-        drivers = len(sum_tree.animation_data.drivers) if sum_tree.animation_data else 0
-        counts.append((len(sum_tree.nodes), drivers, len(_group_nodes(sum_tree, "Codim Lamp Term"))))
-    assert [c[2] for c in counts] == [1, 2, 3, 4]
-    steps = {(b[0] - a[0], b[1] - a[1]) for a, b in zip(counts[1:], counts[2:])}
+        lamps = [t for t in bpy.data.node_groups if t.get("codim_group", "").startswith("Codim Lamps")]
+        nodes = sum(len(t.nodes) for t in lamps)
+        drivers = sum(len(t.animation_data.drivers) for t in lamps if t.animation_data)
+        terms = sum(len(_group_nodes(t, "Codim Lamp Term")) for t in lamps)
+        counts.append((nodes, drivers, terms, len(sum_tree.nodes), len(lamps)))
+    assert [c[2] for c in counts] == list(range(1, 12))
+    assert [c[4] for c in counts] == [1] * 8 + [2] * 3  # eight lamp terms per Lamps group
+    steps = {(b[0] - a[0], b[1] - a[1]) for a, b in zip(counts[:7], counts[1:8])}
     assert steps == {(2, 4)}, counts  # Object Info + group node; colour (3) and power drivers
+    assert len({c[3] for c in counts[1:8]}) == 1  # the sum itself does not grow
     assert len([t for t in bpy.data.node_groups if t.get("codim_group") == "Codim Lamp Term"]) == 1
     assert_close(live_colours(obj), baked(mods, obj))
 
