@@ -436,16 +436,14 @@ def build_group(group, groups):
     except BaseException:
         bpy.data.node_groups.remove(tree)
         raise
-    digest = content_hash(tree)
-    same = None
-    if group.shared:
-        _digests[group.name] = digest
+    if group.shared:  # one group of this content serves every build
+        digest = _digests[group.name] = content_hash(tree)
         same = _existing(group.name, digest, exclude=tree)
-    if same is not None:
-        bpy.data.node_groups.remove(tree)
-        tree = same
-    else:
-        tree[HASH_TAG] = digest
+        if same is not None:
+            bpy.data.node_groups.remove(tree)
+            tree = same
+        else:
+            tree[HASH_TAG] = digest
     groups[group.name] = tree
     return tree
 
