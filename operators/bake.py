@@ -56,7 +56,8 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model, projection, shading, transforms
-from . import checks, handlers, materials, ndstore, ndview, quality, scene_data
+from ..codim_addon import fur as engine_fur
+from . import checks, handlers, materials, ndstore, ndview, quality, scene_data, shading_nodes, subject
 from . import objects as blender_objects
 
 PROGRESS_THRESHOLD = 300_000
@@ -104,10 +105,6 @@ def bakeable(obj):
         return obj is not None and obj.type in {"MESH", "CURVES"} and ndstore.point_count(obj.data) > 0
     except (ReferenceError, KeyError):
         return False
-
-
-def _is_fur(obj):
-    return obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
 
 
 def _material(settings):
@@ -181,7 +178,8 @@ class _Geometry:
     k, n; ``fur`` None or (root normals (N, 3), coat depths (N,) or None) in the same space;
     ``outward`` the outward unit normals (N, 3) of a mesh lit in 3-space when they are known
     already (None: :func:`_outward` finds them); ``centre`` of the points' bounding box, filled
-    when first needed."""
+    when first needed; ``off_surface`` how many strands have roots sampled on a surface whose UV
+    map does not hold them (``subject`` ``ROOT_SURFACE``)."""
 
     points: np.ndarray
     basis: np.ndarray
@@ -191,6 +189,7 @@ class _Geometry:
     fur: tuple = None
     outward: np.ndarray = None
     centre: np.ndarray = None
+    off_surface: int = 0
 
     def box_centre(self):
         if self.centre is None:  # per column: a strided (N, 3) reduction costs 4x more
@@ -203,28 +202,6 @@ class _Geometry:
 
 # ------------------------------------------------------------------------------------------------
 # what Blender draws: modifiers and shape keys
-
-
-def _deforming_modifiers(obj):
-    """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
-    renders, except Codim's own live-shading modifier."""
-    return [
-        m
-        for m in obj.modifiers
-        if (m.show_viewport or m.show_render) and not (m.type == "NODES" and m.name == LIVE_MODIFIER)
-    ]
-
-
-def _may_deform(obj):
-    """Whether ``obj`` may draw points other than its data's: modifiers, shape keys or a
-    deforming parent (Blender's virtual Armature and Lattice modifiers). Cheap: no evaluation."""
-    if _deforming_modifiers(obj):
-        return True
-    keys = getattr(obj.data, "shape_keys", None)
-    if keys is not None and len(keys.key_blocks):
-        return True
-    parent = obj.parent
-    return parent is not None and obj.parent_type in {"ARMATURE", "LATTICE"} and parent.type in {"ARMATURE", "LATTICE"}
 
 
 def _depsgraph(scene, depsgraph):
@@ -247,7 +224,7 @@ def _count(data):
 
 
 def _changes_count(obj, count):
-    modifiers = [m.name for m in _deforming_modifiers(obj)]
+    modifiers = [m.name for m in subject.deforming_modifiers(obj)]
     names = ", ".join(f"'{name}'" for name in modifiers)
     what = (
         f"its modifier {names} changes"
@@ -268,7 +245,7 @@ def _drawn(obj, scene, depsgraph):
     """(evaluated data, its positions (N, 3)) when ``obj`` draws points other than ``obj.data``'s
     (deform modifiers, shape keys), else (None, the data's positions or None when not read).
     Raises BakeError when what is drawn has another number of points."""
-    if not _may_deform(obj):
+    if not subject.may_deform(obj):
         return None, None
     try:
         evaluated = obj.evaluated_get(_depsgraph(scene, depsgraph))
@@ -368,18 +345,19 @@ def _keep(key, inputs, geometry):
 # geometry
 
 
-def _from_positions(obj, space, depsgraph, drawn=None, local=None):
+def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     """:class:`_Geometry` from the 3-D positions Blender draws: ``obj.data``'s, or ``drawn`` (the
     evaluated data) with its positions ``local``; ``local`` may also be the data's positions
-    already read. In world space for 'PROJECTED', in object space for 'AMBIENT'. Reused from
-    the cache when every input is the same as last time."""
+    already read. ``lit`` its :class:`subject.Subject`: in world space for 'PROJECTED', in object
+    space for 'AMBIENT'; fibres with their roots as ``lit.roots`` says. Reused from the cache
+    when every input is the same as last time."""
+    space = lit.space
     data = obj.data
     source = data if drawn is None else drawn
     if local is None:
         local = ndstore.read_positions(data)
     projected = space == "PROJECTED"
     mesh = obj.type == "MESH"
-    fur_like = _is_fur(obj)
     inputs = [local]
     if projected:
         linear, offset = _matrix(obj, depsgraph)
@@ -396,8 +374,10 @@ def _from_positions(obj, space, depsgraph, drawn=None, local=None):
         offsets = _curve_offsets(source)
         cyclic = _cyclic(obj, source)
         inputs += [offsets, cyclic]
-        if fur_like:
+        if lit.roots == shading_nodes.ROOT_STORED:
             inputs += list(_read_fur(data))
+        elif lit.roots == shading_nodes.ROOT_SURFACE:
+            inputs += list(_surface_inputs(obj, source, depsgraph))
     key = (obj.name_full, obj.type, space, drawn is not None)
     geometry = _cached(key, inputs)
     if geometry is not None:
@@ -409,49 +389,96 @@ def _from_positions(obj, space, depsgraph, drawn=None, local=None):
         normal = transforms.unit_rows(transforms.apply(normals, np.linalg.inv(linear).T))
         geometry = _Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
     else:
-        tangent, _ = frames.polyline_tangents(points, np.diff(offsets).astype(np.int64), cyclic)
+        counts = np.diff(offsets).astype(np.int64)
+        tangent, _ = frames.polyline_tangents(points, counts, cyclic)
         fur = None
-        if fur_like:
+        off_surface = 0
+        if lit.roots == shading_nodes.ROOT_STORED:
             normal, depth = inputs[-2:]
             _finite(obj, normal, "root normals")
             if depth is not None:
                 _finite(obj, depth, "coat depths")
             fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
-        geometry = _Geometry(points, tangent, False, 1, 3, fur=fur)
+        elif lit.roots == shading_nodes.ROOT_SURFACE:
+            fur, off_surface = _sampled_roots(obj, points, counts, linear, *inputs[-4:])
+        geometry = _Geometry(points, tangent, False, 1, 3, fur=fur, off_surface=off_surface)
     _keep(key, inputs, geometry)
     return geometry
 
 
-def _geometry(obj, space, depsgraph, drawn=None, local=None):
-    """The :class:`_Geometry` of ``obj`` lit in ``space``. ``drawn``, ``local``: what
-    :func:`_drawn` found (the evaluated data and its positions when deformed)."""
-    settings = obj.codim
-    codim = blender_objects.is_codim(obj) and ndstore.has_nd(obj.data, settings.ambient_dimension)
-    fur_like = _is_fur(obj)
-    n = settings.ambient_dimension if codim else 3
-    if checks.is_wire(obj):
-        return _from_edges(obj, space, depsgraph, drawn, local)
-    if space == "AMBIENT":
-        if codim and not (fur_like and n == 3) and (drawn is None or n > 3):
-            points, frame, _, _ = ndview.nd_frames(obj)
-            _finite(obj, points)
-            R = ndview.view_rotation(obj)
-            points = transforms.apply(points, R)
-            frame = transforms.apply(frame, R)
-            basis, is_normal = frames.smaller_space(frame)
-            return _Geometry(points, basis, is_normal, frame.shape[1], n)
-        return _from_positions(obj, space, depsgraph, drawn, local)
+def _surface_inputs(obj, curves, depsgraph):
+    """What roots sampled on ``obj``'s attached surface come from, as the live group reads them:
+    each strand's ``surface_uv_coordinate`` (S, 2) on ``curves`` (the drawn curves), and the
+    surface as drawn (evaluated): its vertex normals at each triangle's corners (T, 3, 3) and
+    UVs of the curves' ``surface_uv_map`` (T, 3, 2), object space, and its 3 x 3 linear map."""
+    surface = obj.data.surface
+    drawn = surface
+    if depsgraph is not None:
+        try:
+            drawn = surface.evaluated_get(depsgraph)
+        except (RuntimeError, ReferenceError):
+            drawn = surface
+    mesh = drawn.data
+    mesh.calc_loop_triangles()
+    count = len(mesh.loop_triangles)
+    corners = np.empty(count * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("loops", corners)
+    vertices = np.empty(count * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", vertices)
+    tri_normals = _vertex_normals(mesh)[vertices].reshape(-1, 3, 3)
+    layer = mesh.uv_layers.get(obj.data.surface_uv_map or "UVMap")
+    if layer is None:  # no such UV map: no root lies on it (Sample UV Surface finds none either)
+        tri_uv = np.zeros((count, 3, 2), dtype=np.float32)
+    else:
+        uv = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+        layer.data.foreach_get("uv", uv)
+        tri_uv = uv.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+    attribute = curves.attributes.get("surface_uv_coordinate")
+    root_uv = np.full((len(curves.curves), 2), np.nan, dtype=np.float32)
+    if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "FLOAT2":
+        attribute.data.foreach_get("vector", root_uv.reshape(-1))
+    linear = np.array(drawn.matrix_world, dtype=np.float64)[:3, :3]
+    return root_uv, tri_normals, tri_uv, linear
 
-    if codim and not fur_like and drawn is None:
-        linear, offset = _matrix(obj, depsgraph)
-        positions, tangents = ndview.projected_frames(obj)
-        _finite(obj, positions)
-        positions = positions.astype(np.float32)
-        points = transforms.apply(positions, linear, offset)
-        frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
+
+def _sampled_roots(obj, points, counts, linear, root_uv, tri_normals, tri_uv, surface_linear):
+    """(root normals (N, 3), coat depths (N,)) float32 of hair sampled on its surface, in the space
+    of ``points`` (world when ``linear``, the curves' own map, is given, else the curves' object
+    space), and how many strands have no root on the surface's UV map."""
+    to_space = np.linalg.inv(surface_linear).T  # the surface's normals to world space
+    if linear is None:  # and on to the curves' object space (normals map by the transpose back)
+        to_space = np.array(obj.matrix_world, dtype=np.float64)[:3, :3].T @ to_space
+    normals = transforms.apply(tri_normals.reshape(-1, 3), to_space).reshape(-1, 3, 3)
+    known = np.isfinite(root_uv).all(axis=1)
+    uv = np.where(known[:, None], root_uv, np.float32(-1e30))  # no coordinate: on no triangle
+    normal, depth, missing = engine_fur.sampled_roots(points, counts, normals, tri_uv, uv)
+    return (normal.astype(np.float32), depth.astype(np.float32)), int(np.count_nonzero(missing))
+
+
+def _geometry(obj, lit, depsgraph, drawn=None, local=None):
+    """The :class:`_Geometry` of ``obj`` lit as ``lit`` (its :class:`subject.Subject`).
+    ``drawn``, ``local``: what :func:`_drawn` found (the evaluated data and its positions when
+    deformed)."""
+    if lit.wire:
+        return _from_edges(obj, lit.space, depsgraph, drawn, local)
+    if lit.frames != subject.ANALYTIC:
+        return _from_positions(obj, lit, depsgraph, drawn, local)
+    if lit.space == "AMBIENT":
+        points, frame, _, _ = ndview.nd_frames(obj)
+        _finite(obj, points)
+        R = ndview.view_rotation(obj)
+        points = transforms.apply(points, R)
+        frame = transforms.apply(frame, R)
         basis, is_normal = frames.smaller_space(frame)
-        return _Geometry(points, basis, is_normal, frame.shape[1], 3)
-    return _from_positions(obj, space, depsgraph, drawn, local)
+        return _Geometry(points, basis, is_normal, frame.shape[1], lit.n)
+    linear, offset = _matrix(obj, depsgraph)
+    positions, tangents = ndview.projected_frames(obj)
+    _finite(obj, positions)
+    positions = positions.astype(np.float32)
+    points = transforms.apply(positions, linear, offset)
+    frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
+    basis, is_normal = frames.smaller_space(frame)
+    return _Geometry(points, basis, is_normal, frame.shape[1], 3)
 
 
 def _from_edges(obj, space, depsgraph, drawn=None, local=None):
@@ -535,14 +562,15 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     settings = obj.codim
     space = settings.space
     messages = quality.notes(obj, scene)
-    fur_like = _is_fur(obj)
+    fur_like = obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
     if space == "PROJECTED" and scene.camera is None:
         term = _needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
         if term is not None:
             raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) or set {term} to 0")
     try:
         drawn, local = _drawn(obj, scene, depsgraph)
-        geometry = _geometry(obj, space, depsgraph, drawn, local)
+        lit = subject.subject(obj, deformed=drawn is not None)
+        geometry = _geometry(obj, lit, depsgraph, drawn, local)
         points, basis, is_normal, k, n, fur = (
             geometry.points,
             geometry.basis,
@@ -574,7 +602,14 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
                 messages.append(scene_data.DEFAULT_LIGHT)
             view = scene_data.scene_view(scene, depsgraph) or {}
         kwargs = {}
-        if fur is None and obj.type == "MESH" and (k, n) == (2, 3) and is_normal and settings.condition:
+        if geometry.off_surface:
+            plural = "s have roots" if geometry.off_surface != 1 else " has its root"
+            messages.append(
+                f"'{obj.name}': {geometry.off_surface:,} strand{plural} "
+                f"on no face of the UV map '{obj.data.surface_uv_map or 'UVMap'}' of its surface "
+                f"'{obj.data.surface.name}': they are lit by the ambient term only, as live shading lights them"
+            )
+        if lit.kind == subject.SURFACE and (k, n) == (2, 3) and is_normal and settings.condition:
             # a surface of codimension 1 shadows itself: lit one-sided, clamp(n . l) (Illustration 2 B)
             outward = geometry.outward
             if outward is None:

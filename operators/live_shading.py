@@ -24,7 +24,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model
-from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes
+from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes, subject
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -67,29 +67,21 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
-def _generated(obj):
-    """Whether modifiers other than the live one, or shape keys, may change what is drawn."""
-    keys = getattr(obj.data, "shape_keys", None)
-    return (keys is not None and len(keys.key_blocks) > 0) or any(
-        m.name != MODIFIER and m.show_viewport for m in obj.modifiers
-    )
+def _lit(obj):
+    """What live shading lights ``obj`` as: the bake's :func:`subject.subject`, in 3-space, with
+    the cheap answer to whether what is drawn differs from the data (``subject.may_deform``)."""
+    return subject.subject(obj, space="PROJECTED")
 
 
 def _analytic(obj):
     """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
     data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
-    settings = obj.codim
-    return (
-        settings.kind != "NONE"
-        and ndstore.ROOT_NORMAL not in obj.data.attributes
-        and ndstore.has_nd(obj.data, settings.ambient_dimension)
-        and not _generated(obj)
-    )
+    return _lit(obj).frames == subject.ANALYTIC
 
 
 def _strands(obj):
     """Whether ``obj`` is hair drawn as its data, whose fibre tangents live shading keeps."""
-    return obj.type == "CURVES" and not _generated(obj) and not _analytic(obj)
+    return _lit(obj).frames == subject.KEPT
 
 
 _kept = {}
@@ -150,17 +142,10 @@ def _kept_frame(obj):
 
 
 def _root_normals(obj):
-    """Where fibres find their root normals: the stored ones of Codim fur drawn as it is (exact,
-    also for n-D fur), else the surface sampled at ``surface_uv_coordinate`` (Blender's own hair,
-    and fur changed by modifiers), else none (plain curves)."""
-    if obj.type != "CURVES":
-        return shading_nodes.ROOT_NONE
-    stored = ndstore.ROOT_NORMAL in obj.data.attributes
-    if stored and not _generated(obj):
-        return shading_nodes.ROOT_STORED
-    if obj.data.surface is not None and obj.data.surface.type == "MESH":
-        return shading_nodes.ROOT_SURFACE
-    return shading_nodes.ROOT_STORED if stored else shading_nodes.ROOT_NONE
+    """Where fibres find their root normals (``subject.Subject.roots``): the stored ones of Codim
+    fur drawn as it is (exact, also for n-D fur), else the surface sampled at
+    ``surface_uv_coordinate`` (Blender's own hair, and fur changed by modifiers), else none."""
+    return _lit(obj).roots
 
 
 def inputs(obj):

@@ -273,10 +273,10 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
         _material(obj)
         before = _compute(mods, obj)
         live = _nodes_modifier(obj, mods.bake.LIVE_MODIFIER, _pass_through)
-        assert not mods.bake._may_deform(obj)  # never evaluated for
+        assert not mods.subject.may_deform(obj)  # never evaluated for
         np.testing.assert_array_equal(_compute(mods, obj), before)
         _nodes_modifier(obj, "Nothing", _pass_through)
-        assert mods.bake._may_deform(obj)
+        assert mods.subject.may_deform(obj)
         np.testing.assert_array_equal(_compute(mods, obj), before)
         live.name = "Not Codim's"  # the same group under another name is just a modifier: still moves nothing
         np.testing.assert_array_equal(_compute(mods, obj), before)

@@ -705,6 +705,47 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
         assert (live[:, :3].max(axis=1) > 0.0).all()  # no black points
 
 
+def _applied_generated_hair(groups, surface, name="Applied"):
+    """Hair made with Blender's Generate Hair Curves on ``surface`` and applied: plain hair curves
+    attached to the surface (``surface``, ``surface_uv_coordinate``), no modifiers, no root normals."""
+    hair = _hair_object(surface, name)
+    mod = hair.modifiers.new("Generate", "NODES")
+    mod.node_group = groups["Generate Hair Curves"]
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mod, "Hair Length", 0.4)
+    _set_modifier_input(mod, "Density", 60.0)
+    _set_modifier_input(mod, "Control Points", 6)
+    bpy.context.view_layer.update()
+    with bpy.context.temp_override(object=hair, active_object=hair, selected_objects=[hair]):
+        assert bpy.ops.object.modifier_apply(modifier=mod.name) == {"FINISHED"}
+    assert not hair.modifiers and len(hair.data.curves) > 100
+    assert "surface_uv_coordinate" in hair.data.attributes
+    return hair
+
+
+def test_applied_blender_hair_is_lit_by_its_surface_in_the_bake_as_live(mods, engine):
+    """The one predicate of what is drawn (``subject``): hair attached to a surface is conditioned
+    and attenuated by the surface's normals at its roots' UVs when baked, as when live."""
+    _lamp("SUN", rotation=(0.7, -0.3, 0.2))
+    _lamp("POINT", location=(1.5, -2.0, 1.0))
+    _camera()
+    groups = _hair_groups()
+    surface = _sphere()
+    bpy.ops.object.shade_smooth()
+    surface.rotation_euler = (0.2, 0.0, 0.4)
+    hair = _applied_generated_hair(groups, surface)
+    hair.codim.density = 0.5
+    hair.codim.k_specular = 0.3
+    reference = _engine_reference(mods, engine, hair, 0.5)
+    assert_close(baked(mods, hair), reference)
+    hair.codim.live = True
+    assert_close(live_colours(hair), reference)
+    assert_close(baked(mods, hair), live_colours(hair))
+    subject = mods.subject.subject(hair)
+    assert (subject.kind, subject.roots) == ("FIBRE", mods.shading_nodes.ROOT_SURFACE)
+
+
 # ------------------------------------------------------------------------------------------------
 # a saved file, in a Blender without Codim
 
