@@ -54,15 +54,16 @@ def hair(bpy, np, strands, segments, name):
     return obj
 
 
-def measure(bake, obj, scene, repeat):
+def measure(modules, obj, scene, repeat):
+    bake, gather, subject, bake_write = (modules[name] for name in ("bake", "gather", "subject", "bake_write"))
     phases = {"read": [], "shade": [], "write": [], "total": []}
     for _ in range(repeat):
         t0 = time.perf_counter()
-        bake._geometry(obj, obj.codim.space, None)
+        gather.geometry(obj, subject.subject(obj), None)
         t1 = time.perf_counter()
         rgba, messages = bake.compute(obj, scene)
         t2 = time.perf_counter()
-        bake._write(bake._Baked(obj, rgba, messages))
+        bake_write.write(bake_write.Baked(obj, rgba, messages))
         t3 = time.perf_counter()
         bake.bake_object(obj, scene)
         t4 = time.perf_counter()
@@ -86,7 +87,10 @@ def main():
     import bpy
     import numpy as np
 
-    bake = importlib.import_module(codim.__name__ + ".operators.bake")
+    modules = {
+        name: importlib.import_module(f"{codim.__name__}.operators.{name}")
+        for name in ("bake", "gather", "subject", "bake_write")
+    }
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
@@ -102,8 +106,8 @@ def main():
     for label, make in cases:
         obj = make()
         bpy.context.view_layer.update()
-        bake.bake_object(obj, scene)  # first bake: creates the attribute and material, caches normals
-        timing = measure(bake, obj, scene, args.repeat)
+        modules["bake"].bake_object(obj, scene)  # first bake: creates the attribute and material, caches normals
+        timing = measure(modules, obj, scene, args.repeat)
         results.append(
             {
                 "case": label,

@@ -54,9 +54,9 @@ class _Capture:
         return out
 
 
-def _cache_mib(bake):
+def _cache_mib(bake_cache):
     seen, total = set(), 0
-    for entry in bake._cache.values():
+    for entry in bake_cache._cache.values():
         g = entry.geometry
         for a in (*entry.inputs, g.points, g.basis, g.outward, *(g.fur or ())):
             if hasattr(a, "nbytes") and id(a) not in seen:
@@ -84,7 +84,7 @@ def main():
 
     mods = {
         name: importlib.import_module(f"{codim.__name__}.operators.{name}")
-        for name in ("fur", "add", "ndstore", "bake")
+        for name in ("fur", "add", "ndstore", "bake", "bake_cache")
     }
     bake, ndstore = mods["bake"], mods["ndstore"]
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -168,7 +168,7 @@ def main():
         bake.bake_object(obj, scene)
         cached, _ = bake.compute(obj, scene)
         stats = dict(bake.cache_stats)
-        cache_mib = _cache_mib(bake)
+        cache_mib = _cache_mib(mods["bake_cache"])
         bake.clear_cache()
         uncached, _ = bake.compute(obj, scene)
     finally:

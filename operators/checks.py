@@ -85,11 +85,6 @@ def refusal(obj):
     return _transform_refusal(obj)
 
 
-def is_wire(obj):
-    """Whether ``obj`` is a mesh of loose edges only (no faces): lit as curves, k = 1."""
-    return obj.type == "MESH" and not len(obj.data.polygons) and len(obj.data.edges) > 0
-
-
 def edges(mesh):
     """The (E, 2) vertex indices of ``mesh``'s edges."""
     pairs = np.empty(len(mesh.edges) * 2, dtype=np.int32)

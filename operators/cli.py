@@ -32,7 +32,8 @@ import time
 
 import bpy
 
-from . import bake, live, ndstore
+from . import auto_rebake as live
+from . import bake, ndstore
 from . import objects as blender_objects
 
 PROG = "blender -c codim"

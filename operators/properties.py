@@ -32,10 +32,10 @@ def _view_changed(self, context):
 
 
 def _setting_changed(self, context):
-    from . import live, live_shading
+    from . import auto_rebake, live_shading
 
     live_shading.sync(self.id_data)
-    live.on_setting_changed(self.id_data, context)
+    auto_rebake.on_setting_changed(self.id_data, context)
 
 
 def _live_changed(self, context):
@@ -45,9 +45,9 @@ def _live_changed(self, context):
 
 
 def _scene_setting_changed(self, context):
-    from . import live
+    from . import auto_rebake
 
-    live.on_scene_setting_changed(self.id_data, context)
+    auto_rebake.on_scene_setting_changed(self.id_data, context)
 
 
 SPACES = (

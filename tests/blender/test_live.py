@@ -26,7 +26,7 @@ def not_live_shaded(empty_scene):
 
 @pytest.fixture
 def live(codim):
-    module = importlib.import_module(codim.__name__ + ".operators.live")
+    module = importlib.import_module(codim.__name__ + ".operators.auto_rebake")
     module.clear()
     module.reset_stats()
     yield module

@@ -10,10 +10,11 @@ OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
     {"ndstore", "handlers", "modifier_inputs"},  # saved keys, arrays; handlers; modifier inputs
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
-    {"quality", "materials", "scene_data", "subject"},  # bake-time notes, display material, lights and eye, what is lit
+    {"quality", "materials", "scene_data", "subject", "bake_cache"},  # notes, material, lights, what is lit, cache
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
-    {"bake"},  # the bake
-    {"live", "cli", "export"},  # live re-bake and animation; the command line; export hooks
+    {"gather", "bake_write"},  # what a bake lights; writing its colours
+    {"bake"},  # the bake and its operators
+    {"auto_rebake", "cli", "export"},  # Auto Re-Bake and animation; the command line; export hooks
     {"panel", "properties", "add", "fur"},  # the user interface: panels, settings, operators
 )
 """Each module of operators/ by layer, lowest first: a module imports from its own layer or lower."""

@@ -1,0 +1,379 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Gathering what a bake lights: for one object, the points, frames, root normals and coat depths
+the engine shades (:class:`Geometry`), as :func:`subject.subject` says the object is lit, and the
+n-D light and view of objects lit in n-space. Like glTF-Blender-IO's gathering, it reads Blender
+and writes nothing; ``bake`` shades what it gathers and ``bake_write`` writes the colours.
+
+What is drawn is what is baked: when an object's modifiers or shape keys move its points (deform
+modifiers such as Armature, Lattice, Simple Deform or Displace, shape keys; the evaluated geometry
+has as many points as ``obj.data``), :func:`drawn` gives the evaluated positions and they are lit
+with the frames of the drawn geometry: the evaluated vertex normals of a mesh, the polyline
+tangents of the evaluated points of curves (a Codim object then loses its analytic frames in
+3-space, which no longer describe what is drawn; lit in n-space, n > 3, it keeps its n-D
+coordinates and the bake says that the drawn deformation is not lit). Fibres find their root
+normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndstore.ROOT_NORMAL``)
+and coat depths; hair attached to a surface (Blender's own, and Codim fur whose points deform)
+the surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
+(``codim_addon.fur.sampled_roots``), with depths measured from the strand's tip, as the live group
+samples them. An object whose evaluated points equal its data's (no modifiers, no shape keys, or
+ones that move nothing; Codim's own live-shading modifier never does) takes exactly the
+undeformed path. Modifiers that change the number of points (Subdivision Surface, generators,
+hair node groups) are refused with :class:`BakeError`: turn on Live shading or apply them. The
+depsgraph is the caller's or ``bpy.context.evaluated_depsgraph_get()``. What is computed from the
+drawn positions is kept in ``bake_cache``.
+"""
+
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from ..codim_addon import frames, projection, shading, transforms
+from ..codim_addon import fur as engine_fur
+from . import bake_cache, checks, ndstore, ndview, shading_nodes, subject
+from . import objects as blender_objects
+
+
+class BakeError(ValueError):
+    """A bake the user can fix (its message says how); nothing was written."""
+
+
+def bakeable(obj):
+    """Whether ``obj`` can be baked: a mesh or hair curves object with at least one point."""
+    try:
+        return obj is not None and obj.type in {"MESH", "CURVES"} and ndstore.point_count(obj.data) > 0
+    except (ReferenceError, KeyError):
+        return False
+
+
+def _matrix(obj, depsgraph):
+    if depsgraph is not None:
+        try:
+            obj = obj.evaluated_get(depsgraph)
+        except (RuntimeError, ReferenceError):
+            pass
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    linear = m[:3, :3]
+    if not np.isfinite(m).all() or np.linalg.det(linear) == 0:  # the size-relative test: checks.refusal
+        raise BakeError(f"'{obj.name}' has a zero or invalid scale: apply a non-zero scale before baking")
+    return linear.astype(np.float32), m[:3, 3].astype(np.float32)
+
+
+def _finite(obj, array, what="coordinates"):
+    if not np.isfinite(array).all():
+        bad = int(np.count_nonzero(~np.isfinite(array).reshape(len(array), -1).all(axis=1)))
+        raise BakeError(
+            f"'{obj.name}': {bad} point{'s have' if bad != 1 else ' has'} non-finite {what} "
+            "(NaN or infinity): fix the geometry before baking"
+        )
+
+
+def _vertex_normals(mesh):
+    normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertex_normals.foreach_get("vector", normals)
+    return normals.reshape(-1, 3)
+
+
+def _curve_offsets(curves):
+    """The first point of each strand and the total, (S + 1,) int32 (strand counts are their differences)."""
+    offsets = np.empty(len(curves.curves) + 1, dtype=np.int32)
+    curves.curve_offset_data.foreach_get("value", offsets)
+    return offsets
+
+
+def _cyclic(obj, curves):
+    """Per-strand closed flags of ``curves`` (``obj.data`` or its evaluated curves, which do not
+    carry the flags: they are the original's when the strand counts agree)."""
+    flags = blender_objects.curve_cyclic(obj.data)
+    if len(flags) != len(curves.curves):
+        return np.zeros(len(curves.curves), dtype=bool)
+    return flags
+
+
+def _read_fur(data):
+    """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
+    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+
+
+@dataclass
+class Geometry:
+    """What the engine lights: points (N, n), frame (N, rows, n) (normal rows when ``is_normal``),
+    k, n; ``fur`` None or (root normals (N, 3), coat depths (N,) or None) in the same space;
+    ``outward`` the outward unit normals (N, 3) of a mesh lit in 3-space when they are known
+    already (None: :func:`outward` finds them); ``centre`` of the points' bounding box, filled
+    when first needed; ``off_surface`` how many strands have roots sampled on a surface whose UV
+    map does not hold them (``subject`` ``ROOT_SURFACE``)."""
+
+    points: np.ndarray
+    basis: np.ndarray
+    is_normal: bool
+    k: int
+    n: int
+    fur: tuple = None
+    outward: np.ndarray = None
+    centre: np.ndarray = None
+    off_surface: int = 0
+
+    def box_centre(self):
+        if self.centre is None:  # per column: a strided (N, 3) reduction costs 4x more
+            p = self.points
+            lo = np.array([p[:, i].min() for i in range(p.shape[1])], dtype=p.dtype)
+            hi = np.array([p[:, i].max() for i in range(p.shape[1])], dtype=p.dtype)
+            self.centre = 0.5 * (lo + hi)
+        return self.centre
+
+
+def scene_depsgraph(scene, depsgraph):
+    """``depsgraph``, or the evaluated depsgraph of ``scene``'s view layer: the window's (the
+    usual case) or, for another scene, its first view layer's (made and evaluated on demand)."""
+    if depsgraph is not None:
+        return depsgraph
+    context = bpy.context
+    if context.scene == scene and context.view_layer is not None:
+        return context.evaluated_depsgraph_get()
+    with context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return bpy.context.evaluated_depsgraph_get()
+
+
+def _count(data):
+    try:
+        return ndstore.point_count(data)
+    except (KeyError, AttributeError, ReferenceError):  # no points at all: no position attribute
+        return 0
+
+
+def _changes_count(obj, count):
+    modifiers = [m.name for m in subject.deforming_modifiers(obj)]
+    names = ", ".join(f"'{name}'" for name in modifiers)
+    what = (
+        f"its modifier {names} changes"
+        if len(modifiers) == 1
+        else f"its modifiers {names} change"
+        if modifiers
+        else "what it draws changes"
+    )
+    expected = ndstore.point_count(obj.data)
+    return BakeError(
+        f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "
+        "points cannot colour what is drawn: turn on Live shading (Object.codim.live, in the Codim "
+        "sidebar's Bake panel) or apply the modifiers"
+    )
+
+
+def drawn(obj, scene, depsgraph):
+    """(evaluated data, its positions (N, 3)) when ``obj`` draws points other than ``obj.data``'s
+    (deform modifiers, shape keys), else (None, the data's positions or None when not read).
+    Raises BakeError when what is drawn has another number of points."""
+    if not subject.may_deform(obj):
+        return None, None
+    try:
+        evaluated = obj.evaluated_get(scene_depsgraph(scene, depsgraph))
+    except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
+        raise BakeError(
+            f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "
+            "bake it in a scene with a view layer, or apply them"
+        ) from error
+    data = evaluated.data
+    count = _count(data) if data is not None else 0
+    if count != ndstore.point_count(obj.data):
+        raise _changes_count(obj, count)
+    drawn = ndstore.read_positions(data)
+    local = ndstore.read_positions(obj.data)
+    if bake_cache.same(drawn, local):
+        return None, local
+    return data, drawn
+
+
+def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
+    """:class:`Geometry` from the 3-D positions Blender draws: ``obj.data``'s, or ``drawn`` (the
+    evaluated data) with its positions ``local``; ``local`` may also be the data's positions
+    already read. ``lit`` its :class:`subject.Subject`: in world space for 'PROJECTED', in object
+    space for 'AMBIENT'; fibres with their roots as ``lit.roots`` says. Reused from the cache
+    when every input is the same as last time."""
+    space = lit.space
+    data = obj.data
+    source = data if drawn is None else drawn
+    if local is None:
+        local = ndstore.read_positions(data)
+    projected = space == "PROJECTED"
+    mesh = obj.type == "MESH"
+    inputs = [local]
+    if projected:
+        linear, offset = _matrix(obj, depsgraph)
+        inputs += [linear, offset]
+    else:
+        linear = offset = None
+    if mesh:
+        normals = _vertex_normals(source)
+        inputs.append(normals)
+        if not projected:  # nothing to compute: the data as it is
+            _finite(obj, local)
+            return Geometry(local, normals[:, None, :], True, 2, 3, outward=normals)
+    else:
+        offsets = _curve_offsets(source)
+        cyclic = _cyclic(obj, source)
+        inputs += [offsets, cyclic]
+        if lit.roots == shading_nodes.ROOT_STORED:
+            inputs += list(_read_fur(data))
+        elif lit.roots == shading_nodes.ROOT_SURFACE:
+            inputs += list(_surface_inputs(obj, source, depsgraph))
+    key = (obj.name_full, obj.type, space, drawn is not None)
+    geometry = bake_cache.cached(key, inputs)
+    if geometry is not None:
+        return geometry
+
+    _finite(obj, local)
+    points = local if linear is None else transforms.apply(local, linear, offset)
+    if mesh:
+        normal = transforms.unit_rows(transforms.apply(normals, np.linalg.inv(linear).T))
+        geometry = Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
+    else:
+        counts = np.diff(offsets).astype(np.int64)
+        tangent, _ = frames.polyline_tangents(points, counts, cyclic)
+        fur = None
+        off_surface = 0
+        if lit.roots == shading_nodes.ROOT_STORED:
+            normal, depth = inputs[-2:]
+            _finite(obj, normal, "root normals")
+            if depth is not None:
+                _finite(obj, depth, "coat depths")
+            fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
+        elif lit.roots == shading_nodes.ROOT_SURFACE:
+            fur, off_surface = _sampled_roots(obj, points, counts, linear, *inputs[-4:])
+        geometry = Geometry(points, tangent, False, 1, 3, fur=fur, off_surface=off_surface)
+    bake_cache.keep(key, inputs, geometry)
+    return geometry
+
+
+def _surface_inputs(obj, curves, depsgraph):
+    """What roots sampled on ``obj``'s attached surface come from, as the live group reads them:
+    each strand's ``surface_uv_coordinate`` (S, 2) on ``curves`` (the drawn curves), and the
+    surface as drawn (evaluated): its vertex normals at each triangle's corners (T, 3, 3) and
+    UVs of the curves' ``surface_uv_map`` (T, 3, 2), object space, and its 3 x 3 linear map."""
+    surface = obj.data.surface
+    drawn = surface
+    if depsgraph is not None:
+        try:
+            drawn = surface.evaluated_get(depsgraph)
+        except (RuntimeError, ReferenceError):
+            drawn = surface
+    mesh = drawn.data
+    mesh.calc_loop_triangles()
+    count = len(mesh.loop_triangles)
+    corners = np.empty(count * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("loops", corners)
+    vertices = np.empty(count * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", vertices)
+    tri_normals = _vertex_normals(mesh)[vertices].reshape(-1, 3, 3)
+    layer = mesh.uv_layers.get(obj.data.surface_uv_map or "UVMap")
+    if layer is None:  # no such UV map: no root lies on it (Sample UV Surface finds none either)
+        tri_uv = np.zeros((count, 3, 2), dtype=np.float32)
+    else:
+        uv = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+        layer.data.foreach_get("uv", uv)
+        tri_uv = uv.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+    attribute = curves.attributes.get("surface_uv_coordinate")
+    root_uv = np.full((len(curves.curves), 2), np.nan, dtype=np.float32)
+    if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "FLOAT2":
+        attribute.data.foreach_get("vector", root_uv.reshape(-1))
+    linear = np.array(drawn.matrix_world, dtype=np.float64)[:3, :3]
+    return root_uv, tri_normals, tri_uv, linear
+
+
+def _sampled_roots(obj, points, counts, linear, root_uv, tri_normals, tri_uv, surface_linear):
+    """(root normals (N, 3), coat depths (N,)) float32 of hair sampled on its surface, in the space
+    of ``points`` (world when ``linear``, the curves' own map, is given, else the curves' object
+    space), and how many strands have no root on the surface's UV map."""
+    to_space = np.linalg.inv(surface_linear).T  # the surface's normals to world space
+    if linear is None:  # and on to the curves' object space (normals map by the transpose back)
+        to_space = np.array(obj.matrix_world, dtype=np.float64)[:3, :3].T @ to_space
+    normals = transforms.apply(tri_normals.reshape(-1, 3), to_space).reshape(-1, 3, 3)
+    known = np.isfinite(root_uv).all(axis=1)
+    uv = np.where(known[:, None], root_uv, np.float32(-1e30))  # no coordinate: on no triangle
+    normal, depth, missing = engine_fur.sampled_roots(points, counts, normals, tri_uv, uv)
+    return (normal.astype(np.float32), depth.astype(np.float32)), int(np.count_nonzero(missing))
+
+
+def geometry(obj, lit, depsgraph, drawn=None, local=None):
+    """The :class:`Geometry` of ``obj`` lit as ``lit`` (its :class:`subject.Subject`).
+    ``drawn``, ``local``: what :func:`drawn` found (the evaluated data and its positions when
+    deformed)."""
+    if lit.wire:
+        return _from_edges(obj, lit.space, depsgraph, drawn, local)
+    if lit.frames != subject.ANALYTIC:
+        return _from_positions(obj, lit, depsgraph, drawn, local)
+    if lit.space == "AMBIENT":
+        points, frame, _, _ = ndview.nd_frames(obj)
+        _finite(obj, points)
+        R = ndview.view_rotation(obj)
+        points = transforms.apply(points, R)
+        frame = transforms.apply(frame, R)
+        basis, is_normal = frames.smaller_space(frame)
+        return Geometry(points, basis, is_normal, frame.shape[1], lit.n)
+    linear, offset = _matrix(obj, depsgraph)
+    positions, tangents = ndview.projected_frames(obj)
+    _finite(obj, positions)
+    positions = positions.astype(np.float32)
+    points = transforms.apply(positions, linear, offset)
+    frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
+    basis, is_normal = frames.smaller_space(frame)
+    return Geometry(points, basis, is_normal, frame.shape[1], 3)
+
+
+def _from_edges(obj, space, depsgraph, drawn=None, local=None):
+    """:class:`Geometry` of a mesh of loose edges (no faces): curves, k = 1 in 3-space, with the
+    tangent lines of its edges (``frames.edge_tangents``), not Blender's meaningless loose-vertex
+    normals; in world space for 'PROJECTED', in object space for 'AMBIENT'."""
+    source = obj.data if drawn is None else drawn
+    if local is None:
+        local = ndstore.read_positions(obj.data)
+    _finite(obj, local)
+    points = local
+    if space == "PROJECTED":
+        linear, offset = _matrix(obj, depsgraph)
+        points = transforms.apply(local, linear, offset)
+    tangent, _ = frames.edge_tangents(points, checks.edges(source))
+    return Geometry(points, tangent.astype(np.float32), False, 1, 3)
+
+
+def outward(obj, basis, space, depsgraph):
+    """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
+    of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
+    (outward on Codim's closed surfaces and on ordinary closed meshes)."""
+    reference = _vertex_normals(obj.data)
+    if space == "PROJECTED":
+        linear, _ = _matrix(obj, depsgraph)
+        reference = transforms.apply(reference, np.linalg.inv(linear).T)
+    normal = basis[:, 0, :]
+    inward = np.einsum("ij,ij->i", normal, reference) < 0
+    return np.where(inward[:, None], -normal, normal)
+
+
+def nd_light(obj, scene, n):
+    direction = np.asarray(scene.codim.light_direction[:n], dtype=np.float64)
+    if not np.linalg.norm(direction) > 0:
+        raise BakeError(
+            f"'{obj.name}' is lit in {n}-space but the n-D Light Direction has no components "
+            f"in its first {n} axes: set Scene > Codim > n-D Light Direction"
+        )
+    intensity = float(scene.codim.light_intensity)
+    return shading.Light(color=(intensity,) * 3, direction=tuple(direction))
+
+
+def nd_view(obj, n):
+    _, mode, distance = ndview.view_settings(obj)
+    if mode == "ORTHOGRAPHIC":
+        axis = np.zeros(n)
+        axis[-1] = 1.0
+        return {"view": tuple(axis)}
+    return {"eye": tuple(projection.eye_position(n, distance))}
+
+
+def needs_view(settings, fur):
+    """The term that needs a view ('Specular', 'Coat Density') or None."""
+    lit = settings.k_diffuse > 0 or settings.k_specular > 0
+    if settings.k_specular > 0 and any(c > 0 for c in settings.specular_color):
+        return "Specular"
+    if fur and lit and settings.density > 0:
+        return "Coat Density"
+    return None
