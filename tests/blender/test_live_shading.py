@@ -293,6 +293,58 @@ def test_fur_with_conditioning_and_attenuation(mods):
     assert_close(live_colours(fur), baked(mods, fur))
 
 
+def _offset(tree, geometry):
+    """Set Position by position * (0.3, -0.2, 0.4): a deformation that keeps the point count."""
+    nodes, links = tree.nodes, tree.links
+    scale = nodes.new("ShaderNodeVectorMath")
+    scale.operation = "MULTIPLY"
+    scale.inputs[1].default_value = (0.3, -0.2, 0.4)
+    links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
+    setter = nodes.new("GeometryNodeSetPosition")
+    links.new(geometry, setter.inputs["Geometry"])
+    links.new(scale.outputs[0], setter.inputs["Offset"])
+    return setter.outputs[0]
+
+
+def test_deformed_fur_samples_its_surface_when_baked_as_when_live(mods):
+    """Fur whose points a modifier moves no longer matches the coat depths it was grown with: bake
+    and live both sample its surface at the roots' UVs (one predicate, ``subject``)."""
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    bpy.ops.codim.add_fur(count=800, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    fur.codim.density, fur.codim.k_specular = 0.6, 0.2
+    _nodes_modifier(fur, _offset)
+    lit = mods.subject.subject(fur)
+    assert lit.deformed and lit.roots == mods.shading_nodes.ROOT_SURFACE
+    fur.codim.live = True
+    assert_close(live_colours(fur), baked(mods, fur))
+
+
+def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    _sphere()
+    bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
+    fur = bpy.context.active_object
+    _nodes_modifier(fur, _offset)
+    uv = fur.data.attributes["surface_uv_coordinate"]
+    off = np.empty(len(uv.data) * 2, dtype=np.float32)
+    uv.data.foreach_get("vector", off)
+    off[:20] = 7.0  # ten strands' roots on no face of the UV map
+    uv.data.foreach_set("vector", off)
+    rgba, messages = mods.bake.compute(fur, bpy.context.scene)
+    assert any("10 strands have roots on no face of the UV map 'UVMap'" in m for m in messages), messages
+    ambient = np.float32(fur.codim.k_ambient) * np.float32(fur.codim.color)
+    per = len(fur.data.points) // len(fur.data.curves)
+    np.testing.assert_allclose(rgba[: 10 * per, :3], np.broadcast_to(ambient, (10 * per, 3)), atol=1e-6)
+    assert (rgba[10 * per :, :3] > ambient + 0.01).any()
+    fur.codim.live = True
+    assert_close(live_colours(fur), rgba)
+
+
 def test_linked_duplicates_are_each_lit_by_their_own_transform(mods):
     _lamp()
     first = _sphere()
