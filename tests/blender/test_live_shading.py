@@ -323,6 +323,31 @@ def test_deformed_fur_samples_its_surface_when_baked_as_when_live(mods):
     assert_close(live_colours(fur), baked(mods, fur))
 
 
+def test_roots_sampled_in_object_space_are_the_world_ones_mapped_back(mods):
+    """Lit in its own coordinates ('AMBIENT'), deformed fur samples the same surface normals, taken
+    to its object space by the transpose of its own linear map."""
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    surface.scale = (1.0, 1.4, 0.8)
+    bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
+    fur = bpy.context.active_object
+    _nodes_modifier(fur, _offset)
+    from mathutils import Matrix
+
+    fur.matrix_world = fur.matrix_world @ Matrix.Rotation(0.7, 4, "X")
+    bpy.context.view_layer.update()
+    scene, depsgraph = bpy.context.scene, bpy.context.evaluated_depsgraph_get()
+    normals = {}
+    for space in ("PROJECTED", "AMBIENT"):
+        lit = mods.subject.subject(fur, deformed=True, space=space)
+        drawn, local = mods.gather.drawn(fur, scene, depsgraph)
+        normals[space] = mods.gather.geometry(fur, lit, depsgraph, drawn, local).fur[0]
+    back = normals["PROJECTED"] @ np.array(fur.matrix_world, dtype=np.float64)[:3, :3]
+    back /= np.linalg.norm(back, axis=1, keepdims=True)
+    np.testing.assert_allclose(normals["AMBIENT"], back, atol=2e-6)
+    assert np.abs(normals["AMBIENT"] - normals["PROJECTED"]).max() > 0.1  # the two spaces differ
+
+
 def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
     _lamp("SUN", rotation=(0.9, 0.1, 0.3))
     _camera()
