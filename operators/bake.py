@@ -5,7 +5,9 @@ stored as its ``codim_shading`` colour attribute, shown by the "Codim Shading" d
 What is baked: Codim objects (``Object.codim.kind`` Surface, Curve or Fur with stored n-D data) and
 any ordinary mesh (k = 2 in 3-space, Blender's vertex normals as the normal space) or hair Curves
 object (k = 1 in 3-space, polyline tangents). Fur (curves with ``ndstore.ROOT_NORMAL``) is
-conditioned by its root normals and, with a coat density, attenuated by ``ndstore.COAT_DEPTH``.
+conditioned by its root normals and, with a coat density, attenuated by ``ndstore.COAT_DEPTH``;
+hair attached to a surface (Blender's own, and fur whose points deform) by the surface's normals
+at its roots' UVs, as live shading lights it (``subject``, ``gather``).
 With Self-Shadowing on, a surface lit in 3-space is one-sided: its light is conditioned by its own
 outward normal (clamp(n . l), the paper's Illustration 2 B); off, it is lit two-sided (eq. 1).
 'PROJECTED' space lights the object as drawn, in world space (object transform applied; Codim

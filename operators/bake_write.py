@@ -15,12 +15,16 @@ from . import checks, materials, ndstore
 
 @dataclass
 class Baked:
+    """One object's computed bake: its colours (N, 4) float32 and the messages for the user."""
+
     obj: object
     rgba: np.ndarray
     messages: list
 
 
 def write(baked):
+    """Write ``baked``'s colours into its object's data and show them (display material, active
+    colour attribute; for hair curves the mean colour as the viewport colour)."""
     obj = baked.obj
     data = obj.data
     ndstore.write_attribute(data, ndstore.SHADING, baked.rgba, "FLOAT_COLOR", "POINT")
