@@ -293,6 +293,83 @@ def test_fur_with_conditioning_and_attenuation(mods):
     assert_close(live_colours(fur), baked(mods, fur))
 
 
+def _offset(tree, geometry):
+    """Set Position by position * (0.3, -0.2, 0.4): a deformation that keeps the point count."""
+    nodes, links = tree.nodes, tree.links
+    scale = nodes.new("ShaderNodeVectorMath")
+    scale.operation = "MULTIPLY"
+    scale.inputs[1].default_value = (0.3, -0.2, 0.4)
+    links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
+    setter = nodes.new("GeometryNodeSetPosition")
+    links.new(geometry, setter.inputs["Geometry"])
+    links.new(scale.outputs[0], setter.inputs["Offset"])
+    return setter.outputs[0]
+
+
+def test_deformed_fur_samples_its_surface_when_baked_as_when_live(mods):
+    """Fur whose points a modifier moves no longer matches the coat depths it was grown with: bake
+    and live both sample its surface at the roots' UVs (one predicate, ``subject``)."""
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    bpy.ops.codim.add_fur(count=800, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    fur.codim.density, fur.codim.k_specular = 0.6, 0.2
+    _nodes_modifier(fur, _offset)
+    lit = mods.subject.subject(fur)
+    assert lit.deformed and lit.roots == mods.shading_nodes.ROOT_SURFACE
+    fur.codim.live = True
+    assert_close(live_colours(fur), baked(mods, fur))
+
+
+def test_roots_sampled_in_object_space_are_the_world_ones_mapped_back(mods):
+    """Lit in its own coordinates ('AMBIENT'), deformed fur samples the same surface normals, taken
+    to its object space by the transpose of its own linear map."""
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    surface.scale = (1.0, 1.4, 0.8)
+    bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
+    fur = bpy.context.active_object
+    _nodes_modifier(fur, _offset)
+    from mathutils import Matrix
+
+    fur.matrix_world = fur.matrix_world @ Matrix.Rotation(0.7, 4, "X")
+    bpy.context.view_layer.update()
+    scene, depsgraph = bpy.context.scene, bpy.context.evaluated_depsgraph_get()
+    normals = {}
+    for space in ("PROJECTED", "AMBIENT"):
+        lit = mods.subject.subject(fur, deformed=True, space=space)
+        drawn, local = mods.gather.drawn(fur, scene, depsgraph)
+        normals[space] = mods.gather.geometry(fur, lit, depsgraph, drawn, local).fur[0]
+    back = normals["PROJECTED"] @ np.array(fur.matrix_world, dtype=np.float64)[:3, :3]
+    back /= np.linalg.norm(back, axis=1, keepdims=True)
+    np.testing.assert_allclose(normals["AMBIENT"], back, atol=2e-6)
+    assert np.abs(normals["AMBIENT"] - normals["PROJECTED"]).max() > 0.1  # the two spaces differ
+
+
+def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    _sphere()
+    bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
+    fur = bpy.context.active_object
+    _nodes_modifier(fur, _offset)
+    uv = fur.data.attributes["surface_uv_coordinate"]
+    off = np.empty(len(uv.data) * 2, dtype=np.float32)
+    uv.data.foreach_get("vector", off)
+    off[:20] = 7.0  # ten strands' roots on no face of the UV map
+    uv.data.foreach_set("vector", off)
+    rgba, messages = mods.bake.compute(fur, bpy.context.scene)
+    assert any("10 strands have roots on no face of the UV map 'UVMap'" in m for m in messages), messages
+    ambient = np.float32(fur.codim.k_ambient) * np.float32(fur.codim.color)
+    per = len(fur.data.points) // len(fur.data.curves)
+    np.testing.assert_allclose(rgba[: 10 * per, :3], np.broadcast_to(ambient, (10 * per, 3)), atol=1e-6)
+    assert (rgba[10 * per :, :3] > ambient + 0.01).any()
+    fur.codim.live = True
+    assert_close(live_colours(fur), rgba)
+
+
 def test_linked_duplicates_are_each_lit_by_their_own_transform(mods):
     _lamp()
     first = _sphere()
@@ -703,6 +780,47 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
         reference = _engine_reference(mods, engine, obj, 0.5)
         assert_close(live, reference)
         assert (live[:, :3].max(axis=1) > 0.0).all()  # no black points
+
+
+def _applied_generated_hair(groups, surface, name="Applied"):
+    """Hair made with Blender's Generate Hair Curves on ``surface`` and applied: plain hair curves
+    attached to the surface (``surface``, ``surface_uv_coordinate``), no modifiers, no root normals."""
+    hair = _hair_object(surface, name)
+    mod = hair.modifiers.new("Generate", "NODES")
+    mod.node_group = groups["Generate Hair Curves"]
+    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mod, "Hair Length", 0.4)
+    _set_modifier_input(mod, "Density", 60.0)
+    _set_modifier_input(mod, "Control Points", 6)
+    bpy.context.view_layer.update()
+    with bpy.context.temp_override(object=hair, active_object=hair, selected_objects=[hair]):
+        assert bpy.ops.object.modifier_apply(modifier=mod.name) == {"FINISHED"}
+    assert not hair.modifiers and len(hair.data.curves) > 100
+    assert "surface_uv_coordinate" in hair.data.attributes
+    return hair
+
+
+def test_applied_blender_hair_is_lit_by_its_surface_in_the_bake_as_live(mods, engine):
+    """The one predicate of what is drawn (``subject``): hair attached to a surface is conditioned
+    and attenuated by the surface's normals at its roots' UVs when baked, as when live."""
+    _lamp("SUN", rotation=(0.7, -0.3, 0.2))
+    _lamp("POINT", location=(1.5, -2.0, 1.0))
+    _camera()
+    groups = _hair_groups()
+    surface = _sphere()
+    bpy.ops.object.shade_smooth()
+    surface.rotation_euler = (0.2, 0.0, 0.4)
+    hair = _applied_generated_hair(groups, surface)
+    hair.codim.density = 0.5
+    hair.codim.k_specular = 0.3
+    reference = _engine_reference(mods, engine, hair, 0.5)
+    assert_close(baked(mods, hair), reference)
+    hair.codim.live = True
+    assert_close(live_colours(hair), reference)
+    assert_close(baked(mods, hair), live_colours(hair))
+    subject = mods.subject.subject(hair)
+    assert (subject.kind, subject.roots) == ("FIBRE", mods.shading_nodes.ROOT_SURFACE)
 
 
 # ------------------------------------------------------------------------------------------------
