@@ -175,3 +175,24 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     mods.live_shading.update_scene(bpy.context.scene)
     assert obj.codim.note == ""
     assert_close(live_colours(obj), baked(mods, obj))
+
+
+def test_a_file_saved_by_the_previous_version_is_upgraded_on_opening(mods, tmp_path):
+    """data/live_saved_by_ec07e6e.blend: a live sphere (green, k_s 0.3) and a Sun, saved by Blender
+    5.3.1 with Codim at ec07e6e, whose "Codim Shading" was one flat group of 427 nodes."""
+    if bpy.app.version < (5, 3, 0):
+        pytest.skip("the file was saved by Blender 5.3, which older releases do not read")
+    source = pathlib.Path(__file__).parent / "data" / "live_saved_by_ec07e6e.blend"
+    path = tmp_path / source.name
+    path.write_bytes(source.read_bytes())
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    obj = bpy.data.objects["Ball"]
+    main, sum_tree = _trees(mods, bpy.context.scene)
+    assert mods.live_shading.modifier(obj).node_group == main
+    assert len(_group_nodes(main, "Codim Sum")) == 2  # the new layout
+    assert len([t for t in bpy.data.node_groups if t.get("codim_live_scene")]) == 1  # the old one gone
+    mod = mods.live_shading.modifier(obj)
+    ids = {i.name: i.identifier for i in main.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"}
+    assert mods.modifier_inputs.read(mod, ids["Color"])[:3] == pytest.approx((0.2, 0.8, 0.3))  # the values it held
+    assert mods.modifier_inputs.read(mod, ids["Specular"]) == pytest.approx(0.3)
+    assert_close(live_colours(obj), baked(mods, obj))
