@@ -37,6 +37,12 @@ LIVE_SCENE = "codim_live_scene"
 """Custom property of the live shading node group: the name of the scene whose lamps it holds."""
 LIVE_SIGNATURE = "codim_live_signature"
 """Custom property of the live shading node group: the lamps and camera it was built for."""
+NODE_GROUP = "codim_group"
+"""Custom property of every node group Codim builds: the name of what it was built from
+("Codim Shading", "Codim Sum", an ``equations.Group``), whatever the group is called now."""
+NODE_HASH = "codim_hash"
+"""Custom property of a shared node group ("Codim Split", "Codim Lamp Term"): the hash of its
+text dump (``node_builder.content_hash``), its version."""
 
 SAMPLING = "codim_sampling"
 """Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',

@@ -19,11 +19,10 @@ import bpy
 import numpy as np
 
 from ..codim_addon.numpy_builder import NumpyBuilder
+from . import ndstore
 
-GROUP_TAG = "codim_group"
-"""Custom property naming the ``equations.Group`` a node group was built from."""
-HASH_TAG = "codim_hash"
-"""Custom property holding :func:`content_hash` of a node group, as built."""
+GROUP_TAG = ndstore.NODE_GROUP
+HASH_TAG = ndstore.NODE_HASH
 
 SOCKET_TYPES = {
     "FLOAT": "NodeSocketFloat",
