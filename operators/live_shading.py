@@ -45,10 +45,36 @@ def why_not_live(obj):
     return None
 
 
+def is_shading_group(tree):
+    """Whether ``tree`` is a Codim shading group (known by its tag, ``shading_nodes.SCENE_TAG``,
+    whatever it is named)."""
+    return tree is not None and tree.bl_idname == "GeometryNodeTree" and shading_nodes.SCENE_TAG in tree
+
+
+def _lost(mod):
+    """Whether ``mod`` is a live modifier whose group was deleted: a Geometry Nodes modifier without
+    a group, named "Codim Shading" (or "Codim Shading.001"... when a modifier of the user's held the name)."""
+    name = mod.name
+    return (
+        mod.type == "NODES"
+        and mod.node_group is None
+        and (name == MODIFIER or (name.startswith(MODIFIER + ".") and name[len(MODIFIER) + 1 :].isdigit()))
+    )
+
+
 def modifier(obj):
-    """The object's "Codim Shading" modifier, or None."""
-    mod = obj.modifiers.get(MODIFIER)
-    return mod if mod is not None and mod.type == "NODES" else None
+    """The object's live-shading modifier, or None: the Geometry Nodes modifier whose group is a
+    Codim shading group, whatever the modifier is named (a modifier of the user's named "Codim
+    Shading" is not it); or, its group deleted, the one :func:`_lost` recognises."""
+    lost = None
+    for mod in obj.modifiers:
+        if mod.type != "NODES":
+            continue
+        if is_shading_group(mod.node_group):
+            return mod
+        if lost is None and _lost(mod):
+            lost = mod
+    return lost
 
 
 def is_live(obj):
@@ -238,7 +264,7 @@ def sync(obj, scene=None):
         disable(obj)
         obj.codim.note = f"Live off: {reason}"
         return None
-    if scene is not None and mod.node_group is None:
+    if scene is not None and mod.node_group is None:  # its group was deleted: Live is still on
         mod.node_group = group(scene)
     if mod.node_group is None:
         return mod
@@ -319,6 +345,51 @@ def start(obj, scene):
         obj.codim.live = True
 
 
+APPLIED_NOTE = (
+    "Live off: its Codim Shading modifier was applied or removed, so the colours shown no longer "
+    "follow the lamps; tick Live to shade it live again"
+)
+
+
+def _scene_of(mod):
+    """The scene whose lamps ``mod``'s group is built for, or None."""
+    tree = mod.node_group
+    return bpy.data.scenes.get(tree.get(shading_nodes.SCENE_TAG, "")) if tree is not None else None
+
+
+def problems(obj, scene):
+    """What live shading of ``obj`` does not do as the bake would in ``scene``, as sentences for
+    the panel (none for an object that is not live): an object in several scenes is lit live by
+    one scene's lamps in all of them; lamps of collection instances light the bake, not Live; a
+    term that needs a view, without a camera (the bake refuses it)."""
+    mod = modifier(obj) if obj is not None else None
+    if mod is None:
+        return []
+    found = []
+    lit_by = _scene_of(mod) or scene
+    scenes = sorted(s.name for s in obj.users_scene)
+    if len(scenes) > 1:
+        others = ", ".join(f"'{name}'" for name in scenes if name != lit_by.name)
+        found.append(
+            f"In scenes {others} too, Live lights it with the lamps and camera of '{lit_by.name}': "
+            "bake it there, or give each scene its own copy"
+        )
+    rigs = scene_data.lamp_instancers(lit_by)
+    if rigs:
+        names = ", ".join(f"'{o.name}'" for o in rigs)
+        found.append(
+            f"The lamps of collection instance {names} light the bake, not Live: "
+            "Object > Apply > Make Instances Real to light it live"
+        )
+    if lit_by.camera is None:
+        from . import bake  # bake imports checks, which imports this module
+
+        term = bake._needs_view(obj.codim, bake._is_fur(obj) and ndstore.COAT_DEPTH in obj.data.attributes)
+        if term is not None:
+            found.append(f"{term} needs a view: add a camera (Add > Camera) or set {term} to 0")
+    return found
+
+
 def live_objects(scene):
     return [obj for obj in scene.objects if is_live(obj)]
 
@@ -331,25 +402,66 @@ def update_scene(scene):
     return rebuilt
 
 
+def _turned_off(obj):
+    """Live is ticked but the modifier is gone (applied, or removed by hand): Live off, and why."""
+    obj.codim.live = False
+    obj.codim.note = APPLIED_NOTE
+
+
+_cameras = {}
+"""Scene (``session_uid``) -> its active camera (``session_uid``) when last seen."""
+
+
+def _check_camera(scene):
+    """Re-evaluate the drivers of ``scene``'s group that read its camera when the active camera is
+    another one: switching it rebuilds the depsgraph's relations but does not re-evaluate a driver
+    whose value (the camera's type) comes from the new camera."""
+    camera = scene.camera.session_uid if scene.camera is not None else None
+    if _cameras.get(scene.session_uid, camera) == camera:
+        _cameras[scene.session_uid] = camera
+        return
+    _cameras[scene.session_uid] = camera
+    tree = shading_nodes.find_group(scene)
+    animation = tree.animation_data if tree is not None else None
+    for fcurve in animation.drivers if animation is not None else ():
+        driver = fcurve.driver
+        if any(t.id_type == "SCENE" and t.data_path.startswith("camera") for v in driver.variables for t in v.targets):
+            driver.type = driver.type  # marks the driver for re-evaluation
+
+
 @persistent
 def _on_depsgraph_update(scene, depsgraph):
     try:
         update_scene(scene)
+        _check_camera(scene)
         changed = {
             u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry
         }
         for update in depsgraph.updates:  # e.g. a modifier added before the live one: re-check inputs
             obj = update.id.original
-            if isinstance(obj, bpy.types.Object) and is_live(obj):
+            if not isinstance(obj, bpy.types.Object) or obj.type not in {"MESH", "CURVES"}:
+                continue
+            if is_live(obj):
                 if _strands(obj):
                     _check_strand_tangents(obj, obj.data in changed)
-                sync(obj)
+                sync(obj, scene)
+            elif obj.codim.live and not _toggling:
+                _turned_off(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: updating live shading failed: {error}")
 
 
 @persistent
+def _on_frame_change(scene, depsgraph=None):
+    try:  # markers bound to cameras switch the active camera on frame changes
+        _check_camera(scene)
+    except Exception as error:
+        print(f"Codim: updating live shading failed: {error}")
+
+
+@persistent
 def _on_load(*_args):
+    _cameras.clear()
     for scene in bpy.data.scenes:
         try:
             update_scene(scene)
@@ -376,6 +488,7 @@ class CODIM_OT_live_move_last(bpy.types.Operator):
 
 _handlers = (
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
+    (bpy.app.handlers.frame_change_post, _on_frame_change),
     (bpy.app.handlers.load_post, _on_load),
 )
 

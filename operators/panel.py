@@ -145,9 +145,10 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
         layout.prop(settings, "light_intensity")
 
 
-def draw_live(layout, obj):
+def draw_live(layout, obj, scene=None):
     """The active object's Live toggle, or why it cannot be live; a warning with a fix when a
-    modifier was added after the live one."""
+    modifier was added after the live one, and what Live does not do as the bake would
+    (``live_shading.problems``)."""
     if obj is None or obj.type not in {"MESH", "CURVES"}:
         return
     box = layout.box()
@@ -159,6 +160,8 @@ def draw_live(layout, obj):
     if live_shading.is_live(obj) and not live_shading.is_last(obj):
         box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
         box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")
+    for problem in live_shading.problems(obj, scene or bpy.context.scene):
+        box.label(text=problem, icon="ERROR")
 
 
 class CODIM_PT_bake(_Panel, bpy.types.Panel):
@@ -170,7 +173,7 @@ class CODIM_PT_bake(_Panel, bpy.types.Panel):
     def draw(self, context):
         settings = context.scene.codim
         layout = self.layout
-        draw_live(layout, _active(context))
+        draw_live(layout, _active(context), context.scene)
         column = layout.column(align=True)
         column.operator("codim.bake", text="Bake Selected", icon="SHADING_RENDERED")
         if hasattr(bpy.types, "CODIM_OT_bake_all"):

@@ -1,7 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Reading the scene's lamps and camera into the engine's lights and view, in world space.
 
-Every lamp visible in the viewport and in renders counts; its colour times its strength, mapped to
+The lamps are the ones Cycles lights with both in the viewport's Rendered mode and in a render
+(:func:`lamps`): a lamp counts unless it, or a collection it is in, is excluded from the view layer,
+disabled in renders or hidden (the eye, or disabled in viewports); lamps of collection instances
+(lamp rigs) count where their instances stand (:func:`instanced_lamps`, the bake's; live shading has
+one Object Info per lamp object and says it does not see them). Each lamp's colour times its strength, mapped to
 the model's I_source as Cycles would brighten a white diffuse surface relative to a Sun of
 strength 1 (measured on Cycles 5.0: a point lamp of P watts at distance r lights like a Sun of
 strength P / (4 pi r^2); a small area lamp facing the surface like one of P / (pi r^2)):
@@ -24,6 +28,7 @@ orthographic ones a single direction toward the camera (its +Z axis).
 
 import math
 
+import bpy
 import numpy as np
 
 from ..codim_addon import shading
@@ -47,23 +52,122 @@ def _matrix(obj, depsgraph=None):
     return np.array(obj.matrix_world, dtype=np.float64)
 
 
-def _visible(obj):
-    if obj.hide_render or obj.hide_viewport:
+LAMP_TYPES = {"SUN", "POINT", "SPOT", "AREA"}
+
+
+def view_layer_of(scene, view_layer=None):
+    """``view_layer``, else the window's when it shows ``scene``, else the scene's first."""
+    if view_layer is not None:
+        return view_layer
+    try:
+        if bpy.context.scene == scene and bpy.context.view_layer is not None:
+            return bpy.context.view_layer
+    except (AttributeError, ReferenceError):
+        pass
+    return scene.view_layers[0]
+
+
+def _rendered(layer, found):
+    """Collect into ``found`` the objects of ``layer`` (a layer collection) and its children that
+    are in no excluded collection and none disabled in renders."""
+    if layer.exclude or layer.collection.hide_render:
+        return
+    found.update(layer.collection.objects)
+    for child in layer.children:
+        _rendered(child, found)
+
+
+def _lit_by(obj, rendered, view_layer):
+    """Whether Cycles lights with (or draws) ``obj`` in the viewport and in renders."""
+    if obj.hide_render or obj not in rendered:
         return False
     try:
-        return not obj.hide_get()
-    except RuntimeError:  # not in the active view layer
-        return True
+        return obj.visible_get(view_layer=view_layer)
+    except (RuntimeError, TypeError):
+        return False
 
 
-def lamps(scene):
-    """The lamp objects of ``scene`` that light a bake: every Sun, Point, Spot and Area lamp not
-    hidden in the viewport or in renders."""
+def lamps(scene, view_layer=None):
+    """The lamp objects of ``scene`` that light a bake and live shading: every Sun, Point, Spot and
+    Area lamp Cycles lights with both in the viewport and in renders of ``view_layer``
+    (:func:`view_layer_of`): not in a collection excluded from it, disabled in renders or hidden,
+    not hidden itself."""
+    view_layer = view_layer_of(scene, view_layer)
+    rendered = set()
+    _rendered(view_layer.layer_collection, rendered)
+    return [
+        o for o in scene.objects if o.type == "LIGHT" and o.data.type in LAMP_TYPES and _lit_by(o, rendered, view_layer)
+    ]
+
+
+def _holds_lamps(collection, seen):
+    """Whether ``collection`` (with its children and the collections it instances) holds a lamp."""
+    if collection is None or collection.name_full in seen:
+        return False
+    seen.add(collection.name_full)
+    for o in collection.all_objects:
+        if o.type == "LIGHT" and o.data.type in LAMP_TYPES and not o.hide_render:
+            return True
+        if o.instance_type == "COLLECTION" and _holds_lamps(o.instance_collection, seen):
+            return True
+    return False
+
+
+def lamp_instancers(scene, view_layer=None):
+    """The collection instances of ``scene`` (lit by, per :func:`lamps`' rule) whose collections
+    hold lamps: lamp rigs, which light the bake where they stand and which live shading does not see."""
+    view_layer = view_layer_of(scene, view_layer)
+    rendered = set()
+    _rendered(view_layer.layer_collection, rendered)
     return [
         o
         for o in scene.objects
-        if o.type == "LIGHT" and o.data.type in {"SUN", "POINT", "SPOT", "AREA"} and _visible(o)
+        if o.instance_type == "COLLECTION"
+        and _lit_by(o, rendered, view_layer)
+        and _holds_lamps(o.instance_collection, set())
     ]
+
+
+class PlacedLamp:
+    """A lamp where an instance puts it: its lamp data, its world matrix and the instancer's name.
+    Read like a lamp object (``data``, ``matrix_world``, ``evaluated_get``)."""
+
+    def __init__(self, data, matrix_world, name):
+        self.data, self.matrix_world, self.name = data, matrix_world, name
+
+    def evaluated_get(self, _depsgraph):
+        return self
+
+
+def instanced_lamps(scene, depsgraph=None, view_layer=None):
+    """The lamps of ``scene``'s lamp rigs (:func:`lamp_instancers`) as :class:`PlacedLamp`, where
+    the evaluated ``depsgraph`` (default: the view layer's) puts their instances; none without rigs
+    (the instances are only listed then)."""
+    instancers = lamp_instancers(scene, view_layer)
+    if not instancers:
+        return []
+    names = {o.name_full for o in instancers}
+    if depsgraph is None:
+        try:
+            depsgraph = (
+                bpy.context.evaluated_depsgraph_get()
+                if bpy.context.scene == scene
+                else view_layer_of(scene, view_layer).depsgraph
+            )
+        except (AttributeError, RuntimeError, ReferenceError):
+            return []
+    placed = []
+    for instance in depsgraph.object_instances:
+        if not instance.is_instance or instance.object.type != "LIGHT":
+            continue
+        parent = instance.parent
+        lamp = instance.object.original
+        if parent is None or parent.original.name_full not in names or lamp.hide_render:
+            continue
+        if lamp.data.type in LAMP_TYPES:
+            matrix = instance.matrix_world.copy()
+            placed.append(PlacedLamp(lamp.data, matrix, f"{parent.original.name}/{lamp.name}"))
+    return placed
 
 
 def _unit(v):
@@ -118,9 +222,9 @@ def default_light(scene, depsgraph=None):
 
 def scene_lights(scene, centre=(0.0, 0.0, 0.0), depsgraph=None):
     """World-space engine lights for an object whose bounding box is centred at ``centre``.
-    Returns (lights, used_default): the scene's lamps, or ``[default_light(scene)]`` and True when
-    it has none."""
-    found = lamps(scene)
+    Returns (lights, used_default): the scene's lamps and those of its lamp rigs, or
+    ``[default_light(scene)]`` and True when it has none."""
+    found = lamps(scene) + instanced_lamps(scene, depsgraph)
     if not found:
         return [default_light(scene, depsgraph)], True
     return [_lamp_light(lamp, centre, depsgraph) for lamp in found], False
@@ -128,7 +232,7 @@ def scene_lights(scene, centre=(0.0, 0.0, 0.0), depsgraph=None):
 
 def has_positional(scene):
     """Whether any lamp of ``scene`` is positional (its light depends on where the object is)."""
-    return any(lamp.data.type != "SUN" for lamp in lamps(scene))
+    return any(lamp.data.type != "SUN" for lamp in lamps(scene) + instanced_lamps(scene))
 
 
 def scene_view(scene, depsgraph=None):

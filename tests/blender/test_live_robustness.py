@@ -35,7 +35,11 @@ def _labels(mods, obj):
 
 
 def _ours(obj):
-    return [m for m in obj.modifiers if m.type == "NODES" and m.node_group is not None and "codim_live_scene" in m.node_group]
+    return [
+        m
+        for m in obj.modifiers
+        if m.type == "NODES" and m.node_group is not None and "codim_live_scene" in m.node_group
+    ]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -282,8 +286,9 @@ def test_a_lamp_rig_instance_lights_the_bake_where_it_stands(mods, tmp_path):
     render_rig = _cycles(tmp_path, "rig")
 
     # the same lamps, made real where the instance puts them, light it the same
-    with bpy.context.temp_override(object=instance, active_object=instance, selected_objects=[instance]):
-        assert bpy.ops.object.duplicates_make_real() == {"FINISHED"}
+    bpy.context.view_layer.objects.active = instance
+    instance.select_set(True)
+    assert bpy.ops.object.duplicates_make_real() == {"FINISHED"}
     bpy.data.objects.remove(instance)
     bpy.context.view_layer.update()
     assert len(mods.scene_data.lamps(bpy.context.scene)) == 2
