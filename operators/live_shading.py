@@ -262,6 +262,7 @@ def sync(obj, scene=None):
     reason = why_not_live(obj)
     if reason is not None:
         disable(obj)
+        _untick(obj)
         obj.codim.note = f"Live off: {reason}"
         return None
     if scene is not None and mod.node_group is None:  # its group was deleted: Live is still on
@@ -338,6 +339,18 @@ def on_live_changed(obj, context):
         _toggling = False
 
 
+def _untick(obj):
+    """Turn the Live toggle off without its callback (the modifier is already gone)."""
+    global _toggling
+    if not obj.codim.live:
+        return
+    was, _toggling = _toggling, True
+    try:
+        obj.codim.live = False
+    finally:
+        _toggling = was
+
+
 def start(obj, scene):
     """What the Add operators do with a new object: make it live when the scene wants new objects
     live (``Scene.codim.live_new_objects``) and it can be."""
@@ -381,10 +394,10 @@ def problems(obj, scene):
             f"The lamps of collection instance {names} light the bake, not Live: "
             "Object > Apply > Make Instances Real to light it live"
         )
-    if lit_by.camera is None:
-        from . import bake  # bake imports checks, which imports this module
-
-        term = bake._needs_view(obj.codim, bake._is_fur(obj) and ndstore.COAT_DEPTH in obj.data.attributes)
+    if lit_by.camera is None and obj.codim.space == "PROJECTED":
+        attributes = obj.data.attributes
+        coat = obj.type == "CURVES" and ndstore.ROOT_NORMAL in attributes and ndstore.COAT_DEPTH in attributes
+        term = scene_data.needs_view(obj.codim, coat)
         if term is not None:
             found.append(f"{term} needs a view: add a camera (Add > Camera) or set {term} to 0")
     return found
@@ -404,7 +417,8 @@ def update_scene(scene):
 
 def _turned_off(obj):
     """Live is ticked but the modifier is gone (applied, or removed by hand): Live off, and why."""
-    obj.codim.live = False
+    disable(obj)
+    _untick(obj)
     obj.codim.note = APPLIED_NOTE
 
 

@@ -235,6 +235,18 @@ def has_positional(scene):
     return any(lamp.data.type != "SUN" for lamp in lamps(scene) + instanced_lamps(scene))
 
 
+def needs_view(settings, coat):
+    """The term of an object's ``settings`` that needs a view ('Specular', or 'Coat Density' for
+    fur with a ``coat``), or None: without a camera the bake refuses it and live shading says so.
+    (The same rule as ``bake._needs_view``.)"""
+    lit = settings.k_diffuse > 0 or settings.k_specular > 0
+    if settings.k_specular > 0 and any(c > 0 for c in settings.specular_color):
+        return "Specular"
+    if coat and lit and settings.density > 0:
+        return "Coat Density"
+    return None
+
+
 def scene_view(scene, depsgraph=None):
     """The scene camera as the engine's view: {'eye': position} for a perspective or panoramic
     camera, {'view': direction toward the camera} for an orthographic one, or None without a camera."""
