@@ -68,18 +68,29 @@ def view_layer_of(scene, view_layer=None):
 
 
 def _rendered(layer, found):
-    """Collect into ``found`` the objects of ``layer`` (a layer collection) and its children that
-    are in no excluded collection and none disabled in renders."""
+    """Collect into ``found`` the collections of ``layer`` (a layer collection) and its children
+    that are in no excluded collection and none disabled in renders."""
     if layer.exclude or layer.collection.hide_render:
         return
-    found.update(layer.collection.objects)
+    found.add(layer.collection)
     for child in layer.children:
         _rendered(child, found)
 
 
+def _in_any(obj, collections):
+    """Whether ``obj`` is directly in one of ``collections`` (looked up by name in each, not
+    through ``Object.users_collection``, which searches every collection of the file)."""
+    for collection in collections:
+        found = collection.objects.get(obj.name)
+        if found == obj or (found is not None and obj.library is not None and obj in collection.objects.values()):
+            return True
+    return False
+
+
 def _lit_by(obj, rendered, view_layer):
-    """Whether Cycles lights with (or draws) ``obj`` in the viewport and in renders."""
-    if obj.hide_render or obj not in rendered:
+    """Whether Cycles lights with (or draws) ``obj`` in the viewport and in renders: it is not
+    disabled in renders, is in one of the ``rendered`` collections and is visible in the viewport."""
+    if obj.hide_render or not _in_any(obj, rendered):
         return False
     try:
         return obj.visible_get(view_layer=view_layer)
