@@ -173,6 +173,24 @@ def test_switching_the_active_camera_between_perspective_and_orthographic(mods):
     assert_close(live_colours(obj), baked(mods, obj))
 
 
+def test_camera_markers_switching_perspective_and_orthographic(mods):
+    _lamp()
+    persp = _camera("PERSP")
+    ortho = _camera("ORTHO", location=(-4.0, -5.0, 3.0))
+    scene = bpy.context.scene
+    scene.timeline_markers.new("P", frame=1).camera = persp
+    scene.timeline_markers.new("O", frame=5).camera = ortho
+    obj = _sphere(k_specular=0.8, shininess=8.0)
+    scene.frame_set(1)
+    obj.codim.live = True
+    first = live_colours(obj)
+    scene.frame_set(6)
+    assert scene.camera == ortho
+    second = live_colours(obj)
+    assert np.abs(second - first).max() > 0.01
+    assert_close(second, baked(mods, obj))
+
+
 def test_specular_without_a_camera_says_what_the_bake_says(mods):
     _lamp()
     obj = _sphere(k_specular=0.5)
