@@ -64,6 +64,22 @@ def test_a_renamed_modifier_stays_connected(mods):
     assert len(_ours(obj)) == 1  # never a second one
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="live_shading._generated still tells the live modifier by its name (m.name != MODIFIER), so a "
+    "renamed one counts as a generator and the analytic frames are dropped: it should be m != modifier(obj) "
+    "(the predicates are being moved to their own module; remove this mark then)",
+)
+def test_a_renamed_modifier_keeps_a_codim_objects_analytic_frames(mods):
+    _lamp()
+    _camera()
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=16)
+    torus = bpy.context.active_object
+    torus.codim.live = True
+    mods.live_shading.modifier(torus).name = "My Shading"
+    assert_close(live_colours(torus), baked(mods, torus))
+
+
 def test_a_users_own_modifier_named_codim_shading_is_not_taken_for_it(mods):
     _lamp()
     obj = _sphere()
