@@ -453,8 +453,8 @@ def _on_depsgraph_update(scene, depsgraph):
         }
         for update in depsgraph.updates:  # e.g. a modifier added before the live one: re-check inputs
             obj = update.id.original
-            if not isinstance(obj, bpy.types.Object) or obj.type not in {"MESH", "CURVES"}:
-                continue
+            if not isinstance(obj, bpy.types.Object) or obj.type not in {"MESH", "CURVES"} or obj.library:
+                continue  # linked objects cannot be changed here
             if is_live(obj):
                 if _strands(obj):
                     _check_strand_tangents(obj, obj.data in changed)

@@ -2,13 +2,14 @@
 """Reading the scene's lamps and camera into the engine's lights and view, in world space.
 
 The lamps are the ones Cycles lights with both in the viewport's Rendered mode and in a render
-(:func:`lamps`): a lamp counts unless it, or a collection it is in, is excluded from the view layer,
-disabled in renders or hidden (the eye, or disabled in viewports); lamps of collection instances
-(lamp rigs) count where their instances stand (:func:`instanced_lamps`, the bake's; live shading has
-one Object Info per lamp object and says it does not see them). Each lamp's colour times its strength, mapped to
-the model's I_source as Cycles would brighten a white diffuse surface relative to a Sun of
-strength 1 (measured on Cycles 5.0: a point lamp of P watts at distance r lights like a Sun of
-strength P / (4 pi r^2); a small area lamp facing the surface like one of P / (pi r^2)):
+(:func:`lamps`): a lamp counts unless it, or a collection it is in, is excluded from the view
+layer, disabled in renders or hidden (the eye, or disabled in viewports); lamps of collection
+instances (lamp rigs) count where their instances stand (:func:`instanced_lamps`: the bake's; live
+shading has one Object Info per lamp object, and says it does not see them). Each lamp's colour
+times its strength is mapped to the model's I_source as Cycles would brighten a white diffuse
+surface relative to a Sun of strength 1 (measured on Cycles 5.0: a point lamp of P watts at
+distance r lights like a Sun of strength P / (4 pi r^2); a small area lamp facing the surface like
+one of P / (pi r^2)):
 
 - Sun: directional, toward the light = the lamp's +Z axis (it shines along -Z); I_source = strength.
 - Point: positional (per point l = normalize(lamp - p)); I_source = P / (4 pi r^2).
@@ -152,8 +153,8 @@ class PlacedLamp:
 
 def instanced_lamps(scene, depsgraph=None, view_layer=None):
     """The lamps of ``scene``'s lamp rigs (:func:`lamp_instancers`) as :class:`PlacedLamp`, where
-    the evaluated ``depsgraph`` (default: the view layer's) puts their instances; none without rigs
-    (the instances are only listed then)."""
+    the evaluated ``depsgraph`` (default: the view layer's) puts their instances. The depsgraph's
+    instances are walked only when the scene has lamp rigs."""
     instancers = lamp_instancers(scene, view_layer)
     if not instancers:
         return []
