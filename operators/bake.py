@@ -106,7 +106,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     messages = quality.notes(obj, scene)
     fur_like = obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
     if space == "PROJECTED" and scene.camera is None:
-        term = gather.needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
+        term = scene_data.needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
         if term is not None:
             raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) or set {term} to 0")
     try:

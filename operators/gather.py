@@ -367,13 +367,3 @@ def nd_view(obj, n):
         axis[-1] = 1.0
         return {"view": tuple(axis)}
     return {"eye": tuple(projection.eye_position(n, distance))}
-
-
-def needs_view(settings, fur):
-    """The term that needs a view ('Specular', 'Coat Density') or None."""
-    lit = settings.k_diffuse > 0 or settings.k_specular > 0
-    if settings.k_specular > 0 and any(c > 0 for c in settings.specular_color):
-        return "Specular"
-    if fur and lit and settings.density > 0:
-        return "Coat Density"
-    return None

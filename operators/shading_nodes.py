@@ -328,11 +328,28 @@ def _build(scene, lamps):
     return tree
 
 
+def is_shading_group(tree):
+    """Whether ``tree`` is a Codim shading group (known by its tag, :data:`SCENE_TAG`, whatever it
+    is named)."""
+    return tree is not None and tree.bl_idname == "GeometryNodeTree" and SCENE_TAG in tree
+
+
 def find_group(scene):
     """The shading group of ``scene``, or None."""
     return next(
         (t for t in bpy.data.node_groups if t.get(SCENE_TAG) == scene.name and t.bl_idname == "GeometryNodeTree"), None
     )
+
+
+def scene_trees(scene):
+    """``scene``'s shading group and the groups it uses (its sum, its lamps, the shared ones)."""
+    found, todo = [], [find_group(scene)]
+    while todo:
+        tree = todo.pop()
+        if tree is not None and tree not in found:
+            found.append(tree)
+            todo.extend(n.node_tree for n in tree.nodes if n.bl_idname == "GeometryNodeGroup")
+    return found
 
 
 def _sum_of(tree):

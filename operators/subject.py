@@ -57,9 +57,24 @@ def is_wire(obj):
     return obj.type == "MESH" and not len(obj.data.polygons) and len(obj.data.edges) > 0
 
 
+def lost_live_modifier(modifier):
+    """Whether ``modifier`` is a live modifier whose group was deleted: a Geometry Nodes modifier
+    without a group, named "Codim Shading" (or "Codim Shading.001"... when a modifier of the user's
+    held the name)."""
+    name, base = modifier.name, ndstore.LIVE_MODIFIER
+    return (
+        modifier.type == "NODES"
+        and modifier.node_group is None
+        and (name == base or (name.startswith(base + ".") and name[len(base) + 1 :].isdigit()))
+    )
+
+
 def is_live_modifier(modifier):
-    """Whether ``modifier`` is Codim's live-shading modifier, which never changes what is drawn."""
-    return modifier.type == "NODES" and modifier.name == ndstore.LIVE_MODIFIER
+    """Whether ``modifier`` is Codim's live-shading modifier, which never changes what is drawn:
+    known by its group (``shading_nodes.is_shading_group``), whatever it is named."""
+    return modifier.type == "NODES" and (
+        shading_nodes.is_shading_group(modifier.node_group) or lost_live_modifier(modifier)
+    )
 
 
 def deforming_modifiers(obj):
