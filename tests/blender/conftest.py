@@ -34,7 +34,10 @@ def mods(codim):
 
     class Modules:
         def __getattr__(self, name):
-            return importlib.import_module(f"{codim.__name__}.operators.{name}")
+            try:
+                return importlib.import_module(f"{codim.__name__}.operators.{name}")
+            except ModuleNotFoundError as error:  # hasattr() probes (hypothesis does) get False
+                raise AttributeError(name) from error
 
     return Modules()
 
