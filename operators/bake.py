@@ -239,6 +239,11 @@ def _depsgraph(scene, depsgraph):
         return bpy.context.evaluated_depsgraph_get()
 
 
+def depsgraph_of(scene, depsgraph=None):
+    """The evaluated depsgraph :func:`compute` reads ``scene`` through (``depsgraph`` when given)."""
+    return _depsgraph(scene, depsgraph)
+
+
 def _count(data):
     try:
         return ndstore.point_count(data)
@@ -616,6 +621,15 @@ def _write(baked):
         mean = np.ones(len(baked.rgba), dtype=baked.rgba.dtype) @ baked.rgba / max(len(baked.rgba), 1)
         materials.set_viewport_color(obj, mean[:3])
     data.update_tag()
+
+
+def write_colours(obj, rgba):
+    """Write colours (N, 4) computed elsewhere (e.g. what Live shows, ``shown``) into ``obj`` as a
+    bake writes its own: ``codim_shading``, made active, shown by the display material. Returns
+    the messages for the user (a linked mesh given a local copy)."""
+    baked = _Baked(obj, np.ascontiguousarray(rgba, dtype=np.float32), [])
+    _write_local(baked)
+    return baked.messages
 
 
 def bake_object(obj, scene, *, depsgraph=None, progress=None):

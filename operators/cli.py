@@ -32,7 +32,7 @@ import time
 
 import bpy
 
-from . import bake, live, ndstore
+from . import bake, live, live_shading, ndstore, shown
 from . import objects as blender_objects
 
 PROG = "blender -c codim"
@@ -132,6 +132,13 @@ def frame_filename(pattern, frame):
     return os.path.join(directory, name)
 
 
+def output_extension(pattern):
+    """The image extension ``pattern`` names, lower case, or '' when it has none (``frame_####``,
+    ``frame.####``: Blender then adds the format's own)."""
+    extension = os.path.splitext(os.path.basename(pattern))[1].lower()
+    return "" if "#" in extension else extension
+
+
 _FORMATS = {
     ".png": "PNG",
     ".jpg": "JPEG",
@@ -182,7 +189,7 @@ def _open(path):
     path = resolve(path)
     if not os.path.isfile(path):
         raise UserError(f"no such file: {path}")
-    if not path.lower().endswith(".blend"):
+    if not re.search(r"\.blend\d*$", path.lower()):  # .blend1, .blend2...: Blender's backups open too
         raise UserError(f"not a .blend file: {path}")
     try:
         bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
@@ -202,8 +209,8 @@ def _scene(name):
 
 def codim_objects(scene):
     """Objects of ``scene`` the command line bakes by default: those made by Codim (or baked by it
-    before) that can be baked."""
-    return live.codim_objects(scene)
+    before) that can be baked, live ones included."""
+    return bake.codim_objects(scene)
 
 
 def _chosen(scene, names):
@@ -229,18 +236,28 @@ def _chosen(scene, names):
 
 
 def _bake_all(objects, scene, prefix=""):
-    """Bake ``objects`` one by one with a progress line each; returns the total points."""
+    """Bake ``objects`` one by one with a progress line each; returns the total points. A live
+    object keeps in its data the colours Live shows (``shown.keep``), or says in one line why it
+    cannot (its modifiers change the number of points) and stays as it is."""
     total = 0
     with live.suspended():
         for index, obj in enumerate(objects, 1):
             started = time.perf_counter()
-            try:
-                points = bake.bake_object(obj, scene)
-            except bake.BakeError as error:
-                raise UserError(f"baking {obj.name!r} failed: {error}") from None
+            what = ""
+            if live_shading.is_live(obj):
+                points, reason = shown.keep(obj, scene)
+                if reason is not None:
+                    _say(f"{prefix}{obj.name} [{index}/{len(objects)}] is live and left as it is: {reason}")
+                    continue
+                what = " (the colours Live shows)"
+            else:
+                try:
+                    points = bake.bake_object(obj, scene)
+                except bake.BakeError as error:
+                    raise UserError(f"baking {obj.name!r} failed: {error}") from None
             total += int(points or 0)
             _say(
-                f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points in "
+                f"{prefix}baked {obj.name} [{index}/{len(objects)}]: {int(points or 0):,} points{what} in "
                 f"{time.perf_counter() - started:.2f} s"
             )
     return total
@@ -304,29 +321,42 @@ def _cmd_render(args):
     except OSError as error:
         raise UserError(f"cannot make the folder of --output {folder}: {error.strerror or error}") from None
     writable_folder(folder, "--output")
-    extension = os.path.splitext(pattern)[1].lower()
+    extension = output_extension(pattern)
     if extension in _FORMATS:
         scene.render.image_settings.file_format = _FORMATS[extension]
     elif extension:
         raise UserError(f"unknown image extension {extension!r}; use one of {', '.join(sorted(_FORMATS))}")
-    scene.render.use_file_extension = not extension
+    elif scene.render.is_movie_format:
+        raise UserError(
+            f"the file renders to a movie ({scene.render.image_settings.file_format}): give --output an "
+            f"image extension, one of {', '.join(sorted(_FORMATS))}"
+        )
+    scene.render.use_file_extension = not extension  # none given: Blender adds the format's, as it does
     if args.samples is not None:
         if hasattr(scene, "cycles"):
             scene.cycles.samples = args.samples
         if hasattr(scene, "eevee"):
             scene.eevee.taa_render_samples = args.samples
     objects = codim_objects(scene)
-    _say(f"rendering frames {start}-{end} of {os.path.basename(path)} ({len(objects)} Codim object(s))")
+    baked = [obj for obj in objects if not live_shading.is_live(obj)]  # live ones shade themselves
+    live_count = len(objects) - len(baked)
+    _say(
+        f"rendering frames {start}-{end} of {os.path.basename(path)} ({len(objects)} Codim object(s)"
+        + (f", {live_count} live" if live_count else "")
+        + ")"
+    )
     for frame in range(start, end + 1):
         started = time.perf_counter()
         with _quiet_frames():
             scene.frame_set(frame)
-        _bake_all(objects, scene, prefix=f"frame {frame}: ")
+        _bake_all(baked, scene, prefix=f"frame {frame}: ")
         target = frame_filename(pattern, frame)
         scene.render.filepath = target
         with _quiet_frames():
             result = bpy.ops.render.render(write_still=True, scene=scene.name)
-        if result != {"FINISHED"} or not os.path.exists(target if extension else target + extension):
+        if not extension:
+            target += scene.render.file_extension
+        if result != {"FINISHED"} or not os.path.exists(target):
             raise UserError(f"rendering frame {frame} failed")
         _say(f"frame {frame}: wrote {target} in {time.perf_counter() - started:.2f} s")
     return 0
@@ -340,7 +370,10 @@ def _cmd_info(args):
     for obj in objects:
         settings = obj.codim
         k, n = blender_objects.dimensions(obj)
-        baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
+        if live_shading.is_live(obj):
+            baked = "live"
+        else:
+            baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
         print(
             f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
             f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "

@@ -9,7 +9,8 @@ its data, Codim keeps its tangents as attributes: Codim objects their pushed-for
 tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
 (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
 (deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
-bake does). Off, the modifier goes and nothing else of the user's changes. Objects lit in
+bake does). Off, the colours the modifier showed are kept in the data as a bake (``shown``; where
+modifiers change the number of points the note says why they cannot be), then the modifier goes. Objects lit in
 n-space ('AMBIENT') are not live: their light is the n-D light on n-D frames, which the bake
 (and Auto Re-Bake) computes; :func:`why_not_live` says so, as it says why any other object cannot
 be live. Blender re-evaluates the modifier itself whenever the object, its surface, a lamp or the camera changes; a
@@ -24,7 +25,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model
-from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes
+from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes, shown
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -307,9 +308,26 @@ def on_live_changed(obj, context):
                 obj.codim.note = str(error)
                 obj.codim.live = False
         else:
+            _keep_shown(obj, _scene(context))
             disable(obj)
     finally:
         _toggling = False
+
+
+def _keep_shown(obj, scene):
+    """Live going off: the colours the modifier shows are written into the data (``shown.keep``),
+    so the object looks as it did a moment before; where they cannot be (modifiers change the
+    number of points) the all-white attribute left for Solid mode goes and the note says why."""
+    if not is_live(obj):
+        return
+    if scene is None or obj.name not in scene.objects:
+        scene = next(iter(obj.users_scene), None)
+    reason = "it is in no scene" if scene is None else shown.keep(obj, scene)[1]
+    if reason is None:
+        return
+    if shown.is_placeholder(obj.data):
+        obj.data.attributes.remove(obj.data.attributes[ndstore.SHADING])
+    obj.codim.note = f"Live off: {reason}"
 
 
 def start(obj, scene):
