@@ -117,3 +117,25 @@ def _state(obj):
 def snapshot():
     """``snapshot(obj)``: the state of ``obj`` a refusal must leave byte for byte as it was."""
     return _state
+
+
+@pytest.fixture(scope="session")
+def blender_tool():
+    """``blender_tool(*args, cwd=...)``: ``tools/blender`` (Blender's own command line in this
+    Python's bpy wheel, Codim installed as a user installs it) run as a worker runs ``blender``;
+    ``plain=True`` without Codim. Returns the completed process (text output)."""
+    import subprocess
+
+    tool = pathlib.Path(__file__).resolve().parents[2] / "tools" / "blender"
+
+    def run(*args, cwd, plain=False, timeout=300):
+        env = dict(os.environ, CODIM_PYTHON=sys.executable)
+        env.pop("CODIM_CALLER_CWD", None)
+        if plain:
+            env["CODIM_PLAIN_BLENDER"] = "1"
+        return subprocess.run(
+            [str(tool), *map(str, args)], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+        )
+
+    run.path = tool
+    return run

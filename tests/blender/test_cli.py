@@ -6,12 +6,16 @@ and message for bad usage and user errors."""
 import hashlib
 import importlib
 import math
+import pathlib
+import subprocess
 
 import addon_utils
 import bpy
+import numpy as np
 import pytest
 
 SHADING = "codim_shading"
+CODIM = pathlib.Path(__file__).resolve().parents[2] / "codim"
 
 
 @pytest.fixture
@@ -248,3 +252,142 @@ def test_the_codim_script_passes_the_callers_folder(scene_file, tmp_path):
         timeout=300,
     )
     assert missing.returncode == 1 and "Traceback" not in missing.stderr and str(tmp_path / "x") in missing.stderr
+
+
+# ------------------------------------------------------------------------------------------------
+# live files (issue 20), through tools/blender and ./codim as a user types them, from another folder
+
+LEVEL = 1.0 / 255.0
+
+
+def _shown(obj):
+    """The colours ``obj``'s live modifier shows: ``codim_shading`` of the evaluated object."""
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    attribute = evaluated.data.attributes[SHADING]
+    values = np.empty(len(attribute.data) * 4, np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+
+def _stored(obj):
+    attribute = obj.data.attributes[SHADING]
+    values = np.empty(len(attribute.data) * 4, np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+
+@pytest.fixture
+def live_file(tmp_path):
+    """A file made the default way: a torus added by Codim (so live), a cube made live under a
+    Subdivision Surface (more points drawn than its data has), a sun and a camera. Returns (path,
+    the torus's live colours)."""
+    scene = bpy.context.scene
+    assert scene.codim.live_new_objects
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.2, 0.0)
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    torus.name = "Torus"
+    assert torus.codim.live
+    bpy.ops.mesh.primitive_cube_add(location=(3, 0, 0))
+    blob = bpy.context.active_object
+    blob.name = "Blob"
+    blob.modifiers.new("Subdivision", "SUBSURF")
+    blob.codim.live = True
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    scene.camera = camera
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.render.resolution_percentage = 100
+    shown = _shown(torus)
+    assert np.ptp(shown[:, :3]) > 0.1  # lit: not one colour
+    path = tmp_path / "live.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path, shown
+
+
+def test_info_lists_live_objects(live_file, tmp_path, blender_tool):
+    path, _ = live_file
+    done = blender_tool("-c", "codim", "info", path.name, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "2 Codim object(s)" in done.stdout
+    torus = next(line for line in done.stdout.splitlines() if "Torus:" in line)
+    blob = next(line for line in done.stdout.splitlines() if "Blob:" in line)
+    assert torus.endswith(", live") and blob.endswith(", live")
+
+
+def test_bake_keeps_the_colours_live_shows(live_file, tmp_path):
+    """``./codim bake`` from another folder: the torus's data gets the colours Live shows; the
+    cube, drawn with more points than its data, is named in one line and the run goes on (exit 0);
+    the input is not changed."""
+    path, shown = live_file
+    folder = tmp_path / "elsewhere"
+    folder.mkdir()
+    before = _digest(path)
+    done = subprocess.run(
+        [str(CODIM), "bake", f"../{path.name}", "-o", "baked.blend"],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "baked Torus [1/2]: 32,768 points (the colours Live shows)" in done.stdout
+    blob = [line for line in done.stdout.splitlines() if "Blob" in line]
+    assert len(blob) == 1 and "'Subdivision'" in blob[0] and "number of points (8 to 26)" in blob[0]
+    assert _digest(path) == before
+
+    bpy.ops.wm.open_mainfile(filepath=str(folder / "baked.blend"))
+    torus = bpy.data.objects["Torus"]
+    assert torus.codim.live  # still live: the modifier keeps shading what is drawn
+    stored = _stored(torus)
+    assert stored.shape == shown.shape and np.abs(stored - shown).max() <= LEVEL
+    assert torus.data.color_attributes.active_color_name == SHADING
+
+
+def test_render_counts_live_objects_and_adds_the_formats_extension(live_file, tmp_path, blender_tool):
+    """``--output frame_####`` (no extension, as render managers pass it): Blender adds .png and
+    the frame is reported written."""
+    path, _ = live_file
+    done = blender_tool("-c", "codim", "render", path.name, "--frames", "3", "--output", "out/frame_####", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    target = tmp_path / "out" / "frame_0003.png"
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [target.name]
+    assert "(2 Codim object(s), 2 live)" in done.stdout
+    assert f"frame 3: wrote {target}" in done.stdout
+
+
+def test_render_output_forms(cli, scene_file, tmp_path, capsys):
+    """``frame.####`` takes the format's extension too; a path with an extension keeps it."""
+    assert cli.main(["render", str(scene_file), "--frames", "2", "-o", str(tmp_path / "a" / "f.####")]) == 0
+    assert cli.main(["render", str(scene_file), "--frames", "2", "-o", str(tmp_path / "b" / "f_##.jpg")]) == 0
+    assert [p.name for p in (tmp_path / "a").iterdir()] == ["f.0002.png"]
+    assert [p.name for p in (tmp_path / "b").iterdir()] == ["f_02.jpg"]
+    assert cli.output_extension("out/frame.####") == "" and cli.output_extension("o/f_#.EXR") == ".exr"
+
+
+def test_a_blend_backup_opens(live_file, tmp_path, blender_tool):
+    path, _ = live_file
+    backup = tmp_path / "live.blend1"
+    backup.write_bytes(path.read_bytes())
+    before = _digest(backup)
+    done = blender_tool("-c", "codim", "bake", backup.name, "-o", "recovered.blend", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "recovered.blend").is_file() and _digest(backup) == before
+
+
+def test_a_file_without_codim_objects_is_still_an_error(tmp_path, blender_tool):
+    bpy.ops.mesh.primitive_cube_add()
+    path = tmp_path / "plain.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    before = _digest(path)
+    done = blender_tool("-c", "codim", "bake", path.name, "-o", "out.blend", cwd=tmp_path)
+    assert done.returncode == 1
+    errors = [line for line in done.stderr.splitlines() if line.startswith("codim:")]
+    assert errors == ["codim: error: scene 'Scene' has no Codim objects to bake"]
+    assert not (tmp_path / "out.blend").exists() and _digest(path) == before
