@@ -1,0 +1,91 @@
+"""Live off keeps what was shown (issue 20): turning ``Object.codim.live`` off writes the colours
+the live modifier showed into the object's data as a bake (within 1/255), for meshes and fur;
+where modifiers change the number of points, one clear note and never the all-white attribute
+Live leaves for Solid mode."""
+
+import bpy
+import numpy as np
+
+SHADING = "codim_shading"
+LEVEL = 1.0 / 255.0
+
+
+def _sun():
+    scene = bpy.context.scene
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.2, 0.4)
+    return sun
+
+
+def _colours(data):
+    attribute = data.attributes[SHADING]
+    values = np.empty(len(attribute.data) * 4, np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+
+def _shown(obj):
+    return _colours(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
+
+
+def test_live_off_keeps_the_colours_of_a_surface():
+    _sun()
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    assert torus.codim.live
+    shown = _shown(torus)
+    assert np.ptp(shown[:, :3]) > 0.1
+    torus.codim.live = False
+    assert "Codim Shading" not in torus.modifiers
+    kept = _colours(torus.data)
+    assert kept.shape == shown.shape and np.abs(kept - shown).max() <= LEVEL
+    assert torus.data.color_attributes.active_color_name == SHADING
+    assert np.abs(_shown(torus) - shown).max() <= LEVEL  # what is drawn now: the same colours
+    assert torus.codim.note == ""
+
+
+def test_live_off_keeps_the_colours_of_fur():
+    _sun()
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(camera)
+    camera.location = (0.0, -8.0, 2.0)
+    bpy.context.scene.camera = camera
+    bpy.ops.codim.add_torus(dimension=3)
+    bpy.ops.codim.add_fur(count=300, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    assert fur.type == "CURVES" and fur.codim.live
+    shown = _shown(fur)
+    fur.codim.live = False
+    kept = _colours(fur.data)
+    assert kept.shape == shown.shape and np.abs(kept - shown).max() <= LEVEL
+    assert np.ptp(kept[:, :3]) > 0.01
+
+
+def test_live_off_with_more_points_drawn_says_why_and_leaves_no_white():
+    _sun()
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    cube.modifiers.new("Subdivision", "SUBSURF")
+    cube.codim.live = True
+    assert np.all(_colours(cube.data) == 1.0)  # the attribute Live leaves for Solid mode
+    cube.codim.live = False
+    assert [m.name for m in cube.modifiers] == ["Subdivision"]
+    assert SHADING not in cube.data.attributes
+    note = cube.codim.note
+    assert note.startswith("Live off: ") and "'Subdivision'" in note and "(8 to 26)" in note
+
+
+def test_live_off_replaces_an_older_bake_with_what_was_shown():
+    """A baked mesh made live and turned off again shows the live colours, not the old bake."""
+    sun = _sun()
+    bpy.ops.mesh.primitive_uv_sphere_add()
+    sphere = bpy.context.active_object
+    bpy.ops.codim.bake()
+    old = _colours(sphere.data).copy()
+    sphere.codim.live = True
+    sun.rotation_euler = (2.0, 0.5, 1.0)  # the live modifier follows the lamp; the old bake does not
+    shown = _shown(sphere)
+    assert np.abs(shown - old).max() > 0.05
+    sphere.codim.live = False
+    assert np.abs(_colours(sphere.data) - shown).max() <= LEVEL
