@@ -138,9 +138,14 @@ def run(args):
         elif arg in {"-j", "--frame-jump"}:
             scene.frame_step = int(_value(args, i, arg))
         elif arg in {"-f", "--render-frame"}:
-            for frame in _frames(_value(args, i, arg), scene):
-                scene.frame_set(frame)
-                _render(bpy, write_still=True)
+            pattern = scene.render.filepath
+            try:
+                for frame in _frames(_value(args, i, arg), scene):
+                    scene.frame_set(frame)
+                    scene.render.filepath = scene.render.frame_path(frame=frame)  # '#' numbered, as -f does
+                    _render(bpy, write_still=True)
+            finally:
+                scene.render.filepath = pattern
         elif arg in {"-a", "--render-anim"}:
             _render(bpy, animation=True)
             i += 1
