@@ -2,9 +2,9 @@
 Blender's own ``blender_ext.py``, install it into a temporary user extension repository with
 ``package_install_files`` and enable it.
 
-Used by ``tests/blender/conftest.py``, by ``./codim`` (build, demo, bake, render, info) and by the
-benchmarks. :func:`start` must run before anything imports bpy, because Blender reads
-``BLENDER_USER_*`` from the environment when it loads.
+Used by ``tests/blender/conftest.py``, by ``./codim`` (build, build --repo, demo, bake, render,
+info), by ``tools/blender`` and by the benchmarks. :func:`start` must run before anything imports
+bpy, because Blender reads ``BLENDER_USER_*`` from the environment when it loads.
 """
 
 import atexit
@@ -46,11 +46,12 @@ def blender_ext(*args):
     return subprocess.run(command, capture_output=True, text=True)
 
 
-def build(output_dir):
-    """Build and validate the extension zip into ``output_dir``; returns its path."""
+def build(output_dir, source=ROOT):
+    """Build and validate the extension zip of ``source`` (the repository) into ``output_dir``;
+    returns its path."""
     output_dir = pathlib.Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    done = blender_ext("build", "--source-dir", str(ROOT), "--output-dir", str(output_dir))
+    done = blender_ext("build", "--source-dir", str(source), "--output-dir", str(output_dir))
     zips = sorted(output_dir.glob("codim-*.zip"), key=lambda p: p.stat().st_mtime)
     if done.returncode != 0 or not zips:
         raise RuntimeError(f"blender_ext build failed:\n{done.stdout}{done.stderr}")
@@ -58,6 +59,26 @@ def build(output_dir):
     if checked.returncode != 0:
         raise RuntimeError(f"blender_ext validate rejected {zips[-1]}:\n{checked.stdout}{checked.stderr}")
     return zips[-1]
+
+
+def build_repo(directory, source=ROOT):
+    """Make ``directory`` a static extensions repository holding this build of Codim, as Blender's
+    ``extension server-generate`` writes one: the zip (older Codim zips there are removed: a
+    repository offers one version of an extension), ``index.json`` and ``index.html``. Users add
+    ``.../index.json`` as a remote repository and get updates from it. Returns the index path."""
+    directory = pathlib.Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise RuntimeError(f"{directory} is a file, not a folder")
+    directory.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="codim-build-") as staging:
+        built = build(staging, source)
+        for old in directory.glob("codim-*.zip"):
+            old.unlink()
+        shutil.copy2(built, directory / built.name)
+    done = blender_ext("server-generate", "--repo-dir", str(directory), "--html")
+    if done.returncode != 0:
+        raise RuntimeError(f"blender_ext server-generate failed:\n{done.stdout}{done.stderr}")
+    return directory / "index.json"
 
 
 @contextlib.contextmanager

@@ -1,0 +1,79 @@
+"""The extensions repository (issue 20): ``./codim build --repo DIR`` writes a static repository
+(the zip, ``index.json`` and ``index.html``, as Blender's ``extension server-generate`` writes
+them); a clean Blender (the bpy wheel with user folders of its own, tests/tools/extension_client.py)
+adds it by URL, installs Codim from it, and after a newer build is written there updates to it."""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import blender_wheel
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CLIENT = ROOT / "tests" / "tools" / "extension_client.py"
+
+
+def _client(home, *args):
+    env = dict(os.environ)
+    for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
+        env[f"BLENDER_USER_{name}"] = str(home / name.lower())
+    done = subprocess.run([sys.executable, str(CLIENT), *args], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _newer_source(tmp_path):
+    """A copy of the repository whose manifest has the next patch version; returns (copy, version)."""
+    copy = tmp_path / "newer"
+    shutil.copytree(
+        ROOT, copy, ignore=shutil.ignore_patterns(".git", ".venv*", "dist", "out", "node_modules", "__pycache__")
+    )
+    manifest = copy / "blender_manifest.toml"
+    text = manifest.read_text()
+    version = next(line.split('"')[1] for line in text.splitlines() if line.startswith("version ="))
+    major, minor, patch = map(int, version.split("."))
+    newer = f"{major}.{minor}.{patch + 1}"
+    manifest.write_text(text.replace(f'version = "{version}"', f'version = "{newer}"', 1))
+    return copy, version, newer
+
+
+def test_build_repo_writes_a_repository_blender_installs_and_updates_from(tmp_path):
+    repo = tmp_path / "repo"
+    done = subprocess.run(
+        [str(ROOT / "codim"), "build", "--repo", "repo"], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    index = json.loads((repo / "index.json").read_text())
+    (entry,) = index["data"]
+    assert entry["id"] == "codim" and (repo / entry["archive_url"]).is_file() and (repo / "index.html").is_file()
+    with zipfile.ZipFile(repo / entry["archive_url"]) as archive:
+        assert "blender_manifest.toml" in archive.namelist()
+    url = (repo / "index.json").as_uri()
+    assert url in done.stdout
+
+    home = tmp_path / "home"
+    first = _client(home, "install", url)
+    copy, version, newer = _newer_source(tmp_path)
+    assert first == {"results": [["FINISHED"], ["FINISHED"]], "version": version, "enabled": True, "registered": True}
+
+    blender_wheel.build_repo(repo, copy)
+    assert [p.name for p in repo.glob("codim-*.zip")] == [f"codim-{newer}.zip"]
+    assert json.loads((repo / "index.json").read_text())["data"][0]["version"] == newer
+    second = _client(home, "update")
+    assert second == {"results": [["FINISHED"], ["FINISHED"]], "version": newer, "enabled": True, "registered": True}
+
+
+def test_build_repo_bad_input_is_one_error(tmp_path):
+    target = tmp_path / "taken"
+    target.write_text("a file")
+    done = subprocess.run(
+        [str(ROOT / "codim"), "build", "--repo", "taken"], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 1 and done.stderr.strip().splitlines() == [
+        f"codim: error: {target} is a file, not a folder"
+    ]
+    assert target.read_text() == "a file"
