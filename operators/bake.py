@@ -623,15 +623,6 @@ def _write(baked):
     data.update_tag()
 
 
-def write_colours(obj, rgba):
-    """Write colours (N, 4) computed elsewhere (e.g. what Live shows, ``shown``) into ``obj`` as a
-    bake writes its own: ``codim_shading``, made active, shown by the display material. Returns
-    the messages for the user (a linked mesh given a local copy)."""
-    baked = _Baked(obj, np.ascontiguousarray(rgba, dtype=np.float32), [])
-    _write_local(baked)
-    return baked.messages
-
-
 def bake_object(obj, scene, *, depsgraph=None, progress=None):
     """Bake ``obj`` under ``scene``'s lights (or the n-D light), write ``codim_shading`` and make
     the display material show it. ``progress(done_points, total_points)`` is called while shading.

@@ -13,14 +13,16 @@ Paths take the forms Blender takes: absolute, relative to the folder the command
 current one), ``~`` for the home folder, and for outputs ``//`` relative to the folder of the input
 .blend (Blender's blend-relative prefix).
 
+Live objects count as Codim objects: ``info`` marks them live, ``bake`` keeps in their data the
+colours Live shows (``shown.keep``; one line instead where modifiers change the number of points)
+and leaves Live on, ``render`` lets them shade themselves. Inputs may be Blender's backups
+(``.blend1``, ``.blend2``...); a ``render --output`` without an extension gets the file's format's.
+
 Render farms: ``render`` writes each frame to a name that depends only on the pattern and the frame
-number (``frame_####.png`` -> ``frame_0007.png``), so a manager such as Flamenco can split a range
-into chunks and give each worker its own ``--frames A-B``. In a Flamenco custom job type, make each
-task run Blender with the arguments ``-c codim render <file.blend> --frames <chunk start>-<chunk
-end> --output <render output>/frame_####.png`` (no ``-b`` and no file before ``-c``: ``-c`` implies
-background mode and the command opens the file itself). Chunks never write each other's files, a
-re-run chunk rewrites the same files, and every frame is baked before it is rendered, so workers
-need nothing but the .blend and the installed extension.
+number (``frame_####.png`` -> ``frame_0007.png``), so a manager can split a range into chunks, each
+with its own ``--frames A-B``; chunks never write each other's files. The job definitions Codim ships
+(``farm/``, README "Render farms") run plain Blender instead, which renders live and baked objects
+without Codim installed.
 """
 
 import argparse
@@ -245,7 +247,7 @@ def _bake_all(objects, scene, prefix=""):
             started = time.perf_counter()
             what = ""
             if live_shading.is_live(obj):
-                points, reason = shown.keep(obj, scene)
+                points, reason = shown.keep(obj, bake.depsgraph_of(scene))
                 if reason is not None:
                     _say(f"{prefix}{obj.name} [{index}/{len(objects)}] is live and left as it is: {reason}")
                     continue

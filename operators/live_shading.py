@@ -314,6 +314,15 @@ def on_live_changed(obj, context):
         _toggling = False
 
 
+def _depsgraph(scene):
+    """The evaluated depsgraph of ``scene``: the window's view layer, else its first one's."""
+    context = bpy.context
+    if context.scene == scene and context.view_layer is not None:
+        return context.evaluated_depsgraph_get()
+    with context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return bpy.context.evaluated_depsgraph_get()
+
+
 def _keep_shown(obj, scene):
     """Live going off: the colours the modifier shows are written into the data (``shown.keep``),
     so the object looks as it did a moment before; where they cannot be (modifiers change the
@@ -322,7 +331,10 @@ def _keep_shown(obj, scene):
         return
     if scene is None or obj.name not in scene.objects:
         scene = next(iter(obj.users_scene), None)
-    reason = "it is in no scene" if scene is None else shown.keep(obj, scene)[1]
+    if scene is None:
+        reason = "it is in no scene, so the colours Live showed cannot be read"
+    else:
+        reason = shown.keep(obj, _depsgraph(scene))[1]
     if reason is None:
         return
     if shown.is_placeholder(obj.data):

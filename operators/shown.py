@@ -1,46 +1,61 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The colours Live shows, kept in the object's data: what the command line's ``bake`` writes for a
 live object, and what turning Live off leaves behind (issue 20). A live object's "Codim Shading"
-modifier stores ``codim_shading`` on the geometry Blender draws; :func:`evaluated_colours` reads
-that attribute from the evaluated object, and :func:`keep` writes it into ``obj.data`` as a bake
-does (the same attribute, made active, the display material, a Curves object's viewport colour),
-so an exporter that ignores modifiers, an older tool or Blender without the modifier shows exactly
-what Live showed. That is possible only where the drawn geometry has as many points as the data;
-where modifiers before the live one change the count (Subdivision Surface, generators), nothing is
-written and the reason comes back as one sentence. Reading is one ``foreach_get``.
+modifier (``ndstore.LIVE_MODIFIER``) stores ``codim_shading`` on the geometry Blender draws;
+:func:`evaluated_colours` reads that attribute from the evaluated object, and :func:`keep` writes
+it into ``obj.data`` as a bake does (the same attribute, made active, the display material, a
+Curves object's viewport colour), so an exporter that ignores modifiers, an older tool or Blender
+without the modifier shows exactly what Live showed. That is possible only where the drawn
+geometry has as many points as the data; where modifiers before the live one change the count
+(Subdivision Surface, generators), nothing is written and the reason comes back as one sentence.
+Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 """
 
 import numpy as np
 
-from . import bake, live_shading, ndstore
+from . import materials, ndstore
 
 PLACEHOLDER = 1.0
 """The value of every channel of the attribute Live leaves on a mesh for Solid mode until a bake."""
 
 
-def evaluated_colours(obj, scene, depsgraph=None):
-    """(colours (N, 4) float32, None) of what ``obj``'s live modifier shows, N the data's points,
-    or (None, the reason they cannot be kept on its data)."""
-    if not live_shading.is_live(obj):
+def _live_modifier(obj):
+    mod = obj.modifiers.get(ndstore.LIVE_MODIFIER)
+    return mod if mod is not None and mod.type == "NODES" else None
+
+
+def _count_changed(obj, expected, drawn):
+    modifiers = [m.name for m in obj.modifiers if m.name != ndstore.LIVE_MODIFIER and m.show_viewport]
+    names = ", ".join(f"'{name}'" for name in modifiers)
+    what = (
+        f"its modifier {names} changes"
+        if len(modifiers) == 1
+        else f"its modifiers {names} change"
+        if modifiers
+        else "what it draws changes"
+    )
+    return (
+        f"'{obj.name}': {what} the number of points ({expected:,} to {drawn:,}), so the colours Live "
+        "shows cannot be kept on its data: apply the modifiers and bake, or keep Live on"
+    )
+
+
+def evaluated_colours(obj, depsgraph):
+    """(colours (N, 4) float32, None) of what ``obj``'s live modifier shows in ``depsgraph``, N the
+    data's points, or (None, the reason they cannot be kept on its data)."""
+    if obj.type not in {"MESH", "CURVES"} or _live_modifier(obj) is None:
         return None, f"'{obj.name}' is not live"
     try:
-        evaluated = obj.evaluated_get(bake.depsgraph_of(scene, depsgraph))
-    except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
+        data = obj.evaluated_get(depsgraph).data
+    except (RuntimeError, ReferenceError, AttributeError, TypeError) as error:
         return None, f"'{obj.name}' could not be evaluated ({error})"
-    data = evaluated.data
     attribute = data.attributes.get(ndstore.SHADING) if data is not None else None
     if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT_COLOR":
         return None, f"'{obj.name}': its live modifier shows no colours (is it enabled in the viewport?)"
     expected = ndstore.point_count(obj.data)
     drawn = len(attribute.data)
     if drawn != expected:
-        modifiers = [m.name for m in obj.modifiers if m.name != live_shading.MODIFIER and m.show_viewport]
-        names = ", ".join(f"'{name}'" for name in modifiers)
-        what = f"its modifier {names} changes" if len(modifiers) == 1 else f"its modifiers {names} change"
-        return None, (
-            f"'{obj.name}': {what} the number of points ({expected:,} to {drawn:,}), so the "
-            "colours Live shows cannot be kept on its data: apply the modifiers and bake, or keep Live on"
-        )
+        return None, _count_changed(obj, expected, drawn)
     rgba = np.empty(drawn * 4, dtype=np.float32)
     attribute.data.foreach_get("color", rgba)
     return rgba.reshape(-1, 4), None
@@ -52,11 +67,18 @@ def is_placeholder(data):
     return rgba is not None and len(rgba) > 0 and bool(np.all(rgba == PLACEHOLDER))
 
 
-def keep(obj, scene, depsgraph=None):
-    """Write the colours ``obj``'s live modifier shows into its data (see the module notes).
-    Returns (points written, None) or (0, the reason nothing was written)."""
-    rgba, reason = evaluated_colours(obj, scene, depsgraph)
+def keep(obj, depsgraph):
+    """Write the colours ``obj``'s live modifier shows in ``depsgraph`` into its data (see the
+    module notes). Returns (points written, None) or (0, the reason nothing was written)."""
+    rgba, reason = evaluated_colours(obj, depsgraph)
     if rgba is None:
         return 0, reason
-    bake.write_colours(obj, rgba)
+    data = obj.data
+    ndstore.write_attribute(data, ndstore.SHADING, rgba, "FLOAT_COLOR", "POINT")
+    materials.make_active(data)
+    if not materials.has_display_material(obj):
+        materials.ensure_display_material(obj)
+    if obj.type == "CURVES":  # Solid mode cannot show hair attributes: the mean colour, as a bake sets
+        materials.set_viewport_color(obj, rgba[:, :3].mean(axis=0))
+    data.update_tag()
     return len(rgba), None

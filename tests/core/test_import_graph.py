@@ -10,7 +10,8 @@ OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
     {"ndstore", "handlers", "modifier_inputs"},  # saved keys, arrays; handlers; modifier inputs
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
-    {"quality", "materials", "scene_data"},  # bake-time notes, the display material, lights and eye
+    {"quality", "materials", "scene_data", "shown"},  # bake-time notes, the display material, lights and eye,
+    # the colours Live shows kept in the data
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
     {"bake"},  # the bake
     {"live", "cli", "export"},  # live re-bake and animation; the command line; export hooks
