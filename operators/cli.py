@@ -82,7 +82,8 @@ def _parser():
         "--output",
         "-o",
         required=True,
-        help="file name pattern; the run of # becomes the zero-padded frame number, e.g. out/frame_####.png",
+        help="file name pattern; the run of # becomes the zero-padded frame number, e.g. out/frame_####.png "
+        "(without an extension, out/frame_####, Blender adds the file's format's)",
     )
     render.add_argument("--samples", type=_positive, help="render samples (Cycles and EEVEE)")
     render.add_argument("--scene", help="scene name (default: the file's active scene)")

@@ -17,13 +17,28 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLIENT = ROOT / "tests" / "tools" / "extension_client.py"
 
 
-def _client(home, *args):
+def _client(home, url):
+    """The client started on ``url`` with user folders in ``home``: (process, its first report)."""
     env = dict(os.environ)
     for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
         env[f"BLENDER_USER_{name}"] = str(home / name.lower())
-    done = subprocess.run([sys.executable, str(CLIENT), *args], env=env, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    process = subprocess.Popen(
+        [sys.executable, str(CLIENT), url],
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    return process, _report(process)
+
+
+def _report(process):
+    for line in process.stdout:
+        if line.startswith("{"):
+            return json.loads(line)
+    process.wait(timeout=60)
+    raise AssertionError(f"the client ended ({process.returncode}) without a report:\n{process.stderr.read()}")
 
 
 def _newer_source(tmp_path):
@@ -55,16 +70,21 @@ def test_build_repo_writes_a_repository_blender_installs_and_updates_from(tmp_pa
     url = (repo / "index.json").as_uri()
     assert url in done.stdout
 
-    home = tmp_path / "home"
-    first = _client(home, "install", url)
-    copy, version, newer = _newer_source(tmp_path)
-    assert first == {"results": [["FINISHED"], ["FINISHED"]], "version": version, "enabled": True, "registered": True}
+    process, first = _client(tmp_path / "home", url)
+    try:
+        copy, version, newer = _newer_source(tmp_path)
+        done = {"results": [["FINISHED"], ["FINISHED"]], "enabled": True, "registered": True}
+        assert first == {**done, "version": version}
 
-    blender_wheel.build_repo(repo, copy)
-    assert [p.name for p in repo.glob("codim-*.zip")] == [f"codim-{newer}.zip"]
-    assert json.loads((repo / "index.json").read_text())["data"][0]["version"] == newer
-    second = _client(home, "update")
-    assert second == {"results": [["FINISHED"], ["FINISHED"]], "version": newer, "enabled": True, "registered": True}
+        blender_wheel.build_repo(repo, copy)
+        assert [p.name for p in repo.glob("codim-*.zip")] == [f"codim-{newer}.zip"]
+        assert json.loads((repo / "index.json").read_text())["data"][0]["version"] == newer
+        process.stdin.write("updated\n")
+        process.stdin.flush()
+        assert _report(process) == {**done, "version": newer}
+    finally:
+        process.kill()
+        process.communicate(timeout=60)
 
 
 def test_build_repo_bad_input_is_one_error(tmp_path):
