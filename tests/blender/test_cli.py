@@ -391,3 +391,18 @@ def test_a_file_without_codim_objects_is_still_an_error(tmp_path, blender_tool):
     errors = [line for line in done.stderr.splitlines() if line.startswith("codim:")]
     assert errors == ["codim: error: scene 'Scene' has no Codim objects to bake"]
     assert not (tmp_path / "out.blend").exists() and _digest(path) == before
+
+
+def test_bake_named_live_objects(cli, live_file, tmp_path, capsys):
+    """``--objects`` names live objects too: the one drawn with more points is reported and left,
+    and the run still saves the file (exit 0)."""
+    path, shown = live_file
+    out = tmp_path / "named.blend"
+    assert cli.main(["bake", str(path), "--objects", "Blob,Torus", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("codim: Blob [1/2] is live and left as it is") for line in printed)
+    assert any("baked Torus [2/2]" in line for line in printed)
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert np.abs(_stored(bpy.data.objects["Torus"]) - shown).max() <= LEVEL
+    blob = bpy.data.objects["Blob"]
+    assert blob.codim.live and [m.name for m in blob.modifiers] == ["Subdivision", "Codim Shading"]
