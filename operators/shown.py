@@ -46,9 +46,12 @@ def evaluated_colours(obj, depsgraph):
     if obj.type not in {"MESH", "CURVES"} or _live_modifier(obj) is None:
         return None, f"'{obj.name}' is not live"
     try:
-        data = obj.evaluated_get(depsgraph).data
+        evaluated = obj.evaluated_get(depsgraph)
     except (RuntimeError, ReferenceError, AttributeError, TypeError) as error:
         return None, f"'{obj.name}' could not be evaluated ({error})"
+    if not evaluated.is_evaluated:  # not in the depsgraph (disabled in viewports): the data as it is
+        return None, f"'{obj.name}' is not drawn (disabled in viewports), so the colours Live shows cannot be read"
+    data = evaluated.data
     attribute = data.attributes.get(ndstore.SHADING) if data is not None else None
     if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT_COLOR":
         return None, f"'{obj.name}': its live modifier shows no colours (is it enabled in the viewport?)"

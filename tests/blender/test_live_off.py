@@ -89,3 +89,16 @@ def test_live_off_replaces_an_older_bake_with_what_was_shown():
     assert np.abs(shown - old).max() > 0.05
     sphere.codim.live = False
     assert np.abs(_colours(sphere.data) - shown).max() <= LEVEL
+
+
+def test_live_off_of_an_object_not_drawn_leaves_no_white():
+    """Disabled in viewports, the object is not evaluated: the all-white attribute is not kept."""
+    _sun()
+    bpy.ops.mesh.primitive_uv_sphere_add()
+    sphere = bpy.context.active_object
+    sphere.codim.live = True
+    sphere.hide_viewport = True
+    bpy.context.view_layer.update()
+    sphere.codim.live = False
+    assert SHADING not in sphere.data.attributes
+    assert "not drawn" in sphere.codim.note
