@@ -3,7 +3,7 @@ sphere, what turning Live on costs (building the groups and the first evaluation
 after one more lamp is added costs, one update after one lamp turns (median of ``--repeat``), and
 the size of what was built (nodes in all Codim node groups, links, drivers). Each extension build
 runs in a process of its own (the bpy wheel holds one): this checkout, and with ``--baseline REV``
-the same measurements of another revision (``git worktree``), in the same run, for
+the same measurements of another revision (``revisions.build_zip``), in the same run, for
 ``--baseline-lamps`` (the old group was quadratic in the lamps: 64 took about an hour).
 Writes benchmarks/results/lamps.json and, with matplotlib, benchmarks/plots/lamps.png.
 
@@ -115,21 +115,15 @@ def main():
     if args.child:
         pathlib.Path(args.result).write_text(json.dumps(_measure(args.child, args.lamps, args.vertices, args.repeat)))
         return
-    import blender_wheel
+    import revisions
 
     work = pathlib.Path(tempfile.mkdtemp(prefix="codim-bench-lamps-"))
     results = {"cpu_count": os.cpu_count(), "command": " ".join(sys.argv[1:])}
-    current = blender_wheel.build(work / "current")
-    results["current"] = _child(current, args.lamps, args.vertices, args.repeat)
+    results["current"] = _child(revisions.build_zip(None, work), args.lamps, args.vertices, args.repeat)
     if args.baseline:
-        tree = work / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), args.baseline], cwd=ROOT, check=True)
-        try:
-            old = blender_wheel.build(work / "baseline-dist", source_dir=tree)
-            results["baseline"] = {"revision": args.baseline}
-            results["baseline"].update(_child(old, args.baseline_lamps, args.vertices, args.repeat))
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=False)
+        old = revisions.build_zip(args.baseline, work)
+        results["baseline"] = {"revision": args.baseline}
+        results["baseline"].update(_child(old, args.baseline_lamps, args.vertices, args.repeat))
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")

@@ -22,7 +22,7 @@ def build_zip(revision=None, work=None):
     tree = work / f"tree-{revision}"
     subprocess.run(["git", "worktree", "add", "--detach", str(tree), revision], cwd=ROOT, check=True)
     try:
-        return blender_wheel.build(work / f"dist-{revision}", source_dir=tree)
+        return blender_wheel.build(work / f"dist-{revision}", source=tree)
     finally:
         subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=False)
 

@@ -95,7 +95,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
         )
     if depsgraph is None and obj.codim.space == "PROJECTED":
         try:  # the object, its lamps and the camera where they are now, not where last drawn
-            depsgraph = gather.scene_depsgraph(scene, None)
+            depsgraph = scene_data.depsgraph(scene)
         except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError):
             depsgraph = None  # no view layer to evaluate: the transforms as last evaluated
     reason = checks.refusal(obj)

@@ -25,12 +25,11 @@ drawn positions is kept in ``bake_cache``.
 
 from dataclasses import dataclass
 
-import bpy
 import numpy as np
 
 from ..codim_addon import frames, projection, shading, transforms
 from ..codim_addon import fur as engine_fur
-from . import bake_cache, checks, ndstore, ndview, shading_nodes, subject
+from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject
 from . import objects as blender_objects
 
 
@@ -123,18 +122,6 @@ class Geometry:
         return self.centre
 
 
-def scene_depsgraph(scene, depsgraph):
-    """``depsgraph``, or the evaluated depsgraph of ``scene``'s view layer: the window's (the
-    usual case) or, for another scene, its first view layer's (made and evaluated on demand)."""
-    if depsgraph is not None:
-        return depsgraph
-    context = bpy.context
-    if context.scene == scene and context.view_layer is not None:
-        return context.evaluated_depsgraph_get()
-    with context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-        return bpy.context.evaluated_depsgraph_get()
-
-
 def _count(data):
     try:
         return ndstore.point_count(data)
@@ -167,7 +154,7 @@ def drawn(obj, scene, depsgraph):
     if not subject.may_deform(obj):
         return None, None
     try:
-        evaluated = obj.evaluated_get(scene_depsgraph(scene, depsgraph))
+        evaluated = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph))
     except (RuntimeError, ReferenceError, AttributeError, TypeError, IndexError) as error:
         raise BakeError(
             f"'{obj.name}': its modifiers or shape keys could not be evaluated ({error}): "

@@ -63,6 +63,18 @@ def view_layer_of(scene, view_layer=None):
     return scene.view_layers[0]
 
 
+def depsgraph(scene, depsgraph=None):
+    """``depsgraph``, or the evaluated depsgraph of ``scene``'s view layer: the window's (the usual
+    case) or, for another scene, its first view layer's (made and evaluated on demand)."""
+    if depsgraph is not None:
+        return depsgraph
+    context = bpy.context
+    if context.scene == scene and context.view_layer is not None:
+        return context.evaluated_depsgraph_get()
+    with context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return bpy.context.evaluated_depsgraph_get()
+
+
 def _rendered(layer, found):
     """Collect into ``found`` the collections of ``layer`` (a layer collection) and its children
     that are in no excluded collection and none disabled in renders."""

@@ -10,7 +10,8 @@ OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
     {"ndstore", "handlers", "modifier_inputs", "node_builder"},  # saved keys; handlers; modifier inputs; nodes
     {"objects", "ndview", "shading_nodes"},  # what an object is, its n-D view; the live node tree
-    {"quality", "materials", "scene_data", "subject", "bake_cache"},  # notes, material, lights, what is lit, cache
+    {"quality", "materials", "scene_data", "subject", "bake_cache", "shown"},  # notes, material, lights, what is lit,
+    # cache, the colours Live shows kept in the data
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
     {"gather", "bake_write"},  # what a bake lights; writing its colours
     {"bake"},  # the bake and its operators
