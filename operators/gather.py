@@ -130,15 +130,7 @@ def _count(data):
 
 
 def _changes_count(obj, count):
-    modifiers = [m.name for m in subject.deforming_modifiers(obj)]
-    names = ", ".join(f"'{name}'" for name in modifiers)
-    what = (
-        f"its modifier {names} changes"
-        if len(modifiers) == 1
-        else f"its modifiers {names} change"
-        if modifiers
-        else "what it draws changes"
-    )
+    what = subject.what_changes(obj)
     expected = ndstore.point_count(obj.data)
     return BakeError(
         f"'{obj.name}': {what} the number of points ({expected:,} to {count:,}), so a bake of its "

@@ -13,27 +13,18 @@ Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 
 import numpy as np
 
-from . import materials, ndstore
+from . import materials, ndstore, subject
 
 PLACEHOLDER = 1.0
 """The value of every channel of the attribute Live leaves on a mesh for Solid mode until a bake."""
 
 
 def _live_modifier(obj):
-    mod = obj.modifiers.get(ndstore.LIVE_MODIFIER)
-    return mod if mod is not None and mod.type == "NODES" else None
+    return next((m for m in obj.modifiers if subject.is_live_modifier(m)), None)
 
 
 def _count_changed(obj, expected, drawn):
-    modifiers = [m.name for m in obj.modifiers if m.name != ndstore.LIVE_MODIFIER and m.show_viewport]
-    names = ", ".join(f"'{name}'" for name in modifiers)
-    what = (
-        f"its modifier {names} changes"
-        if len(modifiers) == 1
-        else f"its modifiers {names} change"
-        if modifiers
-        else "what it draws changes"
-    )
+    what = subject.what_changes(obj)
     return (
         f"'{obj.name}': {what} the number of points ({expected:,} to {drawn:,}), so the colours Live "
         "shows cannot be kept on its data: apply the modifiers and bake, or keep Live on"

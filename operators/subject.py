@@ -83,6 +83,16 @@ def deforming_modifiers(obj):
     return [m for m in obj.modifiers if (m.show_viewport or m.show_render) and not is_live_modifier(m)]
 
 
+def what_changes(obj):
+    """Which of ``obj``'s modifiers change what it draws, as the subject of a sentence ("its
+    modifier 'Subdivision' changes", "its modifiers 'A', 'B' change", "what it draws changes")."""
+    modifiers = deforming_modifiers(obj)
+    names = ", ".join(f"'{m.name}'" for m in modifiers)
+    if not modifiers:
+        return "what it draws changes"
+    return f"its modifier {names} changes" if len(modifiers) == 1 else f"its modifiers {names} change"
+
+
 def may_deform(obj):
     """Whether ``obj`` may draw points other than its data's: modifiers, shape keys or a
     deforming parent (Blender's virtual Armature and Lattice modifiers). Cheap: no evaluation."""

@@ -191,6 +191,17 @@ def test_lamp_mapping_equals_scene_datas_formulas(lamp, centre):
     assert np.allclose(np.reshape(intensity, -1), I_ref, rtol=1e-9, atol=1e-12)
 
 
+def _random_points(seed, N):
+    """Points P, unit frame vectors f and root normals n, coat depths h (N, 1), their centre."""
+    rng = np.random.default_rng(seed)
+    P = rng.normal(size=(N, 3))
+    f = rng.normal(size=(N, 3))
+    f /= np.linalg.norm(f, axis=1, keepdims=True)
+    n = rng.normal(size=(N, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return P, f, n, np.abs(rng.normal(size=(N, 1))), P.mean(axis=0)
+
+
 def _model_sum(P, f, fibre, v, n, lamps_, mat, self_shadowing, h, rho, centre):
     """MODEL.md's sum composed from model.py's functions (and the documented lamp mapping)."""
     frame = _frame(f, fibre)
@@ -233,14 +244,8 @@ def _model_sum(P, f, fibre, v, n, lamps_, mat, self_shadowing, h, rho, centre):
     st.integers(0, 2**31 - 1),
 )
 def test_the_sum_equals_model(lamps_, fibre, roots, self_shadowing, ortho, k_d, p, k_s, e, rho, seed):
-    rng = np.random.default_rng(seed)
     N = 16
-    P = rng.normal(size=(N, 3))
-    f = rng.normal(size=(N, 3))
-    f /= np.linalg.norm(f, axis=1, keepdims=True)
-    n = rng.normal(size=(N, 3))
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    h = np.abs(rng.normal(size=(N, 1)))
+    P, f, n, h, centre = _random_points(seed, N)
     for lamp in lamps_:  # a point at a lamp has no direction to it
         assume(np.min(np.linalg.norm(P - np.asarray(lamp.matrix)[:3, 3], axis=1)) > 1e-3)
     if ortho:
@@ -248,7 +253,6 @@ def test_the_sum_equals_model(lamps_, fibre, roots, self_shadowing, ortho, k_d, 
     else:
         eye = np.array([4.0, -6.0, 5.0])
         v = (eye - P) / np.linalg.norm(eye - P, axis=1, keepdims=True)
-    centre = P.mean(axis=0)
     mat = dict(C=(1.0, 0.25, 0.3), k_a=0.1, k_d=k_d, k_s=k_s, e=e, C_s=(1.0, 1.0, 1.0), p=p)
     mat["Root Normals"] = fibre and roots
     got = equations.shade(
@@ -327,15 +331,7 @@ def test_similarity_finds_exactly_the_scaled_rotations(values, s, mirror, shear)
     st.integers(0, 2**31 - 1),
 )
 def test_shading_shade_equals_the_description(lamps_, fibre, self_shadowing, ortho, p, k_s, rho, seed):
-    rng = np.random.default_rng(seed)
-    N = 64
-    P = rng.normal(size=(N, 3))
-    f = rng.normal(size=(N, 3))
-    f /= np.linalg.norm(f, axis=1, keepdims=True)
-    n = rng.normal(size=(N, 3))
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    h = np.abs(rng.normal(size=(N, 1)))
-    centre = P.mean(axis=0)
+    P, f, n, h, centre = _random_points(seed, 64)
     for lamp in lamps_:
         assume(np.min(np.linalg.norm(P - np.asarray(lamp.matrix)[:3, 3], axis=1)) > 1e-3)
     view = dict(view=(0.36, 0.48, 0.8)) if ortho else dict(eye=(4.0, -6.0, 5.0))
