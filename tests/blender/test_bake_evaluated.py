@@ -262,8 +262,9 @@ def test_deformed_fur_bakes_its_drawn_points_with_its_stored_root_normals(mods):
 
 
 def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_path(mods, engine):
-    """Codim's own live-shading modifier is not a deformation; a modifier that moves no point (a
-    pass-through node group) leaves the bake exactly as without it, analytic frames included."""
+    """Codim's own live-shading modifier (known by its group, whatever its name) is not a
+    deformation; a modifier that moves no point (a pass-through node group, even one named
+    "Codim Shading") leaves the bake exactly as without it, analytic frames included."""
     _lit_scene()
     sampled = engine.geometry.clifford_torus(nu=24, nv=24)
     positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
@@ -272,13 +273,13 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
     for obj in (torus, sphere):
         _material(obj)
         before = _compute(mods, obj)
-        live = _nodes_modifier(obj, mods.bake.LIVE_MODIFIER, _pass_through)
+        obj.codim.live = True
+        live = mods.live_shading.modifier(obj)
+        live.name = "Renamed"  # still Codim's
         assert not mods.subject.may_deform(obj)  # never evaluated for
         np.testing.assert_array_equal(_compute(mods, obj), before)
-        _nodes_modifier(obj, "Nothing", _pass_through)
+        _nodes_modifier(obj, mods.bake.LIVE_MODIFIER, _pass_through)  # the user's, named like Codim's
         assert mods.subject.may_deform(obj)
-        np.testing.assert_array_equal(_compute(mods, obj), before)
-        live.name = "Not Codim's"  # the same group under another name is just a modifier: still moves nothing
         np.testing.assert_array_equal(_compute(mods, obj), before)
 
 
