@@ -9,8 +9,9 @@ Per scene two groups: "Codim Shading", the modifier's (its inputs are the object
 colour of one "Codim Sum" group node (Fibre off and on); and "Codim Sum", the scene's: what is lit
 read from Blender (this module: the object's space, its frame, fur's roots, the view, the falloff
 centre) and then ``equations.shade``, whose lamp terms are one "Codim Lamp Term" group node per
-lamp (the shared ``equations.LAMP_TERM``, with "Codim Split" inside) fed by the lamp's Object Info
-and plain drivers on its colour, power and spot shape. The sum runs in the object's own space when
+lamp (the shared ``equations.LAMP_TERM``, with "Codim Split" inside), in "Codim Lamps 1-8" groups
+of up to eight, each fed by the lamp's Object Info and plain drivers on its colour, power and spot
+shape. The sum runs in the object's own space when
 its transform is a similarity (``equations.similarity``, the bake's test), else in world space:
 the choice is a Switch on one value at the sum's inputs, which Geometry Nodes evaluates lazily, as
 it does the switches on Fibre, Specular and the coat. A surface's frame is Blender's vertex normal,
