@@ -80,25 +80,63 @@ def split(b, f, x, fibre):
 # the terms of one light
 
 
-def diffuse(b, x_N2, p):
-    """sin^p(alpha) = (|l_N|^2)^(p/2), the norm itself when p = 1: eqs. (1) and (5)."""
+def diffuse(b, x_N2, x_N, p):
+    """sin^p(alpha) = (|l_N|^2)^(p/2), the norm |l_N| = ``x_N`` itself when p = 1: eqs. (1) and (5)."""
     with b.frame("eqs. 1, 5: sin^p(alpha) = |l_N|^p"):
-        power = b.power(x_N2, b.mul(p, 0.5))
-        return b.name(b.select(b.equal(p, 1.0), power, b.sqrt(x_N2)), "sin^p")
+        return b.name(b.select(b.equal(p, 1.0), power(b, x_N2, b.mul(p, 0.5)), x_N), "sin^p")
 
 
-def specular_cosine(b, al, l_N2, av, v_N2, l, v, fibre):
+def specular_cosine(b, al, l_N, av, v_N, l, v, fibre):
     """S = |l_N| |v_N| - l_T . v_T (eq. 3): l_T . v_T = a_l a_v for a tangent, l . v - a_l a_v for a
-    normal; one square root for the product of the norms, no division (v inside T needs no case)."""
+    normal; the norms are the square roots the diffuse term and the view already took (v inside T
+    needs no case)."""
     with b.frame("eq. 3: S = |l_N||v_N| - l_T . v_T"):
         product = b.mul(al, av)
         tangential = b.select(fibre, b.sub(b.dot(l, v), product), product)
-        return b.name(b.sub(b.sqrt(b.mul(l_N2, v_N2)), b.name(tangential, "l_T . v_T")), "S")
+        return b.name(b.sub(b.mul(l_N, v_N), b.name(tangential, "l_T . v_T")), "S")
+
+
+WHOLE_BITS = 10
+"""Whole exponents below 2^WHOLE_BITS are raised by squaring (:data:`POWER`)."""
+
+
+def _power(b, x, e):
+    """x^e for x in [0, 1]: for a whole e in [0, 2^WHOLE_BITS), the product of the squares x^(2^i)
+    of e's set bits (a multiplication per square and per bit, a tenth of what Power costs per
+    point; switches on single values, so the squares above e's top bit are never evaluated), else
+    Power."""
+    with b.frame("x^e: squares for a whole e"):
+        result = None
+        square = x
+        for i in range(WHOLE_BITS):
+            if i:
+                square = b.mul(square, square)
+            half = b.floor(b.mul(e, 2.0 ** -(i + 1)))
+            bit = b.greater(b.sub(b.floor(b.mul(e, 2.0**-i)), b.mul(half, 2.0)), 0.5)
+            result = b.select(
+                bit, 1.0 if result is None else result, square if result is None else b.mul(result, square)
+            )
+        whole = b.logical_and(b.equal(e, b.floor(e)), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
+        return {"x^e": b.select(whole, b.power(x, e), result)}
+
+
+POWER = Group(
+    "Codim Power",
+    inputs=(("x", "FLOAT", 0.0), ("e", "FLOAT", 1.0)),
+    outputs=(("x^e", "FLOAT", 0.0),),
+    function=lambda b, **i: _power(b, i["x"], i["e"]),
+    description="x^e for x in [0, 1]: by squaring for a whole exponent e, else Power",
+)
+
+
+def power(b, x, e):
+    """x^e for x in [0, 1] and e >= 0 (:data:`POWER`)."""
+    return b.call(POWER, x=x, e=e)["x^e"]
 
 
 def highlight(b, S, e):
     """clamp(S)^e, the specular term of eq. (3) (S <= 1)."""
-    return b.name(b.power(b.clamp01(S), e), "clamp(S)^e")
+    return b.name(power(b, b.clamp01(S), e), "clamp(S)^e")
 
 
 def conditioning(b, nl):
@@ -179,7 +217,8 @@ def _lamp_term(b, **i):
     )  # fmt: skip
     fibre = i["Fibre"]
     al, l_N2 = split(b, i["f"], l, fibre)
-    sin_p = diffuse(b, l_N2, i["p"])
+    l_N = b.name(b.sqrt(l_N2), "|l_N|")
+    sin_p = diffuse(b, l_N2, l_N, i["p"])
     with b.frame("eqs. 6, 6a, 8: the light's weight w"):
         nl = b.name(b.dot(i["n"], l), "n . l")
         fur = b.mul(
@@ -187,7 +226,7 @@ def _lamp_term(b, **i):
             b.select(i["Attenuated"], 1.0, attenuation(b, i["h log(1 - rho)"], path_factor(b, nl), i["1/sin_out"])),
         )
         w = b.name(b.select(fibre, b.select(i["Self-Shadowing"], 1.0, one_sided(b, al)), fur), "w")
-    S = specular_cosine(b, al, l_N2, i["a_v"], i["v_N^2"], l, i["v"], fibre)
+    S = specular_cosine(b, al, l_N, i["a_v"], i["|v_N|"], l, i["v"], fibre)
     with b.frame("I (k_d C sin^p + k_s C_s clamp(S)^e) w"):
         colour = b.vmul_add(b.vmul(intensity, i["k_d C"]), b.mul(sin_p, w), i["Colour In"])
         specular = b.mul(highlight(b, S, i["e"]), w)
@@ -214,7 +253,7 @@ LAMP_TERM = Group(
         ("Fibre", "BOOLEAN", False),
         ("v", "VECTOR", (0.0, 0.0, 1.0)),
         ("a_v", "FLOAT", 0.0),
-        ("v_N^2", "FLOAT", 0.0),
+        ("|v_N|", "FLOAT", 0.0),
         ("n", "VECTOR", (0.0, 0.0, 1.0)),
         ("Self-Shadowing", "BOOLEAN", False),
         ("Conditioned", "BOOLEAN", False),
@@ -326,6 +365,7 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
         colour = b.name(b.vscale(m["C"], m["k_a"]), "k_a C")
         specular = b.name(b.greater(m["k_s"], 0.0), "k_s > 0")
     a_v, v_N2 = split(b, f, v, fibre)
+    v_N = b.name(b.sqrt(v_N2), "|v_N|")
     with b.frame("eq. 8: the coat above each point"):
         roots = m["Root Normals"]
         conditioned = b.name(b.logical_and(roots, self_shadowing), "conditioned")
@@ -341,7 +381,7 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
         "Fibre": fibre,
         "v": v,
         "a_v": a_v,
-        "v_N^2": v_N2,
+        "|v_N|": v_N,
         "n": n,
         "Self-Shadowing": self_shadowing,
         "Conditioned": conditioned,

@@ -70,6 +70,9 @@ class NumpyBuilder:
         with np.errstate(all="ignore"):
             return np.where((a < 0) & (b != np.round(b)), self.dtype.type(0), np.power(a, b))
 
+    def floor(self, a):
+        return np.floor(self._a(a))
+
     def exp(self, a):
         with np.errstate(over="ignore"):
             return np.exp(self._a(a))

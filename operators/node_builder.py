@@ -241,6 +241,9 @@ class NodeBuilder:
     def power(self, a, b):
         return self._math("power", "POWER", a, b)
 
+    def floor(self, a):
+        return self._math("floor", "FLOOR", a)
+
     def exp(self, a):
         return self._math("exp", "EXPONENT", a)
 

@@ -65,12 +65,12 @@ def test_split_diffuse_and_specular_equal_model(fx, v, fibre, p):
         sin_model = model.diffuse_from_normals(l, _frame(f, fibre))
         S_model = model.specular_from_normals(l, v, _frame(f, fibre))
     assert np.allclose(np.sqrt(lN2[:, 0]), sin_model, rtol=0, atol=TOL)
-    sin_p = equations.diffuse(B, lN2, p)[:, 0]
+    sin_p = equations.diffuse(B, lN2, B.sqrt(lN2), p)[:, 0]
     # x^p for p < 1 magnifies rounding near 0 (sin within 1e-16 of 0 may differ by (1e-16)^p)
     assert np.allclose(
         sin_p, model.compensated_diffuse(sin_model, p), rtol=1e-9, atol=max(TOL, 10 * 1e-16 ** min(p, 1))
     )
-    S = equations.specular_cosine(B, al, lN2, av, vN2, l, v, fibre)[:, 0]
+    S = equations.specular_cosine(B, al, B.sqrt(lN2), av, B.sqrt(vN2), l, v, fibre)[:, 0]
     assert np.allclose(S, S_model, rtol=0, atol=1e-8)
     assert (S <= 1 + 1e-12).all()
 
@@ -273,9 +273,38 @@ def test_view_inside_the_tangent_space_needs_no_special_case():
 def test_huge_exponents_stay_finite():
     x = np.array([[0.0], [1e-20], [0.5], [1.0]])
     for p in (1e-3, 1.0, 1e3, 1e6):
-        value = equations.diffuse(B, x, p)
+        value = equations.diffuse(B, x, B.sqrt(x), p)
         assert np.isfinite(value).all() and (value >= 0).all() and (value <= 1).all()
     assert np.isfinite(equations.highlight(B, np.array([-1.0, 0.0, 1.0]), 1e6)).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(0.0, 1.0), min_size=1, max_size=16),
+    st.one_of(st.integers(0, 2**equations.WHOLE_BITS + 3).map(float), st.floats(0.0, 2e3)),
+)
+def test_power_equals_numpys_whole_or_not(x, e):
+    """x^e by squaring (whole e) or Power: numpy's power within float32 rounding, in float32."""
+    x = np.array(x, np.float32)[:, None]
+    value = equations.power(NumpyBuilder(np.float32), x, np.float32(e))
+    expected = np.power(x.astype(np.float64), np.float64(np.float32(e)))
+    # each squaring doubles the relative error of the one before: about 2 e float32 roundings
+    assert np.allclose(value, expected, rtol=4 * max(e, 1.0) * 2**-24, atol=1e-30)
+
+
+def test_power_squares_only_whole_exponents_below_the_bound():
+    """The squaring branch is taken for whole e in [0, 2^WHOLE_BITS), Power otherwise (here a
+    Power that gives NaN shows which branch was taken)."""
+
+    class NoPower(NumpyBuilder):
+        def power(self, a, b):
+            return np.full(np.broadcast_shapes(np.shape(a), np.shape(b)), np.nan)
+
+    x = np.array([[0.3], [0.9]])
+    for e in (20.0, 1.0, 0.0, 7.0, 1023.0):
+        assert np.allclose(equations.power(NoPower(), x, e), x**e, rtol=1e-12), e
+    for e in (1024.0, 2.5, 1e4):
+        assert np.isnan(equations.power(NoPower(), x, e)).all(), e
 
 
 def test_default_lamp_is_the_documented_light():

@@ -1,0 +1,163 @@
+"""Where the live update's time goes: the coat of bench_live (2,408,448 strands at ``--segments``,
+one Sun, every term on) lit by variants of ``codim_addon.equations`` (parts of the sum cut off, in
+this process only), each timed as bench_live times the live update (median of ``--repeat`` lamp
+turns, the smallest of ``--rounds`` interleaved rounds), with the Geometry Nodes floor
+(bench_live's one-node modifier) in the same rounds. The difference between two variants is what
+the cut part costs. Writes benchmarks/results/live_stages.json.
+
+    .venv/bin/python benchmarks/live_stages.py [--segments 2] [--repeat 5] [--rounds 2]
+"""
+
+import argparse
+import dataclasses
+import importlib
+import json
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import blender_wheel  # noqa: E402
+from bench_live import _floor_group, _median_update  # noqa: E402
+
+
+def variants(eq):
+    """name -> a function patching the ``equations`` module ``eq`` (cumulative cuts, then others)."""
+    original = {name: getattr(eq, name) for name in ("highlight", "attenuation", "conditioning", "shade", "diffuse")}
+    term = eq.LAMP_TERM
+
+    def restore():
+        for name, value in original.items():
+            setattr(eq, name, value)
+        eq.LAMP_TERM = term
+
+    def power_node():
+        eq.highlight = lambda b, S, e: b.power(b.clamp01(S), e)
+
+    def no_power():
+        eq.highlight = lambda b, S, e: b.clamp01(S)
+
+    def no_attenuation():
+        no_power()
+        eq.attenuation = lambda b, h_log, i, o: 1.0
+
+    def no_conditioning():
+        no_attenuation()
+        eq.conditioning = lambda b, nl: 1.0
+
+    def diffuse_only():
+        no_conditioning()
+
+        def lamp_term(b, **i):
+            l, intensity = eq.lamp(
+                b, i["Type"], i["Colour"], i["Power"], i["Lamp"], i["Axis"], i["Spot Size"], i["Spot Blend"],
+                i["Centre"], i["P"], i["To Space"],
+            )  # fmt: skip
+            _al, l_N2 = eq.split(b, i["f"], l, i["Fibre"])
+            sin_p = eq.diffuse(b, l_N2, b.sqrt(l_N2), i["p"])
+            return {"Colour Out": b.vmul_add(b.vmul(intensity, i["k_d C"]), sin_p, i["Colour In"])}
+
+        eq.LAMP_TERM = dataclasses.replace(term, function=lamp_term)
+
+    def lamp_only():
+        """Each point's P plus the lamp's l: what reading the points and the lamp costs."""
+
+        def lamp_term(b, **i):
+            l, _ = eq.lamp(
+                b, i["Type"], i["Colour"], i["Power"], i["Lamp"], i["Axis"], i["Spot Size"], i["Spot Blend"],
+                i["Centre"], i["P"], i["To Space"],
+            )  # fmt: skip
+            return {"Colour Out": b.vmul_add(l, 1e-3, i["P"])}
+
+        eq.LAMP_TERM = dataclasses.replace(term, function=lamp_term)
+
+    return restore, {
+        "full": lambda: None,
+        "full, clamp(S)^e by one Power node": power_node,
+        "no POWER (clamp(S))": no_power,
+        "no POWER, no attenuation": no_attenuation,
+        "no POWER, attenuation, conditioning": no_conditioning,
+        "diffuse only": diffuse_only,
+        "P + l only": lamp_only,
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--strands", type=int, default=2_408_448)
+    parser.add_argument("--segments", type=int, default=2)
+    parser.add_argument("--only", nargs="*", help="variant names to time (default: all)")
+    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "live_stages.json"))
+    args = parser.parse_args()
+    codim = blender_wheel.start()
+    import bpy
+
+    def module(name):
+        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+
+    eq = codim.codim_addon.equations
+    add, bake, fur = module("add"), module("bake"), module("fur")
+    shading_nodes, node_builder, live_shading = module("shading_nodes"), module("node_builder"), module("live_shading")
+    scene_data = module("scene_data")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.codim.live_new_objects = False
+    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(lamp)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -6.0, 3.0)
+    scene.camera = camera
+    surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
+    coat = fur.make_fur(surface, count=args.strands, length=0.15, segments=args.segments, radius=0.002, seed=1)
+    coat.codim.density = 0.5
+    coat.codim.k_specular = 0.1
+    surface.hide_viewport = True
+    bake.bake_object(coat, scene)
+    coat.codim.live = True
+    bpy.context.view_layer.update()
+    floor_group = _floor_group(bpy, lamp)
+    restore, table = variants(eq)
+    names = [n for n in table if not args.only or n in args.only]
+    rounds = {name: [] for name in ["floor", *names]}
+    for _ in range(args.rounds):
+        modifier = live_shading.modifier(coat)
+        modifier.show_viewport = False
+        floor = coat.modifiers.new("Floor", "NODES")
+        floor.node_group = floor_group
+        bpy.context.view_layer.update()
+        rounds["floor"].append(_median_update(bpy, lamp, args.repeat))
+        coat.modifiers.remove(floor)
+        modifier.show_viewport = True
+        for name in names:
+            restore()
+            table[name]()
+            node_builder._digests.clear()
+            shading_nodes.build(scene, scene_data.lamps(scene))
+            coat.update_tag()
+            bpy.context.view_layer.update()
+            rounds[name].append(_median_update(bpy, lamp, args.repeat))
+            print(f"{name}: {rounds[name][-1] * 1e3:.1f} ms", flush=True)
+    restore()
+    best = {name: round(min(values) * 1e3, 1) for name, values in rounds.items()}
+    results = {
+        "blender": bpy.app.version_string,
+        "points": len(coat.data.points),
+        "command": " ".join(sys.argv[1:]),
+        "best_round_median_ms": best,
+        "over_floor": {name: round(v / best["floor"], 2) for name, v in best.items()},
+        "rounds_ms": {name: [round(v * 1e3, 1) for v in values] for name, values in rounds.items()},
+    }
+    for name, v in best.items():
+        print(f"{name:40s} {v:7.1f} ms  {v / best['floor']:.2f} x floor")
+    out = pathlib.Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
