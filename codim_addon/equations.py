@@ -108,15 +108,17 @@ def _power(b, x, e):
     with b.frame("x^e: squares for a whole e"):
         result = None
         square = x
+        floor_e = quotient = b.floor(e)  # quotient: floor(e / 2^i)
         for i in range(WHOLE_BITS):
             if i:
                 square = b.mul(square, square)
             half = b.floor(b.mul(e, 2.0 ** -(i + 1)))
-            bit = b.greater(b.sub(b.floor(b.mul(e, 2.0**-i)), b.mul(half, 2.0)), 0.5)
+            bit = b.greater(b.sub(quotient, b.mul(half, 2.0)), 0.5)
             result = b.select(
                 bit, 1.0 if result is None else result, square if result is None else b.mul(result, square)
             )
-        whole = b.logical_and(b.equal(e, b.floor(e)), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
+            quotient = half
+        whole = b.logical_and(b.equal(e, floor_e), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
         return {"x^e": b.select(whole, b.power(x, e), result)}
 
 
@@ -217,7 +219,8 @@ def _lamp_term(b, **i):
     )  # fmt: skip
     fibre = i["Fibre"]
     al, l_N2 = split(b, i["f"], l, fibre)
-    l_N = b.name(b.sqrt(l_N2), "|l_N|")
+    with b.frame("eq. 1: sin(alpha) = |l_N|"):
+        l_N = b.name(b.sqrt(l_N2), "|l_N|")
     sin_p = diffuse(b, l_N2, l_N, i["p"])
     with b.frame("eqs. 6, 6a, 8: the light's weight w"):
         nl = b.name(b.dot(i["n"], l), "n . l")
@@ -365,7 +368,8 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
         colour = b.name(b.vscale(m["C"], m["k_a"]), "k_a C")
         specular = b.name(b.greater(m["k_s"], 0.0), "k_s > 0")
     a_v, v_N2 = split(b, f, v, fibre)
-    v_N = b.name(b.sqrt(v_N2), "|v_N|")
+    with b.frame("eq. 3: |v_N|"):
+        v_N = b.name(b.sqrt(v_N2), "|v_N|")
     with b.frame("eq. 8: the coat above each point"):
         roots = m["Root Normals"]
         conditioned = b.name(b.logical_and(roots, self_shadowing), "conditioned")

@@ -160,8 +160,11 @@ class NodeBuilder:
                 self.tree.nodes.remove(frame)
 
     def name(self, value, label):
-        """Label the node making ``value`` (a MODEL.md variable name); constants stay as they are."""
-        if isinstance(value, bpy.types.NodeSocket) and not value.node.label:
+        """Label the node making ``value`` (a MODEL.md variable name; a group node's label names
+        its group until then); constants stay as they are."""
+        if isinstance(value, bpy.types.NodeSocket) and (
+            not value.node.label or value.node.label == _group_label(value.node)
+        ):
             value.node.label = label
         return value
 
@@ -172,7 +175,7 @@ class NodeBuilder:
         if tree is None:
             tree = build_group(group, self.groups)
         node = self.node("GeometryNodeGroup", node_tree=tree)
-        node.label = group.name.removeprefix("Codim ")
+        node.label = _group_label(node)
         for name, _kind, _default in group.inputs:
             self.set(node.inputs[name], inputs[name])
         return {name: node.outputs[name] for name, _kind, _default in group.outputs}
@@ -359,6 +362,12 @@ class NodeBuilder:
 
     def matmul(self, a, b):
         return self.node("FunctionNodeMatrixMultiply", [(0, a), (1, b)]).outputs[0]
+
+
+def _group_label(node):
+    """The label a group node of a described group has until :meth:`NodeBuilder.name` names it."""
+    tree = getattr(node, "node_tree", None)
+    return tree.get(GROUP_TAG, tree.name).removeprefix("Codim ") if tree is not None else None
 
 
 def _socket_value(socket, value):
