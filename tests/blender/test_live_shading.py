@@ -237,6 +237,22 @@ def test_several_lamps_and_specular_from_a_perspective_camera(mods):
     assert_close(live_colours(obj), baked(mods, obj))
 
 
+def test_whole_and_fractional_shininess_match_the_bake(mods):
+    """clamp(S)^e by squaring for a whole e below 2^10 and by Power otherwise: each as baked."""
+    _lamp()
+    _camera("PERSP")
+    obj = _sphere(k_specular=0.8, shininess=20.0)
+    obj.codim.live = True
+    seen = []
+    for e in (20.0, 20.5, 1.0, 7.0, 1023.0, 1024.0, 3.25):
+        obj.codim.shininess = e
+        live = live_colours(obj)
+        assert_close(live, baked(mods, obj))
+        seen.append(live)
+    assert np.abs(seen[0] - seen[1]).max() > 1e-3  # the exponent reaches the highlight
+    assert np.abs(seen[2] - seen[3]).max() > 0.05
+
+
 def test_specular_from_an_orthographic_camera(mods):
     _lamp()
     camera = _camera("ORTHO")
