@@ -1,9 +1,10 @@
 """Where the live update's time goes: the coat of bench_live (2,408,448 strands at ``--segments``,
 one Sun, every term on) lit by variants of ``codim_addon.equations`` (parts of the sum cut off, in
 this process only), each timed as bench_live times the live update (median of ``--repeat`` lamp
-turns, the smallest of ``--rounds`` interleaved rounds), with the Geometry Nodes floor
-(bench_live's one-node modifier) in the same rounds. The difference between two variants is what
-the cut part costs. Writes benchmarks/results/live_stages.json.
+turns), each next to a Geometry Nodes floor of its own (bench_live's one-node modifier, timed just
+before: the shared machine's load drifts), over ``--rounds`` rounds; reported: the median over
+rounds of variant / floor. The difference between two variants is what the cut part costs.
+Writes benchmarks/results/live_stages.json.
 
     .venv/bin/python benchmarks/live_stages.py [--segments 2] [--repeat 5] [--rounds 2]
 """
@@ -13,6 +14,7 @@ import dataclasses
 import importlib
 import json
 import pathlib
+import statistics
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -22,15 +24,40 @@ import blender_wheel  # noqa: E402
 from bench_live import _floor_group, _median_update  # noqa: E402
 
 
-def variants(eq):
-    """name -> a function patching the ``equations`` module ``eq`` (cumulative cuts, then others)."""
+def variants(eq, node_builder):
+    """name -> a function patching the ``equations`` module ``eq`` (cumulative cuts, then others)
+    or ``node_builder``'s NodeBuilder (what the tree reads from Blender)."""
     original = {name: getattr(eq, name) for name in ("highlight", "attenuation", "conditioning", "shade", "diffuse")}
     term = eq.LAMP_TERM
+    builder = node_builder.NodeBuilder
+    unit, vmaximum, vminimum = builder.unit, builder.vmaximum, builder.vminimum
 
     def restore():
         for name, value in original.items():
             setattr(eq, name, value)
         eq.LAMP_TERM = term
+        builder.unit, builder.vmaximum, builder.vminimum = unit, vmaximum, vminimum
+
+    def root_normals_as_stored():
+        """The stored root normals not normalised again (they are unit as fur.make_fur writes them)."""
+
+        def patched(self, a):
+            node = getattr(a, "node", None)
+            if node is not None and node.bl_idname == "GeometryNodeInputNamedAttribute":
+                if node.inputs["Name"].default_value == "codim_root_normal":
+                    return a
+            return unit(self, a)
+
+        builder.unit = patched
+
+    def no_final_clamp():
+        """The sum stored without its clamp to [0, 1] (what the two vector nodes cost)."""
+
+        def without(original, bound):
+            return lambda self, a, b: a if b == bound and not isinstance(a, tuple) else original(self, a, b)
+
+        builder.vmaximum = without(vmaximum, (0.0, 0.0, 0.0))  # (also I_source's, a single value)
+        builder.vminimum = without(vminimum, (1.0, 1.0, 1.0))
 
     def power_node():
         eq.highlight = lambda b, S, e: b.power(b.clamp01(S), e)
@@ -80,6 +107,8 @@ def variants(eq):
         "no POWER, attenuation, conditioning": no_conditioning,
         "diffuse only": diffuse_only,
         "P + l only": lamp_only,
+        "full, root normals as stored": root_normals_as_stored,
+        "full, no final clamp": no_final_clamp,
     }
 
 
@@ -120,39 +149,49 @@ def main():
     coat.codim.live = True
     bpy.context.view_layer.update()
     floor_group = _floor_group(bpy, lamp)
-    restore, table = variants(eq)
+    restore, table = variants(eq, node_builder)
     names = [n for n in table if not args.only or n in args.only]
-    rounds = {name: [] for name in ["floor", *names]}
-    for _ in range(args.rounds):
+    rounds = {name: [] for name in names}
+    floors = {name: [] for name in names}
+
+    def floor_time():
         modifier = live_shading.modifier(coat)
         modifier.show_viewport = False
         floor = coat.modifiers.new("Floor", "NODES")
         floor.node_group = floor_group
         bpy.context.view_layer.update()
-        rounds["floor"].append(_median_update(bpy, lamp, args.repeat))
+        seconds = _median_update(bpy, lamp, args.repeat)
         coat.modifiers.remove(floor)
         modifier.show_viewport = True
-        for name in names:
+        return seconds
+
+    for _ in range(args.rounds):
+        for name in names:  # each variant next to a floor of its own: the machine's load drifts
             restore()
             table[name]()
             node_builder._digests.clear()
             shading_nodes.build(scene, scene_data.lamps(scene))
+            floors[name].append(floor_time())
             coat.update_tag()
             bpy.context.view_layer.update()
             rounds[name].append(_median_update(bpy, lamp, args.repeat))
-            print(f"{name}: {rounds[name][-1] * 1e3:.1f} ms", flush=True)
+            print(f"{name}: {rounds[name][-1] * 1e3:.1f} ms, floor {floors[name][-1] * 1e3:.1f} ms", flush=True)
     restore()
-    best = {name: round(min(values) * 1e3, 1) for name, values in rounds.items()}
+    ratios = {name: [v / f for v, f in zip(rounds[name], floors[name])] for name in names}
     results = {
         "blender": bpy.app.version_string,
         "points": len(coat.data.points),
         "command": " ".join(sys.argv[1:]),
-        "best_round_median_ms": best,
-        "over_floor": {name: round(v / best["floor"], 2) for name, v in best.items()},
+        "over_floor_median": {name: round(statistics.median(r), 3) for name, r in ratios.items()},
+        "over_floor_rounds": {name: [round(x, 3) for x in r] for name, r in ratios.items()},
         "rounds_ms": {name: [round(v * 1e3, 1) for v in values] for name, values in rounds.items()},
+        "floor_rounds_ms": {name: [round(v * 1e3, 1) for v in values] for name, values in floors.items()},
     }
-    for name, v in best.items():
-        print(f"{name:40s} {v:7.1f} ms  {v / best['floor']:.2f} x floor")
+    for name in names:
+        print(
+            f"{name:40s} {min(rounds[name]) * 1e3:7.1f} ms (floor {min(floors[name]) * 1e3:6.1f} ms), "
+            f"median over rounds of live / floor {results['over_floor_median'][name]:.2f}"
+        )
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")
