@@ -27,7 +27,8 @@ from bench_live import _floor_group, _median_update  # noqa: E402
 def variants(eq, node_builder):
     """name -> a function patching the ``equations`` module ``eq`` (cumulative cuts, then others)
     or ``node_builder``'s NodeBuilder (what the tree reads from Blender)."""
-    original = {name: getattr(eq, name) for name in ("highlight", "attenuation", "conditioning", "shade", "diffuse")}
+    names = ("highlight", "attenuation", "conditioning", "shade", "diffuse", "power")
+    original = {name: getattr(eq, name) for name in names}
     term = eq.LAMP_TERM
     builder = node_builder.NodeBuilder
     unit, vmaximum, vminimum = builder.unit, builder.vmaximum, builder.vminimum
@@ -61,6 +62,9 @@ def variants(eq, node_builder):
 
     def power_node():
         eq.highlight = lambda b, S, e: b.power(b.clamp01(S), e)
+
+    def power_inline():
+        eq.power = lambda b, x, e: eq._power(b, x, e)["x^e"]
 
     def no_power():
         eq.highlight = lambda b, S, e: b.clamp01(S)
@@ -102,6 +106,7 @@ def variants(eq, node_builder):
     return restore, {
         "full": lambda: None,
         "full, clamp(S)^e by one Power node": power_node,
+        "full, Codim Power's nodes inline": power_inline,
         "no POWER (clamp(S))": no_power,
         "no POWER, no attenuation": no_attenuation,
         "no POWER, attenuation, conditioning": no_conditioning,

@@ -118,7 +118,8 @@ def _power(b, x, e):
                 bit, 1.0 if result is None else result, square if result is None else b.mul(result, square)
             )
             quotient = half
-        whole = b.logical_and(b.equal(e, floor_e), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
+        within = b.logical_and(b.greater(e, -0.5), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
+        whole = b.logical_and(b.equal(e, floor_e), within)
         return {"x^e": b.select(whole, b.power(x, e), result)}
 
 
@@ -132,7 +133,7 @@ POWER = Group(
 
 
 def power(b, x, e):
-    """x^e for x in [0, 1] and e >= 0 (:data:`POWER`)."""
+    """x^e for x in [0, 1] (:data:`POWER`)."""
     return b.call(POWER, x=x, e=e)["x^e"]
 
 
