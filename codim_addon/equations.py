@@ -104,23 +104,24 @@ def _power(b, x, e):
     """x^e for x in [0, 1]: for a whole e in [0, 2^WHOLE_BITS), the product of the squares x^(2^i)
     of e's set bits (a multiplication per square and per bit, a tenth of what Power costs per
     point; switches on single values, so the squares above e's top bit are never evaluated), else
-    Power."""
+    Power. The bits are taken from the top (e >= 2^i, subtract it): what remains is 0 exactly when
+    e is whole and below the bound."""
     with b.frame("x^e: squares for a whole e"):
+        bits = []
+        rest = e
+        for i in reversed(range(WHOLE_BITS)):
+            bit = b.greater(rest, 2.0**i - 0.5)
+            rest = b.select(bit, rest, b.sub(rest, 2.0**i))
+            bits.append(bit)
         result = None
         square = x
-        floor_e = quotient = b.floor(e)  # quotient: floor(e / 2^i)
-        for i in range(WHOLE_BITS):
+        for i, bit in enumerate(reversed(bits)):
             if i:
                 square = b.mul(square, square)
-            half = b.floor(b.mul(e, 2.0 ** -(i + 1)))
-            bit = b.greater(b.sub(quotient, b.mul(half, 2.0)), 0.5)
             result = b.select(
                 bit, 1.0 if result is None else result, square if result is None else b.mul(result, square)
             )
-            quotient = half
-        within = b.logical_and(b.greater(e, -0.5), b.less_equal(e, 2.0**WHOLE_BITS - 1.0))
-        whole = b.logical_and(b.equal(e, floor_e), within)
-        return {"x^e": b.select(whole, b.power(x, e), result)}
+        return {"x^e": b.select(b.equal(rest, 0.0), b.power(x, e), result)}
 
 
 POWER = Group(

@@ -303,7 +303,7 @@ def test_power_squares_only_whole_exponents_below_the_bound():
     x = np.array([[0.3], [0.9]])
     for e in (20.0, 1.0, 0.0, 7.0, 1023.0):
         assert np.allclose(equations.power(NoPower(), x, e), x**e, rtol=1e-12), e
-    for e in (1024.0, 2.5, 1e4, -2.0):
+    for e in (1024.0, 2.5, 1e4, -2.0, 1023.5, 7.7, 15.6):
         assert np.isnan(equations.power(NoPower(), x, e)).all(), e
 
 
