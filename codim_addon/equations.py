@@ -5,8 +5,8 @@ Area, as ``operators/scene_data`` describes it) and the similarity test that pic
 is evaluated in. Each function takes a *builder* ``b`` and values that the builder made or took in:
 :class:`codim_addon.numpy_builder.NumpyBuilder` evaluates the description on numpy arrays (the core
 tests hold it to ``model.py``; the bake reads lamps through it), and ``operators/node_builder``
-emits it as labelled Geometry Nodes in a Frame per equation, with :data:`SPLIT` and
-:data:`LAMP_TERM` as node groups (live shading). Values are scalars or 3-vectors, per point (fields)
+emits it as labelled Geometry Nodes in a Frame per equation, with :data:`SPLIT`,
+:data:`POWER` and :data:`LAMP_TERM` as node groups (live shading). Values are scalars or 3-vectors, per point (fields)
 or single values; conditions that select a branch are single values (Python bools, or a group's
 boolean inputs), so Geometry Nodes evaluates only the branch taken and the numpy builder may skip
 the other. This is the 3-space sum live shading evaluates (one frame vector: a surface's unit
