@@ -159,8 +159,11 @@ class NodeBuilder:
                 self.tree.nodes.remove(frame)
 
     def name(self, value, label):
-        """Label the node making ``value`` (a MODEL.md variable name); constants stay as they are."""
-        if isinstance(value, bpy.types.NodeSocket) and not value.node.label:
+        """Label the node making ``value`` (a MODEL.md variable name; a group node's label names
+        its group until then); constants stay as they are."""
+        if isinstance(value, bpy.types.NodeSocket) and (
+            not value.node.label or value.node.label == _group_label(value.node)
+        ):
             value.node.label = label
         return value
 
@@ -171,7 +174,7 @@ class NodeBuilder:
         if tree is None:
             tree = build_group(group, self.groups)
         node = self.node("GeometryNodeGroup", node_tree=tree)
-        node.label = group.name.removeprefix("Codim ")
+        node.label = _group_label(node)
         for name, _kind, _default in group.inputs:
             self.set(node.inputs[name], inputs[name])
         return {name: node.outputs[name] for name, _kind, _default in group.outputs}
@@ -239,6 +242,9 @@ class NodeBuilder:
 
     def power(self, a, b):
         return self._math("power", "POWER", a, b)
+
+    def floor(self, a):
+        return self._math("floor", "FLOOR", a)
 
     def exp(self, a):
         return self._math("exp", "EXPONENT", a)
@@ -355,6 +361,12 @@ class NodeBuilder:
 
     def matmul(self, a, b):
         return self.node("FunctionNodeMatrixMultiply", [(0, a), (1, b)]).outputs[0]
+
+
+def _group_label(node):
+    """The label a group node of a described group has until :meth:`NodeBuilder.name` names it."""
+    tree = getattr(node, "node_tree", None)
+    return tree.get(GROUP_TAG, tree.name).removeprefix("Codim ") if tree is not None else None
 
 
 def _socket_value(socket, value):
