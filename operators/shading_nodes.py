@@ -132,7 +132,7 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
     stored normal: in world space it scales by the length of that normal through M (the bake's
     ``transforms.fur_to_world``), by s in a similarity."""
     with b.frame("fur: root normal n and coat depth h"):
-        local = b.unit(_attribute(b, ndstore.ROOT_NORMAL))
+        local = _attribute(b, ndstore.ROOT_NORMAL)  # unit as every writer stores it (tested)
         depth = b.maximum(_attribute(b, ndstore.COAT_DEPTH, "FLOAT"), 0.0)
         stored_normal = _in_space(b, similar, NM, local, unit=True)
         stored_depth = b.mul(depth, b.select(similar, b.length(b.transform_direction(M, local)), length))

@@ -438,3 +438,23 @@ def test_particle_hair_bakes(bake, fur, nd, empty_scene):
     colour = _baked(bake, nd, obj, empty_scene)
     assert colour.shape == (len(obj.data.points), 4)
     assert np.all(np.isfinite(colour)) and colour[:, :3].max() > 0.1 * 0.8 + 0.01
+
+
+def test_every_writer_stores_unit_root_normals(codim, fur, nd):
+    """Live reads ``ndstore.ROOT_NORMAL`` as it is (the bake normalises): make_fur on a mesh and on
+    a 4-D surface (again after an n-D turn), the satin sphere's fibres and converted particle
+    hair all store unit normals."""
+    coats = [fur.make_fur(_sphere(), count=200, length=0.1, segments=2, seed=1)]
+    surface = _clifford(codim, nu=24, nv=24)
+    coats.append(fur.make_fur(surface, count=200, length=0.05, segments=1, seed=2))
+    bpy.ops.codim.add_satin_sphere()
+    coats.append(next(o for o in bpy.context.scene.objects if o.type == "CURVES" and o.name.startswith("Satin")))
+    _particle_emitter()
+    assert bpy.ops.codim.convert_particle_hair() == {"FINISHED"}
+    coats.append(bpy.context.active_object)
+    for obj in coats:
+        normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).astype(np.float64)
+        assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-6), obj.name
+    surface.codim.rotation[0] = 0.9  # re-projected 4-D fur: its normals are written again
+    normal = nd.read_attribute(coats[1].data, nd.ROOT_NORMAL, 3).astype(np.float64)
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-6)
