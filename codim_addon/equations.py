@@ -54,26 +54,27 @@ def _split(b, f, x, fibre):
     1 - a^2: MODEL.md's numerics)."""
     with b.frame("eqs. 1, 3: x = x_T + x_N"):
         a = b.name(b.dot(f, x), "a = f . x")
-        normal = b.mul(a, a)
         residual = b.name(b.vmul_add(f, b.mul(a, -1.0), x), "x_N = x - a t")
         tangent = b.dot(residual, residual)
-        return {"a": a, "x_N^2": b.name(b.select(fibre, normal, tangent), "|x_N|^2")}
+        squared = b.name(b.select(fibre, b.mul(a, a), tangent), "|x_N|^2")
+        return {"a": a, "x_N^2": squared, "|x_N|": b.name(b.select(fibre, b.absolute(a), b.sqrt(tangent)), "|x_N|")}
 
 
 SPLIT = Group(
     "Codim Split",
     inputs=(("f", "VECTOR", (0.0, 0.0, 1.0)), ("x", "VECTOR", (0.0, 0.0, 1.0)), ("Fibre", "BOOLEAN", False)),
-    outputs=(("a", "FLOAT", 0.0), ("x_N^2", "FLOAT", 0.0)),
+    outputs=(("a", "FLOAT", 0.0), ("x_N^2", "FLOAT", 0.0), ("|x_N|", "FLOAT", 0.0)),
     function=lambda b, **i: _split(b, i["f"], i["x"], i["Fibre"]),
     description="eqs. 1, 3: a unit direction x split by the frame vector f (a surface's normal, a fibre's tangent)",
 )
 
 
 def split(b, f, x, fibre):
-    """(a, |x_N|^2) of the unit direction ``x`` split by the unit frame vector ``f``: ``fibre``
-    says whether f is a tangent (k = 1) or a normal (k = 2). MODEL.md eqs. (1) and (3)."""
+    """(a, |x_N|^2, |x_N|) of the unit direction ``x`` split by the unit frame vector ``f``:
+    ``fibre`` says whether f is a tangent (k = 1) or a normal (k = 2; then |x_N| = |a|, no square
+    root). MODEL.md eqs. (1) and (3)."""
     out = b.call(SPLIT, f=f, x=x, Fibre=fibre)
-    return out["a"], out["x_N^2"]
+    return out["a"], out["x_N^2"], out["|x_N|"]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -220,9 +221,7 @@ def _lamp_term(b, **i):
         i["P"], i["To Space"],
     )  # fmt: skip
     fibre = i["Fibre"]
-    al, l_N2 = split(b, i["f"], l, fibre)
-    with b.frame("eq. 1: sin(alpha) = |l_N|"):
-        l_N = b.name(b.sqrt(l_N2), "|l_N|")
+    al, l_N2, l_N = split(b, i["f"], l, fibre)
     sin_p = diffuse(b, l_N2, l_N, i["p"])
     with b.frame("eqs. 6, 6a, 8: the light's weight w"):
         nl = b.name(b.dot(i["n"], l), "n . l")
@@ -369,9 +368,7 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
         ksCs = b.name(b.vscale(m["C_s"], m["k_s"]), "k_s C_s")
         colour = b.name(b.vscale(m["C"], m["k_a"]), "k_a C")
         specular = b.name(b.greater(m["k_s"], 0.0), "k_s > 0")
-    a_v, v_N2 = split(b, f, v, fibre)
-    with b.frame("eq. 3: |v_N|"):
-        v_N = b.name(b.sqrt(v_N2), "|v_N|")
+    a_v, _, v_N = split(b, f, v, fibre)
     with b.frame("eq. 8: the coat above each point"):
         roots = m["Root Normals"]
         conditioned = b.name(b.logical_and(roots, self_shadowing), "conditioned")

@@ -56,8 +56,11 @@ def _frame(f, fibre):
 @given(grazing(8), unit_vectors(8), st.booleans(), st.floats(0.05, 60.0))
 def test_split_diffuse_and_specular_equal_model(fx, v, fibre, p):
     f, l = fx
-    al, lN2 = equations.split(B, f, l, fibre)
-    av, vN2 = equations.split(B, f, v, fibre)
+    al, lN2, lN = equations.split(B, f, l, fibre)
+    av, vN2, vN = equations.split(B, f, v, fibre)
+    assert np.allclose(lN, np.sqrt(lN2), rtol=1e-12, atol=1e-15) and np.allclose(
+        vN, np.sqrt(vN2), rtol=1e-12, atol=1e-15
+    )
     if fibre:
         sin_model = model.diffuse(l, _frame(f, fibre))
         S_model = model.specular(l, v, _frame(f, fibre))
@@ -65,12 +68,12 @@ def test_split_diffuse_and_specular_equal_model(fx, v, fibre, p):
         sin_model = model.diffuse_from_normals(l, _frame(f, fibre))
         S_model = model.specular_from_normals(l, v, _frame(f, fibre))
     assert np.allclose(np.sqrt(lN2[:, 0]), sin_model, rtol=0, atol=TOL)
-    sin_p = equations.diffuse(B, lN2, B.sqrt(lN2), p)[:, 0]
+    sin_p = equations.diffuse(B, lN2, lN, p)[:, 0]
     # x^p for p < 1 magnifies rounding near 0 (sin within 1e-16 of 0 may differ by (1e-16)^p)
     assert np.allclose(
         sin_p, model.compensated_diffuse(sin_model, p), rtol=1e-9, atol=max(TOL, 10 * 1e-16 ** min(p, 1))
     )
-    S = equations.specular_cosine(B, al, B.sqrt(lN2), av, B.sqrt(vN2), l, v, fibre)[:, 0]
+    S = equations.specular_cosine(B, al, lN, av, vN, l, v, fibre)[:, 0]
     assert np.allclose(S, S_model, rtol=0, atol=1e-8)
     assert (S <= 1 + 1e-12).all()
 
@@ -82,7 +85,7 @@ def test_grazing_light_keeps_float32_digits():
     t = np.array([[0.0, 0.0, 1.0]], np.float32)
     l = np.array([[1e-4, 0.0, 1.0]], np.float64)
     l /= np.linalg.norm(l)
-    _, lN2 = equations.split(b, t, l.astype(np.float32), True)
+    _, lN2, _ = equations.split(b, t, l.astype(np.float32), True)
     exact = l[0, 0]
     assert abs(math.sqrt(float(lN2[0, 0])) - exact) / exact < 1e-5
 
@@ -268,9 +271,9 @@ def test_view_inside_the_tangent_space_needs_no_special_case():
     """v along a fibre (|v_N| = 0): S = -l_T . v_T, finite, no division."""
     t = np.array([[0.0, 0.0, 1.0]])
     l = np.array([[0.6, 0.0, 0.8]])
-    al, lN2 = equations.split(B, t, l, True)
-    av, vN2 = equations.split(B, t, t, True)
-    S = equations.specular_cosine(B, al, lN2, av, vN2, l, t, True)
+    al, _, lN = equations.split(B, t, l, True)
+    av, vN2, vN = equations.split(B, t, t, True)
+    S = equations.specular_cosine(B, al, lN, av, vN, l, t, True)
     assert vN2.item() == 0.0 and np.isclose(S.item(), -0.8)
 
 
