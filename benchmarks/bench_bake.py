@@ -40,6 +40,21 @@ def grid_mesh(bpy, np, side, name):
     return obj
 
 
+def sun_and_camera(bpy):
+    """An empty scene (new objects not live) with a Sun and a perspective camera at (0, -6, 3), the
+    lamp turned and the camera watched by the live benchmarks. Returns (scene, lamp)."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.codim.live_new_objects = False
+    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(lamp)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -6.0, 3.0)
+    scene.camera = camera
+    return scene, lamp
+
+
 def hair(bpy, np, strands, segments, name):
     rng = np.random.default_rng(0)
     roots = rng.uniform(-1, 1, size=(strands, 3)).astype(np.float32)

@@ -33,7 +33,7 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 import blender_wheel  # noqa: E402
-from bench_bake import grid_mesh  # noqa: E402
+from bench_bake import grid_mesh, sun_and_camera  # noqa: E402
 
 
 def _median_update(bpy, lamp, repeat, before=None, after=None):
@@ -181,15 +181,7 @@ def main():
         return importlib.import_module(f"{codim.__name__}.operators.{name}")
 
     add, bake, fur = module("add"), module("bake"), module("fur")
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.codim.live_new_objects = False
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    scene.collection.objects.link(lamp)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(camera)
-    camera.location = (0.0, -6.0, 3.0)
-    scene.camera = camera
+    scene, lamp = sun_and_camera(bpy)
     results = {"blender": bpy.app.version_string, "repeat": args.repeat, "cpu_count": os.cpu_count()}
 
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))

@@ -16,10 +16,8 @@ Prints one line per configuration and writes benchmarks/results/hair_tangents.js
 
 import json
 import pathlib
-import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
 import blender_wheel  # noqa: E402
 
 

@@ -23,17 +23,9 @@ def _measure(zip_path, turns):
     blender_wheel.start(zip_path=zip_path)
     import bpy
     import numpy as np
-    from bench_bake import grid_mesh
+    from bench_bake import grid_mesh, sun_and_camera
 
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.codim.live_new_objects = False
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    scene.collection.objects.link(lamp)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(camera)
-    camera.location = (0.0, -6.0, 3.0)
-    scene.camera = camera
+    scene, lamp = sun_and_camera(bpy)
     mesh = grid_mesh(bpy, np, 317, "Mesh100k")
     mesh.codim.live = True
     result = {"blender": bpy.app.version_string, "vertices": len(mesh.data.vertices)}

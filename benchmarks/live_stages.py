@@ -18,9 +18,8 @@ import statistics
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 import blender_wheel  # noqa: E402
+from bench_bake import sun_and_camera  # noqa: E402
 from bench_live import _floor_group, _median_update  # noqa: E402
 
 
@@ -136,15 +135,7 @@ def main():
     add, bake, fur = module("add"), module("bake"), module("fur")
     shading_nodes, node_builder, live_shading = module("shading_nodes"), module("node_builder"), module("live_shading")
     scene_data = module("scene_data")
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.codim.live_new_objects = False
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    scene.collection.objects.link(lamp)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(camera)
-    camera.location = (0.0, -6.0, 3.0)
-    scene.camera = camera
+    scene, lamp = sun_and_camera(bpy)
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
     coat = fur.make_fur(surface, count=args.strands, length=0.15, segments=args.segments, radius=0.002, seed=1)
     coat.codim.density = 0.5

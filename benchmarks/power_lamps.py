@@ -11,11 +11,8 @@ import importlib
 import json
 import pathlib
 import statistics
-import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 import blender_wheel  # noqa: E402
 from bench_live import _median_update  # noqa: E402
 
