@@ -23,6 +23,19 @@ def cli(codim):
     return importlib.import_module(codim.__name__ + ".operators.cli")
 
 
+def _small_render(scene, samples):
+    """A camera looking along +Y from (0, -10, 0) and a 32 x 24 Cycles render of ``samples``."""
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    scene.camera = camera
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = samples
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.render.resolution_percentage = 100
+
+
 def _digest(path):
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -42,15 +55,7 @@ def scene_file(tmp_path):
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     scene.collection.objects.link(sun)
     sun.rotation_euler = (0.7, 0.2, 0.0)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(camera)
-    camera.location = (0.0, -10.0, 0.0)
-    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
-    scene.camera = camera
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = 4
-    scene.render.resolution_x, scene.render.resolution_y = 32, 24
-    scene.render.resolution_percentage = 100
+    _small_render(scene, samples=4)
     path = tmp_path / "scene.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     return path
@@ -295,15 +300,7 @@ def live_file(tmp_path):
     blob.name = "Blob"
     blob.modifiers.new("Subdivision", "SUBSURF")
     blob.codim.live = True
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(camera)
-    camera.location = (0.0, -10.0, 0.0)
-    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
-    scene.camera = camera
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = 1
-    scene.render.resolution_x, scene.render.resolution_y = 32, 24
-    scene.render.resolution_percentage = 100
+    _small_render(scene, samples=1)
     shown = _shown(torus)
     assert np.ptp(shown[:, :3]) > 0.1  # lit: not one colour
     path = tmp_path / "live.blend"

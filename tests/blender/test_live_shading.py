@@ -185,16 +185,8 @@ def _nodes_modifier(obj, build):
 
 def _stretch_and_subdivide(tree, geometry):
     """Set Position by position * (0.5, -0.3, 0.8) (a deformation), then Subdivide Mesh (a generator)."""
-    nodes, links = tree.nodes, tree.links
-    scale = nodes.new("ShaderNodeVectorMath")
-    scale.operation = "MULTIPLY"
-    scale.inputs[1].default_value = (0.5, -0.3, 0.8)
-    links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
-    setter = nodes.new("GeometryNodeSetPosition")
-    links.new(geometry, setter.inputs["Geometry"])
-    links.new(scale.outputs[0], setter.inputs["Offset"])
-    subdivide = nodes.new("GeometryNodeSubdivideMesh")
-    links.new(setter.outputs[0], subdivide.inputs["Mesh"])
+    subdivide = tree.nodes.new("GeometryNodeSubdivideMesh")
+    tree.links.new(_offset(tree, geometry, (0.5, -0.3, 0.8)), subdivide.inputs["Mesh"])
     return subdivide.outputs[0]
 
 
@@ -309,12 +301,12 @@ def test_fur_with_conditioning_and_attenuation(mods):
     assert_close(live_colours(fur), baked(mods, fur))
 
 
-def _offset(tree, geometry):
-    """Set Position by position * (0.3, -0.2, 0.4): a deformation that keeps the point count."""
+def _offset(tree, geometry, factor=(0.3, -0.2, 0.4)):
+    """Set Position by position * ``factor``: a deformation that keeps the point count."""
     nodes, links = tree.nodes, tree.links
     scale = nodes.new("ShaderNodeVectorMath")
     scale.operation = "MULTIPLY"
-    scale.inputs[1].default_value = (0.3, -0.2, 0.4)
+    scale.inputs[1].default_value = factor
     links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
     setter = nodes.new("GeometryNodeSetPosition")
     links.new(geometry, setter.inputs["Geometry"])
