@@ -48,6 +48,9 @@ class NumpyBuilder:
         with np.errstate(all="ignore"):
             return np.where(b == 0, self.dtype.type(0), a / np.where(b == 0, 1, b))
 
+    def mul_add(self, a, b, c):
+        return self._a(a) * self._a(b) + self._a(c)
+
     def maximum(self, a, b):
         return np.maximum(self._a(a), self._a(b))
 
@@ -85,6 +88,9 @@ class NumpyBuilder:
     def cos(self, a):
         return np.cos(self._a(a))
 
+    def sin(self, a):
+        return np.sin(self._a(a))
+
     def clamp01(self, a):
         return np.clip(self._a(a), 0, 1)
 
@@ -101,6 +107,9 @@ class NumpyBuilder:
     def logical_and(self, a, b):
         return np.logical_and(a, b)
 
+    def logical_or(self, a, b):
+        return np.logical_or(a, b)
+
     def logical_not(self, a):
         return np.logical_not(a)
 
@@ -111,6 +120,14 @@ class NumpyBuilder:
         return np.where(c, self._a(true), self._a(false))
 
     # vectors
+    def combine(self, x, y, z):
+        parts = np.broadcast_arrays(*(self._a(c) for c in (x, y, z)))
+        return np.concatenate([np.reshape(c, c.shape[:-1] + (1,)) if c.ndim else c.reshape(1) for c in parts], axis=-1)
+
+    def separate(self, v):
+        v = self._a(v)
+        return tuple(v[..., i : i + 1] for i in range(3))
+
     def dot(self, a, b):
         return np.sum(self._a(a) * self._a(b), axis=-1, keepdims=True)
 

@@ -157,7 +157,7 @@ def drawn(obj, scene, depsgraph):
     if count != ndstore.point_count(obj.data):
         raise _changes_count(obj, count)
     drawn = ndstore.read_positions(data)
-    local = ndstore.read_positions(obj.data)
+    local = ndview.drawn_positions(obj)
     if bake_cache.same(drawn, local):
         return None, local
     return data, drawn
@@ -173,7 +173,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     data = obj.data
     source = data if drawn is None else drawn
     if local is None:
-        local = ndstore.read_positions(data)
+        local = ndview.drawn_positions(obj)
     projected = space == "PROJECTED"
     mesh = obj.type == "MESH"
     inputs = [local]
@@ -305,7 +305,7 @@ def _from_edges(obj, space, depsgraph, drawn=None, local=None):
     normals; in world space for 'PROJECTED', in object space for 'AMBIENT'."""
     source = obj.data if drawn is None else drawn
     if local is None:
-        local = ndstore.read_positions(obj.data)
+        local = ndview.drawn_positions(obj)
     _finite(obj, local)
     points = local
     if space == "PROJECTED":

@@ -10,10 +10,12 @@ tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's 
 (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
 (deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
 bake does). Off, the colours the modifier showed are kept in the data as a bake (``shown``; where
-modifiers change the number of points the note says why they cannot be), then the modifier goes. Objects lit in
-n-space ('AMBIENT') are not live: their light is the n-D light on n-D frames, which the bake
-(and Auto Re-Bake) computes; :func:`why_not_live` says so, as it says why any other object cannot
-be live. Blender re-evaluates the modifier itself whenever the object, its surface, a lamp or the camera changes; a
+modifiers change the number of points the note says why they cannot be), then the modifier goes.
+Codim n-D objects lit in n-space ('AMBIENT') are lit by their "Codim View" modifier (``view_nodes``:
+the n-D light on the rotated n-D frames, stored before the user's modifiers, where the bake colours
+the points too), and the live modifier's "n-Space" input keeps that colour; other objects lit in
+"n-space" (3-space objects in their own coordinates) are not live, and :func:`why_not_live` says so,
+as it says why any other object cannot be live. Blender re-evaluates the modifier itself whenever the object, its surface, a lamp or the camera changes; a
 ``depsgraph_update_post`` handler rebuilds a scene's group when lamps are added, removed or change
 type (the only changes that need Python), and a ``load_post`` handler rebuilds groups saved by an
 older version. A file saved with live objects shows, re-lights and renders them without Codim.
@@ -25,12 +27,27 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model
-from . import handlers, materials, modifier_inputs, ndstore, ndview, objects, scene_data, shading_nodes, shown, subject
+from . import (
+    handlers,
+    materials,
+    modifier_inputs,
+    ndstore,
+    ndview,
+    objects,
+    scene_data,
+    shading_nodes,
+    shown,
+    subject,
+    view_nodes,
+)
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
-AMBIENT_NOTE = "lit in n-space: Live shades 3-space lighting; bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
+AMBIENT_NOTE = (
+    "lit in its own 3-space: Live lights Codim n-D objects in n-space and others in the scene's 3-space; "
+    "bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
+)
 
 
 def why_not_live(obj):
@@ -39,7 +56,7 @@ def why_not_live(obj):
         return "Live shading lights mesh and hair curves objects"
     if obj.library is not None or obj.data.library is not None:
         return "linked from a library: make a Library Override to shade it live"
-    if obj.codim.space == "AMBIENT":
+    if obj.codim.space == "AMBIENT" and not ndview.needs_view(obj):
         return AMBIENT_NOTE
     if obj.type == "MESH" and not len(obj.data.polygons):
         return "a mesh without faces: Live shades surfaces; bake it (loose edges are lit as curves)"
@@ -176,6 +193,7 @@ def inputs(obj):
         "Root Normals": _root_normals(obj),
         "Surface": None,
         "UV Map": "UVMap",
+        shading_nodes.NSPACE: settings.space == "AMBIENT",
     }
     if obj.type == "CURVES":
         values["Surface"] = obj.data.surface
@@ -238,9 +256,24 @@ def sync(obj, scene=None):
         mod.node_group = group(scene)
     if mod.node_group is None:
         return mod
-    if _set_inputs(mod, inputs(obj)):
+    changed = _set_inputs(mod, inputs(obj))
+    if _sync_view(obj) or changed:
         obj.update_tag()
     return mod
+
+
+def _sync_view(obj):
+    """The View modifier's n-space light: on while ``obj`` is live and lit in n-space, with its
+    material and p(k, n) of n-space. Returns whether an input changed."""
+    view = view_nodes.modifier(obj)
+    if view is None or view.node_group is None:
+        return False
+    settings = obj.codim
+    values = {name: value for name, value in inputs(obj).items() if name in view_nodes.MATERIAL}
+    k, n = view_nodes.wanted_k(obj), settings.ambient_dimension
+    values["Exponent"] = model.diffuse_exponent(settings.compensation, settings.exponent, k, n)
+    values[view_nodes.LIT] = settings.space == "AMBIENT" and modifier(obj) is not None
+    return _set_inputs(view, values)
 
 
 def enable(obj, scene):
@@ -248,7 +281,9 @@ def enable(obj, scene):
     reason = why_not_live(obj)
     if reason is not None:
         raise ValueError(f"'{obj.name}' cannot be live: {reason}")
-    if _analytic(obj):
+    if ndview.attach_view(obj, scene) is not None:
+        pass  # the View modifier draws the tangents
+    elif _analytic(obj):
         ndview.write_tangents(obj)
     elif _strands(obj):
         keep_strand_tangents(obj)
@@ -271,6 +306,7 @@ def disable(obj):
     mod = modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
+        _sync_view(obj)
     _kept.pop(obj.data.session_uid, None)
     attributes = obj.data.attributes
     for j in range(2):

@@ -58,3 +58,25 @@ def read_attribute(mod, identifier, name):
     else:
         mod[identifier + "_use_attribute"] = True
         mod[identifier + "_attribute_name"] = name
+
+
+def path(mod, identifier):
+    """The animation path, from the object, of input ``identifier`` (for keyframes and drivers)."""
+    socket = _socket(mod, identifier)
+    if socket is not None:
+        return socket.path_from_id("value")
+    return f'modifiers["{bpy_escape(mod.name)}"]["{identifier}"]'
+
+
+def bpy_escape(name):
+    """``name`` as it stands inside a quoted animation path."""
+    return name.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def draw(layout, mod, identifier, text=None):
+    """Draw input ``identifier`` in ``layout`` as the modifier panel does (keyable with the I key)."""
+    socket = _socket(mod, identifier)
+    if socket is not None:
+        layout.prop(socket, "value", text=text)
+    else:
+        layout.prop(mod, f'["{identifier}"]', text=text)

@@ -23,6 +23,15 @@ SHADING = "codim_shading"
 LIVE_MODIFIER = "Codim Shading"
 """The Geometry Nodes modifier of live shading (``live_shading``), which stores SHADING on the
 evaluated geometry and never moves a point."""
+VIEW_MODIFIER = "Codim View"
+"""The Geometry Nodes modifier of the n-D view (``view_nodes``), first in an n-D object's stack:
+it draws the stored n-D data through the view its inputs hold."""
+BEHIND = "codim_behind"
+"""Evaluated n-D objects: the point lies at or behind an n-D eye (BOOLEAN, POINT; drawn at the origin)."""
+LIGHT = "codim_light"
+"""Scene custom property: the direction toward the n-D light (8 floats), ``Scene.codim.light_direction``."""
+LIGHT_STRENGTH = "codim_light_strength"
+"""Scene custom property: the n-D light's intensity, ``Scene.codim.light_intensity``."""
 ROOT_NORMAL = "codim_root_normal"
 """Fur: outward unit normal of the surface at the strand's root (FLOAT_VECTOR, POINT)."""
 COAT_DEPTH = "codim_depth"
@@ -64,8 +73,11 @@ MATERIAL_TAG = "codim_display"
 
 _ROOT_FRAME = "codim_root_d{}_{}"
 """n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""
-_POSITION = "codim_p{}"
-_DERIVATIVE = "codim_d{}_{}"
+POSITION = "codim_p{}"
+"""Component i of the stored n-D point (FLOAT, POINT), which the View modifier reads."""
+DERIVATIVE = "codim_d{}_{}"
+"""Component i of the stored analytic derivative along parameter j (FLOAT, POINT)."""
+_POSITION, _DERIVATIVE = POSITION, DERIVATIVE
 _STAMP = "codim_counts"
 
 
@@ -197,3 +209,19 @@ def write_nd_points(data, points):
     points = np.asarray(points)
     for i in range(points.shape[1]):
         write_attribute(data, _POSITION.format(i), points[:, i])
+
+
+def saved(group, name, default):
+    """The value a stored registered property ``name`` of ``group`` (a property group) holds in
+    the file, or ``default``: how a property that now reads elsewhere finds an older file's value."""
+    system = group.bl_system_properties_get() if hasattr(group, "bl_system_properties_get") else group
+    value = system.get(name) if system is not None else None
+    if value is None:
+        return default
+    return value.to_list() if hasattr(value, "to_list") else value
+
+
+def save(group, name, value):
+    """Keep ``value`` where :func:`saved` finds it."""
+    system = group.bl_system_properties_get(do_create=True) if hasattr(group, "bl_system_properties_get") else group
+    system[name] = value

@@ -1,24 +1,25 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The n-D view: how an object living in n-space is rotated and projected into the 3D positions
-Blender draws, kept live when the view settings change, are keyframed or driven.
+Blender draws.
 
 Design note: the view lives PER OBJECT (``Object.codim.rotation``, ``projection``,
 ``eye_distance``), not per scene. Objects of different ambient dimension share no space (a
 rotation in the xw plane means nothing to a 5-D curve or a 3-D mesh), so a scene-wide n-D camera
 would have to be one per dimension anyway; once an object is in 3-space, Blender's own transforms
-already place and arrange it; and per-object properties animate with ordinary per-object keyframes
+already place and arrange it; and per-object settings animate with ordinary per-object keyframes
 and drivers. Fur grown on a surface is seen through its surface's view, so a coat always stays on
-its surface: re-projecting a surface re-projects the fur attached to it.
+its surface.
 
-Positions are always recomputed from the stored n-D coordinates (``ndstore``), never from the
-previous 3D positions, so no error accumulates. Changing a setting in the UI re-projects at once
-(``on_view_changed``, called by the update callbacks in ``properties``); keyframes and drivers
-change settings without callbacks, so a ``frame_change_post`` handler re-projects every Codim
-object whose view differs from the one it was last projected with (a key of the view settings is
-kept on the object data), which needs no knowledge of Blender's animation data layout. A view
-that puts points at or behind the n-D eye leaves the object as it was and says why in
-``Object.codim.note``. For n <= 3 the 3D positions are the points themselves. Points joined in
-from 3-space (Ctrl+J) are first placed in n-space where they are drawn (:func:`embed_joined`).
+What Blender draws is the "Codim View" modifier's (``view_nodes``), first in the stack, which
+holds the view settings as its inputs: nothing in Python runs when the view turns, is keyframed or
+driven, so a file plays in any Blender. :func:`attach_view` gives an object its modifier (the Add
+operators, fur, files saved before it existed). This module computes the same view in numpy for the
+bake, the exact reference: :func:`project_object` and :func:`projected_frames` (positions from the
+stored n-D coordinates, never from earlier 3D positions, so no error accumulates), :func:`nd_frames`
+for lighting in n-space. A view that puts points at or behind the n-D eye is refused by the bake
+with the reason (the modifier draws those points at the origin and flags them). For n <= 3 the 3D
+positions are the points themselves. Points joined in from 3-space (Ctrl+J) are first placed in
+n-space where they are drawn (:func:`embed_joined`).
 """
 
 import bpy
@@ -26,7 +27,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, projection
-from . import handlers, ndstore, objects
+from . import handlers, ndstore, objects, view_nodes
 
 EDITED_NOTE = "Mesh edited: using discrete frames from the n-D coordinates"
 EDITED_CURVES_NOTE = "Curves edited: using discrete tangents from the n-D coordinates"
@@ -99,8 +100,7 @@ def project_points(points, derivatives, angles, mode, distance):
         count = int(np.count_nonzero(result.behind))
         first = np.count_nonzero(rotated[:, -1] >= distance * (1.0 - 1e-6))
         eye = f"the {n}D eye" if first else "one of the lower-dimensional eyes"
-        noun = "point lies" if count == 1 else "points lie"
-        raise ValueError(f"{count} {noun} at or behind {eye} at distance {distance:g}: increase Eye Distance")
+        raise ValueError(view_nodes.behind_text(count, n, distance, eye))
     return result.points, result.tangents
 
 
@@ -125,6 +125,15 @@ def project_object(obj, tangents=None, *, with_tangents=True):
         derivatives = np.asarray(tangents, dtype=np.float64)
     angles, mode, distance = view_settings(obj)
     return project_points(points, derivatives, angles, mode, distance)
+
+
+def drawn_positions(obj):
+    """(N, 3) float32 positions of ``obj`` as drawn before any modifier of the user's: for an
+    object the View modifier draws, Codim's projection of its n-D data (what the modifier
+    computes, in float64); else its data's positions."""
+    if needs_view(obj) and view_nodes.modifier(obj) is not None:
+        return project_object(obj, with_tangents=False)[0].astype(np.float32)
+    return ndstore.read_positions(obj.data)
 
 
 def projected_frames(obj):
@@ -189,9 +198,10 @@ def attached_fur(surface):
 
 
 def mark_projected(obj):
-    """Record that ``obj``'s positions show its current view (for objects built already
-    projected, e.g. by the Add operators), so the frame handler does not redo the work."""
+    """Record that ``obj``'s data positions show its current view (for objects built already
+    projected, e.g. by the Add operators), and give it its View modifier (:func:`attach_view`)."""
     obj.data[ndstore.VIEW_KEY] = _view_key(obj)
+    attach_view(obj)
 
 
 def _set_error(obj, message):
@@ -200,10 +210,11 @@ def _set_error(obj, message):
 
 
 def reproject(obj, *, fur=True):
-    """Re-project ``obj`` from its n-D data and write its 3D positions (and those of fur attached
-    to it when ``fur``). Raises ValueError, leaving the object unchanged, when it cannot be
-    projected; a note left by an earlier failed projection is cleared on success. Returns the
-    positions written."""
+    """Re-project ``obj`` from its n-D data and write its 3D positions into its data (and those of
+    fur attached to it when ``fur``): what the View modifier draws, kept in the data (e.g. for
+    Edit Mode and for exporters that read the data). Raises ValueError, leaving the object
+    unchanged, when it cannot be projected; a note left by an earlier failed projection is
+    cleared on success. Returns the positions written."""
     embed_joined(obj)  # points joined in 3-space first get n-D coordinates of where they are drawn
     data = obj.data
     live = ndstore.TANGENT.format(0) in data.attributes and obj.codim.kind != "FUR"
@@ -221,57 +232,59 @@ def reproject(obj, *, fur=True):
         del data[ndstore.VIEW_ERROR]
     if fur:
         for other in attached_fur(obj):
-            _reproject_quietly(other)
+            try:
+                reproject(other)
+            except ValueError as error:
+                _set_error(other, str(error))
     return positions
 
 
-def _reproject_quietly(obj):
-    try:
-        reproject(obj)
-    except ValueError as error:
-        _set_error(obj, str(error))
+def needs_view(obj):
+    """Whether ``obj`` is a Codim n-D object (n > 3, stored n-D data) that the View modifier draws."""
+    if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
         return False
-    return True
+    settings = obj.codim
+    n = settings.ambient_dimension
+    return settings.kind != "NONE" and n > 3 and ndstore.has_nd(obj.data, n)
+
+
+def attach_view(obj, scene=None):
+    """Give the Codim n-D object ``obj`` its View modifier (first in the stack), with the view it
+    has (an older file's saved settings, for objects made before the modifier existed), its n-D
+    light driven by ``scene``'s (default: the first scene it is in), fur's view by its surface's,
+    and keyframes on ``Object.codim``'s view moved onto the modifier. Returns the modifier, or
+    None for objects without an n-D view."""
+    if not needs_view(obj):
+        return None
+    values = None
+    if view_nodes.modifier(obj) is None:
+        angles, mode, distance = view_settings(obj)  # read before the modifier takes them over
+        n = obj.codim.ambient_dimension
+        values = dict(zip(projection.plane_names(n), (float(a) for a in angles)))
+        values.update({view_nodes.ORTHOGRAPHIC: mode == "ORTHOGRAPHIC", view_nodes.EYE: distance})
+    mod = view_nodes.ensure(obj, values)
+    if scene is None:
+        scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+    view_nodes.drive_light(obj, scene)
+    owner = view_owner(obj)
+    if owner is not obj and needs_view(owner):
+        attach_view(owner, scene)
+        view_nodes.drive_view(obj, owner)
+    view_nodes.migrate_animation(obj)
+    return mod
 
 
 def on_view_changed(obj, context=None):
-    """Update callback of the view settings: re-project ``obj`` at once. Never raises: a failure
-    is stored in ``obj.codim.note`` and the object keeps its positions."""
+    """Update callback of the view settings: the View modifier redraws the object by itself; an
+    object made before it existed gets it now. Never raises into Blender."""
     try:
-        if obj is None or obj.type not in {"MESH", "CURVES"}:
-            return
-        n = obj.codim.ambient_dimension
-        if obj.codim.kind == "NONE" or not ndstore.has_nd(obj.data, n):
-            return
-        _reproject_quietly(obj)
+        if needs_view(obj) and view_nodes.modifier(obj) is None:
+            attach_view(obj, getattr(context, "scene", None))
     except Exception as error:  # an update callback must not raise into Blender
         try:
-            obj.codim.note = f"Could not re-project: {error}"
+            obj.codim.note = f"Could not set up the n-D view: {error}"
         except Exception:
             pass
-
-
-def stale_objects(scene):
-    """Codim objects of ``scene`` with n > 3 whose view settings changed since they were last
-    projected (keyframes and drivers change them without update callbacks)."""
-    out = []
-    for obj in scene.objects:
-        settings = obj.codim
-        if settings.kind == "NONE" or settings.ambient_dimension <= 3 or obj.type not in {"MESH", "CURVES"}:
-            continue
-        data = obj.data
-        if data.get(ndstore.VIEW_KEY) != _view_key(obj) and ndstore.has_nd(data, settings.ambient_dimension):
-            out.append(obj)
-    return out
-
-
-@persistent
-def _frame_change_post(scene, depsgraph=None):
-    try:
-        for obj in stale_objects(scene):
-            _reproject_quietly(obj)
-    except Exception as error:  # never break playback or rendering
-        print(f"Codim: re-projecting after a frame change failed: {error}")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -353,6 +366,8 @@ def joined_view_rotation(obj):
     n = obj.codim.ambient_dimension
     key = str(obj.data.get(ndstore.VIEW_KEY, ""))
     parts = key.split("|")
+    if view_nodes.modifier(obj) is not None:  # it draws the current view, whatever the data shows
+        parts = []
     if n > 3 and len(parts) == 4 and parts[0] == str(n):
         try:
             angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
@@ -412,9 +427,61 @@ def _embed_joined_on_update(scene, depsgraph):
         print(f"Codim: placing joined points in n-space failed: {error}")
 
 
+def _keyed_on_settings(obj):
+    anim = getattr(obj, "animation_data", None)
+    return anim is not None and any(
+        f.data_path.startswith("codim.") for fcurves in view_nodes.fcurve_lists(anim) for f in fcurves
+    )
+
+
+def migrate_all(objects_=None):
+    """Move keyframes made on ``Object.codim``'s view settings onto the View modifiers' inputs
+    (``view_nodes.migrate_animation``) for ``objects_`` (default: every object). Returns how many
+    F-curves moved."""
+    moved = 0
+    for obj in bpy.data.objects if objects_ is None else objects_:
+        if _keyed_on_settings(obj):
+            moved += view_nodes.migrate_animation(obj)
+    return moved
+
+
+@persistent
+def _migrate_on_update(scene, depsgraph):
+    try:
+        updated = [u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Object)]
+        if updated:
+            migrate_all(updated)
+    except Exception as error:  # a handler must never break the interface
+        print(f"Codim: moving n-D view keyframes onto the View modifier failed: {error}")
+
+
+@persistent
+def _migrate_before(*_args):
+    try:
+        migrate_all()
+    except Exception as error:  # never break saving, playback or rendering
+        print(f"Codim: moving n-D view keyframes onto the View modifier failed: {error}")
+
+
+@persistent
+def _upgrade_on_load(*_args):
+    """A file saved before the View modifier: its n-D objects get theirs, with their saved views."""
+    try:
+        for obj in bpy.data.objects:
+            if needs_view(obj) and view_nodes.modifier(obj) is None:
+                attach_view(obj)
+        migrate_all()
+    except Exception as error:
+        print(f"Codim: giving n-D objects their View modifier failed: {error}")
+
+
 _handlers = (
-    (bpy.app.handlers.frame_change_post, _frame_change_post),
     (bpy.app.handlers.depsgraph_update_post, _embed_joined_on_update),
+    (bpy.app.handlers.depsgraph_update_post, _migrate_on_update),
+    (bpy.app.handlers.frame_change_pre, _migrate_before),
+    (bpy.app.handlers.save_pre, _migrate_before),
+    (bpy.app.handlers.render_init, _migrate_before),
+    (bpy.app.handlers.load_post, _upgrade_on_load),
 )
 
 

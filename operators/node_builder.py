@@ -42,6 +42,7 @@ _SWITCH_TYPES = {
     "BOOLEAN": "BOOLEAN",
     "INT": "INT",
     "MATRIX": "MATRIX",
+    "GEOMETRY": "GEOMETRY",
 }
 _FOLD = NumpyBuilder()
 
@@ -225,6 +226,9 @@ class NodeBuilder:
     def div(self, a, b):
         return self._math("div", "DIVIDE", a, b)
 
+    def mul_add(self, a, b, c):
+        return self._math("mul_add", "MULTIPLY_ADD", a, b, c)
+
     def maximum(self, a, b):
         return self._math("maximum", "MAXIMUM", a, b)
 
@@ -255,6 +259,9 @@ class NodeBuilder:
     def cos(self, a):
         return self._math("cos", "COSINE", a)
 
+    def sin(self, a):
+        return self._math("sin", "SINE", a)
+
     def clamp01(self, a):
         folded = self._fold("clamp01", a)
         if folded is not None:
@@ -283,7 +290,11 @@ class NodeBuilder:
 
     def _boolean(self, operation, *args):
         if all(_constant(a) for a in args):
-            return bool(all(args)) if operation == "AND" else not args[0]
+            return {"AND": all, "OR": any}.get(operation, lambda a: not a[0])(args)
+        if operation == "OR" and any(_constant(a) and a for a in args):
+            return True
+        if operation == "OR" and any(_constant(a) for a in args):
+            return next(a for a in args if not _constant(a))
         if operation == "AND" and any(_constant(a) and not a for a in args):
             return False
         if operation == "AND" and any(_constant(a) for a in args):
@@ -296,6 +307,9 @@ class NodeBuilder:
     def logical_and(self, a, b):
         return self._boolean("AND", a, b)
 
+    def logical_or(self, a, b):
+        return self._boolean("OR", a, b)
+
     def logical_not(self, a):
         return self._boolean("NOT", a)
 
@@ -303,12 +317,26 @@ class NodeBuilder:
         if _constant(condition):
             return true if condition else false
         kinds = {_kind(v) for v in (false, true) if v is not None}
-        kind = next(k for k in ("MATRIX", "VECTOR", "FLOAT", "INT", "BOOLEAN") if k in kinds)
+        kind = next(k for k in ("GEOMETRY", "MATRIX", "VECTOR", "FLOAT", "INT", "BOOLEAN") if k in kinds)
         node = self.node("GeometryNodeSwitch", input_type=kind)
         self.set(node.inputs[0], condition)
         self.set(node.inputs[1], false)
         self.set(node.inputs[2], true)
         return node.outputs[0]
+
+    def combine(self, x, y, z):
+        if all(_constant(c) for c in (x, y, z)):
+            return (float(x), float(y), float(z))
+        return self.node("ShaderNodeCombineXYZ", [(0, x), (1, y), (2, z)]).outputs[0]
+
+    def separate(self, v):
+        if _constant(v):
+            return tuple(float(c) for c in v)
+        return tuple(self.node("ShaderNodeSeparateXYZ", [(0, v)]).outputs[:3])
+
+    def attribute(self, name, kind="FLOAT_VECTOR"):
+        """The named attribute ``name`` of the geometry being evaluated (0 where it has none)."""
+        return self.node("GeometryNodeInputNamedAttribute", [("Name", name)], data_type=kind).outputs[0]
 
     def dot(self, a, b):
         return self._vec("dot", "DOT_PRODUCT", a, b)
@@ -389,7 +417,9 @@ def _socket_value(socket, value):
 
 
 def new_interface(tree, inputs, outputs):
-    """Give ``tree`` the sockets (name, kind, default[, description]) of ``inputs`` and ``outputs``."""
+    """Give ``tree`` the sockets (name, kind, default[, description[, socket settings]]) of
+    ``inputs`` and ``outputs`` (float inputs with a description have a minimum of 0 unless their
+    settings say otherwise)."""
     for items, in_out in ((inputs, "INPUT"), (outputs, "OUTPUT")):
         for item in items:
             name, kind, default = item[:3]
@@ -400,6 +430,8 @@ def new_interface(tree, inputs, outputs):
                 socket.default_value = default
             if kind == "FLOAT" and in_out == "INPUT" and len(item) > 3:
                 socket.min_value = 0.0
+            for key, value in (item[4] if len(item) > 4 else {}).items():
+                setattr(socket, key, value)
 
 
 def fill(tree, inputs, outputs, function, groups):

@@ -12,7 +12,7 @@ draw settings; the work is done by the operators they show.
 import bpy
 
 from ..codim_addon import projection
-from . import add, fur, live_shading, objects
+from . import add, fur, live_shading, modifier_inputs, ndstore, ndview, objects, view_nodes
 
 CATEGORY = "Codim"
 
@@ -107,19 +107,36 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
         return objects.is_codim(obj) and obj.codim.ambient_dimension > 3
 
     def draw(self, context):
-        settings = _active(context).codim
+        obj = _active(context)
+        settings = obj.codim
         n = settings.ambient_dimension
         layout = self.layout
         layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout.use_property_decorate = True
+        owner = ndview.view_owner(obj)
+        mod = view_nodes.modifier(owner)
+        if mod is None or mod.node_group is None:  # not set up yet: the settings, which set it up
+            column = layout.column(align=True, heading="Rotation")
+            for index, name in enumerate(projection.plane_names(n)):
+                column.prop(settings, "rotation", index=index, text=name)
+            column = layout.column()
+            column.prop(settings, "projection")
+            column.prop(settings, "eye_distance")
+            return
+        if owner is not obj:
+            layout.label(text=f"Seen through the view of '{owner.name}'", icon="LINKED")
+        ids = view_nodes.identifiers(mod)
         column = layout.column(align=True, heading="Rotation")
-        for index, name in enumerate(projection.plane_names(n)):
-            column.prop(settings, "rotation", index=index, text=name)
+        for name in projection.plane_names(n):
+            modifier_inputs.draw(column, mod, ids[name], text=name)
         column = layout.column()
-        column.prop(settings, "projection")
+        modifier_inputs.draw(column, mod, ids[view_nodes.ORTHOGRAPHIC])
         row = column.row()
-        row.active = settings.projection == "PERSPECTIVE"
-        row.prop(settings, "eye_distance")
+        row.active = not settings.projection == "ORTHOGRAPHIC"
+        modifier_inputs.draw(row, mod, ids[view_nodes.EYE])
+        behind = view_nodes.behind_count(obj, context)
+        if behind:
+            layout.label(text=view_nodes.behind_text(behind, n, settings.eye_distance), icon="ERROR")
 
 
 class CODIM_PT_light(_Panel, bpy.types.Panel):
@@ -135,14 +152,21 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
 
     def draw(self, context):
         n = _active(context).codim.ambient_dimension
-        settings = context.scene.codim
+        scene = context.scene
         layout = self.layout
         layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout.use_property_decorate = True
+        if ndstore.LIGHT not in scene or ndstore.LIGHT_STRENGTH not in scene:
+            settings = scene.codim  # not set up yet: the settings, which set it up
+            column = layout.column(align=True, heading="Toward Light")
+            for index in range(n):
+                column.prop(settings, "light_direction", index=index, text=projection.AXIS_LETTERS[index])
+            layout.prop(settings, "light_intensity")
+            return
         column = layout.column(align=True, heading="Toward Light")
         for index in range(n):
-            column.prop(settings, "light_direction", index=index, text=projection.AXIS_LETTERS[index])
-        layout.prop(settings, "light_intensity")
+            column.prop(scene, f'["{ndstore.LIGHT}"]', index=index, text=projection.AXIS_LETTERS[index])
+        layout.prop(scene, f'["{ndstore.LIGHT_STRENGTH}"]', text="n-D Light Strength")
 
 
 def draw_live(layout, obj, scene=None):

@@ -19,16 +19,123 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import ndstore
+
 MAX_DIMENSION = 8
 """Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
 
 MAX_PLANES = MAX_DIMENSION * (MAX_DIMENSION - 1) // 2
 
 
+# The n-D view lives in the "Codim View" modifier's inputs and the n-D light in the scene's custom
+# properties (``view_nodes``), which every Blender plays; these properties read and write them. An
+# object without the modifier (n <= 3, or not yet upgraded) keeps the values where a stored property
+# of the same name kept them, so older files' values are found there (``ndstore.saved``).
+
+
+def _view_modifier(self):
+    from . import view_nodes
+
+    return view_nodes.modifier(self.id_data)
+
+
+def _get_rotation(self):
+    mod = _view_modifier(self)
+    angles = [0.0] * MAX_PLANES
+    if mod is None:
+        saved = ndstore.saved(self, "rotation", angles)
+        return [float(a) for a in list(saved)[:MAX_PLANES]] + [0.0] * (MAX_PLANES - len(saved))
+    from . import view_nodes
+
+    n = int(self.ambient_dimension)
+    values = view_nodes.view_values(mod, n)[0]
+    angles[: len(values)] = [float(a) for a in values]
+    return angles
+
+
+def _set_rotation(self, values):
+    mod = _view_modifier(self)
+    if mod is None:
+        ndstore.save(self, "rotation", [float(a) for a in values])
+        return
+    from ..codim_addon.projection import plane_names
+    from . import view_nodes
+
+    for name, value in zip(plane_names(int(self.ambient_dimension)), values):
+        view_nodes.write(mod, name, float(value))
+
+
+def _get_projection(self):
+    mod = _view_modifier(self)
+    if mod is None:
+        return int(ndstore.saved(self, "projection", 0))
+    from . import view_nodes
+
+    return 1 if view_nodes.read(mod, view_nodes.ORTHOGRAPHIC, False) else 0
+
+
+def _set_projection(self, value):
+    mod = _view_modifier(self)
+    if mod is None:
+        ndstore.save(self, "projection", int(value))
+        return
+    from . import view_nodes
+
+    view_nodes.write(mod, view_nodes.ORTHOGRAPHIC, bool(value))
+
+
+def _get_eye(self):
+    mod = _view_modifier(self)
+    if mod is None:
+        return float(ndstore.saved(self, "eye_distance", 4.0))
+    from . import view_nodes
+
+    return float(view_nodes.read(mod, view_nodes.EYE, 4.0))
+
+
+def _set_eye(self, value):
+    mod = _view_modifier(self)
+    if mod is None:
+        ndstore.save(self, "eye_distance", float(value))
+        return
+    from . import view_nodes
+
+    view_nodes.write(mod, view_nodes.EYE, float(value))
+
+
 def _view_changed(self, context):
     from . import ndview
 
     ndview.on_view_changed(self.id_data, context)
+
+
+def _get_light(self):
+    from . import view_nodes
+
+    scene = self.id_data
+    value = scene.get(ndstore.LIGHT)
+    if value is None:
+        return list(ndstore.saved(self, "light_direction", view_nodes.DEFAULT_LIGHT))
+    return [float(c) for c in value]
+
+
+def _set_light(self, values):
+    from . import view_nodes
+
+    view_nodes.ensure_light(self.id_data)
+    self.id_data[ndstore.LIGHT] = [float(c) for c in values]
+
+
+def _get_strength(self):
+    value = self.id_data.get(ndstore.LIGHT_STRENGTH)
+    return float(ndstore.saved(self, "light_intensity", 1.0) if value is None else value)
+
+
+def _set_strength(self, value):
+    from . import view_nodes
+
+    view_nodes.ensure_light(self.id_data)
+    self.id_data[ndstore.LIGHT_STRENGTH] = float(value)
 
 
 def _setting_changed(self, context):
@@ -205,14 +312,18 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         subtype="NONE",
         unit="ROTATION",
         default=(0.0,) * MAX_PLANES,
+        get=_get_rotation,
+        set=_set_rotation,
         update=_view_changed,
         description="Rotation angle in each coordinate plane of n-space (for n = 4: xw, yw, zw, xy, xz, yz), "
-        "applied before projecting to 3-space",
+        "applied before projecting to 3-space: the inputs of the object's \"Codim View\" modifier",
     )
     projection: EnumProperty(
         name="Projection",
         items=PROJECTIONS,
         default="PERSPECTIVE",
+        get=_get_projection,
+        set=_set_projection,
         update=_view_changed,
         description="How the extra dimensions are projected away",
     )
@@ -221,6 +332,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         min=0.01,
         soft_max=20.0,
         default=4.0,
+        get=_get_eye,
+        set=_set_eye,
         update=_view_changed,
         description="Distance of the n-D eye from the origin along each extra axis; "
         "every point must lie nearer than the eye",
@@ -251,15 +364,20 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
         size=MAX_DIMENSION,
         subtype="NONE",
         default=(0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0),
+        get=_get_light,
+        set=_set_light,
         update=_scene_setting_changed,
         description="Direction toward the light for objects lit in n-space (normalised; the first n "
-        "components are used). The default is the light of the paper's Illustration 1",
+        "components are used), kept in the scene's custom property codim_light. The default is the "
+        "light of the paper's Illustration 1",
     )
     light_intensity: FloatProperty(
         name="n-D Light Strength",
         min=0.0,
         soft_max=4.0,
         default=1.0,
+        get=_get_strength,
+        set=_set_strength,
         update=_scene_setting_changed,
         description="Intensity I_source of the n-D light",
     )

@@ -60,6 +60,9 @@ INPUTS = (
     ("UV Map", "STRING", "UVMap", "The surface's UV map that surface_uv_coordinate refers to"),
 )
 
+NSPACE = "n-Space"
+_NSPACE = (NSPACE, "BOOLEAN", False, "Lit in n-space: keep the colour the Codim View modifier stores")
+
 _GEOMETRY = ("Geometry", "GEOMETRY", None)
 _SUM_INPUTS = (_GEOMETRY, *INPUTS, ("Fibre", "BOOLEAN", False, "Light the curves (fibres), not the mesh"))
 _SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)),)
@@ -107,8 +110,8 @@ def _surface_frame(b, g, similar, M, NM):
     analytic tangents, turned to the side of the vertex normal (which follows the face winding)."""
     with b.frame("surface: the unit normal f = n"):
         vertex = _in_space(b, similar, NM, b.node("GeometryNodeInputNormal").outputs[0], unit=True)
-        t0 = _in_space(b, similar, M, _attribute(b, ndstore.TANGENT.format(0)))
-        t1 = _in_space(b, similar, M, _attribute(b, ndstore.TANGENT.format(1)))
+        t0 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)))
+        t1 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(1)))
         cross = b.cross(t0, t1)
         analytic = b.select(b.less_equal(b.length(cross), 1e-20), b.unit(cross), vertex)
         analytic = b.select(b.greater(0.0, b.dot(analytic, vertex)), analytic, b.vscale(analytic, -1.0))
@@ -122,7 +125,7 @@ def _fibre_frame(b, g, similar, M):
     chord bisector, the bake's central difference wherever points are evenly spaced)."""
     with b.frame("fibre: the unit tangent f = t"):
         curve = _in_space(b, similar, M, b.node("GeometryNodeInputTangent").outputs[0], unit=True)
-        kept = _in_space(b, similar, M, _attribute(b, ndstore.TANGENT.format(0)), unit=True)
+        kept = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
         return b.name(b.select(g["Analytic Frame"], curve, kept), "t")
 
 
@@ -132,8 +135,8 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
     stored normal: in world space it scales by the length of that normal through M (the bake's
     ``transforms.fur_to_world``), by s in a similarity."""
     with b.frame("fur: root normal n and coat depth h"):
-        local = _attribute(b, ndstore.ROOT_NORMAL)  # unit as every writer stores it (tested)
-        depth = b.maximum(_attribute(b, ndstore.COAT_DEPTH, "FLOAT"), 0.0)
+        local = b.attribute(ndstore.ROOT_NORMAL)  # unit as every writer stores it (tested)
+        depth = b.maximum(b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0)
         stored_normal = _in_space(b, similar, NM, local, unit=True)
         stored_depth = b.mul(depth, b.select(similar, b.length(b.transform_direction(M, local)), length))
 
@@ -149,8 +152,8 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
         sample = b.node("GeometryNodeSampleUVSurface", data_type="FLOAT_VECTOR")
         b.set(sample.inputs["Mesh"], b.output(surface, "Geometry"))
         b.set(sample.inputs["Value"], vertex_normal)
-        b.set(sample.inputs["Source UV Map"], _attribute(b, g["UV Map"]))
-        b.set(sample.inputs["Sample UV"], _attribute(b, "surface_uv_coordinate"))
+        b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
+        b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
         surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
         to_here = b.select(similar, surface_normal_matrix, b.matmul(to_space, surface_normal_matrix))
         sampled_normal = b.unit(b.transform_direction(to_here, b.output(sample, "Value")))
@@ -190,10 +193,6 @@ def _centre(b, geometry, M):
         b.set(statistic.inputs["Geometry"], geometry)
         b.set(b.input(statistic, "Attribute"), b.transform_point(M, b.node("GeometryNodeInputPosition").outputs[0]))
         return b.name(b.vscale(b.vadd(b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5), "centre")
-
-
-def _attribute(b, name, kind="FLOAT_VECTOR"):
-    return b.node("GeometryNodeInputNamedAttribute", [("Name", name)], data_type=kind).outputs[0]
 
 
 def _lamp(b, lamp):
@@ -294,7 +293,8 @@ def _shading(sum_tree):
         for other in parts.outputs:
             if other.name not in {"Mesh", "Curve"} and other.enabled:
                 b.set(join.inputs[0], other)
-        return {"Geometry": join.outputs[0]}
+        with b.frame("lit in n-space by the Codim View modifier: its colour kept"):
+            return {"Geometry": b.select(g[NSPACE], join.outputs[0], g["Geometry"])}
 
     return function
 
@@ -320,7 +320,7 @@ def _build(scene, lamps):
     groups = {}
     sum_tree = _new_tree(f"{SUM_NAME} ({scene.name})", SUM_NAME, _SUM_INPUTS, _SUM_OUTPUTS, _sum(scene, lamps), groups)
     try:
-        tree = _new_tree(GROUP_NAME, GROUP_NAME, (_GEOMETRY, *INPUTS), (_GEOMETRY,), _shading(sum_tree), groups)
+        tree = _new_tree(GROUP_NAME, GROUP_NAME, (_GEOMETRY, *INPUTS, _NSPACE), (_GEOMETRY,), _shading(sum_tree), groups)
     except BaseException:
         bpy.data.node_groups.remove(sum_tree)
         raise

@@ -15,7 +15,7 @@ strand's ``surface_uv_coordinate`` (Blender's own hair, deformed fur), else stor
 
 from dataclasses import dataclass
 
-from . import ndstore, shading_nodes
+from . import ndstore, shading_nodes, view_nodes
 from . import objects as blender_objects
 
 SURFACE, FIBRE = "SURFACE", "FIBRE"
@@ -79,8 +79,13 @@ def is_live_modifier(modifier):
 
 def deforming_modifiers(obj):
     """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
-    renders, except Codim's own live-shading modifier."""
-    return [m for m in obj.modifiers if (m.show_viewport or m.show_render) and not is_live_modifier(m)]
+    renders, except Codim's own live-shading modifier and its View modifier (which draws the n-D
+    data as Codim projects it: ``ndview.drawn_positions``)."""
+    return [
+        m
+        for m in obj.modifiers
+        if (m.show_viewport or m.show_render) and not is_live_modifier(m) and not view_nodes.is_view_modifier(m)
+    ]
 
 
 def what_changes(obj):

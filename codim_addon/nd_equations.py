@@ -1,0 +1,165 @@
+"""MODEL.md's n-D view and n-space sum, described once, as ``equations`` describes the 3-space sum:
+the rotation in coordinate planes (MODEL.md, "Projection from n-space"), the projection to 3-space
+with its pushed-forward tangents and its eyes, the orthonormal tangent frame of the rotated
+derivatives (Gram-Schmidt), the view directions toward the n-D eye, and the sum of eqs. (1)-(5)
+for any k < n with the one n-D light, whose terms (sin^p, clamp(S)^e) are ``equations``' own. An
+n-D vector is a list of n scalars of the builder (per-point fields or single values), so both
+backends run it with their scalar operations: ``numpy_builder`` (the core tests hold it to
+``projection`` and ``model``) and ``operators/node_builder`` (the "Codim View" modifier's group,
+which puts the view and the n-space light on what Blender draws without Python).
+"""
+
+from . import equations
+from .projection import DEFAULT_DISTANCE, plane_names, planes
+
+BEHIND = 1e-6
+"""A point is at or behind an eye when d - x_m <= BEHIND d (``projection.project``'s float64 bound)."""
+
+
+# ------------------------------------------------------------------------------------------------
+# the rotation: R = G_last ... G_1, the planes in ``projection.planes(n)`` order
+
+
+def _turn(b, c, s, x_i, x_j):
+    """One plane's rotation of a vector's two components: e_i -> c e_i + s e_j."""
+    return {"x_i'": b.mul_add(c, x_i, b.mul(b.mul(s, x_j), -1.0)), "x_j'": b.mul_add(s, x_i, b.mul(c, x_j))}
+
+
+TURN = equations.Group(
+    "Codim Turn",
+    inputs=(("cos", "FLOAT", 1.0), ("sin", "FLOAT", 0.0), ("x_i", "FLOAT", 0.0), ("x_j", "FLOAT", 0.0)),
+    outputs=(("x_i'", "FLOAT", 0.0), ("x_j'", "FLOAT", 0.0)),
+    function=lambda b, **i: _turn(b, i["cos"], i["sin"], i["x_i"], i["x_j"]),
+    description="A rotation in one coordinate plane (i, j): x_i' = c x_i - s x_j, x_j' = s x_i + c x_j",
+)
+
+
+def rotate(b, angles, vectors, n):
+    """``vectors`` (lists of n scalars: points and tangent rows alike) rotated by the object's view,
+    x -> R x, ``angles`` aligned with ``projection.planes(n)`` (``projection.rotation_matrix``)."""
+    vectors = [list(x) for x in vectors]
+    for (i, j), name, angle in zip(planes(n), plane_names(n), angles):
+        with b.frame(f"rotation in the {name} plane"):
+            c, s = b.name(b.cos(angle), f"cos {name}"), b.name(b.sin(angle), f"sin {name}")
+            for x in vectors:
+                out = b.call(TURN, cos=c, sin=s, x_i=x[i], x_j=x[j])
+                x[i], x[j] = out["x_i'"], out["x_j'"]
+    return vectors
+
+
+# ------------------------------------------------------------------------------------------------
+# the projection: n -> n-1 -> ... -> 3
+
+
+def project(b, x, tangents, orthographic, d):
+    """The rotated point ``x`` (n scalars) and tangent rows ``tangents`` (k lists of n) projected
+    to 3-space as ``projection.project`` does: orthographically (drop the last axis) or in
+    perspective through an eye at distance ``d`` on the last axis of each stage, s = d / (d - x_m),
+    x -> s x_(<m), J t = s t_(<m) + t_m x' / (d - x_m). ``orthographic`` is a single value. A point
+    at or behind an eye (d - x_m <= BEHIND d) becomes 0 with its tangents, as the engine's mask
+    makes it. Returns (point (3 scalars), tangents (k lists of 3), behind (a condition))."""
+    x, tangents = list(x), [list(t) for t in tangents]
+    behind = False
+    for m in range(len(x), 3, -1):
+        with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
+            denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
+            bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
+            behind = b.logical_or(behind, bad) if behind is not False else bad
+            safe = b.select(bad, denom, 1.0)
+            s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
+            g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
+            x = [b.mul(c, s) for c in x[:-1]]
+            tangents = [
+                [b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents
+            ]
+    return x, tangents, b.name(behind, "behind an eye") if behind is not False else False
+
+
+# ------------------------------------------------------------------------------------------------
+# lighting in n-space
+
+
+def ndot(b, x, y):
+    """x . y of two n-D vectors (lists of scalars)."""
+    total = b.mul(x[0], y[0])
+    for a, c in zip(x[1:], y[1:]):
+        total = b.mul_add(a, c, total)
+    return total
+
+
+def _scaled(b, x, s):
+    return [b.mul(c, s) for c in x]
+
+
+def orthonormal(b, rows):
+    """Orthonormal rows spanning ``rows`` (k lists of n scalars), the first parallel to rows[0]:
+    modified Gram-Schmidt (``frames.tangent_frame``, MODEL.md "Notation and convention"). A row
+    that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis)."""
+    out = []
+    with b.frame("T: Gram-Schmidt on the rotated derivatives"):
+        for j, row in enumerate(rows):
+            for q in out:
+                a = ndot(b, row, q)
+                row = [b.mul_add(b.mul(a, -1.0), q_i, r_i) for q_i, r_i in zip(q, row)]
+            out.append([b.name(c, f"t_{j}") for c in _scaled(b, row, b.inverse_sqrt(ndot(b, row, row)))])
+    return out
+
+
+def unit(b, x):
+    """x / |x| (0 for 0)."""
+    return _scaled(b, x, b.inverse_sqrt(ndot(b, x, x)))
+
+
+def view_direction(b, x, orthographic, d):
+    """Unit v toward the n-D eye from the rotated point ``x`` (``projection.view_directions``):
+    (eye - x) / |eye - x| with the eye at d on the last axis, or e_n for an orthographic view."""
+    with b.frame("v toward the n-D eye"):
+        toward = unit(b, [b.mul(c, -1.0) for c in x[:-1]] + [b.sub(d, x[-1])])
+        axis = [0.0] * (len(x) - 1) + [1.0]
+        return [b.name(b.select(orthographic, t, a), "v") for t, a in zip(toward, axis)]
+
+
+def split(b, frame, x):
+    """(a_j = t_j . x, |x_N|^2, |x_N|) of a unit n-D direction by the orthonormal tangent rows
+    ``frame``: the explicit residual x_N = x - sum a_j t_j (eqs. 1 and 3; MODEL.md's numerics)."""
+    with b.frame("eqs. 1, 3: x = x_T + x_N in n-space"):
+        a = [ndot(b, t, x) for t in frame]
+        residual = list(x)
+        for a_j, t in zip(a, frame):
+            residual = [b.mul_add(b.mul(a_j, -1.0), t_i, r_i) for t_i, r_i in zip(t, residual)]
+        squared = b.name(ndot(b, residual, residual), "|x_N|^2")
+        return a, squared, b.name(b.sqrt(squared), "|x_N|")
+
+
+def shade(b, *, frame, v, light, intensity, material):
+    """RGB of MODEL.md's "Putting it together" for one n-D light, clamped to [0, 1]:
+    k_a C + I (k_d C sin^p(alpha) + k_s C_s clamp(S)^e), with sin^p and clamp(S)^e from
+    ``equations`` and S = |l_N||v_N| - l_T . v_T, l_T . v_T = sum a_l,j a_v,j (eq. 3). ``frame``:
+    orthonormal tangent rows; ``v``, ``light``: n-D directions (``light`` is made unit here; a
+    zero light lights nothing); ``material`` as for ``equations.shade``, ``intensity`` the n-D
+    light's strength."""
+    m = material
+    with b.frame("l: the n-D light, unit"):
+        l = [b.name(c, "l") for c in unit(b, light)]
+    a_l, l_N2, l_N = split(b, frame, l)
+    sin_p = equations.diffuse(b, l_N2, l_N, m["p"])
+    colour = b.vmul_add(m["C"], b.mul(b.mul(sin_p, m["k_d"]), intensity), b.vscale(m["C"], m["k_a"]))
+    with b.frame("eq. 3 in n-space: S = |l_N||v_N| - l_T . v_T"):
+        a_v, _, v_N = split(b, frame, v)
+        tangential = b.mul(a_l[0], a_v[0])
+        for x, y in zip(a_l[1:], a_v[1:]):
+            tangential = b.mul_add(x, y, tangential)
+        S = b.name(b.sub(b.mul(l_N, v_N), tangential), "S")
+        specular = b.mul(equations.highlight(b, S, m["e"]), b.mul(m["k_s"], intensity))
+        with_specular = b.vmul_add(m["C_s"], specular, colour)
+    colour = b.select(b.greater(m["k_s"], 0.0), colour, with_specular)
+    with b.frame("clamp to [0, 1]"):
+        return b.name(b.vmaximum(b.vminimum(colour, (1.0, 1.0, 1.0)), (0.0, 0.0, 0.0)), "colour")
+
+
+def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):
+    """The n-D view of one point: its rotated point and derivatives, and their projection.
+    Returns (rotated x, rotated derivatives, 3-space point, pushed-forward tangents, behind)."""
+    rotated = rotate(b, angles, [x, *derivatives], len(x))
+    point, tangents, behind = project(b, rotated[0], rotated[1:], orthographic, d)
+    return rotated[0], rotated[1:], point, tangents, behind

@@ -1,0 +1,350 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The "Codim View" modifier: the n-D view (and the n-space light) of a Codim n-D object as
+Geometry Nodes, first in its stack, so a file plays, re-lights and renders its n-D animation in any
+Blender, with or without Codim. Its group ("Codim View 4D surface", ...; one per n and kind,
+shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by ``node_builder``: it
+reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``), rotates them by
+the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``), projects
+them (perspective with the eye distance, or orthographic) to the positions Blender draws, keeps
+the pushed-forward tangents as ``ndstore.TANGENT`` for live shading in 3-space and flags points at
+or behind an eye (``ndstore.BEHIND``; they are drawn at the origin, never NaN). With "Lit in
+n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
+
+The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, ``projection`` and
+``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
+modifier inputs, and the n-D light's inputs are driven by the scene's ``ndstore.LIGHT`` custom
+properties (``Scene.codim.light_direction``), fur's view inputs by its surface's. Keyframes made on
+``codim.rotation`` (scripts, older files) are moved onto the inputs (:func:`migrate_animation`).
+"""
+
+import bpy
+import numpy as np
+
+from ..codim_addon import equations, nd_equations
+from ..codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
+from . import modifier_inputs, ndstore, node_builder, shading_nodes
+
+MODIFIER = ndstore.VIEW_MODIFIER
+GROUP_PREFIX = "Codim View"
+DEFAULT_LIGHT = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
+"""``Scene.codim.light_direction``'s default: the light of the paper's Illustration 1."""
+
+_GEOMETRY = ("Geometry", "GEOMETRY", None)
+_ANGLE = {"subtype": "ANGLE", "min_value": -3.4028234663852886e38}
+_ANY = {"min_value": -3.4028234663852886e38}
+MATERIAL = ("Color", "Ambient", "Diffuse", "Specular", "Shininess", "Specular Color", "Exponent")
+"""The live modifier's inputs that the n-space light takes too (``shading_nodes.INPUTS``)."""
+
+ORTHOGRAPHIC, EYE, LIT, STRENGTH = "Orthographic", "Eye Distance", "Lit in n-Space", "Light Strength"
+
+
+def light_name(i):
+    return f"Light {AXIS_LETTERS[i]}"
+
+
+def inputs(n):
+    """The group's inputs for n-space: the angles, the projection, the n-D light, the material."""
+    angles = [(name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in plane_names(n)]
+    light = [
+        (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} of the direction toward the n-D light", _ANY)
+        for i in range(n)
+    ]  # fmt: skip
+    material = [item for item in shading_nodes.INPUTS if item[0] in MATERIAL]
+    return (
+        _GEOMETRY,
+        *angles,
+        (ORTHOGRAPHIC, "BOOLEAN", False, "Drop each extra axis instead of projecting it through an eye"),
+        (EYE, "FLOAT", DEFAULT_DISTANCE, "Distance of the n-D eye along each extra axis", {"min_value": 0.01}),
+        (LIT, "BOOLEAN", False, "Store MODEL.md's sum in n-space, lit by the n-D light, as codim_shading"),
+        *light,
+        (STRENGTH, "FLOAT", 1.0, "Intensity I_source of the n-D light"),
+        *material,
+    )
+
+
+def _kind_name(k):
+    return {1: "curve", 2: "surface"}.get(k, f"k = {k}")
+
+
+def group_name(n, k):
+    return f"{GROUP_PREFIX} {n}D {_kind_name(k)}"
+
+
+def _function(n, k):
+    def function(b, **g):
+        with b.frame("the stored n-D point and derivatives"):
+            x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
+            derivatives = [[b.attribute(ndstore.DERIVATIVE.format(j, i), "FLOAT") for i in range(n)] for j in range(k)]
+        orthographic, d = g[ORTHOGRAPHIC], g[EYE]
+        rx, rd, point, tangents, behind = nd_equations.view(
+            b, x=x, derivatives=derivatives, angles=[g[name] for name in plane_names(n)], orthographic=orthographic, d=d
+        )
+        with b.frame("what Blender draws: P and its tangents"):
+            geometry = b.node("GeometryNodeSetPosition", [("Geometry", g["Geometry"])])
+            b.set(geometry.inputs["Position"], b.combine(*point))
+            geometry = geometry.outputs[0]
+            for j, t in enumerate(tangents):
+                geometry = _store(b, geometry, ndstore.TANGENT.format(j), b.combine(*t), "FLOAT_VECTOR")
+            if behind is not False:
+                geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
+        frame = nd_equations.orthonormal(b, rd)
+        v = nd_equations.view_direction(b, rx, orthographic, d)
+        material = {
+            "C": g["Color"],
+            "k_a": g["Ambient"],
+            "k_d": g["Diffuse"],
+            "k_s": g["Specular"],
+            "e": g["Shininess"],
+            "C_s": g["Specular Color"],
+            "p": g["Exponent"],
+        }
+        colour = nd_equations.shade(
+            b, frame=frame, v=v, light=[g[light_name(i)] for i in range(n)], intensity=g[STRENGTH], material=material
+        )
+        with b.frame("lit in n-space: codim_shading"):
+            lit = _store(b, geometry, ndstore.SHADING, colour, "FLOAT_COLOR")
+            return {"Geometry": b.select(g[LIT], geometry, lit)}
+
+    return function
+
+
+def _store(b, geometry, name, value, kind):
+    node = b.node("GeometryNodeStoreNamedAttribute", [(0, geometry)], data_type=kind, domain="POINT")
+    b.set(node.inputs["Name"], name)
+    b.set(b.input(node, "Value"), value)
+    return node.outputs[0]
+
+
+def description(n, k):
+    """The described group of the view of a k-manifold in n-space (an ``equations.Group``)."""
+    return equations.Group(
+        group_name(n, k),
+        inputs=inputs(n),
+        outputs=(_GEOMETRY,),
+        function=_function(n, k),
+        description=f"The n-D view of a {_kind_name(k)} in {n}-space, and its light in n-space (MODEL.md)",
+    )
+
+
+def view_group(n, k):
+    """The node group of the view of a k-manifold in n-space, built once (or found)."""
+    return node_builder.build_group(description(n, k), {})
+
+
+def is_view_group(tree):
+    return tree is not None and str(tree.get(node_builder.GROUP_TAG, "")).startswith(GROUP_PREFIX)
+
+
+def is_view_modifier(mod):
+    """Whether ``mod`` is a Codim View modifier (known by its group; or named so, its group lost)."""
+    if mod.type != "NODES":
+        return False
+    if is_view_group(mod.node_group):
+        return True
+    return mod.node_group is None and (mod.name == MODIFIER or mod.name.startswith(MODIFIER + "."))
+
+
+def modifier(obj):
+    """``obj``'s Codim View modifier, or None."""
+    return next((m for m in getattr(obj, "modifiers", ()) if is_view_modifier(m)), None)
+
+
+def identifiers(mod):
+    """Input name -> identifier of the modifier's group."""
+    tree = mod.node_group
+    if tree is None:
+        return {}
+    return {
+        item.name: item.identifier
+        for item in tree.interface.items_tree
+        if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.socket_type != "NodeSocketGeometry"
+    }
+
+
+def read(mod, name, default=None):
+    identifier = identifiers(mod).get(name)
+    value = None if identifier is None else modifier_inputs.read(mod, identifier)
+    return default if value is None else value
+
+
+def write(mod, name, value):
+    identifier = identifiers(mod).get(name)
+    if identifier is not None:
+        return modifier_inputs.write(mod, identifier, value)
+    return False
+
+
+def path(obj, name):
+    """The animation path (from the object) of the View modifier's input ``name``, or None."""
+    mod = modifier(obj)
+    identifier = identifiers(mod).get(name) if mod is not None else None
+    return None if identifier is None else modifier_inputs.path(mod, identifier)
+
+
+def wanted_k(obj):
+    """The rows of derivatives the view reads: a mesh's k, 1 for curves."""
+    return 1 if obj.type == "CURVES" else int(obj.codim.manifold_dimension)
+
+
+def ensure(obj, values=None):
+    """Give ``obj`` (a Codim n-D mesh or curves object, n > 3) its View modifier, first in the stack,
+    with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
+    n, k = int(obj.codim.ambient_dimension), wanted_k(obj)
+    tree = view_group(n, k)
+    mod = modifier(obj)
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER, "NODES")
+        mod.show_in_editmode = True
+        mod.show_on_cage = True
+    if mod.node_group != tree:
+        old = {name: read(mod, name) for name in identifiers(mod)} if mod.node_group is not None else {}
+        mod.node_group = tree
+        for name, value in old.items():
+            if value is not None:
+                write(mod, name, value)
+    for name, value in (values or {}).items():
+        write(mod, name, value)
+    index = list(obj.modifiers).index(mod)
+    if index:
+        obj.modifiers.move(index, 0)
+    return mod
+
+
+def view_values(mod, n):
+    """(angles (n (n - 1) / 2,), projection 'PERSPECTIVE' or 'ORTHOGRAPHIC', eye distance) of ``mod``."""
+    angles = np.array([float(read(mod, name, 0.0)) for name in plane_names(n)], dtype=np.float64)
+    mode = "ORTHOGRAPHIC" if read(mod, ORTHOGRAPHIC, False) else "PERSPECTIVE"
+    return angles, mode, float(read(mod, EYE, DEFAULT_DISTANCE))
+
+
+# ------------------------------------------------------------------------------------------------
+# drivers: the scene's n-D light, a surface's view
+
+
+def _drive(obj, target_path, id_type, source, source_path):
+    """A plain driver (no Python) keeping ``obj``'s ``target_path`` equal to ``source``'s ``source_path``."""
+    obj.driver_remove(target_path)
+    fcurve = obj.driver_add(target_path)
+    driver = fcurve.driver
+    driver.type = "AVERAGE"
+    variable = driver.variables.new()
+    variable.type = "SINGLE_PROP"
+    variable.targets[0].id_type = id_type
+    variable.targets[0].id = source
+    variable.targets[0].data_path = source_path
+    return fcurve
+
+
+def ensure_light(scene):
+    """The scene's n-D light as plain custom properties (``ndstore.LIGHT``, ``ndstore.LIGHT_STRENGTH``),
+    which play and drive in any Blender; made with the defaults (or ``Scene.codim``'s saved values) when missing."""
+    settings = scene.codim
+    if ndstore.LIGHT not in scene:
+        scene[ndstore.LIGHT] = [float(c) for c in ndstore.saved(settings, "light_direction", DEFAULT_LIGHT)]
+        ui = scene.id_properties_ui(ndstore.LIGHT)
+        ui.update(description="Codim: direction toward the n-D light (the first n components, normalised)")
+    if ndstore.LIGHT_STRENGTH not in scene:
+        scene[ndstore.LIGHT_STRENGTH] = float(ndstore.saved(settings, "light_intensity", 1.0))
+        ui = scene.id_properties_ui(ndstore.LIGHT_STRENGTH)
+        ui.update(description="Codim: intensity of the n-D light", min=0.0, soft_max=4.0)
+
+
+def drive_light(obj, scene):
+    """Drive ``obj``'s n-D light inputs by ``scene``'s n-D light."""
+    ensure_light(scene)
+    n = int(obj.codim.ambient_dimension)
+    for i in range(n):
+        target = path(obj, light_name(i))
+        if target is not None:
+            _drive(obj, target, "SCENE", scene, f'["{ndstore.LIGHT}"][{i}]')
+    target = path(obj, STRENGTH)
+    if target is not None:
+        _drive(obj, target, "SCENE", scene, f'["{ndstore.LIGHT_STRENGTH}"]')
+
+
+def drive_view(fur, surface):
+    """Drive fur's view inputs by its surface's, so the coat is seen through the surface's view."""
+    n = int(fur.codim.ambient_dimension)
+    for name in (*plane_names(n), ORTHOGRAPHIC, EYE):
+        target, source = path(fur, name), path(surface, name)
+        if target is not None and source is not None:
+            _drive(fur, target, "OBJECT", surface, source)
+
+
+# ------------------------------------------------------------------------------------------------
+# keyframes and drivers made on Object.codim's view settings
+
+
+def fcurve_lists(anim):
+    """The F-curve collections of ``anim`` (animation data): its action's (for its slot, on
+    releases with layered actions) and its drivers."""
+    lists = []
+    action = getattr(anim, "action", None)
+    if action is not None:
+        if hasattr(action, "layers") and len(getattr(action, "layers", ())):
+            from bpy_extras import anim_utils
+
+            bag = anim_utils.action_get_channelbag_for_slot(action, anim.action_slot)
+            if bag is not None:
+                lists.append(bag.fcurves)
+        elif hasattr(action, "fcurves"):
+            lists.append(action.fcurves)
+    lists.append(anim.drivers)
+    return lists
+
+
+def _target(obj, fcurve):
+    """The View input an F-curve on ``codim.rotation[i]``, ``codim.projection`` or ``codim.eye_distance`` means."""
+    n = int(obj.codim.ambient_dimension)
+    if fcurve.data_path == "codim.rotation":
+        names = plane_names(n)
+        return names[fcurve.array_index] if fcurve.array_index < len(names) else None
+    return {"codim.projection": ORTHOGRAPHIC, "codim.eye_distance": EYE}.get(fcurve.data_path)
+
+
+def migrate_animation(obj):
+    """Move keyframes and drivers on ``Object.codim``'s view settings (which no Blender without
+    Codim can play, and which would fight the modifier in Codim) onto the View modifier's inputs.
+    Returns how many F-curves moved."""
+    anim = obj.animation_data
+    if anim is None or modifier(obj) is None:
+        return 0
+    moved = 0
+    for fcurves in fcurve_lists(anim):
+        for fcurve in [f for f in fcurves if f.data_path.startswith("codim.")]:
+            name = _target(obj, fcurve)
+            target = path(obj, name) if name is not None else None
+            if target is None:
+                continue
+            existing = next((f for f in fcurves if f.data_path == target and f.array_index == 0), None)
+            if existing is None:
+                fcurve.data_path, fcurve.array_index = target, 0
+            else:  # both were keyed: the keys join the input's curve
+                for point in fcurve.keyframe_points:
+                    existing.keyframe_points.insert(point.co[0], point.co[1])
+                fcurves.remove(fcurve)
+            moved += 1
+    return moved
+
+
+# ------------------------------------------------------------------------------------------------
+# points at or behind an eye
+
+
+def behind_text(count, n, distance, eye=None):
+    """The sentence for ``count`` points at or behind ``eye`` (default: an n-D eye)."""
+    eye = eye or f"an eye of the {n}D view"
+    noun = "point lies" if count == 1 else "points lie"
+    return f"{count:,} {noun} at or behind {eye} at distance {distance:g}: increase Eye Distance"
+
+
+def behind_count(obj, context=None):
+    """How many points the View modifier drew at the origin, at or behind an eye (0 when none)."""
+    depsgraph = (context or bpy.context).evaluated_depsgraph_get()
+    data = obj.evaluated_get(depsgraph).data
+    attribute = data.attributes.get(ndstore.BEHIND) if data is not None else None
+    if attribute is None:
+        return 0
+    values = np.zeros(len(attribute.data), dtype=bool)
+    attribute.data.foreach_get("value", values)
+    return int(np.count_nonzero(values))
