@@ -15,7 +15,8 @@ Codim n-D objects lit in n-space ('AMBIENT') are lit by their "Codim View" modif
 the n-D light on the rotated n-D frames, stored before the user's modifiers, where the bake colours
 the points too), and the live modifier's "n-Space" input keeps that colour; other objects lit in
 "n-space" (3-space objects in their own coordinates) are not live, and :func:`why_not_live` says so,
-as it says why any other object cannot be live. Blender re-evaluates the modifier itself whenever the object, its surface, a lamp or the camera changes; a
+as it says why any other object cannot be live. Blender re-evaluates the modifier itself whenever
+the object, its surface, a lamp or the camera changes; a
 ``depsgraph_update_post`` handler rebuilds a scene's group when lamps are added, removed or change
 type (the only changes that need Python), and a ``load_post`` handler rebuilds groups saved by an
 older version. A file saved with live objects shows, re-lights and renders them without Codim.

@@ -316,7 +316,7 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         set=_set_rotation,
         update=_view_changed,
         description="Rotation angle in each coordinate plane of n-space (for n = 4: xw, yw, zw, xy, xz, yz), "
-        "applied before projecting to 3-space: the inputs of the object's \"Codim View\" modifier",
+        'applied before projecting to 3-space: the inputs of the object\'s "Codim View" modifier',
     )
     projection: EnumProperty(
         name="Projection",

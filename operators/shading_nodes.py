@@ -320,7 +320,9 @@ def _build(scene, lamps):
     groups = {}
     sum_tree = _new_tree(f"{SUM_NAME} ({scene.name})", SUM_NAME, _SUM_INPUTS, _SUM_OUTPUTS, _sum(scene, lamps), groups)
     try:
-        tree = _new_tree(GROUP_NAME, GROUP_NAME, (_GEOMETRY, *INPUTS, _NSPACE), (_GEOMETRY,), _shading(sum_tree), groups)
+        tree = _new_tree(
+            GROUP_NAME, GROUP_NAME, (_GEOMETRY, *INPUTS, _NSPACE), (_GEOMETRY,), _shading(sum_tree), groups
+        )
     except BaseException:
         bpy.data.node_groups.remove(sum_tree)
         raise

@@ -44,11 +44,13 @@ def light_name(i):
 
 def inputs(n):
     """The group's inputs for n-space: the angles, the projection, the n-D light, the material."""
-    angles = [(name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in plane_names(n)]
+    angles = [
+        (name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in plane_names(n)
+    ]
+    toward = "of the direction toward the n-D light"
     light = [
-        (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} of the direction toward the n-D light", _ANY)
-        for i in range(n)
-    ]  # fmt: skip
+        (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} {toward}", _ANY) for i in range(n)
+    ]
     material = [item for item in shading_nodes.INPUTS if item[0] in MATERIAL]
     return (
         _GEOMETRY,
