@@ -22,7 +22,7 @@ BEHIND = 1e-6
 
 def _turn(b, c, s, x_i, x_j):
     """One plane's rotation of a vector's two components: e_i -> c e_i + s e_j."""
-    return {"x_i'": b.mul_add(c, x_i, b.mul(b.mul(s, x_j), -1.0)), "x_j'": b.mul_add(s, x_i, b.mul(c, x_j))}
+    return {"x_i'": b.mul_add(b.mul(s, -1.0), x_j, b.mul(c, x_i)), "x_j'": b.mul_add(s, x_i, b.mul(c, x_j))}
 
 
 TURN = equations.Group(

@@ -423,8 +423,27 @@ def _embed_joined_on_update(scene, depsgraph):
             obj = update.id.original
             if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
                 embed_joined(obj)
+                keep_discrete_frames(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
+
+
+def keep_discrete_frames(obj):
+    """An edited n-D object drawn by the View modifier: its discrete frames (:func:`nd_frames`,
+    the bake's) written where the modifier reads the derivatives, so what it draws and lights live
+    is what the bake lights. The stamp stays: ``ndstore.read_nd`` still treats them as no longer
+    analytic. Returns whether they were written."""
+    data = obj.data
+    if view_nodes.modifier(obj) is None or not ndstore.edited(data):
+        return False
+    _, frame, _, analytic = nd_frames(obj)
+    if analytic:
+        return False
+    for j in range(frame.shape[1]):
+        for i in range(frame.shape[2]):
+            ndstore.write_attribute(data, ndstore.DERIVATIVE.format(j, i), frame[:, j, i])
+    data.update_tag()  # 4.2 does not re-evaluate for an attribute written from a handler alone
+    return True
 
 
 def _keyed_on_settings(obj):

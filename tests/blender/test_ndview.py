@@ -1,7 +1,8 @@
-"""The per-object n-D view: rotation and projection re-project live from the stored n-D data (UI
-updates, keyframes, drivers), pushed-forward tangents are the derivatives of the projection,
-points behind the 4D eye leave the object as it was with a clear note, fur follows its surface's
-view, and edited meshes fall back to discrete frames."""
+"""The per-object n-D view: the Codim View modifier draws the stored n-D data through the view
+(UI updates, keyframes, drivers made on Object.codim, moved onto its inputs), pushed-forward
+tangents are the derivatives of the projection, points behind the 4D eye are flagged and drawn
+finite while the bake refuses, fur follows its surface's view, and edited meshes fall back to
+discrete frames, which the modifier draws with too."""
 
 import importlib
 import math
@@ -17,7 +18,7 @@ def mods(codim):
     def get(name):
         return importlib.import_module(f"{codim.__name__}.operators.{name}")
 
-    return {name: get(name) for name in ("ndstore", "ndview", "objects")}
+    return {name: get(name) for name in ("ndstore", "ndview", "objects", "view_nodes")}
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +26,11 @@ def projection(engine):
     return importlib.import_module(engine.__name__ + ".projection")
 
 
-def drawn(obj, mods):
-    return mods["ndstore"].read_positions(obj.data).astype(np.float64)
+def drawn(obj, mods, name="position"):
+    """What Blender draws (the evaluated object): its positions, or attribute ``name``."""
+    bpy.context.view_layer.update()
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    return mods["ndstore"].read_attribute(data, name, 3).astype(np.float64)
 
 
 def torus(nu=48, nv=40, **kw):
@@ -61,7 +65,7 @@ def test_pushed_forward_tangents_are_derivatives_of_the_projection(mods):
 def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     obj = torus()
     before = drawn(obj, mods)
-    obj.codim.rotation[1] = 0.6  # yw, through the property update callback
+    obj.codim.rotation[1] = 0.6  # yw: the View modifier's input
     after = drawn(obj, mods)
     assert np.abs(after - before).max() > 0.1
     angles = np.zeros(6)
@@ -70,6 +74,8 @@ def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     assert obj.codim.note == ""
     obj.codim.projection = "ORTHOGRAPHIC"
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"), atol=1e-5)
+    view = mods["view_nodes"]
+    assert view.read(view.modifier(obj), "yw") == pytest.approx(0.6) and view.read(view.modifier(obj), "Orthographic")
 
 
 def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
@@ -92,6 +98,8 @@ def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
     angles[0] = obj.codim.rotation[0]
     assert 0.0 < angles[0] < 1.2
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles), atol=1e-5)
+    paths = [f.data_path for f in mods["view_nodes"].fcurve_lists(obj.animation_data)[0]]
+    assert paths == [mods["view_nodes"].path(obj, "xw")], "the keys were moved onto the View modifier's input"
 
 
 def test_a_driven_angle_reprojects_on_frame_change(mods, projection):
@@ -110,20 +118,24 @@ def test_a_driven_angle_reprojects_on_frame_change(mods, projection):
     assert np.allclose(at8, expected_positions(obj, mods, projection, angles), atol=1e-4)
 
 
-def test_points_behind_the_4d_eye_leave_the_object_as_it_was(mods):
+def test_points_behind_the_4d_eye_are_flagged_drawn_finite_and_refused_by_the_bake(mods):
     obj = torus(16, 12)
-    before = drawn(obj, mods)
+    before = mods["ndstore"].read_positions(obj.data).copy()
     obj.codim.eye_distance = 0.5  # the torus reaches w = 1
-    assert np.array_equal(drawn(obj, mods), before)
-    assert "behind the 4D eye" in obj.codim.note and "Eye Distance" in obj.codim.note
-    with pytest.raises(ValueError, match="increase Eye Distance"):
+    drawn_now = drawn(obj, mods)
+    assert np.all(np.isfinite(drawn_now))
+    count = mods["view_nodes"].behind_count(obj)
+    points, _ = mods["ndstore"].read_nd(obj.data, 4)
+    assert count == np.count_nonzero(points[:, 3] >= 0.5 * (1 - 1e-6)) > 0
+    flagged = drawn_now[np.linalg.norm(drawn_now, axis=1) == 0]
+    assert len(flagged) >= count, "points behind the eye are drawn at the origin"
+    with pytest.raises(ValueError, match="behind the 4D eye .*increase Eye Distance"):
         mods["ndview"].project_object(obj)
     with pytest.raises(ValueError):
         mods["ndview"].reproject(obj)
-    assert np.array_equal(drawn(obj, mods), before)
-    assert np.all(np.isfinite(drawn(obj, mods)))
+    assert np.array_equal(mods["ndstore"].read_positions(obj.data), before), "the data is left as it was"
     obj.codim.eye_distance = 6.0
-    assert obj.codim.note == ""
+    assert mods["view_nodes"].behind_count(obj) == 0
     assert not np.allclose(drawn(obj, mods), before, atol=1e-3)
 
 
@@ -149,6 +161,7 @@ def test_fur_follows_its_surface_view(mods, projection):
         "Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01, nd_points=nd, kind="FUR"
     )
     fur.codim.surface = surface
+    mods["ndview"].attach_view(fur)
     assert fur.codim.kind == "FUR" and fur.codim.ambient_dimension == 4
     surface.codim.rotation[2] = 0.5
     R = projection.rotation_matrix(4, [0, 0, 0.5, 0, 0, 0])
@@ -194,6 +207,10 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     assert points.shape == (len(mesh.vertices), 4) and frame.shape == (len(mesh.vertices), 2, 4)
     assert np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
     assert not degenerate.any()
+    bpy.context.view_layer.update()  # the edit is seen: the View modifier draws the discrete frames
+    live = drawn(obj, mods, "codim_tangent_0")
+    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    assert np.abs(live - pushed[:, 0]).max() < 1e-5 * np.abs(pushed).max()
     # at the original vertices the discrete plane is close to the analytic tangent plane
     u, w = np.arctan2(points[:, 1], points[:, 0]), np.arctan2(points[:, 3], points[:, 2])
     tangent = np.stack(
@@ -231,5 +248,7 @@ def test_nd_frames_of_curves(mods):
     assert np.abs(np.abs(np.einsum("pn,pn->p", tangents[:, 0], frame[:, 0])) - 1).max() < 1e-3
 
 
-def test_frame_handler_is_registered(mods):
-    assert mods["ndview"]._frame_change_post in bpy.app.handlers.frame_change_post
+def test_no_python_runs_to_turn_a_view_on_a_frame_change(mods, codim):
+    """Codim's frame handlers never re-project: the View modifier draws every frame itself."""
+    names = [getattr(h, "__module__", "") for h in bpy.app.handlers.frame_change_post]
+    assert not any(name.startswith(codim.__name__ + ".operators.ndview") for name in names)
