@@ -25,11 +25,12 @@ drawn positions is kept in ``bake_cache``.
 
 from dataclasses import dataclass
 
+import bpy
 import numpy as np
 
 from ..codim_addon import frames, projection, shading, transforms
 from ..codim_addon import fur as engine_fur
-from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject
+from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject, view_nodes
 from . import objects as blender_objects
 
 
@@ -158,9 +159,18 @@ def drawn(obj, scene, depsgraph):
         raise _changes_count(obj, count)
     drawn = ndstore.read_positions(data)
     local = ndview.drawn_positions(obj)
-    if bake_cache.same(drawn, local):
+    if bake_cache.same(drawn, local) or _as_viewed(obj, drawn, local):
         return None, local
     return data, drawn
+
+
+def _as_viewed(obj, drawn, local):
+    """Whether ``drawn`` is what the View modifier draws of ``obj`` (``local``, Codim's float64
+    projection of it) up to its float32 arithmetic: no other modifier moved a point."""
+    if view_nodes.modifier(obj) is None or not np.isfinite(drawn).all():
+        return False
+    scale = max(float(np.abs(local).max(initial=0.0)), 1e-30)
+    return float(np.abs(drawn - local).max(initial=0.0)) <= ndview.VIEW_PRECISION * scale
 
 
 def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
@@ -319,7 +329,11 @@ def outward(obj, basis, space, depsgraph):
     """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
     of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
     (outward on Codim's closed surfaces and on ordinary closed meshes)."""
-    reference = _vertex_normals(obj.data)
+    source = obj.data
+    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:  # the winding of what is drawn
+        scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+        source = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
+    reference = _vertex_normals(source)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
         reference = transforms.apply(reference, np.linalg.inv(linear).T)

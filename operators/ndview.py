@@ -29,6 +29,9 @@ from bpy.app.handlers import persistent
 from ..codim_addon import frames, projection
 from . import handlers, ndstore, objects, view_nodes
 
+VIEW_PRECISION = 1e-5
+"""Relative precision of what the View modifier draws against ``project_object`` (float32 against
+float64; the tests hold it to this)."""
 EDITED_NOTE = "Mesh edited: using discrete frames from the n-D coordinates"
 EDITED_CURVES_NOTE = "Curves edited: using discrete tangents from the n-D coordinates"
 

@@ -116,6 +116,24 @@ def _state(obj):
     }
 
 
+def _drawn(obj, name="position", width=3):
+    """Attribute ``name`` of what Blender draws of ``obj`` (the evaluated object), (N, width) float64."""
+    bpy.context.view_layer.update()
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    attribute = data.attributes[name]
+    key = {1: "value", 3: "vector", 4: "color"}[width]
+    values = np.empty(len(attribute.data) * width, dtype=np.float32)
+    attribute.data.foreach_get(key, values)
+    return values.astype(np.float64).reshape(-1, width) if width > 1 else values.astype(np.float64)
+
+
+@pytest.fixture(scope="session")
+def drawn():
+    """``drawn(obj, name="position", width=3)``: an attribute of what Blender draws of ``obj`` (its
+    evaluated geometry: the Codim View modifier's positions of an n-D object, a live colour)."""
+    return _drawn
+
+
 @pytest.fixture(scope="session")
 def snapshot():
     """``snapshot(obj)``: the state of ``obj`` a refusal must leave byte for byte as it was."""

@@ -159,19 +159,19 @@ def _joined(dimension, add=bpy.ops.mesh.primitive_cube_add, **kwargs):
 
 
 @pytest.mark.parametrize("dimension", [3, 4])
-def test_a_joined_mesh_keeps_its_place_and_turns_with_the_object(mods, no_live, dimension):
+def test_a_joined_mesh_keeps_its_place_and_turns_with_the_object(mods, no_live, dimension, drawn):
     torus = _joined(dimension)
     before = mods.ndstore.read_positions(torus.data)
     cube = np.linalg.norm(before - (4.0, 0.0, 0.0), axis=1) < 0.5
     assert cube.sum() == 8
     torus.codim.projection = "ORTHOGRAPHIC" if dimension == 4 else "PERSPECTIVE"  # any view change re-projects
     torus.codim.projection = "PERSPECTIVE"
-    after = mods.ndstore.read_positions(torus.data)
-    np.testing.assert_allclose(after, before, atol=1e-5)  # re-projecting the same view moves nothing
+    after = drawn(torus)
+    np.testing.assert_allclose(after, before, atol=1e-5)  # drawing the same view moves nothing
     assert "joined" in torus.codim.note
     if dimension == 4:
         torus.codim.rotation[0] = 0.6  # the xw plane: the cube's points turn, none collapse to the origin
-        turned = mods.ndstore.read_positions(torus.data)
+        turned = drawn(torus)
         assert np.linalg.norm(turned[cube], axis=1).min() > 1.0
         assert np.abs(turned[cube] - before[cube]).max() > 0.05
 

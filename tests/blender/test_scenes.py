@@ -213,7 +213,7 @@ def test_illustration_3_renders(scenes, tmp_path):
 # the other scenes
 
 
-def test_animated_torus_turns_in_xw_and_zw(scenes):
+def test_animated_torus_turns_in_xw_and_zw(scenes, drawn):
     anim = scenes["animated_torus"]
     created = anim.build(frames=24)
     scene = bpy.context.scene
@@ -222,15 +222,15 @@ def test_animated_torus_turns_in_xw_and_zw(scenes):
     assert (curve.codim.ambient_dimension, curve.codim.manifold_dimension) == (4, 1)
     scene.frame_set(1)
     first = np.array(torus.codim.rotation[:6])
-    before = np.array([v.co[:] for v in torus.data.vertices[:50]])
+    before = drawn(torus)
     scene.frame_set(7)
     quarter = np.array(torus.codim.rotation[:6])
-    after = np.array([v.co[:] for v in torus.data.vertices[:50]])
+    after = drawn(torus)
     turned = quarter - first
     assert turned[anim.PLANES["xw"]] == pytest.approx(2 * math.pi * anim.TURNS["xw"] * 6 / 24, rel=1e-3)
     assert turned[anim.PLANES["zw"]] == pytest.approx(2 * math.pi * anim.TURNS["zw"] * 6 / 24, rel=1e-3)
     assert np.allclose(np.delete(turned, [0, 2]), 0.0)
-    assert np.abs(after - before).max() > 0.05  # re-projected on the frame change
+    assert np.abs(after - before).max() > 0.05  # the View modifier draws the frame's view
     assert bpy.ops.codim.bake_all() == {"FINISHED"}
     assert "codim_shading" in curve.data.attributes
 

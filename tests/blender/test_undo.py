@@ -17,7 +17,10 @@ def _undo_to(item):
 
 
 def _positions(name):
-    data = bpy.data.objects[name].data
+    """What Blender draws of the object (the n-D view is its Codim View modifier's)."""
+    bpy.context.view_layer.update()
+    obj = bpy.data.objects[name]
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     values = np.empty(len(data.attributes["position"].data) * 3, dtype=np.float32)
     data.attributes["position"].data.foreach_get("vector", values)
     return values.reshape(-1, 3)
@@ -42,7 +45,7 @@ def test_undo_and_redo_an_added_torus_its_nd_turn_and_its_bake():
     name = bpy.context.active_object.name
     _step("add")  # 1
     added = _positions(name)
-    bpy.data.objects[name].codim.rotation[0] = 0.7  # re-projects at once
+    bpy.data.objects[name].codim.rotation[0] = 0.7  # the View modifier's input
     _step("turn")  # 2
     turned = _positions(name)
     assert np.abs(turned - added).max() > 0.05
