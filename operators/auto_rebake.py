@@ -4,15 +4,14 @@ panel's Auto Re-Bake; not live shading, ``Object.codim.live``, which is ``live_s
 
 With ``Scene.codim.auto_bake`` on, a ``depsgraph_update_post`` handler collects the objects a change
 affects (a lamp or camera moved or edited: every Codim object of the scene; a Codim object moved or
-its geometry changed, e.g. re-projected after an n-D rotation: that object and the fur growing on
-it), and the property callbacks of ``Object.codim`` / ``Scene.codim`` do the same for settings. The
+its geometry changed, e.g. drawn through a turned n-D view: that object and the fur growing on
+it; the scene's n-D light changed: the objects lit in n-space), and the property callbacks of ``Object.codim`` / ``Scene.codim`` do the same for settings. The
 changes are not baked at once: :func:`mark_dirty` schedules a ``bpy.app.timers`` callback
 :data:`INTERVAL` seconds later, and that one callback bakes everything collected meanwhile, so
 dragging a lamp or a slider bakes at most once per interval and the interface stays responsive.
 Objects with more than :data:`POINT_BUDGET` points are not re-baked live; their note says so.
 Writing the colour attribute itself causes a depsgraph update; updates our own bakes cause are
-ignored. For animation, a persistent ``frame_change_post`` handler (registered after ndview's,
-which re-projects animated objects first) re-bakes the animated Codim objects on every frame, so
+ignored. For animation, a persistent ``frame_change_post`` handler re-bakes the animated Codim objects on every frame, so
 playback, ``scene.frame_set`` and ``render(animation=True)`` show the right colours (this does not
 depend on ``auto_bake`` and has no point budget: a render must be right). Scripts and tests drive
 the throttle without waiting on real time through :func:`mark_dirty`, :func:`pending`, :func:`flush`
@@ -193,7 +192,7 @@ _NOT_SYNCED = {"rna_type", "name", "kind", "note", "surface"}
 
 def _sync(original, evaluated):
     """Copy the animated values of the property group ``evaluated`` into ``original``, only those
-    that differ (each write runs the property's update callback, e.g. re-projection)."""
+    that differ (each write runs the property's update callback, e.g. the View modifier's input)."""
     for prop in original.bl_rna.properties:
         name = prop.identifier
         if name in _NOT_SYNCED or prop.type not in {"FLOAT", "INT", "BOOLEAN", "ENUM"} or prop.is_readonly:
@@ -208,7 +207,7 @@ def _sync(original, evaluated):
 def sync_render_state(scene, depsgraph, objects):
     """During an animation render Blender animates only the render depsgraph's copies, not the
     original data Codim reads: copy the animated Codim settings of ``objects`` and of ``scene`` from
-    the evaluated copies, so re-projection and baking see this frame's values."""
+    the evaluated copies, so the bake sees this frame's values."""
     if depsgraph is None or depsgraph.mode != "RENDER":
         return
     _sync(scene.codim, depsgraph.scene_eval.codim)
@@ -263,15 +262,30 @@ def _on_depsgraph_update(scene, depsgraph):
                 changed.append(data)
         elif isinstance(data, (bpy.types.Light, bpy.types.Camera)):
             everything = True
+        elif isinstance(data, bpy.types.Scene) and data == scene and _light_changed(scene):
+            changed.extend(obj for obj in codim_objects(scene) if obj.codim.space == "AMBIENT")
     if everything:  # except what the frame-change handler has just baked with this very state
         mark_dirty([obj for obj in codim_objects(scene) if not own.get(obj.name)], scene)
     elif changed:
         mark_dirty(_with_fur(changed, scene), scene)
 
 
+_lights = {}
+"""Scene (``session_uid``) -> the n-D light it had at the last depsgraph update (its custom
+properties, ``ndstore.LIGHT``, which the panel edits and keyframes play without a callback)."""
+
+
+def _light_changed(scene):
+    light = (tuple(scene.get(ndstore.LIGHT, ())), scene.get(ndstore.LIGHT_STRENGTH))
+    before = _lights.get(scene.session_uid, light)
+    _lights[scene.session_uid] = light
+    return light != before
+
+
 @persistent
 def _on_load(*_args):
     clear()
+    _lights.clear()
 
 
 def _context_scene(context):

@@ -302,7 +302,7 @@ def enable(obj, scene):
 
 
 def disable(obj):
-    """Take the live modifier off ``obj``, and the tangents kept for it (so re-projections stop
+    """Take the live modifier off ``obj`` (and the View modifier's n-space light), and the tangents kept for it (so re-projections stop
     writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:

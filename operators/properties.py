@@ -2,10 +2,13 @@
 """Codim's settings: ``Object.codim`` (what an object is and how it is lit and viewed) and
 ``Scene.codim`` (the n-D light, baking options).
 
-The property names are the scripting API named in docs/ARCHITECTURE.md and stay stable. Changing a view
-setting re-projects the object from its stored n-D coordinates; changing any other setting asks
-the live re-bake (when the user turned it on) to refresh the object. Both callbacks are looked up
-lazily so this module can be registered first.
+The property names are the scripting API named in docs/ARCHITECTURE.md and stay stable. The n-D
+view settings (``rotation``, ``projection``, ``eye_distance``) and the n-D light
+(``light_direction``, ``light_intensity``) are kept where any Blender plays them, the "Codim View"
+modifier's inputs and the scene's custom properties, and read and write them there (get/set); the
+View modifier draws a changed view at once. Changing any other setting syncs the live modifiers and
+asks the live re-bake (when the user turned it on) to refresh the object. The callbacks are
+looked up lazily so this module can be registered first.
 """
 
 import bpy
