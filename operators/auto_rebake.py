@@ -5,15 +5,16 @@ panel's Auto Re-Bake; not live shading, ``Object.codim.live``, which is ``live_s
 With ``Scene.codim.auto_bake`` on, a ``depsgraph_update_post`` handler collects the objects a change
 affects (a lamp or camera moved or edited: every Codim object of the scene; a Codim object moved or
 its geometry changed, e.g. drawn through a turned n-D view: that object and the fur growing on
-it; the scene's n-D light changed: the objects lit in n-space), and the property callbacks of ``Object.codim`` / ``Scene.codim`` do the same for settings. The
-changes are not baked at once: :func:`mark_dirty` schedules a ``bpy.app.timers`` callback
-:data:`INTERVAL` seconds later, and that one callback bakes everything collected meanwhile, so
+it; the scene's n-D light changed: the objects lit in n-space), and the property callbacks of
+``Object.codim`` / ``Scene.codim`` do the same for settings. The changes are not baked at once:
+:func:`mark_dirty` schedules a ``bpy.app.timers`` callback :data:`INTERVAL` seconds later, and
+that one callback bakes everything collected meanwhile, so
 dragging a lamp or a slider bakes at most once per interval and the interface stays responsive.
 Objects with more than :data:`POINT_BUDGET` points are not re-baked live; their note says so.
 Writing the colour attribute itself causes a depsgraph update; updates our own bakes cause are
-ignored. For animation, a persistent ``frame_change_post`` handler re-bakes the animated Codim objects on every frame, so
-playback, ``scene.frame_set`` and ``render(animation=True)`` show the right colours (this does not
-depend on ``auto_bake`` and has no point budget: a render must be right). Scripts and tests drive
+ignored. For animation, a persistent ``frame_change_post`` handler re-bakes the animated Codim
+objects on every frame, so playback, ``scene.frame_set`` and ``render(animation=True)`` show the
+right colours (this does not depend on ``auto_bake`` and has no point budget: a render must be right). Scripts and tests drive
 the throttle without waiting on real time through :func:`mark_dirty`, :func:`pending`, :func:`flush`
 and :data:`stats`; headless Blender (the bpy wheel, ``-b``) runs no timers at all.
 """

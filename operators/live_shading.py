@@ -302,8 +302,8 @@ def enable(obj, scene):
 
 
 def disable(obj):
-    """Take the live modifier off ``obj`` (and the View modifier's n-space light), and the tangents kept for it (so re-projections stop
-    writing them); nothing of the user's changes."""
+    """Take the live modifier off ``obj`` (and the View modifier's n-space light), and the tangents
+    kept for it (so re-projections stop writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)

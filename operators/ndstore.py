@@ -40,8 +40,8 @@ COAT_DEPTH = "codim_depth"
 TANGENT = "codim_tangent_{}"
 """Live objects drawn as their data: unit tangent j at the point, object space (FLOAT_VECTOR,
 POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents
-(stored by the Codim View modifier on what it draws, for n > 3), and hair's polyline tangent (j = 0), rewritten when its points
-change (``live_shading.keep_strand_tangents``)."""
+(stored by the Codim View modifier on what it draws, for n > 3), and hair's polyline tangent
+(j = 0), rewritten when its points change (``live_shading.keep_strand_tangents``)."""
 LIVE_SCENE = "codim_live_scene"
 """Custom property of the live shading node group: the name of the scene whose lamps it holds."""
 LIVE_SIGNATURE = "codim_live_signature"
