@@ -14,9 +14,9 @@ Objects with more than :data:`POINT_BUDGET` points are not re-baked live; their 
 Writing the colour attribute itself causes a depsgraph update; updates our own bakes cause are
 ignored. For animation, a persistent ``frame_change_post`` handler re-bakes the animated Codim
 objects on every frame, so playback, ``scene.frame_set`` and ``render(animation=True)`` show the
-right colours (this does not depend on ``auto_bake`` and has no point budget: a render must be right). Scripts and tests drive
-the throttle without waiting on real time through :func:`mark_dirty`, :func:`pending`, :func:`flush`
-and :data:`stats`; headless Blender (the bpy wheel, ``-b``) runs no timers at all.
+right colours (this does not depend on ``auto_bake`` and has no point budget: a render must be
+right). Scripts and tests drive the throttle without waiting on real time through
+:func:`mark_dirty`, :func:`pending`, :func:`flush` and :data:`stats`; headless Blender (the bpy wheel, ``-b``) runs no timers at all.
 """
 
 import contextlib
