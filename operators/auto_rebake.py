@@ -16,7 +16,8 @@ ignored. For animation, a persistent ``frame_change_post`` handler re-bakes the 
 objects on every frame, so playback, ``scene.frame_set`` and ``render(animation=True)`` show the
 right colours (this does not depend on ``auto_bake`` and has no point budget: a render must be
 right). Scripts and tests drive the throttle without waiting on real time through
-:func:`mark_dirty`, :func:`pending`, :func:`flush` and :data:`stats`; headless Blender (the bpy wheel, ``-b``) runs no timers at all.
+:func:`mark_dirty`, :func:`pending`, :func:`flush` and :data:`stats`; headless Blender (the bpy
+wheel, ``-b``) runs no timers at all.
 """
 
 import contextlib
