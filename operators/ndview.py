@@ -456,21 +456,22 @@ def _keyed_on_settings(obj):
     )
 
 
-def migrate_all(objects_=None):
-    """Move keyframes made on ``Object.codim``'s view settings onto the View modifiers' inputs
-    (``view_nodes.migrate_animation``) for ``objects_`` (default: every object). Returns how many
-    F-curves moved."""
+def migrate_all(owners=None):
+    """Move keyframes made on ``Object.codim``'s view settings and ``Scene.codim``'s n-D light onto
+    the View modifiers' inputs and the scenes' custom properties (``view_nodes.migrate_animation``)
+    for ``owners`` (objects and scenes; default: all). Returns how many F-curves moved."""
     moved = 0
-    for obj in bpy.data.objects if objects_ is None else objects_:
-        if _keyed_on_settings(obj):
-            moved += view_nodes.migrate_animation(obj)
+    for owner in [*bpy.data.objects, *bpy.data.scenes] if owners is None else owners:
+        if _keyed_on_settings(owner) and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
+            moved += view_nodes.migrate_animation(owner)
     return moved
 
 
 @persistent
 def _migrate_on_update(scene, depsgraph):
     try:
-        updated = [u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Object)]
+        kinds = (bpy.types.Object, bpy.types.Scene)
+        updated = [u.id.original for u in depsgraph.updates if isinstance(u.id, kinds)]
         if updated:
             migrate_all(updated)
     except Exception as error:  # a handler must never break the interface

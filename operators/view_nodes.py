@@ -14,7 +14,8 @@ The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, `
 ``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
 modifier inputs, and the n-D light's inputs are driven by the scene's ``ndstore.LIGHT`` custom
 properties (``Scene.codim.light_direction``), fur's view inputs by its surface's. Keyframes made on
-``codim.rotation`` (scripts, older files) are moved onto the inputs (:func:`migrate_animation`).
+``codim.rotation`` or ``Scene.codim.light_direction`` (scripts, older files) are moved onto the
+inputs and the custom properties (:func:`migrate_animation`).
 """
 
 import bpy
@@ -295,33 +296,42 @@ def fcurve_lists(anim):
     return lists
 
 
-def _target(obj, fcurve):
-    """The View input an F-curve on ``codim.rotation[i]``, ``codim.projection`` or ``codim.eye_distance`` means."""
-    n = int(obj.codim.ambient_dimension)
+def _target(owner, fcurve):
+    """(path, index) an F-curve on ``Object.codim``'s view (``codim.rotation[i]``, ``projection``,
+    ``eye_distance``: the View modifier's input) or ``Scene.codim``'s n-D light (the scene's custom
+    properties) moves to, or None."""
+    if isinstance(owner, bpy.types.Scene):
+        if fcurve.data_path == "codim.light_direction":
+            return f'["{ndstore.LIGHT}"]', fcurve.array_index
+        return (f'["{ndstore.LIGHT_STRENGTH}"]', 0) if fcurve.data_path == "codim.light_intensity" else None
+    names = plane_names(int(owner.codim.ambient_dimension))
     if fcurve.data_path == "codim.rotation":
-        names = plane_names(n)
-        return names[fcurve.array_index] if fcurve.array_index < len(names) else None
-    return {"codim.projection": ORTHOGRAPHIC, "codim.eye_distance": EYE}.get(fcurve.data_path)
+        name = names[fcurve.array_index] if fcurve.array_index < len(names) else None
+    else:
+        name = {"codim.projection": ORTHOGRAPHIC, "codim.eye_distance": EYE}.get(fcurve.data_path)
+    target = path(owner, name) if name is not None else None
+    return None if target is None else (target, 0)
 
 
-def migrate_animation(obj):
-    """Move keyframes and drivers on ``Object.codim``'s view settings (which no Blender without
-    Codim can play, and which would fight the modifier in Codim) onto the View modifier's inputs.
-    Returns how many F-curves moved."""
-    anim = obj.animation_data
-    if anim is None or modifier(obj) is None:
+def migrate_animation(owner):
+    """Move keyframes and drivers on an object's n-D view settings or a scene's n-D light (which
+    no Blender without Codim can play, and which would fight the modifier in Codim) onto the View
+    modifier's inputs and the scene's custom properties. Returns how many F-curves moved."""
+    anim = owner.animation_data
+    if anim is None:
         return 0
+    if isinstance(owner, bpy.types.Scene):
+        ensure_light(owner)
     moved = 0
     for fcurves in fcurve_lists(anim):
         for fcurve in [f for f in fcurves if f.data_path.startswith("codim.")]:
-            name = _target(obj, fcurve)
-            target = path(obj, name) if name is not None else None
+            target = _target(owner, fcurve)
             if target is None:
                 continue
-            existing = next((f for f in fcurves if f.data_path == target and f.array_index == 0), None)
+            existing = next((f for f in fcurves if (f.data_path, f.array_index) == target), None)
             if existing is None:
-                fcurve.data_path, fcurve.array_index = target, 0
-            else:  # both were keyed: the keys join the input's curve
+                fcurve.data_path, fcurve.array_index = target
+            else:  # both were keyed: the keys join the other curve
                 for point in fcurve.keyframe_points:
                     existing.keyframe_points.insert(point.co[0], point.co[1])
                 fcurves.remove(fcurve)
