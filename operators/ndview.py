@@ -269,6 +269,7 @@ def attach_view(obj, scene=None):
     if scene is None:
         scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
     view_nodes.drive_light(obj, scene)
+    keep_frames(obj)
     owner = view_owner(obj)
     if owner is not obj and needs_view(owner):
         attach_view(owner, scene)
@@ -426,22 +427,26 @@ def _embed_joined_on_update(scene, depsgraph):
             obj = update.id.original
             if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
                 embed_joined(obj)
-                keep_discrete_frames(obj)
+                keep_frames(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
 
 
-def keep_discrete_frames(obj):
-    """An edited n-D object drawn by the View modifier: its discrete frames (:func:`nd_frames`,
-    the bake's) written where the modifier reads the derivatives, so what it draws and lights live
-    is what the bake lights. The stamp stays: ``ndstore.read_nd`` still treats them as no longer
-    analytic. Returns whether they were written."""
+def keep_frames(obj):
+    """Where the View modifier reads the derivatives, the frames the bake lights with wherever the
+    stored analytic derivatives are not them (:func:`nd_frames`): an edited object's discrete
+    frames, at every point, and at degenerate points of an unedited one (a pole, a cusp of a
+    formula) the frame the bake puts there. So what the modifier draws and lights live is what
+    the bake lights. The stamp stays: ``ndstore.read_nd`` still treats edited data as no longer
+    analytic. Returns whether anything was written."""
     data = obj.data
-    if view_nodes.modifier(obj) is None or not ndstore.edited(data):
+    if view_nodes.modifier(obj) is None or obj.codim.kind == "FUR":  # fur: its strands' polylines
         return False
-    _, frame, _, analytic = nd_frames(obj)
-    if analytic:
+    n, k = obj.codim.ambient_dimension, view_nodes.wanted_k(obj)
+    _, derivatives = ndstore.read_nd(data, n, k)
+    if derivatives is not None and not frames.tangent_frame(derivatives)[1].any():
         return False
+    _, frame, _, _ = nd_frames(obj)
     for j in range(frame.shape[1]):
         for i in range(frame.shape[2]):
             ndstore.write_attribute(data, ndstore.DERIVATIVE.format(j, i), frame[:, j, i])
