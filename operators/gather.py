@@ -25,11 +25,12 @@ drawn positions is kept in ``bake_cache``.
 
 from dataclasses import dataclass
 
+import bpy
 import numpy as np
 
 from ..codim_addon import frames, projection, shading, transforms
 from ..codim_addon import fur as engine_fur
-from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject
+from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject, view_nodes
 from . import objects as blender_objects
 
 
@@ -71,6 +72,20 @@ def _vertex_normals(mesh):
     normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertex_normals.foreach_get("vector", normals)
     return normals.reshape(-1, 3)
+
+
+def _drawn_normals(obj, depsgraph=None):
+    """Vertex normals (N, 3) of ``obj``'s mesh as drawn before the user's modifiers: for an object
+    the View modifier draws (its data positions are not what is drawn), the evaluated mesh's, when
+    it has the data's points; else the data's."""
+    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:
+        try:
+            mesh = obj.evaluated_get(depsgraph or bpy.context.evaluated_depsgraph_get()).data
+        except (RuntimeError, ReferenceError, AttributeError):
+            mesh = None
+        if mesh is not None and len(mesh.vertices) == len(obj.data.vertices):
+            return _vertex_normals(mesh)
+    return _vertex_normals(obj.data)
 
 
 def _curve_offsets(curves):
@@ -183,7 +198,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     else:
         linear = offset = None
     if mesh:
-        normals = _vertex_normals(source)
+        normals = _vertex_normals(source) if drawn is not None else _drawn_normals(obj, depsgraph)
         inputs.append(normals)
         if not projected:  # nothing to compute: the data as it is
             _finite(obj, local)
@@ -319,7 +334,7 @@ def outward(obj, basis, space, depsgraph):
     """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
     of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
     (outward on Codim's closed surfaces and on ordinary closed meshes)."""
-    reference = _vertex_normals(obj.data)
+    reference = _drawn_normals(obj, depsgraph)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
         reference = transforms.apply(reference, np.linalg.inv(linear).T)
@@ -340,7 +355,11 @@ def nd_light(obj, scene, n):
 
 
 def nd_view(obj, n):
+    """The n-D eye (or view direction) of ``obj`` lit in n-space. Raises ValueError, as the
+    projection does, when points lie at or behind an eye: what is drawn of them is no view."""
     _, mode, distance = ndview.view_settings(obj)
+    if mode != "ORTHOGRAPHIC" and n > 3 and ndview.needs_view(obj):
+        ndview.project_object(obj, with_tangents=False)
     if mode == "ORTHOGRAPHIC":
         axis = np.zeros(n)
         axis[-1] = 1.0

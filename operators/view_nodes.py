@@ -6,9 +6,10 @@ shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by ``
 reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``), rotates them by
 the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``), projects
 them (perspective with the eye distance, or orthographic) to the positions Blender draws, keeps
-the pushed-forward tangents as ``ndstore.TANGENT`` for live shading in 3-space and flags points at
-or behind an eye (``ndstore.BEHIND``; they are drawn at the origin, never NaN). With "Lit in
-n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
+the pushed-forward tangents as ``ndstore.TANGENT`` (a curve's unit) for live shading in 3-space
+and flags points at or behind an eye (``ndstore.BEHIND``; they are drawn at the origin, never
+NaN). With "Lit in n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the
+n-D light.
 
 The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, ``projection`` and
 ``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
@@ -86,7 +87,10 @@ def _function(n, k):
             b.set(geometry.inputs["Position"], b.combine(*point))
             geometry = geometry.outputs[0]
             for j, t in enumerate(tangents):
-                geometry = _store(b, geometry, ndstore.TANGENT.format(j), b.combine(*t), "FLOAT_VECTOR")
+                t = b.combine(*t)
+                if k == 1:  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
+                    t = b.unit(t)
+                geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
             if behind is not False:
                 geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)

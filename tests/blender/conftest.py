@@ -142,3 +142,64 @@ def blender_tool():
 
     run.path = tool
     return run
+
+
+# ------------------------------------------------------------------------------------------------
+# what Blender draws: the evaluated geometry, and a fresh process without Codim
+
+
+def _evaluated(obj):
+    bpy.context.view_layer.update()
+    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+
+
+def _evaluated_attribute(obj, name):
+    """``name`` of ``obj``'s evaluated geometry as an (N, width) array (None when it has none)."""
+    data = _evaluated(obj).data
+    attribute = data.attributes.get(name)
+    if attribute is None:
+        return None
+    key, width, dtype = {
+        "FLOAT_COLOR": ("color", 4, np.float32),
+        "FLOAT_VECTOR": ("vector", 3, np.float32),
+        "BOOLEAN": ("value", 1, bool),
+        "FLOAT": ("value", 1, np.float32),
+    }[attribute.data_type]
+    values = np.empty(len(attribute.data) * width, dtype=dtype)
+    attribute.data.foreach_get(key, values)
+    return values.reshape(-1, width)
+
+
+@pytest.fixture(scope="session")
+def drawn():
+    """``drawn.positions(obj)`` (N, 3), ``drawn.colours(obj)`` (N, 4) (``codim_shading``) and
+    ``drawn.attribute(obj, name)`` of what Blender draws of ``obj``: its evaluated geometry."""
+    import types
+
+    return types.SimpleNamespace(
+        positions=lambda obj: _evaluated_attribute(obj, "position"),
+        colours=lambda obj: _evaluated_attribute(obj, "codim_shading"),
+        attribute=_evaluated_attribute,
+        evaluated=_evaluated,
+    )
+
+
+@pytest.fixture(scope="session")
+def without_codim():
+    """``without_codim(script, *args, home=...)``: run the Python ``script`` (``sys.argv[1:]`` =
+    ``args``) in a fresh process of this venv's bpy with no extension installed (its user folders
+    under ``home``); fails the test when it fails. Returns the completed process."""
+    import subprocess
+
+    def run(script, *args, home, timeout=600):
+        home = pathlib.Path(home)
+        env = dict(
+            os.environ, **{f"BLENDER_USER_{k}": str(home / k.lower()) for k in ("EXTENSIONS", "CONFIG", "SCRIPTS")}
+        )
+        done = subprocess.run(
+            [sys.executable, "-c", script, *map(str, args)], env=env, capture_output=True, text=True, timeout=timeout
+        )
+        assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+        return done
+
+    return run

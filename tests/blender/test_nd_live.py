@@ -1,0 +1,486 @@
+"""Issue 19's acceptance tests for surfaces and curves: the "Codim View" modifier draws Codim's
+projection of the n-D data (within 1e-5 relative) and, lit in n-space and Live, the numpy bake's
+colours (within 1/255), for the Clifford torus and the curve wound on it turned in several planes,
+perspective and orthographic, compensated (AUTO and CUSTOM), with specular; lit in 3-space after
+a turn; a formula surface in 5-space; Illustration 1's eight objects. A file with a keyframed
+n-D rotation and n-D light plays and renders the same in a Blender without Codim; an n-D turn
+undoes and redoes; points at or behind the eye are flagged, never NaN; a file saved by the
+previous version (tests/blender/data/nd_view_b75550d.blend, made by data/make_nd_view_b75550d.py)
+opens upgraded."""
+
+import importlib
+import math
+import pathlib
+import types
+
+import bpy
+import numpy as np
+import pytest
+
+LEVEL = 1.0 / 255.0
+RELATIVE = 1e-5
+DATA = pathlib.Path(__file__).resolve().parent / "data"
+
+
+# ------------------------------------------------------------------------------------------------
+# helpers
+
+
+def _torus(**kw):
+    kw.setdefault("resolution_u", 48)
+    kw.setdefault("resolution_v", 40)
+    assert bpy.ops.codim.add_torus(dimension=4, **kw) == {"FINISHED"}
+    return bpy.context.active_object
+
+
+def _curve(**kw):
+    assert bpy.ops.codim.add_torus_curve(dimension=4, winding_a=5, winding_b=2, **kw) == {"FINISHED"}
+    return bpy.context.active_object
+
+
+def _live_in_n_space(obj, **settings):
+    settings.setdefault("space", "AMBIENT")
+    for key, value in settings.items():
+        setattr(obj.codim, key, value)
+    obj.codim.live = True
+    assert obj.codim.live, obj.codim.note
+    return obj
+
+
+def _turn(obj, angles):
+    for index, angle in angles.items():
+        obj.codim.rotation[index] = angle
+
+
+def assert_positions(drawn, mods, obj):
+    """What Blender draws of ``obj`` is Codim's projection of its n-D data (1e-5 relative)."""
+    live = drawn.positions(obj).astype(np.float64)
+    reference, _ = mods.ndview.project_object(obj, with_tangents=False)
+    assert live.shape == reference.shape
+    assert np.isfinite(live).all()
+    error = np.abs(live - reference).max() / np.abs(reference).max()
+    assert error <= RELATIVE, f"drawn positions differ from Codim's projection by {error:.3g} relative"
+    return live
+
+
+def assert_colours(drawn, mods, obj, spread=0.05):
+    """Live colours of ``obj`` equal the numpy bake's within 1/255, and are shaded (not flat)."""
+    live = drawn.colours(obj)
+    assert live is not None, f"'{obj.name}' draws no codim_shading"
+    bpy.context.view_layer.update()
+    reference, _ = mods.bake.compute(obj, bpy.context.scene)
+    assert live.shape == reference.shape and np.isfinite(live).all()
+    error = np.abs(live - reference).max()
+    assert error <= LEVEL, f"'{obj.name}': live differs from the bake by {error:.4g} (> 1/255)"
+    assert np.ptp(reference[:, :3]) > spread
+    return live
+
+
+# ------------------------------------------------------------------------------------------------
+# 1. live equals the bake, drawn equals Codim's projection
+
+TURNS = {
+    "none": {},
+    "xw": {0: 0.7},
+    "xw yw zw": {0: 0.4, 1: -0.9, 2: 1.3},
+    "all planes": {0: 0.3, 1: 0.5, 2: -0.6, 3: 0.8, 4: -1.1, 5: 0.2},
+}
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+@pytest.mark.parametrize("turn", list(TURNS))
+@pytest.mark.parametrize("mode", ["PERSPECTIVE", "ORTHOGRAPHIC"])
+def test_lit_in_4_space_live_equals_the_bake(mods, drawn, kind, turn, mode):
+    scene = bpy.context.scene
+    scene.codim.light_direction[:4] = (0.5, -0.3, 0.4, 0.7)
+    obj = _torus() if kind == "surface" else _curve()
+    _live_in_n_space(obj, compensation="AUTO", k_specular=0.4, shininess=12.0, k_ambient=0.05, k_diffuse=0.8)
+    obj.codim.projection = mode
+    obj.codim.eye_distance = 3.5
+    _turn(obj, TURNS[turn])
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_custom_compensation_and_moved_light_follow(mods, drawn, kind):
+    scene = bpy.context.scene
+    obj = _torus() if kind == "surface" else _curve()
+    _live_in_n_space(obj, compensation="CUSTOM", exponent=3.3, k_specular=0.3, shininess=7.5)
+    _turn(obj, {1: 0.6, 4: -0.4})
+    first = assert_colours(drawn, mods, obj)
+    scene.codim.light_direction[:4] = (-0.2, 0.5, 0.1, -0.8)
+    scene.codim.light_intensity = 1.4
+    second = assert_colours(drawn, mods, obj)
+    assert np.abs(second - first).max() > 0.05  # the n-D light moved the live colours
+    obj.codim.exponent = 1.2
+    third = assert_colours(drawn, mods, obj)
+    assert np.abs(third - second).max() > 0.02
+    assert_positions(drawn, mods, obj)
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_lit_in_3_space_after_a_turn(mods, drawn, kind):
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.6, 0.2, 0.4)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(camera)
+    camera.location = (0.0, -9.0, 2.0)
+    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
+    bpy.context.scene.camera = camera
+    obj = _torus() if kind == "surface" else _curve()
+    _live_in_n_space(obj, space="PROJECTED", k_specular=0.3)
+    before = drawn.colours(obj)
+    _turn(obj, {0: 0.9, 2: -0.5})
+    assert_positions(drawn, mods, obj)
+    after = assert_colours(drawn, mods, obj)
+    assert np.abs(after - before).max() > 0.05  # the turn re-lit it in 3-space
+
+
+def test_a_formula_surface_in_5_space(mods, drawn):
+    scene = bpy.context.scene
+    scene.codim.light_direction[:5] = (0.4, 0.3, -0.5, 0.6, 0.35)
+    formulas = dict(
+        x1="cos(u)", x2="sin(u)", x3="0.8*cos(v)", x4="0.8*sin(v)", x5="0.3*sin(u + 2*v)", x6="0", x7="0", x8="0"
+    )
+    result = bpy.ops.codim.add_parametric(
+        dimension=5, manifold_dimension=2, resolution_u=40, resolution_v=32, **formulas
+    )
+    assert result == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert (obj.codim.ambient_dimension, obj.codim.manifold_dimension) == (5, 2)
+    assert mods.view_nodes.modifier(obj) is not None
+    _live_in_n_space(obj, compensation="AUTO", k_specular=0.3, shininess=10.0)
+    _turn(obj, {0: 0.4, 3: -0.7, 9: 0.5})  # x-v, x1-x4... and the last plane of 5-space
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+    obj.codim.projection = "ORTHOGRAPHIC"
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+
+
+@pytest.fixture(scope="module")
+def illustration_1(codim):
+    module = importlib.import_module("illustration_1")
+    assert pathlib.Path(module.__file__).parent.name == "sample_scenes"
+    return module
+
+
+ILLUSTRATION_1 = [(k, n, row) for row in ("plain", "compensated") for k, n in ((1, 3), (1, 4), (2, 3), (2, 4))]
+
+
+@pytest.mark.parametrize(
+    "k, n, row",
+    [
+        pytest.param(
+            k,
+            n,
+            row,
+            marks=pytest.mark.xfail(
+                n == 3, strict=True, reason="Live does not light n = 3 objects in their own 3-space ('AMBIENT')"
+            ),
+        )
+        for k, n, row in ILLUSTRATION_1
+    ],
+)
+def test_illustration_1_objects_live(mods, drawn, illustration_1, k, n, row):
+    created = illustration_1.build(labels=False)
+    objects = [created[illustration_1.name(*key)] for key in ILLUSTRATION_1]
+    assert len(objects) == 8 and all(o.codim.space == "AMBIENT" for o in objects)
+    obj = created[illustration_1.name(k, n, row)]
+    obj.codim.live = True
+    assert obj.codim.live, obj.codim.note
+    if n == 4:
+        assert mods.view_nodes.modifier(obj) is not None
+        assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+
+
+# ------------------------------------------------------------------------------------------------
+# 2. self-contained animation: a file plays and renders the same without Codim
+
+_PLAY_WITHOUT_CODIM = r"""
+import sys
+import bpy
+import numpy as np
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+out = {}
+for frame in map(int, sys.argv[3].split(",")):
+    scene.frame_set(frame)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    for obj in scene.objects:
+        if obj.type not in {"MESH", "CURVES"}:
+            continue
+        data = obj.evaluated_get(depsgraph).data
+        for name, key, width in (("position", "vector", 3), ("codim_shading", "color", 4)):
+            attribute = data.attributes.get(name)
+            if attribute is not None:
+                values = np.empty(len(attribute.data) * width, dtype=np.float32)
+                attribute.data.foreach_get(key, values)
+                out[f"{obj.name}|{name}|{frame}"] = values.reshape(-1, width)
+np.savez(sys.argv[2], **out)
+"""
+
+
+def _keyed_light(scene, frames):
+    """Keyframe the scene's n-D light (``codim_light``, a plain custom property) at ``frames``."""
+    for frame, light in frames.items():
+        scene.codim.light_direction[:4] = light
+        scene.keyframe_insert(data_path='["codim_light"]', frame=frame)
+
+
+def test_an_animated_4d_rotation_and_light_play_the_same_without_codim(mods, drawn, without_codim, tmp_path):
+    scene = bpy.context.scene
+    torus = _live_in_n_space(_torus(), compensation="AUTO", k_specular=0.3, shininess=9.0)
+    curve = _live_in_n_space(_curve(), compensation="CUSTOM", exponent=5.0, k_specular=0.2)
+    torus.name, curve.name = "Torus", "Curve"
+    # the torus keyed as scripts key it (sample_scenes/animated_torus.py) ...
+    for index, angles in ((0, (0.0, 1.6)), (2, (0.3, -0.9))):
+        for frame, angle in zip((1, 21), angles):
+            torus.codim.rotation[index] = angle
+            torus.keyframe_insert("codim.rotation", index=index, frame=frame)
+    # ... the curve as the I key over the panel's fields keys them: the View modifier's inputs
+    for name, angles in (("xw", (0.2, -1.1)), ("yz", (0.0, 0.8))):
+        target = mods.view_nodes.path(curve, name)
+        assert target is not None and target.startswith("modifiers[")
+        for frame, angle in zip((1, 21), angles):
+            mods.view_nodes.write(mods.view_nodes.modifier(curve), name, angle)
+            assert curve.keyframe_insert(data_path=target, frame=frame)
+    _keyed_light(scene, {1: (0.7, 0.6, 0.38, 0.0), 21: (-0.3, 0.2, 0.5, 0.8)})
+    scene.frame_start, scene.frame_end = 1, 21
+    blend = tmp_path / "animated.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    without_codim(_PLAY_WITHOUT_CODIM, blend, tmp_path / "out.npz", "1,8", home=tmp_path / "home")
+    plain = np.load(tmp_path / "out.npz")
+
+    scene.frame_set(8)  # in between: every key interpolated
+    assert 0.0 < torus.codim.rotation[0] < 1.6 and -1.1 < curve.codim.rotation[0] < 0.2
+    assert -0.3 < scene.codim.light_direction[0] < 0.7
+    for obj in (torus, curve):
+        here = assert_positions(drawn, mods, obj)
+        colours = assert_colours(drawn, mods, obj)
+        there = plain[f"{obj.name}|position|8"]
+        assert np.abs(there - here).max() <= RELATIVE * np.abs(here).max()
+        assert np.abs(plain[f"{obj.name}|codim_shading|8"] - colours).max() <= LEVEL
+        # and it did move and re-light between the frames there
+        assert np.abs(plain[f"{obj.name}|position|1"] - there).max() > 0.05
+        assert np.abs(plain[f"{obj.name}|codim_shading|1"] - plain[f"{obj.name}|codim_shading|8"]).max() > 0.05
+
+
+_RENDER_WITHOUT_CODIM = r"""
+import sys
+import bpy
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+scene.frame_set(int(sys.argv[3]))
+scene.render.filepath = sys.argv[2]
+assert bpy.ops.render.render(write_still=True) == {"FINISHED"}
+"""
+
+
+def test_the_animated_torus_renders_the_same_in_cycles_without_codim(mods, drawn, without_codim, tmp_path):
+    common = importlib.import_module("common")
+    scene_module = importlib.import_module("animated_torus")
+    created = scene_module.build(frames=24)
+    scene = bpy.context.scene
+    common.setup_render(scene, (64, 36), 2)
+    scene.cycles.device = "CPU"
+    frame = 7  # in between the keys
+    scene.frame_set(frame)
+    for key in ("torus", "curve"):
+        obj = created[key]
+        assert obj.codim.live and obj.codim.space == "AMBIENT"
+        assert 0.0 < obj.codim.rotation[0] < 2.0 * math.pi  # turning
+        assert_positions(drawn, mods, obj)
+        assert_colours(drawn, mods, obj)
+    codim_render = common.render(tmp_path / "codim.png", 2, (64, 36), scene)
+    blend = tmp_path / "animated_torus.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    without_codim(_RENDER_WITHOUT_CODIM, blend, tmp_path / "plain.png", frame, home=tmp_path / "home")
+    here, there = common.image_pixels(codim_render), common.image_pixels(tmp_path / "plain.png")
+    assert here.shape == there.shape
+    assert here[..., :3].max() > 0.2 and here[..., :3].std() > 0.02  # the torus is in the picture
+    assert np.abs(here - there).max() <= 2 * LEVEL
+    scene.frame_set(1)  # and the frame matters: the picture there is the one of frame 7
+    other = common.image_pixels(common.render(tmp_path / "first.png", 2, (64, 36), scene))
+    assert np.abs(other - there).max() > 0.1
+
+
+# ------------------------------------------------------------------------------------------------
+# 3. undo and redo of an n-D turn (headless: one undo step pushed per change, as in test_undo)
+
+
+def _step(name):
+    assert bpy.ops.ed.undo_push(message=name) == {"FINISHED"}
+
+
+def _undo_to(item):
+    assert bpy.ops.ed.undo_history(item=item) == {"FINISHED"}
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_undo_and_redo_of_an_nd_turn(mods, drawn, kind):
+    _step("empty")  # 0
+    obj = _live_in_n_space(_torus(resolution_u=24, resolution_v=20) if kind == "surface" else _curve(), k_specular=0.3)
+    name = obj.name
+    _step("added")  # 1
+    added = drawn.positions(obj), drawn.colours(obj)
+    obj.codim.rotation[0] = 0.8
+    _step("turned xw")  # 2
+    obj.codim.rotation[4] = -0.6
+    obj.codim.projection = "ORTHOGRAPHIC"
+    _step("turned xz, orthographic")  # 3
+    turned = drawn.positions(obj), drawn.colours(obj)
+    assert np.abs(turned[0] - added[0]).max() > 0.05
+
+    _undo_to(1)
+    obj = bpy.data.objects[name]
+    assert tuple(obj.codim.rotation[:6]) == (0.0,) * 6 and obj.codim.projection == "PERSPECTIVE"
+    assert np.abs(drawn.positions(obj) - added[0]).max() <= 1e-6
+    assert np.abs(drawn.colours(obj) - added[1]).max() <= LEVEL
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+    _undo_to(2)
+    obj = bpy.data.objects[name]
+    assert obj.codim.rotation[0] == pytest.approx(0.8) and obj.codim.rotation[4] == 0.0
+    assert_positions(drawn, mods, obj)
+    _undo_to(3)  # redo all of it
+    obj = bpy.data.objects[name]
+    assert obj.codim.rotation[4] == pytest.approx(-0.6) and obj.codim.projection == "ORTHOGRAPHIC"
+    assert np.abs(drawn.positions(obj) - turned[0]).max() <= 1e-6
+    assert np.abs(drawn.colours(obj) - turned[1]).max() <= LEVEL
+    assert_colours(drawn, mods, obj)
+    obj.codim.rotation[0] = 0.0  # and it still turns after the redo
+    assert_positions(drawn, mods, obj)
+
+
+# ------------------------------------------------------------------------------------------------
+# 4. points at or behind the n-D eye
+
+
+class _Layout:
+    """A layout that records the labels a panel draws (test_panel checks the rest of its calls)."""
+
+    def __init__(self, labels):
+        self.labels = labels
+
+    def label(self, text="", icon="NONE", **_):
+        self.labels.append((text, icon))
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: _Layout(self.labels)
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+
+
+def _panel_labels(mods, obj):
+    labels = []
+    context = types.SimpleNamespace(
+        object=obj,
+        active_object=obj,
+        scene=bpy.context.scene,
+        evaluated_depsgraph_get=bpy.context.evaluated_depsgraph_get,
+    )
+    assert mods.panel.CODIM_PT_view.poll(context)
+    mods.panel.CODIM_PT_view.draw(types.SimpleNamespace(layout=_Layout(labels)), context)
+    return labels
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_at_or_behind_the_eye_are_flagged_never_nan(mods, drawn, engine, kind):
+    projection = importlib.import_module(engine.__name__ + ".projection")
+    obj = _live_in_n_space(_torus(resolution_u=24, resolution_v=20) if kind == "surface" else _curve())
+    assert not drawn.attribute(obj, "codim_behind").any()
+    assert not [text for text, icon in _panel_labels(mods, obj) if icon == "ERROR"]
+    obj.codim.rotation[1] = 0.5
+    obj.codim.eye_distance = 0.8  # the torus reaches w = 1: some points at or behind the 4D eye
+    points, _ = mods.ndstore.read_nd(obj.data, 4)
+    rotated = projection.rotate(points, projection.rotation_matrix(4, obj.codim.rotation[:6]))
+    expected = rotated[:, 3] >= 0.8 * (1.0 - 1e-6)
+    assert 0 < expected.sum() < len(expected)
+
+    positions = drawn.positions(obj)
+    assert np.isfinite(positions).all()
+    flagged = drawn.attribute(obj, "codim_behind")[:, 0]
+    near = np.abs(rotated[:, 3] - 0.8) < 1e-4  # exactly at the eye: either way
+    assert np.array_equal(flagged[~near], expected[~near])
+    assert np.abs(positions[flagged]).max() == 0.0  # drawn at the origin
+    colours = drawn.colours(obj)
+    assert colours is None or np.isfinite(colours).all()
+    count = int(flagged.sum())
+    assert mods.view_nodes.behind_count(obj) == count
+
+    with pytest.raises(mods.bake.BakeError, match="behind the 4D eye.*increase Eye Distance"):
+        mods.bake.compute(obj, bpy.context.scene)
+    warnings = [text for text, icon in _panel_labels(mods, obj) if icon == "ERROR"]
+    assert warnings == [mods.view_nodes.behind_text(count, 4, 0.8)]
+    assert f"{count:,} point" in warnings[0] and "increase Eye Distance" in warnings[0]
+
+    obj.codim.eye_distance = 4.0  # far enough again: nothing flagged, the warning gone, live equals the bake
+    assert not drawn.attribute(obj, "codim_behind").any()
+    assert not [text for text, icon in _panel_labels(mods, obj) if icon == "ERROR"]
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+
+
+# ------------------------------------------------------------------------------------------------
+# 5. a file saved by the previous version opens upgraded
+
+
+def test_a_file_saved_by_the_previous_version_opens_upgraded(mods, drawn, engine, tmp_path):
+    """data/nd_view_b75550d.blend (made by data/make_nd_view_b75550d.py with Blender 5.3.1 and Codim
+    at b75550d, before the View modifier): a 4D torus whose xw and zw angles are keyframed on
+    ``codim.rotation``."""
+    if bpy.app.version < (5, 3, 0):
+        pytest.skip("the file was saved by Blender 5.3, which older releases do not read")
+    projection = importlib.import_module(engine.__name__ + ".projection")
+    source = DATA / "nd_view_b75550d.blend"
+    path = tmp_path / source.name
+    path.write_bytes(source.read_bytes())
+    path = str(path)
+    with bpy.data.libraries.load(path, link=True) as (source, target):  # as saved: no View modifier yet
+        target.objects = ["Old Torus"]
+    assert target.objects[0].modifiers.keys() == [] and target.objects[0].data.attributes.get("codim_p3")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert bpy.ops.wm.open_mainfile(filepath=path) == {"FINISHED"}
+    obj = bpy.data.objects["Old Torus"]
+    view = mods.view_nodes
+    mod = view.modifier(obj)
+    assert mod is not None and obj.modifiers[0] == mod
+    names = projection.plane_names(4)
+    saved = {"xw": 0.0, "yw": 0.0, "zw": 0.4, "xy": 0.0, "xz": 0.0, "yz": 0.3}
+    assert {name: pytest.approx(view.read(mod, name), abs=1e-6) for name in names} == saved
+    assert view.read(mod, view.EYE) == pytest.approx(5.0) and not view.read(mod, view.ORTHOGRAPHIC)
+    assert obj.codim.eye_distance == pytest.approx(5.0) and obj.codim.space == "AMBIENT"
+
+    fcurves = [f for fcurves in view.fcurve_lists(obj.animation_data) for f in fcurves]
+    assert not [f.data_path for f in fcurves if f.data_path.startswith("codim.")]
+    keyed = {f.data_path: f for f in fcurves}
+    for name, values in (("xw", (0.0, 1.2)), ("zw", (0.4, -0.6))):
+        fcurve = keyed[view.path(obj, name)]
+        assert [tuple(p.co) for p in fcurve.keyframe_points] == [
+            pytest.approx((1.0, values[0])),
+            pytest.approx((21.0, values[1])),
+        ]
+        assert {p.interpolation for p in fcurve.keyframe_points} == {"LINEAR"}
+
+    bpy.context.scene.frame_set(11)  # the middle: xw 0.6, zw -0.1
+    assert obj.codim.rotation[0] == pytest.approx(0.6, abs=1e-5)
+    assert obj.codim.rotation[2] == pytest.approx(-0.1, abs=1e-5)
+    live = assert_positions(drawn, mods, obj)
+    points, _ = mods.ndstore.read_nd(obj.data, 4)
+    angles = [saved[name] for name in names]
+    angles[0], angles[2] = 0.6, -0.1
+    want = projection.project(projection.rotate(points, projection.rotation_matrix(4, angles)), distance=5.0).points
+    assert np.abs(live - want).max() <= RELATIVE * np.abs(want).max()
+    obj.codim.live = True  # and it lights live in 4-space like a new one
+    assert_colours(drawn, mods, obj)
