@@ -74,6 +74,21 @@ def _vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
+def _drawn_normals(obj, depsgraph=None):
+    """Vertex normals (N, 3) of ``obj``'s mesh as drawn before the user's modifiers: for an object
+    the View modifier draws (its data positions are not what is drawn), the evaluated mesh's, when
+    it has the data's points; else the data's."""
+    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:
+        try:
+            scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+            mesh = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
+        except (RuntimeError, ReferenceError, AttributeError):
+            mesh = None
+        if mesh is not None and len(mesh.vertices) == len(obj.data.vertices):
+            return _vertex_normals(mesh)
+    return _vertex_normals(obj.data)
+
+
 def _curve_offsets(curves):
     """The first point of each strand and the total, (S + 1,) int32 (strand counts are their differences)."""
     offsets = np.empty(len(curves.curves) + 1, dtype=np.int32)
@@ -193,7 +208,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     else:
         linear = offset = None
     if mesh:
-        normals = _vertex_normals(source)
+        normals = _vertex_normals(source) if drawn is not None else _drawn_normals(obj, depsgraph)
         inputs.append(normals)
         if not projected:  # nothing to compute: the data as it is
             _finite(obj, local)
@@ -329,11 +344,7 @@ def outward(obj, basis, space, depsgraph):
     """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
     of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
     (outward on Codim's closed surfaces and on ordinary closed meshes)."""
-    source = obj.data
-    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:  # the winding of what is drawn
-        scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
-        source = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
-    reference = _vertex_normals(source)
+    reference = _drawn_normals(obj, depsgraph)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
         reference = transforms.apply(reference, np.linalg.inv(linear).T)
@@ -354,7 +365,11 @@ def nd_light(obj, scene, n):
 
 
 def nd_view(obj, n):
+    """The n-D eye (or view direction) of ``obj`` lit in n-space. Raises ValueError, as the
+    projection does, when points lie at or behind an eye: what is drawn of them is no view."""
     _, mode, distance = ndview.view_settings(obj)
+    if mode != "ORTHOGRAPHIC" and n > 3 and ndview.needs_view(obj):
+        ndview.project_object(obj, with_tangents=False)
     if mode == "ORTHOGRAPHIC":
         axis = np.zeros(n)
         axis[-1] = 1.0

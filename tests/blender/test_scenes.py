@@ -222,10 +222,10 @@ def test_animated_torus_turns_in_xw_and_zw(scenes, drawn):
     assert (curve.codim.ambient_dimension, curve.codim.manifold_dimension) == (4, 1)
     scene.frame_set(1)
     first = np.array(torus.codim.rotation[:6])
-    before = drawn(torus)
+    before = drawn.positions(torus)
     scene.frame_set(7)
     quarter = np.array(torus.codim.rotation[:6])
-    after = drawn(torus)
+    after = drawn.positions(torus)
     turned = quarter - first
     assert turned[anim.PLANES["xw"]] == pytest.approx(2 * math.pi * anim.TURNS["xw"] * 6 / 24, rel=1e-3)
     assert turned[anim.PLANES["zw"]] == pytest.approx(2 * math.pi * anim.TURNS["zw"] * 6 / 24, rel=1e-3)
