@@ -57,7 +57,7 @@ def why_not_live(obj):
         return "Live shading lights mesh and hair curves objects"
     if obj.library is not None or obj.data.library is not None:
         return "linked from a library: make a Library Override to shade it live"
-    if obj.codim.space == "AMBIENT" and not ndview.needs_view(obj):
+    if obj.codim.space == "AMBIENT" and not (ndview.needs_view(obj) or ndview.lit_in_own_space(obj)):
         return AMBIENT_NOTE
     if obj.type == "MESH" and not len(obj.data.polygons):
         return "a mesh without faces: Live shades surfaces; bake it (loose edges are lit as curves)"
@@ -267,6 +267,8 @@ def _sync_view(obj):
     """The View modifier's n-space light: on while ``obj`` is live and lit in n-space, with its
     material and p(k, n) of n-space. Returns whether an input changed."""
     view = view_nodes.modifier(obj)
+    if view is None and modifier(obj) is not None and ndview.lit_in_own_space(obj):
+        view = ndview.attach_view(obj)
     if view is None or view.node_group is None:
         return False
     settings = obj.codim
@@ -282,7 +284,7 @@ def enable(obj, scene):
     reason = why_not_live(obj)
     if reason is not None:
         raise ValueError(f"'{obj.name}' cannot be live: {reason}")
-    if ndview.attach_view(obj, scene) is not None:
+    if ndview.attach_view(obj, scene) is not None and obj.codim.ambient_dimension > 3:
         pass  # the View modifier draws the tangents
     elif _analytic(obj):
         ndview.write_tangents(obj)

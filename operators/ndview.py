@@ -251,13 +251,27 @@ def needs_view(obj):
     return settings.kind != "NONE" and n > 3 and ndstore.has_nd(obj.data, n)
 
 
+def lit_in_own_space(obj):
+    """Whether ``obj`` is a Codim object of 3-space lit in its own space by the n-D light (Lit In
+    n-Space), which its View modifier lights (it draws such an object as its data)."""
+    if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
+        return False
+    settings = obj.codim
+    return (
+        settings.kind not in {"NONE", "FUR"}
+        and settings.ambient_dimension == 3
+        and settings.space == "AMBIENT"
+        and ndstore.has_nd(obj.data, 3)
+    )
+
+
 def attach_view(obj, scene=None):
     """Give the Codim n-D object ``obj`` its View modifier (first in the stack), with the view it
     has (an older file's saved settings, for objects made before the modifier existed), its n-D
     light driven by ``scene``'s (default: the first scene it is in), fur's view by its surface's,
     and keyframes on ``Object.codim``'s view moved onto the modifier. Returns the modifier, or
-    None for objects without an n-D view."""
-    if not needs_view(obj):
+    None for objects without an n-D view (n > 3) or an n-space light (:func:`lit_in_own_space`)."""
+    if not (needs_view(obj) or lit_in_own_space(obj)):
         return None
     values = None
     if view_nodes.modifier(obj) is None:

@@ -19,6 +19,8 @@ properties (``Scene.codim.light_direction``), fur's view inputs by its surface's
 inputs and the custom properties (:func:`migrate_animation`).
 """
 
+import contextlib
+
 import bpy
 import numpy as np
 
@@ -44,11 +46,15 @@ def light_name(i):
     return f"Light {AXIS_LETTERS[i]}"
 
 
+def planes(n):
+    """The names of the view's angle inputs: ``projection.plane_names(n)``; none for n = 3, where
+    Blender's own rotation turns the object."""
+    return plane_names(n) if n > 3 else []
+
+
 def inputs(n):
     """The group's inputs for n-space: the angles, the projection, the n-D light, the material."""
-    angles = [
-        (name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in plane_names(n)
-    ]
+    angles = [(name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in planes(n)]
     toward = "of the direction toward the n-D light"
     light = [
         (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} {toward}", _ANY) for i in range(n)
@@ -81,13 +87,15 @@ def _function(n, k):
             derivatives = [[b.attribute(ndstore.DERIVATIVE.format(j, i), "FLOAT") for i in range(n)] for j in range(k)]
         orthographic, d = g[ORTHOGRAPHIC], g[EYE]
         rx, rd, point, tangents, behind = nd_equations.view(
-            b, x=x, derivatives=derivatives, angles=[g[name] for name in plane_names(n)], orthographic=orthographic, d=d
+            b, x=x, derivatives=derivatives, angles=[g[name] for name in planes(n)], orthographic=orthographic, d=d
         )
-        with b.frame("what Blender draws: P and its tangents"):
-            geometry = b.node("GeometryNodeSetPosition", [("Geometry", g["Geometry"])])
-            b.set(geometry.inputs["Position"], b.combine(*point))
-            geometry = geometry.outputs[0]
-            for j, t in enumerate(tangents):
+        geometry = g["Geometry"]
+        with b.frame("what Blender draws: P and its tangents") if n > 3 else contextlib.nullcontext():
+            if n > 3:  # in 3-space the object is drawn as its data
+                geometry = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
+                b.set(geometry.inputs["Position"], b.combine(*point))
+                geometry = geometry.outputs[0]
+            for j, t in enumerate(tangents if n > 3 else ()):
                 t = b.combine(*t)
                 if k == 1:  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
                     t = b.unit(t)

@@ -170,20 +170,7 @@ def illustration_1(codim):
 ILLUSTRATION_1 = [(k, n, row) for row in ("plain", "compensated") for k, n in ((1, 3), (1, 4), (2, 3), (2, 4))]
 
 
-@pytest.mark.parametrize(
-    "k, n, row",
-    [
-        pytest.param(
-            k,
-            n,
-            row,
-            marks=pytest.mark.xfail(
-                n == 3, strict=True, reason="Live does not light n = 3 objects in their own 3-space ('AMBIENT')"
-            ),
-        )
-        for k, n, row in ILLUSTRATION_1
-    ],
-)
+@pytest.mark.parametrize("k, n, row", ILLUSTRATION_1)
 def test_illustration_1_objects_live(mods, drawn, illustration_1, k, n, row):
     created = illustration_1.build(labels=False)
     objects = [created[illustration_1.name(*key)] for key in ILLUSTRATION_1]
@@ -191,8 +178,8 @@ def test_illustration_1_objects_live(mods, drawn, illustration_1, k, n, row):
     obj = created[illustration_1.name(k, n, row)]
     obj.codim.live = True
     assert obj.codim.live, obj.codim.note
+    assert mods.view_nodes.modifier(obj) is not None  # n = 3: it lights the object as drawn
     if n == 4:
-        assert mods.view_nodes.modifier(obj) is not None
         assert_positions(drawn, mods, obj)
     assert_colours(drawn, mods, obj)
 
