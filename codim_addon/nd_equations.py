@@ -9,11 +9,56 @@ backends run it with their scalar operations: ``numpy_builder`` (the core tests 
 which puts the view and the n-space light on what Blender draws without Python).
 """
 
+import functools
+
 from . import equations
 from .projection import DEFAULT_DISTANCE, plane_names, planes
 
 BEHIND = 1e-6
 """A point is at or behind an eye when d - x_m <= BEHIND d (``projection.project``'s float64 bound)."""
+
+
+# ------------------------------------------------------------------------------------------------
+# groups of n-D vectors: an n-D vector "x" of size n is the scalar sockets x1 .. xn
+
+
+def _components(name, size):
+    return [f"{name}{i + 1}" for i in range(size)]
+
+
+def _sockets(items):
+    """``equations.Group`` sockets of items (name, size) (an n-D vector) or (name, kind, default)."""
+    out = []
+    for item in items:
+        out.extend((c, "FLOAT", 0.0) for c in _components(*item)) if len(item) == 2 else out.append(item)
+    return tuple(out)
+
+
+def _vector_group(name, inputs, outputs, body, description):
+    """A group whose n-D vectors reach ``body(b, **values)`` as lists and come back from it as
+    lists (a dict by output name): the node builder makes it one node group, of a few hundred
+    nodes at most, which Blender builds far faster than one tree of thousands."""
+
+    def function(b, **g):
+        values = {item[0]: [g[c] for c in _components(*item)] if len(item) == 2 else g[item[0]] for item in inputs}
+        results = body(b, **values)
+        out = {}
+        for item in outputs:
+            value = results[item[0]]
+            out.update(zip(_components(*item), value)) if len(item) == 2 else out.update({item[0]: value})
+        return out
+
+    return equations.Group(name, _sockets(inputs), _sockets(outputs), function, description)
+
+
+def _call(b, group, outputs, **values):
+    """Call a :func:`_vector_group` with lists for its vectors; returns its outputs (lists for vectors)."""
+    names = {item[0] for item in group.inputs}
+    inputs = {}
+    for name, value in values.items():
+        inputs.update({name: value} if name in names else zip(_components(name, len(value)), value))
+    out = b.call(group, **inputs)
+    return {item[0]: [out[c] for c in _components(*item)] if len(item) == 2 else out[item[0]] for item in outputs}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -34,9 +79,7 @@ TURN = equations.Group(
 )
 
 
-def rotate(b, angles, vectors, n):
-    """``vectors`` (lists of n scalars: points and tangent rows alike) rotated by the object's view,
-    x -> R x, ``angles`` aligned with ``projection.planes(n)`` (``projection.rotation_matrix``)."""
+def _rotate(b, angles, vectors, n):
     vectors = [list(x) for x in vectors]
     for (i, j), name, angle in zip(planes(n), plane_names(n), angles):
         with b.frame(f"rotation in the {name} plane"):
@@ -45,6 +88,36 @@ def rotate(b, angles, vectors, n):
                 out = b.call(TURN, cos=c, sin=s, x_i=x[i], x_j=x[j])
                 x[i], x[j] = out["x_i'"], out["x_j'"]
     return vectors
+
+
+@functools.lru_cache(maxsize=None)
+def rotation_group(n, count):
+    """The rotation of ``count`` n-D vectors (the point and its derivatives) as one group."""
+    names = [f"x{j}_" for j in range(count)]
+    outputs = [(name, n) for name in names]
+
+    def body(b, angles, **vectors):
+        return dict(zip(names, _rotate(b, angles, [vectors[name] for name in names], n)))
+
+    return _vector_group(
+        f"Codim Rotation {n}D ({count} vectors)",
+        [("angles", n * (n - 1) // 2), *outputs],
+        outputs,
+        body,
+        f"R x for the point and its derivatives, R = G_last ... G_1 over the planes of {n}-space",
+    )
+
+
+def rotate(b, angles, vectors, n):
+    """``vectors`` (lists of n scalars: points and tangent rows alike) rotated by the object's view,
+    x -> R x, ``angles`` aligned with ``projection.planes(n)`` (``projection.rotation_matrix``)."""
+    if n <= 3 or not len(angles):
+        return [list(x) for x in vectors]
+    vectors = [list(x) for x in vectors]
+    names = [f"x{j}_" for j in range(len(vectors))]
+    out = _call(b, rotation_group(n, len(vectors)), [(name, n) for name in names], angles=list(angles),
+                **dict(zip(names, vectors)))  # fmt: skip
+    return [out[name] for name in names]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -61,18 +134,48 @@ def project(b, x, tangents, orthographic, d):
     x, tangents = list(x), [list(t) for t in tangents]
     behind = False
     for m in range(len(x), 3, -1):
-        with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
-            denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
-            bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
-            behind = b.logical_or(behind, bad) if behind is not False else bad
-            safe = b.select(bad, denom, 1.0)
-            s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
-            g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
-            x = [b.mul(c, s) for c in x[:-1]]
-            tangents = [
-                [b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents
-            ]
-    return x, tangents, b.name(behind, "behind an eye") if behind is not False else False
+        names = [f"t{j}_" for j in range(len(tangents))]
+        outputs = [("x", m - 1), *[(name, m - 1) for name in names], ("behind", "BOOLEAN", False)]
+        out = _call(b, stage_group(m, len(tangents)), outputs, x=x, Orthographic=orthographic, d=d,
+                    **dict(zip(names, tangents)))  # fmt: skip
+        x, tangents = out["x"], [out[name] for name in names]
+        behind = b.logical_or(behind, out["behind"]) if behind is not False else out["behind"]
+    return x, tangents, behind
+
+
+def _stage(b, x, tangents, orthographic, d, m):
+    with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
+        denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
+        bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
+        safe = b.select(bad, denom, 1.0)
+        s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
+        g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
+        x = [b.mul(c, s) for c in x[:-1]]
+        tangents = [[b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents]
+        return x, tangents, b.name(bad, "behind the eye")
+
+
+@functools.lru_cache(maxsize=None)
+def stage_group(m, k):
+    """One stage of the projection, m-space to (m - 1)-space, of a point and k tangents, as a group."""
+    names = [f"t{j}_" for j in range(k)]
+
+    def body(b, x, Orthographic, d, **tangents):
+        x, out, bad = _stage(b, x, [tangents[name] for name in names], Orthographic, d, m)
+        return {"x": x, "behind": bad, **dict(zip(names, out))}
+
+    return _vector_group(
+        f"Codim Projection {m}D -> {m - 1}D ({k} tangents)",
+        [
+            ("x", m),
+            *[(name, m) for name in names],
+            ("Orthographic", "BOOLEAN", False),
+            ("d", "FLOAT", DEFAULT_DISTANCE),
+        ],
+        [("x", m - 1), *[(name, m - 1) for name in names], ("behind", "BOOLEAN", False)],
+        body,
+        f"x -> s x_(<{m}), s = d / (d - x_{m}); J t = s t_(<{m}) + t_{m} x' / (d - x_{m}) (or drop x_{m})",
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -94,7 +197,28 @@ def _scaled(b, x, s):
 def orthonormal(b, rows):
     """Orthonormal rows spanning ``rows`` (k lists of n scalars), the first parallel to rows[0]:
     modified Gram-Schmidt (``frames.tangent_frame``, MODEL.md "Notation and convention"). A row
-    that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis)."""
+    that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis; Codim
+    stores the bake's frame there instead, ``operators/ndview.keep_frames``)."""
+    k, n = len(rows), len(rows[0])
+    names = [f"t{j}_" for j in range(k)]
+    out = _call(b, frame_group(n, k), [(name, n) for name in names], **dict(zip(names, [list(r) for r in rows])))
+    return [out[name] for name in names]
+
+
+@functools.lru_cache(maxsize=None)
+def frame_group(n, k):
+    """:func:`orthonormal` of k rows in n-space as a group."""
+    names = [f"t{j}_" for j in range(k)]
+    return _vector_group(
+        f"Codim Gram-Schmidt {n}D (k = {k})",
+        [(name, n) for name in names],
+        [(name, n) for name in names],
+        lambda b, **rows: dict(zip(names, _orthonormal(b, [rows[name] for name in names]))),
+        "Orthonormal tangent rows spanning the rotated derivatives (modified Gram-Schmidt)",
+    )
+
+
+def _orthonormal(b, rows):
     out = []
     with b.frame("T: Gram-Schmidt on the rotated derivatives"):
         for j, row in enumerate(rows):
@@ -131,6 +255,36 @@ def split(b, frame, x):
         return a, squared, b.name(b.sqrt(squared), "|x_N|")
 
 
+_MATERIAL = (
+    ("C", "VECTOR", (1.0, 1.0, 1.0)),
+    ("k_a", "FLOAT", 0.0),
+    ("k_d", "FLOAT", 0.0),
+    ("k_s", "FLOAT", 0.0),
+    ("e", "FLOAT", 20.0),
+    ("C_s", "VECTOR", (1.0, 1.0, 1.0)),
+    ("p", "FLOAT", 1.0),
+)
+
+
+@functools.lru_cache(maxsize=None)
+def sum_group(n, k):
+    """:func:`shade` for k tangent rows in n-space as a group."""
+    names = [f"t{j}_" for j in range(k)]
+
+    def body(b, v, l, I, **g):  # noqa: E741
+        material = {item[0]: g[item[0]] for item in _MATERIAL}
+        frame = [g[name] for name in names]
+        return {"colour": _shade(b, frame=frame, v=v, light=l, intensity=I, material=material)}
+
+    return _vector_group(
+        f"Codim n-Space Sum {n}D (k = {k})",
+        [*[(name, n) for name in names], ("v", n), ("l", n), ("I", "FLOAT", 1.0), *_MATERIAL],
+        [("colour", "VECTOR", (0.0, 0.0, 0.0))],
+        body,
+        "k_a C + I (k_d C sin^p(alpha) + k_s C_s clamp(S)^e) in n-space, for one n-D light",
+    )
+
+
 def shade(b, *, frame, v, light, intensity, material):
     """RGB of MODEL.md's "Putting it together" for one n-D light, clamped to [0, 1]:
     k_a C + I (k_d C sin^p(alpha) + k_s C_s clamp(S)^e), with sin^p and clamp(S)^e from
@@ -138,6 +292,14 @@ def shade(b, *, frame, v, light, intensity, material):
     orthonormal tangent rows; ``v``, ``light``: n-D directions (``light`` is made unit here; a
     zero light lights nothing); ``material`` as for ``equations.shade``, ``intensity`` the n-D
     light's strength."""
+    k, n = len(frame), len(v)
+    names = [f"t{j}_" for j in range(k)]
+    values = {**dict(zip(names, [list(t) for t in frame])), "v": list(v), "l": list(light), "I": intensity}
+    values.update({item[0]: material[item[0]] for item in _MATERIAL})
+    return _call(b, sum_group(n, k), [("colour", "VECTOR", None)], **values)["colour"]
+
+
+def _shade(b, *, frame, v, light, intensity, material):
     m = material
     with b.frame("l: the n-D light, unit"):
         l = [b.name(c, "l") for c in unit(b, light)]
