@@ -507,11 +507,16 @@ def _migrate_before(*_args):
 
 @persistent
 def _upgrade_on_load(*_args):
-    """A file saved before the View modifier: its n-D objects get theirs, with their saved views."""
+    """A file saved before the View modifier: its n-D objects get theirs, with their saved views;
+    a View group saved by another version of Codim is replaced by this version's (its inputs kept)."""
     try:
         for obj in bpy.data.objects:
-            if needs_view(obj) and view_nodes.modifier(obj) is None:
+            if not needs_view(obj) or obj.library is not None:
+                continue
+            if view_nodes.modifier(obj) is None:
                 attach_view(obj)
+            elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
+                view_nodes.ensure(obj)
         migrate_all()
     except Exception as error:
         print(f"Codim: giving n-D objects their View modifier failed: {error}")

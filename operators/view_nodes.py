@@ -212,17 +212,32 @@ def ensure(obj, values=None):
         mod.show_in_editmode = True
         mod.show_on_cage = True
     if mod.node_group != tree:
-        old = {name: read(mod, name) for name in identifiers(mod)} if mod.node_group is not None else {}
+        before = identifiers(mod)
+        old = {name: read(mod, name) for name in before}
+        paths = {name: modifier_inputs.path(mod, identifier) for name, identifier in before.items()}
         mod.node_group = tree
         for name, value in old.items():
             if value is not None:
                 write(mod, name, value)
+        _retarget(obj, {paths[name]: path(obj, name) for name in paths if name in identifiers(mod)})
     for name, value in (values or {}).items():
         write(mod, name, value)
     index = list(obj.modifiers).index(mod)
     if index:
         obj.modifiers.move(index, 0)
     return mod
+
+
+def _retarget(obj, moves):
+    """Point ``obj``'s keyframes and drivers on the old paths of ``moves`` (old -> new) at the new ones."""
+    anim = obj.animation_data
+    if anim is None:
+        return
+    for fcurves in fcurve_lists(anim):
+        for fcurve in fcurves:
+            new = moves.get(fcurve.data_path)
+            if new is not None and new != fcurve.data_path:
+                fcurve.data_path = new
 
 
 def view_values(mod, n):

@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """A Clifford torus in 4-space with a curve wound on it, turning in the xw and zw planes: the n-D
 rotation (``Object.codim.rotation``, for n = 4 ordered xw, yw, zw, xy, xz, yz) is keyframed like
-any Blender property, re-projected on every frame change and re-baked per frame (the demo calls
-``bpy.ops.codim.bake_all`` after each ``frame_set``; ``./codim render`` does the same). Both are
-lit in 4-space with the scene's n-D light; the curve is compensated (p(1, 4) = 7.6737) so it is
-no brighter than the surface (p(2, 4) = 2).
+any Blender property (the keys land on the "Codim View" modifier's inputs), and both objects are
+live: the modifier draws and lights every frame in 4-space with the scene's n-D light, with no
+Python running, so the saved file plays and renders the same in a Blender without Codim (the demo
+still bakes each frame, ``bpy.ops.codim.bake_all``, so the data keeps the colours too). The curve
+is compensated (p(1, 4) = 7.6737) so it is no brighter than the surface (p(2, 4) = 2).
 
 Run standalone: ``.venv/bin/python sample_scenes/animated_torus.py`` (writes out/animated_torus.*).
 """
