@@ -6,7 +6,12 @@ for any k < n with the one n-D light, whose terms (sin^p, clamp(S)^e) are ``equa
 n-D vector is a list of n scalars of the builder (per-point fields or single values), so both
 backends run it with their scalar operations: ``numpy_builder`` (the core tests hold it to
 ``projection`` and ``model``) and ``operators/node_builder`` (the "Codim View" modifier's group,
-which puts the view and the n-space light on what Blender draws without Python).
+which puts the view and the n-space light on what Blender draws without Python). Fur, whose
+strands keep their n-D points but no derivatives, is seen by :func:`fur_view`: the bake's polyline
+tangents (``frames.polyline_tangents``) of its rotated and projected points, and each strand's
+root normal pushed forward from the n-D root tangent plane it keeps (``ndview.fur_root_normals``);
+the strand structure (a point's neighbours, its strand's root and tip) is read with the builder's
+``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
 """
 
 from . import equations
@@ -163,3 +168,107 @@ def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):
     rotated = rotate(b, angles, [x, *derivatives], len(x))
     point, tangents, behind = project(b, rotated[0], rotated[1:], orthographic, d)
     return rotated[0], rotated[1:], point, tangents, behind
+
+
+# ------------------------------------------------------------------------------------------------
+# fur: strands with n-D points and no derivatives
+
+
+def polyline_tangent(b, x, previous, following, has_previous, has_following):
+    """The unit tangent of a polyline at the point ``x`` (a list of scalars) from its neighbours
+    ``previous`` and ``following`` (:func:`strands`; they wrap on closed strands), as
+    ``frames.polyline_tangents`` (MODEL.md, "Notation and convention", k = 1): the
+    chord-length central difference h_b e_f + h_f e_b (e_f, e_b the unit chords forward and back,
+    h_f, h_b their lengths), the one-sided chord at an open end. ``has_previous``,
+    ``has_following``: whether the neighbour exists. Coincident points and cusps, which the bake
+    repairs, give the degenerate 0 here."""
+    with b.frame("t: chord-length central difference h_b e_f + h_f e_b"):
+        forward = [b.sub(f, c) for f, c in zip(following, x)]
+        backward = [b.sub(c, p) for p, c in zip(previous, x)]
+        h_f = b.name(b.sqrt(ndot(b, forward, forward)), "h_f")
+        h_b = b.name(b.sqrt(ndot(b, backward, backward)), "h_b")
+        w_f, w_b = b.div(h_b, h_f), b.div(h_f, h_b)  # h_b e_f = (h_b / h_f) (p_(i+1) - p_i)
+        central = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
+        t = [b.select(has_previous, f, b.select(has_following, k, c)) for f, k, c in zip(forward, backward, central)]
+        return [b.name(c, "t") for c in unit(b, t)]
+
+
+def strands(b, x):
+    """The strand structure at each point, as the bake reads Codim's curves: (the previous and the
+    following point's index, whether each exists). A strand whose last stored point ``x`` (n
+    scalars) equals its first is closed (Codim repeats a closed strand's first point at its end,
+    ``objects.close_strands``): its ends then take their neighbours across the seam, the points
+    before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
+    closing chord. Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``,
+    ``at_point``."""
+    with b.frame("the strand: neighbours, ends, closed"):
+        first, size = b.strand_first(), b.strand_size()
+        tip, _ = b.curve_offset(b.sub(size, 1.0), first)
+        closed = b.greater(size, 2.0)
+        for c in x:
+            closed = b.logical_and(closed, b.equal(b.at_point(c, tip), b.at_point(c, first)))
+        closed = b.name(closed, "closed")
+        previous, has_previous = b.curve_offset(-1.0)
+        following, has_following = b.curve_offset(1.0)
+        before_tip, _ = b.curve_offset(-1.0, tip)
+        after_first, _ = b.curve_offset(1.0, first)
+        previous = b.select(has_previous, b.select(closed, previous, before_tip), previous)
+        following = b.select(has_following, b.select(closed, following, after_first), following)
+        return (
+            (previous, b.logical_or(has_previous, closed)),
+            (following, b.logical_or(has_following, closed)),
+            (first, tip),
+        )
+
+
+def strand_tangent(b, x, structure):
+    """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
+    from :func:`strands`)."""
+    (previous, has_previous), (following, has_following), _ = structure
+    before = [b.at_point(c, previous) for c in x]
+    after = [b.at_point(c, following) for c in x]
+    return polyline_tangent(b, x, before, after, has_previous, has_following)
+
+
+def cross(b, x, y):
+    """x x y of two 3-vectors given as lists of scalars."""
+    return [
+        b.mul_add(x[1], y[2], b.mul(b.mul(x[2], y[1]), -1.0)),
+        b.mul_add(x[2], y[0], b.mul(b.mul(x[0], y[2]), -1.0)),
+        b.mul_add(x[0], y[1], b.mul(b.mul(x[1], y[0]), -1.0)),
+    ]
+
+
+def root_normal(b, tangents, grow):
+    """The unit root normal of a strand in 3-space (``ndview.fur_root_normals``): the cross
+    product of the root tangent plane's two pushed-forward rows ``tangents``, turned toward the
+    side ``grow`` (tip - root, 3-space) the strand grows to."""
+    with b.frame("n: the projected root plane's normal, toward the strand"):
+        normal = cross(b, tangents[0], tangents[1])
+        away = b.greater(0.0, ndot(b, normal, grow))
+        normal = [b.select(away, c, b.mul(c, -1.0)) for c in normal]
+        return [b.name(c, "n_root") for c in unit(b, normal)]
+
+
+def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE):
+    """The n-D view of a point of n-D fur: ``x`` (n scalars) its stored point, ``root_frame`` (2
+    lists of n) its strand's stored n-D root tangent plane (``ndstore.read_root_frame``).
+    Returns (rotated x, [n-D tangent of the rotated strand], 3-space point, [3-space tangent: the
+    polyline tangent of the projected strand], root normal (3), behind): what the bake lights,
+    the n-D tangent in n-space, the 3-space one and the root normal in 3-space."""
+    n = len(x)
+    structure = strands(b, x)
+    first, tip = structure[2]
+    with b.frame("the strand's root"):
+        root = [b.name(b.at_point(c, first), "x_root") for c in x]
+    rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
+    point, _, behind = project(b, rx, [], orthographic, d)
+    with b.frame("T in n-space: the rotated strand's polyline tangent"):
+        nd_tangent = strand_tangent(b, rx, structure)
+    with b.frame("T in 3-space: the projected strand's polyline tangent"):
+        tangent = strand_tangent(b, point, structure)
+    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
+    with b.frame("the strand's growth in 3-space: tip - root"):
+        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
+    normal = root_normal(b, root_tangents, grow)
+    return rx, [nd_tangent], point, [tangent], normal, behind

@@ -6,7 +6,9 @@ numbers, shape (1,) scalars, (3,) vectors and (4, 4) matrices (None, an unlinked
 the identity), so numpy's broadcasting mixes them as Geometry Nodes mixes fields and single values.
 A condition that is a single value picks its branch; a per-point one selects per point. Frames and
 labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the exact reference;
-float32 is Blender's precision.
+float32 is Blender's precision. ``strands`` (counts (S,), closed flags (S,) or a bool) gives
+per-point values the structure of curves for ``curve_offset``, ``strand_first``, ``strand_size`` and
+``at_point`` (the nodes' Offset Point in Curve, Points of Curve and Evaluate at Index).
 """
 
 import contextlib
@@ -15,8 +17,17 @@ import numpy as np
 
 
 class NumpyBuilder:
-    def __init__(self, dtype=np.float64):
+    def __init__(self, dtype=np.float64, strands=None):
         self.dtype = np.dtype(dtype)
+        self._strands = None
+        if strands is not None:
+            counts, cyclic = strands
+            counts = np.asarray(counts, dtype=np.int64)
+            cyclic = np.broadcast_to(np.asarray(cyclic, dtype=bool), counts.shape)
+            first = np.repeat(np.cumsum(counts) - counts, counts)
+            total = np.repeat(counts, counts)
+            closed = np.repeat(cyclic, counts)
+            self._strands = (first, total, closed, np.arange(len(first)) - first)
 
     def _a(self, x):
         if isinstance(x, np.ndarray) and x.dtype == bool:
@@ -32,6 +43,42 @@ class NumpyBuilder:
 
     def call(self, group, **inputs):
         return group.function(self, **inputs)
+
+    # curves: the strand structure of per-point values (indices are (N, 1) like any scalar)
+    def _topology(self):
+        if self._strands is None:
+            raise ValueError("this NumpyBuilder has no strands: give it strands=(counts, cyclic)")
+        return self._strands
+
+    def _index(self, index):
+        return np.rint(np.broadcast_to(self._a(index), (len(self._topology()[0]), 1))[:, 0]).astype(np.int64)
+
+    def strand_first(self):
+        """The index of the first point of each point's strand (Points of Curve)."""
+        return self._a(self._topology()[0][:, None])
+
+    def strand_size(self):
+        """The number of points of each point's strand."""
+        return self._a(self._topology()[1][:, None])
+
+    def curve_offset(self, offset, start=None):
+        """(the index of the point ``offset`` along the strand from ``start`` (default: each point),
+        whether it lies on the strand; wrapping on strands closed as Blender closes them, ``cyclic``):
+        Offset Point in Curve. Where it does not exist the index is ``start``'s."""
+        first, total, closed, _ = self._topology()
+        start = np.arange(len(first)) if start is None else self._index(start)
+        offset = self._index(offset)
+        base, size = first[start], total[start]
+        moved = start - base + offset
+        inside = (moved >= 0) & (moved < size)
+        valid = inside | closed[start]
+        index = np.where(valid, base + np.mod(moved, np.maximum(size, 1)), start)
+        return self._a(index[:, None]), valid[:, None]
+
+    def at_point(self, value, index):
+        """``value`` (per point) at the point ``index``: Evaluate at Index."""
+        value = self._a(value)
+        return value[self._index(index)] if value.ndim and value.shape[0] > 1 else value
 
     # scalars (and, elementwise, vectors)
     def add(self, a, b):

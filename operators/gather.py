@@ -11,9 +11,10 @@ with the frames of the drawn geometry: the evaluated vertex normals of a mesh, t
 tangents of the evaluated points of curves (a Codim object then loses its analytic frames in
 3-space, which no longer describe what is drawn; lit in n-space, n > 3, it keeps its n-D
 coordinates and the bake says that the drawn deformation is not lit). Fibres find their root
-normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndstore.ROOT_NORMAL``)
-and coat depths; hair attached to a surface (Blender's own, and Codim fur whose points deform)
-the surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
+normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndstore.ROOT_NORMAL``;
+n-D fur's as its View modifier draws them, pushed forward through the current view) and coat
+depths; hair attached to a surface (Blender's own, and Codim fur whose points deform) the
+surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
 (``codim_addon.fur.sampled_roots``), with depths measured from the strand's tip, as the live group
 samples them. An object whose evaluated points equal its data's (no modifiers, no shape keys, or
 ones that move nothing; Codim's own live-shading modifier never does) takes exactly the
@@ -105,9 +106,18 @@ def _cyclic(obj, curves):
     return flags
 
 
-def _read_fur(data):
-    """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
-    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+def _read_fur(obj):
+    """Raw root normals (N, 3) and coat depths (N,) or None, as stored; n-D fur drawn by the View
+    modifier (whose group pushes its root planes forward, ``view_nodes.draws_fibre_tangents``) has
+    its normals as the current view shows them (``ndview.fur_root_normals``), not the stored ones
+    of the view it was grown or last re-projected in."""
+    data = obj.data
+    depth = ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+    if ndview.needs_view(obj) and view_nodes.draws_fibre_tangents(obj):
+        normals = ndview.fur_root_normals(obj, ndview.drawn_positions(obj))
+        if normals is not None:
+            return normals, depth
+    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), depth
 
 
 @dataclass
@@ -218,7 +228,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         cyclic = _cyclic(obj, source)
         inputs += [offsets, cyclic]
         if lit.roots == shading_nodes.ROOT_STORED:
-            inputs += list(_read_fur(data))
+            inputs += list(_read_fur(obj))
         elif lit.roots == shading_nodes.ROOT_SURFACE:
             inputs += list(_surface_inputs(obj, source, depsgraph))
     key = (obj.name_full, obj.type, space, drawn is not None)

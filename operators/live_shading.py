@@ -160,8 +160,8 @@ def _check_strand_tangents(obj, data_changed):
 def _kept_frame(obj):
     """Whether the modifier lights ``obj`` with the tangents Codim keeps: Codim's analytic ones,
     or the strand tangents of hair whose positions they were computed from."""
-    if _analytic(obj):
-        return True
+    if _analytic(obj) or (_strands(obj) and view_nodes.draws_fibre_tangents(obj)):
+        return True  # n-D fur: its View modifier stores the strands' polyline tangents
     return (
         _strands(obj)
         and _kept.get(obj.data.session_uid) is not None
@@ -504,7 +504,7 @@ def _on_depsgraph_update(scene, depsgraph):
             if obj.type not in {"MESH", "CURVES"} or obj.library:
                 continue  # linked objects cannot be changed here
             if is_live(obj):
-                if _strands(obj):
+                if _strands(obj) and not view_nodes.draws_fibre_tangents(obj):
                     _check_strand_tangents(obj, obj.data in changed)
                 sync(obj, scene)
             elif obj.codim.live and not _toggling:

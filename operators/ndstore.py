@@ -71,8 +71,10 @@ CYCLIC = "codim_cyclic"
 MATERIAL_TAG = "codim_display"
 """Custom property marking Codim's display material (``materials``)."""
 
-_ROOT_FRAME = "codim_root_d{}_{}"
-"""n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""
+ROOT_FRAME = "codim_root_d{}_{}"
+"""n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain), which
+the View modifier's fur group reads."""
+_ROOT_FRAME = ROOT_FRAME
 POSITION = "codim_p{}"
 """Component i of the stored n-D point (FLOAT, POINT), which the View modifier reads."""
 DERIVATIVE = "codim_d{}_{}"

@@ -82,6 +82,7 @@ class NodeBuilder:
         self.groups = {} if groups is None else groups
         self._frames = []
         self.drivers = []
+        self._curve_nodes = {}
 
     # -------------------------------------------------------------------------------- structure
 
@@ -333,6 +334,48 @@ class NodeBuilder:
         if _constant(v):
             return tuple(float(c) for c in v)
         return tuple(self.node("ShaderNodeSeparateXYZ", [(0, v)]).outputs[:3])
+
+    # -------------------------------------------------------------------------------- curves
+
+    def at_point(self, value, index):
+        """``value`` (a field, evaluated on the points) at the point ``index``: Evaluate at Index."""
+        if _constant(value):
+            return value
+        kind = "FLOAT_VECTOR" if _kind(value) == "VECTOR" else "FLOAT"
+        node = self.node("GeometryNodeFieldAtIndex", data_type=kind, domain="POINT")
+        self.set(self.input(node, "Index"), index)
+        self.set(self.input(node, "Value"), value)
+        return self.output(node, "Value")
+
+    def _cached(self, key, make):
+        if key not in self._curve_nodes:
+            self._curve_nodes[key] = make()
+        return self._curve_nodes[key]
+
+    def _strand_points(self):
+        def make():
+            curve = self.node("GeometryNodeCurveOfPoint")
+            return self.node("GeometryNodePointsOfCurve", [("Curve Index", self.output(curve, "Curve Index"))])
+
+        return self._cached("points", make)
+
+    def strand_first(self):
+        """The index of the first point of each point's strand: Curve of Point, Points of Curve."""
+        return self.output(self._strand_points(), "Point Index")
+
+    def strand_size(self):
+        """The number of points of each point's strand."""
+        return self.output(self._strand_points(), "Total")
+
+    def curve_offset(self, offset, start=None):
+        """(the index of the point ``offset`` along the strand from ``start`` (default: each point),
+        whether it lies on the strand, or the strand is cyclic): Offset Point in Curve."""
+        key = ("offset", offset if _constant(offset) else offset.node.name, None if start is None else start.node.name)
+        node = self._cached(key, lambda: self.node("GeometryNodeOffsetPointInCurve"))
+        self.set(self.input(node, "Offset"), offset)
+        if start is not None:
+            self.set(self.input(node, "Point Index"), start)
+        return self.output(node, "Point Index"), self.output(node, "Is Valid Offset")
 
     def attribute(self, name, kind="FLOAT_VECTOR"):
         """The named attribute ``name`` of the geometry being evaluated (0 where it has none)."""

@@ -1,15 +1,19 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The "Codim View" modifier: the n-D view (and the n-space light) of a Codim n-D object as
 Geometry Nodes, first in its stack, so a file plays, re-lights and renders its n-D animation in any
-Blender, with or without Codim. Its group ("Codim View 4D surface", ...; one per n and kind,
-shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by ``node_builder``: it
-reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``), rotates them by
-the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``), projects
-them (perspective with the eye distance, or orthographic) to the positions Blender draws, keeps
-the pushed-forward tangents as ``ndstore.TANGENT`` (a curve's unit) for live shading in 3-space
-and flags points at or behind an eye (``ndstore.BEHIND``; they are drawn at the origin, never
-NaN). With "Lit in n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the
-n-D light.
+Blender, with or without Codim. Its group ("Codim View 4D surface", "... curve", "... fur"; one per
+n and kind, shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by
+``node_builder``: it reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``),
+rotates them by the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``),
+projects them (perspective with the eye distance, or orthographic) to the positions Blender draws,
+keeps the pushed-forward tangents as ``ndstore.TANGENT`` (a curve's unit) for live shading in
+3-space and flags points at or behind an eye (``ndstore.BEHIND``; they are drawn at the origin,
+never NaN). n-D fur keeps its
+n-D points but no derivatives: its group ("fur") stores the bake's polyline tangents of the
+projected strands and each strand's root normal, its stored n-D root tangent plane pushed forward
+(``nd_equations.fur_view``), which live shading's conditioning and coat read, and lights fibres in
+n-space by the polyline tangents of the rotated n-D strands. With "Lit in n-Space" on it also
+stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
 
 The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, ``projection`` and
 ``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
@@ -72,23 +76,46 @@ def inputs(n):
     )
 
 
+FUR = "fur"
+"""The kind of the group of n-D fur: strands with n-D points and no derivatives (``fur_view``)."""
+
+
 def _kind_name(k):
-    return {1: "curve", 2: "surface"}.get(k, f"k = {k}")
+    return {1: "curve", 2: "surface", FUR: FUR}.get(k, f"k = {k}")
 
 
 def group_name(n, k):
     return f"{GROUP_PREFIX} {n}D {_kind_name(k)}"
 
 
+def _read(b, n, k):
+    """The stored n-D point x and, for a k-manifold, its derivatives; for fur its strand's n-D root
+    tangent plane (CURVE domain, read on the points)."""
+    with b.frame("the stored n-D point and derivatives"):
+        x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
+        rows, name = (2, ndstore.ROOT_FRAME) if k == FUR else (k, ndstore.DERIVATIVE)
+        rows = [[b.attribute(name.format(j, i), "FLOAT") for i in range(n)] for j in range(rows)]
+    return x, rows
+
+
 def _function(n, k):
     def function(b, **g):
-        with b.frame("the stored n-D point and derivatives"):
-            x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
-            derivatives = [[b.attribute(ndstore.DERIVATIVE.format(j, i), "FLOAT") for i in range(n)] for j in range(k)]
+        x, rows = _read(b, n, k)
         orthographic, d = g[ORTHOGRAPHIC], g[EYE]
-        rx, rd, point, tangents, behind = nd_equations.view(
-            b, x=x, derivatives=derivatives, angles=[g[name] for name in planes(n)], orthographic=orthographic, d=d
-        )
+        angles = [g[name] for name in planes(n)]
+        normal = None
+        if k == FUR:
+            with b.frame("fur or curves: what the data keeps"):
+                fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
+                stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
+                kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
+            rx, rd, point, tangents, normal, behind = nd_equations.fur_view(
+                b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept
+            )
+        else:
+            rx, rd, point, tangents, behind = nd_equations.view(
+                b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
+            )
         geometry = g["Geometry"]
         with b.frame("what Blender draws: P and its tangents") if n > 3 else contextlib.nullcontext():
             if n > 3:  # in 3-space the object is drawn as its data
@@ -97,9 +124,11 @@ def _function(n, k):
                 geometry = geometry.outputs[0]
             for j, t in enumerate(tangents if n > 3 else ()):
                 t = b.combine(*t)
-                if k == 1:  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
+                if k in (1, FUR):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
                     t = b.unit(t)
                 geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
+            if normal is not None and n > 3:
+                geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
             if behind is not False:
                 geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)
@@ -131,7 +160,8 @@ def _store(b, geometry, name, value, kind):
 
 
 def description(n, k):
-    """The described group of the view of a k-manifold in n-space (an ``equations.Group``)."""
+    """The described group of the view of a k-manifold in n-space (an ``equations.Group``);
+    k = ``FUR`` for n-D fur."""
     return equations.Group(
         group_name(n, k),
         inputs=inputs(n),
@@ -142,7 +172,7 @@ def description(n, k):
 
 
 def view_group(n, k):
-    """The node group of the view of a k-manifold in n-space, built once (or found)."""
+    """The node group of the view of a k-manifold (or ``FUR``) in n-space, built once (or found)."""
     return node_builder.build_group(description(n, k), {})
 
 
@@ -201,11 +231,31 @@ def wanted_k(obj):
     return 1 if obj.type == "CURVES" else int(obj.codim.manifold_dimension)
 
 
+def is_fur(obj):
+    """Whether ``obj`` is n-D fur for the view: curves of kind 'FUR', or curves whose data keeps
+    n-D points but no derivatives (``codim_d0_*``); its group is the fur variant (``FUR``)."""
+    if obj.type != "CURVES":
+        return False
+    return obj.codim.kind == "FUR" or ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
+
+
+def _group_kind(obj):
+    return FUR if is_fur(obj) and int(obj.codim.ambient_dimension) > 3 else wanted_k(obj)
+
+
+def draws_fibre_tangents(obj):
+    """Whether ``obj``'s View modifier draws its strands' polyline tangents and root normals
+    (the fur group), so nothing needs to keep them in its data."""
+    mod = modifier(obj)
+    tree = mod.node_group if mod is not None else None
+    return tree is not None and str(tree.get(node_builder.GROUP_TAG, "")).endswith(f" {FUR}")
+
+
 def ensure(obj, values=None):
     """Give ``obj`` (a Codim n-D mesh or curves object, n > 3) its View modifier, first in the stack,
     with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
-    n, k = int(obj.codim.ambient_dimension), wanted_k(obj)
-    tree = view_group(n, k)
+    n = int(obj.codim.ambient_dimension)
+    tree = view_group(n, _group_kind(obj))
     mod = modifier(obj)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")

@@ -318,21 +318,26 @@ def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
     ndview = importlib.import_module(codim.__name__ + ".operators.ndview")
     expected, _ = ndview.project_object(obj)
     assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
-    # the surface's view re-projects the fur with it
+    # the surface's view re-projects the fur with it (its View modifier, driven by the surface's)
     surface.codim.rotation[0] = 0.7
     expected, _ = ndview.project_object(obj)
-    assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
+    assert np.allclose(nd.read_positions(_drawn(obj)), expected, atol=1e-5)
     depth = nd.read_attribute(obj.data, nd.COAT_DEPTH).reshape(-1, 3)
     assert np.allclose(depth, length * np.array([1.0, 0.5, 0.0]), atol=1e-4)
     normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)
     assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-5)
 
 
+def _drawn(obj):
+    """What Blender draws of ``obj``: its evaluated data (the View modifier's output)."""
+    bpy.context.view_layer.update()
+    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+
+
 def _projected_surface_normals_at(surface, points):
-    """Normals of the projected surface mesh (its faces' normals) at the surface vertex nearest
-    each point: an independent reference for the fur's root normals."""
-    mesh = surface.data
-    mesh.update()
+    """Normals of the projected surface mesh as drawn (its faces' normals) at the surface vertex
+    nearest each point: an independent reference for the fur's root normals."""
+    mesh = _drawn(surface)
     vertices = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertices.foreach_get("co", vertices)
     normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
@@ -355,7 +360,8 @@ def test_root_normals_of_4d_fur_follow_the_projected_surface(codim, fur, nd):
     grow = nd.read_positions(obj.data)[1::2] - roots()
     assert np.all(np.einsum("ij,ij->i", normal_before, grow) >= 0)  # turned to the side the strand grows
     surface.codim.rotation[0] = 0.9  # xw: the projected torus changes shape
-    normal_after = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)[::2]
+    roots = lambda: nd.read_positions(_drawn(obj))[::2]  # noqa: E731  (the View modifier draws it now)
+    normal_after = nd.read_attribute(_drawn(obj), nd.ROOT_NORMAL, 3)[::2]
     assert np.median(np.abs(np.einsum("ij,ij->i", normal_before, normal_after))) < 0.99
     agree = np.abs(np.einsum("ij,ij->i", normal_after, _projected_surface_normals_at(surface, roots())))
     assert np.median(agree) > 0.98
@@ -455,6 +461,6 @@ def test_every_writer_stores_unit_root_normals(codim, fur, nd):
     for obj in coats:
         normal = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3).astype(np.float64)
         assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-6), obj.name
-    surface.codim.rotation[0] = 0.9  # re-projected 4-D fur: its normals are written again
-    normal = nd.read_attribute(coats[1].data, nd.ROOT_NORMAL, 3).astype(np.float64)
+    surface.codim.rotation[0] = 0.9  # turned 4-D fur: its View modifier draws its normals
+    normal = nd.read_attribute(_drawn(coats[1]), nd.ROOT_NORMAL, 3).astype(np.float64)
     assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-6)

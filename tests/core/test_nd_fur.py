@@ -1,0 +1,58 @@
+"""n-D fur's view as ``nd_equations.fur_view`` describes it (the "Codim View ... fur" group), run
+by the numpy builder on strands: positions equal ``projection``'s, the 3-space and n-space tangents
+equal the bake's ``frames.polyline_tangents`` (open and closed strands, uneven spacing), and the
+root normals equal ``ndview.fur_root_normals``' recipe (pushed-forward root plane, crossed, turned
+toward the strand, unit)."""
+
+import numpy as np
+import pytest
+
+from codim_addon import frames, nd_equations, projection
+from codim_addon.numpy_builder import NumpyBuilder
+
+
+def _strands(rng, n, counts, closed):
+    strands = [rng.normal(size=(c, n)) * 0.5 for c in counts]
+    strands = [np.vstack([p, p[:1]]) if c else p for p, c in zip(strands, closed)]  # objects.close_strands
+    return np.vstack(strands), np.array([len(p) for p in strands])
+
+
+@pytest.mark.parametrize("n", [4, 5, 8])
+@pytest.mark.parametrize("mode", ["PERSPECTIVE", "ORTHOGRAPHIC"])
+def test_fur_view_equals_the_bake(n, mode):
+    rng = np.random.default_rng(n)
+    closed = np.array([False, False, False, True, True, False])
+    points, counts = _strands(rng, n, [2, 3, 5, 4, 6, 7], closed)
+    frame = rng.normal(size=(len(counts), 2, n))
+    angles = rng.normal(size=n * (n - 1) // 2)
+    b = NumpyBuilder(strands=(counts, False))
+    x = [points[:, i : i + 1] for i in range(n)]
+    rows = [[np.repeat(frame[:, j, i], counts)[:, None] for i in range(n)] for j in range(2)]
+    rx, nd_t, point, t, normal, _ = nd_equations.fur_view(
+        b, x=x, root_frame=rows, angles=list(angles), orthographic=mode == "ORTHOGRAPHIC", d=6.0
+    )
+    R = projection.rotation_matrix(n, angles)
+    rotated = projection.rotate(points, R)
+    projected = projection.project(rotated, None, mode=mode, distance=6.0).points
+    assert np.allclose(np.hstack(rx), rotated, atol=1e-12)
+    assert np.allclose(np.hstack(point), projected, atol=1e-12)
+    expected, _ = frames.polyline_tangents(projected, counts, closed)
+    assert np.allclose(np.hstack(t[0]), expected[:, 0], atol=1e-12)
+    expected, _ = frames.polyline_tangents(rotated, counts, closed)
+    assert np.allclose(np.hstack(nd_t[0]), expected[:, 0], atol=1e-12)
+    starts = np.cumsum(counts) - counts
+    pushed = projection.project(rotated[starts], projection.rotate(frame, R), mode=mode, distance=6.0).tangents
+    expected = np.cross(pushed[:, 0], pushed[:, 1])
+    grow = projected[starts + counts - 1] - projected[starts]
+    expected[np.einsum("ij,ij->i", expected, grow) < 0] *= -1.0
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    assert np.allclose(np.hstack(normal), np.repeat(expected, counts, axis=0), atol=1e-12)
+
+
+def test_flipping_the_root_normal_matters():
+    """The orientation is what the strand's growth says, not the cross product's sign."""
+    b = NumpyBuilder()
+    tangents = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    up = nd_equations.root_normal(b, tangents, [0.0, 0.0, 2.0])
+    down = nd_equations.root_normal(b, tangents, [0.0, 0.0, -2.0])
+    assert np.allclose(np.ravel(up), [0, 0, 1]) and np.allclose(np.ravel(down), [0, 0, -1])
