@@ -250,25 +250,33 @@ def root_normal(b, tangents, grow):
         return [b.name(c, "n_root") for c in unit(b, normal)]
 
 
-def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE):
+def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None):
     """The n-D view of a point of n-D fur: ``x`` (n scalars) its stored point, ``root_frame`` (2
     lists of n) its strand's stored n-D root tangent plane (``ndstore.read_root_frame``).
-    Returns (rotated x, [n-D tangent of the rotated strand], 3-space point, [3-space tangent: the
-    polyline tangent of the projected strand], root normal (3), behind): what the bake lights,
-    the n-D tangent in n-space, the 3-space one and the root normal in 3-space."""
+    Returns (rotated x, [n-D tangent of the rotated strand], 3-space point, [3-space tangent],
+    root normal (3), behind): what the bake lights, the n-D tangent in n-space, the 3-space
+    tangent and the root normal in 3-space. The 3-space tangent is the polyline tangent of the
+    projected strand where ``fur`` (a condition: the bake lights fur by the tangents of what is
+    drawn), else the n-D tangent pushed forward (the bake's analytic path for curves without
+    derivatives, ``ndview.projected_frames``); both are the strand's direction on straight strands.
+    ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
+    its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)
     structure = strands(b, x)
     first, tip = structure[2]
     with b.frame("the strand's root"):
         root = [b.name(b.at_point(c, first), "x_root") for c in x]
     rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
-    point, _, behind = project(b, rx, [], orthographic, d)
     with b.frame("T in n-space: the rotated strand's polyline tangent"):
         nd_tangent = strand_tangent(b, rx, structure)
+    point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
-        tangent = strand_tangent(b, point, structure)
+        polyline = strand_tangent(b, point, structure)
+        tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
     _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
     with b.frame("the strand's growth in 3-space: tip - root"):
         grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
     normal = root_normal(b, root_tangents, grow)
+    if stored_normal is not None:
+        normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]
     return rx, [nd_tangent], point, [tangent], normal, behind

@@ -381,6 +381,11 @@ class NodeBuilder:
         """The named attribute ``name`` of the geometry being evaluated (0 where it has none)."""
         return self.node("GeometryNodeInputNamedAttribute", [("Name", name)], data_type=kind).outputs[0]
 
+    def exists(self, name):
+        """Whether the geometry being evaluated has the attribute ``name``."""
+        node = self.node("GeometryNodeInputNamedAttribute", [("Name", name)], data_type="FLOAT")
+        return self.output(node, "Exists")
+
     def dot(self, a, b):
         return self._vec("dot", "DOT_PRODUCT", a, b)
 

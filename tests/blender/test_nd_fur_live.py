@@ -144,3 +144,67 @@ def test_bake_reads_the_root_normals_of_the_current_view(mods):
     baked, _ = mods.bake.compute(fur, scene)
     live = _attribute(_evaluated(fur), mods.ndstore.SHADING, 4)[0]
     assert np.abs(live - baked).max() <= LEVEL
+
+
+def test_bent_fur_takes_the_bakes_chord_length_tangents(mods, engine):
+    """Strands bent in n-space, their points unevenly spaced: the group's tangents are the bake's
+    chord-length central differences (not the chord bisectors), and live equals the bake."""
+    scene = bpy.context.scene
+    torus, fur = _coat(mods)
+    points, _ = mods.ndstore.read_nd(fur.data, 4)
+    strands = points.reshape(-1, 4, 4)
+    s = np.array([0.0, 0.15, 0.55, 1.0])[None, :, None]  # uneven steps along each strand
+    grow = strands[:, -1:] - strands[:, :1]
+    bend = np.roll(grow, 1, axis=2) * 0.8  # a direction across the strand
+    mods.ndstore.write_nd_points(fur.data, (strands[:, :1] + s * grow + s**2 * bend).reshape(-1, 4))
+    fur.data.update_tag()
+    for frame in (1, 20, 1):
+        positions, data, _ = _check_frame(mods, scene, fur, frame, "3-space, bent")
+        tangents, _ = _attribute(data, mods.ndstore.TANGENT.format(0), 3)
+        expected, _ = engine.frames.polyline_tangents(positions, mods.objects.curve_counts(fur.data), False)
+        assert np.abs(tangents - expected[:, 0]).max() < 1e-4
+    inner = expected.reshape(-1, 4, 3)[:, 1]
+    chords = np.diff(positions.reshape(-1, 4, 3), axis=1)
+    plain = chords[:, 0] / np.linalg.norm(chords[:, 0], axis=1, keepdims=True)
+    plain += chords[:, 1] / np.linalg.norm(chords[:, 1], axis=1, keepdims=True)
+    plain /= np.linalg.norm(plain, axis=1, keepdims=True)
+    assert np.abs(inner - plain).max() > 0.05  # the weighting matters on these strands
+
+
+def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
+    """Curves that keep n-D points but no derivatives (and no root normals) get the fur group too:
+    closed strands (the first point repeated at the end) take their tangents across the seam, the
+    3-space tangents are the n-D polyline tangents pushed forward, as the bake lights them, and lit
+    in n-space live equals the bake."""
+    scene = bpy.context.scene
+    _scene()
+    t = np.linspace(0.0, 2.0 * np.pi, 40, endpoint=False) ** 1.1  # uneven spacing
+    t = t * (2.0 * np.pi / t[-1]) * 39 / 40
+    nd = np.stack([np.cos(t), np.sin(t), 0.6 * np.cos(3 * t), 0.6 * np.sin(2 * t)], axis=1)
+    shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    obj = mods.objects.new_curves_object("Loop", shown, [len(t)], 0.01, nd_points=nd, cyclic=True)
+    assert mods.ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
+    mods.ndview.mark_projected(obj)
+    assert mods.view_nodes.modifier(obj).node_group.name.startswith("Codim View 4D fur")
+    obj.codim.k_specular, obj.codim.space = 0.3, "PROJECTED"
+    obj.codim.live = True
+    assert obj.codim.live, obj.codim.note
+    for frame, angle in ((1, 0.0), (10, 0.8)):
+        obj.codim.rotation[3] = angle
+        obj.keyframe_insert("codim.rotation", index=3, frame=frame)
+    for frame in (1, 10, 4, 1):
+        scene.frame_set(frame)
+        data = _evaluated(obj)
+        positions = np.empty(len(data.points) * 3, dtype=np.float32)
+        data.position_data.foreach_get("vector", positions)
+        expected, _ = mods.ndview.project_object(obj, with_tangents=False)
+        assert np.abs(positions.reshape(-1, 3) - expected).max() <= 1e-5 * np.abs(expected).max()
+        tangents, _ = _attribute(data, mods.ndstore.TANGENT.format(0), 3)
+        _, expected = mods.ndview.projected_frames(obj)
+        expected = expected[:, 0] / np.linalg.norm(expected[:, 0], axis=1, keepdims=True)
+        tangents = tangents / np.linalg.norm(tangents, axis=1, keepdims=True)
+        assert np.abs(tangents - expected).max() < 1e-4, f"frame {frame}: tangents"
+        assert np.allclose(tangents[0], tangents[-1], atol=1e-5)  # the seam: one point twice
+    obj.codim.space = "AMBIENT"
+    for frame in (10, 1):
+        _check_frame(mods, scene, obj, frame, "closed curve, n-space")

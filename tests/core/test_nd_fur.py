@@ -56,3 +56,32 @@ def test_flipping_the_root_normal_matters():
     up = nd_equations.root_normal(b, tangents, [0.0, 0.0, 2.0])
     down = nd_equations.root_normal(b, tangents, [0.0, 0.0, -2.0])
     assert np.allclose(np.ravel(up), [0, 0, 1]) and np.allclose(np.ravel(down), [0, 0, -1])
+
+
+def test_curves_without_derivatives_push_their_nd_tangents_forward():
+    """Not fur (no stored root normals): the 3-space tangent is the n-D polyline tangent pushed
+    forward, as the bake's analytic path lights curves without derivatives; a strand without a
+    root plane keeps its stored root normal."""
+    rng = np.random.default_rng(3)
+    n = 5
+    points, counts = _strands(rng, n, [4, 6, 3], [False, True, False])
+    angles = rng.normal(size=n * (n - 1) // 2)
+    b = NumpyBuilder(strands=(counts, False))
+    x = [points[:, i : i + 1] for i in range(n)]
+    stored = [np.full((len(points), 1), c) for c in (0.0, 0.6, 0.8)]
+    rows = [[np.zeros((len(points), 1))] * n] * 2
+    _, _, _, t, normal, _ = nd_equations.fur_view(
+        b,
+        x=x,
+        root_frame=rows,
+        angles=list(angles),
+        orthographic=False,
+        d=6.0,
+        fur=False,
+        stored_normal=(stored, False),
+    )
+    rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
+    nd_t, _ = frames.polyline_tangents(rotated, counts, [False, True, False])
+    expected = projection.project(rotated, nd_t, mode="PERSPECTIVE", distance=6.0).tangents
+    assert np.allclose(np.hstack(t[0]), expected[:, 0], atol=1e-12)
+    assert np.allclose(np.hstack(normal), np.hstack(stored))
