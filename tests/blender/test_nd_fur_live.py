@@ -174,8 +174,8 @@ def test_bent_fur_takes_the_bakes_chord_length_tangents(mods, engine):
 def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     """Curves that keep n-D points but no derivatives (and no root normals) get the fur group too:
     closed strands (the first point repeated at the end) take their tangents across the seam, the
-    3-space tangents are the n-D polyline tangents pushed forward, as the bake lights them, and lit
-    in n-space live equals the bake."""
+    3-space tangents are the n-D polyline tangents pushed forward, as the bake lights them, and live
+    equals the bake in 3-space and in n-space."""
     scene = bpy.context.scene
     _scene()
     t = np.linspace(0.0, 2.0 * np.pi, 40, endpoint=False) ** 1.1  # uneven spacing
@@ -205,6 +205,7 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
         tangents = tangents / np.linalg.norm(tangents, axis=1, keepdims=True)
         assert np.abs(tangents - expected).max() < 1e-4, f"frame {frame}: tangents"
         assert np.allclose(tangents[0], tangents[-1], atol=1e-5)  # the seam: one point twice
+        _check_frame(mods, scene, obj, frame, "closed curve")
     obj.codim.space = "AMBIENT"
     for frame in (10, 1):
         _check_frame(mods, scene, obj, frame, "closed curve, n-space")
