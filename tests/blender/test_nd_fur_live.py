@@ -171,10 +171,11 @@ def test_bent_fur_takes_the_bakes_chord_length_tangents(mods, engine):
     assert np.abs(inner - plain).max() > 0.05  # the weighting matters on these strands
 
 
-def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods, engine):
+def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     """Curves that keep n-D points but no derivatives (and no root normals) get the fur group too:
-    closed strands (the first point repeated at the end) take their tangents across the seam, and
-    the 3-space tangents are the n-D polyline tangents pushed forward, as the bake lights them."""
+    closed strands (the first point repeated at the end) take their tangents across the seam, the
+    3-space tangents are the n-D polyline tangents pushed forward, as the bake lights them, and live
+    equals the bake in 3-space and in n-space."""
     scene = bpy.context.scene
     _scene()
     t = np.linspace(0.0, 2.0 * np.pi, 40, endpoint=False) ** 1.1  # uneven spacing
@@ -194,17 +195,16 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods, eng
     for frame in (1, 10, 4, 1):
         scene.frame_set(frame)
         data = _evaluated(obj)
+        positions = np.empty(len(data.points) * 3, dtype=np.float32)
+        data.position_data.foreach_get("vector", positions)
+        expected, _ = mods.ndview.project_object(obj, with_tangents=False)
+        assert np.abs(positions.reshape(-1, 3) - expected).max() <= 1e-5 * np.abs(expected).max()
         tangents, _ = _attribute(data, mods.ndstore.TANGENT.format(0), 3)
         _, expected = mods.ndview.projected_frames(obj)
         expected = expected[:, 0] / np.linalg.norm(expected[:, 0], axis=1, keepdims=True)
         tangents = tangents / np.linalg.norm(tangents, axis=1, keepdims=True)
         assert np.abs(tangents - expected).max() < 1e-4, f"frame {frame}: tangents"
         assert np.allclose(tangents[0], tangents[-1], atol=1e-5)  # the seam: one point twice
-        for ks in (True, False):
-            obj.codim.condition = ks
-            live, _ = _attribute(_evaluated(obj), mods.ndstore.SHADING, 4)
-            baked, _ = mods.bake.compute(obj, scene)
-            print("DEBUG", ks, np.abs(live - baked).max(), obj.matrix_world.translation[:], obj.codim.condition)
         _check_frame(mods, scene, obj, frame, "closed curve")
     obj.codim.space = "AMBIENT"
     for frame in (10, 1):
