@@ -46,7 +46,7 @@ MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
 AMBIENT_NOTE = (
-    "lit in its own 3-space: Live lights Codim n-D objects in n-space and others in the scene's 3-space; "
+    "lit in n-space, its own: Live lights Codim's objects there and others in the scene's 3-space; "
     "bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
 )
 

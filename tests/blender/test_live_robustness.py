@@ -138,11 +138,11 @@ def test_applying_or_removing_the_modifier_turns_live_off_and_says_so(mods, how)
 
 
 def test_an_object_that_can_no_longer_be_live_is_unticked_with_its_reason(mods):
-    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=8)
+    bpy.ops.mesh.primitive_torus_add()
     torus = bpy.context.active_object
     torus.codim.live = True
     assert mods.live_shading.is_live(torus)
-    torus.codim.space = "AMBIENT"  # a 3-D object in its own space: the bake lights it
+    torus.codim.space = "AMBIENT"  # an ordinary mesh in its own space: the bake lights it
     bpy.context.view_layer.update()
     assert not torus.codim.live and not torus.modifiers
     assert torus.codim.note == f"Live off: {mods.live_shading.AMBIENT_NOTE}"

@@ -583,8 +583,8 @@ def test_settings_reach_the_modifier(mods):
 # what cannot be live, the stack, undo
 
 
-def test_3d_objects_lit_in_their_own_space_are_not_live_nd_objects_are(mods):
-    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=12)
+def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(mods):
+    bpy.ops.mesh.primitive_torus_add()
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
     assert mods.live_shading.why_not_live(torus) == mods.live_shading.AMBIENT_NOTE
@@ -592,13 +592,14 @@ def test_3d_objects_lit_in_their_own_space_are_not_live_nd_objects_are(mods):
     torus.codim.live = True
     assert not torus.codim.live and not mods.live_shading.is_live(torus)
     assert "n-space" in torus.codim.note
-    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=12)
-    clifford = bpy.context.active_object
-    clifford.codim.space = "AMBIENT"
-    assert mods.live_shading.why_not_live(clifford) is None
-    clifford.codim.live = True
-    assert mods.live_shading.is_live(clifford)
-    assert_close(live_colours(clifford), baked(mods, clifford))
+    for dimension in (3, 4):  # Codim's objects are lit by their View modifier
+        bpy.ops.codim.add_torus(dimension=dimension, resolution_u=12, resolution_v=12)
+        clifford = bpy.context.active_object
+        clifford.codim.space = "AMBIENT"
+        assert mods.live_shading.why_not_live(clifford) is None
+        clifford.codim.live = True
+        assert mods.live_shading.is_live(clifford)
+        assert_close(live_colours(clifford), baked(mods, clifford))
 
 
 def test_a_modifier_added_after_it_is_reported_and_moved_last(mods):
