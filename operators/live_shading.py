@@ -272,7 +272,7 @@ def _sync_view(obj):
     if view is None or view.node_group is None:
         return False
     settings = obj.codim
-    values = {name: value for name, value in inputs(obj).items() if name in view_nodes.MATERIAL}
+    values = {name: value for name, value in inputs(obj).items() if name in (*view_nodes.MATERIAL, "Self-Shadowing")}
     k, n = view_nodes.wanted_k(obj), settings.ambient_dimension
     values["Exponent"] = model.diffuse_exponent(settings.compensation, settings.exponent, k, n)
     values[view_nodes.LIT] = settings.space == "AMBIENT" and modifier(obj) is not None

@@ -43,6 +43,7 @@ MATERIAL = ("Color", "Ambient", "Diffuse", "Specular", "Shininess", "Specular Co
 """The live modifier's inputs that the n-space light takes too (``shading_nodes.INPUTS``)."""
 
 ORTHOGRAPHIC, EYE, LIT, STRENGTH = "Orthographic", "Eye Distance", "Lit in n-Space", "Light Strength"
+SELF_SHADOWING = "Self-Shadowing"
 
 
 def light_name(i):
@@ -62,7 +63,7 @@ def inputs(n):
     light = [
         (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} {toward}", _ANY) for i in range(n)
     ]
-    material = [item for item in shading_nodes.INPUTS if item[0] in MATERIAL]
+    material = [item for item in shading_nodes.INPUTS if item[0] in MATERIAL or (n == 3 and item[0] == SELF_SHADOWING)]
     return (
         _GEOMETRY,
         *angles,
@@ -141,14 +142,28 @@ def _function(n, k):
             "C_s": g["Specular Color"],
             "p": g["Exponent"],
         }
-        colour = nd_equations.shade(
-            b, frame=frame, v=v, light=[g[light_name(i)] for i in range(n)], intensity=g[STRENGTH], material=material
-        )
+        light = [g[light_name(i)] for i in range(n)]
+        intensity = g[STRENGTH]
+        if (n, k) == (3, 2):  # a surface of codimension 1 shadows itself, as the bake lights it
+            intensity = b.mul(intensity, _one_sided(b, frame, light, g[SELF_SHADOWING]))
+        colour = nd_equations.shade(b, frame=frame, v=v, light=light, intensity=intensity, material=material)
         with b.frame("lit in n-space: codim_shading"):
             lit = _store(b, geometry, ndstore.SHADING, colour, "FLOAT_COLOR")
             return {"Geometry": b.select(g[LIT], geometry, lit)}
 
     return function
+
+
+def _one_sided(b, frame, light, self_shadowing):
+    """w = [n . l > 0] with Self-Shadowing on (eq. 6a), n the unit normal of the tangent rows
+    turned to the side of Blender's vertex normal (which follows the face winding: outward on a
+    closed surface, as ``gather.outward`` turns the bake's); else 1."""
+    with b.frame("eq. 6a: a closed surface lit on its outward side"):
+        normal = b.unit(b.cross(b.combine(*frame[0]), b.combine(*frame[1])))
+        vertex = b.node("GeometryNodeInputNormal").outputs[0]
+        outward = b.select(b.greater(0.0, b.dot(normal, vertex)), normal, b.vscale(normal, -1.0))
+        lit = equations.one_sided(b, b.dot(outward, b.unit(b.combine(*light))))
+        return b.name(b.select(self_shadowing, 1.0, lit), "w")
 
 
 def _store(b, geometry, name, value, kind):
