@@ -22,7 +22,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import ndstore
+from . import ndstore, view_nodes
 
 MAX_DIMENSION = 8
 """Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
@@ -36,20 +36,12 @@ MAX_PLANES = MAX_DIMENSION * (MAX_DIMENSION - 1) // 2
 # of the same name kept them, so older files' values are found there (``ndstore.saved``).
 
 
-def _view_modifier(self):
-    from . import view_nodes
-
-    return view_nodes.modifier(self.id_data)
-
-
 def _get_rotation(self):
-    mod = _view_modifier(self)
+    mod = view_nodes.modifier(self.id_data)
     angles = [0.0] * MAX_PLANES
     if mod is None:
         saved = ndstore.saved(self, "rotation", angles)
         return [float(a) for a in list(saved)[:MAX_PLANES]] + [0.0] * (MAX_PLANES - len(saved))
-    from . import view_nodes
-
     n = int(self.ambient_dimension)
     values = view_nodes.view_values(mod, n)[0]
     angles[: len(values)] = [float(a) for a in values]
@@ -57,53 +49,35 @@ def _get_rotation(self):
 
 
 def _set_rotation(self, values):
-    mod = _view_modifier(self)
+    mod = view_nodes.modifier(self.id_data)
     if mod is None:
         ndstore.save(self, "rotation", [float(a) for a in values])
         return
-    from ..codim_addon.projection import plane_names
-    from . import view_nodes
-
-    for name, value in zip(plane_names(int(self.ambient_dimension)), values):
+    for name, value in zip(view_nodes.planes(int(self.ambient_dimension)), values):
         view_nodes.write(mod, name, float(value))
 
 
-def _get_projection(self):
-    mod = _view_modifier(self)
-    if mod is None:
-        return int(ndstore.saved(self, "projection", 0))
-    from . import view_nodes
+def _view_input(key, name, default, kind):
+    """get and set of a view setting kept as the View modifier's input ``name`` (as ``kind``); an
+    object without the modifier keeps it stored as ``key``."""
 
-    return 1 if view_nodes.read(mod, view_nodes.ORTHOGRAPHIC, False) else 0
+    def get(self):
+        mod = view_nodes.modifier(self.id_data)
+        value = ndstore.saved(self, key, default) if mod is None else view_nodes.read(mod, name, default)
+        return type(default)(value)
 
+    def set(self, value):
+        mod = view_nodes.modifier(self.id_data)
+        if mod is None:
+            ndstore.save(self, key, type(default)(value))
+        else:
+            view_nodes.write(mod, name, kind(value))
 
-def _set_projection(self, value):
-    mod = _view_modifier(self)
-    if mod is None:
-        ndstore.save(self, "projection", int(value))
-        return
-    from . import view_nodes
-
-    view_nodes.write(mod, view_nodes.ORTHOGRAPHIC, bool(value))
-
-
-def _get_eye(self):
-    mod = _view_modifier(self)
-    if mod is None:
-        return float(ndstore.saved(self, "eye_distance", 4.0))
-    from . import view_nodes
-
-    return float(view_nodes.read(mod, view_nodes.EYE, 4.0))
+    return get, set
 
 
-def _set_eye(self, value):
-    mod = _view_modifier(self)
-    if mod is None:
-        ndstore.save(self, "eye_distance", float(value))
-        return
-    from . import view_nodes
-
-    view_nodes.write(mod, view_nodes.EYE, float(value))
+_get_projection, _set_projection = _view_input("projection", view_nodes.ORTHOGRAPHIC, 0, bool)
+_get_eye, _set_eye = _view_input("eye_distance", view_nodes.EYE, 4.0, float)
 
 
 def _view_changed(self, context):
@@ -113,8 +87,6 @@ def _view_changed(self, context):
 
 
 def _get_light(self):
-    from . import view_nodes
-
     scene = self.id_data
     value = scene.get(ndstore.LIGHT)
     if value is None:
@@ -123,8 +95,6 @@ def _get_light(self):
 
 
 def _set_light(self, values):
-    from . import view_nodes
-
     view_nodes.ensure_light(self.id_data)
     self.id_data[ndstore.LIGHT] = [float(c) for c in values]
 
@@ -135,8 +105,6 @@ def _get_strength(self):
 
 
 def _set_strength(self, value):
-    from . import view_nodes
-
     view_nodes.ensure_light(self.id_data)
     self.id_data[ndstore.LIGHT_STRENGTH] = float(value)
 

@@ -60,6 +60,23 @@ INPUTS = (
     ("UV Map", "STRING", "UVMap", "The surface's UV map that surface_uv_coordinate refers to"),
 )
 
+MATERIAL = {
+    "Color": "C",
+    "Ambient": "k_a",
+    "Diffuse": "k_d",
+    "Specular": "k_s",
+    "Shininess": "e",
+    "Specular Color": "C_s",
+    "Exponent": "p",
+}
+"""The inputs that are the material, and MODEL.md's names for them."""
+
+
+def material_of(g):
+    """The material of a group's inputs ``g`` by MODEL.md's names (``equations.shade``'s ``material``)."""
+    return {symbol: g[name] for name, symbol in MATERIAL.items()}
+
+
 NSPACE = "n-Space"
 _NSPACE = (NSPACE, "BOOLEAN", False, "Lit in n-space: keep the colour the Codim View modifier stores")
 
@@ -240,16 +257,7 @@ def _sum(scene, lamps):
         if any(lamp.data.type != "SUN" for lamp in lamps):
             centre = _centre(b, g["Geometry"], M)
         roots = b.logical_and(fibre, b.greater(g["Root Normals"], 0.5))
-        material = {
-            "C": g["Color"],
-            "k_a": g["Ambient"],
-            "k_d": g["Diffuse"],
-            "k_s": g["Specular"],
-            "e": g["Shininess"],
-            "C_s": g["Specular Color"],
-            "p": g["Exponent"],
-            "Root Normals": roots,
-        }
+        material = {**material_of(g), "Root Normals": roots}
         colour = equations.shade(
             b,
             P=P,

@@ -39,7 +39,7 @@ DEFAULT_LIGHT = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
 _GEOMETRY = ("Geometry", "GEOMETRY", None)
 _ANGLE = {"subtype": "ANGLE", "min_value": -3.4028234663852886e38}
 _ANY = {"min_value": -3.4028234663852886e38}
-MATERIAL = ("Color", "Ambient", "Diffuse", "Specular", "Shininess", "Specular Color", "Exponent")
+MATERIAL = tuple(shading_nodes.MATERIAL)
 """The live modifier's inputs that the n-space light takes too (``shading_nodes.INPUTS``)."""
 
 ORTHOGRAPHIC, EYE, LIT, STRENGTH = "Orthographic", "Eye Distance", "Lit in n-Space", "Light Strength"
@@ -133,15 +133,7 @@ def _function(n, k):
                 geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)
         v = nd_equations.view_direction(b, rx, orthographic, d)
-        material = {
-            "C": g["Color"],
-            "k_a": g["Ambient"],
-            "k_d": g["Diffuse"],
-            "k_s": g["Specular"],
-            "e": g["Shininess"],
-            "C_s": g["Specular Color"],
-            "p": g["Exponent"],
-        }
+        material = shading_nodes.material_of(g)
         light = [g[light_name(i)] for i in range(n)]
         intensity = g[STRENGTH]
         if (n, k) == (3, 2):  # a surface of codimension 1 shadows itself, as the bake lights it
