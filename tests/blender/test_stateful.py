@@ -20,7 +20,10 @@ and undo and redo move along them with ``ed.undo_history`` (see test_undo.py).""
 
 import collections
 import os
+import pickle
 import re
+import subprocess
+import sys
 import tempfile
 
 import bpy
@@ -34,7 +37,19 @@ SHADING = "codim_shading"
 SOAK = int(os.environ.get("CODIM_SOAK", "0") or 0)
 REASONS = collections.Counter()
 """The refusals met, by message with names and numbers left out (printed by the soak run)."""
-FIGURES = {"sequences": 0, "steps": 0, "bakes": 0, "refusals": 0, "reopened": 0}
+FIGURES = {
+    "sequences": 0,
+    "steps": 0,
+    "bakes": 0,
+    "refusals": 0,
+    "reopened": 0,
+    "without_codim": 0,
+    "nd_checks": 0,
+    "fold_points": 0,
+}
+WITHOUT_CODIM_EVERY = int(os.environ.get("CODIM_WITHOUT_EVERY", "4") or 4)
+"""Every this many saves of a file with n-D objects, the file is also opened without Codim."""
+SAVES_WITH_VIEWS = [0]
 
 ADDERS = [
     ("add_torus", {"dimension": 4, "resolution_u": 12, "resolution_v": 10}),
@@ -82,6 +97,22 @@ SETTINGS = [
     ("eye_distance", st.sampled_from([0.01, 1.0, 4.0, 1e3])),
     ("projection", st.sampled_from(["PERSPECTIVE", "ORTHOGRAPHIC"])),
 ]
+ND_ADDERS = [
+    ("add_torus", {"dimension": 4, "resolution_u": 12, "resolution_v": 10}),
+    ("add_torus_curve", {"dimension": 4, "samples": 48}),
+]
+EYES = [0.3, 0.7, 0.72, 0.9, 1.0, 1.1, 2.0, 4.0, 1e3]
+"""Eye distances: the Clifford torus and its curve lie on the unit 3-sphere, so below 1 an n-D turn
+can put points at or behind the eye (and near 1 near it)."""
+LIGHTS = [
+    (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
+    (-0.3, 0.2, 0.1, -0.9, 0.5, 0.0, 0.0, 0.0),
+    (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+    (0.0,) * 8,
+]
+"""Directions toward the n-D light: the default, along w, mixed, along an axis a 4-D object does not
+have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
@@ -109,6 +140,11 @@ def _select(names):
     layer.objects.active = layer.objects[names[0]] if names else None
 
 
+def _reason(text):
+    """A refusal's message with names and numbers left out."""
+    return re.sub(r"'[^']*'", "'…'", re.sub(r"[\d.,]+", "#", text))[:90]
+
+
 def _run(operator, **kwargs):
     """Run a Codim operator as the interface does: its result, or CANCELLED for a reported error
     (anything else, a traceback above all, fails the test)."""
@@ -117,7 +153,7 @@ def _run(operator, **kwargs):
     except RuntimeError as error:
         text = str(error)
         assert text.startswith("Error:") and "Traceback" not in text, text
-        REASONS[re.sub(r"'[^']*'", "'…'", re.sub(r"[\d.,]+", "#", text.split(":", 1)[1]))[:90]] += 1
+        REASONS[_reason(text.split(":", 1)[1])] += 1
         return {"CANCELLED"}
 
 
@@ -139,6 +175,145 @@ def _drawn(obj, depsgraph):
     values = np.empty(len(attribute.data) * 4, dtype=np.float32)
     attribute.data.foreach_get("color", values)
     return values.reshape(-1, 4), count
+
+
+def _evaluated(obj, depsgraph, name, key, width, dtype=np.float32):
+    data = obj.evaluated_get(depsgraph).data
+    attribute = data.attributes.get(name) if data is not None else None
+    if attribute is None or attribute.domain != "POINT":
+        return None
+    values = np.empty(len(attribute.data) * width, dtype=dtype)
+    attribute.data.foreach_get(key, values)
+    return values.reshape(-1, width) if width > 1 else values
+
+
+def _views():
+    """Names of the Codim n-D objects their "Codim View" modifier draws."""
+    mods = FIXTURES["mods"]
+    return [
+        n
+        for n in _objects()
+        if mods.ndview.needs_view(bpy.data.objects[n]) and mods.view_nodes.modifier(bpy.data.objects[n]) is not None
+    ]
+
+
+def _owners():
+    """The n-D objects with a view of their own (not fur seen through its surface's)."""
+    ndview = FIXTURES["mods"].ndview
+    return [n for n in _views() if ndview.view_owner(bpy.data.objects[n]) == bpy.data.objects[n]]
+
+
+def _expected_view(obj):
+    """Codim's projection of ``obj``'s stored n-D points: (positions (N, 3), behind (N,) bool);
+    ``ndview.project_object`` where no point is at or behind an eye."""
+    ndview, projection = FIXTURES["mods"].ndview, FIXTURES["engine"].projection
+    n = obj.codim.ambient_dimension
+    points, _ = FIXTURES["mods"].ndstore.read_nd(obj.data, n)
+    angles, mode, distance = ndview.view_settings(obj)
+    rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
+    result = projection.project(rotated, None, mode=mode, distance=distance, on_behind="mask")
+    if not result.behind.any():
+        return ndview.project_object(obj, with_tangents=False)[0], result.behind
+    return result.points, result.behind
+
+
+def _folds(obj):
+    """(N,) bool: the points of a Codim n-D object where its projection to 3-space folds it: the
+    pushed-forward tangents (nearly) dependent (a surface's cross product below 1e-4 of the product
+    of their lengths, a curve's tangent below 1e-4 of its longest), so no normal space is defined
+    (e.g. the Clifford torus seen orthographically: its rows v = 0 and v = pi). There live shading
+    and the bake choose differently (reported in issue 19: live tests an absolute 1e-20, the bake
+    its own frame); the soak counts them apart (``fold_points``)."""
+    if obj.codim.kind == "FUR":
+        return np.zeros(FIXTURES["mods"].ndstore.point_count(obj.data), bool)
+    _, tangents = FIXTURES["mods"].ndview.projected_frames(obj)
+    lengths = np.linalg.norm(tangents, axis=2)
+    if tangents.shape[1] == 1:
+        return lengths[:, 0] <= 1e-4 * max(float(lengths.max(initial=0.0)), 1e-30)
+    cross = np.linalg.norm(np.cross(tangents[:, 0], tangents[:, 1]), axis=1)
+    return cross <= 1e-4 * lengths[:, 0] * lengths[:, 1]
+
+
+def _behind_anywhere(names):
+    """Whether any of ``names`` draws points at or behind an n-D eye (its ``codim_behind``)."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    views = set(_views())
+    for name in names:
+        if name in views:
+            flags = _evaluated(bpy.data.objects[name], depsgraph, "codim_behind", "value", 1, bool)
+            if flags is not None and flags.any():
+                return True
+    return False
+
+
+_PLAIN = r"""
+import pickle, sys
+import bpy
+import numpy as np
+assert not hasattr(bpy.types.Object, "codim"), "Codim is registered"
+def read(data, name, key, width):
+    attribute = data.attributes.get(name)
+    if attribute is None or attribute.domain != "POINT":
+        return None
+    values = np.empty(len(attribute.data) * width, dtype=np.float32)
+    attribute.data.foreach_get(key, values)
+    return values.reshape(-1, width)
+for line in sys.stdin:
+    blend, out = line.rstrip("\n").split("\t")
+    bpy.ops.wm.open_mainfile(filepath=blend)
+    scene = bpy.context.scene
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    drawn = {}
+    for obj in scene.objects:
+        if obj.type in {"MESH", "CURVES"}:
+            data = obj.evaluated_get(depsgraph).data
+            drawn[obj.name] = (read(data, "position", "vector", 3), read(data, "codim_shading", "color", 4))
+    with open(out, "wb") as file:
+        pickle.dump((scene.frame_current, drawn), file)
+    print("done", flush=True)
+"""
+
+
+class _Plain:
+    """One Blender (the bpy wheel) without Codim, kept running: it opens a saved file and returns
+    the evaluated positions and colours of every mesh and curves object."""
+
+    process = None
+
+    @classmethod
+    def drawn(cls, blend):
+        if cls.process is None or cls.process.poll() is not None:
+            home = tempfile.mkdtemp(prefix="codim-plain-")
+            env = dict(
+                os.environ,
+                **{f"BLENDER_USER_{k}": os.path.join(home, k.lower()) for k in ("EXTENSIONS", "CONFIG", "SCRIPTS")},
+            )
+            cls.process = subprocess.Popen(
+                [sys.executable, "-c", _PLAIN],
+                env=env,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
+        out = blend + ".pickle"
+        cls.process.stdin.write(f"{blend}\t{out}\n")
+        cls.process.stdin.flush()
+        for line in cls.process.stdout:
+            if line.strip() == "done":
+                break
+        else:
+            raise AssertionError("Blender without Codim stopped while opening the saved file")
+        with open(out, "rb") as file:
+            return pickle.load(file)
+
+    @classmethod
+    def stop(cls):
+        if cls.process is not None and cls.process.poll() is None:
+            cls.process.stdin.close()
+            cls.process.wait(timeout=60)
+        cls.process = None
 
 
 def _pass_through_nodes():
@@ -310,6 +485,82 @@ class UserSession(RuleBasedStateMachine):
         settings_.live = not settings_.live
         self._push("live")
 
+    # -------------------------------------------------------------------------------- live n-D objects
+
+    @rule(
+        which=st.sampled_from(range(len(ND_ADDERS))),
+        space=st.sampled_from(["AMBIENT", "PROJECTED"]),
+        specular=st.sampled_from([0.0, 0.5]),
+        compensation=st.sampled_from(["NONE", "AUTO", "CUSTOM"]),
+    )
+    def add_live_nd_object(self, which, space, specular, compensation):
+        name, kwargs = ND_ADDERS[which]
+        bpy.context.scene.codim.live_new_objects = True
+        assert _run(getattr(bpy.ops.codim, name), **kwargs) == {"FINISHED"}, name
+        settings = bpy.context.active_object.codim
+        settings.space, settings.k_specular, settings.compensation = space, specular, compensation
+        self._push("add live n-D")
+
+    @precondition(lambda self: _owners())
+    @rule(pick=PICK, plane=st.integers(0, 27), angle=st.floats(-7.0, 7.0), on_modifier=st.booleans())
+    def turn_nd(self, pick, plane, angle, on_modifier):
+        names = _owners()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        planes = FIXTURES["engine"].projection.plane_names(obj.codim.ambient_dimension)
+        if on_modifier:  # as the modifier's panel or a script setting the input does
+            view_nodes = FIXTURES["mods"].view_nodes
+            view_nodes.write(view_nodes.modifier(obj), planes[plane % len(planes)], angle)
+            obj.update_tag()
+        else:
+            obj.codim.rotation[plane % len(planes)] = angle
+        self._push("turn n-D")
+
+    @precondition(lambda self: _owners())
+    @rule(pick=PICK, orthographic=st.booleans(), eye=st.sampled_from(EYES))
+    def set_view(self, pick, orthographic, eye):
+        names = _owners()
+        settings = bpy.data.objects[names[pick % len(names)]].codim
+        settings.projection = "ORTHOGRAPHIC" if orthographic else "PERSPECTIVE"
+        settings.eye_distance = eye
+        self._push("view")
+
+    @precondition(lambda self: _views())
+    @rule(pick=PICK, space=st.sampled_from(["AMBIENT", "PROJECTED"]))
+    def set_space(self, pick, space):
+        names = _views()
+        bpy.data.objects[names[pick % len(names)]].codim.space = space
+        self._push("space")
+
+    @precondition(lambda self: _owners())
+    @rule(pick=PICK, plane=st.integers(0, 27), angle=st.floats(-7.0, 7.0), frame=st.integers(1, 24))
+    def keyframe_turn(self, pick, plane, angle, frame):
+        names = _owners()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        index = plane % len(FIXTURES["engine"].projection.plane_names(obj.codim.ambient_dimension))
+        obj.codim.rotation[index] = angle
+        obj.keyframe_insert("codim.rotation", index=index, frame=frame)  # as sample_scenes/animated_torus.py
+        self._push("keyframe")
+
+    @rule(frame=st.integers(1, 30))
+    def step_frame(self, frame):
+        bpy.context.scene.frame_set(frame)
+        self._push("frame")
+
+    @precondition(lambda self: _views())
+    @rule(pick=PICK)
+    def toggle_live_nd(self, pick):
+        names = _views()
+        settings = bpy.data.objects[names[pick % len(names)]].codim
+        settings.live = not settings.live
+        self._push("live n-D")
+
+    @rule(direction=st.sampled_from(LIGHTS), strength=st.sampled_from([0.0, 1.0, 2.5]))
+    def set_nd_light(self, direction, strength):
+        settings = bpy.context.scene.codim
+        settings.light_direction = direction
+        settings.light_intensity = strength
+        self._push("n-D light")
+
     # -------------------------------------------------------------------------------- baking
 
     def _snapshot(self):
@@ -317,14 +568,17 @@ class UserSession(RuleBasedStateMachine):
 
     def _bake(self, names, in_edit_mode=False, everything=False):
         before = None if in_edit_mode else self._snapshot()
+        bake = FIXTURES["mods"].bake
+        chosen = [o.name for o in bake.codim_objects(bpy.context.scene)] if everything else names
+        behind = not in_edit_mode and _behind_anywhere(chosen)
         if not everything:
             _select(names)
         result = _run(bpy.ops.codim.bake_all if everything else bpy.ops.codim.bake)
         if result == {"FINISHED"}:
+            assert not behind, f"a bake of {chosen} went ahead with points drawn at or behind an n-D eye"
             FIGURES["bakes"] += 1
             if in_edit_mode:
                 bpy.ops.object.mode_set(mode="OBJECT")
-            bake = FIXTURES["mods"].bake
             targets = (
                 bake.codim_objects(bpy.context.scene)
                 if everything
@@ -401,6 +655,8 @@ class UserSession(RuleBasedStateMachine):
 
     @rule()
     def save_and_reopen(self):
+        scene = bpy.context.scene
+        scene.frame_set(scene.frame_current)  # what the file will show: a turn not keyframed yields to its keys
         bpy.context.view_layer.update()
         depsgraph = bpy.context.evaluated_depsgraph_get()
         shown = {name: _drawn(bpy.data.objects[name], depsgraph) for name in _objects()}
@@ -419,7 +675,36 @@ class UserSession(RuleBasedStateMachine):
             else:
                 # live objects are evaluated again: float rounding (seen: 1.4e-5), far below an 8-bit level
                 np.testing.assert_allclose(again, rgba, atol=1e-4, err_msg=f"'{name}' after reopening")
+        views = _views()
+        if views:
+            SAVES_WITH_VIEWS[0] += 1
+            if SAVES_WITH_VIEWS[0] % WITHOUT_CODIM_EVERY == 1:
+                self._check_without_codim(path, views)
         self._push("reopened", first=True)
+
+    def _check_without_codim(self, path, views):
+        """The saved file opened in a Blender without Codim draws every n-D object (and every other
+        mesh and curves object) where and in the colours Codim draws it after opening it."""
+        scene = bpy.context.scene
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        frame, drawn = _Plain.drawn(path)
+        FIGURES["without_codim"] += 1
+        assert frame == scene.frame_current
+        assert sorted(drawn) == _objects()
+        for name, (positions, rgba) in drawn.items():
+            obj = bpy.data.objects[name]
+            here = _evaluated(obj, depsgraph, "position", "vector", 3)
+            colours = _evaluated(obj, depsgraph, SHADING, "color", 4)
+            assert (positions is None) == (here is None) and (rgba is None) == (colours is None), name
+            if here is not None:
+                assert positions.shape == here.shape, name
+                scale = np.maximum(np.abs(here), 1.0)
+                assert (np.abs(positions - here) <= 1e-5 * scale).all(), f"'{name}' is drawn elsewhere without Codim"
+            if colours is not None:
+                assert colours.shape == rgba.shape, name
+                assert np.abs(rgba - colours).max() <= 1.0 / 255, (
+                    f"'{name}' is drawn in other colours without Codim{' (n-D)' if name in views else ''}"
+                )
 
     def teardown(self):
         if SOAK:  # a running total, so a soak stopped by a time limit still has its figures
@@ -428,6 +713,56 @@ class UserSession(RuleBasedStateMachine):
                 _print_reasons()
 
     # -------------------------------------------------------------------------------- always
+
+    @invariant()
+    def nd_objects_draw_what_codim_projects_and_lights(self):
+        """Every n-D object the View modifier draws: finite positions, ``codim_behind`` where Codim's
+        projection puts points at or behind an eye, elsewhere Codim's projection (within 1e-5,
+        relative) while no modifier of the user's moves them; and a live one shows what the bake
+        computes (within an 8-bit level) while it can light it (no point behind an eye, nothing
+        drawn that the n-D data does not say)."""
+        if bpy.context.mode != "OBJECT":
+            return
+        mods = FIXTURES["mods"]
+        scene = bpy.context.scene
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for name in _views():
+            obj = bpy.data.objects[name]
+            positions = _evaluated(obj, depsgraph, "position", "vector", 3)
+            assert positions is not None and np.isfinite(positions).all(), f"'{name}' draws points not finite"
+            if mods.subject.deforming_modifiers(obj) or mods.ndstore.edited(obj.data):
+                continue
+            FIGURES["nd_checks"] += 1
+            expected, behind = _expected_view(obj)
+            flags = _evaluated(obj, depsgraph, "codim_behind", "value", 1, bool)
+            flags = np.zeros(len(positions), bool) if flags is None else flags
+            assert len(positions) == len(expected), name
+            assert (flags == behind).all(), (
+                f"'{name}': {int(np.count_nonzero(flags != behind))} points flagged behind an eye unlike Codim's"
+            )
+            error = np.abs(positions - expected)[~behind]
+            scale = np.maximum(np.linalg.norm(expected, axis=1, keepdims=True), 1.0)[~behind]
+            assert (error <= 1e-5 * scale).all(), (
+                f"'{name}' drawn {float((error / scale).max()):.2g} (relative) from Codim's projection"
+            )
+            if behind.any() or not mods.live_shading.is_live(obj):
+                continue
+            rgba, count = _drawn(obj, depsgraph)
+            assert rgba is not None and len(rgba) == count, f"'{name}' is live but not shaded"
+            try:
+                baked, _ = mods.bake.compute(obj, scene, depsgraph=depsgraph)
+            except mods.bake.BakeError as error:  # a user error the bake reports (e.g. no n-D light)
+                REASONS["live, and the bake refuses: " + _reason(str(error))] += 1
+                continue
+            worst = np.abs(rgba - baked).max(axis=1)
+            if obj.codim.space == "PROJECTED":  # where the projection folds the object, see _folds
+                folds = _folds(obj)
+                FIGURES["fold_points"] += int(np.count_nonzero(folds & (worst > 1.0 / 255)))
+                worst[folds] = 0.0
+            assert worst.max() <= 1.0 / 255, (
+                f"'{name}' live ({obj.codim.space}) is {worst.max() * 255:.1f}/255 from its bake at "
+                f"{int(np.count_nonzero(worst > 1.0 / 255))} of {len(worst)} points"
+            )
 
     @invariant()
     def drawn_colours_are_finite_and_in_range(self):
@@ -453,20 +788,23 @@ TestUserSession = UserSession.TestCase
 
 
 @pytest.fixture(autouse=True)
-def _fixtures(mods, snapshot):
-    FIXTURES.update(mods=mods, snapshot=snapshot)
+def _fixtures(mods, snapshot, engine):
+    FIXTURES.update(mods=mods, snapshot=snapshot, engine=engine)
 
 
 def _figures_line():
     return (
         f"codim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
-        f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens"
+        f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens, "
+        f"{FIGURES['without_codim']} opened without Codim, {FIGURES['nd_checks']} n-D views checked, "
+        f"{FIGURES['fold_points']} live points on folds left out"
     )
 
 
 @pytest.fixture(autouse=True, scope="module")
 def _figures():
     yield
+    _Plain.stop()
     if SOAK:
         print("\n" + _figures_line())
         _print_reasons()
