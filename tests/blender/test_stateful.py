@@ -718,6 +718,7 @@ class UserSession(RuleBasedStateMachine):
         self.position += 1
         assert bpy.ops.ed.undo_history(item=self.position) == {"FINISHED"}
 
+    @precondition(lambda self: _objects())  # an empty scene's file would tell nothing, at a fifth of a second each
     @rule()
     def save_and_reopen(self):
         scene = bpy.context.scene
