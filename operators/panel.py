@@ -137,6 +137,9 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
         behind = view_nodes.behind_count(obj, context)
         if behind:
             layout.label(text=view_nodes.behind_text(behind, n, settings.eye_distance), icon="ERROR")
+        folded = view_nodes.behind_count(obj, context, ndstore.FOLDED) if settings.space == "PROJECTED" else 0
+        if folded:
+            layout.label(text=view_nodes.folded_text(folded), icon="INFO")
 
 
 class CODIM_PT_light(_Panel, bpy.types.Panel):

@@ -131,6 +131,8 @@ def _function(n, k):
                 geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
             if behind is not False:
                 geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
+            if n > 3 and k == 2:
+                geometry = _store(b, geometry, ndstore.FOLDED, _folded(b, tangents), "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)
         v = nd_equations.view_direction(b, rx, orthographic, d)
         material = shading_nodes.material_of(g)
@@ -144,6 +146,19 @@ def _function(n, k):
             return {"Geometry": b.select(g[LIT], geometry, lit)}
 
     return function
+
+
+FOLD = 1e-4
+"""A surface's projection folds it where its pushed-forward tangents are this close to dependent:
+|t_0 x t_1| <= FOLD |t_0| |t_1| (``ndstore.FOLDED``)."""
+
+
+def _folded(b, tangents):
+    """Where the projection folds the surface: its pushed-forward tangents (nearly) dependent, so
+    the normal lit in 3-space is undefined (float32 and float64 give different ones)."""
+    with b.frame("where the projection folds the surface: |t_0 x t_1| <= 1e-4 |t_0| |t_1|"):
+        t0, t1 = b.combine(*tangents[0]), b.combine(*tangents[1])
+        return b.name(b.less_equal(b.length(b.cross(t0, t1)), b.mul(b.mul(b.length(t0), b.length(t1)), FOLD)), "folded")
 
 
 def _one_sided(b, frame, light, self_shadowing):
@@ -426,6 +441,15 @@ def migrate_animation(owner):
 # points at or behind an eye
 
 
+def folded_text(count):
+    """The sentence for a view that folds a surface at ``count`` points."""
+    noun = "point" if count == 1 else "points"
+    return (
+        f"This view folds the surface at {count:,} {noun} (no normal there): lit in 3-space, Live and "
+        "the bake may light them differently"
+    )
+
+
 def behind_text(count, n, distance, eye=None):
     """The sentence for ``count`` points at or behind ``eye`` (default: an n-D eye)."""
     eye = eye or f"an eye of the {n}D view"
@@ -433,11 +457,12 @@ def behind_text(count, n, distance, eye=None):
     return f"{count:,} {noun} at or behind {eye} at distance {distance:g}: increase Eye Distance"
 
 
-def behind_count(obj, context=None):
-    """How many points the View modifier drew at the origin, at or behind an eye (0 when none)."""
+def behind_count(obj, context=None, name=ndstore.BEHIND):
+    """How many points the View modifier drew at the origin, at or behind an eye (0 when none);
+    with ``name`` ``ndstore.FOLDED``, at how many the projection folds the surface."""
     depsgraph = (context or bpy.context).evaluated_depsgraph_get()
     data = obj.evaluated_get(depsgraph).data
-    attribute = data.attributes.get(ndstore.BEHIND) if data is not None else None
+    attribute = data.attributes.get(name) if data is not None else None
     if attribute is None:
         return 0
     values = np.zeros(len(attribute.data), dtype=bool)

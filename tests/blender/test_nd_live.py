@@ -419,6 +419,27 @@ def test_points_at_or_behind_the_eye_are_flagged_never_nan(mods, drawn, engine, 
     assert_colours(drawn, mods, obj)
 
 
+def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn):
+    """Seen orthographically the Clifford torus folds (its rows v = 0 and v = pi): no normal there,
+    so the panel says live and the bake may light those points differently in 3-space."""
+    obj = _torus(resolution_u=24, resolution_v=20)
+    obj.codim.space = "PROJECTED"
+    obj.codim.projection = "ORTHOGRAPHIC"
+    _, tangents = mods.ndview.projected_frames(obj)
+    cross = np.linalg.norm(np.cross(tangents[:, 0], tangents[:, 1]), axis=1)
+    expected = cross <= mods.view_nodes.FOLD * np.prod(np.linalg.norm(tangents, axis=2), axis=1)
+    assert 0 < expected.sum() < len(expected)
+    flagged = drawn.attribute(obj, "codim_folded")[:, 0]
+    ratio = cross / np.prod(np.linalg.norm(tangents, axis=2), axis=1)
+    clear = np.abs(ratio - mods.view_nodes.FOLD) > 1e-5  # not at the threshold itself
+    assert np.array_equal(flagged[clear], expected[clear])
+    notes = [text for text, icon in _panel_labels(mods, obj) if icon == "INFO"]
+    assert mods.view_nodes.folded_text(int(flagged.sum())) in notes
+    obj.codim.projection = "PERSPECTIVE"  # the eye's perspective unfolds it
+    assert not drawn.attribute(obj, "codim_folded").any()
+    assert not [text for text, icon in _panel_labels(mods, obj) if "folds" in text]
+
+
 # ------------------------------------------------------------------------------------------------
 # 5. a file saved by the previous version opens upgraded
 
