@@ -419,6 +419,24 @@ def test_points_at_or_behind_the_eye_are_flagged_never_nan(mods, drawn, engine, 
     assert_colours(drawn, mods, obj)
 
 
+@pytest.mark.parametrize("space", ["AMBIENT", "PROJECTED"])
+def test_linked_duplicates_each_draw_and_light_their_own_view(mods, drawn, space):
+    obj = _live_in_n_space(_torus(resolution_u=24, resolution_v=20), space=space, k_specular=0.3 * (space == "AMBIENT"))
+    with bpy.context.temp_override(selected_objects=[obj], selected_editable_objects=[obj], active_object=obj):
+        assert bpy.ops.object.duplicate(linked=True) == {"FINISHED"}
+    twin = next(o for o in bpy.data.objects if o is not obj and o.data is obj.data)
+    twin.location.x += 3.0
+    _turn(twin, {0: 0.9, 4: -0.4})
+    assert tuple(obj.codim.rotation[:6]) == (0.0,) * 6  # the turn is the twin's own
+    assert mods.view_nodes.modifier(twin) is not mods.view_nodes.modifier(obj)
+    for each in (obj, twin):
+        assert_positions(drawn, mods, each)
+    assert np.abs(drawn.positions(obj) - drawn.positions(twin)).max() > 0.05
+    for each in (obj, twin):
+        assert_colours(drawn, mods, each)
+    assert np.abs(drawn.colours(obj) - drawn.colours(twin)).max() > 0.05
+
+
 def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn):
     """Seen orthographically the Clifford torus folds (its rows v = 0 and v = pi): no normal there,
     so the panel says live and the bake may light those points differently in 3-space."""
