@@ -424,14 +424,20 @@ def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=
     ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
     its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)
-    structure = strands(b, x)
-    first, tip = structure[2]
+    (previous, has_previous), (following, has_following), (first, tip) = strands(b, x)
+    # kept once evaluated (Capture Attribute), as every field read at a neighbour below is
+    previous, has_previous, following, has_following, first, tip = b.capture(
+        [previous, has_previous, following, has_following, first, tip]
+    )
+    structure = ((previous, has_previous), (following, has_following), (first, tip))
     with b.frame("the strand's root"):
         root = [b.name(b.at_point(c, first), "x_root") for c in x]
     rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
+    rx = b.capture(rx)
     with b.frame("T in n-space: the rotated strand's polyline tangent"):
         nd_tangent = strand_tangent(b, rx, structure)
     point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
+    point = b.capture(point)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
         polyline = strand_tangent(b, point, structure)
         tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]

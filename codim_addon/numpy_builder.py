@@ -166,6 +166,10 @@ class NumpyBuilder:
             return self._a(true if bool(c.reshape(-1)[0]) else false)
         return np.where(c, self._a(true), self._a(false))
 
+    def capture(self, values):
+        """Values kept once evaluated: arrays already are."""
+        return list(values)
+
     # vectors
     def combine(self, x, y, z):
         parts = np.broadcast_arrays(*(self._a(c) for c in (x, y, z)))

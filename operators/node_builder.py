@@ -377,6 +377,28 @@ class NodeBuilder:
             self.set(self.input(node, "Point Index"), start)
         return self.output(node, "Point Index"), self.output(node, "Is Valid Offset")
 
+    geometry = None
+    """The geometry the fields are evaluated on, where :meth:`capture` stores what it captures."""
+
+    _CAPTURE_TYPES = {"FLOAT": "FLOAT", "VECTOR": "VECTOR", "INT": "INT", "BOOLEAN": "BOOLEAN"}
+
+    def capture(self, values):
+        """``values`` (fields) evaluated once on :attr:`geometry`'s points and kept (Capture
+        Attribute), so fields read at other points (:meth:`at_point`) read them, not evaluate
+        them again per lookup. Returns the captured values (constants as they are)."""
+        fields = [v for v in values if not _constant(v)]
+        if not fields or self.geometry is None:
+            return list(values)
+        node = self.node("GeometryNodeCaptureAttribute", domain="POINT")
+        for i, value in enumerate(fields):
+            node.capture_items.new(self._CAPTURE_TYPES[_kind(value)], f"v{i}")
+        self.set(node.inputs[0], self.geometry)
+        for i, value in enumerate(fields):
+            self.set(self.input(node, f"v{i}"), value)
+        self.geometry = node.outputs[0]
+        captured = iter([self.output(node, f"v{i}") for i in range(len(fields))])
+        return [v if _constant(v) else next(captured) for v in values]
+
     def attribute(self, name, kind="FLOAT_VECTOR"):
         """The named attribute ``name`` of the geometry being evaluated (0 where it has none)."""
         return self.node("GeometryNodeInputNamedAttribute", [("Name", name)], data_type=kind).outputs[0]

@@ -109,6 +109,7 @@ def _function(n, k):
                 fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
                 stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
                 kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
+            b.geometry = g["Geometry"]  # where the strands' neighbours are captured
             rx, rd, point, tangents, normal, behind = nd_equations.fur_view(
                 b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept
             )
@@ -116,7 +117,7 @@ def _function(n, k):
             rx, rd, point, tangents, behind = nd_equations.view(
                 b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
             )
-        geometry = g["Geometry"]
+        geometry = g["Geometry"] if b.geometry is None else b.geometry
         with b.frame("what Blender draws: P and its tangents") if n > 3 else contextlib.nullcontext():
             if n > 3:  # in 3-space the object is drawn as its data
                 geometry = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
