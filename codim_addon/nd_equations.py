@@ -6,14 +6,64 @@ for any k < n with the one n-D light, whose terms (sin^p, clamp(S)^e) are ``equa
 n-D vector is a list of n scalars of the builder (per-point fields or single values), so both
 backends run it with their scalar operations: ``numpy_builder`` (the core tests hold it to
 ``projection`` and ``model``) and ``operators/node_builder`` (the "Codim View" modifier's group,
-which puts the view and the n-space light on what Blender draws without Python).
+which puts the view and the n-space light on what Blender draws without Python). Fur, whose
+strands keep their n-D points but no derivatives, is seen by :func:`fur_view`: the bake's polyline
+tangents (``frames.polyline_tangents``) of its rotated and projected points, and each strand's
+root normal pushed forward from the n-D root tangent plane it keeps (``ndview.fur_root_normals``);
+the strand structure (a point's neighbours, its strand's root and tip) is read with the builder's
+``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
 """
+
+import functools
 
 from . import equations
 from .projection import DEFAULT_DISTANCE, plane_names, planes
 
 BEHIND = 1e-6
 """A point is at or behind an eye when d - x_m <= BEHIND d (``projection.project``'s float64 bound)."""
+
+
+# ------------------------------------------------------------------------------------------------
+# groups of n-D vectors: an n-D vector "x" of size n is the scalar sockets x1 .. xn
+
+
+def _components(name, size):
+    return [f"{name}{i + 1}" for i in range(size)]
+
+
+def _sockets(items):
+    """``equations.Group`` sockets of items (name, size) (an n-D vector) or (name, kind, default)."""
+    out = []
+    for item in items:
+        out.extend((c, "FLOAT", 0.0) for c in _components(*item)) if len(item) == 2 else out.append(item)
+    return tuple(out)
+
+
+def _vector_group(name, inputs, outputs, body, description):
+    """A group whose n-D vectors reach ``body(b, **values)`` as lists and come back from it as
+    lists (a dict by output name): the node builder makes it one node group, of a few hundred
+    nodes at most, which Blender builds far faster than one tree of thousands."""
+
+    def function(b, **g):
+        values = {item[0]: [g[c] for c in _components(*item)] if len(item) == 2 else g[item[0]] for item in inputs}
+        results = body(b, **values)
+        out = {}
+        for item in outputs:
+            value = results[item[0]]
+            out.update(zip(_components(*item), value)) if len(item) == 2 else out.update({item[0]: value})
+        return out
+
+    return equations.Group(name, _sockets(inputs), _sockets(outputs), function, description)
+
+
+def _call(b, group, outputs, **values):
+    """Call a :func:`_vector_group` with lists for its vectors; returns its outputs (lists for vectors)."""
+    names = {item[0] for item in group.inputs}
+    inputs = {}
+    for name, value in values.items():
+        inputs.update({name: value} if name in names else zip(_components(name, len(value)), value))
+    out = b.call(group, **inputs)
+    return {item[0]: [out[c] for c in _components(*item)] if len(item) == 2 else out[item[0]] for item in outputs}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -34,9 +84,7 @@ TURN = equations.Group(
 )
 
 
-def rotate(b, angles, vectors, n):
-    """``vectors`` (lists of n scalars: points and tangent rows alike) rotated by the object's view,
-    x -> R x, ``angles`` aligned with ``projection.planes(n)`` (``projection.rotation_matrix``)."""
+def _rotate(b, angles, vectors, n):
     vectors = [list(x) for x in vectors]
     for (i, j), name, angle in zip(planes(n), plane_names(n), angles):
         with b.frame(f"rotation in the {name} plane"):
@@ -45,6 +93,36 @@ def rotate(b, angles, vectors, n):
                 out = b.call(TURN, cos=c, sin=s, x_i=x[i], x_j=x[j])
                 x[i], x[j] = out["x_i'"], out["x_j'"]
     return vectors
+
+
+@functools.lru_cache(maxsize=None)
+def rotation_group(n, count):
+    """The rotation of ``count`` n-D vectors (the point and its derivatives) as one group."""
+    names = [f"x{j}_" for j in range(count)]
+    outputs = [(name, n) for name in names]
+
+    def body(b, angles, **vectors):
+        return dict(zip(names, _rotate(b, angles, [vectors[name] for name in names], n)))
+
+    return _vector_group(
+        f"Codim Rotation {n}D ({count} vectors)",
+        [("angles", n * (n - 1) // 2), *outputs],
+        outputs,
+        body,
+        f"R x for the point and its derivatives, R = G_last ... G_1 over the planes of {n}-space",
+    )
+
+
+def rotate(b, angles, vectors, n):
+    """``vectors`` (lists of n scalars: points and tangent rows alike) rotated by the object's view,
+    x -> R x, ``angles`` aligned with ``projection.planes(n)`` (``projection.rotation_matrix``)."""
+    if n <= 3 or not len(angles):
+        return [list(x) for x in vectors]
+    vectors = [list(x) for x in vectors]
+    names = [f"x{j}_" for j in range(len(vectors))]
+    out = _call(b, rotation_group(n, len(vectors)), [(name, n) for name in names], angles=list(angles),
+                **dict(zip(names, vectors)))  # fmt: skip
+    return [out[name] for name in names]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -61,18 +139,48 @@ def project(b, x, tangents, orthographic, d):
     x, tangents = list(x), [list(t) for t in tangents]
     behind = False
     for m in range(len(x), 3, -1):
-        with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
-            denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
-            bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
-            behind = b.logical_or(behind, bad) if behind is not False else bad
-            safe = b.select(bad, denom, 1.0)
-            s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
-            g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
-            x = [b.mul(c, s) for c in x[:-1]]
-            tangents = [
-                [b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents
-            ]
-    return x, tangents, b.name(behind, "behind an eye") if behind is not False else False
+        names = [f"t{j}_" for j in range(len(tangents))]
+        outputs = [("x", m - 1), *[(name, m - 1) for name in names], ("behind", "BOOLEAN", False)]
+        out = _call(b, stage_group(m, len(tangents)), outputs, x=x, Orthographic=orthographic, d=d,
+                    **dict(zip(names, tangents)))  # fmt: skip
+        x, tangents = out["x"], [out[name] for name in names]
+        behind = b.logical_or(behind, out["behind"]) if behind is not False else out["behind"]
+    return x, tangents, behind
+
+
+def _stage(b, x, tangents, orthographic, d, m):
+    with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
+        denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
+        bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
+        safe = b.select(bad, denom, 1.0)
+        s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
+        g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
+        x = [b.mul(c, s) for c in x[:-1]]
+        tangents = [[b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents]
+        return x, tangents, b.name(bad, "behind the eye")
+
+
+@functools.lru_cache(maxsize=None)
+def stage_group(m, k):
+    """One stage of the projection, m-space to (m - 1)-space, of a point and k tangents, as a group."""
+    names = [f"t{j}_" for j in range(k)]
+
+    def body(b, x, Orthographic, d, **tangents):
+        x, out, bad = _stage(b, x, [tangents[name] for name in names], Orthographic, d, m)
+        return {"x": x, "behind": bad, **dict(zip(names, out))}
+
+    return _vector_group(
+        f"Codim Projection {m}D -> {m - 1}D ({k} tangents)",
+        [
+            ("x", m),
+            *[(name, m) for name in names],
+            ("Orthographic", "BOOLEAN", False),
+            ("d", "FLOAT", DEFAULT_DISTANCE),
+        ],
+        [("x", m - 1), *[(name, m - 1) for name in names], ("behind", "BOOLEAN", False)],
+        body,
+        f"x -> s x_(<{m}), s = d / (d - x_{m}); J t = s t_(<{m}) + t_{m} x' / (d - x_{m}) (or drop x_{m})",
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -94,7 +202,28 @@ def _scaled(b, x, s):
 def orthonormal(b, rows):
     """Orthonormal rows spanning ``rows`` (k lists of n scalars), the first parallel to rows[0]:
     modified Gram-Schmidt (``frames.tangent_frame``, MODEL.md "Notation and convention"). A row
-    that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis)."""
+    that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis; Codim
+    stores the bake's frame there instead, ``operators/ndview.keep_frames``)."""
+    k, n = len(rows), len(rows[0])
+    names = [f"t{j}_" for j in range(k)]
+    out = _call(b, frame_group(n, k), [(name, n) for name in names], **dict(zip(names, [list(r) for r in rows])))
+    return [out[name] for name in names]
+
+
+@functools.lru_cache(maxsize=None)
+def frame_group(n, k):
+    """:func:`orthonormal` of k rows in n-space as a group."""
+    names = [f"t{j}_" for j in range(k)]
+    return _vector_group(
+        f"Codim Gram-Schmidt {n}D (k = {k})",
+        [(name, n) for name in names],
+        [(name, n) for name in names],
+        lambda b, **rows: dict(zip(names, _orthonormal(b, [rows[name] for name in names]))),
+        "Orthonormal tangent rows spanning the rotated derivatives (modified Gram-Schmidt)",
+    )
+
+
+def _orthonormal(b, rows):
     out = []
     with b.frame("T: Gram-Schmidt on the rotated derivatives"):
         for j, row in enumerate(rows):
@@ -131,6 +260,36 @@ def split(b, frame, x):
         return a, squared, b.name(b.sqrt(squared), "|x_N|")
 
 
+_MATERIAL = (
+    ("C", "VECTOR", (1.0, 1.0, 1.0)),
+    ("k_a", "FLOAT", 0.0),
+    ("k_d", "FLOAT", 0.0),
+    ("k_s", "FLOAT", 0.0),
+    ("e", "FLOAT", 20.0),
+    ("C_s", "VECTOR", (1.0, 1.0, 1.0)),
+    ("p", "FLOAT", 1.0),
+)
+
+
+@functools.lru_cache(maxsize=None)
+def sum_group(n, k):
+    """:func:`shade` for k tangent rows in n-space as a group."""
+    names = [f"t{j}_" for j in range(k)]
+
+    def body(b, v, l, I, **g):  # noqa: E741
+        material = {item[0]: g[item[0]] for item in _MATERIAL}
+        frame = [g[name] for name in names]
+        return {"colour": _shade(b, frame=frame, v=v, light=l, intensity=I, material=material)}
+
+    return _vector_group(
+        f"Codim n-Space Sum {n}D (k = {k})",
+        [*[(name, n) for name in names], ("v", n), ("l", n), ("I", "FLOAT", 1.0), *_MATERIAL],
+        [("colour", "VECTOR", (0.0, 0.0, 0.0))],
+        body,
+        "k_a C + I (k_d C sin^p(alpha) + k_s C_s clamp(S)^e) in n-space, for one n-D light",
+    )
+
+
 def shade(b, *, frame, v, light, intensity, material):
     """RGB of MODEL.md's "Putting it together" for one n-D light, clamped to [0, 1]:
     k_a C + I (k_d C sin^p(alpha) + k_s C_s clamp(S)^e), with sin^p and clamp(S)^e from
@@ -138,6 +297,14 @@ def shade(b, *, frame, v, light, intensity, material):
     orthonormal tangent rows; ``v``, ``light``: n-D directions (``light`` is made unit here; a
     zero light lights nothing); ``material`` as for ``equations.shade``, ``intensity`` the n-D
     light's strength."""
+    k, n = len(frame), len(v)
+    names = [f"t{j}_" for j in range(k)]
+    values = {**dict(zip(names, [list(t) for t in frame])), "v": list(v), "l": list(light), "I": intensity}
+    values.update({item[0]: material[item[0]] for item in _MATERIAL})
+    return _call(b, sum_group(n, k), [("colour", "VECTOR", None)], **values)["colour"]
+
+
+def _shade(b, *, frame, v, light, intensity, material):
     m = material
     with b.frame("l: the n-D light, unit"):
         l = [b.name(c, "l") for c in unit(b, light)]
@@ -163,3 +330,115 @@ def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):
     rotated = rotate(b, angles, [x, *derivatives], len(x))
     point, tangents, behind = project(b, rotated[0], rotated[1:], orthographic, d)
     return rotated[0], rotated[1:], point, tangents, behind
+
+
+# ------------------------------------------------------------------------------------------------
+# fur: strands with n-D points and no derivatives
+
+
+def polyline_tangent(b, x, previous, following, has_previous, has_following):
+    """The unit tangent of a polyline at the point ``x`` (a list of scalars) from its neighbours
+    ``previous`` and ``following`` (:func:`strands`; they wrap on closed strands), as
+    ``frames.polyline_tangents`` (MODEL.md, "Notation and convention", k = 1): the
+    chord-length central difference h_b e_f + h_f e_b (e_f, e_b the unit chords forward and back,
+    h_f, h_b their lengths), the one-sided chord at an open end. ``has_previous``,
+    ``has_following``: whether the neighbour exists. Coincident points and cusps, which the bake
+    repairs, give the degenerate 0 here."""
+    with b.frame("t: chord-length central difference h_b e_f + h_f e_b"):
+        forward = [b.sub(f, c) for f, c in zip(following, x)]
+        backward = [b.sub(c, p) for p, c in zip(previous, x)]
+        h_f = b.name(b.sqrt(ndot(b, forward, forward)), "h_f")
+        h_b = b.name(b.sqrt(ndot(b, backward, backward)), "h_b")
+        w_f, w_b = b.div(h_b, h_f), b.div(h_f, h_b)  # h_b e_f = (h_b / h_f) (p_(i+1) - p_i)
+        central = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
+        t = [b.select(has_previous, f, b.select(has_following, k, c)) for f, k, c in zip(forward, backward, central)]
+        return [b.name(c, "t") for c in unit(b, t)]
+
+
+def strands(b, x):
+    """The strand structure at each point, as the bake reads Codim's curves: (the previous and the
+    following point's index, whether each exists). A strand whose last stored point ``x`` (n
+    scalars) equals its first is closed (Codim repeats a closed strand's first point at its end,
+    ``objects.close_strands``): its ends then take their neighbours across the seam, the points
+    before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
+    closing chord. Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``,
+    ``at_point``."""
+    with b.frame("the strand: neighbours, ends, closed"):
+        first, size = b.strand_first(), b.strand_size()
+        tip, _ = b.curve_offset(b.sub(size, 1.0), first)
+        closed = b.greater(size, 2.0)
+        for c in x:
+            closed = b.logical_and(closed, b.equal(b.at_point(c, tip), b.at_point(c, first)))
+        closed = b.name(closed, "closed")
+        previous, has_previous = b.curve_offset(-1.0)
+        following, has_following = b.curve_offset(1.0)
+        before_tip, _ = b.curve_offset(-1.0, tip)
+        after_first, _ = b.curve_offset(1.0, first)
+        previous = b.select(has_previous, b.select(closed, previous, before_tip), previous)
+        following = b.select(has_following, b.select(closed, following, after_first), following)
+        return (
+            (previous, b.logical_or(has_previous, closed)),
+            (following, b.logical_or(has_following, closed)),
+            (first, tip),
+        )
+
+
+def strand_tangent(b, x, structure):
+    """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
+    from :func:`strands`)."""
+    (previous, has_previous), (following, has_following), _ = structure
+    before = [b.at_point(c, previous) for c in x]
+    after = [b.at_point(c, following) for c in x]
+    return polyline_tangent(b, x, before, after, has_previous, has_following)
+
+
+def cross(b, x, y):
+    """x x y of two 3-vectors given as lists of scalars."""
+    return [
+        b.mul_add(x[1], y[2], b.mul(b.mul(x[2], y[1]), -1.0)),
+        b.mul_add(x[2], y[0], b.mul(b.mul(x[0], y[2]), -1.0)),
+        b.mul_add(x[0], y[1], b.mul(b.mul(x[1], y[0]), -1.0)),
+    ]
+
+
+def root_normal(b, tangents, grow):
+    """The unit root normal of a strand in 3-space (``ndview.fur_root_normals``): the cross
+    product of the root tangent plane's two pushed-forward rows ``tangents``, turned toward the
+    side ``grow`` (tip - root, 3-space) the strand grows to."""
+    with b.frame("n: the projected root plane's normal, toward the strand"):
+        normal = cross(b, tangents[0], tangents[1])
+        away = b.greater(0.0, ndot(b, normal, grow))
+        normal = [b.select(away, c, b.mul(c, -1.0)) for c in normal]
+        return [b.name(c, "n_root") for c in unit(b, normal)]
+
+
+def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None):
+    """The n-D view of a point of n-D fur: ``x`` (n scalars) its stored point, ``root_frame`` (2
+    lists of n) its strand's stored n-D root tangent plane (``ndstore.read_root_frame``).
+    Returns (rotated x, [n-D tangent of the rotated strand], 3-space point, [3-space tangent],
+    root normal (3), behind): what the bake lights, the n-D tangent in n-space, the 3-space
+    tangent and the root normal in 3-space. The 3-space tangent is the polyline tangent of the
+    projected strand where ``fur`` (a condition: the bake lights fur by the tangents of what is
+    drawn), else the n-D tangent pushed forward (the bake's analytic path for curves without
+    derivatives, ``ndview.projected_frames``); both are the strand's direction on straight strands.
+    ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
+    its root plane); where it keeps none the root normal is the stored one."""
+    n = len(x)
+    structure = strands(b, x)
+    first, tip = structure[2]
+    with b.frame("the strand's root"):
+        root = [b.name(b.at_point(c, first), "x_root") for c in x]
+    rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
+    with b.frame("T in n-space: the rotated strand's polyline tangent"):
+        nd_tangent = strand_tangent(b, rx, structure)
+    point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
+    with b.frame("T in 3-space: the projected strand's polyline tangent"):
+        polyline = strand_tangent(b, point, structure)
+        tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
+    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
+    with b.frame("the strand's growth in 3-space: tip - root"):
+        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
+    normal = root_normal(b, root_tangents, grow)
+    if stored_normal is not None:
+        normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]
+    return rx, [nd_tangent], point, [tangent], normal, behind

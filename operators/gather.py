@@ -11,9 +11,10 @@ with the frames of the drawn geometry: the evaluated vertex normals of a mesh, t
 tangents of the evaluated points of curves (a Codim object then loses its analytic frames in
 3-space, which no longer describe what is drawn; lit in n-space, n > 3, it keeps its n-D
 coordinates and the bake says that the drawn deformation is not lit). Fibres find their root
-normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndstore.ROOT_NORMAL``)
-and coat depths; hair attached to a surface (Blender's own, and Codim fur whose points deform)
-the surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
+normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndstore.ROOT_NORMAL``;
+n-D fur's as its View modifier draws them, pushed forward through the current view) and coat
+depths; hair attached to a surface (Blender's own, and Codim fur whose points deform) the
+surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
 (``codim_addon.fur.sampled_roots``), with depths measured from the strand's tip, as the live group
 samples them. An object whose evaluated points equal its data's (no modifiers, no shape keys, or
 ones that move nothing; Codim's own live-shading modifier never does) takes exactly the
@@ -74,6 +75,21 @@ def _vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
+def _drawn_normals(obj, depsgraph=None):
+    """Vertex normals (N, 3) of ``obj``'s mesh as drawn before the user's modifiers: for an object
+    the View modifier draws (its data positions are not what is drawn), the evaluated mesh's, when
+    it has the data's points; else the data's."""
+    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:
+        try:
+            scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+            mesh = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
+        except (RuntimeError, ReferenceError, AttributeError):
+            mesh = None
+        if mesh is not None and len(mesh.vertices) == len(obj.data.vertices):
+            return _vertex_normals(mesh)
+    return _vertex_normals(obj.data)
+
+
 def _curve_offsets(curves):
     """The first point of each strand and the total, (S + 1,) int32 (strand counts are their differences)."""
     offsets = np.empty(len(curves.curves) + 1, dtype=np.int32)
@@ -90,9 +106,18 @@ def _cyclic(obj, curves):
     return flags
 
 
-def _read_fur(data):
-    """Raw root normals (N, 3) and coat depths (N,) or None, as stored."""
-    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+def _read_fur(obj):
+    """Raw root normals (N, 3) and coat depths (N,) or None, as stored; n-D fur drawn by the View
+    modifier (whose group pushes its root planes forward, ``view_nodes.draws_fibre_tangents``) has
+    its normals as the current view shows them (``ndview.fur_root_normals``), not the stored ones
+    of the view it was grown or last re-projected in."""
+    data = obj.data
+    depth = ndstore.read_attribute(data, ndstore.COAT_DEPTH)
+    if ndview.needs_view(obj) and view_nodes.draws_fibre_tangents(obj):
+        normals = ndview.fur_root_normals(obj, ndview.drawn_positions(obj))
+        if normals is not None:
+            return normals, depth
+    return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), depth
 
 
 @dataclass
@@ -193,7 +218,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     else:
         linear = offset = None
     if mesh:
-        normals = _vertex_normals(source)
+        normals = _vertex_normals(source) if drawn is not None else _drawn_normals(obj, depsgraph)
         inputs.append(normals)
         if not projected:  # nothing to compute: the data as it is
             _finite(obj, local)
@@ -203,7 +228,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         cyclic = _cyclic(obj, source)
         inputs += [offsets, cyclic]
         if lit.roots == shading_nodes.ROOT_STORED:
-            inputs += list(_read_fur(data))
+            inputs += list(_read_fur(obj))
         elif lit.roots == shading_nodes.ROOT_SURFACE:
             inputs += list(_surface_inputs(obj, source, depsgraph))
     key = (obj.name_full, obj.type, space, drawn is not None)
@@ -329,11 +354,7 @@ def outward(obj, basis, space, depsgraph):
     """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
     of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
     (outward on Codim's closed surfaces and on ordinary closed meshes)."""
-    source = obj.data
-    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:  # the winding of what is drawn
-        scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
-        source = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
-    reference = _vertex_normals(source)
+    reference = _drawn_normals(obj, depsgraph)
     if space == "PROJECTED":
         linear, _ = _matrix(obj, depsgraph)
         reference = transforms.apply(reference, np.linalg.inv(linear).T)
@@ -354,7 +375,11 @@ def nd_light(obj, scene, n):
 
 
 def nd_view(obj, n):
+    """The n-D eye (or view direction) of ``obj`` lit in n-space. Raises ValueError, as the
+    projection does, when points lie at or behind an eye: what is drawn of them is no view."""
     _, mode, distance = ndview.view_settings(obj)
+    if mode != "ORTHOGRAPHIC" and n > 3 and ndview.needs_view(obj):
+        ndview.project_object(obj, with_tangents=False)
     if mode == "ORTHOGRAPHIC":
         axis = np.zeros(n)
         axis[-1] = 1.0

@@ -46,7 +46,7 @@ MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
 
 AMBIENT_NOTE = (
-    "lit in its own 3-space: Live lights Codim n-D objects in n-space and others in the scene's 3-space; "
+    "lit in n-space, its own: Live lights Codim's objects there and others in the scene's 3-space; "
     "bake it (or use Auto Re-Bake), or set Lit In to 3-Space"
 )
 
@@ -57,7 +57,7 @@ def why_not_live(obj):
         return "Live shading lights mesh and hair curves objects"
     if obj.library is not None or obj.data.library is not None:
         return "linked from a library: make a Library Override to shade it live"
-    if obj.codim.space == "AMBIENT" and not ndview.needs_view(obj):
+    if obj.codim.space == "AMBIENT" and not (ndview.needs_view(obj) or ndview.lit_in_own_space(obj)):
         return AMBIENT_NOTE
     if obj.type == "MESH" and not len(obj.data.polygons):
         return "a mesh without faces: Live shades surfaces; bake it (loose edges are lit as curves)"
@@ -160,8 +160,8 @@ def _check_strand_tangents(obj, data_changed):
 def _kept_frame(obj):
     """Whether the modifier lights ``obj`` with the tangents Codim keeps: Codim's analytic ones,
     or the strand tangents of hair whose positions they were computed from."""
-    if _analytic(obj):
-        return True
+    if _analytic(obj) or (_strands(obj) and view_nodes.draws_fibre_tangents(obj)):
+        return True  # n-D fur: its View modifier stores the strands' polyline tangents
     return (
         _strands(obj)
         and _kept.get(obj.data.session_uid) is not None
@@ -267,6 +267,8 @@ def _sync_view(obj):
     """The View modifier's n-space light: on while ``obj`` is live and lit in n-space, with its
     material and p(k, n) of n-space. Returns whether an input changed."""
     view = view_nodes.modifier(obj)
+    if view is None and modifier(obj) is not None and ndview.lit_in_own_space(obj):
+        view = ndview.attach_view(obj)
     if view is None or view.node_group is None:
         return False
     settings = obj.codim
@@ -282,7 +284,7 @@ def enable(obj, scene):
     reason = why_not_live(obj)
     if reason is not None:
         raise ValueError(f"'{obj.name}' cannot be live: {reason}")
-    if ndview.attach_view(obj, scene) is not None:
+    if ndview.attach_view(obj, scene) is not None and obj.codim.ambient_dimension > 3:
         pass  # the View modifier draws the tangents
     elif _analytic(obj):
         ndview.write_tangents(obj)
@@ -302,8 +304,8 @@ def enable(obj, scene):
 
 
 def disable(obj):
-    """Take the live modifier off ``obj``, and the tangents kept for it (so re-projections stop
-    writing them); nothing of the user's changes."""
+    """Take the live modifier off ``obj`` (and the View modifier's n-space light), and the tangents
+    kept for it (so re-projections stop writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
@@ -502,7 +504,7 @@ def _on_depsgraph_update(scene, depsgraph):
             if obj.type not in {"MESH", "CURVES"} or obj.library:
                 continue  # linked objects cannot be changed here
             if is_live(obj):
-                if _strands(obj):
+                if _strands(obj) and not view_nodes.draws_fibre_tangents(obj):
                     _check_strand_tangents(obj, obj.data in changed)
                 sync(obj, scene)
             elif obj.codim.live and not _toggling:

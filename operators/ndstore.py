@@ -39,9 +39,9 @@ COAT_DEPTH = "codim_depth"
 
 TANGENT = "codim_tangent_{}"
 """Live objects drawn as their data: unit tangent j at the point, object space (FLOAT_VECTOR,
-POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents,
-rewritten on every re-projection, and hair's polyline tangent (j = 0), rewritten when its points
-change (``live_shading.keep_strand_tangents``)."""
+POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents
+(stored by the Codim View modifier on what it draws, for n > 3), and hair's polyline tangent
+(j = 0), rewritten when its points change (``live_shading.keep_strand_tangents``)."""
 LIVE_SCENE = "codim_live_scene"
 """Custom property of the live shading node group: the name of the scene whose lamps it holds."""
 LIVE_SIGNATURE = "codim_live_signature"
@@ -71,8 +71,10 @@ CYCLIC = "codim_cyclic"
 MATERIAL_TAG = "codim_display"
 """Custom property marking Codim's display material (``materials``)."""
 
-_ROOT_FRAME = "codim_root_d{}_{}"
-"""n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain)."""
+ROOT_FRAME = "codim_root_d{}_{}"
+"""n-D fur: component i of the surface's tangent j at the strand's root (FLOAT, CURVE domain), which
+the View modifier's fur group reads."""
+_ROOT_FRAME = ROOT_FRAME
 POSITION = "codim_p{}"
 """Component i of the stored n-D point (FLOAT, POINT), which the View modifier reads."""
 DERIVATIVE = "codim_d{}_{}"

@@ -251,13 +251,27 @@ def needs_view(obj):
     return settings.kind != "NONE" and n > 3 and ndstore.has_nd(obj.data, n)
 
 
+def lit_in_own_space(obj):
+    """Whether ``obj`` is a Codim object of 3-space lit in its own space by the n-D light (Lit In
+    n-Space), which its View modifier lights (it draws such an object as its data)."""
+    if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
+        return False
+    settings = obj.codim
+    return (
+        settings.kind not in {"NONE", "FUR"}
+        and settings.ambient_dimension == 3
+        and settings.space == "AMBIENT"
+        and ndstore.has_nd(obj.data, 3)
+    )
+
+
 def attach_view(obj, scene=None):
     """Give the Codim n-D object ``obj`` its View modifier (first in the stack), with the view it
     has (an older file's saved settings, for objects made before the modifier existed), its n-D
     light driven by ``scene``'s (default: the first scene it is in), fur's view by its surface's,
     and keyframes on ``Object.codim``'s view moved onto the modifier. Returns the modifier, or
-    None for objects without an n-D view."""
-    if not needs_view(obj):
+    None for objects without an n-D view (n > 3) or an n-space light (:func:`lit_in_own_space`)."""
+    if not (needs_view(obj) or lit_in_own_space(obj)):
         return None
     values = None
     if view_nodes.modifier(obj) is None:
@@ -269,6 +283,7 @@ def attach_view(obj, scene=None):
     if scene is None:
         scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
     view_nodes.drive_light(obj, scene)
+    keep_frames(obj)
     owner = view_owner(obj)
     if owner is not obj and needs_view(owner):
         attach_view(owner, scene)
@@ -426,22 +441,26 @@ def _embed_joined_on_update(scene, depsgraph):
             obj = update.id.original
             if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
                 embed_joined(obj)
-                keep_discrete_frames(obj)
+                keep_frames(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
 
 
-def keep_discrete_frames(obj):
-    """An edited n-D object drawn by the View modifier: its discrete frames (:func:`nd_frames`,
-    the bake's) written where the modifier reads the derivatives, so what it draws and lights live
-    is what the bake lights. The stamp stays: ``ndstore.read_nd`` still treats them as no longer
-    analytic. Returns whether they were written."""
+def keep_frames(obj):
+    """Where the View modifier reads the derivatives, the frames the bake lights with wherever the
+    stored analytic derivatives are not them (:func:`nd_frames`): an edited object's discrete
+    frames, at every point, and at degenerate points of an unedited one (a pole, a cusp of a
+    formula) the frame the bake puts there. So what the modifier draws and lights live is what
+    the bake lights. The stamp stays: ``ndstore.read_nd`` still treats edited data as no longer
+    analytic. Returns whether anything was written."""
     data = obj.data
-    if view_nodes.modifier(obj) is None or not ndstore.edited(data):
+    if view_nodes.modifier(obj) is None or obj.codim.kind == "FUR":  # fur: its strands' polylines
         return False
-    _, frame, _, analytic = nd_frames(obj)
-    if analytic:
+    n, k = obj.codim.ambient_dimension, view_nodes.wanted_k(obj)
+    _, derivatives = ndstore.read_nd(data, n, k)
+    if derivatives is not None and not frames.tangent_frame(derivatives)[1].any():
         return False
+    _, frame, _, _ = nd_frames(obj)
     for j in range(frame.shape[1]):
         for i in range(frame.shape[2]):
             ndstore.write_attribute(data, ndstore.DERIVATIVE.format(j, i), frame[:, j, i])
@@ -456,21 +475,22 @@ def _keyed_on_settings(obj):
     )
 
 
-def migrate_all(objects_=None):
-    """Move keyframes made on ``Object.codim``'s view settings onto the View modifiers' inputs
-    (``view_nodes.migrate_animation``) for ``objects_`` (default: every object). Returns how many
-    F-curves moved."""
+def migrate_all(owners=None):
+    """Move keyframes made on ``Object.codim``'s view settings and ``Scene.codim``'s n-D light onto
+    the View modifiers' inputs and the scenes' custom properties (``view_nodes.migrate_animation``)
+    for ``owners`` (objects and scenes; default: all). Returns how many F-curves moved."""
     moved = 0
-    for obj in bpy.data.objects if objects_ is None else objects_:
-        if _keyed_on_settings(obj):
-            moved += view_nodes.migrate_animation(obj)
+    for owner in [*bpy.data.objects, *bpy.data.scenes] if owners is None else owners:
+        if _keyed_on_settings(owner) and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
+            moved += view_nodes.migrate_animation(owner)
     return moved
 
 
 @persistent
 def _migrate_on_update(scene, depsgraph):
     try:
-        updated = [u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Object)]
+        kinds = (bpy.types.Object, bpy.types.Scene)
+        updated = [u.id.original for u in depsgraph.updates if isinstance(u.id, kinds)]
         if updated:
             migrate_all(updated)
     except Exception as error:  # a handler must never break the interface
@@ -487,11 +507,16 @@ def _migrate_before(*_args):
 
 @persistent
 def _upgrade_on_load(*_args):
-    """A file saved before the View modifier: its n-D objects get theirs, with their saved views."""
+    """A file saved before the View modifier: its n-D objects get theirs, with their saved views;
+    a View group saved by another version of Codim is replaced by this version's (its inputs kept)."""
     try:
         for obj in bpy.data.objects:
-            if needs_view(obj) and view_nodes.modifier(obj) is None:
+            if not needs_view(obj) or obj.library is not None:
+                continue
+            if view_nodes.modifier(obj) is None:
                 attach_view(obj)
+            elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
+                view_nodes.ensure(obj)
         migrate_all()
     except Exception as error:
         print(f"Codim: giving n-D objects their View modifier failed: {error}")

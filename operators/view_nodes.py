@@ -1,21 +1,28 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The "Codim View" modifier: the n-D view (and the n-space light) of a Codim n-D object as
 Geometry Nodes, first in its stack, so a file plays, re-lights and renders its n-D animation in any
-Blender, with or without Codim. Its group ("Codim View 4D surface", ...; one per n and kind,
-shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by ``node_builder``: it
-reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``), rotates them by
-the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``), projects
-them (perspective with the eye distance, or orthographic) to the positions Blender draws, keeps
-the pushed-forward tangents as ``ndstore.TANGENT`` for live shading in 3-space and flags points at
-or behind an eye (``ndstore.BEHIND``; they are drawn at the origin, never NaN). With "Lit in
-n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
+Blender, with or without Codim. Its group ("Codim View 4D surface", "... curve", "... fur"; one per
+n and kind, shared, known by its content hash) is ``codim_addon.nd_equations`` emitted by
+``node_builder``: it reads the stored n-D points and derivatives (``codim_p{i}``, ``codim_d{j}_{i}``),
+rotates them by the modifier's angles (one input per coordinate plane, ``projection.plane_names(n)``),
+projects them (perspective with the eye distance, or orthographic) to the positions Blender draws,
+keeps the pushed-forward tangents as ``ndstore.TANGENT`` (a curve's unit) for live shading in
+3-space and flags points at or behind an eye (``ndstore.BEHIND``; they are drawn at the origin,
+never NaN). n-D fur keeps its n-D points but no derivatives: its group ("fur") stores the bake's
+polyline tangents of the projected strands and each strand's root normal, its stored n-D root
+tangent plane pushed forward (``nd_equations.fur_view``), which live shading's conditioning and
+coat read, and lights fibres in n-space by the polyline tangents of the rotated n-D strands. With
+"Lit in n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
 
 The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, ``projection`` and
 ``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
 modifier inputs, and the n-D light's inputs are driven by the scene's ``ndstore.LIGHT`` custom
 properties (``Scene.codim.light_direction``), fur's view inputs by its surface's. Keyframes made on
-``codim.rotation`` (scripts, older files) are moved onto the inputs (:func:`migrate_animation`).
+``codim.rotation`` or ``Scene.codim.light_direction`` (scripts, older files) are moved onto the
+inputs and the custom properties (:func:`migrate_animation`).
 """
+
+import contextlib
 
 import bpy
 import numpy as np
@@ -42,11 +49,15 @@ def light_name(i):
     return f"Light {AXIS_LETTERS[i]}"
 
 
+def planes(n):
+    """The names of the view's angle inputs: ``projection.plane_names(n)``; none for n = 3, where
+    Blender's own rotation turns the object."""
+    return plane_names(n) if n > 3 else []
+
+
 def inputs(n):
     """The group's inputs for n-space: the angles, the projection, the n-D light, the material."""
-    angles = [
-        (name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in plane_names(n)
-    ]
+    angles = [(name, "FLOAT", 0.0, f"Rotation angle in the {name} plane of {n}-space", _ANGLE) for name in planes(n)]
     toward = "of the direction toward the n-D light"
     light = [
         (light_name(i), "FLOAT", DEFAULT_LIGHT[i], f"Component {AXIS_LETTERS[i]} {toward}", _ANY) for i in range(n)
@@ -64,29 +75,59 @@ def inputs(n):
     )
 
 
+FUR = "fur"
+"""The kind of the group of n-D fur: strands with n-D points and no derivatives (``fur_view``)."""
+
+
 def _kind_name(k):
-    return {1: "curve", 2: "surface"}.get(k, f"k = {k}")
+    return {1: "curve", 2: "surface", FUR: FUR}.get(k, f"k = {k}")
 
 
 def group_name(n, k):
     return f"{GROUP_PREFIX} {n}D {_kind_name(k)}"
 
 
+def _read(b, n, k):
+    """The stored n-D point x and, for a k-manifold, its derivatives; for fur its strand's n-D root
+    tangent plane (CURVE domain, read on the points)."""
+    with b.frame("the stored n-D point and derivatives"):
+        x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
+        rows, name = (2, ndstore.ROOT_FRAME) if k == FUR else (k, ndstore.DERIVATIVE)
+        rows = [[b.attribute(name.format(j, i), "FLOAT") for i in range(n)] for j in range(rows)]
+    return x, rows
+
+
 def _function(n, k):
     def function(b, **g):
-        with b.frame("the stored n-D point and derivatives"):
-            x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
-            derivatives = [[b.attribute(ndstore.DERIVATIVE.format(j, i), "FLOAT") for i in range(n)] for j in range(k)]
+        x, rows = _read(b, n, k)
         orthographic, d = g[ORTHOGRAPHIC], g[EYE]
-        rx, rd, point, tangents, behind = nd_equations.view(
-            b, x=x, derivatives=derivatives, angles=[g[name] for name in plane_names(n)], orthographic=orthographic, d=d
-        )
-        with b.frame("what Blender draws: P and its tangents"):
-            geometry = b.node("GeometryNodeSetPosition", [("Geometry", g["Geometry"])])
-            b.set(geometry.inputs["Position"], b.combine(*point))
-            geometry = geometry.outputs[0]
-            for j, t in enumerate(tangents):
-                geometry = _store(b, geometry, ndstore.TANGENT.format(j), b.combine(*t), "FLOAT_VECTOR")
+        angles = [g[name] for name in planes(n)]
+        normal = None
+        if k == FUR:
+            with b.frame("fur or curves: what the data keeps"):
+                fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
+                stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
+                kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
+            rx, rd, point, tangents, normal, behind = nd_equations.fur_view(
+                b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept
+            )
+        else:
+            rx, rd, point, tangents, behind = nd_equations.view(
+                b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
+            )
+        geometry = g["Geometry"]
+        with b.frame("what Blender draws: P and its tangents") if n > 3 else contextlib.nullcontext():
+            if n > 3:  # in 3-space the object is drawn as its data
+                geometry = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
+                b.set(geometry.inputs["Position"], b.combine(*point))
+                geometry = geometry.outputs[0]
+            for j, t in enumerate(tangents if n > 3 else ()):
+                t = b.combine(*t)
+                if k in (1, FUR):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
+                    t = b.unit(t)
+                geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
+            if normal is not None and n > 3:
+                geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
             if behind is not False:
                 geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)
@@ -118,7 +159,8 @@ def _store(b, geometry, name, value, kind):
 
 
 def description(n, k):
-    """The described group of the view of a k-manifold in n-space (an ``equations.Group``)."""
+    """The described group of the view of a k-manifold in n-space (an ``equations.Group``);
+    k = ``FUR`` for n-D fur."""
     return equations.Group(
         group_name(n, k),
         inputs=inputs(n),
@@ -129,7 +171,7 @@ def description(n, k):
 
 
 def view_group(n, k):
-    """The node group of the view of a k-manifold in n-space, built once (or found)."""
+    """The node group of the view of a k-manifold (or ``FUR``) in n-space, built once (or found)."""
     return node_builder.build_group(description(n, k), {})
 
 
@@ -188,28 +230,63 @@ def wanted_k(obj):
     return 1 if obj.type == "CURVES" else int(obj.codim.manifold_dimension)
 
 
+def is_fur(obj):
+    """Whether ``obj`` is n-D fur for the view: curves of kind 'FUR', or curves whose data keeps
+    n-D points but no derivatives (``codim_d0_*``); its group is the fur variant (``FUR``)."""
+    if obj.type != "CURVES":
+        return False
+    return obj.codim.kind == "FUR" or ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
+
+
+def _group_kind(obj):
+    return FUR if is_fur(obj) and int(obj.codim.ambient_dimension) > 3 else wanted_k(obj)
+
+
+def draws_fibre_tangents(obj):
+    """Whether ``obj``'s View modifier draws its strands' polyline tangents and root normals
+    (the fur group), so nothing needs to keep them in its data."""
+    mod = modifier(obj)
+    tree = mod.node_group if mod is not None else None
+    return tree is not None and str(tree.get(node_builder.GROUP_TAG, "")).endswith(f" {FUR}")
+
+
 def ensure(obj, values=None):
     """Give ``obj`` (a Codim n-D mesh or curves object, n > 3) its View modifier, first in the stack,
     with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
-    n, k = int(obj.codim.ambient_dimension), wanted_k(obj)
-    tree = view_group(n, k)
+    n = int(obj.codim.ambient_dimension)
+    tree = view_group(n, _group_kind(obj))
     mod = modifier(obj)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")
         mod.show_in_editmode = True
         mod.show_on_cage = True
     if mod.node_group != tree:
-        old = {name: read(mod, name) for name in identifiers(mod)} if mod.node_group is not None else {}
+        before = identifiers(mod)
+        old = {name: read(mod, name) for name in before}
+        paths = {name: modifier_inputs.path(mod, identifier) for name, identifier in before.items()}
         mod.node_group = tree
         for name, value in old.items():
             if value is not None:
                 write(mod, name, value)
+        _retarget(obj, {paths[name]: path(obj, name) for name in paths if name in identifiers(mod)})
     for name, value in (values or {}).items():
         write(mod, name, value)
     index = list(obj.modifiers).index(mod)
     if index:
         obj.modifiers.move(index, 0)
     return mod
+
+
+def _retarget(obj, moves):
+    """Point ``obj``'s keyframes and drivers on the old paths of ``moves`` (old -> new) at the new ones."""
+    anim = obj.animation_data
+    if anim is None:
+        return
+    for fcurves in fcurve_lists(anim):
+        for fcurve in fcurves:
+            new = moves.get(fcurve.data_path)
+            if new is not None and new != fcurve.data_path:
+                fcurve.data_path = new
 
 
 def view_values(mod, n):
@@ -295,33 +372,42 @@ def fcurve_lists(anim):
     return lists
 
 
-def _target(obj, fcurve):
-    """The View input an F-curve on ``codim.rotation[i]``, ``codim.projection`` or ``codim.eye_distance`` means."""
-    n = int(obj.codim.ambient_dimension)
+def _target(owner, fcurve):
+    """(path, index) an F-curve on ``Object.codim``'s view (``codim.rotation[i]``, ``projection``,
+    ``eye_distance``: the View modifier's input) or ``Scene.codim``'s n-D light (the scene's custom
+    properties) moves to, or None."""
+    if isinstance(owner, bpy.types.Scene):
+        if fcurve.data_path == "codim.light_direction":
+            return f'["{ndstore.LIGHT}"]', fcurve.array_index
+        return (f'["{ndstore.LIGHT_STRENGTH}"]', 0) if fcurve.data_path == "codim.light_intensity" else None
+    names = plane_names(int(owner.codim.ambient_dimension))
     if fcurve.data_path == "codim.rotation":
-        names = plane_names(n)
-        return names[fcurve.array_index] if fcurve.array_index < len(names) else None
-    return {"codim.projection": ORTHOGRAPHIC, "codim.eye_distance": EYE}.get(fcurve.data_path)
+        name = names[fcurve.array_index] if fcurve.array_index < len(names) else None
+    else:
+        name = {"codim.projection": ORTHOGRAPHIC, "codim.eye_distance": EYE}.get(fcurve.data_path)
+    target = path(owner, name) if name is not None else None
+    return None if target is None else (target, 0)
 
 
-def migrate_animation(obj):
-    """Move keyframes and drivers on ``Object.codim``'s view settings (which no Blender without
-    Codim can play, and which would fight the modifier in Codim) onto the View modifier's inputs.
-    Returns how many F-curves moved."""
-    anim = obj.animation_data
-    if anim is None or modifier(obj) is None:
+def migrate_animation(owner):
+    """Move keyframes and drivers on an object's n-D view settings or a scene's n-D light (which
+    no Blender without Codim can play, and which would fight the modifier in Codim) onto the View
+    modifier's inputs and the scene's custom properties. Returns how many F-curves moved."""
+    anim = owner.animation_data
+    if anim is None:
         return 0
+    if isinstance(owner, bpy.types.Scene):
+        ensure_light(owner)
     moved = 0
     for fcurves in fcurve_lists(anim):
         for fcurve in [f for f in fcurves if f.data_path.startswith("codim.")]:
-            name = _target(obj, fcurve)
-            target = path(obj, name) if name is not None else None
+            target = _target(owner, fcurve)
             if target is None:
                 continue
-            existing = next((f for f in fcurves if f.data_path == target and f.array_index == 0), None)
+            existing = next((f for f in fcurves if (f.data_path, f.array_index) == target), None)
             if existing is None:
-                fcurve.data_path, fcurve.array_index = target, 0
-            else:  # both were keyed: the keys join the input's curve
+                fcurve.data_path, fcurve.array_index = target
+            else:  # both were keyed: the keys join the other curve
                 for point in fcurve.keyframe_points:
                     existing.keyframe_points.insert(point.co[0], point.co[1])
                 fcurves.remove(fcurve)

@@ -166,12 +166,12 @@ def test_a_joined_mesh_keeps_its_place_and_turns_with_the_object(mods, no_live, 
     assert cube.sum() == 8
     torus.codim.projection = "ORTHOGRAPHIC" if dimension == 4 else "PERSPECTIVE"  # any view change re-projects
     torus.codim.projection = "PERSPECTIVE"
-    after = drawn(torus)
+    after = drawn.positions(torus)
     np.testing.assert_allclose(after, before, atol=1e-5)  # drawing the same view moves nothing
     assert "joined" in torus.codim.note
     if dimension == 4:
         torus.codim.rotation[0] = 0.6  # the xw plane: the cube's points turn, none collapse to the origin
-        turned = drawn(torus)
+        turned = drawn.positions(torus)
         assert np.linalg.norm(turned[cube], axis=1).min() > 1.0
         assert np.abs(turned[cube] - before[cube]).max() > 0.05
 
