@@ -14,18 +14,19 @@ build in processes of its own, in the same run (``revisions.build_zip``, ``revis
   old path, and the nodes of its View group (with the groups it uses).
 
 Cold is the first turn after the object was made (and, new: made Live; old: baked once) and shown;
-warm is the median of the ``--repeat`` turns after it, each in the next coordinate plane. New
-builds are timed through the scripting API (``obj.codim.rotation[i] = a``, whose proxy writes the
-View modifier's input) and through the modifier input itself (what a keyframe or driver sets);
-the Python part of each is reported apart from the depsgraph update. New builds also time the
-view alone (Live off) and the Geometry Nodes floor (:func:`_floor_group`: Set Position from three
-stored coordinates times an input, on the same object, its own modifiers hidden). The measured processes run
-numpy with one BLAS thread (``--blas-threads``): on the shared machine the old re-projection's matrix
-products took several times longer with BLAS's default threads, which would flatter the new path. Writes
+warm is the median of the ``--repeat`` turns after it (``--fur-repeat`` for the fur), each in the
+next coordinate plane. New builds are timed through the scripting API (``obj.codim.rotation[i] =
+a``, whose proxy writes the View modifier's input) and through the modifier input itself (what a
+keyframe or driver sets); the Python part of each is reported apart from the depsgraph update. New
+builds also time the view alone (Live off) and the Geometry Nodes floor (:func:`_floor_group`: Set
+Position from three stored coordinates times an input, on the same object, its own modifiers
+hidden). The measured processes run numpy with one BLAS thread (``--blas-threads``): on the shared
+machine the old re-projection's matrix products took several times longer with BLAS's default
+threads, which would flatter the new path. Writes
 benchmarks/results/ndview.json and, with matplotlib, benchmarks/plots/ndview.png.
 
     .venv/bin/python benchmarks/bench_ndview.py --baseline b75550d [--repeat 7] [--resolution 512]
-        [--strands 1000000] [--dimensions 4 5 6 8] [--nd-resolution 512] [--rounds 1]
+        [--strands 1000000] [--fur-repeat 3] [--dimensions 4 5 6 8] [--nd-resolution 512] [--rounds 1]
 """
 
 import argparse
@@ -233,14 +234,14 @@ def _fur(s, args):
         "add_fur_s": round(made, 3),
         "prepare_s": round(prepared, 3),
     }
-    row.update(s.turns(surface, fur, 6, args.repeat))
+    row.update(s.turns(surface, fur, 6, args.fur_repeat))
     if s.new:
         row["fur_group"] = s.view_nodes.modifier(fur).node_group.name
         row["nodes"] = s.nodes(fur)
-        row["floor_ms"] = _floor(s, fur, args.repeat)
+        row["floor_ms"] = _floor(s, fur, args.fur_repeat)
         fur.codim.live = False  # the view alone: positions and tangents, nothing lit
         s.update()
-        row["view_only"] = s.turns(surface, fur, 6, args.repeat, start=2.0)
+        row["view_only"] = s.turns(surface, fur, 6, args.fur_repeat, start=2.0)
     print(f"fur: {json.dumps(row)}", file=sys.stderr, flush=True)
     return row
 
@@ -304,7 +305,16 @@ def _compare(args):
         os.environ["OPENBLAS_NUM_THREADS"] = str(args.blas_threads)
     work = pathlib.Path(tempfile.mkdtemp(prefix="codim-bench-ndview-"))
     zips = {"current": revisions.build_zip(None, work), "baseline": revisions.build_zip(args.baseline, work)}
-    passed = ["--repeat", str(args.repeat), "--resolution", str(args.resolution), "--strands", str(args.strands)]
+    passed = [
+        "--repeat",
+        str(args.repeat),
+        "--fur-repeat",
+        str(args.fur_repeat),
+        "--resolution",
+        str(args.resolution),
+        "--strands",
+        str(args.strands),
+    ]
     passed += ["--nd-resolution", str(args.nd_resolution), "--dimensions", *map(str, args.dimensions)]
     passed += ["--cases", *args.cases]
     rounds = {"current": [], "baseline": []}
@@ -445,6 +455,7 @@ def main():
     parser.add_argument("--rounds", type=int, default=1, help="interleaved rounds of both builds; the best is kept")
     parser.add_argument("--resolution", type=int, default=512, help="the Clifford torus: resolution x resolution")
     parser.add_argument("--strands", type=int, default=1_000_000)
+    parser.add_argument("--fur-repeat", type=int, default=3, help="warm turns of the fur (seconds each)")
     parser.add_argument("--dimensions", type=int, nargs="+", default=[4, 5, 6, 8])
     parser.add_argument("--nd-resolution", type=int, default=512, help="the formula surfaces per n")
     parser.add_argument("--cases", nargs="+", default=["torus", "fur", "n"], choices=["torus", "fur", "n"])
