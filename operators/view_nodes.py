@@ -216,16 +216,26 @@ def modifier(obj):
     return next((m for m in getattr(obj, "modifiers", ()) if is_view_modifier(m)), None)
 
 
+_identifiers = {}
+"""(group pointer, content hash) -> its inputs' identifiers: a View group never changes once built."""
+
+
 def identifiers(mod):
     """Input name -> identifier of the modifier's group."""
     tree = mod.node_group
     if tree is None:
         return {}
-    return {
-        item.name: item.identifier
-        for item in tree.interface.items_tree
-        if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.socket_type != "NodeSocketGeometry"
-    }
+    key = (tree.as_pointer(), tree.get(node_builder.HASH_TAG))
+    found = _identifiers.get(key) if key[1] is not None else None
+    if found is None:
+        found = {
+            item.name: item.identifier
+            for item in tree.interface.items_tree
+            if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.socket_type != "NodeSocketGeometry"
+        }
+        if key[1] is not None:
+            _identifiers[key] = found
+    return found
 
 
 def read(mod, name, default=None):

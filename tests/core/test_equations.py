@@ -166,7 +166,7 @@ def _reference_lamp(lamp, centre, P):
         if x <= 0:
             factor = 0.0
         elif smooth > 0:
-            t = min(x / smooth, 1.0)
+            t = x / smooth if x < smooth else 1.0  # (no overflow for a subnormal smooth)
             factor *= t * t * (3 - 2 * t)
     return l, rgb * factor
 
