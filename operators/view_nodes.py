@@ -118,11 +118,20 @@ def _function(n, k):
                 b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
             )
         geometry = g["Geometry"] if b.geometry is None else b.geometry
-        with b.frame("what Blender draws: P and its tangents") if n > 3 else contextlib.nullcontext():
+        with b.frame("what Blender draws: P") if n > 3 else contextlib.nullcontext():
             if n > 3:  # in 3-space the object is drawn as its data
                 geometry = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
                 b.set(geometry.inputs["Position"], b.combine(*point))
                 geometry = geometry.outputs[0]
+            if behind is not False:
+                geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
+        drawn = geometry
+        # what live shading in 3-space reads (not evaluated while the object is lit in n-space)
+        with (
+            b.frame("for the light in 3-space: the tangents, root normals, folds")
+            if n > 3
+            else contextlib.nullcontext()
+        ):
             for j, t in enumerate(tangents if n > 3 else ()):
                 t = b.combine(*t)
                 if k in (1, FUR):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
@@ -130,8 +139,6 @@ def _function(n, k):
                 geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
             if normal is not None and n > 3:
                 geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
-            if behind is not False:
-                geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
             if n > 3 and k == 2:
                 geometry = _store(b, geometry, ndstore.FOLDED, _folded(b, tangents), "BOOLEAN")
         frame = nd_equations.orthonormal(b, rd)
@@ -143,7 +150,7 @@ def _function(n, k):
             intensity = b.mul(intensity, _one_sided(b, frame, light, g[SELF_SHADOWING]))
         colour = nd_equations.shade(b, frame=frame, v=v, light=light, intensity=intensity, material=material)
         with b.frame("lit in n-space: codim_shading"):
-            lit = _store(b, geometry, ndstore.SHADING, colour, "FLOAT_COLOR")
+            lit = _store(b, drawn, ndstore.SHADING, colour, "FLOAT_COLOR")
             return {"Geometry": b.select(g[LIT], geometry, lit)}
 
     return function
