@@ -355,17 +355,21 @@ def polyline_tangent(b, x, previous, following, has_previous, has_following):
         return [b.name(c, "t") for c in unit(b, t)]
 
 
-def strands(b, x):
+def strands(b, x, closable=True):
     """The strand structure at each point, as the bake reads Codim's curves: (the previous and the
     following point's index, whether each exists). A strand whose last stored point ``x`` (n
     scalars) equals its first is closed (Codim repeats a closed strand's first point at its end,
     ``objects.close_strands``): its ends then take their neighbours across the seam, the points
     before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
-    closing chord. Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``,
-    ``at_point``."""
+    closing chord. ``closable`` False: strands are known open (fur), nothing is looked up for it.
+    Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``, ``at_point``."""
     with b.frame("the strand: neighbours, ends, closed"):
         first, size = b.strand_first(), b.strand_size()
         tip, _ = b.curve_offset(b.sub(size, 1.0), first)
+        if not closable:
+            previous, has_previous = b.curve_offset(-1.0)
+            following, has_following = b.curve_offset(1.0)
+            return (previous, has_previous), (following, has_following), (first, tip)
         closed = b.greater(size, 2.0)
         for c in x:
             closed = b.logical_and(closed, b.equal(b.at_point(c, tip), b.at_point(c, first)))
@@ -412,7 +416,9 @@ def root_normal(b, tangents, grow):
         return [b.name(c, "n_root") for c in unit(b, normal)]
 
 
-def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None):
+def fur_view(
+    b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None, closable=True
+):
     """The n-D view of a point of n-D fur: ``x`` (n scalars) its stored point, ``root_frame`` (2
     lists of n) its strand's stored n-D root tangent plane (``ndstore.read_root_frame``).
     Returns (rotated x, [n-D tangent of the rotated strand], 3-space point, [3-space tangent],
@@ -424,7 +430,7 @@ def fur_view(b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=
     ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
     its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)
-    (previous, has_previous), (following, has_following), (first, tip) = strands(b, x)
+    (previous, has_previous), (following, has_following), (first, tip) = strands(b, x, closable)
     # kept once evaluated (Capture Attribute), as every field read at a neighbour below is
     previous, has_previous, following, has_following, first, tip = b.capture(
         [previous, has_previous, following, has_following, first, tip]

@@ -76,12 +76,12 @@ def inputs(n):
     )
 
 
-FUR = "fur"
+FUR, STRANDS = "fur", "strands"
 """The kind of the group of n-D fur: strands with n-D points and no derivatives (``fur_view``)."""
 
 
 def _kind_name(k):
-    return {1: "curve", 2: "surface", FUR: FUR}.get(k, f"k = {k}")
+    return {1: "curve", 2: "surface", FUR: FUR, STRANDS: "curve without derivatives"}.get(k, f"k = {k}")
 
 
 def group_name(n, k):
@@ -93,7 +93,7 @@ def _read(b, n, k):
     tangent plane (CURVE domain, read on the points)."""
     with b.frame("the stored n-D point and derivatives"):
         x = [b.name(b.attribute(ndstore.POSITION.format(i), "FLOAT"), f"x_{i + 1}") for i in range(n)]
-        rows, name = (2, ndstore.ROOT_FRAME) if k == FUR else (k, ndstore.DERIVATIVE)
+        rows, name = (2, ndstore.ROOT_FRAME) if k in (FUR, STRANDS) else (k, ndstore.DERIVATIVE)
         rows = [[b.attribute(name.format(j, i), "FLOAT") for i in range(n)] for j in range(rows)]
     return x, rows
 
@@ -104,15 +104,16 @@ def _function(n, k):
         orthographic, d = g[ORTHOGRAPHIC], g[EYE]
         angles = [g[name] for name in planes(n)]
         normal = None
-        if k == FUR:
+        if k in (FUR, STRANDS):
             with b.frame("fur or curves: what the data keeps"):
                 fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
                 stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
                 kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
             b.geometry = g["Geometry"]  # where the strands' neighbours are captured
             rx, rd, point, tangents, normal, behind = nd_equations.fur_view(
-                b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept
-            )
+                b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept,
+                closable=k == STRANDS,
+            )  # fmt: skip
         else:
             rx, rd, point, tangents, behind = nd_equations.view(
                 b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
@@ -134,7 +135,11 @@ def _function(n, k):
         ):
             for j, t in enumerate(tangents if n > 3 else ()):
                 t = b.combine(*t)
-                if k in (1, FUR):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
+                if k in (
+                    1,
+                    FUR,
+                    STRANDS,
+                ):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
                     t = b.unit(t)
                 geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
             if normal is not None and n > 3:
@@ -279,7 +284,9 @@ def is_fur(obj):
 
 
 def _group_kind(obj):
-    return FUR if is_fur(obj) and int(obj.codim.ambient_dimension) > 3 else wanted_k(obj)
+    if not is_fur(obj) or int(obj.codim.ambient_dimension) <= 3:
+        return wanted_k(obj)
+    return FUR if obj.codim.kind == "FUR" else STRANDS  # fur's strands are open, a curve's may close
 
 
 def draws_fibre_tangents(obj):
@@ -287,7 +294,8 @@ def draws_fibre_tangents(obj):
     (the fur group), so nothing needs to keep them in its data."""
     mod = modifier(obj)
     tree = mod.node_group if mod is not None else None
-    return tree is not None and str(tree.get(node_builder.GROUP_TAG, "")).endswith(f" {FUR}")
+    tag = str(tree.get(node_builder.GROUP_TAG, "")) if tree is not None else ""
+    return tag.endswith((f" {_kind_name(FUR)}", f" {_kind_name(STRANDS)}"))
 
 
 def ensure(obj, values=None):

@@ -185,7 +185,7 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     obj = mods.objects.new_curves_object("Loop", shown, [len(t)], 0.01, nd_points=nd, cyclic=True)
     assert mods.ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
     mods.ndview.mark_projected(obj)
-    assert mods.view_nodes.modifier(obj).node_group.name.startswith("Codim View 4D fur")
+    assert mods.view_nodes.modifier(obj).node_group.name.startswith("Codim View 4D curve without derivatives")
     obj.codim.k_specular, obj.codim.space = 0.3, "PROJECTED"
     obj.codim.live = True
     assert obj.codim.live, obj.codim.note
