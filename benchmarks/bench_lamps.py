@@ -124,10 +124,7 @@ def main():
         old = revisions.build_zip(args.baseline, work)
         results["baseline"] = {"revision": args.baseline}
         results["baseline"].update(_child(old, args.baseline_lamps, args.vertices, args.repeat))
-    out = pathlib.Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    revisions.write_results(args.output, results)
     for label in ("current", "baseline"):
         for row in results.get(label, {}).get("rows", []):
             print(

@@ -339,10 +339,7 @@ def _compare(args):
         }
     results["new_over_old"] = ratios
     results["goal"] = "the live turn <= 1/4 of re-projection + re-bake (torus, warm)"
-    out = pathlib.Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    revisions.write_results(args.output, results)
     _print(results)
     if args.plot:
         _plot(results, args.plot)
@@ -474,10 +471,9 @@ def main():
     if args.baseline:
         return _compare(args)
     results = measure(args)
-    out = pathlib.Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    import revisions
+
+    revisions.write_results(args.output, results)
 
 
 if __name__ == "__main__":

@@ -66,10 +66,7 @@ def main():
             runs[label].append(revisions.child(__file__, zip_path, ["--turns", str(args.turns)]))
             print(label, runs[label][-1], flush=True)
     results = {"command": " ".join(sys.argv[1:]), "baseline_revision": args.baseline, "rounds": runs}
-    out = pathlib.Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    revisions.write_results(args.output, results)
 
 
 if __name__ == "__main__":

@@ -35,3 +35,12 @@ def child(script, zip_path, args):
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed (exit status {done.returncode})")
     return json.loads(result.read_text())
+
+
+def write_results(path, results):
+    """Write a benchmark's ``results`` as JSON to ``path`` (its folder made) and say so."""
+    out = pathlib.Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out}")
+    return out
