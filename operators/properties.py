@@ -334,7 +334,7 @@ class CODIM_PG_scene(bpy.types.PropertyGroup):
         name="n-D Light Direction",
         size=MAX_DIMENSION,
         subtype="NONE",
-        default=(0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0),
+        default=view_nodes.DEFAULT_LIGHT,
         get=_get_light,
         set=_set_light,
         update=_scene_setting_changed,
