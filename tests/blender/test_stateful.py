@@ -16,7 +16,7 @@ the n-D light. After every step:
 - a saved and reopened file draws the colours that were drawn before saving (at its frame);
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
   Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
-  positions within 1e-5 (relative), and a bake of it refuses while any point is behind; a live
+  positions within 1e-5 (relative to the n-D point), and a bake of it refuses while any point is behind; a live
   one shows the colours ``bake.compute`` gives within 1/255 (unless folded, see ``_folds``);
 - every ``CODIM_WITHOUT_EVERY``-th (4th) save of a file with n-D objects is also opened in a Blender
   without Codim (the bpy wheel, no extension: one process kept running), which draws every mesh
@@ -808,9 +808,13 @@ class UserSession(RuleBasedStateMachine):
                 f"'{name}': {int(np.count_nonzero(flags != behind))} points flagged behind an eye unlike Codim's"
             )
             error = np.abs(positions - expected)[~behind]
-            scale = np.maximum(np.linalg.norm(expected, axis=1, keepdims=True), 1.0)[~behind]
+            # relative to the n-D point: float32 turns all n coordinates, also those projected away
+            points, _ = mods.ndstore.read_nd(obj.data, obj.codim.ambient_dimension)
+            size = np.maximum(np.linalg.norm(expected, axis=1), np.linalg.norm(points, axis=1))
+            scale = np.maximum(size, 1.0)[:, None][~behind]
             assert (error <= 1e-5 * scale).all(), (
-                f"'{name}' drawn {float((error / scale).max()):.2g} (relative) from Codim's projection"
+                f"'{name}' drawn {float((error / scale).max()):.2g} (relative to its n-D point) from "
+                f"Codim's projection; n-D points up to {float(size.max()):.3g} long"
             )
             if behind.any() or not mods.live_shading.is_live(obj):
                 continue
