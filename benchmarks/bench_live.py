@@ -162,15 +162,14 @@ def _compare(args):
 
 
 def main():
+    import revisions
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--strands", type=int, default=2_408_448)
     parser.add_argument("--segments", type=int, default=1, help="segments per strand (Codim's default is 2)")
-    parser.add_argument("--zip", help="measure this extension zip instead of this checkout's")
-    parser.add_argument("--baseline", help="a git revision to measure too, in processes of their own")
-    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "live.json"))
-    parser.add_argument("--plot", default=str(ROOT / "benchmarks" / "plots" / "live.png"))
+    revisions.add_arguments(parser, "live", "a git revision to measure too, in processes of their own")
     args = parser.parse_args()
     if args.baseline:
         return _compare(args)

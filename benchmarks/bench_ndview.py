@@ -447,6 +447,8 @@ def _plot(results, path):
 
 
 def main():
+    import revisions
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="warm turns after the cold one")
     parser.add_argument("--rounds", type=int, default=1, help="interleaved rounds of both builds; the best is kept")
@@ -463,16 +465,11 @@ def main():
         help="OPENBLAS_NUM_THREADS of the measured processes (0: numpy's default). The old path's matrix "
         "products are BLAS calls, and BLAS threads on a loaded machine slow them down several times",
     )
-    parser.add_argument("--zip", help="measure this extension zip instead of this checkout's")
-    parser.add_argument("--baseline", help="a git revision to measure too, in a process of its own (b75550d)")
-    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / "ndview.json"))
-    parser.add_argument("--plot", default=str(ROOT / "benchmarks" / "plots" / "ndview.png"))
+    revisions.add_arguments(parser, "ndview", "a git revision to measure too, in a process of its own (b75550d)")
     args = parser.parse_args()
     if args.baseline:
         return _compare(args)
     results = measure(args)
-    import revisions
-
     revisions.write_results(args.output, results)
 
 

@@ -44,3 +44,13 @@ def write_results(path, results):
     out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {out}")
     return out
+
+
+def add_arguments(parser, name, baseline_help="a git revision to measure too, in a process of its own"):
+    """The options every comparison benchmark takes: ``--zip`` (measure that extension zip, as
+    :func:`child` passes it), ``--baseline`` (a revision beside this checkout), ``--output`` and
+    ``--plot`` (benchmarks/results/NAME.json and benchmarks/plots/NAME.png)."""
+    parser.add_argument("--zip", help="measure this extension zip instead of this checkout's")
+    parser.add_argument("--baseline", help=baseline_help)
+    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results" / f"{name}.json"))
+    parser.add_argument("--plot", default=str(ROOT / "benchmarks" / "plots" / f"{name}.png"))
