@@ -468,11 +468,24 @@ def keep_frames(obj):
     return True
 
 
+_unkeyed = set()
+"""Animation data already looked through and found without keys on ``codim.``: (its owner, its
+action, its F-curve counts), so a frame change looks through nothing again until keys are added."""
+
+
 def _keyed_on_settings(obj):
     anim = getattr(obj, "animation_data", None)
-    return anim is not None and any(
-        f.data_path.startswith("codim.") for fcurves in view_nodes.fcurve_lists(anim) for f in fcurves
-    )
+    if anim is None:
+        return False
+    lists = view_nodes.fcurve_lists(anim)
+    action = getattr(anim, "action", None)
+    key = (obj.as_pointer(), action.as_pointer() if action else 0, tuple(len(f) for f in lists))
+    if key in _unkeyed:
+        return False
+    keyed = any(f.data_path.startswith("codim.") for fcurves in lists for f in fcurves)
+    if not keyed:
+        _unkeyed.add(key)
+    return keyed
 
 
 def migrate_all(owners=None):
