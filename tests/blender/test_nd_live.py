@@ -160,6 +160,24 @@ def test_a_formula_surface_in_5_space(mods, drawn):
     assert_colours(drawn, mods, obj)
 
 
+def test_degenerate_points_are_lit_with_the_bakes_frames(mods, drawn, engine):
+    """x_i = cos(u + i v) / (1 + 0.3 i): at u = v = 0 both derivatives vanish (a degenerate point,
+    as at a pole); the bake lights it with its discrete frame, and so does the View modifier."""
+    formulas = {f"x{i + 1}": f"cos(u + {i}*v)/{1 + 0.3 * i:g}" for i in range(8)}
+    assert bpy.ops.codim.add_parametric(dimension=6, manifold_dimension=2, resolution_u=24, resolution_v=24,
+                                        **formulas) == {"FINISHED"}  # fmt: skip
+    obj = bpy.context.active_object
+    sampled = engine.geometry.parametric(
+        [formulas[f"x{i + 1}"] for i in range(6)], k=2, ranges=[(0.0, 2.0 * math.pi)] * 2, resolution=[24, 24],
+        closed=[True, True],
+    )  # fmt: skip
+    assert engine.frames.tangent_frame(sampled.derivatives)[1].any(), "the surface has degenerate points"
+    _live_in_n_space(obj, compensation="AUTO", k_specular=0.3)
+    _turn(obj, {0: 0.3, 7: -0.4})
+    assert_positions(drawn, mods, obj)
+    assert_colours(drawn, mods, obj)
+
+
 @pytest.fixture(scope="module")
 def illustration_1(codim):
     module = importlib.import_module("illustration_1")
