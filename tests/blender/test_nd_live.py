@@ -178,6 +178,21 @@ def test_degenerate_points_are_lit_with_the_bakes_frames(mods, drawn, engine):
     assert_colours(drawn, mods, obj)
 
 
+def test_keys_on_the_scenes_nd_light_move_onto_its_custom_property(mods):
+    scene = bpy.context.scene
+    scene.codim.light_direction[3] = 0.5
+    scene.keyframe_insert("codim.light_direction", index=3, frame=1)
+    scene.codim.light_direction[3] = -0.5
+    scene.keyframe_insert("codim.light_direction", index=3, frame=9)
+    scene.frame_set(5)  # the keys move before the frame is evaluated
+    paths = [(f.data_path, f.array_index) for fcurves in mods.view_nodes.fcurve_lists(scene.animation_data)
+             for f in fcurves]  # fmt: skip
+    assert paths == [(f'["{mods.ndstore.LIGHT}"]', 3)]
+    assert scene[mods.ndstore.LIGHT][3] == pytest.approx(0.0, abs=1e-6)
+    scene.frame_set(9)
+    assert scene.codim.light_direction[3] == pytest.approx(-0.5)
+
+
 @pytest.fixture(scope="module")
 def illustration_1(codim):
     module = importlib.import_module("illustration_1")
