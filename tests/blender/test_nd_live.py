@@ -481,7 +481,8 @@ def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn):
     expected = cross <= mods.view_nodes.FOLD * np.prod(np.linalg.norm(tangents, axis=2), axis=1)
     assert 0 < expected.sum() < len(expected)
     flagged = drawn.attribute(obj, "codim_folded")[:, 0]
-    ratio = cross / np.prod(np.linalg.norm(tangents, axis=2), axis=1)
+    lengths = np.prod(np.linalg.norm(tangents, axis=2), axis=1)
+    ratio = np.divide(cross, lengths, out=np.zeros_like(cross), where=lengths > 0)
     clear = np.abs(ratio - mods.view_nodes.FOLD) > 1e-5  # not at the threshold itself
     assert np.array_equal(flagged[clear], expected[clear])
     notes = [text for text, icon in _panel_labels(mods, obj) if icon == "INFO"]
