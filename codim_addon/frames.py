@@ -22,6 +22,7 @@ __all__ = [
     "normal_frame",
     "smaller_space",
     "edge_tangents",
+    "outward_normals",
 ]
 
 # Largest number of elements of an (chunk, n, n) temporary before work is split into chunks.
@@ -628,3 +629,33 @@ def edge_tangents(points, edges):
     _, vectors = np.linalg.eigh(scatter)
     tangent = vectors[:, :, -1].astype(p.dtype)
     return tangent[:, None, :], degenerate
+
+
+FOLD = 1e-4
+"""A projection folds a surface where its pushed-forward tangents are this close to dependent:
+|t_0 x t_1| <= FOLD max(|t_0|, |t_1|)^2, one of them (nearly) zero or both (nearly) parallel
+(MODEL.md, eq. 6b)."""
+
+CLEAR = 0.5
+"""The winding's normal m decides a point's side where |c/|c| . m| is at least this (eq. 6b)."""
+
+
+def outward_normals(tangents, winding):
+    """Unit outward normals (N, 3) of a surface drawn in 3-space from its tangents ``tangents``
+    (N, 2, 3) (e.g. pushed forward from n-space) and the normals of its face winding ``winding``
+    (N, 3) (Blender's vertex normals, unit or zero), by MODEL.md eq. 6b: c = t_0 x t_1 turned to
+    the side of m where m says clearly which side that is, else to the side most of the surface
+    takes; m itself where the tangents are dependent (a fold), zero where m is. Also returns the
+    fold mask (N,)."""
+    t = as_float(tangents, "tangents")
+    m = as_float(winding, "winding")
+    if t.ndim != 3 or t.shape[1:] != (2, 3) or m.shape != (len(t), 3):
+        raise ValueError(f"tangents (N, 2, 3) and winding (N, 3) expected, got shapes {t.shape} and {m.shape}")
+    c = np.cross(t[:, 0], t[:, 1])
+    size = np.linalg.norm(c, axis=1)
+    fold = size <= FOLD * np.maximum(np.linalg.norm(t[:, 0], axis=1), np.linalg.norm(t[:, 1], axis=1)) ** 2
+    unit = c / np.where(fold, 1.0, size)[:, None]
+    agree = np.einsum("ij,ij->i", unit, m)
+    most = 1.0 if np.sum(np.where(fold, 0.0, agree)) >= 0 else -1.0
+    side = np.where(np.abs(agree) >= CLEAR, np.where(agree < 0, -1.0, 1.0), most)
+    return np.where(fold[:, None], m, unit * side[:, None]).astype(t.dtype, copy=False), fold

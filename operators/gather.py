@@ -329,7 +329,12 @@ def geometry(obj, lit, depsgraph, drawn=None, local=None):
     _finite(obj, positions)
     positions = positions.astype(np.float32)
     points = transforms.apply(positions, linear, offset)
-    frame, _ = frames.tangent_frame(transforms.apply(tangents.astype(np.float32), linear))
+    tangents = transforms.apply(tangents.astype(np.float32), linear)
+    if tangents.shape[1] == 2:  # a surface: outward as the winding says, and its drawn normal at folds
+        winding = transforms.unit_rows(transforms.apply(_drawn_normals(obj, depsgraph), np.linalg.inv(linear).T))
+        normal, _ = frames.outward_normals(tangents, winding)
+        return Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
+    frame, _ = frames.tangent_frame(tangents)
     basis, is_normal = frames.smaller_space(frame)
     return Geometry(points, basis, is_normal, frame.shape[1], 3)
 

@@ -30,7 +30,7 @@ BEHIND = "codim_behind"
 """Evaluated n-D objects: the point lies at or behind an n-D eye (BOOLEAN, POINT; drawn at the origin)."""
 FOLDED = "codim_folded"
 """Evaluated n-D surfaces: the projection folds the surface at the point, its pushed-forward
-tangents (nearly) dependent (BOOLEAN, POINT; the View modifier's ``FOLD``)."""
+tangents (nearly) dependent (BOOLEAN, POINT; ``frames.FOLD``)."""
 LIGHT = "codim_light"
 """Scene custom property: the direction toward the n-D light (8 floats), ``Scene.codim.light_direction``."""
 LIGHT_STRENGTH = "codim_light_strength"

@@ -16,7 +16,7 @@ its transform is a similarity (``equations.similarity``, the bake's test), else 
 the choice is a Switch on one value at the sum's inputs, which Geometry Nodes evaluates lazily, as
 it does the switches on Fibre, Specular and the coat. A surface's frame is Blender's vertex normal,
 or for Codim objects the cross product of the pushed-forward analytic tangents kept as
-``ndstore.TANGENT`` (turned to the side of the vertex normal); a fibre's a kept tangent (analytic,
+``ndstore.TANGENT`` (turned outward by the vertex normal, MODEL.md eq. 6b); a fibre's a kept tangent (analytic,
 or the bake's polyline tangent of hair drawn as its data) or Blender's curve tangent. Fur is
 conditioned and attenuated by its stored root normals and coat depths, or, for hair from Blender's
 own hair node groups and fur changed by modifiers, by the surface's vertex normals sampled at
@@ -31,7 +31,7 @@ version builds, so a layout change rebuilds saved groups with no hand-kept numbe
 
 import bpy
 
-from ..codim_addon import equations
+from ..codim_addon import equations, frames
 from . import modifier_inputs, ndstore, node_builder
 from .node_builder import Driven
 
@@ -123,16 +123,28 @@ def _in_space(b, similar, matrix, value, unit=False, point=False):
 
 
 def _surface_frame(b, g, similar, M, NM):
-    """Unit outward normals: Blender's vertex normals, or the normalised cross product of the kept
-    analytic tangents, turned to the side of the vertex normal (which follows the face winding)."""
-    with b.frame("surface: the unit normal f = n"):
-        vertex = _in_space(b, similar, NM, b.node("GeometryNodeInputNormal").outputs[0], unit=True)
+    """Unit outward normals: Blender's vertex normals m, or for Codim objects the kept analytic
+    tangents' c = t_0 x t_1 turned outward as ``frames.outward_normals`` turns the bake's (MODEL.md
+    eq. 6b: to m's side where m says it clearly, else to the side most of the surface takes; m
+    where the tangents are dependent, a fold of the projection)."""
+    with b.frame("surface: the unit normal f = n (eq. 6b)"):
+        m = _in_space(b, similar, NM, b.node("GeometryNodeInputNormal").outputs[0], unit=True)
         t0 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)))
         t1 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(1)))
-        cross = b.cross(t0, t1)
-        analytic = b.select(b.less_equal(b.length(cross), 1e-20), b.unit(cross), vertex)
-        analytic = b.select(b.greater(0.0, b.dot(analytic, vertex)), analytic, b.vscale(analytic, -1.0))
-        return b.name(b.select(g["Analytic Frame"], vertex, analytic), "n")
+        c = b.cross(t0, t1)
+        size = b.length(c)
+        longest = b.maximum(b.length(t0), b.length(t1))
+        fold = b.name(b.less_equal(size, b.mul(b.mul(longest, longest), frames.FOLD)), "fold")
+        unit = b.vscale(c, b.div(1.0, b.select(fold, size, 1.0)))
+        agree = b.name(b.dot(unit, m), "c . m")
+        total = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
+        b.set(total.inputs["Geometry"], g["Geometry"])
+        b.set(b.input(total, "Attribute"), b.select(fold, agree, 0.0))
+        most = b.name(b.select(b.greater(0.0, b.output(total, "Sum")), 1.0, -1.0), "most of the surface's side")
+        clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
+        side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), clear, most)
+        analytic = b.select(fold, b.vscale(unit, side), m)
+        return b.name(b.select(g["Analytic Frame"], m, analytic), "n")
 
 
 def _fibre_frame(b, g, similar, M):

@@ -27,7 +27,7 @@ import contextlib
 import bpy
 import numpy as np
 
-from ..codim_addon import equations, nd_equations
+from ..codim_addon import equations, frames, nd_equations
 from ..codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
 from . import modifier_inputs, ndstore, node_builder, shading_nodes
 
@@ -161,17 +161,13 @@ def _function(n, k):
     return function
 
 
-FOLD = 1e-4
-"""A surface's projection folds it where its pushed-forward tangents are this close to dependent:
-|t_0 x t_1| <= FOLD |t_0| |t_1| (``ndstore.FOLDED``)."""
-
-
 def _folded(b, tangents):
-    """Where the projection folds the surface: its pushed-forward tangents (nearly) dependent, so
-    the normal lit in 3-space is undefined (float32 and float64 give different ones)."""
-    with b.frame("where the projection folds the surface: |t_0 x t_1| <= 1e-4 |t_0| |t_1|"):
+    """Where the projection folds the surface: its pushed-forward tangents (nearly) dependent, so it
+    has no normal there (``frames.FOLD``, MODEL.md eq. 6b: lit in 3-space by its drawn normal)."""
+    with b.frame("where the projection folds the surface: |t_0 x t_1| <= 1e-4 max(|t_0|, |t_1|)^2"):
         t0, t1 = b.combine(*tangents[0]), b.combine(*tangents[1])
-        return b.name(b.less_equal(b.length(b.cross(t0, t1)), b.mul(b.mul(b.length(t0), b.length(t1)), FOLD)), "folded")
+        longest = b.maximum(b.length(t0), b.length(t1))
+        return b.name(b.less_equal(b.length(b.cross(t0, t1)), b.mul(b.mul(longest, longest), frames.FOLD)), "folded")
 
 
 def _one_sided(b, frame, light, self_shadowing):
@@ -471,8 +467,8 @@ def folded_text(count):
     """The sentence for a view that folds a surface at ``count`` points."""
     noun = "point" if count == 1 else "points"
     return (
-        f"This view folds the surface at {count:,} {noun} (no normal there): lit in 3-space, Live and "
-        "the bake may light them differently"
+        f"This view folds the surface at {count:,} {noun} (no normal there): lit in 3-space by the "
+        "normals Blender draws there"
     )
 
 

@@ -170,14 +170,24 @@ def _evaluated_attribute(obj, name):
     return values.reshape(-1, width)
 
 
+def _evaluated_normals(obj):
+    """The vertex normals (N, 3) of ``obj``'s evaluated mesh."""
+    mesh = _evaluated(obj).data
+    values = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertex_normals.foreach_get("vector", values)
+    return values.reshape(-1, 3)
+
+
 @pytest.fixture(scope="session")
 def drawn():
-    """``drawn.positions(obj)`` (N, 3), ``drawn.colours(obj)`` (N, 4) (``codim_shading``) and
-    ``drawn.attribute(obj, name)`` of what Blender draws of ``obj``: its evaluated geometry."""
+    """``drawn.positions(obj)`` (N, 3), ``drawn.colours(obj)`` (N, 4) (``codim_shading``),
+    ``drawn.normals(obj)`` (N, 3) (vertex normals) and ``drawn.attribute(obj, name)`` of what
+    Blender draws of ``obj``: its evaluated geometry."""
     import types
 
     return types.SimpleNamespace(
         positions=lambda obj: _evaluated_attribute(obj, "position"),
+        normals=_evaluated_normals,
         colours=lambda obj: _evaluated_attribute(obj, "codim_shading"),
         attribute=_evaluated_attribute,
         evaluated=_evaluated,

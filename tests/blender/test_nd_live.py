@@ -52,6 +52,17 @@ def _turn(obj, angles):
         obj.codim.rotation[index] = angle
 
 
+def _sun_and_camera():
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.6, 0.2, 0.4)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(camera)
+    camera.location = (0.0, -9.0, 2.0)
+    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
+    bpy.context.scene.camera = camera
+
+
 def assert_positions(drawn, mods, obj):
     """What Blender draws of ``obj`` is Codim's projection of its n-D data (1e-5 relative)."""
     live = drawn.positions(obj).astype(np.float64)
@@ -121,14 +132,7 @@ def test_custom_compensation_and_moved_light_follow(mods, drawn, kind):
 
 @pytest.mark.parametrize("kind", ["surface", "curve"])
 def test_lit_in_3_space_after_a_turn(mods, drawn, kind):
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(sun)
-    sun.rotation_euler = (0.6, 0.2, 0.4)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    bpy.context.scene.collection.objects.link(camera)
-    camera.location = (0.0, -9.0, 2.0)
-    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
-    bpy.context.scene.camera = camera
+    _sun_and_camera()
     obj = _torus() if kind == "surface" else _curve()
     _live_in_n_space(obj, space="PROJECTED", k_specular=0.3)
     before = drawn.colours(obj)
@@ -470,26 +474,54 @@ def test_linked_duplicates_each_draw_and_light_their_own_view(mods, drawn, space
     assert np.abs(drawn.colours(obj) - drawn.colours(twin)).max() > 0.05
 
 
-def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn):
+def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn, engine):
     """Seen orthographically the Clifford torus folds (its rows v = 0 and v = pi): no normal there,
-    so the panel says live and the bake may light those points differently in 3-space."""
+    so the panel says it is lit by the normals Blender draws there."""
     obj = _torus(resolution_u=24, resolution_v=20)
     obj.codim.space = "PROJECTED"
     obj.codim.projection = "ORTHOGRAPHIC"
     _, tangents = mods.ndview.projected_frames(obj)
     cross = np.linalg.norm(np.cross(tangents[:, 0], tangents[:, 1]), axis=1)
-    expected = cross <= mods.view_nodes.FOLD * np.prod(np.linalg.norm(tangents, axis=2), axis=1)
+    lengths = np.linalg.norm(tangents, axis=2).max(axis=1) ** 2
+    expected = cross <= engine.frames.FOLD * lengths
     assert 0 < expected.sum() < len(expected)
     flagged = drawn.attribute(obj, "codim_folded")[:, 0]
-    lengths = np.prod(np.linalg.norm(tangents, axis=2), axis=1)
     ratio = np.divide(cross, lengths, out=np.zeros_like(cross), where=lengths > 0)
-    clear = np.abs(ratio - mods.view_nodes.FOLD) > 1e-5  # not at the threshold itself
+    clear = np.abs(ratio - engine.frames.FOLD) > 1e-5  # not at the threshold itself
     assert np.array_equal(flagged[clear], expected[clear])
     notes = [text for text, icon in _panel_labels(mods, obj) if icon == "INFO"]
     assert mods.view_nodes.folded_text(int(flagged.sum())) in notes
     obj.codim.projection = "PERSPECTIVE"  # the eye's perspective unfolds it
     assert not drawn.attribute(obj, "codim_folded").any()
     assert not [text for text, icon in _panel_labels(mods, obj) if "folds" in text]
+
+
+@pytest.mark.parametrize("condition", [True, False], ids=["self-shadowing", "two-sided"])
+def test_a_folded_surface_is_lit_live_as_the_bake_lights_it(mods, drawn, engine, condition):
+    """Folded by orthographic views, the soak's coarse Clifford torus (12 x 10) is lit live as the
+    bake lights it, in 3-space (MODEL.md eq. 6b): at the folds by Blender's drawn normals, and
+    turned outward as most of the surface is where faces of both sheets meet at a vertex, among
+    them vertices whose drawn normal is zero (issue 19's soak: 247/255 apart there)."""
+    _sun_and_camera()
+    obj = _torus(resolution_u=12, resolution_v=10)
+    obj.codim.space = "PROJECTED"
+    obj.codim.projection = "ORTHOGRAPHIC"
+    obj.codim.condition = condition
+    obj.codim.k_specular = 0.5
+    obj.codim.live = True
+    folds = unclear = collapsed = 0
+    for angles in ({}, {4: 0.3}, {3: math.pi / 4, 4: math.pi / 4}, {2: 0.3, 3: 1.0}, {2: 1.0, 3: math.pi / 2}):
+        _turn(obj, {i: angles.get(i, 0.0) for i in range(6)})
+        _, tangents = mods.ndview.projected_frames(obj)
+        winding = drawn.normals(obj)
+        _, fold = engine.frames.outward_normals(tangents, winding)
+        folds += int(fold.sum())
+        c = np.cross(tangents[:, 0], tangents[:, 1])
+        agree = np.einsum("ij,ij->i", c, winding) / np.maximum(np.linalg.norm(c, axis=1), 1e-300)
+        unclear += int((~fold & (np.abs(agree) < engine.frames.CLEAR)).sum())
+        collapsed += int((~fold & (np.linalg.norm(winding, axis=1) < 1e-3)).sum())
+        assert_colours(drawn, mods, obj)
+    assert folds > 0 and unclear > 0 and collapsed > 0, (folds, unclear, collapsed)  # every case met
 
 
 # ------------------------------------------------------------------------------------------------

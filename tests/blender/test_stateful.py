@@ -17,7 +17,7 @@ the n-D light. After every step:
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
   Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
   positions within 1e-5 (relative to the n-D point), and a bake of it refuses while any point is behind; a live
-  one shows the colours ``bake.compute`` gives within 1/255 (unless folded, see ``_folds``);
+  one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not;
 - every ``CODIM_WITHOUT_EVERY``-th (4th) save of a file with n-D objects is also opened in a Blender
   without Codim (the bpy wheel, no extension: one process kept running), which draws every mesh
   and curves object at the same positions (1e-5) and in the same colours (1/255) as Codim.
@@ -57,7 +57,6 @@ FIGURES = {
     "without_codim": 0,
     "nd_checks": 0,
     "folded": 0,
-    "folded_apart": 0,
 }
 WITHOUT_CODIM_EVERY = int(os.environ.get("CODIM_WITHOUT_EVERY", "4") or 4)
 """Every this many saves of a file with n-D objects, the file is also opened without Codim."""
@@ -229,22 +228,10 @@ def _expected_view(obj):
     return result.points, result.behind
 
 
-def _folds(obj):
-    """(N,) bool: the points of a Codim n-D object where its projection to 3-space folds it: the
-    pushed-forward tangents (nearly) dependent (a surface's cross product below 1e-4 of the product
-    of their lengths, a curve's tangent below 1e-4 of its longest), so no normal space is defined
-    (e.g. the Clifford torus seen orthographically: its rows v = 0 and v = pi). On an object
-    folded so, lit in 3-space, live shading and the bake disagree at those points and some others
-    (a known issue, reported with issue 19's soak: up to 247/255, seen with orthographic views only);
-    the soak checks its positions but not its live colours and counts it (``folded``)."""
-    if obj.codim.kind == "FUR":
-        return np.zeros(FIXTURES["mods"].ndstore.point_count(obj.data), bool)
-    _, tangents = FIXTURES["mods"].ndview.projected_frames(obj)
-    lengths = np.linalg.norm(tangents, axis=2)
-    if tangents.shape[1] == 1:
-        return lengths[:, 0] <= 1e-4 * max(float(lengths.max(initial=0.0)), 1e-30)
-    cross = np.linalg.norm(np.cross(tangents[:, 0], tangents[:, 1]), axis=1)
-    return cross <= 1e-4 * lengths[:, 0] * lengths[:, 1]
+def _folded(obj, depsgraph):
+    """Whether the view of ``obj`` folds it (``codim_folded`` somewhere): counted by the soak."""
+    flags = _evaluated(obj, depsgraph, "codim_folded", "value", 1, bool)
+    return flags is not None and bool(flags.any())
 
 
 def _diagnosis(obj, bad):
@@ -826,10 +813,7 @@ class UserSession(RuleBasedStateMachine):
                 REASONS["live, and the bake refuses: " + _reason(str(error))] += 1
                 continue
             worst = np.abs(rgba - baked).max(axis=1)
-            if obj.codim.space == "PROJECTED" and _folds(obj).any():  # see _folds
-                FIGURES["folded"] += 1
-                FIGURES["folded_apart"] += int(worst.max() > 1.0 / 255)
-                continue
+            FIGURES["folded"] += int(_folded(obj, depsgraph))
             assert worst.max() <= 1.0 / 255, (
                 f"'{name}' live ({obj.codim.space}) is {worst.max() * 255:.1f}/255 from its bake at "
                 f"{int(np.count_nonzero(worst > 1.0 / 255))} of {len(worst)} points{_diagnosis(obj, worst > 1.0 / 255)}"
@@ -868,7 +852,7 @@ def _figures_line():
         f"codim soak: {FIGURES['sequences']} sequences, {FIGURES['steps']} steps, {FIGURES['bakes']} "
         f"bakes succeeded, {FIGURES['refusals']} refused, {FIGURES['reopened']} saves and reopens, "
         f"{FIGURES['without_codim']} opened without Codim, {FIGURES['nd_checks']} n-D views checked, "
-        f"{FIGURES['folded']} folded live views not compared ({FIGURES['folded_apart']} apart)"
+        f"{FIGURES['folded']} live views compared while their view folded them"
     )
 
 

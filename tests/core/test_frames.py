@@ -546,3 +546,83 @@ def test_smaller_space_and_bad_frames():
         frames.normal_frame(np.zeros((2, 3, 3)))
     with pytest.raises(ValueError, match="shape"):
         frames.smaller_space(np.zeros((2, 3)))
+
+
+# ------------------------------------------------------------------------------------------------
+# outward normals of a surface drawn in 3-space (MODEL.md eq. 6b)
+
+
+def _clifford_torus_seen_orthographically(count_u=12, count_v=10):
+    """Tangents (V, 2, 3) and winding vertex normals (V, 3) of the Clifford torus
+    (cos u, sin u, cos v, sin v) with its last axis dropped: folded along v = 0 and v = pi."""
+    u, v = np.meshgrid(
+        np.linspace(0, 2 * np.pi, count_u, endpoint=False),
+        np.linspace(0, 2 * np.pi, count_v, endpoint=False),
+        indexing="ij",
+    )
+    u, v = u.ravel(), v.ravel()
+    zero = np.zeros_like(u)
+    points = np.stack([np.cos(u), np.sin(u), np.cos(v)], axis=1)
+    tangents = np.stack([np.stack([-np.sin(u), np.cos(u), zero], 1), np.stack([zero, zero, -np.sin(v)], 1)], 1)
+    index = np.arange(count_u * count_v).reshape(count_u, count_v)
+    quads = np.stack([index, np.roll(index, -1, 0), np.roll(np.roll(index, -1, 0), -1, 1), np.roll(index, -1, 1)], -1)
+    winding = np.zeros_like(points)
+    for a, b, c in ((0, 1, 2), (0, 2, 3)):  # each quad's two triangles, area-weighted face normals
+        i, j, k = (quads[..., x].ravel() for x in (a, b, c))
+        face = np.cross(points[j] - points[i], points[k] - points[i])
+        for corner in (i, j, k):
+            np.add.at(winding, corner, face)
+    length = np.linalg.norm(winding, axis=1, keepdims=True)
+    return tangents, np.divide(winding, length, out=np.zeros_like(winding), where=length > 1e-9)
+
+
+def test_outward_normals_of_a_folded_torus():
+    """At the folds (the rows v = 0 and v = pi, where faces of both sheets meet) the drawn normal;
+    elsewhere unit, normal to both tangents, on the side of the winding."""
+    tangents, winding = _clifford_torus_seen_orthographically()
+    normal, fold = frames.outward_normals(tangents, winding)
+    assert fold.sum() == 2 * 12
+    np.testing.assert_array_equal(normal[fold], winding[fold])
+    c = np.cross(tangents[:, 0], tangents[:, 1])[~fold]
+    unit = c / np.linalg.norm(c, axis=1, keepdims=True)
+    side = np.einsum("ij,ij->i", normal[~fold], unit)
+    np.testing.assert_allclose(np.abs(side), 1.0, atol=1e-12)
+    np.testing.assert_array_equal(np.sign(side), np.sign(np.einsum("ij,ij->i", unit, winding[~fold])))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    flip=st.booleans(),
+    count=st.integers(3, 40),
+    noise=st.floats(0.0, 0.4),
+    unclear=st.floats(0.0, 0.3),
+)
+def test_outward_normals_follow_the_winding_where_it_is_clear(seed, flip, count, noise, unclear):
+    """Winding normals within 60 degrees of -c or of +c (one side for all) give that side; where
+    the winding is unclear (nearly in the tangent plane, or zero, as where faces of both sheets of
+    a fold meet) the side most of the surface takes; zero tangents give the winding."""
+    rng = np.random.default_rng(seed)
+    tangents = rng.normal(size=(count, 2, 3))
+    c = np.cross(tangents[:, 0], tangents[:, 1])
+    unit = c / np.linalg.norm(c, axis=1, keepdims=True)
+    sign = -1.0 if flip else 1.0
+    winding = sign * unit + noise * rng.normal(size=(count, 3)) / np.sqrt(3)
+    winding /= np.linalg.norm(winding, axis=1, keepdims=True)
+    lost = rng.random(count) < unclear
+    lost[0], lost[-1] = True, False  # one unclear point at least, and one clear
+    across = np.cross(unit, rng.normal(size=(count, 3)))  # in the tangent plane, any side
+    winding[lost] = np.where(rng.random((count, 1)) < 0.5, 0.0, across)[lost] * rng.random()
+    normal, fold = frames.outward_normals(tangents, winding)
+    assert not fold.any()
+    np.testing.assert_allclose(normal, sign * unit, atol=1e-12)
+    tangents[0, 1] = 0.0
+    normal, fold = frames.outward_normals(tangents, winding)
+    assert fold[0] and np.array_equal(normal[0], winding[0]) and np.isfinite(normal).all()
+
+
+def test_outward_normals_bad_input():
+    with pytest.raises(ValueError, match="tangents"):
+        frames.outward_normals(np.zeros((4, 3, 3)), np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="winding"):
+        frames.outward_normals(np.zeros((4, 2, 3)), np.zeros((3, 3)))
