@@ -243,26 +243,31 @@ def reproject(obj, *, fur=True):
 
 
 def needs_view(obj):
-    """Whether ``obj`` is a Codim n-D object (n > 3, stored n-D data) that the View modifier draws."""
+    """Whether ``obj`` is a Codim n-D object (n > 3) that the View modifier draws."""
+    return _describes_data(obj) and obj.codim.ambient_dimension > 3
+
+
+def _describes_data(obj):
+    """Whether ``obj`` is a Codim mesh or curves object whose k and n are its data's: one whose
+    Ambient or Manifold Dimension was set otherwise (the bake refuses it) is drawn as it was."""
     if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
         return False
     settings = obj.codim
-    n = settings.ambient_dimension
-    return settings.kind != "NONE" and n > 3 and ndstore.has_nd(obj.data, n)
+    k = 2 if obj.type == "MESH" else 1
+    return (
+        settings.kind != "NONE"
+        and settings.manifold_dimension == k
+        and ndstore.stored_dimension(obj.data) == settings.ambient_dimension
+    )
 
 
 def lit_in_own_space(obj):
     """Whether ``obj`` is a Codim object of 3-space lit in its own space by the n-D light (Lit In
     n-Space), which its View modifier lights (it draws such an object as its data)."""
-    if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
+    if not _describes_data(obj):
         return False
     settings = obj.codim
-    return (
-        settings.kind not in {"NONE", "FUR"}
-        and settings.ambient_dimension == 3
-        and settings.space == "AMBIENT"
-        and ndstore.has_nd(obj.data, 3)
-    )
+    return settings.kind != "FUR" and settings.ambient_dimension == 3 and settings.space == "AMBIENT"
 
 
 def attach_view(obj, scene=None):

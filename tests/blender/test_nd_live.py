@@ -384,6 +384,45 @@ def test_undo_and_redo_of_an_nd_turn(mods, drawn, kind):
     assert_positions(drawn, mods, obj)
 
 
+def _surface_in_5_space():
+    assert bpy.ops.codim.add_parametric(dimension=5, manifold_dimension=2, resolution_u=12, resolution_v=10) == {
+        "FINISHED"
+    }
+    return bpy.context.active_object
+
+
+@pytest.mark.parametrize(
+    ("make", "setting", "value", "space"),
+    [
+        (_torus, "ambient_dimension", 3, "AMBIENT"),
+        (_torus, "ambient_dimension", 3, "PROJECTED"),
+        (_torus, "manifold_dimension", 1, "AMBIENT"),
+        (_surface_in_5_space, "ambient_dimension", 4, "PROJECTED"),
+    ],
+    ids=["n=3, lit in n-space", "n=3, lit in 3-space", "k=1", "n=4 of 5"],
+)
+def test_dimensions_set_unlike_the_data_draw_the_same_after_a_reopen(
+    mods, drawn, tmp_path, make, setting, value, space
+):
+    """k or n set unlike the data Codim made (the bake refuses it) leaves the object drawn as it
+    was, also once saved and reopened (issue 19's soak: a reopen rebuilt its View for the new n or
+    k, up to 0.97 apart)."""
+    obj = make(resolution_u=12, resolution_v=10) if make is _torus else make()
+    obj = _live_in_n_space(obj, space=space, k_specular=0.3)
+    name = obj.name
+    _turn(obj, {0: 0.4, 4: 0.9})
+    setattr(obj.codim, setting, value)
+    shown = drawn.positions(obj), drawn.colours(obj)
+    with pytest.raises(mods.bake.BakeError, match="set it back"):
+        mods.bake.compute(obj, bpy.context.scene)
+    path = str(tmp_path / "unlike.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    assert bpy.ops.wm.open_mainfile(filepath=path) == {"FINISHED"}
+    obj = bpy.data.objects[name]
+    assert np.array_equal(drawn.positions(obj), shown[0])
+    assert np.abs(drawn.colours(obj) - shown[1]).max() <= 1e-5
+
+
 # ------------------------------------------------------------------------------------------------
 # 4. points at or behind the n-D eye
 
