@@ -363,36 +363,43 @@ def strands(b, x, closable=True):
     before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
     closing chord. ``closable`` False: strands are known open (fur), nothing is looked up for it.
     Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``, ``at_point``."""
-    with b.frame("the strand: neighbours, ends, closed"):
-        first, size = b.strand_first(), b.strand_size()
-        tip, _ = b.curve_offset(b.sub(size, 1.0), first)
+    with b.frame("the strand: neighbours, closed"):
+        previous, has_previous = b.curve_offset(-1.0)
+        following, has_following = b.curve_offset(1.0)
         if not closable:
-            previous, has_previous = b.curve_offset(-1.0)
-            following, has_following = b.curve_offset(1.0)
-            return (previous, has_previous), (following, has_following), (first, tip)
-        closed = b.greater(size, 2.0)
+            return (previous, has_previous), (following, has_following)
+        first, tip = strand_ends(b)
+        closed = b.greater(b.strand_size(), 2.0)
         for c in x:
             closed = b.logical_and(closed, b.equal(b.at_point(c, tip), b.at_point(c, first)))
         closed = b.name(closed, "closed")
-        previous, has_previous = b.curve_offset(-1.0)
-        following, has_following = b.curve_offset(1.0)
         before_tip, _ = b.curve_offset(-1.0, tip)
         after_first, _ = b.curve_offset(1.0, first)
         previous = b.select(has_previous, b.select(closed, previous, before_tip), previous)
         following = b.select(has_following, b.select(closed, following, after_first), following)
-        return (
-            (previous, b.logical_or(has_previous, closed)),
-            (following, b.logical_or(has_following, closed)),
-            (first, tip),
-        )
+        return (previous, b.logical_or(has_previous, closed)), (following, b.logical_or(has_following, closed))
+
+
+def strand_ends(b):
+    """(the index of each point's strand's first point, of its last point): its root and tip."""
+    first = b.strand_first()
+    tip, _ = b.curve_offset(b.sub(b.strand_size(), 1.0), first)
+    return first, tip
+
+
+def captured_strands(b, x, closable=True):
+    """:func:`strands` kept once evaluated (``capture``), as every field read at a neighbour is."""
+    (previous, has_previous), (following, has_following) = strands(b, x, closable)
+    previous, has_previous, following, has_following = b.capture([previous, has_previous, following, has_following])
+    return (previous, has_previous), (following, has_following)
 
 
 def strand_tangent(b, x, structure):
     """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
     from :func:`strands`)."""
-    (previous, has_previous), (following, has_following), _ = structure
-    before = [b.at_point(c, previous) for c in x]
-    after = [b.at_point(c, following) for c in x]
+    (previous, has_previous), (following, has_following) = structure[:2]
+    before = b.at_points(x, previous)
+    after = b.at_points(x, following)
     return polyline_tangent(b, x, before, after, has_previous, has_following)
 
 
@@ -416,6 +423,20 @@ def root_normal(b, tangents, grow):
         return [b.name(c, "n_root") for c in unit(b, normal)]
 
 
+def strand_view(b, *, x, angles, orthographic, d=DEFAULT_DISTANCE, closable=True):
+    """The n-D view of a point of n-D strands without derivatives, what lighting in n-space needs:
+    (rotated x, [n-D tangent of the rotated strand], 3-space point, behind). The tangent is the
+    stored strand's polyline tangent rotated with it: the rotation keeps the chord lengths, so it
+    is the polyline tangent of the rotated strand, read from the stored points (``x``, n scalars),
+    with no value evaluated again per lookup."""
+    n = len(x)
+    with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
+        tangent = strand_tangent(b, x, captured_strands(b, x, closable))
+    rx, nd_tangent = rotate(b, angles, [x, tangent], n)
+    point, _, behind = project(b, rx, [], orthographic, d)
+    return rx, [nd_tangent], point, behind
+
+
 def fur_view(
     b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None, closable=True
 ):
@@ -430,18 +451,13 @@ def fur_view(
     ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
     its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)
-    (previous, has_previous), (following, has_following), (first, tip) = strands(b, x, closable)
-    # kept once evaluated (Capture Attribute), as every field read at a neighbour below is
-    previous, has_previous, following, has_following, first, tip = b.capture(
-        [previous, has_previous, following, has_following, first, tip]
-    )
-    structure = ((previous, has_previous), (following, has_following), (first, tip))
+    structure = captured_strands(b, x, closable)
+    first, tip = b.capture(list(strand_ends(b)))
+    with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
+        tangent = strand_tangent(b, x, structure)
     with b.frame("the strand's root"):
-        root = [b.name(b.at_point(c, first), "x_root") for c in x]
-    rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
-    rx = b.capture(rx)
-    with b.frame("T in n-space: the rotated strand's polyline tangent"):
-        nd_tangent = strand_tangent(b, rx, structure)
+        root = [b.name(c, "x_root") for c in b.at_points(x, first)]
+    rx, nd_tangent, rroot, *rframe = rotate(b, angles, [x, tangent, root, *root_frame], n)
     point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
     point = b.capture(point)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
@@ -449,7 +465,7 @@ def fur_view(
         tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
     _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
     with b.frame("the strand's growth in 3-space: tip - root"):
-        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
+        grow = [b.sub(t, r) for t, r in zip(b.at_points(point, tip), b.at_points(point, first))]
     normal = root_normal(b, root_tangents, grow)
     if stored_normal is not None:
         normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]

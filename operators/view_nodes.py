@@ -100,65 +100,91 @@ def _read(b, n, k):
 
 def _function(n, k):
     def function(b, **g):
-        x, rows = _read(b, n, k)
-        orthographic, d = g[ORTHOGRAPHIC], g[EYE]
-        angles = [g[name] for name in planes(n)]
-        normal = None
         if k in (FUR, STRANDS):
-            with b.frame("fur or curves: what the data keeps"):
-                fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
-                stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
-                kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
-            b.geometry = g["Geometry"]  # where the strands' neighbours are captured
-            rx, rd, point, tangents, normal, behind = nd_equations.fur_view(
-                b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept,
-                closable=k == STRANDS,
-            )  # fmt: skip
-        else:
-            rx, rd, point, tangents, behind = nd_equations.view(
-                b, x=x, derivatives=rows, angles=angles, orthographic=orthographic, d=d
-            )
-        geometry = g["Geometry"] if b.geometry is None else b.geometry
-        with b.frame("what Blender draws: P") if n > 3 else contextlib.nullcontext():
-            if n > 3:  # in 3-space the object is drawn as its data
-                geometry = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
-                b.set(geometry.inputs["Position"], b.combine(*point))
-                geometry = geometry.outputs[0]
-            if behind is not False:
-                geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
-        drawn = geometry
-        # what live shading in 3-space reads (not evaluated while the object is lit in n-space)
-        with (
-            b.frame("for the light in 3-space: the tangents, root normals, folds")
-            if n > 3
-            else contextlib.nullcontext()
-        ):
-            for j, t in enumerate(tangents if n > 3 else ()):
-                t = b.combine(*t)
-                if k in (
-                    1,
-                    FUR,
-                    STRANDS,
-                ):  # a fibre's tangent is kept unit, as live shading reads it (ndview._write_tangents)
-                    t = b.unit(t)
-                geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
-            if normal is not None and n > 3:
-                geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
-            if n > 3 and k == 2:
-                geometry = _store(b, geometry, ndstore.FOLDED, _folded(b, tangents), "BOOLEAN")
-        frame = nd_equations.orthonormal(b, rd)
-        v = nd_equations.view_direction(b, rx, orthographic, d)
-        material = shading_nodes.material_of(g)
-        light = [g[light_name(i)] for i in range(n)]
-        intensity = g[STRENGTH]
-        if (n, k) == (3, 2):  # a surface of codimension 1 shadows itself, as the bake lights it
-            intensity = b.mul(intensity, _one_sided(b, frame, light, g[SELF_SHADOWING]))
-        colour = nd_equations.shade(b, frame=frame, v=v, light=light, intensity=intensity, material=material)
-        with b.frame("lit in n-space: codim_shading"):
-            lit = _store(b, drawn, ndstore.SHADING, colour, "FLOAT_COLOR")
-            return {"Geometry": b.select(g[LIT], geometry, lit)}
+            return _strands_function(b, n, k, g)
+        x, rows = _read(b, n, k)
+        angles = [g[name] for name in planes(n)]
+        rx, rd, point, tangents, behind = nd_equations.view(
+            b, x=x, derivatives=rows, angles=angles, orthographic=g[ORTHOGRAPHIC], d=g[EYE]
+        )
+        drawn = _draw(b, g["Geometry"], n, point, behind)
+        geometry = _for_3_space(b, drawn, n, k, tangents)
+        return {"Geometry": b.select(g[LIT], geometry, _lit(b, drawn, n, k, g, rx, rd))}
 
     return function
+
+
+def _strands_function(b, n, k, g):
+    """The view of n-D strands without derivatives (fur, or curves): lit in n-space, what
+    :func:`nd_equations.strand_view` gives; else what lighting in 3-space reads. Each is built on
+    a geometry of its own, so what one captures is never kept for the other."""
+    x, rows = _read(b, n, k)
+    orthographic, d = g[ORTHOGRAPHIC], g[EYE]
+    angles = [g[name] for name in planes(n)]
+    closable = k == STRANDS
+    b.geometry = g["Geometry"]  # where the strands' neighbours are captured
+    with b.frame("lit in n-space: the strands' view"):
+        rx, rd, point, behind = nd_equations.strand_view(
+            b, x=x, angles=angles, orthographic=orthographic, d=d, closable=closable
+        )
+    lit = _lit(b, _draw(b, b.geometry, n, point, behind), n, k, g, rx, rd)
+    with b.frame("fur or curves: what the data keeps"):
+        fur = b.name(b.exists(ndstore.ROOT_NORMAL), "fur")
+        stored = [b.name(c, "n_stored") for c in b.separate(b.attribute(ndstore.ROOT_NORMAL))]
+        kept = (stored, b.exists(ndstore.ROOT_FRAME.format(0, 0)))
+    b.geometry = g["Geometry"]
+    _, _, point, tangents, normal, behind = nd_equations.fur_view(
+        b, x=x, root_frame=rows, angles=angles, orthographic=orthographic, d=d, fur=fur, stored_normal=kept,
+        closable=closable,
+    )  # fmt: skip
+    geometry = _for_3_space(b, _draw(b, b.geometry, n, point, behind), n, k, tangents, normal)
+    return {"Geometry": b.select(g[LIT], geometry, lit)}
+
+
+def _draw(b, geometry, n, point, behind):
+    """``geometry`` drawn at the 3-space points (n > 3; in 3-space the object is drawn as its
+    data), with the points at or behind an eye flagged."""
+    with b.frame("what Blender draws: P") if n > 3 else contextlib.nullcontext():
+        if n > 3:
+            node = b.node("GeometryNodeSetPosition", [("Geometry", geometry)])
+            b.set(node.inputs["Position"], b.combine(*point))
+            geometry = node.outputs[0]
+        if behind is not False:
+            geometry = _store(b, geometry, ndstore.BEHIND, behind, "BOOLEAN")
+    return geometry
+
+
+def _for_3_space(b, geometry, n, k, tangents, normal=None):
+    """What live shading in 3-space reads (not evaluated while the object is lit in n-space): the
+    tangents (a fibre's unit, as ``ndview._write_tangents`` keeps it), root normals, folds."""
+    if n <= 3:
+        return geometry
+    with b.frame("for the light in 3-space: the tangents, root normals, folds"):
+        for j, t in enumerate(tangents):
+            t = b.combine(*t)
+            if k in (1, FUR, STRANDS):
+                t = b.unit(t)
+            geometry = _store(b, geometry, ndstore.TANGENT.format(j), t, "FLOAT_VECTOR")
+        if normal is not None:
+            geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
+        if k == 2:
+            geometry = _store(b, geometry, ndstore.FOLDED, _folded(b, tangents), "BOOLEAN")
+    return geometry
+
+
+def _lit(b, geometry, n, k, g, rx, rd):
+    """``geometry`` with MODEL.md's sum in n-space (``codim_shading``) of the rotated point ``rx``
+    and its rotated derivatives (or strand tangent) ``rd``."""
+    frame = nd_equations.orthonormal(b, rd)
+    v = nd_equations.view_direction(b, rx, g[ORTHOGRAPHIC], g[EYE])
+    material = shading_nodes.material_of(g)
+    light = [g[light_name(i)] for i in range(n)]
+    intensity = g[STRENGTH]
+    if (n, k) == (3, 2):  # a surface of codimension 1 shadows itself, as the bake lights it
+        intensity = b.mul(intensity, _one_sided(b, frame, light, g[SELF_SHADOWING]))
+    colour = nd_equations.shade(b, frame=frame, v=v, light=light, intensity=intensity, material=material)
+    with b.frame("lit in n-space: codim_shading"):
+        return _store(b, geometry, ndstore.SHADING, colour, "FLOAT_COLOR")
 
 
 FOLD = 1e-4
