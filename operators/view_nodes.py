@@ -138,7 +138,18 @@ def _strands_function(b, n, k, g):
         closable=closable,
     )  # fmt: skip
     geometry = _for_3_space(b, _draw(b, b.geometry, n, point, behind), n, k, tangents, normal)
-    return {"Geometry": b.select(g[LIT], geometry, lit)}
+    return {"Geometry": _polylines(b, b.select(g[LIT], geometry, lit))}
+
+
+def _polylines(b, geometry):
+    """In the viewport, the strands drawn as the polylines they are lit as (``frames.polyline_tangents``),
+    not as Blender's default Catmull-Rom curves: those Blender evaluates at 12 points a segment after
+    every turn (on 1,000,000 strands of 3 points, 25,000,000 points: most of a live turn). A render
+    keeps the curves' own type."""
+    with b.frame("in the viewport: drawn as polylines"):
+        poly = b.node("GeometryNodeCurveSplineType", [("Curve", geometry)], spline_type="POLY")
+        viewport = b.node("GeometryNodeIsViewport").outputs[0]
+        return b.select(viewport, geometry, poly.outputs[0])
 
 
 def _draw(b, geometry, n, point, behind):
