@@ -20,9 +20,10 @@ a``, whose proxy writes the View modifier's input) and through the modifier inpu
 keyframe or driver sets); the Python part of each is reported apart from the depsgraph update. New
 builds also time the view alone (Live off) and the Geometry Nodes floor (:func:`_floor_group`: Set
 Position from three stored coordinates times an input, on the same object, its own modifiers
-hidden). The measured processes run numpy with one BLAS thread (``--blas-threads``): on the shared
-machine the old re-projection's matrix products took several times longer with BLAS's default
-threads, which would flatter the new path. Writes
+hidden; for the fur also with its curves drawn as polylines, as its View draws them in the
+viewport). The measured processes run numpy with one BLAS thread (``--blas-threads``): on the
+shared machine the old re-projection's matrix products took several times longer with BLAS's
+default threads, which would flatter the new path. Writes
 benchmarks/results/ndview.json and, with matplotlib, benchmarks/plots/ndview.png.
 
     .venv/bin/python benchmarks/bench_ndview.py --baseline b75550d [--repeat 7] [--resolution 512]
@@ -143,9 +144,11 @@ class Session:
         return {"group": len(self.view_nodes.modifier(obj).node_group.nodes), "with_subgroups": count}
 
 
-def _floor_group(bpy):
+def _floor_group(bpy, poly=False):
     """The Geometry Nodes floor of an n-D turn: the positions set from three stored n-D coordinates
-    times one input (the angle's stand-in), nothing else computed (``Floor`` input "Scale")."""
+    times one input (the angle's stand-in), nothing else computed (``Floor`` input "Scale"); with
+    ``poly``, curves then drawn as polylines (Set Spline Type), as the fur's View draws them in the
+    viewport (Blender evaluates its default Catmull-Rom curves at 12 points a segment)."""
     tree = bpy.data.node_groups.new("Floor", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
     tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
@@ -164,19 +167,25 @@ def _floor_group(bpy):
     position = tree.nodes.new("GeometryNodeSetPosition")
     tree.links.new(group_in.outputs["Geometry"], position.inputs["Geometry"])
     tree.links.new(combine.outputs[0], position.inputs["Position"])
-    tree.links.new(position.outputs[0], group_out.inputs[0])
+    drawn = position.outputs[0]
+    if poly:
+        spline_type = tree.nodes.new("GeometryNodeCurveSplineType")
+        spline_type.spline_type = "POLY"
+        tree.links.new(drawn, spline_type.inputs["Curve"])
+        drawn = spline_type.outputs[0]
+    tree.links.new(drawn, group_out.inputs[0])
     return tree
 
 
-def _floor(s, obj, repeat):
+def _floor(s, obj, repeat, poly=False):
     """Median ms of one update after the floor group's input changes, on ``obj`` with its own
-    modifiers hidden."""
+    modifiers hidden (``poly``: :func:`_floor_group`'s)."""
     bpy = s.bpy
     shown = [m for m in obj.modifiers if m.show_viewport]
     for m in shown:
         m.show_viewport = False
     mod = obj.modifiers.new("Floor", "NODES")
-    mod.node_group = _floor_group(bpy)
+    mod.node_group = _floor_group(bpy, poly)
     identifier = next(i.identifier for i in mod.node_group.interface.items_tree if getattr(i, "name", "") == "Scale")
     s.update()
     times = []
@@ -239,6 +248,7 @@ def _fur(s, args):
         row["fur_group"] = s.view_nodes.modifier(fur).node_group.name
         row["nodes"] = s.nodes(fur)
         row["floor_ms"] = _floor(s, fur, args.fur_repeat)
+        row["floor_poly_ms"] = _floor(s, fur, args.fur_repeat, poly=True)
         fur.codim.live = False  # the view alone: positions and tangents, nothing lit
         s.update()
         row["view_only"] = s.turns(surface, fur, 6, args.fur_repeat, start=2.0)
@@ -362,6 +372,11 @@ def _print(results):
             f"floor {new[case]['floor_ms']:.1f} ms, live warm / floor "
             f"{new[case]['warm']['total_ms'] / new[case]['floor_ms']:.1f}"
         )
+        if "floor_poly_ms" in new[case]:
+            print(
+                f"{case}: floor drawn as polylines {new[case]['floor_poly_ms']:.1f} ms, live warm / that floor "
+                f"{new[case]['warm']['total_ms'] / new[case]['floor_poly_ms']:.1f}"
+            )
     for a, b in zip(new.get("per_n", []), old.get("per_n", [])):
         print(
             f"n = {a['n']} ({a['vertices']:,} vertices, {a['nodes']['with_subgroups']} nodes): live warm "
