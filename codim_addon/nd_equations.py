@@ -336,23 +336,25 @@ def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):
 # fur: strands with n-D points and no derivatives
 
 
-def polyline_tangent(b, x, previous, following, has_previous, has_following):
+def polyline_tangent(b, x, previous, following, has_previous, has_following, unit_length=True):
     """The unit tangent of a polyline at the point ``x`` (a list of scalars) from its neighbours
     ``previous`` and ``following`` (:func:`strands`; they wrap on closed strands), as
     ``frames.polyline_tangents`` (MODEL.md, "Notation and convention", k = 1): the
     chord-length central difference h_b e_f + h_f e_b (e_f, e_b the unit chords forward and back,
     h_f, h_b their lengths), the one-sided chord at an open end. ``has_previous``,
     ``has_following``: whether the neighbour exists. Coincident points and cusps, which the bake
-    repairs, give the degenerate 0 here."""
+    repairs, give the degenerate 0 here. ``unit_length`` False: the tangent's direction only, for
+    what makes it unit itself (:func:`orthonormal`)."""
     with b.frame("t: chord-length central difference h_b e_f + h_f e_b"):
         forward = [b.sub(f, c) for f, c in zip(following, x)]
         backward = [b.sub(c, p) for p, c in zip(previous, x)]
-        h_f = b.name(b.sqrt(ndot(b, forward, forward)), "h_f")
-        h_b = b.name(b.sqrt(ndot(b, backward, backward)), "h_b")
-        w_f, w_b = b.div(h_b, h_f), b.div(h_f, h_b)  # h_b e_f = (h_b / h_f) (p_(i+1) - p_i)
-        central = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
-        t = [b.select(has_previous, f, b.select(has_following, k, c)) for f, k, c in zip(forward, backward, central)]
-        return [b.name(c, "t") for c in unit(b, t)]
+        h_f2 = b.name(ndot(b, forward, forward), "h_f^2")
+        h_b2 = b.name(ndot(b, backward, backward), "h_b^2")
+        # h_b e_f + h_f e_b = (h_b^2 (p_(i+1) - p_i) + h_f^2 (p_i - p_(i-1))) / (h_f h_b), 0 where a chord is 0
+        w_f = b.select(has_previous, 1.0, b.select(has_following, 0.0, h_b2))
+        w_b = b.select(has_previous, 0.0, b.select(has_following, 1.0, h_f2))
+        t = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
+        return [b.name(c, "t") for c in (unit(b, t) if unit_length else t)]
 
 
 def strands(b, x, closable=True):
@@ -394,13 +396,13 @@ def captured_strands(b, x, closable=True):
     return (previous, has_previous), (following, has_following)
 
 
-def strand_tangent(b, x, structure):
+def strand_tangent(b, x, structure, unit_length=True):
     """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
     from :func:`strands`)."""
     (previous, has_previous), (following, has_following) = structure[:2]
     before = b.at_points(x, previous)
     after = b.at_points(x, following)
-    return polyline_tangent(b, x, before, after, has_previous, has_following)
+    return polyline_tangent(b, x, before, after, has_previous, has_following, unit_length)
 
 
 def cross(b, x, y):
@@ -425,13 +427,13 @@ def root_normal(b, tangents, grow):
 
 def strand_view(b, *, x, angles, orthographic, d=DEFAULT_DISTANCE, closable=True):
     """The n-D view of a point of n-D strands without derivatives, what lighting in n-space needs:
-    (rotated x, [n-D tangent of the rotated strand], 3-space point, behind). The tangent is the
-    stored strand's polyline tangent rotated with it: the rotation keeps the chord lengths, so it
-    is the polyline tangent of the rotated strand, read from the stored points (``x``, n scalars),
-    with no value evaluated again per lookup."""
+    (rotated x, [n-D tangent of the rotated strand, not unit], 3-space point, behind). The tangent
+    is the stored strand's polyline tangent rotated with it: the rotation keeps the chord lengths,
+    so it is the polyline tangent of the rotated strand, read from the stored points (``x``, n
+    scalars), with no value evaluated again per lookup."""
     n = len(x)
     with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
-        tangent = strand_tangent(b, x, captured_strands(b, x, closable))
+        tangent = strand_tangent(b, x, captured_strands(b, x, closable), unit_length=False)
     rx, nd_tangent = rotate(b, angles, [x, tangent], n)
     point, _, behind = project(b, rx, [], orthographic, d)
     return rx, [nd_tangent], point, behind

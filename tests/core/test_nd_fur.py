@@ -85,3 +85,26 @@ def test_curves_without_derivatives_push_their_nd_tangents_forward():
     expected = projection.project(rotated, nd_t, mode="PERSPECTIVE", distance=6.0).tangents
     assert np.allclose(np.hstack(t[0]), expected[:, 0], atol=1e-12)
     assert np.allclose(np.hstack(normal), np.hstack(stored))
+
+
+@pytest.mark.parametrize("n", [4, 6])
+@pytest.mark.parametrize("closable", [True, False])
+def test_strand_view_lights_by_the_stored_strands_tangent_rotated(n, closable):
+    """What the View group lights in n-space (``strand_view``): the stored strand's polyline
+    tangent rotated with it is the rotated strand's (the rotation keeps the chord lengths), in
+    direction; the points as ``fur_view``'s."""
+    rng = np.random.default_rng(n + closable)
+    closed = np.array([False, True, False, True]) & closable
+    points, counts = _strands(rng, n, [2, 5, 3, 4], closed)
+    angles = rng.normal(size=n * (n - 1) // 2)
+    b = NumpyBuilder(strands=(counts, False))
+    x = [points[:, i : i + 1] for i in range(n)]
+    rx, (nd_t,), point, _ = nd_equations.strand_view(
+        b, x=x, angles=list(angles), orthographic=False, d=6.0, closable=closable
+    )
+    rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
+    assert np.allclose(np.hstack(rx), rotated, atol=1e-12)
+    assert np.allclose(np.hstack(point), projection.project(rotated, None, distance=6.0).points, atol=1e-12)
+    expected, _ = frames.polyline_tangents(rotated, counts, closed)
+    t = np.hstack(nd_t)
+    assert np.allclose(t / np.linalg.norm(t, axis=1, keepdims=True), expected[:, 0], atol=1e-12)
