@@ -11,7 +11,7 @@ strands keep their n-D points but no derivatives, is seen by :func:`fur_view`: t
 tangents (``frames.polyline_tangents``) of its rotated and projected points, and each strand's
 root normal pushed forward from the n-D root tangent plane it keeps (``ndview.fur_root_normals``);
 the strand structure (a point's neighbours, its strand's root and tip) is read with the builder's
-``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
+``strand_step``, ``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
 """
 
 import functools
@@ -364,10 +364,11 @@ def strands(b, x, closable=True):
     ``objects.close_strands``): its ends then take their neighbours across the seam, the points
     before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
     closing chord. ``closable`` False: strands are known open (fur), nothing is looked up for it.
-    Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``, ``at_point``."""
+    Builder operations: ``strand_step``, ``curve_offset``, ``strand_first``, ``strand_size``,
+    ``at_point``."""
     with b.frame("the strand: neighbours, closed"):
-        previous, has_previous = b.curve_offset(-1.0)
-        following, has_following = b.curve_offset(1.0)
+        previous, has_previous = b.strand_step(-1)
+        following, has_following = b.strand_step(1)
         if not closable:
             return (previous, has_previous), (following, has_following)
         first, tip = strand_ends(b)

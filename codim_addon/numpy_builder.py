@@ -7,8 +7,9 @@ the identity), so numpy's broadcasting mixes them as Geometry Nodes mixes fields
 A condition that is a single value picks its branch; a per-point one selects per point. Frames and
 labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the exact reference;
 float32 is Blender's precision. ``strands`` (counts (S,), closed flags (S,) or a bool) gives
-per-point values the structure of curves for ``curve_offset``, ``strand_first``, ``strand_size``,
-``at_point`` and ``at_points`` (the nodes' Offset Point in Curve, Points of Curve and Evaluate at Index).
+per-point values the structure of curves for ``curve_offset``, ``strand_step``, ``strand_first``,
+``strand_size``, ``at_point`` and ``at_points`` (the nodes' Offset Point in Curve, Spline Parameter,
+Points of Curve and Evaluate at Index).
 """
 
 import contextlib
@@ -73,6 +74,15 @@ class NumpyBuilder:
         inside = (moved >= 0) & (moved < size)
         valid = inside | closed[start]
         index = np.where(valid, base + np.mod(moved, np.maximum(size, 1)), start)
+        return self._a(index[:, None]), valid[:, None]
+
+    def strand_step(self, offset):
+        """(the index of the point ``offset`` along each point's strand, whether it lies on the
+        strand; where not, the point's own index), never wrapping (``cyclic`` unread)."""
+        first, total, _, place = self._topology()
+        moved = place + int(offset)
+        valid = (moved >= 0) & (moved < total)
+        index = np.where(valid, np.arange(len(first)) + int(offset), np.arange(len(first)))
         return self._a(index[:, None]), valid[:, None]
 
     def at_point(self, value, index):

@@ -391,6 +391,29 @@ class NodeBuilder:
             self.set(self.input(node, "Point Index"), start)
         return self.output(node, "Point Index"), self.output(node, "Is Valid Offset")
 
+    def strand_step(self, offset):
+        """(the index of the point ``offset`` (a constant) along each point's strand, whether it
+        lies on the strand; where not, the point's own index): the point's place on its strand
+        (Spline Parameter's Index) against the strand's size (Spline Length's Point Count), cheaper
+        than Offset Point in Curve, and never wrapping (Blender's cyclic flag unread: Codim closes a
+        strand by repeating its first point, ``objects.close_strands``). The index is Integer
+        Math's (Blender 4.3 on) or Offset Point in Curve's (4.2, whose Math would round indices
+        above 2^24)."""
+        offset = int(offset)
+        local = self.output(self._cached("local", lambda: self.node("GeometryNodeSplineParameter")), "Index")
+        size = self.output(self._cached("size", lambda: self.node("GeometryNodeSplineLength")), "Point Count")
+        valid = True
+        if offset < 0:
+            valid = self.greater(local, -offset - 0.5)
+        if offset > 0:
+            valid = self.logical_and(valid, self.greater(self.sub(size, offset + 0.5), local))
+        index = self.output(self._cached("index", lambda: self.node("GeometryNodeInputIndex")), "Index")
+        if hasattr(bpy.types, "FunctionNodeIntegerMath"):
+            moved = self.node("FunctionNodeIntegerMath", [(0, index), (1, offset)], operation="ADD").outputs[0]
+        else:
+            moved, _ = self.curve_offset(float(offset))
+        return self.select(valid, index, moved), valid
+
     geometry = None
     """The geometry the fields are evaluated on, where :meth:`capture` stores what it captures."""
 
