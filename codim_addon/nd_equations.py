@@ -401,8 +401,8 @@ def strand_tangent(b, x, structure, unit_length=True):
     """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
     from :func:`strands`)."""
     (previous, has_previous), (following, has_following) = structure[:2]
-    before = b.at_points(x, previous)
-    after = b.at_points(x, following)
+    before = [b.at_point(c, previous) for c in x]
+    after = [b.at_point(c, following) for c in x]
     return polyline_tangent(b, x, before, after, has_previous, has_following, unit_length)
 
 
@@ -459,7 +459,7 @@ def fur_view(
     with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
         tangent = strand_tangent(b, x, structure)
     with b.frame("the strand's root"):
-        root = [b.name(c, "x_root") for c in b.at_points(x, first)]
+        root = [b.name(b.at_point(c, first), "x_root") for c in x]
     rx, nd_tangent, rroot, *rframe = rotate(b, angles, [x, tangent, root, *root_frame], n)
     point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
     point = b.capture(point)
@@ -468,7 +468,7 @@ def fur_view(
         tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
     _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
     with b.frame("the strand's growth in 3-space: tip - root"):
-        grow = [b.sub(t, r) for t, r in zip(b.at_points(point, tip), b.at_points(point, first))]
+        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
     normal = root_normal(b, root_tangents, grow)
     if stored_normal is not None:
         normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]

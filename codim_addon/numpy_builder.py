@@ -8,7 +8,7 @@ A condition that is a single value picks its branch; a per-point one selects per
 labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the exact reference;
 float32 is Blender's precision. ``strands`` (counts (S,), closed flags (S,) or a bool) gives
 per-point values the structure of curves for ``curve_offset``, ``strand_step``, ``strand_first``,
-``strand_size``, ``at_point`` and ``at_points`` (the nodes' Offset Point in Curve, Spline Parameter,
+``strand_size`` and ``at_point`` (the nodes' Offset Point in Curve, Spline Parameter,
 Points of Curve and Evaluate at Index).
 """
 
@@ -89,10 +89,6 @@ class NumpyBuilder:
         """``value`` (per point) at the point ``index``: Evaluate at Index."""
         value = self._a(value)
         return value[self._index(index)] if value.ndim and value.shape[0] > 1 else value
-
-    def at_points(self, values, index):
-        """Each of ``values`` (a list of per-point scalars) at the point ``index``."""
-        return [self.at_point(value, index) for value in values]
 
     # scalars (and, elementwise, vectors)
     def add(self, a, b):

@@ -347,20 +347,6 @@ class NodeBuilder:
         self.set(self.input(node, "Value"), value)
         return self.output(node, "Value")
 
-    def at_points(self, values, index):
-        """Each of ``values`` (a list of scalars) at the point ``index``: the fields three to a
-        vector (Combine XYZ), one Evaluate at Index per vector, a gather for three."""
-        out = list(values)
-        fields = [i for i, v in enumerate(values) if not _constant(v)]
-        for chunk in (fields[k : k + 3] for k in range(0, len(fields), 3)):
-            if len(chunk) == 1:
-                out[chunk[0]] = self.at_point(values[chunk[0]], index)
-                continue
-            packed = self.combine(*[values[i] for i in chunk], *[0.0] * (3 - len(chunk)))
-            for i, c in zip(chunk, self.separate(self.at_point(packed, index))):
-                out[i] = c
-        return out
-
     def _cached(self, key, make):
         if key not in self._curve_nodes:
             self._curve_nodes[key] = make()
