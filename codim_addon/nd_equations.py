@@ -458,18 +458,29 @@ def fur_view(
     first, tip = b.capture(list(strand_ends(b)))
     with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
         tangent = strand_tangent(b, x, structure)
-    with b.frame("the strand's root"):
-        root = [b.name(b.at_point(c, first), "x_root") for c in x]
-    rx, nd_tangent, rroot, *rframe = rotate(b, angles, [x, tangent, root, *root_frame], n)
+    rx, nd_tangent = rotate(b, angles, [x, tangent], n)
     point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
     point = b.capture(point)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
         polyline = strand_tangent(b, point, structure)
         tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
-    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
-    with b.frame("the strand's growth in 3-space: tip - root"):
-        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
-    normal = root_normal(b, root_tangents, grow)
+    normal = b.per_strand(_root_normal(b, x, root_frame, point, (first, tip), angles, orthographic, d))
     if stored_normal is not None:
         normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]
     return rx, [nd_tangent], point, [tangent], normal, behind
+
+
+def _root_normal(b, x, root_frame, point, ends, angles, orthographic, d):
+    """:func:`root_normal` of a point's strand: its stored root (``x`` at the strand's first
+    point) and root plane rotated and projected, turned toward its projected tip (``point``, 3
+    scalars, at the last point). What is read at the strand's ends is kept (``capture``), so what
+    is computed from it is the same on all the strand's points (``per_strand``)."""
+    first, tip = ends
+    with b.frame("the strand's root and its growth in 3-space: tip - root"):
+        root = [b.name(b.at_point(c, first), "x_root") for c in x]
+        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
+        kept = b.capture(root + grow)
+    root, grow = kept[: len(x)], kept[len(x) :]
+    rroot, *rframe = rotate(b, angles, [root, *root_frame], len(x))
+    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
+    return root_normal(b, root_tangents, grow)

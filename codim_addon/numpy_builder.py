@@ -76,6 +76,10 @@ class NumpyBuilder:
         index = np.where(valid, base + np.mod(moved, np.maximum(size, 1)), start)
         return self._a(index[:, None]), valid[:, None]
 
+    def per_strand(self, values):
+        """Values the same on every point of a strand, evaluated once per strand: as they are."""
+        return list(values)
+
     def strand_step(self, offset):
         """(the index of the point ``offset`` along each point's strand, whether it lies on the
         strand; where not, the point's own index), never wrapping (``cyclic`` unread)."""

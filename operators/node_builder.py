@@ -377,6 +377,16 @@ class NodeBuilder:
             self.set(self.input(node, "Point Index"), start)
         return self.output(node, "Point Index"), self.output(node, "Is Valid Offset")
 
+    def per_strand(self, values):
+        """``values`` (3 scalar fields the same on every point of a strand: they read the strand's
+        data, and points at its ends) evaluated once per strand, not per point: one Evaluate on
+        Domain (Curve) of their vector, read back on the points."""
+        if all(_constant(v) for v in values):
+            return list(values)
+        node = self.node("GeometryNodeFieldOnDomain", data_type="FLOAT_VECTOR", domain="CURVE")
+        self.set(self.input(node, "Value"), self.combine(*values))
+        return list(self.separate(self.output(node, "Value")))
+
     def strand_step(self, offset):
         """(the index of the point ``offset`` (a constant) along each point's strand, whether it
         lies on the strand; where not, the point's own index): the point's place on its strand
