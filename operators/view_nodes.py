@@ -11,8 +11,10 @@ keeps the pushed-forward tangents as ``ndstore.TANGENT`` (a curve's unit) for li
 never NaN). n-D fur keeps its n-D points but no derivatives: its group ("fur") stores the bake's
 polyline tangents of the projected strands and each strand's root normal, its stored n-D root
 tangent plane pushed forward (``nd_equations.fur_view``), which live shading's conditioning and
-coat read, and lights fibres in n-space by the polyline tangents of the rotated n-D strands. With
-"Lit in n-Space" on it also stores ``codim_shading``: MODEL.md's sum in n-space with the n-D light.
+coat read, and lights fibres in n-space by the polyline tangents of the rotated n-D strands; in the
+viewport it draws the strands as the polylines they are lit as (not Catmull-Rom curves, which
+Blender evaluates at 12 points a segment after every turn). With "Lit in n-Space" on it also stores
+``codim_shading``: MODEL.md's sum in n-space with the n-D light.
 
 The modifier's inputs are the truth the file keeps: ``Object.codim.rotation``, ``projection`` and
 ``eye_distance`` read and write them (``properties``), keyframes and drivers animate them as plain
