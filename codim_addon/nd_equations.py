@@ -11,7 +11,7 @@ strands keep their n-D points but no derivatives, is seen by :func:`fur_view`: t
 tangents (``frames.polyline_tangents``) of its rotated and projected points, and each strand's
 root normal pushed forward from the n-D root tangent plane it keeps (``ndview.fur_root_normals``);
 the strand structure (a point's neighbours, its strand's root and tip) is read with the builder's
-``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
+``strand_step``, ``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
 """
 
 import functools
@@ -336,23 +336,25 @@ def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):
 # fur: strands with n-D points and no derivatives
 
 
-def polyline_tangent(b, x, previous, following, has_previous, has_following):
+def polyline_tangent(b, x, previous, following, has_previous, has_following, unit_length=True):
     """The unit tangent of a polyline at the point ``x`` (a list of scalars) from its neighbours
     ``previous`` and ``following`` (:func:`strands`; they wrap on closed strands), as
     ``frames.polyline_tangents`` (MODEL.md, "Notation and convention", k = 1): the
     chord-length central difference h_b e_f + h_f e_b (e_f, e_b the unit chords forward and back,
     h_f, h_b their lengths), the one-sided chord at an open end. ``has_previous``,
     ``has_following``: whether the neighbour exists. Coincident points and cusps, which the bake
-    repairs, give the degenerate 0 here."""
+    repairs, give the degenerate 0 here. ``unit_length`` False: the tangent's direction only, for
+    what makes it unit itself (:func:`orthonormal`)."""
     with b.frame("t: chord-length central difference h_b e_f + h_f e_b"):
         forward = [b.sub(f, c) for f, c in zip(following, x)]
         backward = [b.sub(c, p) for p, c in zip(previous, x)]
-        h_f = b.name(b.sqrt(ndot(b, forward, forward)), "h_f")
-        h_b = b.name(b.sqrt(ndot(b, backward, backward)), "h_b")
-        w_f, w_b = b.div(h_b, h_f), b.div(h_f, h_b)  # h_b e_f = (h_b / h_f) (p_(i+1) - p_i)
-        central = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
-        t = [b.select(has_previous, f, b.select(has_following, k, c)) for f, k, c in zip(forward, backward, central)]
-        return [b.name(c, "t") for c in unit(b, t)]
+        h_f2 = b.name(ndot(b, forward, forward), "h_f^2")
+        h_b2 = b.name(ndot(b, backward, backward), "h_b^2")
+        # h_b e_f + h_f e_b = (h_b^2 (p_(i+1) - p_i) + h_f^2 (p_i - p_(i-1))) / (h_f h_b), 0 where a chord is 0
+        w_f = b.select(has_previous, 1.0, b.select(has_following, 0.0, h_b2))
+        w_b = b.select(has_previous, 0.0, b.select(has_following, 1.0, h_f2))
+        t = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
+        return [b.name(c, "t") for c in (unit(b, t) if unit_length else t)]
 
 
 def strands(b, x, closable=True):
@@ -362,38 +364,46 @@ def strands(b, x, closable=True):
     ``objects.close_strands``): its ends then take their neighbours across the seam, the points
     before the last and after the first, as ``frames.polyline_tangents`` does skipping the zero
     closing chord. ``closable`` False: strands are known open (fur), nothing is looked up for it.
-    Builder operations: ``curve_offset``, ``strand_first``, ``strand_size``, ``at_point``."""
-    with b.frame("the strand: neighbours, ends, closed"):
-        first, size = b.strand_first(), b.strand_size()
-        tip, _ = b.curve_offset(b.sub(size, 1.0), first)
+    Builder operations: ``strand_step``, ``curve_offset``, ``strand_first``, ``strand_size``,
+    ``at_point``."""
+    with b.frame("the strand: neighbours, closed"):
+        previous, has_previous = b.strand_step(-1)
+        following, has_following = b.strand_step(1)
         if not closable:
-            previous, has_previous = b.curve_offset(-1.0)
-            following, has_following = b.curve_offset(1.0)
-            return (previous, has_previous), (following, has_following), (first, tip)
-        closed = b.greater(size, 2.0)
+            return (previous, has_previous), (following, has_following)
+        first, tip = strand_ends(b)
+        closed = b.greater(b.strand_size(), 2.0)
         for c in x:
             closed = b.logical_and(closed, b.equal(b.at_point(c, tip), b.at_point(c, first)))
         closed = b.name(closed, "closed")
-        previous, has_previous = b.curve_offset(-1.0)
-        following, has_following = b.curve_offset(1.0)
         before_tip, _ = b.curve_offset(-1.0, tip)
         after_first, _ = b.curve_offset(1.0, first)
         previous = b.select(has_previous, b.select(closed, previous, before_tip), previous)
         following = b.select(has_following, b.select(closed, following, after_first), following)
-        return (
-            (previous, b.logical_or(has_previous, closed)),
-            (following, b.logical_or(has_following, closed)),
-            (first, tip),
-        )
+        return (previous, b.logical_or(has_previous, closed)), (following, b.logical_or(has_following, closed))
 
 
-def strand_tangent(b, x, structure):
+def strand_ends(b):
+    """(the index of each point's strand's first point, of its last point): its root and tip."""
+    first = b.strand_first()
+    tip, _ = b.curve_offset(b.sub(b.strand_size(), 1.0), first)
+    return first, tip
+
+
+def captured_strands(b, x, closable=True):
+    """:func:`strands` kept once evaluated (``capture``), as every field read at a neighbour is."""
+    (previous, has_previous), (following, has_following) = strands(b, x, closable)
+    previous, has_previous, following, has_following = b.capture([previous, has_previous, following, has_following])
+    return (previous, has_previous), (following, has_following)
+
+
+def strand_tangent(b, x, structure, unit_length=True):
     """:func:`polyline_tangent` of the per-point vector ``x`` along its strand (``structure``
     from :func:`strands`)."""
-    (previous, has_previous), (following, has_following), _ = structure
+    (previous, has_previous), (following, has_following) = structure[:2]
     before = [b.at_point(c, previous) for c in x]
     after = [b.at_point(c, following) for c in x]
-    return polyline_tangent(b, x, before, after, has_previous, has_following)
+    return polyline_tangent(b, x, before, after, has_previous, has_following, unit_length)
 
 
 def cross(b, x, y):
@@ -416,6 +426,20 @@ def root_normal(b, tangents, grow):
         return [b.name(c, "n_root") for c in unit(b, normal)]
 
 
+def strand_view(b, *, x, angles, orthographic, d=DEFAULT_DISTANCE, closable=True):
+    """The n-D view of a point of n-D strands without derivatives, what lighting in n-space needs:
+    (rotated x, [n-D tangent of the rotated strand, not unit], 3-space point, behind). The tangent
+    is the stored strand's polyline tangent rotated with it: the rotation keeps the chord lengths,
+    so it is the polyline tangent of the rotated strand, read from the stored points (``x``, n
+    scalars), with no value evaluated again per lookup."""
+    n = len(x)
+    with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
+        tangent = strand_tangent(b, x, captured_strands(b, x, closable), unit_length=False)
+    rx, nd_tangent = rotate(b, angles, [x, tangent], n)
+    point, _, behind = project(b, rx, [], orthographic, d)
+    return rx, [nd_tangent], point, behind
+
+
 def fur_view(
     b, *, x, root_frame, angles, orthographic, d=DEFAULT_DISTANCE, fur=True, stored_normal=None, closable=True
 ):
@@ -430,27 +454,33 @@ def fur_view(
     ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
     its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)
-    (previous, has_previous), (following, has_following), (first, tip) = strands(b, x, closable)
-    # kept once evaluated (Capture Attribute), as every field read at a neighbour below is
-    previous, has_previous, following, has_following, first, tip = b.capture(
-        [previous, has_previous, following, has_following, first, tip]
-    )
-    structure = ((previous, has_previous), (following, has_following), (first, tip))
-    with b.frame("the strand's root"):
-        root = [b.name(b.at_point(c, first), "x_root") for c in x]
-    rx, rroot, *rframe = rotate(b, angles, [x, root, *root_frame], n)
-    rx = b.capture(rx)
-    with b.frame("T in n-space: the rotated strand's polyline tangent"):
-        nd_tangent = strand_tangent(b, rx, structure)
+    structure = captured_strands(b, x, closable)
+    first, tip = b.capture(list(strand_ends(b)))
+    with b.frame("T in n-space: the stored strand's polyline tangent (rotated below)"):
+        tangent = strand_tangent(b, x, structure)
+    rx, nd_tangent = rotate(b, angles, [x, tangent], n)
     point, (pushed,), behind = project(b, rx, [nd_tangent], orthographic, d)
     point = b.capture(point)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
         polyline = strand_tangent(b, point, structure)
         tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
-    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
-    with b.frame("the strand's growth in 3-space: tip - root"):
-        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
-    normal = root_normal(b, root_tangents, grow)
+    normal = b.per_strand(_root_normal(b, x, root_frame, point, (first, tip), angles, orthographic, d))
     if stored_normal is not None:
         normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]
     return rx, [nd_tangent], point, [tangent], normal, behind
+
+
+def _root_normal(b, x, root_frame, point, ends, angles, orthographic, d):
+    """:func:`root_normal` of a point's strand: its stored root (``x`` at the strand's first
+    point) and root plane rotated and projected, turned toward its projected tip (``point``, 3
+    scalars, at the last point). What is read at the strand's ends is kept (``capture``), so what
+    is computed from it is the same on all the strand's points (``per_strand``)."""
+    first, tip = ends
+    with b.frame("the strand's root and its growth in 3-space: tip - root"):
+        root = [b.name(b.at_point(c, first), "x_root") for c in x]
+        grow = [b.sub(b.at_point(c, tip), b.at_point(c, first)) for c in point]
+        kept = b.capture(root + grow)
+    root, grow = kept[: len(x)], kept[len(x) :]
+    rroot, *rframe = rotate(b, angles, [root, *root_frame], len(x))
+    _, root_tangents, _ = project(b, rroot, rframe, orthographic, d)
+    return root_normal(b, root_tangents, grow)

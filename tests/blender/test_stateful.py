@@ -16,7 +16,8 @@ the n-D light. After every step:
 - a saved and reopened file draws the colours that were drawn before saving (at its frame);
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
   Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
-  positions within 1e-5 (relative to the n-D point), and a bake of it refuses while any point is behind; a live
+  positions within 1e-5 (relative to the n-D point, times what a perspective magnifies there),
+  and a bake of it refuses while any point is behind; a live
   one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not;
 - every ``CODIM_WITHOUT_EVERY``-th (4th) save of a file with n-D objects is also opened in a Blender
   without Codim (the bpy wheel, no extension: one process kept running), which draws every mesh
@@ -795,10 +796,14 @@ class UserSession(RuleBasedStateMachine):
                 f"'{name}': {int(np.count_nonzero(flags != behind))} points flagged behind an eye unlike Codim's"
             )
             error = np.abs(positions - expected)[~behind]
-            # relative to the n-D point: float32 turns all n coordinates, also those projected away
+            # relative to the n-D point: float32 turns all n coordinates, also those projected away;
+            # and as much more as a perspective magnifies there (near an eye, float32's rounding of
+            # the depth d - x_n is magnified with it: seen 1.2e-5 at a point drawn 300 times larger)
             points, _ = mods.ndstore.read_nd(obj.data, obj.codim.ambient_dimension)
-            size = np.maximum(np.linalg.norm(expected, axis=1), np.linalg.norm(points, axis=1))
-            scale = np.maximum(size, 1.0)[:, None][~behind]
+            drawn_size, nd_size = np.linalg.norm(expected, axis=1), np.linalg.norm(points, axis=1)
+            magnified = np.maximum(drawn_size / np.maximum(nd_size, 1e-30), 1.0)
+            size = np.maximum(drawn_size, nd_size)
+            scale = (np.maximum(size, 1.0) * magnified)[:, None][~behind]
             assert (error <= 1e-5 * scale).all(), (
                 f"'{name}' drawn {float((error / scale).max()):.2g} (relative to its n-D point) from "
                 f"Codim's projection; n-D points up to {float(size.max()):.3g} long"
