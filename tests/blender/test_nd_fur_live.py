@@ -209,3 +209,27 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     obj.codim.space = "AMBIENT"
     for frame in (10, 1):
         _check_frame(mods, scene, obj, frame, "closed curve, n-space")
+
+
+def _curve_types(curves):
+    """Each strand's type: 0 Catmull-Rom (Blender's default, no ``curve_type`` attribute), 1 poly."""
+    types = np.zeros(len(curves.curves), dtype=np.int8)
+    if "curve_type" in curves.attributes:
+        curves.attributes["curve_type"].data.foreach_get("value", types)
+    return types
+
+
+def test_fur_is_drawn_as_polylines_in_the_viewport_and_keeps_its_type(mods):
+    """n-D fur, straight strands, is drawn as the polylines it is lit as in the viewport (Blender's
+    default Catmull-Rom strands are evaluated at 12 points a segment per turn), its data keeps
+    its curve type (renders use it); curves without derivatives are drawn as their own type."""
+    _, fur = _coat(mods)
+    assert (_curve_types(fur.data) == 0).all()  # Catmull-Rom, as made
+    assert (_curve_types(_evaluated(fur)) == 1).all()  # poly, as drawn in the viewport
+    t = np.linspace(0.0, 2.0 * np.pi, 12)
+    nd = np.stack([np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t)], axis=1)
+    shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    curve = mods.objects.new_curves_object("Open", shown, [len(t)], 0.01, nd_points=nd)
+    mods.ndview.mark_projected(curve)
+    assert mods.view_nodes.modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
+    assert (_curve_types(_evaluated(curve)) == 0).all()
