@@ -385,6 +385,21 @@ def _print(results):
         )
 
 
+def _merged(paths):
+    """One comparison from saved ones: each later file's cases (torus, fur, per_n) replace an earlier's."""
+    merged = None
+    for path in paths:
+        results = json.loads(pathlib.Path(path).read_text())
+        if merged is None:
+            merged = results
+            continue
+        for side in ("current", "baseline"):
+            merged[side].update(
+                {case: results[side][case] for case in ("torus", "fur", "per_n") if case in results[side]}
+            )
+    return merged
+
+
 def _plot(results, path):
     try:
         import matplotlib
@@ -480,8 +495,17 @@ def main():
         help="OPENBLAS_NUM_THREADS of the measured processes (0: numpy's default). The old path's matrix "
         "products are BLAS calls, and BLAS threads on a loaded machine slow them down several times",
     )
+    parser.add_argument(
+        "--plot-from",
+        nargs="+",
+        metavar="RESULTS",
+        help="measure nothing: draw --plot from saved comparisons (results/ndview.json, then results/ndview_fur.json: "
+        "a later file's cases replace an earlier's)",
+    )
     revisions.add_arguments(parser, "ndview", "a git revision to measure too, in a process of its own (b75550d)")
     args = parser.parse_args()
+    if args.plot_from:
+        return _plot(_merged(args.plot_from), args.plot)
     if args.baseline:
         return _compare(args)
     results = measure(args)
