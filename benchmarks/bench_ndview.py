@@ -66,8 +66,8 @@ class Session:
     """The bpy of one extension build: which path it has (the View modifier or the old
     re-projection) and the turns of that path, each returning its parts in seconds."""
 
-    def __init__(self, codim, bpy):
-        self.codim, self.bpy = codim, bpy
+    def __init__(self, codim, bpy, space="AMBIENT"):
+        self.codim, self.bpy, self.space = codim, bpy, space
         self.new = importlib.util.find_spec(f"{codim.__name__}.operators.view_nodes") is not None
         self.bake = self.module("bake")
         self.view_nodes = self.module("view_nodes") if self.new else None
@@ -80,17 +80,19 @@ class Session:
         self.bpy.context.view_layer.update()
 
     def prepare(self, obj, live=True):
-        """Lit in n-space with specular; new builds: Live on (the View modifier lights it in
-        n-space) unless ``live`` is False (the view alone); old builds: baked once. Returns the
-        seconds it took, with the update that shows it."""
-        obj.codim.space = "AMBIENT"
+        """Lit in n-space (``--space PROJECTED``: in 3-space) with specular; new builds: Live on
+        (the View modifier lights it in n-space, the live modifier in 3-space) unless ``live`` is
+        False (the view alone); old builds: baked once. Returns the seconds it took, with the
+        update that shows it."""
+        obj.codim.space = self.space
         obj.codim.k_specular = K_SPECULAR
         self.update()
         started = time.perf_counter()
         if self.new and live:
             obj.codim.live = True
-            if not self.view_nodes.read(self.view_nodes.modifier(obj), self.view_nodes.LIT, False):
-                raise RuntimeError(f"{obj.name}: Live on but not lit in n-space ({obj.codim.note!r})")
+            lit = self.view_nodes.read(self.view_nodes.modifier(obj), self.view_nodes.LIT, False)
+            if lit != (self.space == "AMBIENT") or not obj.codim.live:
+                raise RuntimeError(f"{obj.name}: Live on but not lit in {self.space} ({obj.codim.note!r})")
         elif not self.new:
             self.bake.bake_object(obj, self.bpy.context.scene)
         self.update()
@@ -289,7 +291,7 @@ def measure(args):
     codim = blender_wheel.start(zip_path=args.zip)
     import bpy
 
-    s = Session(codim, bpy)
+    s = Session(codim, bpy, args.space)
     results = {"blender": bpy.app.version_string, "path": "view modifier" if s.new else "re-projection + re-bake"}
     results["cpu_count"] = os.cpu_count()
     results["openblas_num_threads"] = os.environ.get("OPENBLAS_NUM_THREADS")
@@ -326,7 +328,7 @@ def _compare(args):
         str(args.strands),
     ]
     passed += ["--nd-resolution", str(args.nd_resolution), "--dimensions", *map(str, args.dimensions)]
-    passed += ["--cases", *args.cases]
+    passed += ["--cases", *args.cases, "--space", args.space]
     rounds = {"current": [], "baseline": []}
     for _ in range(args.rounds):  # interleaved: the machine is shared
         for label, zip_path in zips.items():
@@ -362,10 +364,14 @@ def _print(results):
             continue
         for when in ("cold", "warm"):
             a, b = new[case][when], old[case][when]
+            if "reproject_ms" in b:
+                parts = f"re-projection {b['reproject_ms']:.1f} + re-bake {b['rebake_ms']:.1f}"
+            else:  # a baseline with the View modifier too
+                parts = f"set {b['set_ms']:.1f}"
             print(
                 f"{case} {when}: live {a['total_ms']:.1f} ms (set {a['set_ms']:.1f} + update {a['update_ms']:.1f}); "
-                f"before {b['total_ms']:.1f} ms (re-projection {b['reproject_ms']:.1f} + re-bake {b['rebake_ms']:.1f}"
-                f" + update {b['update_ms']:.1f}); live / before {results['new_over_old'][case][when]:.3f}"
+                f"before {b['total_ms']:.1f} ms ({parts} + update {b['update_ms']:.1f}); "
+                f"live / before {results['new_over_old'][case][when]:.3f}"
             )
         print(
             f"{case}: view alone (Live off) {new[case]['view_only']['warm']['total_ms']:.1f} ms, Geometry Nodes "
@@ -488,6 +494,13 @@ def main():
     parser.add_argument("--dimensions", type=int, nargs="+", default=[4, 5, 6, 8])
     parser.add_argument("--nd-resolution", type=int, default=512, help="the formula surfaces per n")
     parser.add_argument("--cases", nargs="+", default=["torus", "fur", "n"], choices=["torus", "fur", "n"])
+    parser.add_argument(
+        "--space",
+        default="AMBIENT",
+        choices=["AMBIENT", "PROJECTED"],
+        help="lit in n-space (the issue's case) or in 3-space (the live modifier's sum, e.g. against a "
+        "revision before MODEL.md eq. 6b: --baseline 101eb4e)",
+    )
     parser.add_argument(
         "--blas-threads",
         type=int,
