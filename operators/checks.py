@@ -22,7 +22,7 @@ import bpy
 import numpy as np
 
 from ..codim_addon import transforms
-from . import live_shading, ndstore
+from . import live_shading, ndview
 
 SAME_COLOUR = 0.5 / 255.0
 """Linked duplicates may share one bake when their colours differ by less than half an 8-bit level."""
@@ -31,29 +31,6 @@ SAME_COLOUR = 0.5 / 255.0
 def _library_name(idblock):
     library = idblock.library
     return bpy.path.basename(library.filepath) or library.name
-
-
-def _dimension_refusal(obj):
-    settings = obj.codim
-    if settings.kind == "NONE":
-        return None
-    stored = ndstore.stored_dimension(obj.data)
-    k = 2 if obj.type == "MESH" else 1
-    what = "surface" if k == 2 else "curve"
-    if stored and settings.ambient_dimension != stored:
-        return (
-            f"'{obj.name}' holds {stored}-D coordinates, but its Ambient Dimension is n = "
-            f"{settings.ambient_dimension}: set it back to n = {stored} (k and n describe the data Codim made; "
-            "for another dimension add a new object)"
-        )
-    if settings.manifold_dimension != k:
-        return (
-            f"'{obj.name}' is a {what}, k = {k}, but its Manifold Dimension is k = "
-            f"{settings.manifold_dimension}: set it back to k = {k} (k and n describe the data Codim made)"
-        )
-    if obj.type == "MESH" and stored and not len(obj.data.polygons):
-        return f"'{obj.name}' has no faces left to light as a surface: undo the deletion, or add the object again"
-    return None
 
 
 def _transform_refusal(obj):
@@ -74,7 +51,7 @@ def refusal(obj):
             f"'{obj.name}' is linked from the library '{_library_name(obj)}', so its colours cannot be saved "
             "in this file: make a Library Override (Object > Library Override > Make) and bake that"
         )
-    reason = _dimension_refusal(obj)
+    reason = ndview.dimension_refusal(obj)
     if reason is not None:
         return reason
     if obj.type == "MESH" and not len(obj.data.polygons) and not len(obj.data.edges):

@@ -57,6 +57,9 @@ def why_not_live(obj):
         return "Live shading lights mesh and hair curves objects"
     if obj.library is not None or obj.data.library is not None:
         return "linked from a library: make a Library Override to shade it live"
+    reason = ndview.dimension_refusal(obj)
+    if reason is not None:
+        return reason
     if obj.codim.space == "AMBIENT" and not (ndview.needs_view(obj) or ndview.lit_in_own_space(obj)):
         return AMBIENT_NOTE
     if obj.type == "MESH" and not len(obj.data.polygons):

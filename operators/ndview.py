@@ -253,12 +253,40 @@ def _describes_data(obj):
     if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
         return False
     settings = obj.codim
-    k = 2 if obj.type == "MESH" else 1
     return (
         settings.kind != "NONE"
-        and settings.manifold_dimension == k
+        and settings.manifold_dimension == _data_k(obj)
         and ndstore.stored_dimension(obj.data) == settings.ambient_dimension
     )
+
+
+def _data_k(obj):
+    """k of the data Codim makes as a mesh (a surface) or as curves."""
+    return 2 if obj.type == "MESH" else 1
+
+
+def dimension_refusal(obj):
+    """Why the k or n set on the Codim object ``obj`` does not describe its data, or None."""
+    settings = obj.codim
+    if settings.kind == "NONE":
+        return None
+    stored = ndstore.stored_dimension(obj.data)
+    k = _data_k(obj)
+    what = "surface" if k == 2 else "curve"
+    if stored and settings.ambient_dimension != stored:
+        return (
+            f"'{obj.name}' holds {stored}-D coordinates, but its Ambient Dimension is n = "
+            f"{settings.ambient_dimension}: set it back to n = {stored} (k and n describe the data Codim made; "
+            "for another dimension add a new object)"
+        )
+    if settings.manifold_dimension != k:
+        return (
+            f"'{obj.name}' is a {what}, k = {k}, but its Manifold Dimension is k = "
+            f"{settings.manifold_dimension}: set it back to k = {k} (k and n describe the data Codim made)"
+        )
+    if obj.type == "MESH" and stored and not len(obj.data.polygons):
+        return f"'{obj.name}' has no faces left to light as a surface: undo the deletion, or add the object again"
+    return None
 
 
 def lit_in_own_space(obj):

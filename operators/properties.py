@@ -170,6 +170,7 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         max=MAX_DIMENSION,
         default=3,
         description="Dimension n of the space the object lives in",
+        update=_setting_changed,
     )
     manifold_dimension: IntProperty(
         name="Manifold Dimension (k)",
@@ -177,6 +178,7 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         max=MAX_DIMENSION - 1,
         default=2,
         description="Dimension k of the object itself: 1 for a curve or fibre, 2 for a surface",
+        update=_setting_changed,
     )
     space: EnumProperty(
         name="Lit In",

@@ -404,17 +404,23 @@ def _surface_in_5_space():
 def test_dimensions_set_unlike_the_data_draw_the_same_after_a_reopen(
     mods, drawn, tmp_path, make, setting, value, space
 ):
-    """k or n set unlike the data Codim made (the bake refuses it) leaves the object drawn as it
-    was, also once saved and reopened (issue 19's soak: a reopen rebuilt its View for the new n or
-    k, up to 0.97 apart)."""
+    """k or n set unlike the data Codim made turns Live off at once, saying why; the bake refuses
+    it and changes nothing (issue 19's soak: the refused bake's update turned Live off); the object
+    is drawn as it was, also once saved and reopened (the soak: a reopen rebuilt its View for the
+    new n or k, up to 0.97 apart)."""
     obj = make(resolution_u=12, resolution_v=10) if make is _torus else make()
     obj = _live_in_n_space(obj, space=space, k_specular=0.3)
     name = obj.name
     _turn(obj, {0: 0.4, 4: 0.9})
     setattr(obj.codim, setting, value)
+    assert not obj.codim.live and "set it back" in obj.codim.note  # Live goes off at once, and says why
     shown = drawn.positions(obj), drawn.colours(obj)
-    with pytest.raises(mods.bake.BakeError, match="set it back"):
-        mods.bake.compute(obj, bpy.context.scene)
+    stack = [m.name for m in obj.modifiers]
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    with pytest.raises(RuntimeError, match="set it back"):  # refused, and nothing changed
+        bpy.ops.codim.bake()
+    assert [m.name for m in obj.modifiers] == stack and "set it back" in obj.codim.note
     path = str(tmp_path / "unlike.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     assert bpy.ops.wm.open_mainfile(filepath=path) == {"FINISHED"}
