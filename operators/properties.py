@@ -42,8 +42,7 @@ def _get_rotation(self):
     if mod is None:
         saved = ndstore.saved(self, "rotation", angles)
         return [float(a) for a in list(saved)[:MAX_PLANES]] + [0.0] * (MAX_PLANES - len(saved))
-    n = int(self.ambient_dimension)
-    values = view_nodes.view_values(mod, n)[0]
+    values = view_nodes.view_values(mod, view_nodes.dimension(mod, int(self.ambient_dimension)))[0]
     angles[: len(values)] = [float(a) for a in values]
     return angles
 
@@ -53,7 +52,7 @@ def _set_rotation(self, values):
     if mod is None:
         ndstore.save(self, "rotation", [float(a) for a in values])
         return
-    for name, value in zip(view_nodes.planes(int(self.ambient_dimension)), values):
+    for name, value in zip(view_nodes.planes(view_nodes.dimension(mod, int(self.ambient_dimension))), values):
         view_nodes.write(mod, name, float(value))
 
 

@@ -374,6 +374,16 @@ def _retarget(obj, moves):
                 fcurve.data_path = new
 
 
+def dimension(mod, default):
+    """The n whose view ``mod``'s group draws (from how many coordinate planes it turns), which is
+    the object's own n unless that was set unlike its data; ``default`` for a group with none."""
+    count = sum(1 for name in identifiers(mod) if name in _PLANES)
+    return int(round((1 + (1 + 8 * count) ** 0.5) / 2)) if count else default
+
+
+_PLANES = set(plane_names(8))
+
+
 def view_values(mod, n):
     """(angles (n (n - 1) / 2,), projection 'PERSPECTIVE' or 'ORTHOGRAPHIC', eye distance) of ``mod``."""
     angles = np.array([float(read(mod, name, 0.0)) for name in plane_names(n)], dtype=np.float64)

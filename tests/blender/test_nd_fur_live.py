@@ -233,3 +233,18 @@ def test_fur_is_drawn_as_polylines_in_the_viewport_and_keeps_its_type(mods):
     mods.ndview.mark_projected(curve)
     assert mods.view_nodes.modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
     assert (_curve_types(_evaluated(curve)) == 0).all()
+
+
+def test_fur_stays_on_a_surface_whose_n_is_set_unlike_its_data(mods):
+    """Its surface's Ambient Dimension set to 2 (refused by the bake, Live off), n-D fur is still
+    drawn where Codim projects it, through the view its surface is drawn with (the soak: 0.66 off,
+    the surface's angles read as none)."""
+    torus, fur = _coat(mods)
+    bpy.context.scene.frame_set(4)
+    torus.codim.ambient_dimension = 2
+    data = _evaluated(fur)
+    positions = np.empty(len(data.points) * 3, dtype=np.float32)
+    data.position_data.foreach_get("vector", positions)
+    expected, _ = mods.ndview.project_object(fur, with_tangents=False)
+    assert np.abs(positions.reshape(-1, 3) - expected).max() <= 1e-5 * np.abs(expected).max()
+    assert any(torus.codim.rotation)

@@ -412,7 +412,9 @@ def test_dimensions_set_unlike_the_data_draw_the_same_after_a_reopen(
     obj = _live_in_n_space(obj, space=space, k_specular=0.3)
     name = obj.name
     _turn(obj, {0: 0.4, 4: 0.9})
+    turned = tuple(obj.codim.rotation)
     setattr(obj.codim, setting, value)
+    assert tuple(obj.codim.rotation) == turned  # the view's angles, as drawn
     assert not obj.codim.live and "set it back" in obj.codim.note  # Live goes off at once, and says why
     shown = drawn.positions(obj), drawn.colours(obj)
     stack = [m.name for m in obj.modifiers]
