@@ -17,6 +17,7 @@ k < n, tested against this description.
 import math
 from dataclasses import dataclass
 
+from .frames import FOLD
 from .model import SIN_FLOOR
 
 MIN_DISTANCE = 1e-3
@@ -421,3 +422,12 @@ def similarity(b, x, y, z):
             error = b.maximum(error, b.absolute(value))
         similar = b.logical_and(b.greater(s2, 0.0), b.less_equal(error, b.mul(s2, 1e-6)))
         return b.name(similar, "similar"), b.name(b.sqrt(s2), "s")
+
+
+def fold(b, t0, t1):
+    """MODEL.md eq. 6b's test of a surface's tangents t0, t1 (vectors): (c = t0 x t1, |c|, whether
+    the projection folds it there: |c| <= FOLD max(|t0|, |t1|)^2), as ``frames.outward_normals``."""
+    c = b.cross(t0, t1)
+    size = b.length(c)
+    longest = b.maximum(b.length(t0), b.length(t1))
+    return c, size, b.name(b.less_equal(size, b.mul(b.mul(longest, longest), FOLD)), "fold")

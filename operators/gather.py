@@ -75,10 +75,16 @@ def _vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
-def _drawn_normals(obj, depsgraph=None):
+def _drawn_normals(obj, depsgraph=None, linear=None):
     """Vertex normals (N, 3) of ``obj``'s mesh as drawn before the user's modifiers: for an object
     the View modifier draws (its data positions are not what is drawn), the evaluated mesh's, when
-    it has the data's points; else the data's."""
+    it has the data's points; else the data's. In world space (not unit) with ``linear``, the
+    object's 3 x 3 map."""
+    normals = _object_normals(obj, depsgraph)
+    return normals if linear is None else transforms.apply(normals, np.linalg.inv(linear).T)
+
+
+def _object_normals(obj, depsgraph):
     if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:
         try:
             scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
@@ -331,7 +337,7 @@ def geometry(obj, lit, depsgraph, drawn=None, local=None):
     points = transforms.apply(positions, linear, offset)
     tangents = transforms.apply(tangents.astype(np.float32), linear)
     if tangents.shape[1] == 2:  # a surface: outward as the winding says, and its drawn normal at folds
-        winding = transforms.unit_rows(transforms.apply(_drawn_normals(obj, depsgraph), np.linalg.inv(linear).T))
+        winding = transforms.unit_rows(_drawn_normals(obj, depsgraph, linear))
         normal, _ = frames.outward_normals(tangents, winding)
         return Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
     frame, _ = frames.tangent_frame(tangents)
@@ -359,10 +365,7 @@ def outward(obj, basis, space, depsgraph):
     """Outward unit normals (N, 3) of a surface in 3-space, for its self-shadowing: the normal rows
     of ``basis`` turned to agree with Blender's vertex normals, which follow the face winding
     (outward on Codim's closed surfaces and on ordinary closed meshes)."""
-    reference = _drawn_normals(obj, depsgraph)
-    if space == "PROJECTED":
-        linear, _ = _matrix(obj, depsgraph)
-        reference = transforms.apply(reference, np.linalg.inv(linear).T)
+    reference = _drawn_normals(obj, depsgraph, _matrix(obj, depsgraph)[0] if space == "PROJECTED" else None)
     normal = basis[:, 0, :]
     inward = np.einsum("ij,ij->i", normal, reference) < 0
     return np.where(inward[:, None], -normal, normal)

@@ -29,7 +29,7 @@ import contextlib
 import bpy
 import numpy as np
 
-from ..codim_addon import equations, frames, nd_equations
+from ..codim_addon import equations, nd_equations
 from ..codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
 from . import modifier_inputs, ndstore, node_builder, shading_nodes
 
@@ -206,9 +206,8 @@ def _folded(b, tangents):
     """Where the projection folds the surface: its pushed-forward tangents (nearly) dependent, so it
     has no normal there (``frames.FOLD``, MODEL.md eq. 6b: lit in 3-space by its drawn normal)."""
     with b.frame("where the projection folds the surface: |t_0 x t_1| <= 1e-4 max(|t_0|, |t_1|)^2"):
-        t0, t1 = b.combine(*tangents[0]), b.combine(*tangents[1])
-        longest = b.maximum(b.length(t0), b.length(t1))
-        return b.name(b.less_equal(b.length(b.cross(t0, t1)), b.mul(b.mul(longest, longest), frames.FOLD)), "folded")
+        _, _, folded = equations.fold(b, b.combine(*tangents[0]), b.combine(*tangents[1]))
+        return folded
 
 
 def _one_sided(b, frame, light, self_shadowing):

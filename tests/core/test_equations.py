@@ -403,3 +403,21 @@ def test_a_description_names_its_groups_inputs():
         assert set(out) == {name for name, _kind, _default in group.outputs}
         with pytest.raises(KeyError):
             group.function(B, **{k: v for k, v in list(values.items())[1:]})
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([1e-6, 1.0, 1e3]))
+def test_fold_is_the_engines(seed, scale):
+    """The description's fold test (eq. 6b) flags what ``frames.outward_normals`` flags, its c the same."""
+    from codim_addon import frames
+
+    rng = np.random.default_rng(seed)
+    t = rng.normal(size=(64, 2, 3)) * scale
+    t[::4, 1] = t[::4, 0] * rng.normal()  # parallel
+    t[1::4, 1] *= 1e-6  # one tangent rounding-small
+    t[2::8, 1] += 1e-3 * scale * rng.normal(size=3)  # near the threshold, either side
+    c, _, fold = equations.fold(B, t[:, 0], t[:, 1])
+    _, expected = frames.outward_normals(t, np.zeros((64, 3)))
+    np.testing.assert_array_equal(np.asarray(fold).reshape(-1), expected)
+    np.testing.assert_allclose(c, np.cross(t[:, 0], t[:, 1]))
+    assert expected.any() and not expected.all()
