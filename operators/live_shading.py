@@ -34,6 +34,7 @@ from . import (
     modifier_inputs,
     ndstore,
     ndview,
+    node_builder,
     objects,
     scene_data,
     shading_nodes,
@@ -530,6 +531,8 @@ def _on_load(*_args):
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)
+            for tree in shading_nodes.scene_trees(scene):
+                node_builder.repair_drivers(tree)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
 

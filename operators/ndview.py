@@ -27,7 +27,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, projection
-from . import handlers, ndstore, objects, view_nodes
+from . import handlers, ndstore, node_builder, objects, view_nodes
 
 VIEW_PRECISION = 1e-5
 """Relative precision of what the View modifier draws against ``project_object`` (float32 against
@@ -502,18 +502,19 @@ def keep_frames(obj):
 
 
 _unkeyed = set()
-"""Animation data already looked through and found without keys on ``codim.``: (its owner, its
-action, its F-curve counts), so a frame change looks through nothing again until keys are added."""
+"""Animation data already looked through and found without keys on ``codim.``: (its owner's
+session id, its action's, its F-curve counts), so a frame change looks through nothing again until
+keys are added. Session ids, unlike pointers, are never reused for a new object in a session."""
 
 
-def _keyed_on_settings(obj):
+def _keyed_on_settings(obj, cached=True):
     anim = getattr(obj, "animation_data", None)
     if anim is None:
         return False
     lists = view_nodes.fcurve_lists(anim)
     action = getattr(anim, "action", None)
-    key = (obj.as_pointer(), action.as_pointer() if action else 0, tuple(len(f) for f in lists))
-    if key in _unkeyed:
+    key = (obj.session_uid, action.session_uid if action else 0, tuple(len(f) for f in lists))
+    if cached and key in _unkeyed:
         return False
     keyed = any(f.data_path.startswith("codim.") for fcurves in lists for f in fcurves)
     if not keyed:
@@ -521,13 +522,15 @@ def _keyed_on_settings(obj):
     return keyed
 
 
-def migrate_all(owners=None):
+def migrate_all(owners=None, cached=True):
     """Move keyframes made on ``Object.codim``'s view settings and ``Scene.codim``'s n-D light onto
     the View modifiers' inputs and the scenes' custom properties (``view_nodes.migrate_animation``)
-    for ``owners`` (objects and scenes; default: all). Returns how many F-curves moved."""
+    for ``owners`` (objects and scenes; default: all). ``cached``: skip animation data found without
+    such keys before and unchanged in F-curve counts since. Returns how many F-curves moved."""
     moved = 0
     for owner in [*bpy.data.objects, *bpy.data.scenes] if owners is None else owners:
-        if _keyed_on_settings(owner) and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
+        keyed = _keyed_on_settings(owner, cached)
+        if keyed and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
             moved += view_nodes.migrate_animation(owner)
     return moved
 
@@ -543,12 +546,23 @@ def _migrate_on_update(scene, depsgraph):
         print(f"Codim: moving n-D view keyframes onto the View modifier failed: {error}")
 
 
-@persistent
-def _migrate_before(*_args):
+def _migrate_everything(cached):
     try:
-        migrate_all()
+        migrate_all(cached=cached)
     except Exception as error:  # never break saving, playback or rendering
         print(f"Codim: moving n-D view keyframes onto the View modifier failed: {error}")
+
+
+@persistent
+def _migrate_before_frame(*_args):
+    _migrate_everything(cached=True)
+
+
+@persistent
+def _migrate_before_writing(*_args):
+    """Before saving or rendering every owner is looked through: a key removed and another added
+    between two looks leave the F-curve counts the cache knows."""
+    _migrate_everything(cached=False)
 
 
 @persistent
@@ -563,6 +577,7 @@ def _upgrade_on_load(*_args):
                 attach_view(obj)
             elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
                 view_nodes.ensure(obj)
+            node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
     except Exception as error:
         print(f"Codim: giving n-D objects their View modifier failed: {error}")
@@ -571,9 +586,9 @@ def _upgrade_on_load(*_args):
 _handlers = (
     (bpy.app.handlers.depsgraph_update_post, _embed_joined_on_update),
     (bpy.app.handlers.depsgraph_update_post, _migrate_on_update),
-    (bpy.app.handlers.frame_change_pre, _migrate_before),
-    (bpy.app.handlers.save_pre, _migrate_before),
-    (bpy.app.handlers.render_init, _migrate_before),
+    (bpy.app.handlers.frame_change_pre, _migrate_before_frame),
+    (bpy.app.handlers.save_pre, _migrate_before_writing),
+    (bpy.app.handlers.render_init, _migrate_before_writing),
     (bpy.app.handlers.load_post, _upgrade_on_load),
 )
 

@@ -58,6 +58,60 @@ class Driven:
     index: int = -1
 
 
+def plain_driver(owner, path, index, id_type, source, source_path):
+    """A driver (no Python) keeping ``owner``'s ``path`` (component ``index``, or None) equal to
+    ``source``'s ``source_path``, through an identity F-curve: Blender 5 gives a new driver the keys
+    (0, 0) and (1, 1), which snap values within 1e-4 of them (:func:`make_identity`)."""
+    owner.driver_remove(path, -1 if index is None else index)
+    fcurve = owner.driver_add(path) if index is None else owner.driver_add(path, index)
+    make_identity(fcurve)
+    driver = fcurve.driver
+    driver.type = "AVERAGE"
+    variable = driver.variables.new()
+    variable.type = "SINGLE_PROP"
+    variable.targets[0].id_type = id_type
+    variable.targets[0].id = source
+    variable.targets[0].data_path = source_path
+    return fcurve
+
+
+def make_identity(fcurve):
+    """Make a driver's F-curve pass its driver's value through exactly: no keys (Blender 5's
+    default (0, 0), (1, 1) return exactly 0 for values within 1e-4 of 0), one Generator modifier
+    (the identity polynomial, what Blender 4 gives a new driver)."""
+    fcurve.keyframe_points.clear()
+    generators = [m for m in fcurve.modifiers if m.type == "GENERATOR"]
+    if len(generators) != len(fcurve.modifiers) or len(generators) > 1:
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        generators = []
+    generator = generators[0] if generators else fcurve.modifiers.new("GENERATOR")
+    generator.mode, generator.poly_order, generator.use_additive = "POLYNOMIAL", 1, False
+    generator.coefficients = (0.0, 1.0)
+
+
+def has_default_keys(fcurve):
+    """Whether a driver's F-curve maps its value through Blender 5's default keys (0, 0), (1, 1)
+    and nothing else (a driver Codim made before :func:`make_identity`)."""
+    points = [tuple(point.co) for point in fcurve.keyframe_points]
+    return points == [(0.0, 0.0), (1.0, 1.0)] and not len(fcurve.modifiers)
+
+
+def repair_drivers(owner, prefix=""):
+    """Make identity (:func:`make_identity`) ``owner``'s plain drivers on paths starting with
+    ``prefix`` that still map through Blender 5's default keys (made by Codim before it cleared
+    them, in files saved then). Returns how many it repaired."""
+    anim = getattr(owner, "animation_data", None)
+    repaired = 0
+    for fcurve in anim.drivers if anim is not None else ():
+        driver = fcurve.driver
+        plain = driver.type == "AVERAGE" and len(driver.variables) == 1 and driver.variables[0].type == "SINGLE_PROP"
+        if plain and fcurve.data_path.startswith(prefix) and has_default_keys(fcurve):
+            make_identity(fcurve)
+            repaired += 1
+    return repaired
+
+
 def _constant(value):
     return not isinstance(value, (bpy.types.NodeSocket, Driven))
 
@@ -119,15 +173,8 @@ class NodeBuilder:
         path = f'nodes["{node.name}"].inputs[{index}].default_value'
         if socket.is_output:
             path = f'nodes["{node.name}"].outputs[0].default_value'
-        fcurve = self.tree.driver_add(path, value.index) if value.index >= 0 else self.tree.driver_add(path)
-        driver = fcurve.driver
-        driver.type = "AVERAGE"
-        variable = driver.variables.new()
-        variable.type = "SINGLE_PROP"
-        variable.targets[0].id_type = value.id_type
-        variable.targets[0].id = value.id
-        variable.targets[0].data_path = value.path
-        self.drivers.append(fcurve)
+        index = value.index if value.index >= 0 else None
+        self.drivers.append(plain_driver(self.tree, path, index, value.id_type, value.id, value.path))
 
     @staticmethod
     def output(node, name):

@@ -396,16 +396,7 @@ def view_values(mod, n):
 
 def _drive(obj, target_path, id_type, source, source_path):
     """A plain driver (no Python) keeping ``obj``'s ``target_path`` equal to ``source``'s ``source_path``."""
-    obj.driver_remove(target_path)
-    fcurve = obj.driver_add(target_path)
-    driver = fcurve.driver
-    driver.type = "AVERAGE"
-    variable = driver.variables.new()
-    variable.type = "SINGLE_PROP"
-    variable.targets[0].id_type = id_type
-    variable.targets[0].id = source
-    variable.targets[0].data_path = source_path
-    return fcurve
+    return node_builder.plain_driver(obj, target_path, None, id_type, source, source_path)
 
 
 def ensure_light(scene):

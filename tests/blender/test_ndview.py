@@ -18,7 +18,7 @@ def mods(codim):
     def get(name):
         return importlib.import_module(f"{codim.__name__}.operators.{name}")
 
-    return {name: get(name) for name in ("ndstore", "ndview", "objects", "view_nodes")}
+    return {name: get(name) for name in ("fur", "ndstore", "ndview", "objects", "view_nodes")}
 
 
 @pytest.fixture(scope="module")
@@ -174,6 +174,93 @@ def test_fur_follows_its_surface_view(mods, projection):
     bpy.context.scene.frame_set(5)
     R = projection.rotation_matrix(4, [0, 0, -0.5, 0, 0, 0])
     assert np.allclose(drawn(fur, mods), projection.project(projection.rotate(nd, R)).points, atol=1e-5)
+
+
+def _drivers(owner):
+    anim = owner.animation_data
+    return list(anim.drivers) if anim is not None else []
+
+
+def test_codims_drivers_pass_tiny_and_unit_values_through_exactly(mods, projection, tmp_path):
+    """Blender 5 gives a new driver the keys (0, 0) and (1, 1), which return exactly 0 or 1 within
+    1e-4 of them: the soak saw fur drawn unturned on a surface turned by 1e-4. Codim's drivers
+    (fur's view, the n-D light, lamps in live shading) pass every value through, also those a file
+    saved before this repair holds."""
+    surface = torus(16, 12)
+    surface.codim.live = True
+    bpy.context.scene.collection.objects.link(bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT")))
+    fur = mods["fur"].make_fur(surface, count=30, length=0.3, segments=2, seed=5)
+    mods["ndview"].attach_view(fur)
+    bpy.context.view_layer.update()
+    owners = [surface, fur, *bpy.data.node_groups]
+    made = [f for owner in owners for f in _drivers(owner)]
+    assert len(made) > 20 and any(_drivers(tree) for tree in bpy.data.node_groups)  # view, light, lamps
+    for fcurve in made:
+        assert len(fcurve.keyframe_points) == 0, fcurve.data_path
+        for value in (0.0, 3e-5, 1e-4, 0.37, 1.00004, -2.5, 123.0):
+            assert fcurve.evaluate(value) == pytest.approx(value, rel=1e-6, abs=1e-9), (fcurve.data_path, value)
+
+    view = mods["view_nodes"]
+    name = view.plane_names(4)[2]
+
+    def turned(angle):
+        surface.codim.rotation[2] = angle
+        bpy.context.view_layer.update()
+        return fur.path_resolve(view.path(fur, name))
+
+    for angle in (0.3, 1e-4, -5e-5, 1.00003, 0.0):
+        assert turned(angle) == np.float32(angle)
+    points, _ = mods["ndstore"].read_nd(fur.data, 4)
+
+    # a file whose drivers still map through the default keys opens repaired
+    for fcurve in made:
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        fcurve.keyframe_points.insert(0.0, 0.0)
+        fcurve.keyframe_points.insert(1.0, 1.0)
+    assert turned(1e-4) == 0.0  # what such a file drew
+    path, names = str(tmp_path / "default_keys.blend"), (surface.name, fur.name)
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    surface, fur = (bpy.data.objects[name] for name in names)
+    reopened = [f for owner in (surface, fur, *bpy.data.node_groups) for f in _drivers(owner)]
+    assert len(reopened) == len(made) and not any(len(f.keyframe_points) for f in reopened)
+    assert turned(-5e-5) == np.float32(-5e-5)
+    R = projection.rotation_matrix(4, [0, 0, -5e-5, 0, 0, 0])
+    assert np.allclose(drawn(fur, mods), projection.project(projection.rotate(points, R)).points, atol=1e-6)
+
+
+def test_a_driver_on_a_new_object_in_an_old_ones_memory_moves_onto_the_view(mods):
+    """Objects made and freed in a row often take each other's memory (the CI saw it): the cache
+    of animation data found without keys on ``codim.`` (here: the last torus, its driver moved)
+    must not take a new object for an old one."""
+    for attempt in range(30):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        obj = torus(16, 12)
+        bpy.context.view_layer.update()
+        bpy.context.scene.frame_set(2)  # the handlers look through the new object
+        fcurve = obj.driver_add("codim.rotation", 5)
+        fcurve.driver.type = "SCRIPTED"
+        fcurve.driver.expression = "frame / 10"
+        bpy.context.scene.frame_set(3)
+        bpy.context.scene.frame_set(8)  # (a look after the move: the cache knows these counts)
+        assert not [f.data_path for f in _drivers(obj) if f.data_path.startswith("codim.")], attempt
+        assert obj.codim.rotation[5] == pytest.approx(0.8)
+
+
+def test_a_driver_swapped_for_one_on_the_view_moves_before_saving(mods, tmp_path):
+    """A driver removed and one on ``codim.rotation`` added between two looks leave the counts the
+    cache knows: saving looks through everything, so the file plays without Codim."""
+    obj = torus(16, 12)
+    obj.driver_add("location", 0)
+    bpy.context.scene.frame_set(2)  # a look: no keys on codim. yet
+    obj.driver_remove("location", 0)
+    fcurve = obj.driver_add("codim.rotation", 5)
+    fcurve.driver.type = "SCRIPTED"
+    fcurve.driver.expression = "frame / 10"
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "swapped.blend"))
+    assert not [f.data_path for f in _drivers(obj) if f.data_path.startswith("codim.")]
+    assert mods["view_nodes"].path(obj, "yz") in [f.data_path for f in _drivers(obj)]
 
 
 def orthonormal(frame, tol=1e-6):
