@@ -77,17 +77,12 @@ def plain_driver(owner, path, index, id_type, source, source_path):
 
 def make_identity(fcurve):
     """Make a driver's F-curve pass its driver's value through exactly: no keys (Blender 5's
-    default (0, 0), (1, 1) return exactly 0 for values within 1e-4 of 0), one Generator modifier
-    (the identity polynomial, what Blender 4 gives a new driver)."""
+    default (0, 0), (1, 1) return exactly 0 for values within 1e-4 of 0), only a new Generator
+    modifier (the identity polynomial 0 + 1 x, what Blender 4 gives a new driver)."""
     fcurve.keyframe_points.clear()
-    generators = [m for m in fcurve.modifiers if m.type == "GENERATOR"]
-    if len(generators) != len(fcurve.modifiers) or len(generators) > 1:
-        for modifier in list(fcurve.modifiers):
-            fcurve.modifiers.remove(modifier)
-        generators = []
-    generator = generators[0] if generators else fcurve.modifiers.new("GENERATOR")
-    generator.mode, generator.poly_order, generator.use_additive = "POLYNOMIAL", 1, False
-    generator.coefficients = (0.0, 1.0)
+    for modifier in list(fcurve.modifiers):
+        fcurve.modifiers.remove(modifier)
+    fcurve.modifiers.new("GENERATOR")
 
 
 def has_default_keys(fcurve):

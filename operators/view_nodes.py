@@ -394,11 +394,6 @@ def view_values(mod, n):
 # drivers: the scene's n-D light, a surface's view
 
 
-def _drive(obj, target_path, id_type, source, source_path):
-    """A plain driver (no Python) keeping ``obj``'s ``target_path`` equal to ``source``'s ``source_path``."""
-    return node_builder.plain_driver(obj, target_path, None, id_type, source, source_path)
-
-
 def ensure_light(scene):
     """The scene's n-D light as plain custom properties (``ndstore.LIGHT``, ``ndstore.LIGHT_STRENGTH``),
     which play and drive in any Blender; made with the defaults (or ``Scene.codim``'s saved values) when missing."""
@@ -420,10 +415,10 @@ def drive_light(obj, scene):
     for i in range(n):
         target = path(obj, light_name(i))
         if target is not None:
-            _drive(obj, target, "SCENE", scene, f'["{ndstore.LIGHT}"][{i}]')
+            node_builder.plain_driver(obj, target, None, "SCENE", scene, f'["{ndstore.LIGHT}"][{i}]')
     target = path(obj, STRENGTH)
     if target is not None:
-        _drive(obj, target, "SCENE", scene, f'["{ndstore.LIGHT_STRENGTH}"]')
+        node_builder.plain_driver(obj, target, None, "SCENE", scene, f'["{ndstore.LIGHT_STRENGTH}"]')
 
 
 def drive_view(fur, surface):
@@ -432,7 +427,7 @@ def drive_view(fur, surface):
     for name in (*plane_names(n), ORTHOGRAPHIC, EYE):
         target, source = path(fur, name), path(surface, name)
         if target is not None and source is not None:
-            _drive(fur, target, "OBJECT", surface, source)
+            node_builder.plain_driver(fur, target, None, "OBJECT", surface, source)
 
 
 # ------------------------------------------------------------------------------------------------
