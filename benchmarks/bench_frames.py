@@ -9,7 +9,7 @@ It prints a table and writes benchmarks/results/frames.json. Cases (float32, 3-s
 * tangent_frame, 1M points, k = 1 and k = 2.
 
 "before" is the general path that every call took before the fast paths were added
-(``frames._polyline_tangents_general``, ``frames._tangent_frame_general``), "after" the public
+(``polylines._polyline_tangents_general``, ``frames._tangent_frame_general``), "after" the public
 function; both run interleaved in the same process and the results are checked to be equal.
 Times are medians over repeats on a shared, noisy 2-core machine; peak extra memory by tracemalloc
 (numpy allocations, output included) from one separate run.
@@ -29,7 +29,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
-from codim_addon import frames  # noqa: E402
+from codim_addon import frames, polylines  # noqa: E402
 
 
 def hair(counts, seed=0):
@@ -67,7 +67,7 @@ def cases(quick):
 
 
 FUNCS = {
-    "polyline": (frames._polyline_tangents_general, frames.polyline_tangents),
+    "polyline": (polylines._polyline_tangents_general, frames.polyline_tangents),
     "tangent": (frames._tangent_frame_general, frames.tangent_frame),
 }
 

@@ -5,6 +5,7 @@ failure is a ValueError that names the argument, in one wording per kind of fail
 ``<name> must be a real numeric array, got dtype ...``, ``<name> must be a 2-D array, got shape ...``,
 ``<name> contains non-finite values (NaN or inf) in N row(s)``,
 ``<name> must be a finite real number >= lo and < hi, got ...``, ``<name> must be an integer >= m, got ...``.
+Also the frame builders' tolerance check and the row norm they share (summed as np.linalg.norm does).
 """
 
 from numbers import Integral, Real
@@ -71,3 +72,22 @@ def integer(x, name, minimum):
     if isinstance(x, bool) or not isinstance(x, Integral) or x < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {x!r}")
     return int(x)
+
+
+def check_tol(tol, dtype):
+    """``tol`` as a finite float >= 0, or sqrt(eps) of ``dtype`` when None."""
+    if tol is None:
+        return float(np.sqrt(np.finfo(dtype).eps))
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol >= 0.0):
+        raise ValueError(f"tol must be a finite number >= 0, got {tol}")
+    return tol
+
+
+def norm_rows(v, n):
+    """sqrt(v[0]**2 + v[1]**2 + ...) over the leading axis, summed in the order np.linalg.norm uses
+    along a short last axis."""
+    out = v[0] * v[0]
+    for j in range(1, n):
+        out += v[j] * v[j]
+    return np.sqrt(out, out=out)

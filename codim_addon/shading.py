@@ -6,8 +6,8 @@ for N points at once. :func:`plan` decides, from the material, the lights and th
 terms a scene actually needs (no specular work when k_s = 0, no pow when p = 1, no attenuation
 without fur, no view direction unless specular or attenuation uses it), and :func:`shade` evaluates
 exactly those terms after checking its inputs; ``kernel`` does the work, in chunks on both
-cores, written straight into the (N, 4) output. Final RGB is clamped to [0, 1] (these are baked display colours) and alpha is 1.
-The engine is numpy only and never imports bpy or mathutils.
+cores, written straight into the (N, 4) output. Final RGB is clamped to [0, 1] (these are baked
+display colours) and alpha is 1. The engine is numpy only and never imports bpy or mathutils.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codim_addon import frames
+from codim_addon import frames, polylines
 
 SETTINGS = settings(max_examples=40, deadline=None)
 
@@ -324,14 +324,14 @@ def test_polyline_fast_path_equals_general_path(seed, equal, m, strands, n, dtyp
     counts = np.full(strands, m) if equal else rng.integers(0, 10, strands)
     pts = _random_strands(rng, counts, n, dtype, dup_rate, cusps)
     cyc = {"open": False, "closed": True, "mixed": rng.random(strands) < 0.5}[cyclic]
-    want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+    want_t, want_d = polylines._polyline_tangents_general(pts, counts, cyclic=cyc)
     t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
     assert t.dtype == dtype and np.array_equal(t, want_t) and np.array_equal(deg, want_d)
     if len(pts) >= 2:
         tol = 8 * float(np.finfo(dtype).eps)
         thr = pts.dtype.type(tol * float(np.abs(pts).max()))
         cyc_arr = np.broadcast_to(np.asarray(cyc, dtype=bool), counts.shape)
-        t2, d2 = frames._polyline_fast(pts, counts.astype(np.int64), cyc_arr, thr, block=block)
+        t2, d2 = polylines._polyline_fast(pts, counts.astype(np.int64), cyc_arr, thr, block=block)
         assert np.array_equal(t2, want_t) and np.array_equal(d2, want_d)
 
 
@@ -343,7 +343,7 @@ def test_polyline_fast_path_high_dimension_equal_to_rounding(n):
         pts = _random_strands(rng, counts, n, dtype, 0.1, cusps=2)
         cyc = rng.random(200) < 0.5
         t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
-        want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+        want_t, want_d = polylines._polyline_tangents_general(pts, counts, cyclic=cyc)
         assert np.abs(t - want_t).max() < tol and np.array_equal(deg, want_d)
 
 
@@ -376,7 +376,7 @@ def test_polyline_many_blocks_match_general_path():
         pts = _random_strands(rng, counts, 3, np.float32, 0.001, cusps=3)
         cyc = rng.random(counts.size) < 0.1
         t, deg = frames.polyline_tangents(pts, counts, cyclic=cyc)
-        want_t, want_d = frames._polyline_tangents_general(pts, counts, cyclic=cyc)
+        want_t, want_d = polylines._polyline_tangents_general(pts, counts, cyclic=cyc)
         assert np.array_equal(t, want_t) and np.array_equal(deg, want_d)
 
 
