@@ -208,6 +208,33 @@ def project(
     is ever inf or NaN. ``on_behind='raise'`` raises ValueError instead when any point is behind.
     Rotate the object first with ``rotate``; the eye is fixed. Returns a ``ProjectionResult``.
     """
+    p, t, target = _projection_inputs(points, tangents, target_dim)
+    mode_u = str(mode).upper()
+    if mode_u not in ("PERSPECTIVE", "ORTHOGRAPHIC"):
+        raise ValueError(f"mode must be 'PERSPECTIVE' or 'ORTHOGRAPHIC', got {mode!r}")
+    if on_behind not in ("mask", "raise"):
+        raise ValueError(f"on_behind must be 'mask' or 'raise', got {on_behind!r}")
+    if mode_u == "ORTHOGRAPHIC":  # slices of the input: hand back independent arrays
+        x = p[:, :target].copy()
+        t = None if t is None else t[:, :, :target].copy()
+        return ProjectionResult(
+            points=x, tangents=t, behind=np.zeros(len(p), dtype=bool), scale=np.ones(len(p), p.dtype)
+        )
+    d = _distance(distance)
+    x, t, behind, scale, first_bad_dim = _perspective_stages(p, t, target, d)
+    if on_behind == "raise" and behind.any():
+        k = int(np.count_nonzero(behind))
+        raise ValueError(
+            f"{k} point{'s' if k != 1 else ''} lie at or behind the {first_bad_dim}D eye "
+            f"(distance {d:g}); increase the eye distance or move the object away from the eye "
+            f"(keep its last coordinate below {d:g})"
+        )
+    return ProjectionResult(points=x, tangents=t, behind=behind, scale=scale)
+
+
+def _projection_inputs(points, tangents, target_dim):
+    """``points`` (N, n) and ``tangents`` (N, k, n) or None, checked and in one dtype, and the
+    target dimension (<= n)."""
     p = as_float(points, "points")
     if p.ndim != 2:
         raise ValueError(f"points must have shape (N, n), got shape {p.shape}")
@@ -216,39 +243,34 @@ def project(
     if n < target:
         raise ValueError(f"points have dimension n={n}, fewer than target_dim={target}")
     check_finite(p, "points")
-    mode_u = str(mode).upper()
-    if mode_u not in ("PERSPECTIVE", "ORTHOGRAPHIC"):
-        raise ValueError(f"mode must be 'PERSPECTIVE' or 'ORTHOGRAPHIC', got {mode!r}")
-    if on_behind not in ("mask", "raise"):
-        raise ValueError(f"on_behind must be 'mask' or 'raise', got {on_behind!r}")
-    d = _distance(distance) if mode_u == "PERSPECTIVE" else None
+    if tangents is None:
+        return p, None, target
+    t = as_float(tangents, "tangents")
+    if t.ndim != 3 or t.shape[0] != count or t.shape[2] != n:
+        raise ValueError(f"tangents must have shape ({count}, k, {n}), got shape {t.shape}")
+    if t.shape[1] < 1 or t.shape[1] >= n:
+        raise ValueError(f"tangent count k={t.shape[1]} must satisfy 1 <= k < n={n} (k >= n is not a manifold)")
+    check_finite(t, "tangents")
+    dtype = np.result_type(p.dtype, t.dtype)
+    return p.astype(dtype, copy=False), t.astype(dtype, copy=False), target
 
-    t = None
-    if tangents is not None:
-        t = as_float(tangents, "tangents")
-        if t.ndim != 3 or t.shape[0] != count or t.shape[2] != n:
-            raise ValueError(f"tangents must have shape ({count}, k, {n}), got shape {t.shape}")
-        if t.shape[1] < 1 or t.shape[1] >= n:
-            raise ValueError(f"tangent count k={t.shape[1]} must satisfy 1 <= k < n={n} (k >= n is not a manifold)")
-        check_finite(t, "tangents")
-        dtype = np.result_type(p.dtype, t.dtype)
-        p, t = p.astype(dtype, copy=False), t.astype(dtype, copy=False)
+
+def _perspective_stages(p, t, target, d):
+    """The perspective stages n -> ... -> target: each stage's eye at distance d on its last axis,
+    f(x) = s x_(<m), s = d / (d - x_m), J t = s t_(<m) + t_m f(x) / (d - x_m); points at or behind
+    an eye masked to 0. Returns the points, tangents, behind mask, scale and the first stage whose
+    eye a point is behind (None)."""
     dtype = p.dtype
-
+    dd = dtype.type(d)
+    floor = dd * dtype.type(max(1e-6, 100 * np.finfo(dtype).eps))
     x = p
-    behind = np.zeros(count, dtype=bool)
-    scale = np.ones(count, dtype=dtype)
+    behind = np.zeros(len(p), dtype=bool)
+    scale = np.ones(len(p), dtype=dtype)
     first_bad_dim = None
-    for m in range(n, target, -1):
+    for m in range(p.shape[1], target, -1):
         xm, rest = x[:, -1], x[:, :-1]
-        if d is None:
-            x = rest
-            if t is not None:
-                t = t[:, :, :-1]
-            continue
-        dd = dtype.type(d)
         denom = dd - xm
-        bad = denom <= dd * dtype.type(max(1e-6, 100 * np.finfo(dtype).eps))
+        bad = denom <= floor
         if first_bad_dim is None and bad.any():
             first_bad_dim = m
         behind |= bad
@@ -258,18 +280,10 @@ def project(
         if t is not None:
             t = s[:, None, None] * t[:, :, :-1] + t[:, :, -1:] * (x / safe[:, None])[:, None, :]
         scale = scale * s
-    if d is None or x is p:  # slices or the input itself: hand back independent arrays
+    if x is p:  # no stage (n == target): hand back independent arrays
         x = x.copy()
         t = None if t is None else t.copy()
-
-    if on_behind == "raise" and behind.any():
-        k = int(np.count_nonzero(behind))
-        raise ValueError(
-            f"{k} point{'s' if k != 1 else ''} lie at or behind the {first_bad_dim}D eye "
-            f"(distance {d:g}); increase the eye distance or move the object away from the eye "
-            f"(keep its last coordinate below {d:g})"
-        )
-    return ProjectionResult(points=x, tangents=t, behind=behind, scale=scale)
+    return x, t, behind, scale, first_bad_dim
 
 
 def eye_position(n, distance=DEFAULT_DISTANCE, dtype=np.float64):
