@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from codim_addon import formula
@@ -302,7 +302,9 @@ def test_random_smooth_trees_derivatives_match_finite_differences(tree):
         fd_u = (reference(u + h, v) - reference(u - h, v)) / (2 * h)
         fd_v = (reference(u, v + h) - reference(u, v - h)) / (2 * h)
     scale = 1.0 + np.abs(value)
-    for ad, fd in ((du, fd_u), (dv, fd_v)):
-        fd = np.broadcast_to(fd, u.shape)
-        ok = np.isfinite(fd) & (np.abs(fd) < 1e6)
+    pairs = [(ad, np.broadcast_to(fd, u.shape)) for ad, fd in ((du, fd_u), (dv, fd_v))]
+    oks = [np.isfinite(fd) & (np.abs(fd) < 1e6) for _, fd in pairs]
+    # a tree that overflows everywhere has nothing to compare: it does not count as a pass
+    assume(any(ok.any() for ok in oks))
+    for (ad, fd), ok in zip(pairs, oks):
         np.testing.assert_allclose(ad[ok], fd[ok], rtol=1e-4, atol=1e-4 * scale[ok].max(initial=1.0))
