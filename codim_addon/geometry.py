@@ -499,6 +499,25 @@ def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> 
     if not 2 <= n <= 8:
         raise ValueError(f"parametric needs 2 to 8 coordinate formulas, got {n}")
     compiled = [compile_formula(f, ("u", "v")) for f in formulas]
+    k = _formula_k(compiled, k, n)
+    ranges, res, closed = _parametric_sampling(k, ranges, resolution, closed)
+    axes = [lo + (hi - lo) * np.arange(m) / (m if c else m - 1) for (lo, hi), m, c in zip(ranges, res, closed)]
+    uu, vv = (axes[0], np.zeros_like(axes[0])) if k == 1 else _grid(axes[0], axes[1])
+    points, derivs = _evaluate_all(compiled, uu, vv, k)
+    _check_closed(compiled, k, axes, ranges, closed, float(np.abs(points).max()))
+    if k == 1:
+        return Sampled(
+            points=points,
+            derivatives=derivs,
+            params=uu[:, None],
+            counts=np.array([len(uu)], dtype=np.int32),
+            cyclic=closed[0],
+        )
+    return _surface(points, derivs, uu, vv, res[0], res[1], closed[0], closed[1])
+
+
+def _formula_k(compiled, k, n):
+    """The manifold dimension: 1 or 2, below n; by default 2 when any formula uses v."""
     uses_v = any("v" in f.variables_used for f in compiled)
     if k is None:
         k = 2 if uses_v else 1
@@ -509,6 +528,11 @@ def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> 
     if k == 1 and uses_v:
         bad = next(f.text for f in compiled if "v" in f.variables_used)
         raise ValueError(f"formula {bad!r} uses v, but a curve (k=1) has only u")
+    return k
+
+
+def _parametric_sampling(k, ranges, resolution, closed):
+    """:func:`parametric`'s ranges, resolution and closed flags, one per parameter, checked."""
     if ranges is None:
         ranges = [(0.0, TWO_PI)] * k
     ranges = [tuple(map(float, r)) for r in ranges]
@@ -530,17 +554,12 @@ def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> 
     closed = tuple(bool(c) for c in closed)
     if len(closed) != k:
         raise ValueError(f"closed must be a bool or {k} bools")
+    return ranges, res, closed
 
-    axes = []
-    for (lo, hi), m, c in zip(ranges, res, closed):
-        axes.append(lo + (hi - lo) * np.arange(m) / (m if c else m - 1))
-    if k == 1:
-        uu, vv = axes[0], np.zeros_like(axes[0])
-    else:
-        uu, vv = _grid(axes[0], axes[1])
-    points, derivs = _evaluate_all(compiled, uu, vv, k)
 
-    # closed parameters must really close
+def _check_closed(compiled, k, axes, ranges, closed, largest):
+    """A closed parameter's formulas must agree at its lo and hi (within 1e-6 of the largest
+    coordinate, at least 1)."""
     for axis, ((lo, hi), c) in enumerate(zip(ranges, closed)):
         if not c:
             continue
@@ -549,20 +568,9 @@ def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> 
         b_u, b_v = (np.full_like(other, hi), other) if axis == 0 else (other, np.full_like(other, hi))
         pa, _ = _evaluate_all(compiled, a_u, a_v, k)
         pb, _ = _evaluate_all(compiled, b_u, b_v, k)
-        scale = max(1.0, float(np.abs(points).max()))
-        if not np.allclose(pa, pb, rtol=0.0, atol=1e-6 * scale):
+        if not np.allclose(pa, pb, rtol=0.0, atol=1e-6 * max(1.0, largest)):
             name = "uv"[axis]
             raise ValueError(f"closed={closed}: the formulas differ at {name}={lo:g} and {name}={hi:g}")
-
-    if k == 1:
-        return Sampled(
-            points=points,
-            derivatives=derivs,
-            params=uu[:, None],
-            counts=np.array([len(uu)], dtype=np.int32),
-            cyclic=closed[0],
-        )
-    return _surface(points, derivs, uu, vv, res[0], res[1], closed[0], closed[1])
 
 
 def _evaluate_all(compiled, uu, vv, k):
