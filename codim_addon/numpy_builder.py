@@ -1,5 +1,5 @@
-"""The numpy backend of ``equations``: each builder operation evaluated at once on numpy arrays, with
-the safe conventions of Blender's math nodes (a division by 0 gives 0, the inverse square root of 0
+"""The numpy backend of ``equations`` (``builder.Builder``): each operation evaluated at once on
+numpy arrays, with the safe conventions of Blender's math nodes (a division by 0 gives 0, the inverse square root of 0
 gives 0, the square root and logarithm of a non-positive number 0), so the values equal what the
 node tree computes. Per-point scalars have shape (N, 1), vectors (N, 3); single values are Python
 numbers, shape (1,) scalars, (3,) vectors and (4, 4) matrices (None, an unlinked matrix socket, is

@@ -4,6 +4,7 @@ evaluated by the numpy builder, at float32 precision, for every lamp type, surfa
 both views, each flag (as sockets, so every Switch is in the tree, not folded away), and the
 similarity test. Not a chosen scene: inputs drawn by hypothesis."""
 
+import importlib
 import math
 
 import bpy
@@ -177,3 +178,10 @@ def test_the_similarity_nodes_equal_the_numpy_test(mods, engine, shear):
     assert bool(similar) == (not shear)
     assert np.allclose(got, (float(np.reshape(s, -1)[0]) if not shear else 0.0), atol=1e-5)
     assert not math.isnan(got.sum())
+
+
+def test_the_node_backend_implements_the_builder_interface(mods, engine):
+    """The node builder has every operation of ``codim_addon.builder.Builder`` with its parameters
+    (the numpy backend is held to the same in tests/core/test_builder.py)."""
+    builder = importlib.import_module(f"{engine.__name__}.builder")
+    assert builder.mismatches(mods.node_builder.NodeBuilder) == []
