@@ -1,15 +1,15 @@
-"""The numpy backend of ``equations`` (``builder.Builder``): each operation evaluated at once on
-numpy arrays, with the safe conventions of Blender's math nodes (a division by 0 gives 0, the inverse square root of 0
-gives 0, the square root and logarithm of a non-positive number 0), so the values equal what the
-node tree computes. Per-point scalars have shape (N, 1), vectors (N, 3); single values are Python
-numbers, shape (1,) scalars, (3,) vectors and (4, 4) matrices (None, an unlinked matrix socket, is
-the identity), so numpy's broadcasting mixes them as Geometry Nodes mixes fields and single values.
-A condition that is a single value picks its branch; a per-point one selects per point. Frames and
-labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the exact reference;
-float32 is Blender's precision. ``strands`` (counts (S,), closed flags (S,) or a bool) gives
-per-point values the structure of curves for ``curve_offset``, ``strand_step``, ``strand_first``,
-``strand_size`` and ``at_point`` (the nodes' Offset Point in Curve, Spline Parameter,
-Points of Curve and Evaluate at Index).
+"""The numpy backend of ``equations`` (``builder.Builder``): each operation evaluated at once on numpy
+arrays, with the safe conventions of Blender's math nodes (a division by 0 gives 0, the inverse
+square root of 0 gives 0, the square root and logarithm of a non-positive number 0), so the values
+equal what the node tree computes. Per-point scalars have shape (N, 1), vectors (N, 3); single
+values are Python numbers, shape (1,) scalars, (3,) vectors and (4, 4) matrices (None, an unlinked
+matrix socket, is the identity), so numpy's broadcasting mixes them as Geometry Nodes mixes fields
+and single values. A condition that is a single value picks its branch; a per-point one selects per
+point. Frames and labels are no-ops, groups are plain calls. ``dtype`` float64 (the default) is the
+exact reference; float32 is Blender's precision. ``strands`` (counts (S,), closed flags (S,) or a
+bool) gives per-point values the structure of curves for ``curve_offset``, ``strand_step``,
+``strand_first``, ``strand_size`` and ``at_point`` (the nodes' Offset Point in Curve, Spline
+Parameter, Points of Curve and Evaluate at Index).
 """
 
 import contextlib
