@@ -27,7 +27,7 @@ import zlib
 import bpy
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames, model
+from ..codim_addon import frames
 from . import (
     handlers,
     materials,
@@ -37,6 +37,7 @@ from . import (
     node_builder,
     objects,
     scene_data,
+    settings,
     shading_nodes,
     shown,
     subject,
@@ -181,24 +182,15 @@ def _root_normals(obj):
 
 
 def inputs(obj):
-    """The modifier's input values for ``obj``, by input name (``shading_nodes.INPUTS``)."""
-    settings = obj.codim
-    k = 2 if obj.type == "MESH" else 1
+    """The modifier's input values for ``obj`` that are not material settings, by input name
+    (``shading_nodes.INPUTS``): the material's inputs are driven by the object's custom properties
+    (``settings.drive``), which are the truth."""
     values = {
-        "Color": (*settings.color, 1.0),
-        "Ambient": settings.k_ambient,
-        "Diffuse": settings.k_diffuse,
-        "Specular": settings.k_specular,
-        "Shininess": settings.shininess,
-        "Specular Color": (*settings.specular_color, 1.0),
-        "Exponent": model.diffuse_exponent(settings.compensation, settings.exponent, k, 3),
-        "Self-Shadowing": settings.condition,
-        "Density": settings.density,
         "Analytic Frame": _kept_frame(obj),
         "Root Normals": _root_normals(obj),
         "Surface": None,
         "UV Map": "UVMap",
-        shading_nodes.NSPACE: settings.space == "AMBIENT",
+        shading_nodes.NSPACE: obj.codim.space == "AMBIENT",
     }
     if obj.type == "CURVES":
         values["Surface"] = obj.data.surface
@@ -261,7 +253,8 @@ def sync(obj, scene=None):
         mod.node_group = group(scene)
     if mod.node_group is None:
         return mod
-    changed = _set_inputs(mod, inputs(obj))
+    changed = settings.drive(obj, mod, 2 if obj.type == "MESH" else 1, 3)
+    changed = _set_inputs(mod, inputs(obj)) or changed
     if _sync_view(obj) or changed:
         obj.update_tag()
     return mod
@@ -275,12 +268,9 @@ def _sync_view(obj):
         view = ndview.attach_view(obj)
     if view is None or view.node_group is None:
         return False
-    settings = obj.codim
-    values = {name: value for name, value in inputs(obj).items() if name in (*view_nodes.MATERIAL, "Self-Shadowing")}
-    k, n = view_nodes.wanted_k(obj), settings.ambient_dimension
-    values["Exponent"] = model.diffuse_exponent(settings.compensation, settings.exponent, k, n)
-    values[view_nodes.LIT] = settings.space == "AMBIENT" and modifier(obj) is not None
-    return _set_inputs(view, values)
+    changed = settings.drive(obj, view, view_nodes.wanted_k(obj), obj.codim.ambient_dimension)
+    lit = obj.codim.space == "AMBIENT" and modifier(obj) is not None
+    return _set_inputs(view, {view_nodes.LIT: lit}) or changed
 
 
 def enable(obj, scene):
@@ -312,6 +302,7 @@ def disable(obj):
     kept for it (so re-projections stop writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:
+        settings.undrive(obj, mod)
         obj.modifiers.remove(mod)
         _sync_view(obj)
     _kept.pop(obj.data.session_uid, None)
@@ -468,6 +459,7 @@ def update_scene(scene, check_content=False):
 
 def _turned_off(obj):
     """Live is ticked but the modifier is gone (applied, or removed by hand): Live off, and why."""
+    settings.undrive_missing(obj)
     disable(obj)
     _untick(obj)
     obj.codim.note = APPLIED_NOTE
@@ -533,6 +525,9 @@ def _on_load(*_args):
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
                 node_builder.repair_drivers(tree)
+            for obj in live_objects(scene):  # files saved before the settings drove the inputs
+                if obj.library is None:
+                    sync(obj, scene)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
 

@@ -530,7 +530,7 @@ def migrate_all(owners=None, cached=True):
     moved = 0
     for owner in [*bpy.data.objects, *bpy.data.scenes] if owners is None else owners:
         keyed = _keyed_on_settings(owner, cached)
-        if keyed and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
+        if keyed:
             moved += view_nodes.migrate_animation(owner)
     return moved
 

@@ -75,6 +75,27 @@ def plain_driver(owner, path, index, id_type, source, source_path):
     return fcurve
 
 
+def expression_driver(owner, path, index, expression, variables):
+    """A driver keeping ``owner``'s ``path`` (component ``index``, or None) equal to ``expression``
+    of ``variables`` ((name, id type, id, data path) each), through an identity F-curve. The
+    expression must be a simple one (arithmetic, comparisons, ``a if c else b``, min, max), which
+    Blender evaluates without Python, so it plays where scripts may not run."""
+    owner.driver_remove(path, -1 if index is None else index)
+    fcurve = owner.driver_add(path) if index is None else owner.driver_add(path, index)
+    make_identity(fcurve)
+    driver = fcurve.driver
+    driver.type = "SCRIPTED"
+    for name, id_type, source, source_path in variables:
+        variable = driver.variables.new()
+        variable.name = name
+        variable.type = "SINGLE_PROP"
+        variable.targets[0].id_type = id_type
+        variable.targets[0].id = source
+        variable.targets[0].data_path = source_path
+    driver.expression = expression
+    return fcurve
+
+
 def make_identity(fcurve):
     """Make a driver's F-curve pass its driver's value through exactly: no keys (Blender 5's
     default (0, 0), (1, 1) return exactly 0 for values within 1e-4 of 0), only a new Generator

@@ -12,7 +12,7 @@ draw settings; the work is done by the operators they show.
 import bpy
 
 from ..codim_addon import projection
-from . import add, fur, live_shading, modifier_inputs, ndstore, ndview, objects, view_nodes
+from . import add, fur, live_shading, modifier_inputs, ndstore, ndview, objects, settings, view_nodes
 
 CATEGORY = "Codim"
 
@@ -71,28 +71,40 @@ class CODIM_PT_object(_Panel, bpy.types.Panel):
             column.label(text=f"k = {settings.manifold_dimension}, n = {settings.ambient_dimension}")
             column.prop(settings, "space")
 
+        layout.use_property_decorate = True  # the material animates: its keys show
         column = layout.column()
-        column.prop(settings, "color")
-        column.prop(settings, "k_ambient")
-        column.prop(settings, "k_diffuse")
-        column.prop(settings, "k_specular")
+        _setting(column, obj, "color")
+        _setting(column, obj, "k_ambient")
+        _setting(column, obj, "k_diffuse")
+        _setting(column, obj, "k_specular")
         row = column.row()
         row.active = settings.k_specular > 0.0
-        row.prop(settings, "shininess")
-        column.prop(settings, "specular_color")
+        _setting(row, obj, "shininess")
+        _setting(column, obj, "specular_color")
 
         column = layout.column()
-        column.prop(settings, "compensation")
+        column.prop(settings, "compensation")  # an enum: its keys move onto codim_compensation
         if settings.compensation == "CUSTOM":
-            column.prop(settings, "exponent")
+            _setting(column, obj, "exponent")
         column.label(text=objects.compensation_text(obj))
 
         if obj.type == "CURVES" or settings.kind in {"CURVE", "FUR"}:
             column = layout.column(heading="Fibres")
             if settings.kind == "FUR" or settings.surface is not None:
                 column.prop(settings, "surface")
-            column.prop(settings, "condition")
-            column.prop(settings, "density")
+            _setting(column, obj, "condition")
+            _setting(column, obj, "density")
+
+
+def _setting(layout, obj, name):
+    """Draw the material setting ``name`` where it lives, the object's custom property
+    (``settings``), so the I key keys it there and its keys show; before it exists, the setting
+    (which makes it)."""
+    key = settings.key(name)
+    if key in obj:
+        layout.prop(obj, f'["{key}"]', text=obj.codim.bl_rna.properties[name].name)
+    else:
+        layout.prop(obj.codim, name)
 
 
 class CODIM_PT_view(_Panel, bpy.types.Panel):

@@ -22,7 +22,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import ndstore, view_nodes
+from . import ndstore, settings, view_nodes
 
 MAX_DIMENSION = 8
 """Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
@@ -108,6 +108,11 @@ def _set_strength(self, value):
     self.id_data[ndstore.LIGHT_STRENGTH] = float(value)
 
 
+_settings = {name: settings.accessors(name) for name in settings.ANIMATABLE}
+"""The material settings live in the object's custom properties (``settings``), which drive the
+live modifiers' inputs: keys, drivers and copies act on them in any Blender."""
+
+
 def _setting_changed(self, context):
     from . import auto_rebake, live_shading
 
@@ -188,6 +193,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     color: FloatVectorProperty(
+        get=_settings["color"][0],
+        set=_settings["color"][1],
         name="Colour",
         subtype="COLOR",
         size=3,
@@ -198,6 +205,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Base colour C of the diffuse and ambient terms",
     )
     specular_color: FloatVectorProperty(
+        get=_settings["specular_color"][0],
+        set=_settings["specular_color"][1],
         name="Specular Colour",
         subtype="COLOR",
         size=3,
@@ -208,6 +217,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Colour of the highlight",
     )
     k_ambient: FloatProperty(
+        get=_settings["k_ambient"][0],
+        set=_settings["k_ambient"][1],
         name="Ambient",
         min=0.0,
         soft_max=1.0,
@@ -216,6 +227,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Ambient coefficient k_a: light everywhere, never shadowed",
     )
     k_diffuse: FloatProperty(
+        get=_settings["k_diffuse"][0],
+        set=_settings["k_diffuse"][1],
         name="Diffuse",
         min=0.0,
         soft_max=1.0,
@@ -224,6 +237,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Diffuse coefficient k_d: brightness that depends on the light only",
     )
     k_specular: FloatProperty(
+        get=_settings["k_specular"][0],
+        set=_settings["k_specular"][1],
         name="Specular",
         min=0.0,
         soft_max=1.0,
@@ -233,6 +248,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         "(needs a camera); 0 skips the term",
     )
     shininess: FloatProperty(
+        get=_settings["shininess"][0],
+        set=_settings["shininess"][1],
         name="Shininess",
         min=1.0,
         soft_max=500.0,
@@ -243,6 +260,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     compensation: EnumProperty(
+        get=_settings["compensation"][0],
+        set=_settings["compensation"][1],
         name="Compensation",
         items=COMPENSATIONS,
         default="NONE",
@@ -250,6 +269,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Correct the excess brightness of high codimension (eq. 5)",
     )
     exponent: FloatProperty(
+        get=_settings["exponent"][0],
+        set=_settings["exponent"][1],
         name="Exponent",
         min=0.0,
         soft_max=20.0,
@@ -260,6 +281,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     condition: BoolProperty(
+        get=_settings["condition"][0],
+        set=_settings["condition"][1],
         name="Self-Shadowing",
         default=True,
         update=_setting_changed,
@@ -268,6 +291,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         "Off: two-sided light, as the paper's local model (eq. 1)",
     )
     density: FloatProperty(
+        get=_settings["density"][0],
+        set=_settings["density"][1],
         name="Coat Density",
         min=0.0,
         max=0.999,

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..codim_addon import equations, nd_equations
 from ..codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
-from . import modifier_inputs, ndstore, node_builder, shading_nodes
+from . import modifier_inputs, ndstore, node_builder, settings, shading_nodes
 
 MODIFIER = ndstore.VIEW_MODIFIER
 GROUP_PREFIX = "Codim View"
@@ -460,6 +460,9 @@ def _target(owner, fcurve):
         if fcurve.data_path == "codim.light_direction":
             return f'["{ndstore.LIGHT}"]', fcurve.array_index
         return (f'["{ndstore.LIGHT_STRENGTH}"]', 0) if fcurve.data_path == "codim.light_intensity" else None
+    moved = settings.migrate_target(owner, fcurve)
+    if moved is not None:
+        return moved
     names = plane_names(int(owner.codim.ambient_dimension))
     if fcurve.data_path == "codim.rotation":
         name = names[fcurve.array_index] if fcurve.array_index < len(names) else None

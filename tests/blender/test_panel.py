@@ -109,6 +109,10 @@ def _draw(cls, obj):
 def _check(log):
     """Every drawn property resolves, is documented and in range; every operator and icon exists."""
     for data, path, kwargs in log.props:
+        if path.startswith('["') and path.endswith('"]'):  # a custom property: it exists, with a tooltip
+            assert path[2:-2] in data, f"{data!r} has no custom property {path!r}"
+            assert data.id_properties_ui(path[2:-2]).as_dict()["description"].strip(), f"{path} has no tooltip"
+            continue
         assert path in data.bl_rna.properties, f"{data!r} has no property {path!r}"
         rna = data.bl_rna.properties[path]
         assert rna.description.strip(), f"{path} has no tooltip"
@@ -127,7 +131,9 @@ def _check(log):
 
 
 def _paths(log):
-    return [path for _data, path, _kwargs in log.props]
+    """The settings drawn, by name: a material setting is drawn as the custom property that keeps
+    it (``codim_<name>``, ``settings.key``)."""
+    return [path[len('["codim_') : -2] if path.startswith('["codim_') else path for _data, path, _kwargs in log.props]
 
 
 def _objects(objects_module, engine):

@@ -9,7 +9,8 @@ import pathlib
 OPERATORS = pathlib.Path(__file__).resolve().parents[2] / "operators"
 LAYERS = (
     {"ndstore", "handlers", "modifier_inputs", "node_builder"},  # saved keys; handlers; modifier inputs; nodes
-    {"objects", "ndview", "shading_nodes", "view_nodes"},  # what an object is, its n-D view; the live node trees
+    {"objects", "ndview", "shading_nodes", "view_nodes", "settings"},  # what an object is, its n-D view; the live
+    # node trees; where the material settings live
     {"quality", "materials", "scene_data", "subject", "bake_cache", "shown"},  # notes, material, lights, what is lit,
     # cache, the colours Live shows kept in the data
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses

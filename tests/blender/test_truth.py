@@ -1,0 +1,326 @@
+"""Issue 25, one source of truth: what an object draws and how it is lit lives where Blender
+evaluates it, and every way a user changes it counts.
+
+1. The material settings (colour, k_a, k_d, k_s, shininess, specular colour, compensation, exponent,
+   self-shadowing, coat density) keyed as users key them (``keyframe_insert("codim.<setting>")``
+   with and without an index, the I key over the panel's field, keys edited afterwards as the
+   Graph Editor edits them) play live, equal to the bake of the same frame within 1/255, in Codim
+   and in a Blender without Codim; they survive Live off and on, saving and undo.
+2. Scenes: an object is lit by the scene it is drawn in (the n-D light read through a driver of the
+   active scene), after New Scene > Full Copy and Linked Copy and File > Append and Link, or the
+   panel names the scene whose lamps light it.
+3. The small ones: an n-D light near 1e20, ``keyframe_insert("codim.rotation")`` without an index,
+   folds counted without the points behind the eye, n set to k on a surface.
+"""
+
+import math
+import types
+
+import bpy
+import numpy as np
+import pytest
+
+LEVEL = 1.0 / 255.0
+
+
+# ------------------------------------------------------------------------------------------------
+# helpers
+
+
+def _link(obj):
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def _sun(rotation=(0.6, 0.2, 0.4)):
+    sun = _link(bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN")))
+    sun.data.energy = 2.0
+    sun.rotation_euler = rotation
+    return sun
+
+
+def _camera():
+    camera = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")))
+    camera.location = (0.0, -9.0, 2.0)
+    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
+    bpy.context.scene.camera = camera
+    return camera
+
+
+def _torus(**settings):
+    """A live 4D Clifford torus lit in 4-space."""
+    assert bpy.ops.codim.add_torus(dimension=4, resolution_u=32, resolution_v=24) == {"FINISHED"}
+    obj = bpy.context.active_object
+    settings.setdefault("space", "AMBIENT")
+    for key, value in settings.items():
+        setattr(obj.codim, key, value)
+    obj.codim.live = True
+    assert obj.codim.live, obj.codim.note
+    return obj
+
+
+def _sphere(**settings):
+    """A plain UV sphere, live, lit in 3-space by a Sun, seen by a camera."""
+    _sun()
+    _camera()
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12)
+    obj = bpy.context.active_object
+    for key, value in settings.items():
+        setattr(obj.codim, key, value)
+    obj.codim.live = True
+    assert obj.codim.live, obj.codim.note
+    return obj
+
+
+def _fur(**settings):
+    """Live fur on a sphere, lit in 3-space."""
+    surface = _sphere()
+    surface.codim.live = False
+    bpy.ops.codim.add_fur(count=600, length=0.3, segments=3)
+    fur = bpy.context.active_object
+    for key, value in settings.items():
+        setattr(fur.codim, key, value)
+    fur.codim.live = True
+    assert fur.codim.live, fur.codim.note
+    return fur
+
+
+def _colours(drawn, obj):
+    colours = drawn.colours(obj)
+    assert colours is not None, f"'{obj.name}' draws no codim_shading"
+    return colours
+
+
+def _bake(mods, obj, scene=None):
+    bpy.context.view_layer.update()
+    rgba, _ = mods.bake.compute(obj, scene or bpy.context.scene)
+    return rgba
+
+
+def assert_live_is_the_bake(drawn, mods, obj, scene=None):
+    live = _colours(drawn, obj)
+    reference = _bake(mods, obj, scene)
+    assert live.shape == reference.shape and np.isfinite(live).all()
+    error = np.abs(live - reference).max()
+    assert error <= LEVEL, f"'{obj.name}': live differs from the bake by {error:.4g} (> 1/255)"
+    return live
+
+
+# the settings as (name, value at frame 1, value at frame 9, what lights it, its settings)
+SETTINGS = {
+    "color": ((0.9, 0.2, 0.1), (0.1, 0.4, 0.9), "torus", {}),
+    "k_diffuse": (0.9, 0.2, "torus", {}),
+    "k_ambient": (0.0, 0.4, "sphere", {}),
+    "k_specular": (0.0, 0.8, "torus", {}),
+    "shininess": (2.0, 40.0, "sphere", {"k_specular": 0.7}),
+    "specular_color": ((1.0, 1.0, 1.0), (0.2, 0.9, 0.3), "sphere", {"k_specular": 0.7, "shininess": 4.0}),
+    "exponent": (1.0, 6.0, "torus", {"compensation": "CUSTOM"}),
+    "compensation": ("NONE", "AUTO", "torus", {}),
+    "density": (0.0, 0.8, "fur", {}),
+    "condition": (True, False, "fur", {}),
+}
+MAKERS = {"torus": _torus, "sphere": _sphere, "fur": _fur}
+
+
+def _size(obj, name):
+    prop = obj.codim.bl_rna.properties[name]
+    return prop.array_length if getattr(prop, "array_length", 0) else 0
+
+
+def _panel_prop(mods, obj, name):
+    """(data, path) the Object panel draws for the setting ``name``: what the I key over it keys."""
+    drawn = []
+
+    class Layout:
+        def prop(self, data, path, **kwargs):
+            drawn.append((data, path, kwargs))
+
+        def label(self, **kwargs):
+            pass
+
+        def __getattr__(self, attr):
+            if attr.startswith("__"):
+                raise AttributeError(attr)
+            return lambda *args, **kwargs: Layout()
+
+        def __setattr__(self, attr, value):
+            pass
+
+    context = types.SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
+    mods.panel.CODIM_PT_object.draw(types.SimpleNamespace(layout=Layout()), context)
+    for data, path, _kwargs in drawn:
+        if (data == obj.codim and path == name) or (path.startswith('["') and path.endswith(f'_{name}"]')):
+            return data, path
+    raise AssertionError(f"the panel draws no field for {name}: {[p for _, p, _ in drawn]}")
+
+
+def _key(mods, obj, name, how, value, frame):
+    """Set ``name`` to ``value`` and key it at ``frame`` as a user would (``how``)."""
+    setattr(obj.codim, name, value)
+    size = _size(obj, name)
+    if how == "index":
+        for index in range(size or 1):
+            kwargs = {"index": index} if size else {}
+            assert obj.keyframe_insert(f"codim.{name}", frame=frame, **kwargs)
+    elif how == "whole":
+        assert obj.keyframe_insert(f"codim.{name}", frame=frame)
+    else:  # the I key over the panel's field keys the property it draws
+        data, path = _panel_prop(mods, obj, name)
+        owner = data.id_data
+        full = path if data == owner else f"{data.path_from_id()}.{path}"
+        assert owner.keyframe_insert(full, frame=frame)
+    bpy.context.view_layer.update()  # Codim sees the keys (a depsgraph update)
+
+
+def _between(name, start, end, now):
+    if isinstance(start, str) or isinstance(start, bool):
+        return True
+    start, end, now = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (start, end, now))
+    return bool(np.all((now - np.minimum(start, end) > 1e-3) | (start == end)) and np.all(now < np.maximum(start, end)))
+
+
+# ------------------------------------------------------------------------------------------------
+# 1. keyed settings play live, equal to the bake
+
+
+VECTORS = ("color", "specular_color")
+KEYED = [(name, how) for name in SETTINGS for how in ("index", "whole", "panel") if how != "index" or name in VECTORS]
+
+
+@pytest.mark.parametrize("name, how", KEYED)
+def test_a_keyed_setting_plays_live_equal_to_the_bake(mods, drawn, name, how):
+    start, end, kind, settings = SETTINGS[name]
+    obj = MAKERS[kind](**settings)
+    scene = bpy.context.scene
+    _key(mods, obj, name, how, start, 1)
+    _key(mods, obj, name, how, end, 9)
+    scene.frame_set(1)
+    first = assert_live_is_the_bake(drawn, mods, obj)
+    scene.frame_set(9)
+    last = assert_live_is_the_bake(drawn, mods, obj)
+    assert np.abs(first - last).max() > 0.05, f"keys on {name} do not change what is drawn"
+    scene.frame_set(5)
+    value = getattr(obj.codim, name)
+    assert _between(name, start, end, value[:] if hasattr(value, "__len__") and not isinstance(value, str) else value)
+    middle = assert_live_is_the_bake(drawn, mods, obj)
+    if not isinstance(start, (str, bool)):
+        assert np.abs(middle - first).max() > LEVEL and np.abs(middle - last).max() > LEVEL
+    # keys moved onto the truth: none left on Object.codim's own property
+    paths = [f.data_path for fcurves in mods.view_nodes.fcurve_lists(obj.animation_data) for f in fcurves]
+    assert f"codim.{name}" not in paths
+
+
+def test_keys_edited_afterwards_as_the_graph_editor_edits_them_play(mods, drawn):
+    obj = _torus()
+    scene = bpy.context.scene
+    _key(mods, obj, "k_diffuse", "whole", 0.2, 1)
+    _key(mods, obj, "k_diffuse", "whole", 0.9, 9)
+    curves = [f for fcurves in mods.view_nodes.fcurve_lists(obj.animation_data) for f in fcurves]
+    (curve,) = [f for f in curves if "k_diffuse" in f.data_path]
+    curve.keyframe_points[1].co[1] = 0.4  # the key at frame 9 dragged to 0.4
+    curve.keyframe_points[1].handle_left[1] = curve.keyframe_points[1].handle_right[1] = 0.4
+    curve.update()
+    scene.frame_set(9)
+    assert obj.codim.k_diffuse == pytest.approx(0.4, abs=1e-6)
+    assert_live_is_the_bake(drawn, mods, obj)
+
+
+_PLAY_WITHOUT_CODIM = r"""
+import sys
+import bpy
+import numpy as np
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+out = {}
+for frame in map(int, sys.argv[3].split(",")):
+    scene.frame_set(frame)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    for obj in scene.objects:
+        if obj.type not in {"MESH", "CURVES"}:
+            continue
+        attribute = obj.evaluated_get(depsgraph).data.attributes.get("codim_shading")
+        if attribute is not None:
+            values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+            attribute.data.foreach_get("color", values)
+            out[f"{obj.name}|{frame}"] = values.reshape(-1, 4)
+np.savez(sys.argv[2], **out)
+"""
+
+
+def test_keyed_settings_play_the_same_without_codim(mods, drawn, without_codim, tmp_path):
+    scene = bpy.context.scene
+    sphere = _sphere(k_specular=0.5)
+    torus = _torus(compensation="CUSTOM", k_specular=0.3)
+    sphere.name, torus.name = "Sphere", "Torus"
+    keys = {
+        sphere: {"color": ((0.9, 0.2, 0.1), (0.1, 0.4, 0.9)), "k_specular": (0.1, 0.8), "shininess": (3.0, 30.0)},
+        torus: {"k_diffuse": (0.9, 0.2), "exponent": (1.0, 6.0), "k_specular": (0.0, 0.6)},
+    }
+    for obj, settings in keys.items():
+        for name, (start, end) in settings.items():
+            _key(mods, obj, name, "whole", start, 1)
+            _key(mods, obj, name, "whole", end, 9)
+    blend = tmp_path / "keyed.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    without_codim(_PLAY_WITHOUT_CODIM, blend, tmp_path / "out.npz", "1,5,9", home=tmp_path / "home")
+    plain = np.load(tmp_path / "out.npz")
+    for frame in (1, 5, 9):
+        scene.frame_set(frame)
+        for obj in keys:
+            here = assert_live_is_the_bake(drawn, mods, obj)
+            there = plain[f"{obj.name}|{frame}"]
+            assert np.abs(there - here).max() <= LEVEL, f"{obj.name} at frame {frame} without Codim"
+    for obj in keys:
+        assert np.abs(plain[f"{obj.name}|1"] - plain[f"{obj.name}|5"]).max() > 0.05
+
+
+def _step(name):
+    assert bpy.ops.ed.undo_push(message=name) == {"FINISHED"}
+
+
+def test_settings_survive_live_off_and_on_saving_and_undo(mods, drawn, tmp_path):
+    obj = _sphere()
+    name = obj.name
+    obj.codim.k_diffuse = 0.8
+    obj.codim.color = (0.2, 0.7, 0.3)
+    obj.codim.compensation = "CUSTOM"
+    obj.codim.exponent = 2.5
+    live = assert_live_is_the_bake(drawn, mods, obj)
+    obj.codim.live = False
+    assert mods.live_shading.modifier(obj) is None
+    obj.codim.k_diffuse = 0.6  # set while baked, not live
+    assert obj.codim.k_diffuse == pytest.approx(0.6)
+    obj.codim.live = True
+    assert tuple(obj.codim.color) == pytest.approx((0.2, 0.7, 0.3))
+    assert obj.codim.compensation == "CUSTOM" and obj.codim.exponent == pytest.approx(2.5)
+    again = assert_live_is_the_bake(drawn, mods, obj)
+    assert np.abs(again - live).max() > 0.02  # the change made while not live shows
+    blend = tmp_path / "saved.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    obj = bpy.data.objects[name]
+    assert obj.codim.k_diffuse == pytest.approx(0.6) and obj.codim.exponent == pytest.approx(2.5)
+    assert np.abs(assert_live_is_the_bake(drawn, mods, obj) - again).max() <= LEVEL
+    _step("opened")
+    obj.codim.k_diffuse = 0.1
+    _step("darker")
+    assert_live_is_the_bake(drawn, mods, obj)
+    assert bpy.ops.ed.undo() == {"FINISHED"}
+    obj = bpy.data.objects[name]
+    assert obj.codim.k_diffuse == pytest.approx(0.6)
+    assert np.abs(assert_live_is_the_bake(drawn, mods, obj) - again).max() <= LEVEL
+
+
+def test_a_duplicate_keeps_its_own_settings(mods, drawn):
+    obj = _sphere()
+    with bpy.context.temp_override(selected_objects=[obj], selected_editable_objects=[obj], active_object=obj):
+        assert bpy.ops.object.duplicate() == {"FINISHED"}
+    copy = next(o for o in bpy.data.objects if o.type == "MESH" and o is not obj)
+    copy.codim.k_diffuse = 0.1
+    copy.codim.color = (0.1, 0.9, 0.1)
+    assert obj.codim.k_diffuse == pytest.approx(0.5)
+    for each in (obj, copy):
+        assert_live_is_the_bake(drawn, mods, each)
+    assert np.abs(_colours(drawn, obj) - _colours(drawn, copy)).max() > 0.1
