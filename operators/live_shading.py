@@ -253,6 +253,11 @@ def sync(obj, scene=None):
         mod.node_group = group(scene)
     if mod.node_group is None:
         return mod
+    if scene is not None:
+        _rebind(obj, mod, scene)
+        if view_nodes.modifier(obj) is not None:
+            view_nodes.ensure_light(scene)  # its n-D light drivers read the scene's
+            view_nodes.repair_light(obj)  # appended from a file saved before they did
     changed = settings.drive(obj, mod, 2 if obj.type == "MESH" else 1, 3)
     changed = _set_inputs(mod, inputs(obj)) or changed
     if _sync_view(obj) or changed:
@@ -393,31 +398,99 @@ def _scene_of(mod):
     return bpy.data.scenes.get(tree.get(shading_nodes.SCENE_TAG, "")) if tree is not None else None
 
 
+def _group_lamps(tree):
+    """The lamp objects ``tree`` (a scene's "Codim Shading") lights with: its lamps' Object Info
+    nodes, in the groups it uses (a built group never changes: kept by its session id)."""
+    found = _lamps_of.get(tree.session_uid)
+    if found is None:
+        found, todo, seen = [], [tree], set()
+        while todo:
+            each = todo.pop()
+            if each is None or each.session_uid in seen:
+                continue
+            seen.add(each.session_uid)
+            for node in each.nodes:
+                if node.bl_idname == "GeometryNodeGroup":
+                    todo.append(node.node_tree)
+                elif node.bl_idname == "GeometryNodeObjectInfo":
+                    lamp = node.inputs["Object"].default_value
+                    if lamp is not None and lamp.type == "LIGHT":
+                        found.append(lamp)
+        _lamps_of[tree.session_uid] = found
+    return found
+
+
+_lamps_of = {}
+"""Shading group (``session_uid``) -> the lamp objects it lights with (:func:`_group_lamps`)."""
+
+
+def _in_scene(obj, scene):
+    return scene is not None and scene.objects.get(obj.name) == obj
+
+
+def lit_by(mod):
+    """The scene whose lamps ``mod``'s group lights with, or None when it is no scene's of this
+    file: its lamps are not all in the scene it was built for (appended from another file with its
+    group, or linked from a library)."""
+    tagged = _scene_of(mod)
+    if tagged is None or not all(_in_scene(lamp, tagged) for lamp in _group_lamps(mod.node_group)):
+        return None
+    return tagged
+
+
+def _rebind(obj, mod, scene):
+    """Point ``obj``'s live modifier at ``scene``'s own group when its group is another scene's
+    that ``obj`` is not in (New Scene > Full Copy) or no scene's of this file (File > Append):
+    it is lit by the lamps of the scene it is in. A group left without users goes, with what only
+    it used (lamps it held are then the user's). Returns whether it was rebound."""
+    if mod.node_group is None or obj.library is not None or not _in_scene(obj, scene):
+        return False
+    scenes = lit_by(mod)
+    if scenes is not None and _in_scene(obj, scenes):
+        return False
+    stale = mod.node_group
+    if scenes is None:
+        stale[shading_nodes.SCENE_TAG] = ""  # no scene's: never found as one's again
+    mod.node_group = group(scene)
+    if stale.users == 0:
+        shading_nodes.remove_unused(keep={mod.node_group, *shading_nodes.scene_trees(scene)})
+    return True
+
+
 def problems(obj, scene):
     """What live shading of ``obj`` does not do as the bake would in ``scene``, as sentences for
-    the panel (none for an object that is not live): an object in several scenes is lit live by
-    one scene's lamps in all of them; lamps of collection instances light the bake, not Live; a
-    term that needs a view, without a camera (the bake refuses it)."""
+    the panel (none for an object that is not live, or lit in n-space, where each scene's n-D light
+    lights it): an object in several scenes, or linked from a library, is lit live by one scene's
+    lamps (named) in all of them; lamps of collection instances light the bake, not Live; a term
+    that needs a view, without a camera (the bake refuses it)."""
     mod = modifier(obj) if obj is not None else None
     if mod is None:
         return []
     found = []
-    lit_by = _scene_of(mod) or scene
-    scenes = sorted(s.name for s in obj.users_scene)
-    if len(scenes) > 1:
-        others = ", ".join(f"'{name}'" for name in scenes if name != lit_by.name)
-        found.append(
-            f"In scenes {others} too, Live lights it with the lamps and camera of '{lit_by.name}': "
-            "bake it there, or give each scene its own copy"
-        )
-    rigs = scene_data.lamp_instancers(lit_by)
+    lamps_of = lit_by(mod) if mod.node_group is not None else scene
+    lit = lamps_of or scene
+    if obj.codim.space == "PROJECTED":
+        if lamps_of is None:
+            where = f" of '{obj.library.filepath}'" if obj.library is not None else ""
+            tagged = mod.node_group.get(shading_nodes.SCENE_TAG, "") or "another file"
+            found.append(
+                f"Live lights it with the lamps of scene '{tagged}'{where}, not of '{scene.name}': "
+                "bake it here, or make it local (Object > Relations > Make Local)"
+            )
+        elif lamps_of != scene or len(obj.users_scene) > 1:
+            others = ", ".join(f"'{s.name}'" for s in sorted(obj.users_scene, key=lambda s: s.name) if s != lamps_of)
+            found.append(
+                f"In scenes {others} too, Live lights it with the lamps of '{lamps_of.name}' (the camera is "
+                "each scene's own): bake it there, or give each scene its own copy"
+            )
+    rigs = scene_data.lamp_instancers(lit)
     if rigs:
         names = ", ".join(f"'{o.name}'" for o in rigs)
         found.append(
             f"The lamps of collection instance {names} light the bake, not Live: "
             "Object > Apply > Make Instances Real to light it live"
         )
-    if lit_by.camera is None and obj.codim.space == "PROJECTED":
+    if scene.camera is None and obj.codim.space == "PROJECTED":
         attributes = obj.data.attributes
         coat = obj.type == "CURVES" and ndstore.ROOT_NORMAL in attributes and ndstore.COAT_DEPTH in attributes
         term = scene_data.needs_view(obj.codim, coat)
@@ -481,8 +554,7 @@ def _check_camera(scene):
     for tree in shading_nodes.scene_trees(scene):
         for fcurve in tree.animation_data.drivers if tree.animation_data is not None else ():
             driver = fcurve.driver
-            targets = (t for v in driver.variables for t in v.targets)
-            if any(t.id_type == "SCENE" and t.data_path.startswith("camera") for t in targets):
+            if any(node_builder.reads_scene(v, "camera") for v in driver.variables):
                 driver.type = driver.type  # marks the driver for re-evaluation
 
 

@@ -577,6 +577,7 @@ def _upgrade_on_load(*_args):
                 attach_view(obj)
             elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
                 view_nodes.ensure(obj)
+                view_nodes.repair_light(obj)
             node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
     except Exception as error:

@@ -58,21 +58,44 @@ class Driven:
     index: int = -1
 
 
+ACTIVE_SCENE = "ACTIVE_SCENE"
+"""``plain_driver``'s id type for the scene being evaluated (a Context Property variable, Blender
+3.6 and newer): the driver names no scene, so each scene that draws the owner gives its own value,
+and appending the owner brings no scene along."""
+
+
 def plain_driver(owner, path, index, id_type, source, source_path):
     """A driver (no Python) keeping ``owner``'s ``path`` (component ``index``, or None) equal to
-    ``source``'s ``source_path``, through an identity F-curve: Blender 5 gives a new driver the keys
-    (0, 0) and (1, 1), which snap values within 1e-4 of them (:func:`make_identity`)."""
+    ``source``'s ``source_path`` (with ``id_type`` :data:`ACTIVE_SCENE`: the evaluated scene's, no
+    ``source``), through an identity F-curve: Blender 5 gives a new driver the keys (0, 0) and
+    (1, 1), which snap values within 1e-4 of them (:func:`make_identity`)."""
     owner.driver_remove(path, -1 if index is None else index)
     fcurve = owner.driver_add(path) if index is None else owner.driver_add(path, index)
     make_identity(fcurve)
     driver = fcurve.driver
     driver.type = "AVERAGE"
     variable = driver.variables.new()
-    variable.type = "SINGLE_PROP"
-    variable.targets[0].id_type = id_type
-    variable.targets[0].id = source
-    variable.targets[0].data_path = source_path
+    target = variable.targets[0]
+    if id_type == ACTIVE_SCENE:
+        variable.type = "CONTEXT_PROP"
+        target.context_property = ACTIVE_SCENE
+    else:
+        variable.type = "SINGLE_PROP"
+        target.id_type = id_type
+        target.id = source
+    target.data_path = source_path
     return fcurve
+
+
+def reads_scene(variable, path_prefix=""):
+    """Whether a driver variable reads a scene's ``path_prefix...``: a scene it names, or the
+    evaluated one (:data:`ACTIVE_SCENE`)."""
+    target = variable.targets[0]
+    if not target.data_path.startswith(path_prefix):
+        return False
+    if variable.type == "CONTEXT_PROP":
+        return target.context_property == ACTIVE_SCENE
+    return variable.type == "SINGLE_PROP" and target.id_type == "SCENE"
 
 
 def expression_driver(owner, path, index, expression, variables):
@@ -121,7 +144,8 @@ def repair_drivers(owner, prefix=""):
     repaired = 0
     for fcurve in anim.drivers if anim is not None else ():
         driver = fcurve.driver
-        plain = driver.type == "AVERAGE" and len(driver.variables) == 1 and driver.variables[0].type == "SINGLE_PROP"
+        plain = driver.type == "AVERAGE" and len(driver.variables) == 1
+        plain = plain and driver.variables[0].type in {"SINGLE_PROP", "CONTEXT_PROP"}
         if plain and fcurve.data_path.startswith(prefix) and has_default_keys(fcurve):
             make_identity(fcurve)
             repaired += 1
@@ -756,7 +780,8 @@ def dump(tree, seen=None):
                 for name, short in names.items():
                     node_path = node_path.replace(f'nodes["{name}"]', f"{short}")
                 target = t.id.name if t.id is not None else None
-                lines.append(f"  driver {node_path}[{fcurve.array_index}] <- {t.id_type} {target!r} {t.data_path}")
+                source = f"{t.id_type} {target!r}" if v.type != "CONTEXT_PROP" else t.context_property
+                lines.append(f"  driver {node_path}[{fcurve.array_index}] <- {source} {t.data_path}")
     for sub in used:
         if sub.name not in seen:
             lines.extend(dump(sub, seen).splitlines())

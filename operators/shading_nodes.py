@@ -205,7 +205,7 @@ def _view(b, scene, to_space, P):
         active = scene.camera
         kind = {"ORTHO": 1.0, "PANO": 2.0}.get(getattr(active.data, "type", "") if active else "", 0.0)
         camera_type = b.node("ShaderNodeValue", label="Camera Type").outputs[0]
-        b.set(camera_type, Driven("SCENE", scene, "camera.data.type", kind))
+        b.set(camera_type, Driven(node_builder.ACTIVE_SCENE, None, "camera.data.type", kind))
         ortho = b.equal(camera_type, 1.0)  # 'PERSP' 0, 'ORTHO' 1, 'PANO' 2
         eye = b.transform_point(to_space, b.output(camera, "Location"))
         axis = b.transform_direction(to_space, b.transform_direction(b.output(camera, "Transform"), _Z))
@@ -447,6 +447,11 @@ def _remove_unused(keep=(), only=None):
             return
         for tree in unused:
             bpy.data.node_groups.remove(tree)
+
+
+def remove_unused(keep=()):
+    """Remove Codim's node groups nothing uses any more, but ``keep``."""
+    _remove_unused(keep=set(keep))
 
 
 def ensure_group(scene, lamps, check_content=False):

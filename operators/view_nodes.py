@@ -409,16 +409,34 @@ def ensure_light(scene):
 
 
 def drive_light(obj, scene):
-    """Drive ``obj``'s n-D light inputs by ``scene``'s n-D light."""
+    """Drive ``obj``'s n-D light inputs by the n-D light of the scene being evaluated (a driver of
+    the active scene, ``node_builder.ACTIVE_SCENE``: an object in two scenes is lit in each by its
+    own, a copied or appended one by the scene it is in); ``scene``'s light is made if missing."""
     ensure_light(scene)
     n = int(obj.codim.ambient_dimension)
+    active = node_builder.ACTIVE_SCENE
     for i in range(n):
         target = path(obj, light_name(i))
         if target is not None:
-            node_builder.plain_driver(obj, target, None, "SCENE", scene, f'["{ndstore.LIGHT}"][{i}]')
+            node_builder.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT}"][{i}]')
     target = path(obj, STRENGTH)
     if target is not None:
-        node_builder.plain_driver(obj, target, None, "SCENE", scene, f'["{ndstore.LIGHT_STRENGTH}"]')
+        node_builder.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT_STRENGTH}"]')
+
+
+def repair_light(obj):
+    """Drive ``obj``'s n-D light inputs by the evaluated scene (:func:`drive_light`) where a file
+    saved before drove them by a scene it names (which lit it by that scene in every other, and
+    which File > Append brought along). Returns whether any was repaired."""
+    anim = obj.animation_data
+    target = path(obj, STRENGTH)
+    fcurve = anim.drivers.find(target) if anim is not None and target is not None else None
+    variables = fcurve.driver.variables if fcurve is not None else ()
+    if not any(v.type == "SINGLE_PROP" and v.targets[0].id_type == "SCENE" for v in variables):
+        return False
+    scene = variables[0].targets[0].id
+    drive_light(obj, scene if isinstance(scene, bpy.types.Scene) else bpy.context.scene)
+    return True
 
 
 def drive_view(fur, surface):

@@ -324,3 +324,133 @@ def test_a_duplicate_keeps_its_own_settings(mods, drawn):
     for each in (obj, copy):
         assert_live_is_the_bake(drawn, mods, each)
     assert np.abs(_colours(drawn, obj) - _colours(drawn, copy)).max() > 0.1
+
+
+# ------------------------------------------------------------------------------------------------
+# 2. lit by the scene it is in
+
+
+def _scene_objects():
+    """Scene 1: a Sun, a camera, a live 4D torus lit in 4-space and a live sphere lit in 3-space."""
+    sphere = _sphere(k_specular=0.3)
+    sphere.name = "Sphere"
+    torus = _torus(k_specular=0.3)
+    torus.name = "Torus"
+    bpy.context.scene.codim.light_direction[:4] = (0.5, -0.3, 0.4, 0.7)
+    return torus, sphere
+
+
+def _in(scene):
+    """Evaluate ``scene`` as the window's scene (what is drawn and rendered there)."""
+    bpy.context.window.scene = scene
+    bpy.context.view_layer.update()
+
+
+def _relight(scene):
+    """Move ``scene``'s n-D light and turn its Sun: what lights its objects differs from scene 1's."""
+    scene.codim.light_direction[:4] = (-0.6, 0.2, 0.1, -0.5)
+    for lamp in (o for o in scene.objects if o.type == "LIGHT"):
+        lamp.rotation_euler = (1.1, -0.5, 2.0)
+
+
+def test_full_copy_is_lit_by_its_own_scene(mods, drawn):
+    torus, sphere = _scene_objects()
+    first = bpy.context.scene
+    before = {o.name: _colours(drawn, o) for o in (torus, sphere)}
+    assert bpy.ops.scene.new(type="FULL_COPY") == {"FINISHED"}
+    copy = bpy.context.scene
+    assert copy != first
+    _relight(copy)
+    _in(copy)
+    copies = [o for o in copy.objects if o.type == "MESH"]
+    assert len(copies) == 2 and not set(copies) & {torus, sphere}
+    for obj in copies:
+        live = assert_live_is_the_bake(drawn, mods, obj, copy)
+        assert np.abs(live - before[obj.name.split(".")[0]]).max() > 0.05  # lit by the copy's lights
+        assert not mods.live_shading.problems(obj, copy)
+    _in(first)
+    for obj in (torus, sphere):
+        assert np.abs(assert_live_is_the_bake(drawn, mods, obj, first) - before[obj.name]).max() <= LEVEL
+
+
+def test_linked_copy_lights_in_each_scene_by_its_light_or_says_whose_lamps(mods, drawn):
+    torus, sphere = _scene_objects()
+    first = bpy.context.scene
+    assert bpy.ops.scene.new(type="LINK_COPY") == {"FINISHED"}
+    copy = bpy.context.scene
+    assert set(copy.objects) >= {torus, sphere}
+    copy.codim.light_direction[:4] = (-0.6, 0.2, 0.1, -0.5)
+    for scene in (copy, first):
+        _in(scene)
+        assert_live_is_the_bake(drawn, mods, torus, scene)  # its n-D light is the scene's own
+        assert not mods.live_shading.problems(torus, scene)
+    # the sphere's lamps are one scene's: the panel says whose, in the other scene
+    _in(copy)
+    notes = mods.live_shading.problems(sphere, copy)
+    assert len(notes) == 1 and f"'{first.name}'" in notes[0] and "lamps" in notes[0], notes
+
+
+def _save_source(tmp_path):
+    torus, sphere = _scene_objects()
+    blend = tmp_path / "source.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    _sun(rotation=(1.1, -0.5, 2.0))
+    _camera()
+    bpy.context.scene.name = "Shot"
+    bpy.context.scene.codim.light_direction[:4] = (-0.6, 0.2, 0.1, -0.5)
+    return blend
+
+
+def test_appended_objects_are_lit_by_the_scene_they_are_put_in(mods, drawn, tmp_path):
+    blend = _save_source(tmp_path)
+    shot = bpy.context.scene
+    for name in ("Torus", "Sphere"):
+        assert bpy.ops.wm.append(directory=f"{blend}/Object/", filename=name) == {"FINISHED"}
+    assert list(bpy.data.scenes) == [shot], "the source's scene came along"
+    bpy.context.view_layer.update()
+    for name in ("Torus", "Sphere"):
+        obj = bpy.data.objects[name]
+        assert obj.name in shot.objects
+        assert_live_is_the_bake(drawn, mods, obj, shot)
+        assert not mods.live_shading.problems(obj, shot)
+    assert not [o for o in bpy.data.objects if o.type == "LIGHT" and not o.users_scene]
+
+
+def test_a_linked_torus_is_lit_by_the_scene_it_is_linked_into(mods, drawn, tmp_path):
+    blend = _save_source(tmp_path)
+    shot = bpy.context.scene
+    assert bpy.ops.wm.append(directory=f"{blend}/Object/", filename="Torus") == {"FINISHED"}
+    local = bpy.data.objects["Torus"]
+    local.name = "Local"
+    assert bpy.ops.wm.link(directory=f"{blend}/Object/", filename="Torus") == {"FINISHED"}
+    linked = next(o for o in bpy.data.objects if o.library is not None and o.name == "Torus")
+    assert linked.name in shot.objects
+    bpy.context.view_layer.update()
+    reference = assert_live_is_the_bake(drawn, mods, local, shot)
+    error = np.abs(_colours(drawn, linked) - reference).max()
+    assert error <= LEVEL, f"the linked torus differs from the appended one by {error:.3g}"
+    shot.codim.light_direction[:4] = (0.3, 0.3, -0.6, 0.4)  # the shot's light moves: both follow
+    bpy.context.view_layer.update()
+    reference = assert_live_is_the_bake(drawn, mods, local, shot)
+    assert np.abs(_colours(drawn, linked) - reference).max() <= LEVEL
+
+
+def test_a_file_whose_nd_light_drivers_name_a_scene_opens_reading_the_evaluated_one(mods, drawn, tmp_path):
+    torus = _torus()
+    scene = bpy.context.scene
+    view = mods.view_nodes
+    for i in range(4):  # as Codim drove them before: by the scene they were made in
+        source = f'["{mods.ndstore.LIGHT}"][{i}]'
+        mods.node_builder.plain_driver(torus, view.path(torus, view.light_name(i)), None, "SCENE", scene, source)
+    mods.node_builder.plain_driver(
+        torus, view.path(torus, view.STRENGTH), None, "SCENE", scene, f'["{mods.ndstore.LIGHT_STRENGTH}"]'
+    )
+    blend, name = tmp_path / "before.blend", torus.name
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    torus = bpy.data.objects[name]
+    variables = [v for f in torus.animation_data.drivers for v in f.driver.variables]
+    light = [v for v in variables if v.targets[0].data_path.startswith('["codim_light')]
+    assert len(light) == 5 and all(v.type == "CONTEXT_PROP" for v in light)
+    assert_live_is_the_bake(drawn, mods, torus)
