@@ -398,6 +398,12 @@ def _scene_of(mod):
     return bpy.data.scenes.get(tree.get(shading_nodes.SCENE_TAG, "")) if tree is not None else None
 
 
+APPENDED_NOTE = (
+    "Appended with the lamps its live shading used ({lamps}): Blender put them in scene '{scene}', whose lamps "
+    "light it now; delete them if they are not wanted"
+)
+
+
 def _group_lamps(tree):
     """The lamp objects ``tree`` (a scene's "Codim Shading") lights with: its lamps' Object Info
     nodes, in the groups it uses (a built group never changes: kept by its session id)."""
@@ -451,6 +457,10 @@ def _rebind(obj, mod, scene):
     stale = mod.node_group
     if scenes is None:
         stale[shading_nodes.SCENE_TAG] = ""  # no scene's: never found as one's again
+        brought = sorted(lamp.name for lamp in _group_lamps(stale) if _in_scene(lamp, scene))
+        if brought:  # Append put the lamps its group held into this scene, where they light everything
+            names = ", ".join(f"'{name}'" for name in brought)
+            obj.codim.note = APPENDED_NOTE.format(lamps=names, scene=scene.name)
     mod.node_group = group(scene)
     if stale.users == 0:
         shading_nodes.remove_unused(keep={mod.node_group, *shading_nodes.scene_trees(scene)})

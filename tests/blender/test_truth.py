@@ -415,6 +415,10 @@ def test_appended_objects_are_lit_by_the_scene_they_are_put_in(mods, drawn, tmp_
         assert_live_is_the_bake(drawn, mods, obj, shot)
         assert not mods.live_shading.problems(obj, shot)
     assert not [o for o in bpy.data.objects if o.type == "LIGHT" and not o.users_scene]
+    brought = [o.name for o in shot.objects if o.type == "LIGHT" and o.name != "Sun"]
+    notes = " ".join(bpy.data.objects[name].codim.note for name in ("Torus", "Sphere"))
+    for name in brought:  # Blender appends the lamps the source's live group held: never silently
+        assert f"'{name}'" in notes and "Appended with the lamps" in notes, (brought, notes)
 
 
 def test_a_linked_torus_is_lit_by_the_scene_it_is_linked_into(mods, drawn, tmp_path):
@@ -434,6 +438,11 @@ def test_a_linked_torus_is_lit_by_the_scene_it_is_linked_into(mods, drawn, tmp_p
     bpy.context.view_layer.update()
     reference = assert_live_is_the_bake(drawn, mods, local, shot)
     assert np.abs(_colours(drawn, linked) - reference).max() <= LEVEL
+    assert not mods.live_shading.problems(linked, shot)  # lit in 4-space: by the shot's n-D light
+    assert bpy.ops.wm.link(directory=f"{blend}/Object/", filename="Sphere") == {"FINISHED"}
+    sphere = next(o for o in bpy.data.objects if o.library is not None and o.name == "Sphere")
+    (note,) = mods.live_shading.problems(sphere, shot)  # lit in 3-space by its file's lamps: said
+    assert "lamps of scene 'Scene'" in note and "source.blend" in note and "'Shot'" in note
 
 
 def test_a_file_whose_nd_light_drivers_name_a_scene_opens_reading_the_evaluated_one(mods, drawn, tmp_path):
