@@ -146,6 +146,8 @@ def repair_drivers(owner, prefix=""):
         driver = fcurve.driver
         plain = driver.type == "AVERAGE" and len(driver.variables) == 1
         plain = plain and driver.variables[0].type in {"SINGLE_PROP", "CONTEXT_PROP"}
+        settings = [v.targets[0].data_path.startswith('["codim_') for v in driver.variables]
+        plain = plain or (driver.type == "SCRIPTED" and bool(settings) and all(settings))  # p's expression
         if plain and fcurve.data_path.startswith(prefix) and has_default_keys(fcurve):
             make_identity(fcurve)
             repaired += 1

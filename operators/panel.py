@@ -149,7 +149,7 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
         behind = view_nodes.behind_count(obj, context)
         if behind:
             layout.label(text=view_nodes.behind_text(behind, n, settings.eye_distance), icon="ERROR")
-        folded = view_nodes.behind_count(obj, context, ndstore.FOLDED) if settings.space == "PROJECTED" else 0
+        folded = view_nodes.folded_count(obj, context) if settings.space == "PROJECTED" else 0
         if folded:
             layout.label(text=view_nodes.folded_text(folded), icon="INFO")
 

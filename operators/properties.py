@@ -114,10 +114,15 @@ live modifiers' inputs: keys, drivers and copies act on them in any Blender."""
 
 
 def _setting_changed(self, context):
+    """Sync the live modifiers and ask the live re-bake; never raises into Blender (which would
+    print it and go on with a half-done sync): a failure is the object's note."""
     from . import auto_rebake, live_shading
 
-    live_shading.sync(self.id_data)
-    auto_rebake.on_setting_changed(self.id_data, context)
+    try:
+        live_shading.sync(self.id_data)
+        auto_rebake.on_setting_changed(self.id_data, context)
+    except Exception as error:  # an update callback must not raise into Blender
+        self.note = f"Codim could not apply the change: {error}"
 
 
 def _live_changed(self, context):

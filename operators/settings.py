@@ -62,6 +62,15 @@ def _convert(rna, value):
     return float(value)
 
 
+def _clamp(rna, value):
+    """``value`` within the setting's hard range, as Blender keeps a stored property's."""
+    if rna.type not in {"FLOAT", "INT"}:
+        return value
+    if isinstance(value, list):
+        return [min(max(c, rna.hard_min), rna.hard_max) for c in value]
+    return min(max(value, rna.hard_min), rna.hard_max)
+
+
 def value(obj, name):
     """The setting ``name`` of ``obj``: its custom property, else what an older file kept in
     ``Object.codim`` (``ndstore.saved``), else the default."""
@@ -110,7 +119,7 @@ def accessors(name):
     def set(self, new):
         obj = self.id_data
         rna = _rna(self, name)
-        new = _convert(rna, new)
+        new = _clamp(rna, _convert(rna, new))
         if key(name) not in obj:
             ensure(obj, name, new)
         else:
@@ -148,11 +157,17 @@ def _identifiers(mod):
 
 
 def _driven_by(fcurve, obj, paths):
+    """Whether ``fcurve`` is a driver of ``obj``'s ``paths`` (made identity again when a file
+    saved it mapped through Blender 5's default keys, ``node_builder.make_identity``)."""
     driver = fcurve.driver if fcurve is not None else None
     if driver is None or len(driver.variables) != len(paths):
         return False
     targets = [v.targets[0] for v in driver.variables]
-    return all(t.id == obj and t.data_path == p for t, p in zip(targets, paths))
+    if not all(t.id == obj and t.data_path == p for t, p in zip(targets, paths)):
+        return False
+    if node_builder.has_default_keys(fcurve):
+        node_builder.make_identity(fcurve)
+    return True
 
 
 def _find(obj, path, index):

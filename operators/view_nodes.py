@@ -193,13 +193,25 @@ def _lit(b, geometry, n, k, g, rx, rd):
     frame = nd_equations.orthonormal(b, rd)
     v = nd_equations.view_direction(b, rx, g[ORTHOGRAPHIC], g[EYE])
     material = shading_nodes.material_of(g)
-    light = [g[light_name(i)] for i in range(n)]
+    light = _light(b, [g[light_name(i)] for i in range(n)])
     intensity = g[STRENGTH]
     if (n, k) == (3, 2):  # a surface of codimension 1 shadows itself, as the bake lights it
         intensity = b.mul(intensity, _one_sided(b, frame, light, g[SELF_SHADOWING]))
     colour = nd_equations.shade(b, frame=frame, v=v, light=light, intensity=intensity, material=material)
     with b.frame("lit in n-space: codim_shading"):
         return _store(b, geometry, ndstore.SHADING, colour, "FLOAT_COLOR")
+
+
+def _light(b, light):
+    """The n-D light's direction divided by its largest component (``nd_equations.shade`` makes it
+    unit): so components near 1e20, whose squares overflow float32, light as the bake's unit
+    vector in float64 does (a zero light stays zero)."""
+    with b.frame("l / max |l_i|: the light's squares finite in float32"):
+        largest = b.absolute(light[0])
+        for c in light[1:]:
+            largest = b.maximum(largest, b.absolute(c))
+        largest = b.name(largest, "max |l_i|")
+        return [b.div(c, b.select(b.greater(largest, 0.0), 1.0, largest)) for c in light]
 
 
 def _folded(b, tangents):
@@ -490,6 +502,14 @@ def _target(owner, fcurve):
     return None if target is None else (target, 0)
 
 
+def _beyond_planes(owner, fcurve):
+    """Whether ``fcurve`` keys an angle of ``codim.rotation`` past the planes of the object's View
+    (which has n (n - 1) / 2 of ``Object.codim.rotation``'s 28): it never moves anything."""
+    if fcurve.data_path != "codim.rotation" or isinstance(owner, bpy.types.Scene) or modifier(owner) is None:
+        return False
+    return fcurve.array_index >= len(planes(int(owner.codim.ambient_dimension)))
+
+
 def migrate_animation(owner):
     """Move keyframes and drivers on an object's n-D view settings or a scene's n-D light (which
     no Blender without Codim can play, and which would fight the modifier in Codim) onto the View
@@ -502,6 +522,10 @@ def migrate_animation(owner):
     moved = 0
     for fcurves in fcurve_lists(anim):
         for fcurve in [f for f in fcurves if f.data_path.startswith("codim.")]:
+            if _beyond_planes(owner, fcurve):  # keyframe_insert("codim.rotation") keys all 28
+                fcurves.remove(fcurve)
+                moved += 1
+                continue
             target = _target(owner, fcurve)
             if target is None:
                 continue
@@ -536,14 +560,29 @@ def behind_text(count, n, distance, eye=None):
     return f"{count:,} {noun} at or behind {eye} at distance {distance:g}: increase Eye Distance"
 
 
-def behind_count(obj, context=None, name=ndstore.BEHIND):
-    """How many points the View modifier drew at the origin, at or behind an eye (0 when none);
-    with ``name`` ``ndstore.FOLDED``, at how many the projection folds the surface."""
+def _flags(obj, context, name):
+    """The evaluated BOOLEAN point attribute ``name`` of ``obj`` (None when it has none)."""
     depsgraph = (context or bpy.context).evaluated_depsgraph_get()
     data = obj.evaluated_get(depsgraph).data
     attribute = data.attributes.get(name) if data is not None else None
     if attribute is None:
-        return 0
+        return None
     values = np.zeros(len(attribute.data), dtype=bool)
     attribute.data.foreach_get("value", values)
-    return int(np.count_nonzero(values))
+    return values
+
+
+def behind_count(obj, context=None):
+    """How many points the View modifier drew at the origin, at or behind an eye (0 when none)."""
+    values = _flags(obj, context, ndstore.BEHIND)
+    return 0 if values is None else int(np.count_nonzero(values))
+
+
+def folded_count(obj, context=None):
+    """At how many points the projection folds the surface: flagged folded and not at or behind
+    an eye (those are drawn at the origin, their tangents zero: no fold of the surface)."""
+    folded = _flags(obj, context, ndstore.FOLDED)
+    if folded is None:
+        return 0
+    behind = _flags(obj, context, ndstore.BEHIND)
+    return int(np.count_nonzero(folded if behind is None else folded & ~behind))

@@ -463,3 +463,91 @@ def test_a_file_whose_nd_light_drivers_name_a_scene_opens_reading_the_evaluated_
     light = [v for v in variables if v.targets[0].data_path.startswith('["codim_light')]
     assert len(light) == 5 and all(v.type == "CONTEXT_PROP" for v in light)
     assert_live_is_the_bake(drawn, mods, torus)
+
+
+# ------------------------------------------------------------------------------------------------
+# 3. the small ones
+
+
+@pytest.mark.parametrize("scale", [1e20, 1e-20, 1.0])
+def test_an_nd_light_of_any_size_lights_as_the_bake(mods, drawn, scale):
+    torus = _torus(k_specular=0.3)
+    bpy.context.scene.codim.light_direction[:4] = [scale * c for c in (0.5, -0.3, 0.4, 0.7)]
+    live = assert_live_is_the_bake(drawn, mods, torus)
+    assert np.ptp(live[:, :3]) > 0.05
+
+
+def test_keying_the_whole_nd_rotation_makes_one_curve_a_plane(mods):
+    torus = _torus()
+    torus.codim.rotation[0] = 0.5
+    assert torus.keyframe_insert("codim.rotation", frame=1)
+    bpy.context.scene.frame_set(2)  # the keys move before the frame is evaluated
+    view = mods.view_nodes
+    keyed = [f for fcurves in view.fcurve_lists(torus.animation_data)[:-1] for f in fcurves]  # not the drivers
+    planes = [view.path(torus, name) for name in view.planes(4)]
+    assert sorted(f.data_path for f in keyed) == sorted(planes), [f.data_path for f in keyed]
+    assert torus.codim.rotation[0] == pytest.approx(0.5)
+
+
+class _Labels:
+    """A layout that keeps what a panel says: (text, icon) of each label."""
+
+    def __init__(self, found):
+        object.__setattr__(self, "found", found)
+
+    def label(self, text="", icon="NONE", **_kwargs):
+        self.found.append((text, icon))
+
+    def __setattr__(self, name, value):
+        pass
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: _Labels(self.found)
+
+
+def _view_panel(mods, obj):
+    found = []
+    context = types.SimpleNamespace(
+        object=obj,
+        active_object=obj,
+        scene=bpy.context.scene,
+        evaluated_depsgraph_get=bpy.context.evaluated_depsgraph_get,
+    )
+    mods.panel.CODIM_PT_view.draw(types.SimpleNamespace(layout=_Labels(found)), context)
+    return [text for text, _icon in found]
+
+
+def test_the_folds_the_view_panel_counts_are_not_the_points_behind_the_eye(mods, drawn):
+    torus = _torus()
+    torus.codim.space = "PROJECTED"
+    torus.codim.rotation[1] = 0.5
+    torus.codim.eye_distance = 0.8  # the torus reaches w = 1: points at or behind the 4D eye
+    behind = drawn.attribute(torus, "codim_behind")[:, 0]
+    folded = drawn.attribute(torus, "codim_folded")[:, 0]
+    assert behind.any() and (folded & behind).any()  # what the panel must not count
+    labels = [text for text in _view_panel(mods, torus) if "folds the surface" in text]
+    count = int(np.count_nonzero(folded & ~behind))
+    assert labels == ([mods.view_nodes.folded_text(count)] if count else []), (labels, count)
+
+
+@pytest.mark.parametrize("dimension", [4, 3])
+def test_setting_n_to_k_on_a_surface_refuses_with_a_note_and_no_traceback(mods, drawn, capfd, dimension):
+    assert bpy.ops.codim.add_torus(dimension=dimension, resolution_u=24, resolution_v=16) == {"FINISHED"}
+    torus = bpy.context.active_object
+    torus.codim.space = "AMBIENT"
+    torus.codim.compensation = "AUTO"  # p(k, n) has no value for k = n
+    torus.codim.live = True
+    assert torus.codim.live, torus.codim.note
+    capfd.readouterr()
+    torus.codim.ambient_dimension = 2
+    bpy.context.view_layer.update()
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err and "Error" not in out + err, out + err
+    assert not torus.codim.live
+    assert "n = 2" in torus.codim.note and f"n = {dimension}" in torus.codim.note, torus.codim.note
+    torus.codim.ambient_dimension = dimension  # set back: it lights again as before
+    torus.codim.live = True
+    assert torus.codim.live, torus.codim.note
+    assert_live_is_the_bake(drawn, mods, torus)
