@@ -5,10 +5,12 @@
 The property names are the scripting API named in docs/ARCHITECTURE.md and stay stable. The n-D
 view settings (``rotation``, ``projection``, ``eye_distance``) and the n-D light
 (``light_direction``, ``light_intensity``) are kept where any Blender plays them, the "Codim View"
-modifier's inputs and the scene's custom properties, and read and write them there (get/set); the
-View modifier draws a changed view at once. Changing any other setting syncs the live modifiers and
-asks the live re-bake (when the user turned it on) to refresh the object. The callbacks are
-looked up lazily so this module can be registered first.
+modifier's inputs and the scene's custom properties, and the material settings (colour, k_a, k_d,
+k_s, shininess, specular colour, compensation, exponent, self-shadowing, density) in the object's
+custom properties, which drive the live modifiers' inputs (``settings``); these properties read and
+write them there (get/set). The View modifier draws a changed view at once. Changing any other
+setting syncs the live modifiers and asks the live re-bake (when the user turned it on) to refresh
+the object. The callbacks are looked up lazily so this module can be registered first.
 """
 
 import bpy
