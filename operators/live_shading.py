@@ -440,9 +440,14 @@ def lit_by(mod):
     file: its lamps are not all in the scene it was built for (appended from another file with its
     group, or linked from a library)."""
     tagged = _scene_of(mod)
-    if tagged is None or not all(_in_scene(lamp, tagged) for lamp in _group_lamps(mod.node_group)):
+    if tagged is None:
         return None
-    return tagged
+    try:
+        lamps = _group_lamps(mod.node_group)
+        return tagged if all(_in_scene(lamp, tagged) for lamp in lamps) else None
+    except ReferenceError:  # a lamp deleted since it was kept: look again
+        _lamps_of.pop(mod.node_group.session_uid, None)
+        return tagged if all(_in_scene(lamp, tagged) for lamp in _group_lamps(mod.node_group)) else None
 
 
 def _rebind(obj, mod, scene):
@@ -603,6 +608,7 @@ def _on_frame_change(scene, depsgraph=None):
 @persistent
 def _on_load(*_args):
     _cameras.clear()
+    _lamps_of.clear()
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)

@@ -551,3 +551,13 @@ def test_setting_n_to_k_on_a_surface_refuses_with_a_note_and_no_traceback(mods, 
     torus.codim.live = True
     assert torus.codim.live, torus.codim.note
     assert_live_is_the_bake(drawn, mods, torus)
+
+
+def test_the_panel_of_an_object_whose_lamp_was_just_deleted_draws(mods, drawn):
+    sphere = _sphere()
+    bpy.context.view_layer.update()
+    assert not mods.live_shading.problems(sphere, bpy.context.scene)
+    lamp = next(o for o in bpy.data.objects if o.type == "LIGHT")
+    bpy.data.objects.remove(lamp)  # before any depsgraph update rebuilds the group
+    assert not mods.live_shading.problems(sphere, bpy.context.scene)
+    assert_live_is_the_bake(drawn, mods, sphere)
