@@ -5,8 +5,8 @@ modifier named "Codim Shading", last in the object's stack (``shading_nodes`` bu
 On, the object gets the modifier (its material inputs driven by the object's settings, which
 live in its custom properties, ``settings``; the other inputs re-synced whenever the object
 changes; pointed at the group of the scene it is in), the "Codim Shading" display material, and,
-for meshes, a ``codim_shading`` colour attribute made active so Solid mode shows what the modifier stores. While an object is drawn as
-its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
+for meshes, a ``codim_shading`` colour attribute made active so Solid mode shows what the
+modifier stores. While an object is drawn as its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
 tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
 (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
 (deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
