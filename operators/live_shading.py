@@ -6,9 +6,9 @@ On, the object gets the modifier (its material inputs driven by the object's set
 live in its custom properties, ``settings``; the other inputs re-synced whenever the object
 changes; pointed at the group of the scene it is in), the "Codim Shading" display material, and,
 for meshes, a ``codim_shading`` colour attribute made active so Solid mode shows what the
-modifier stores. While an object is drawn as its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
-tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
-(:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
+modifier stores. While an object is drawn as its data, Codim keeps its tangents as attributes:
+Codim objects their pushed-forward analytic tangents (``ndview.write_tangents``), the frames the
+bake uses; hair the bake's polyline tangents (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
 (deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
 bake does). Off, the colours the modifier showed are kept in the data as a bake (``shown``; where
 modifiers change the number of points the note says why they cannot be), then the modifier goes.
