@@ -2,16 +2,17 @@
 """Live shading: ``Object.codim.live`` puts the model on what Blender draws, as a Geometry Nodes
 modifier named "Codim Shading", last in the object's stack (``shading_nodes`` builds its group).
 
-On, the object gets the modifier (its material inputs driven by the object's settings, which
-live in its custom properties, ``settings``; the other inputs re-synced whenever the object
-changes; pointed at the group of the scene it is in), the "Codim Shading" display material, and,
-for meshes, a ``codim_shading`` colour attribute made active so Solid mode shows what the
-modifier stores. While an object is drawn as its data, Codim keeps its tangents as attributes:
-Codim objects their pushed-forward analytic tangents (``ndview.write_tangents``), the frames the
-bake uses; hair the bake's polyline tangents (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
-(deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
-bake does). Off, the colours the modifier showed are kept in the data as a bake (``shown``; where
-modifiers change the number of points the note says why they cannot be), then the modifier goes.
+On, the object gets the modifier (its material inputs driven by the object's settings, which live
+in its custom properties, ``settings``; the other inputs re-synced whenever the object changes;
+pointed at the group of the scene it is in), the "Codim Shading" display material, and, for meshes,
+a ``codim_shading`` colour attribute made active so Solid mode shows what the modifier stores.
+While an object is drawn as its data, Codim keeps its tangents as attributes: Codim objects their
+pushed-forward analytic tangents (``ndview.write_tangents``), the frames the bake uses; hair the
+bake's polyline tangents (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports
+its points changed (deformed by modifiers or shape keys, objects are lit with the frames of what is
+drawn, as the bake does). Off, the colours the modifier showed are kept in the data as a bake
+(``shown``; where modifiers change the number of points the note says why they cannot be), then the
+modifier goes.
 Codim n-D objects lit in n-space ('AMBIENT') are lit by their "Codim View" modifier (``view_nodes``:
 the n-D light on the rotated n-D frames, stored before the user's modifiers, where the bake colours
 the points too), and the live modifier's "n-Space" input keeps that colour; other objects lit in
