@@ -213,3 +213,43 @@ def without_codim():
         return done
 
     return run
+
+
+_PLAY_WITHOUT_CODIM = r"""
+import sys
+import bpy
+import numpy as np
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+out = {}
+for frame in map(int, sys.argv[3].split(",")):
+    scene.frame_set(frame)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    for obj in scene.objects:
+        if obj.type not in {"MESH", "CURVES"}:
+            continue
+        data = obj.evaluated_get(depsgraph).data
+        for name, key, width in (("position", "vector", 3), ("codim_shading", "color", 4)):
+            attribute = data.attributes.get(name)
+            if attribute is not None:
+                values = np.empty(len(attribute.data) * width, dtype=np.float32)
+                attribute.data.foreach_get(key, values)
+                out[f"{obj.name}|{name}|{frame}"] = values.reshape(-1, width)
+np.savez(sys.argv[2], **out)
+"""
+
+
+@pytest.fixture(scope="session")
+def played_without_codim(without_codim):
+    """``played_without_codim(blend, frames, tmp_path)``: open the saved ``blend`` in a process
+    without Codim and play ``frames``; returns what it drew, ``{"<object>|<attribute>|<frame>":
+    (N, width) array}`` for ``position`` and ``codim_shading`` of every mesh and curves object."""
+
+    def play(blend, frames, tmp_path):
+        out = pathlib.Path(tmp_path) / "played.npz"
+        without_codim(_PLAY_WITHOUT_CODIM, blend, out, ",".join(map(str, frames)), home=pathlib.Path(tmp_path) / "home")
+        return dict(np.load(out))
+
+    return play

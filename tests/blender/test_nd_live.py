@@ -224,31 +224,6 @@ def test_illustration_1_objects_live(mods, drawn, illustration_1, k, n, row):
 # ------------------------------------------------------------------------------------------------
 # 2. self-contained animation: a file plays and renders the same without Codim
 
-_PLAY_WITHOUT_CODIM = r"""
-import sys
-import bpy
-import numpy as np
-
-bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
-assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
-scene = bpy.context.scene
-out = {}
-for frame in map(int, sys.argv[3].split(",")):
-    scene.frame_set(frame)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    for obj in scene.objects:
-        if obj.type not in {"MESH", "CURVES"}:
-            continue
-        data = obj.evaluated_get(depsgraph).data
-        for name, key, width in (("position", "vector", 3), ("codim_shading", "color", 4)):
-            attribute = data.attributes.get(name)
-            if attribute is not None:
-                values = np.empty(len(attribute.data) * width, dtype=np.float32)
-                attribute.data.foreach_get(key, values)
-                out[f"{obj.name}|{name}|{frame}"] = values.reshape(-1, width)
-np.savez(sys.argv[2], **out)
-"""
-
 
 def _keyed_light(scene, frames):
     """Keyframe the scene's n-D light (``codim_light``, a plain custom property) at ``frames``."""
@@ -257,7 +232,7 @@ def _keyed_light(scene, frames):
         scene.keyframe_insert(data_path='["codim_light"]', frame=frame)
 
 
-def test_an_animated_4d_rotation_and_light_play_the_same_without_codim(mods, drawn, without_codim, tmp_path):
+def test_an_animated_4d_rotation_and_light_play_the_same_without_codim(mods, drawn, played_without_codim, tmp_path):
     scene = bpy.context.scene
     torus = _live_in_n_space(_torus(), compensation="AUTO", k_specular=0.3, shininess=9.0)
     curve = _live_in_n_space(_curve(), compensation="CUSTOM", exponent=5.0, k_specular=0.2)
@@ -278,8 +253,7 @@ def test_an_animated_4d_rotation_and_light_play_the_same_without_codim(mods, dra
     scene.frame_start, scene.frame_end = 1, 21
     blend = tmp_path / "animated.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
-    without_codim(_PLAY_WITHOUT_CODIM, blend, tmp_path / "out.npz", "1,8", home=tmp_path / "home")
-    plain = np.load(tmp_path / "out.npz")
+    plain = played_without_codim(blend, (1, 8), tmp_path)
 
     scene.frame_set(8)  # in between: every key interpolated
     assert 0.0 < torus.codim.rotation[0] < 1.6 and -1.1 < curve.codim.rotation[0] < 0.2

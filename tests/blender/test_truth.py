@@ -50,8 +50,12 @@ def _camera():
 def _torus(**settings):
     """A live 4D Clifford torus lit in 4-space."""
     assert bpy.ops.codim.add_torus(dimension=4, resolution_u=32, resolution_v=24) == {"FINISHED"}
-    obj = bpy.context.active_object
     settings.setdefault("space", "AMBIENT")
+    return _live(bpy.context.active_object, settings)
+
+
+def _live(obj, settings):
+    """``obj`` with ``settings``, made live."""
     for key, value in settings.items():
         setattr(obj.codim, key, value)
     obj.codim.live = True
@@ -64,12 +68,7 @@ def _sphere(**settings):
     _sun()
     _camera()
     bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12)
-    obj = bpy.context.active_object
-    for key, value in settings.items():
-        setattr(obj.codim, key, value)
-    obj.codim.live = True
-    assert obj.codim.live, obj.codim.note
-    return obj
+    return _live(bpy.context.active_object, settings)
 
 
 def _fur(**settings):
@@ -77,12 +76,7 @@ def _fur(**settings):
     surface = _sphere()
     surface.codim.live = False
     bpy.ops.codim.add_fur(count=600, length=0.3, segments=3)
-    fur = bpy.context.active_object
-    for key, value in settings.items():
-        setattr(fur.codim, key, value)
-    fur.codim.live = True
-    assert fur.codim.live, fur.codim.note
-    return fur
+    return _live(bpy.context.active_object, settings)
 
 
 def _colours(drawn, obj):
@@ -225,31 +219,7 @@ def test_keys_edited_afterwards_as_the_graph_editor_edits_them_play(mods, drawn)
     assert_live_is_the_bake(drawn, mods, obj)
 
 
-_PLAY_WITHOUT_CODIM = r"""
-import sys
-import bpy
-import numpy as np
-
-bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
-assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
-scene = bpy.context.scene
-out = {}
-for frame in map(int, sys.argv[3].split(",")):
-    scene.frame_set(frame)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    for obj in scene.objects:
-        if obj.type not in {"MESH", "CURVES"}:
-            continue
-        attribute = obj.evaluated_get(depsgraph).data.attributes.get("codim_shading")
-        if attribute is not None:
-            values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-            attribute.data.foreach_get("color", values)
-            out[f"{obj.name}|{frame}"] = values.reshape(-1, 4)
-np.savez(sys.argv[2], **out)
-"""
-
-
-def test_keyed_settings_play_the_same_without_codim(mods, drawn, without_codim, tmp_path):
+def test_keyed_settings_play_the_same_without_codim(mods, drawn, played_without_codim, tmp_path):
     scene = bpy.context.scene
     sphere = _sphere(k_specular=0.5)
     torus = _torus(compensation="CUSTOM", k_specular=0.3)
@@ -264,16 +234,15 @@ def test_keyed_settings_play_the_same_without_codim(mods, drawn, without_codim, 
             _key(mods, obj, name, "whole", end, 9)
     blend = tmp_path / "keyed.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
-    without_codim(_PLAY_WITHOUT_CODIM, blend, tmp_path / "out.npz", "1,5,9", home=tmp_path / "home")
-    plain = np.load(tmp_path / "out.npz")
+    plain = played_without_codim(blend, (1, 5, 9), tmp_path)
     for frame in (1, 5, 9):
         scene.frame_set(frame)
         for obj in keys:
             here = assert_live_is_the_bake(drawn, mods, obj)
-            there = plain[f"{obj.name}|{frame}"]
+            there = plain[f"{obj.name}|codim_shading|{frame}"]
             assert np.abs(there - here).max() <= LEVEL, f"{obj.name} at frame {frame} without Codim"
     for obj in keys:
-        assert np.abs(plain[f"{obj.name}|1"] - plain[f"{obj.name}|5"]).max() > 0.05
+        assert np.abs(plain[f"{obj.name}|codim_shading|1"] - plain[f"{obj.name}|codim_shading|5"]).max() > 0.05
 
 
 def _step(name):
