@@ -221,12 +221,17 @@ def test_keys_edited_afterwards_as_the_graph_editor_edits_them_play(mods, drawn)
 
 def test_keyed_settings_play_the_same_without_codim(mods, drawn, played_without_codim, tmp_path):
     scene = bpy.context.scene
+    fur = _fur(k_specular=0.2)
     sphere = _sphere(k_specular=0.5)
     torus = _torus(compensation="CUSTOM", k_specular=0.3)
-    sphere.name, torus.name = "Sphere", "Torus"
+    other = _torus()
+    sphere.name, torus.name, other.name, fur.name = "Sphere", "Torus", "Other", "Fur"
+    other.location.x = 3.0
     keys = {
         sphere: {"color": ((0.9, 0.2, 0.1), (0.1, 0.4, 0.9)), "k_specular": (0.1, 0.8), "shininess": (3.0, 30.0)},
         torus: {"k_diffuse": (0.9, 0.2), "exponent": (1.0, 6.0), "k_specular": (0.0, 0.6)},
+        other: {"compensation": ("NONE", "AUTO")},
+        fur: {"density": (0.0, 0.8), "k_diffuse": (0.9, 0.4)},
     }
     for obj, settings in keys.items():
         for name, (start, end) in settings.items():
@@ -241,8 +246,8 @@ def test_keyed_settings_play_the_same_without_codim(mods, drawn, played_without_
             here = assert_live_is_the_bake(drawn, mods, obj)
             there = plain[f"{obj.name}|codim_shading|{frame}"]
             assert np.abs(there - here).max() <= LEVEL, f"{obj.name} at frame {frame} without Codim"
-    for obj in keys:
-        assert np.abs(plain[f"{obj.name}|codim_shading|1"] - plain[f"{obj.name}|codim_shading|5"]).max() > 0.05
+    for obj in keys:  # and they played there: what frame 9 draws is not frame 1's
+        assert np.abs(plain[f"{obj.name}|codim_shading|1"] - plain[f"{obj.name}|codim_shading|9"]).max() > 0.05
 
 
 def _step(name):
