@@ -2,15 +2,17 @@
 """Live shading: ``Object.codim.live`` puts the model on what Blender draws, as a Geometry Nodes
 modifier named "Codim Shading", last in the object's stack (``shading_nodes`` builds its group).
 
-On, the object gets the modifier (its inputs are the object's settings, re-synced whenever one
-changes), the "Codim Shading" display material, and, for meshes, a ``codim_shading`` colour
-attribute made active so Solid mode shows what the modifier stores. While an object is drawn as
-its data, Codim keeps its tangents as attributes: Codim objects their pushed-forward analytic
-tangents (``ndview.write_tangents``), the frames the bake uses; hair the bake's polyline tangents
-(:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports its points changed
-(deformed by modifiers or shape keys, objects are lit with the frames of what is drawn, as the
-bake does). Off, the colours the modifier showed are kept in the data as a bake (``shown``; where
-modifiers change the number of points the note says why they cannot be), then the modifier goes.
+On, the object gets the modifier (its material inputs driven by the object's settings, which live
+in its custom properties, ``settings``; the other inputs re-synced whenever the object changes;
+pointed at the group of the scene it is in), the "Codim Shading" display material, and, for meshes,
+a ``codim_shading`` colour attribute made active so Solid mode shows what the modifier stores.
+While an object is drawn as its data, Codim keeps its tangents as attributes: Codim objects their
+pushed-forward analytic tangents (``ndview.write_tangents``), the frames the bake uses; hair the
+bake's polyline tangents (:func:`keep_strand_tangents`), recomputed whenever the depsgraph reports
+its points changed (deformed by modifiers or shape keys, objects are lit with the frames of what is
+drawn, as the bake does). Off, the colours the modifier showed are kept in the data as a bake
+(``shown``; where modifiers change the number of points the note says why they cannot be), then the
+modifier goes.
 Codim n-D objects lit in n-space ('AMBIENT') are lit by their "Codim View" modifier (``view_nodes``:
 the n-D light on the rotated n-D frames, stored before the user's modifiers, where the bake colours
 the points too), and the live modifier's "n-Space" input keeps that colour; other objects lit in
@@ -27,7 +29,7 @@ import zlib
 import bpy
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames, model
+from ..codim_addon import frames
 from . import (
     handlers,
     materials,
@@ -37,6 +39,7 @@ from . import (
     node_builder,
     objects,
     scene_data,
+    settings,
     shading_nodes,
     shown,
     subject,
@@ -181,24 +184,15 @@ def _root_normals(obj):
 
 
 def inputs(obj):
-    """The modifier's input values for ``obj``, by input name (``shading_nodes.INPUTS``)."""
-    settings = obj.codim
-    k = 2 if obj.type == "MESH" else 1
+    """The modifier's input values for ``obj`` that are not material settings, by input name
+    (``shading_nodes.INPUTS``): the material's inputs are driven by the object's custom properties
+    (``settings.drive``), which are the truth."""
     values = {
-        "Color": (*settings.color, 1.0),
-        "Ambient": settings.k_ambient,
-        "Diffuse": settings.k_diffuse,
-        "Specular": settings.k_specular,
-        "Shininess": settings.shininess,
-        "Specular Color": (*settings.specular_color, 1.0),
-        "Exponent": model.diffuse_exponent(settings.compensation, settings.exponent, k, 3),
-        "Self-Shadowing": settings.condition,
-        "Density": settings.density,
         "Analytic Frame": _kept_frame(obj),
         "Root Normals": _root_normals(obj),
         "Surface": None,
         "UV Map": "UVMap",
-        shading_nodes.NSPACE: settings.space == "AMBIENT",
+        shading_nodes.NSPACE: obj.codim.space == "AMBIENT",
     }
     if obj.type == "CURVES":
         values["Surface"] = obj.data.surface
@@ -261,7 +255,13 @@ def sync(obj, scene=None):
         mod.node_group = group(scene)
     if mod.node_group is None:
         return mod
-    changed = _set_inputs(mod, inputs(obj))
+    if scene is not None:
+        _rebind(obj, mod, scene)
+        if view_nodes.modifier(obj) is not None:
+            view_nodes.ensure_light(scene)  # its n-D light drivers read the scene's
+            view_nodes.repair_light(obj)  # appended from a file saved before they did
+    changed = settings.drive(obj, mod, 2 if obj.type == "MESH" else 1, 3)
+    changed = _set_inputs(mod, inputs(obj)) or changed
     if _sync_view(obj) or changed:
         obj.update_tag()
     return mod
@@ -275,12 +275,9 @@ def _sync_view(obj):
         view = ndview.attach_view(obj)
     if view is None or view.node_group is None:
         return False
-    settings = obj.codim
-    values = {name: value for name, value in inputs(obj).items() if name in (*view_nodes.MATERIAL, "Self-Shadowing")}
-    k, n = view_nodes.wanted_k(obj), settings.ambient_dimension
-    values["Exponent"] = model.diffuse_exponent(settings.compensation, settings.exponent, k, n)
-    values[view_nodes.LIT] = settings.space == "AMBIENT" and modifier(obj) is not None
-    return _set_inputs(view, values)
+    changed = settings.drive(obj, view, view_nodes.wanted_k(obj), obj.codim.ambient_dimension)
+    lit = obj.codim.space == "AMBIENT" and modifier(obj) is not None
+    return _set_inputs(view, {view_nodes.LIT: lit}) or changed
 
 
 def enable(obj, scene):
@@ -312,6 +309,7 @@ def disable(obj):
     kept for it (so re-projections stop writing them); nothing of the user's changes."""
     mod = modifier(obj)
     if mod is not None:
+        settings.undrive(obj, mod)
         obj.modifiers.remove(mod)
         _sync_view(obj)
     _kept.pop(obj.data.session_uid, None)
@@ -402,31 +400,114 @@ def _scene_of(mod):
     return bpy.data.scenes.get(tree.get(shading_nodes.SCENE_TAG, "")) if tree is not None else None
 
 
+APPENDED_NOTE = (
+    "Appended with the lamps its live shading used ({lamps}): Blender put them in scene '{scene}', whose lamps "
+    "light it now; delete them if they are not wanted"
+)
+
+
+def _group_lamps(tree):
+    """The lamp objects ``tree`` (a scene's "Codim Shading") lights with: its lamps' Object Info
+    nodes, in the groups it uses (a built group never changes: kept by its session id)."""
+    found = _lamps_of.get(tree.session_uid)
+    if found is None:
+        found, todo, seen = [], [tree], set()
+        while todo:
+            each = todo.pop()
+            if each is None or each.session_uid in seen:
+                continue
+            seen.add(each.session_uid)
+            for node in each.nodes:
+                if node.bl_idname == "GeometryNodeGroup":
+                    todo.append(node.node_tree)
+                elif node.bl_idname == "GeometryNodeObjectInfo":
+                    lamp = node.inputs["Object"].default_value
+                    if lamp is not None and lamp.type == "LIGHT":
+                        found.append(lamp)
+        _lamps_of[tree.session_uid] = found
+    return found
+
+
+_lamps_of = {}
+"""Shading group (``session_uid``) -> the lamp objects it lights with (:func:`_group_lamps`)."""
+
+
+def _in_scene(obj, scene):
+    return scene is not None and scene.objects.get(obj.name) == obj
+
+
+def lit_by(mod):
+    """The scene whose lamps ``mod``'s group lights with, or None when it is no scene's of this
+    file: its lamps are not all in the scene it was built for (appended from another file with its
+    group, or linked from a library)."""
+    tagged = _scene_of(mod)
+    if tagged is None:
+        return None
+    try:
+        lamps = _group_lamps(mod.node_group)
+        return tagged if all(_in_scene(lamp, tagged) for lamp in lamps) else None
+    except ReferenceError:  # a lamp deleted since it was kept: look again
+        _lamps_of.pop(mod.node_group.session_uid, None)
+        return tagged if all(_in_scene(lamp, tagged) for lamp in _group_lamps(mod.node_group)) else None
+
+
+def _rebind(obj, mod, scene):
+    """Point ``obj``'s live modifier at ``scene``'s own group when its group is another scene's
+    that ``obj`` is not in (New Scene > Full Copy) or no scene's of this file (File > Append):
+    it is lit by the lamps of the scene it is in. A group left without users goes, with what only
+    it used (lamps it held are then the user's). Returns whether it was rebound."""
+    if mod.node_group is None or obj.library is not None or not _in_scene(obj, scene):
+        return False
+    scenes = lit_by(mod)
+    if scenes is not None and _in_scene(obj, scenes):
+        return False
+    stale = mod.node_group
+    if scenes is None:
+        stale[shading_nodes.SCENE_TAG] = ""  # no scene's: never found as one's again
+        brought = sorted(lamp.name for lamp in _group_lamps(stale) if _in_scene(lamp, scene))
+        if brought:  # Append put the lamps its group held into this scene, where they light everything
+            names = ", ".join(f"'{name}'" for name in brought)
+            obj.codim.note = APPENDED_NOTE.format(lamps=names, scene=scene.name)
+    mod.node_group = group(scene)
+    if stale.users == 0:
+        shading_nodes.remove_unused(keep={mod.node_group, *shading_nodes.scene_trees(scene)})
+    return True
+
+
 def problems(obj, scene):
     """What live shading of ``obj`` does not do as the bake would in ``scene``, as sentences for
-    the panel (none for an object that is not live): an object in several scenes is lit live by
-    one scene's lamps in all of them; lamps of collection instances light the bake, not Live; a
-    term that needs a view, without a camera (the bake refuses it)."""
+    the panel (none for an object that is not live, or lit in n-space, where each scene's n-D light
+    lights it): an object in several scenes, or linked from a library, is lit live by one scene's
+    lamps (named) in all of them; lamps of collection instances light the bake, not Live; a term
+    that needs a view, without a camera (the bake refuses it)."""
     mod = modifier(obj) if obj is not None else None
     if mod is None:
         return []
     found = []
-    lit_by = _scene_of(mod) or scene
-    scenes = sorted(s.name for s in obj.users_scene)
-    if len(scenes) > 1:
-        others = ", ".join(f"'{name}'" for name in scenes if name != lit_by.name)
-        found.append(
-            f"In scenes {others} too, Live lights it with the lamps and camera of '{lit_by.name}': "
-            "bake it there, or give each scene its own copy"
-        )
-    rigs = scene_data.lamp_instancers(lit_by)
+    lamps_of = lit_by(mod) if mod.node_group is not None else scene
+    lit = lamps_of or scene
+    if obj.codim.space == "PROJECTED":
+        if lamps_of is None:
+            where = f" of '{obj.library.filepath}'" if obj.library is not None else ""
+            tagged = mod.node_group.get(shading_nodes.SCENE_TAG, "") or "another file"
+            found.append(
+                f"Live lights it with the lamps of scene '{tagged}'{where}, not of '{scene.name}': "
+                "bake it here, or make it local (Object > Relations > Make Local)"
+            )
+        elif lamps_of != scene or len(obj.users_scene) > 1:
+            others = ", ".join(f"'{s.name}'" for s in sorted(obj.users_scene, key=lambda s: s.name) if s != lamps_of)
+            found.append(
+                f"In scenes {others} too, Live lights it with the lamps of '{lamps_of.name}' (the camera is "
+                "each scene's own): bake it there, or give each scene its own copy"
+            )
+    rigs = scene_data.lamp_instancers(lit)
     if rigs:
         names = ", ".join(f"'{o.name}'" for o in rigs)
         found.append(
             f"The lamps of collection instance {names} light the bake, not Live: "
             "Object > Apply > Make Instances Real to light it live"
         )
-    if lit_by.camera is None and obj.codim.space == "PROJECTED":
+    if scene.camera is None and obj.codim.space == "PROJECTED":
         attributes = obj.data.attributes
         coat = obj.type == "CURVES" and ndstore.ROOT_NORMAL in attributes and ndstore.COAT_DEPTH in attributes
         term = scene_data.needs_view(obj.codim, coat)
@@ -468,6 +549,7 @@ def update_scene(scene, check_content=False):
 
 def _turned_off(obj):
     """Live is ticked but the modifier is gone (applied, or removed by hand): Live off, and why."""
+    settings.undrive_missing(obj)
     disable(obj)
     _untick(obj)
     obj.codim.note = APPLIED_NOTE
@@ -489,8 +571,7 @@ def _check_camera(scene):
     for tree in shading_nodes.scene_trees(scene):
         for fcurve in tree.animation_data.drivers if tree.animation_data is not None else ():
             driver = fcurve.driver
-            targets = (t for v in driver.variables for t in v.targets)
-            if any(t.id_type == "SCENE" and t.data_path.startswith("camera") for t in targets):
+            if any(node_builder.reads_scene(v, "camera") for v in driver.variables):
                 driver.type = driver.type  # marks the driver for re-evaluation
 
 
@@ -528,11 +609,15 @@ def _on_frame_change(scene, depsgraph=None):
 @persistent
 def _on_load(*_args):
     _cameras.clear()
+    _lamps_of.clear()
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
                 node_builder.repair_drivers(tree)
+            for obj in live_objects(scene):  # files saved before the settings drove the inputs
+                if obj.library is None:
+                    sync(obj, scene)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
 

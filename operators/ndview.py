@@ -530,7 +530,7 @@ def migrate_all(owners=None, cached=True):
     moved = 0
     for owner in [*bpy.data.objects, *bpy.data.scenes] if owners is None else owners:
         keyed = _keyed_on_settings(owner, cached)
-        if keyed and (isinstance(owner, bpy.types.Scene) or view_nodes.modifier(owner)):
+        if keyed:
             moved += view_nodes.migrate_animation(owner)
     return moved
 
@@ -577,6 +577,7 @@ def _upgrade_on_load(*_args):
                 attach_view(obj)
             elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
                 view_nodes.ensure(obj)
+                view_nodes.repair_light(obj)
             node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
     except Exception as error:

@@ -5,10 +5,12 @@
 The property names are the scripting API named in docs/ARCHITECTURE.md and stay stable. The n-D
 view settings (``rotation``, ``projection``, ``eye_distance``) and the n-D light
 (``light_direction``, ``light_intensity``) are kept where any Blender plays them, the "Codim View"
-modifier's inputs and the scene's custom properties, and read and write them there (get/set); the
-View modifier draws a changed view at once. Changing any other setting syncs the live modifiers and
-asks the live re-bake (when the user turned it on) to refresh the object. The callbacks are
-looked up lazily so this module can be registered first.
+modifier's inputs and the scene's custom properties, and the material settings (colour, k_a, k_d,
+k_s, shininess, specular colour, compensation, exponent, self-shadowing, density) in the object's
+custom properties, which drive the live modifiers' inputs (``settings``); these properties read and
+write them there (get/set). The View modifier draws a changed view at once. Changing any other
+setting syncs the live modifiers and asks the live re-bake (when the user turned it on) to refresh
+the object. The callbacks are looked up lazily so this module can be registered first.
 """
 
 import bpy
@@ -22,7 +24,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import ndstore, view_nodes
+from . import ndstore, settings, view_nodes
 
 MAX_DIMENSION = 8
 """Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
@@ -108,11 +110,21 @@ def _set_strength(self, value):
     self.id_data[ndstore.LIGHT_STRENGTH] = float(value)
 
 
+_settings = {name: settings.accessors(name) for name in settings.ANIMATABLE}
+"""The material settings live in the object's custom properties (``settings``), which drive the
+live modifiers' inputs: keys, drivers and copies act on them in any Blender."""
+
+
 def _setting_changed(self, context):
+    """Sync the live modifiers and ask the live re-bake; never raises into Blender (which would
+    print it and go on with a half-done sync): a failure is the object's note."""
     from . import auto_rebake, live_shading
 
-    live_shading.sync(self.id_data)
-    auto_rebake.on_setting_changed(self.id_data, context)
+    try:
+        live_shading.sync(self.id_data)
+        auto_rebake.on_setting_changed(self.id_data, context)
+    except Exception as error:  # an update callback must not raise into Blender
+        self.note = f"Codim could not apply the change: {error}"
 
 
 def _live_changed(self, context):
@@ -188,6 +200,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     color: FloatVectorProperty(
+        get=_settings["color"][0],
+        set=_settings["color"][1],
         name="Colour",
         subtype="COLOR",
         size=3,
@@ -198,6 +212,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Base colour C of the diffuse and ambient terms",
     )
     specular_color: FloatVectorProperty(
+        get=_settings["specular_color"][0],
+        set=_settings["specular_color"][1],
         name="Specular Colour",
         subtype="COLOR",
         size=3,
@@ -208,6 +224,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Colour of the highlight",
     )
     k_ambient: FloatProperty(
+        get=_settings["k_ambient"][0],
+        set=_settings["k_ambient"][1],
         name="Ambient",
         min=0.0,
         soft_max=1.0,
@@ -216,6 +234,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Ambient coefficient k_a: light everywhere, never shadowed",
     )
     k_diffuse: FloatProperty(
+        get=_settings["k_diffuse"][0],
+        set=_settings["k_diffuse"][1],
         name="Diffuse",
         min=0.0,
         soft_max=1.0,
@@ -224,6 +244,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Diffuse coefficient k_d: brightness that depends on the light only",
     )
     k_specular: FloatProperty(
+        get=_settings["k_specular"][0],
+        set=_settings["k_specular"][1],
         name="Specular",
         min=0.0,
         soft_max=1.0,
@@ -233,6 +255,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         "(needs a camera); 0 skips the term",
     )
     shininess: FloatProperty(
+        get=_settings["shininess"][0],
+        set=_settings["shininess"][1],
         name="Shininess",
         min=1.0,
         soft_max=500.0,
@@ -243,6 +267,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     compensation: EnumProperty(
+        get=_settings["compensation"][0],
+        set=_settings["compensation"][1],
         name="Compensation",
         items=COMPENSATIONS,
         default="NONE",
@@ -250,6 +276,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         description="Correct the excess brightness of high codimension (eq. 5)",
     )
     exponent: FloatProperty(
+        get=_settings["exponent"][0],
+        set=_settings["exponent"][1],
         name="Exponent",
         min=0.0,
         soft_max=20.0,
@@ -260,6 +288,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     )
 
     condition: BoolProperty(
+        get=_settings["condition"][0],
+        set=_settings["condition"][1],
         name="Self-Shadowing",
         default=True,
         update=_setting_changed,
@@ -268,6 +298,8 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
         "Off: two-sided light, as the paper's local model (eq. 1)",
     )
     density: FloatProperty(
+        get=_settings["density"][0],
+        set=_settings["density"][1],
         name="Coat Density",
         min=0.0,
         max=0.999,
