@@ -122,7 +122,7 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
             geometry.fur,
         )
         if space == "AMBIENT":
-            if drawn is not None and n > 3:
+            if drawn is not None and lit.frames == subject.ANALYTIC:
                 messages.append(
                     f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
                     "modifiers or shape keys draw in 3-space is not lit"

@@ -100,20 +100,31 @@ def move_last(obj):
 
 
 def _lit(obj):
-    """What live shading lights ``obj`` as: the bake's :func:`subject.subject`, in 3-space, with
-    the cheap answer to whether what is drawn differs from the data (``subject.may_deform``)."""
-    return subject.subject(obj, space="PROJECTED")
+    """What live shading lights ``obj`` as while it is drawn as its data: the bake's
+    :func:`subject.subject` in 3-space, undeformed. Whether it is drawn as its data is the
+    group's to decide (``shading_nodes._as_data``, from the points it receives, against
+    ``ndstore.REST``), never Python's from the list of modifiers."""
+    return subject.subject(obj, deformed=False, space="PROJECTED")
 
 
 def _analytic(obj):
-    """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
-    data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
+    """Whether ``obj`` is lit with Codim's analytic frames while drawn as its data: a Codim curve or
+    surface (deformed or generated, the group lights it with the frames of what is drawn, as the
+    bake does)."""
     return _lit(obj).frames == subject.ANALYTIC
 
 
 def _strands(obj):
-    """Whether ``obj`` is hair drawn as its data, whose fibre tangents live shading keeps."""
+    """Whether ``obj`` is hair, whose fibre tangents live shading keeps for while it is drawn as its data."""
     return _lit(obj).frames == subject.KEPT
+
+
+def _keep_rest(data, positions=None):
+    """Keep the positions the kept tangents were computed from (``ndstore.REST``), which the group
+    compares with the points it receives."""
+    if positions is None:
+        positions = ndstore.read_positions(data)
+    ndstore.write_attribute(data, ndstore.REST, positions, "FLOAT_VECTOR")
 
 
 _kept = {}
@@ -128,6 +139,9 @@ def keep_strand_tangents(obj, positions=None, crc=None):
     an 8-bit level. ``positions`` and their ``crc`` when the caller has them. Returns whether
     they were kept."""
     data = obj.data
+    if not len(data.curves):  # hair that modifiers make (Blender's hair node groups): nothing to keep
+        _kept[data.session_uid] = None
+        return False
     if positions is None:
         positions = ndstore.read_positions(data)
     if crc is None:
@@ -138,6 +152,7 @@ def keep_strand_tangents(obj, positions=None, crc=None):
         _kept[data.session_uid] = None
         return False
     ndstore.write_attribute(data, ndstore.TANGENT.format(0), tangent[:, 0], "FLOAT_VECTOR")
+    _keep_rest(data, positions)
     data.update_tag()  # 4.2 does not re-evaluate for an attribute written from a handler alone
     _kept[data.session_uid] = crc
     return True
@@ -149,7 +164,7 @@ def _check_strand_tangents(obj, data_changed):
     (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
     them, so Blender's own curve tangents stand in until the object is back in Object Mode."""
     uid = obj.data.session_uid
-    if uid in _kept and not data_changed:
+    if (uid in _kept and not data_changed) or not len(obj.data.curves):
         return
     positions = ndstore.read_positions(obj.data)
     crc = zlib.crc32(positions)
@@ -162,21 +177,19 @@ def _check_strand_tangents(obj, data_changed):
 
 
 def _kept_frame(obj):
-    """Whether the modifier lights ``obj`` with the tangents Codim keeps: Codim's analytic ones,
-    or the strand tangents of hair whose positions they were computed from."""
+    """Whether ``obj`` has tangents Codim keeps (Codim's analytic ones, hair's polyline tangents),
+    which the group uses wherever the points it receives are those they were computed from
+    (``ndstore.REST``; a note, not a choice: the group makes that)."""
     if _analytic(obj) or (_strands(obj) and view_nodes.draws_fibre_tangents(obj)):
         return True  # n-D fur: its View modifier stores the strands' polyline tangents
-    return (
-        _strands(obj)
-        and _kept.get(obj.data.session_uid) is not None
-        and ndstore.TANGENT.format(0) in obj.data.attributes
-    )
+    return _strands(obj) and ndstore.TANGENT.format(0) in obj.data.attributes
 
 
 def _root_normals(obj):
-    """Where fibres find their root normals (``subject.Subject.roots``): the stored ones of Codim
-    fur drawn as it is (exact, also for n-D fur), else the surface sampled at
-    ``surface_uv_coordinate`` (Blender's own hair, and fur changed by modifiers), else none."""
+    """What fibres have for root normals (``subject.Subject.roots`` drawn as its data): the stored
+    ones of Codim fur (exact, also for n-D fur; the group samples the surface instead wherever the
+    points it receives moved), the surface sampled at ``surface_uv_coordinate`` (Blender's own
+    hair), or none."""
     return _lit(obj).roots
 
 
@@ -292,6 +305,7 @@ def enable(obj, scene):
         pass  # the View modifier draws the tangents
     elif _analytic(obj):
         ndview.write_tangents(obj)
+        _keep_rest(obj.data)
     elif _strands(obj):
         keep_strand_tangents(obj)
     mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
@@ -316,8 +330,8 @@ def disable(obj):
         _sync_view(obj)
     _kept.pop(obj.data.session_uid, None)
     attributes = obj.data.attributes
-    for j in range(2):
-        attribute = attributes.get(ndstore.TANGENT.format(j))
+    for name in (ndstore.TANGENT.format(0), ndstore.TANGENT.format(1), ndstore.REST):
+        attribute = attributes.get(name)
         if attribute is not None:
             attributes.remove(attribute)
 
@@ -425,6 +439,11 @@ def problems(obj, scene):
         found.append(
             f"The lamps of collection instance {names} light the bake, not Live: "
             "Object > Apply > Make Instances Real to light it live"
+        )
+    if obj.codim.space == "AMBIENT" and subject.may_deform(obj):
+        found.append(
+            f"Lit in n-space from its n-D coordinates (as the bake lights it): {subject.what_changes(obj)} "
+            "what is drawn, which is not lit; set Lit In to 3-Space to light what is drawn"
         )
     if lit_by.camera is None and obj.codim.space == "PROJECTED":
         attributes = obj.data.attributes

@@ -45,6 +45,15 @@ TANGENT = "codim_tangent_{}"
 POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents
 (stored by the Codim View modifier on what it draws, for n > 3), and hair's polyline tangent
 (j = 0), rewritten when its points change (``live_shading.keep_strand_tangents``)."""
+REST = "codim_rest"
+"""Live objects: the position each point had when its kept tangents (``TANGENT``) were computed,
+object space (FLOAT_VECTOR, POINT): written with them (``live_shading``; the Codim View modifier
+stores it on what it draws), compared by the live group with the points it receives (kept frames
+and stored root normals only where they are equal: the tree, not Python, decides)."""
+DRAWN_FRAMES = "codim_drawn_frames"
+"""What the live group chose (BOOLEAN, POINT, on the evaluated geometry only): True where a point
+is lit with the frames (and, fur, the root normals) of what is drawn, False where with the kept
+ones (``TANGENT``, ``ROOT_NORMAL``)."""
 LIVE_SCENE = "codim_live_scene"
 """Custom property of the live shading node group: the name of the scene whose lamps it holds."""
 LIVE_SIGNATURE = "codim_live_signature"

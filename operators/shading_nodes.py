@@ -82,7 +82,7 @@ _NSPACE = (NSPACE, "BOOLEAN", False, "Lit in n-space: keep the colour the Codim 
 
 _GEOMETRY = ("Geometry", "GEOMETRY", None)
 _SUM_INPUTS = (_GEOMETRY, *INPUTS, ("Fibre", "BOOLEAN", False, "Light the curves (fibres), not the mesh"))
-_SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)),)
+_SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)), ("Drawn Frames", "BOOLEAN", False))
 _Z = (0.0, 0.0, 1.0)
 
 
@@ -122,7 +122,24 @@ def _in_space(b, similar, matrix, value, unit=False, point=False):
     return b.select(similar, b.unit(world) if unit else world, value)
 
 
-def _surface_frame(b, g, similar, M, NM):
+def _as_data(b, g):
+    """Whether the points the group receives are those the kept frames were computed from: every
+    point at its stored rest position (``ndstore.REST``, bitwise, as the bake compares what is
+    drawn with the data), found in one pass (the largest squared distance). A single value, so
+    the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
+    point keep the fast path, any that moves one lights what is drawn; viewport and render each
+    decide on what they evaluate."""
+    with b.frame("drawn as its data: every P at its rest position"):
+        rest = b.attribute(ndstore.REST)
+        offset = b.vsub(b.node("GeometryNodeInputPosition").outputs[0], rest)
+        largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
+        b.set(largest.inputs["Geometry"], g["Geometry"])
+        b.set(b.input(largest, "Attribute"), b.dot(offset, offset))
+        moved = b.greater(b.output(largest, "Max"), 0.0)
+        return b.name(b.logical_and(b.exists(ndstore.REST), b.logical_not(moved)), "as its data")
+
+
+def _surface_frame(b, g, similar, M, NM, kept):
     """Unit outward normals: Blender's vertex normals m, or for Codim objects the kept analytic
     tangents' c = t_0 x t_1 turned outward as ``frames.outward_normals`` turns the bake's (MODEL.md
     eq. 6b: to m's side where m says it clearly, else to the side most of the surface takes; m
@@ -141,21 +158,21 @@ def _surface_frame(b, g, similar, M, NM):
         clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
         side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), clear, most)
         analytic = b.select(fold, b.vscale(unit, side), m)
-        return b.name(b.select(g["Analytic Frame"], m, analytic), "n")
+        return b.name(b.select(kept, m, analytic), "n")
 
 
-def _fibre_frame(b, g, similar, M):
+def _fibre_frame(b, g, similar, M, kept):
     """Unit tangents: the ones Codim keeps (``ndstore.TANGENT``: the analytic tangents of its n-D
     curves, or the bake's polyline tangents of hair drawn as its data, kept in step by
     ``live_shading``), or Blender's curve tangents for hair that modifiers make or change (the
     chord bisector, the bake's central difference wherever points are evenly spaced)."""
     with b.frame("fibre: the unit tangent f = t"):
         curve = _in_space(b, similar, M, b.node("GeometryNodeInputTangent").outputs[0], unit=True)
-        kept = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
-        return b.name(b.select(g["Analytic Frame"], curve, kept), "t")
+        tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
+        return b.name(b.select(kept, curve, tangent), "t")
 
 
-def _roots(b, g, similar, M, NM, to_space, length, P):
+def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
     """Root normals n (unit) and coat depths h (world lengths) of fibres, stored with Codim fur or
     sampled on the surface at ``surface_uv_coordinate``. A stored depth is a displacement along the
     stored normal: in world space it scales by the length of that normal through M (the bake's
@@ -191,7 +208,12 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
         b.set(tip.inputs["Value"], P)
         sampled_depth = b.mul(b.maximum(b.dot(b.vsub(tip.outputs[0], P), sampled_normal), 0.0), length)
 
-        on_surface = b.equal(g["Root Normals"], float(ROOT_SURFACE))
+        # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
+        size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
+        attached = b.greater(b.output(size, "Point Count"), 0.0)
+        stored = b.equal(g["Root Normals"], float(ROOT_STORED))
+        moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
+        on_surface = b.logical_or(b.equal(g["Root Normals"], float(ROOT_SURFACE)), moved)
         normal = b.name(b.select(on_surface, stored_normal, sampled_normal), "n")
         return normal, b.name(b.select(on_surface, stored_depth, sampled_depth), "h")
 
@@ -257,8 +279,10 @@ def _sum(scene, lamps):
         similar, to_space, NM, length = _space(b, M)
         with b.frame("P: the points"):
             P = b.name(_in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P")
-        f = b.select(fibre, _surface_frame(b, g, similar, M, NM), _fibre_frame(b, g, similar, M))
-        n, h = _roots(b, g, similar, M, NM, to_space, length, P)
+        as_data = _as_data(b, g)
+        kept = b.name(b.logical_and(g["Analytic Frame"], as_data), "kept frames")
+        f = b.select(fibre, _surface_frame(b, g, similar, M, NM, kept), _fibre_frame(b, g, similar, M, kept))
+        n, h = _roots(b, g, similar, M, NM, to_space, length, P, as_data)
         v = _view(b, scene, to_space, P)
         # each lamp's Object Info and drivers are made in the Lamps group that lights with it
         found = [lambda b, lamp=lamp: _lamp(b, lamp) for lamp in lamps] or [lambda b: _default_lamp(b, scene)]
@@ -282,7 +306,9 @@ def _sum(scene, lamps):
             centre=centre,
             self_shadowing=g["Self-Shadowing"],
         )
-        return {"Colour": colour}
+        stored_roots = b.logical_and(fibre, b.equal(g["Root Normals"], float(ROOT_STORED)))
+        drawn = b.logical_not(b.logical_and(as_data, b.logical_or(kept, stored_roots)))
+        return {"Colour": colour, "Drawn Frames": drawn}
 
     return function
 
@@ -306,7 +332,11 @@ def _shading(sum_tree):
                 store.domain = "POINT"
                 b.set(store.inputs["Name"], ndstore.SHADING)
                 b.set(b.input(store, "Value"), node.outputs["Colour"])
-                b.set(join.inputs[0], store.outputs[0])
+                choice = b.node("GeometryNodeStoreNamedAttribute", [(0, store.outputs[0])], data_type="BOOLEAN")
+                choice.domain = "POINT"
+                b.set(choice.inputs["Name"], ndstore.DRAWN_FRAMES)
+                b.set(b.input(choice, "Value"), node.outputs["Drawn Frames"])
+                b.set(join.inputs[0], choice.outputs[0])
         for other in parts.outputs:
             if other.name not in {"Mesh", "Curve"} and other.enabled:
                 b.set(join.inputs[0], other)

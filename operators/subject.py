@@ -3,10 +3,11 @@
 gives a :class:`Subject` (its kind of geometry, the space it is lit in, where its frames come from,
 where fibres find their root normals), and both paths act on it, so what the bake colours and what
 the live modifier colours are the same thing. One fact differs between the two callers: whether
-what Blender draws differs from the object's data. :func:`may_deform` is the cheap answer (a
-modifier, shape keys or a deforming parent, found without evaluating anything), which live shading
-uses as it is; the bake evaluates the object and passes the exact answer (the drawn points differ
-from the data's), so a modifier that moves nothing keeps the data's path there. Everything else,
+what Blender draws differs from the object's data. The bake evaluates the object and passes the
+exact answer (the drawn points differ from the data's; :func:`may_deform`, a modifier, shape keys
+or a deforming parent, is its cheap first look), so a modifier that moves nothing keeps the data's
+path; live shading asks for the undeformed subject (what the object has) and its group makes the
+same comparison on the points it receives (``shading_nodes._as_data``). Everything else,
 given that fact, is one rule: analytic frames while a Codim object is drawn as its data, the
 kept polyline tangents of hair drawn as its data, else the frames of what is drawn; stored root
 normals for Codim fur drawn as its data, else the attached surface's normals sampled at each
@@ -130,8 +131,8 @@ def subject(obj, *, deformed=None, space=None):
     n = settings.ambient_dimension if codim else 3
     if wire:
         analytic = False
-    elif space == "AMBIENT":  # n-D coordinates, also deformed (the bake says the deformation is not lit)
-        analytic = codim and not (fur and n == 3) and (not deformed or n > 3)
+    elif space == "AMBIENT":  # its own coordinates, also deformed, as its View lights it (the bake
+        analytic = codim and not (fur and n == 3)  # says the deformation is not lit)
     else:
         analytic = codim and not fur and not deformed
     if analytic:

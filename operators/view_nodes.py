@@ -184,6 +184,7 @@ def _for_3_space(b, geometry, n, k, tangents, normal=None):
             geometry = _store(b, geometry, ndstore.ROOT_NORMAL, b.combine(*normal), "FLOAT_VECTOR")
         if k == 2:
             geometry = _store(b, geometry, ndstore.FOLDED, _folded(b, tangents), "BOOLEAN")
+        geometry = _store(b, geometry, ndstore.REST, b.node("GeometryNodeInputPosition").outputs[0], "FLOAT_VECTOR")
     return geometry
 
 

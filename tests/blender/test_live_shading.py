@@ -438,7 +438,7 @@ def _uneven_strands(count=60, seed=3):
     return _link(bpy.data.objects.new("Uneven", curves))
 
 
-def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
+def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods, drawn):
     _lamp("SUN", rotation=(1.1, 0.3, 0.2))
     _camera()
     obj = _uneven_strands()
@@ -446,7 +446,7 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     obj.codim.live = True
     live = live_colours(obj)
     assert_close(live, baked(mods, obj))
-    assert mods.live_shading.inputs(obj)["Analytic Frame"]  # the kept tangents are in use
+    assert not drawn.attribute(obj, "codim_drawn_frames").any()  # the kept tangents are in use
     # an edit of the points in Object Mode: the kept tangents follow on the next update
     position = obj.data.attributes["position"]
     points = np.empty(len(position.data) * 3, dtype=np.float32)
@@ -467,10 +467,10 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     position.data.foreach_set("vector", points.ravel())
     obj.data.update_tag()
     bpy.context.view_layer.update()
-    assert not mods.live_shading.inputs(obj)["Analytic Frame"]
+    assert drawn.attribute(obj, "codim_drawn_frames").all()  # the group sees points off their rest
     bpy.ops.object.mode_set(mode="OBJECT")
     bpy.context.view_layer.update()
-    assert mods.live_shading.inputs(obj)["Analytic Frame"]
+    assert not drawn.attribute(obj, "codim_drawn_frames").any()
     assert_close(live_colours(obj), baked(mods, obj))
 
 

@@ -1,0 +1,162 @@
+"""The live group decides from the geometry it receives which frames and root normals a point is
+lit with (``shading_nodes._as_data``: every point at its ``ndstore.REST`` position): the kept
+tangents and stored root normals while the points are the data's, whatever the stack holds, else
+those of what is drawn. The tests read the group's own choice back (``ndstore.DRAWN_FRAMES`` on the
+evaluated geometry), and hold live to the bake of the same evaluated frame within 1/255."""
+
+import pathlib
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))  # the helpers of the live tests
+from test_live_shading import (  # noqa: E402
+    _camera,
+    _lamp,
+    _nodes_modifier,
+    _offset,
+    _sphere,
+    assert_close,
+    baked,
+    live_colours,
+)
+
+DRAWN = "codim_drawn_frames"
+
+
+def _pass_through(tree, geometry):
+    """A Geometry Nodes modifier that changes nothing (a Set Position with no offset)."""
+    setter = tree.nodes.new("GeometryNodeSetPosition")
+    tree.links.new(geometry, setter.inputs["Geometry"])
+    return setter.outputs[0]
+
+
+def _choice(drawn, obj):
+    """The group's choice per point: True where lit with the frames of what is drawn."""
+    values = drawn.attribute(obj, DRAWN)
+    assert values is not None, "the live group stores its choice"
+    return values[:, 0]
+
+
+def _fur(**settings):
+    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    _camera()
+    surface = _sphere()
+    surface.rotation_euler = (0.3, 0.0, 0.5)
+    bpy.ops.codim.add_fur(count=600, length=0.3, segments=3, direction_random=0.4)
+    fur = bpy.context.active_object
+    fur.codim.density, fur.codim.k_specular = 0.6, 0.2
+    for key, value in settings.items():
+        setattr(fur.codim, key, value)
+    fur.codim.live = True
+    return surface, fur
+
+
+def _move(obj, index, target):
+    obj.modifiers.move(list(obj.modifiers).index(obj.modifiers[-1 if index is None else index]), target)
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_a_harmless_modifier_before_or_after_keeps_the_fast_path(mods, drawn, where):
+    _, fur = _fur()
+    alone = live_colours(fur)
+    assert not _choice(drawn, fur).any()
+    _nodes_modifier(fur, _pass_through)
+    if where == "before":
+        fur.modifiers.move(len(fur.modifiers) - 1, 0)
+    names = [m.name for m in fur.modifiers]
+    assert names.index("Deform") == (0 if where == "before" else len(names) - 1)
+    assert not _choice(drawn, fur).any(), "a modifier that moves nothing keeps the kept frames"
+    assert np.array_equal(live_colours(fur), alone)
+    assert_close(live_colours(fur), baked(mods, fur))
+
+
+def test_a_real_deformer_before_switches_to_the_drawn_frames(mods, drawn):
+    _, fur = _fur()
+    alone = live_colours(fur)
+    _nodes_modifier(fur, _offset)
+    fur.modifiers.move(len(fur.modifiers) - 1, 0)
+    assert _choice(drawn, fur).all()
+    live = live_colours(fur)
+    assert np.abs(live - alone).max() > 0.05
+    assert_close(live, baked(mods, fur))
+    fur.modifiers["Deform"].show_viewport = False  # hidden in the viewport, on in renders
+    assert not _choice(drawn, fur).any(), "the viewport decides on what it evaluates"
+    assert np.array_equal(live_colours(fur), alone)
+
+
+def test_moved_points_of_the_data_light_as_drawn_until_the_tangents_follow(mods, drawn):
+    """Points written into the data (a script, a sculpt stroke): the group sees them off their rest
+    positions at once and lights what is drawn; the handler then keeps tangents and rest again."""
+    _, fur = _fur()
+    data = fur.data
+    positions = mods.ndstore.read_positions(data).copy()
+    positions[1::3] += np.float32(0.01)
+    mods.ndstore.write_positions(data, positions)
+    data.update_tag()
+    bpy.context.view_layer.update()
+    assert not _choice(drawn, fur).any()  # the handler kept the new positions' tangents
+    assert_close(live_colours(fur), baked(mods, fur))
+    rest = mods.ndstore.read_attribute(data, mods.ndstore.REST, 3)
+    assert np.array_equal(rest, positions)
+
+
+def test_a_codim_torus_with_simple_deform_after_its_view_lights_the_deformed_frames(mods, drawn):
+    """Issue 25: a 3D Codim torus with a Simple Deform after its View: live lit the undeformed
+    (analytic) frames, the bake the deformed geometry, 0.485 apart."""
+    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    _camera()
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    torus.codim.k_specular = 0.3
+    torus.codim.live = True
+    assert not _choice(drawn, torus).any()  # analytic frames while drawn as its data
+    assert_close(live_colours(torus), baked(mods, torus))
+    deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
+    deform.deform_method, deform.angle = "TWIST", 1.2
+    mods.live_shading.move_last(torus)
+    assert _choice(drawn, torus).all()
+    assert_close(live_colours(torus), baked(mods, torus))
+
+
+def test_a_clifford_torus_deformed_after_its_view_lights_the_deformed_frames(mods, drawn):
+    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    _camera()
+    bpy.ops.codim.add_torus(dimension=4)
+    torus = bpy.context.active_object
+    torus.codim.space = "PROJECTED"
+    torus.codim.live = True
+    assert not _choice(drawn, torus).any()
+    kept = live_colours(torus)
+    _nodes_modifier(torus, _pass_through)
+    mods.live_shading.move_last(torus)
+    assert not _choice(drawn, torus).any()
+    assert np.array_equal(live_colours(torus), kept)
+    torus.modifiers.remove(torus.modifiers["Deform"])
+    deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
+    deform.deform_method, deform.angle = "TWIST", 1.2
+    mods.live_shading.move_last(torus)
+    assert _choice(drawn, torus).all()
+    assert_close(live_colours(torus), baked(mods, torus))
+
+
+def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_not_lit(mods):
+    """Lit in n-space (its own 3-space, by its View), a twisted torus is lit from its n-D data
+    live and in the bake alike (as n-D objects are), and the panel and the bake say so."""
+    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    _camera()
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    torus.codim.space = "AMBIENT"
+    torus.codim.live = True
+    assert mods.live_shading.problems(torus, bpy.context.scene) == []
+    deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
+    deform.deform_method, deform.angle = "TWIST", 1.2
+    mods.live_shading.move_last(torus)
+    assert any("'Twist'" in p and "not lit" in p for p in mods.live_shading.problems(torus, bpy.context.scene))
+    bpy.context.view_layer.update()
+    rgba, summary = mods.bake.compute(torus, bpy.context.scene)
+    assert_close(live_colours(torus), rgba)
+    assert any("not lit" in m for m in summary), summary
