@@ -99,6 +99,32 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
+_stacks = {}
+"""Object (``session_uid``) -> the ``persistent_uid`` of each of its modifiers when last seen."""
+
+
+def _remember_stack(obj):
+    _stacks[obj.session_uid] = frozenset(m.persistent_uid for m in obj.modifiers)
+
+
+def keep_order(obj):
+    """After the user added a modifier to the live ``obj`` (Blender adds it last, after Codim's
+    Shading, where it would change what is drawn after it was lit): Codim's Shading last again, and
+    its View first. A stack the user reorders without adding is left as it is (the panel says when
+    Codim's Shading is not last, with the button). Returns whether it moved a modifier."""
+    before = _stacks.get(obj.session_uid)
+    _remember_stack(obj)
+    if before is None or _stacks[obj.session_uid] <= before:
+        return False
+    moved = not is_last(obj)
+    move_last(obj)
+    view = view_nodes.modifier(obj)
+    if view is not None and obj.modifiers[0] != view:
+        obj.modifiers.move(list(obj.modifiers).index(view), 0)
+        moved = True
+    return moved
+
+
 def _lit(obj):
     """What live shading lights ``obj`` as while it is drawn as its data: the bake's
     :func:`subject.subject` in 3-space, undeformed. Whether it is drawn as its data is the
@@ -311,6 +337,7 @@ def enable(obj, scene):
     mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = group(scene)
     move_last(obj)
+    _remember_stack(obj)
     _show_attribute(obj)
     if not materials.has_display_material(obj):
         materials.ensure_display_material(obj)
@@ -527,6 +554,7 @@ def _on_depsgraph_update(scene, depsgraph):
             if obj.type not in {"MESH", "CURVES"} or obj.library:
                 continue  # linked objects cannot be changed here
             if is_live(obj):
+                keep_order(obj)
                 if _strands(obj) and not view_nodes.draws_fibre_tangents(obj):
                     _check_strand_tangents(obj, obj.data in changed)
                 sync(obj, scene)

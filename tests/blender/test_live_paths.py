@@ -160,3 +160,45 @@ def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_no
     rgba, summary = mods.bake.compute(torus, bpy.context.scene)
     assert_close(live_colours(torus), rgba)
     assert any("not lit" in m for m in summary), summary
+
+
+# ------------------------------------------------------------------------------------------------
+# the stack stays right
+
+
+def test_a_modifier_the_user_adds_lands_before_codims_shading(mods):
+    _lamp()
+    _camera()
+    obj = _sphere(k_specular=0.3)
+    obj.codim.live = True
+    obj.modifiers.new("Later", "SIMPLE_DEFORM")
+    bpy.context.view_layer.update()
+    assert [m.name for m in obj.modifiers] == ["Later", "Codim Shading"]
+    assert_close(live_colours(obj), baked(mods, obj))
+    # moved after it on purpose: left there, and the panel's button says so
+    obj.modifiers.move(0, 1)
+    bpy.context.view_layer.update()
+    assert [m.name for m in obj.modifiers] == ["Codim Shading", "Later"]
+    assert not mods.live_shading.is_last(obj)
+    with bpy.context.temp_override(active_object=obj, object=obj):
+        assert mods.live_shading.CODIM_OT_live_move_last.poll(bpy.context)
+
+
+def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods):
+    bpy.ops.codim.add_torus(dimension=4)
+    torus = bpy.context.active_object
+    torus.codim.space = "PROJECTED"
+    torus.codim.live = True
+    torus.modifiers.new("Wave", "WAVE")
+    bpy.context.view_layer.update()
+    assert [m.name for m in torus.modifiers] == ["Codim View", "Wave", "Codim Shading"]
+
+
+def test_fur_gets_a_deformer_added_later_before_its_shading(mods, drawn):
+    _, fur = _fur()
+    _nodes_modifier(fur, _offset)
+    bpy.context.view_layer.update()
+    names = [m.name for m in fur.modifiers]
+    assert names[-1] == "Codim Shading" and "Deform" in names
+    assert _choice(drawn, fur).all()
+    assert_close(live_colours(fur), baked(mods, fur))

@@ -602,10 +602,13 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         assert_close(live_colours(clifford), baked(mods, clifford))
 
 
-def test_a_modifier_added_after_it_is_reported_and_moved_last(mods):
+def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
     obj = _sphere()
     obj.codim.live = True
     obj.modifiers.new("Later", "SIMPLE_DEFORM")
+    bpy.context.view_layer.update()  # a modifier added goes before it (test_live_paths)
+    obj.modifiers.move(1, 0)
+    bpy.context.view_layer.update()
     assert not mods.live_shading.is_last(obj)
     with bpy.context.temp_override(active_object=obj, object=obj):
         assert bpy.ops.codim.live_move_last() == {"FINISHED"}
