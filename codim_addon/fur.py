@@ -26,6 +26,7 @@ __all__ = [
     "locate_uv",
     "root_normals",
     "sampled_roots",
+    "indexed_roots",
     "sample_surface",
     "seeds",
     "strand_directions",
@@ -475,6 +476,28 @@ def sampled_roots(points, counts, tri_normals, tri_uv, root_uv):
     if len(tri) != len(c):
         raise ValueError(f"root_uv has {len(tri)} rows for {len(c)} strands")
     normal = np.einsum("sk,skn->sn", bary, corner[tri]) if len(corner) else np.zeros((len(c), 3))
+    return _roots_of(p, c, normal, found)
+
+
+def indexed_roots(points, counts, corner_normals, weights):
+    """:func:`sampled_roots` for fur whose roots' triangles and barycentric weights were kept at
+    growth (MODEL.md eqs. 6-8; the live group's path for deformed Codim fur): ``corner_normals``
+    (S, 3, 3) the surface's vertex normals at each strand's triangle's corners, ``weights`` (S, 3).
+    Returns (normals (P, 3), depths (P,), strands without a normal (S,) bool)."""
+    p = real_array(points, "points", np.float64, 2)
+    c = np.asarray(counts)
+    if not np.issubdtype(c.dtype, np.integer) or c.ndim != 1 or int(c.sum()) != len(p) or np.any(c < 1):
+        raise ValueError(f"counts must be (S,) positive integers adding up to {len(p)} points")
+    corner = real_array(corner_normals, "corner_normals", np.float64, 3)
+    w = real_array(weights, "weights", np.float64, 2)
+    if len(corner) != len(c) or len(w) != len(c):
+        raise ValueError(f"corner_normals and weights need one row per strand ({len(c)})")
+    return _roots_of(p, c, np.einsum("sk,skn->sn", w, corner), np.ones(len(c), dtype=bool))
+
+
+def _roots_of(p, c, normal, found):
+    """Unit root normals per point, depths below each strand's tip (eq. 8), and the strands
+    without a normal, from the interpolated root normals (S, 3)."""
     length = np.linalg.norm(normal, axis=1, keepdims=True)
     ok = found & (length[:, 0] > 0)
     normal = np.divide(normal, length, out=np.zeros_like(normal), where=ok[:, None])

@@ -190,6 +190,17 @@ def _write_fur_attributes(curves, root_normals, depth):
     ndstore.write_attribute(curves, ndstore.COAT_DEPTH, depth)
 
 
+def _write_root_triangles(curves, vertices, weights, surface_points):
+    """Per strand, the surface's triangle its root lies in (vertex indices) and the barycentric
+    weights there, and the surface's vertex count: the live group reads the root normals of deformed
+    fur off the surface's evaluated mesh by index (``ndstore.ROOT_VERTEX``)."""
+    for j in range(3):
+        ndstore.write_attribute(curves, ndstore.ROOT_VERTEX.format(j), vertices[:, j].astype(np.int32), "INT", "CURVE")
+    ndstore.write_attribute(curves, ndstore.ROOT_WEIGHTS, weights.astype(np.float32), "FLOAT_VECTOR", "CURVE")
+    for name, value in ((ndstore.SURFACE_POINTS, surface_points), (ndstore.STRANDS, len(vertices))):
+        ndstore.write_attribute(curves, name, np.full(len(vertices), value, dtype=np.int32), "INT", "CURVE")
+
+
 def make_fur(
     surface_obj,
     *,
@@ -321,7 +332,7 @@ def make_fur(
             uv=uv,
             uv_triangles=loop_tris,
         )
-    del index, bary, lengths
+    del lengths
 
     curves = bpy.data.hair_curves.new(name or f"{surface_obj.name} Fur")
     curves.add_curves([per] * count)
@@ -333,6 +344,7 @@ def make_fur(
     if root_uv is not None:
         attribute = curves.attributes.new(UV_ATTRIBUTE, "FLOAT2", "CURVE")
         attribute.data.foreach_set("vector", root_uv.ravel())
+    _write_root_triangles(curves, tris[index], bary, len(co))
     if nd_points is not None:
         ndstore.write_nd(curves, nd_points)
     obj = bpy.data.objects.new(curves.name, curves)

@@ -292,12 +292,41 @@ def _surface_inputs(obj, curves, depsgraph):
         uv = np.empty(len(mesh.loops) * 2, dtype=np.float32)
         layer.data.foreach_get("uv", uv)
         tri_uv = uv.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+    indexed = _root_triangles(curves, len(mesh.vertices))
+    if indexed is not None:  # Codim fur on the surface it was grown on: by index, as live reads it
+        vertices, weights = indexed
+        linear = np.array(drawn.matrix_world, dtype=np.float64)[:3, :3]
+        return weights, _vertex_normals(mesh)[vertices], None, linear
     attribute = curves.attributes.get("surface_uv_coordinate")
     root_uv = np.full((len(curves.curves), 2), np.nan, dtype=np.float32)
     if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "FLOAT2":
         attribute.data.foreach_get("vector", root_uv.reshape(-1))
     linear = np.array(drawn.matrix_world, dtype=np.float64)[:3, :3]
     return root_uv, tri_normals, tri_uv, linear
+
+
+def _root_triangles(curves, surface_points):
+    """(vertices (S, 3), weights (S, 3)) of the roots of Codim fur (``ndstore.ROOT_VERTEX``) while
+    ``curves`` are the strands grown on a surface that still has ``surface_points`` vertices, else
+    None (the live group's test, ``shading_nodes._indexed_normal``)."""
+
+    def ints(name):
+        attribute = curves.attributes.get(name)
+        if attribute is None or attribute.data_type != "INT" or attribute.domain != "CURVE":
+            return None
+        values = np.empty(len(attribute.data), dtype=np.int32)
+        attribute.data.foreach_get("value", values)
+        return values
+
+    count = len(curves.curves)
+    grown = [ints(name) for name in (ndstore.SURFACE_POINTS, ndstore.STRANDS)]
+    if not count or any(g is None or int(g[0]) != n for g, n in zip(grown, (surface_points, count))):
+        return None
+    vertices = [ints(ndstore.ROOT_VERTEX.format(j)) for j in range(3)]
+    weights = ndstore.read_attribute(curves, ndstore.ROOT_WEIGHTS, 3)
+    if weights is None or any(v is None for v in vertices):
+        return None
+    return np.clip(np.stack(vertices, axis=1), 0, max(surface_points - 1, 0)), weights
 
 
 def _sampled_roots(obj, points, counts, linear, root_uv, tri_normals, tri_uv, surface_linear):
@@ -308,6 +337,9 @@ def _sampled_roots(obj, points, counts, linear, root_uv, tri_normals, tri_uv, su
     if linear is None:  # and on to the curves' object space (normals map by the transpose back)
         to_space = np.array(obj.matrix_world, dtype=np.float64)[:3, :3].T @ to_space
     normals = transforms.apply(tri_normals.reshape(-1, 3), to_space).reshape(-1, 3, 3)
+    if tri_uv is None:  # by the roots' triangles: root_uv holds their weights, tri_normals their corners
+        normal, depth, missing = engine_fur.indexed_roots(points, counts, normals, root_uv)
+        return (normal.astype(np.float32), depth.astype(np.float32)), int(np.count_nonzero(missing))
     known = np.isfinite(root_uv).all(axis=1)
     uv = np.where(known[:, None], root_uv, np.float32(-1e30))  # no coordinate: on no triangle
     normal, depth, missing = engine_fur.sampled_roots(points, counts, normals, tri_uv, uv)

@@ -50,6 +50,17 @@ REST = "codim_rest"
 object space (FLOAT_VECTOR, POINT): written with them (``live_shading``; the Codim View modifier
 stores it on what it draws), compared by the live group with the points it receives (kept frames
 and stored root normals only where they are equal: the tree, not Python, decides)."""
+ROOT_VERTEX = "codim_root_v{}"
+"""Fur grown by Codim: the surface's vertex j (0-2) of the triangle its root lies in (INT, CURVE),
+with ``ROOT_WEIGHTS``: the root normal of deformed fur read off the surface's evaluated mesh by
+index (no UV lookup per evaluation), while that mesh has ``SURFACE_POINTS`` vertices."""
+ROOT_WEIGHTS = "codim_root_weights"
+"""Fur grown by Codim: the root's barycentric weights in that triangle (FLOAT_VECTOR, CURVE)."""
+SURFACE_POINTS = "codim_surface_points"
+"""Fur grown by Codim: the number of vertices of the surface it was grown on (INT, CURVE)."""
+STRANDS = "codim_strands"
+"""Fur grown by Codim: the number of strands grown (INT, CURVE): strands that modifiers make
+(Interpolate Hair Curves' children) carry the attributes above mixed, and are found by the UV."""
 DRAWN_FRAMES = "codim_drawn_frames"
 """What the live group chose (BOOLEAN, POINT, on the evaluated geometry only): True where a point
 is lit with the frames (and, fur, the root normals) of what is drawn, False where with the kept
@@ -126,8 +137,9 @@ def write_attribute(data, name, values, kind="FLOAT", domain="POINT"):
         attribute = None
     if attribute is None:
         attribute = data.attributes.new(name, kind, domain)
-    key = {"FLOAT": "value", "FLOAT_VECTOR": "vector", "FLOAT_COLOR": "color"}[kind]
-    attribute.data.foreach_set(key, np.ascontiguousarray(values, dtype=np.float32).ravel())
+    key = {"FLOAT": "value", "INT": "value", "FLOAT_VECTOR": "vector", "FLOAT_COLOR": "color"}[kind]
+    dtype = np.int32 if kind == "INT" else np.float32
+    attribute.data.foreach_set(key, np.ascontiguousarray(values, dtype=dtype).ravel())
     return attribute
 
 

@@ -134,9 +134,9 @@ def _as_data(b, g):
         offset = b.vsub(b.node("GeometryNodeInputPosition").outputs[0], rest)
         largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
         b.set(largest.inputs["Geometry"], g["Geometry"])
-        b.set(b.input(largest, "Attribute"), b.dot(offset, offset))
-        moved = b.greater(b.output(largest, "Max"), 0.0)
-        return b.name(b.logical_and(b.exists(ndstore.REST), b.logical_not(moved)), "as its data")
+        # a single value (a field would switch per point, evaluating both branches): no rest, moved
+        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), 1.0, b.dot(offset, offset)))
+        return b.name(b.logical_not(b.greater(b.output(largest, "Max"), 0.0)), "as its data")
 
 
 def _surface_frame(b, g, similar, M, NM, kept):
@@ -167,9 +167,72 @@ def _fibre_frame(b, g, similar, M, kept):
     ``live_shading``), or Blender's curve tangents for hair that modifiers make or change (the
     chord bisector, the bake's central difference wherever points are evenly spaced)."""
     with b.frame("fibre: the unit tangent f = t"):
-        curve = _in_space(b, similar, M, b.node("GeometryNodeInputTangent").outputs[0], unit=True)
+        curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)
         tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
         return b.name(b.select(kept, curve, tangent), "t")
+
+
+def _strand_tangent(b):
+    """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
+    chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
+    the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
+    no evaluated curve."""
+    with b.frame("fibre: chord-length central difference of the drawn points"):
+        P = b.node("GeometryNodeInputPosition").outputs[0]
+        index = b.node("GeometryNodeInputIndex").outputs[0]
+        curve = b.node("GeometryNodeCurveOfPoint")
+        i = b.output(curve, "Index in Curve")
+        total = b.output(
+            b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))]), "Total"
+        )
+        first = b.sub(index, i)
+        cyclic = b.attribute("cyclic", "BOOLEAN")
+        after = b.select(b.greater(b.sub(total, 1.0), i), b.select(cyclic, i, 0.0), b.add(i, 1.0))
+        before = b.select(b.greater(i, 0.0), b.select(cyclic, i, b.sub(total, 1.0)), b.sub(i, 1.0))
+        ends = []
+        for offset in (after, before):
+            at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
+            b.set(at.inputs["Index"], b.add(first, offset))
+            b.set(at.inputs["Value"], P)
+            ends.append(at.outputs[0])
+        f, back = b.vsub(ends[0], P), b.vsub(P, ends[1])
+        ff, bb = b.dot(f, f), b.dot(back, back)
+        central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
+        inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
+        return b.unit(b.name(b.select(inside, b.vadd(f, back), central), "h_b e_f + h_f e_b"))
+
+
+def _indexed_normal(b, g, surface, normal):
+    """The surface's vertex ``normal`` (a field on its points) at each root, by the triangle's
+    vertices and barycentric weights stored at growth (``ndstore.ROOT_VERTEX``, ``ROOT_WEIGHTS``),
+    once per strand, and whether it applies: stored, and the surface's evaluated mesh still has the
+    vertices it was grown on (deformed, not remeshed)."""
+    with b.frame("fur: the root normal by the root's triangle and weights"):
+        geometry = b.output(surface, "Geometry")
+        weights = b.separate(b.attribute(ndstore.ROOT_WEIGHTS))
+        total = (0.0, 0.0, 0.0)
+        for j, w in enumerate(weights):
+            at = b.node("GeometryNodeSampleIndex", data_type="FLOAT_VECTOR", domain="POINT")
+            b.set(at.inputs["Geometry"], geometry)
+            b.set(b.input(at, "Value"), normal)
+            b.set(at.inputs["Index"], b.attribute(ndstore.ROOT_VERTEX.format(j), "INT"))
+            total = b.vadd(total, b.vscale(b.output(at, "Value"), w))
+        per_strand = b.node("GeometryNodeFieldOnDomain", [(0, total)], domain="CURVE", data_type="FLOAT_VECTOR")
+        same = True
+        for name, counted, component in (
+            (ndstore.SURFACE_POINTS, geometry, "MESH"),
+            (ndstore.STRANDS, g["Geometry"], "CURVE"),
+        ):
+            size = b.node("GeometryNodeAttributeDomainSize", [(0, counted)], component=component)
+            first = b.node("GeometryNodeSampleIndex", data_type="INT", domain="CURVE")
+            b.set(first.inputs["Geometry"], g["Geometry"])
+            b.set(b.input(first, "Value"), b.attribute(name, "INT"))  # 0 on hair grown otherwise
+            count = b.output(size, "Point Count" if component == "MESH" else "Spline Count")
+            same = b.logical_and(same, b.equal(count, b.output(first, "Value")))
+        kept = b.node("GeometryNodeSampleIndex", data_type="BOOLEAN", domain="CURVE")
+        b.set(kept.inputs["Geometry"], g["Geometry"])
+        b.set(b.input(kept, "Value"), b.exists(ndstore.ROOT_WEIGHTS))  # one value, not a field
+        return per_strand.outputs[0], b.logical_and(same, b.output(kept, "Value"))
 
 
 def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
@@ -197,9 +260,13 @@ def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
         b.set(sample.inputs["Value"], vertex_normal)
         b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
         b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
+        by_uv = b.node("GeometryNodeFieldOnDomain", [(0, b.output(sample, "Value"))], domain="CURVE")
+        by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
+        indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
+        found = b.select(grown_here, by_uv.outputs[0], indexed)
         surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
         to_here = b.select(similar, surface_normal_matrix, b.matmul(to_space, surface_normal_matrix))
-        sampled_normal = b.unit(b.transform_direction(to_here, b.output(sample, "Value")))
+        sampled_normal = b.unit(b.transform_direction(to_here, found))
         curve = b.node("GeometryNodeCurveOfPoint")
         points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
         last = b.sub(b.sub(b.output(points, "Total"), 1.0), b.output(curve, "Index in Curve"))

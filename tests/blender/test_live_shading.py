@@ -363,6 +363,8 @@ def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
     bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
     fur = bpy.context.active_object
     _nodes_modifier(fur, _offset)
+    # hair grown otherwise (no root triangles kept at growth) finds its roots by their UV
+    fur.data.attributes.remove(fur.data.attributes["codim_root_weights"])
     uv = fur.data.attributes["surface_uv_coordinate"]
     off = np.empty(len(uv.data) * 2, dtype=np.float32)
     uv.data.foreach_get("vector", off)
