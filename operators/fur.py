@@ -21,7 +21,7 @@ from mathutils import Matrix
 
 from ..codim_addon import frames, presets
 from ..codim_addon import fur as engine
-from . import add, live_shading, ndstore, ndview
+from . import add, live_shading, ndstore, ndview, subject
 
 DIRECTIONS = (
     ("NORMAL", "Normal", "Strands stand along the surface normal (the paper's straight fibres)"),
@@ -171,6 +171,66 @@ def _attach(obj, surface, uv_name):
     obj.matrix_basis = Matrix.Identity(4)
 
 
+FOLLOW_MODIFIER = "Codim Follow Surface"
+"""The Geometry Nodes modifier through which fur follows its deforming surface (a contract)."""
+FOLLOW_GROUP = "Codim Follow Surface"
+
+
+def _follow_group():
+    """The shared group of :data:`FOLLOW_MODIFIER`: Blender's Deform Curves on Surface, which moves
+    each strand with its root's triangle from the surface's ``rest_position`` to the surface as
+    drawn (armature, shape keys, deforming modifiers), found by the curves' ``surface_uv_coordinate``
+    on the surface's ``surface_uv_map``: how Blender's own hair follows a character."""
+    tree = next((t for t in bpy.data.node_groups if t.get(ndstore.NODE_GROUP) == FOLLOW_GROUP and not t.library), None)
+    if tree is not None:
+        return tree
+    tree = bpy.data.node_groups.new(FOLLOW_GROUP, "GeometryNodeTree")
+    tree[ndstore.NODE_GROUP] = FOLLOW_GROUP
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    inputs, outputs = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    deform = tree.nodes.new("GeometryNodeDeformCurvesOnSurface")
+    inputs.location, deform.location, outputs.location = (-250, 0), (0, 0), (250, 0)
+    tree.links.new(inputs.outputs[0], deform.inputs[0])
+    tree.links.new(deform.outputs[0], outputs.inputs[0])
+    return tree
+
+
+def follows(obj):
+    """The modifier through which hair ``obj`` follows its surface's deformation, or None."""
+    if obj is None or obj.type != "CURVES":
+        return None
+    for mod in obj.modifiers:
+        group = getattr(mod, "node_group", None)
+        if mod.type == "NODES" and group is not None and group.get(ndstore.NODE_GROUP) == FOLLOW_GROUP:
+            return mod
+    return None
+
+
+def follow_surface(obj, surface):
+    """Make fur ``obj`` follow ``surface`` as it deforms, as Blender's own hair does: the surface
+    keeps its ``rest_position`` (``add_rest_position_attribute``) and the fur gets
+    :data:`FOLLOW_MODIFIER` first in its stack. Raises ValueError when the surface has no UV map
+    (Deform Curves on Surface finds roots by it)."""
+    if obj.data.surface_uv_map not in surface.data.uv_layers:
+        raise ValueError(
+            f"'{surface.name}' deforms but has no UV map: fur follows a deforming surface by its UV "
+            "map (add one: UV > Unwrap), or apply its modifiers and shape keys first"
+        )
+    surface.add_rest_position_attribute = True
+    mod = follows(obj) or obj.modifiers.new(FOLLOW_MODIFIER, "NODES")
+    mod.node_group = _follow_group()
+    obj.modifiers.move(list(obj.modifiers).index(mod), 0)
+    return mod
+
+
+def following_text(obj):
+    """What the panel says of fur that follows its surface (None for other objects)."""
+    if follows(obj) is None or obj.data.surface is None:
+        return None
+    return f"Follows '{obj.data.surface.name}' as it deforms (Deform Curves on Surface), lit per frame"
+
+
 def _set_codim(obj, surface, n):
     settings = obj.codim
     settings.kind = "FUR"
@@ -256,8 +316,14 @@ def make_fur(
     n-D points and they are neither conditioned nor attenuated (an n-D surface of codimension > 1
     has no single outward normal to condition by; the bake says so).
 
+    On a surface that deforms (an Armature, shape keys, deforming modifiers: ``subject.may_deform``)
+    the fur is grown on its rest shape (its data) and follows it as Blender's own hair does
+    (:func:`follow_surface`: Deform Curves on Surface from the surface's ``rest_position`` by the
+    UV map), so it is lit live per frame on the deformed surface's normals.
+
     Raises ValueError, before creating anything, for a missing or face-less mesh, a count of 0,
-    a vertex group with zero total weight and any bad parameter.
+    a vertex group with zero total weight, a deforming surface without a UV map and any bad
+    parameter.
     """
     _check_surface(surface_obj)
     if direction not in {d[0] for d in DIRECTIONS}:
@@ -291,6 +357,12 @@ def make_fur(
     per = segments + 1
     uv_name, uv = _uv_arrays(mesh)
     n = _nd_surface(surface_obj)
+    follow = n == 3 and subject.may_deform(surface_obj)
+    if follow and uv_name is None:
+        raise ValueError(
+            f"'{surface_obj.name}' deforms but has no UV map: fur follows a deforming surface by its "
+            "UV map (add one: UV > Unwrap), or apply its modifiers and shape keys first"
+        )
     nd_points = None
     if n > 3:
         if direction != "NORMAL":
@@ -353,6 +425,8 @@ def make_fur(
     collection.objects.link(obj)
     _attach(obj, surface_obj, uv_name)
     _set_codim(obj, surface_obj, n)
+    if follow:
+        follow_surface(obj, surface_obj)
     if n > 3:
         ndstore.write_root_frame(curves, root_frame)
         normals = ndview.fur_root_normals(obj, ndstore.read_positions(curves))

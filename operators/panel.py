@@ -184,6 +184,8 @@ def draw_live(layout, obj, scene=None):
         box.label(text=f"Live: {reason}", icon="INFO")
         return
     box.prop(obj.codim, "live", icon="SHADING_RENDERED")
+    if fur.following_text(obj):
+        box.label(text=fur.following_text(obj), icon="MOD_SIMPLEDEFORM")
     if live_shading.is_live(obj) and not live_shading.is_last(obj):
         box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
         box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")

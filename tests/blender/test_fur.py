@@ -6,10 +6,14 @@ and (when the bake exists) conditioning and attenuation of the baked colour."""
 import importlib
 import importlib.util
 import math
+import pathlib
+import sys
 
 import bpy
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))  # the helpers of the live tests
 
 
 @pytest.fixture
@@ -464,3 +468,195 @@ def test_every_writer_stores_unit_root_normals(codim, fur, nd):
     surface.codim.rotation[0] = 0.9  # turned 4-D fur: its View modifier draws its normals
     normal = nd.read_attribute(_drawn(coats[1]), nd.ROOT_NORMAL, 3).astype(np.float64)
     assert np.allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-6)
+
+
+# ------------------------------------------------------------------------------------------------
+# fur on an animated character: it follows its deforming surface and is lit live per frame
+
+
+FRAMES = (1, 6, 12)
+
+
+def _character(deform):
+    """A UV sphere deformed over frames 1-12 by ``deform``: a posed, keyframed Armature bending
+    its upper half, an animated shape key, or a Wave modifier (animated by time)."""
+    import test_live_shading as live
+
+    live._lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    live._camera()
+    body = live._sphere()
+    body.name = "Body"
+    if deform == "armature":
+        rig = live._armature_deformed(body)
+        group = body.vertex_groups["Bone"]
+        upper = [v.index for v in body.data.vertices if v.co.z <= 0.0]
+        group.remove(upper)  # the lower half stays, the upper half bends: a limb
+        pose = rig.pose.bones["Bone"]
+        pose.rotation_euler, pose.scale = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+        pose.keyframe_insert("rotation_euler", frame=1)
+        pose.rotation_euler = (1.1, 0.0, 0.5)
+        pose.keyframe_insert("rotation_euler", frame=12)
+    elif deform == "shape key":
+        body.shape_key_add(name="Basis")
+        key = body.shape_key_add(name="Squash")
+        co = np.empty(len(key.data) * 3, dtype=np.float32)
+        key.data.foreach_get("co", co)
+        co = co.reshape(-1, 3) * np.float32((1.4, 0.8, 0.6)) + np.float32((0.0, 0.0, 0.3)) * co.reshape(-1, 3)[:, :1]
+        key.data.foreach_set("co", co.ravel())
+        key.value = 0.0
+        key.keyframe_insert("value", frame=1)
+        key.value = 1.0
+        key.keyframe_insert("value", frame=12)
+    else:
+        wave = body.modifiers.new("Wave", "WAVE")
+        wave.height, wave.width, wave.speed = 0.25, 0.6, 0.1
+    return body
+
+
+def _roots_on(mods, fur, body):
+    """How far each strand's first drawn point is from its root's triangle on the drawn surface."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    drawn = fur.evaluated_get(depsgraph).data
+    surface = body.evaluated_get(depsgraph).data
+    co = np.empty(len(surface.vertices) * 3, dtype=np.float32)
+    surface.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    read = mods.ndstore.read_attribute
+    vertices = np.stack([read(fur.data, f"codim_root_v{j}", dtype=np.int64) for j in range(3)], axis=1)
+    weights = read(fur.data, "codim_root_weights", 3)
+    expected = np.einsum("sk,skn->sn", weights, co[vertices])
+    offsets = np.empty(len(drawn.curves) + 1, dtype=np.int32)
+    drawn.curve_offset_data.foreach_get("value", offsets)
+    first = mods.ndstore.read_positions(drawn)[offsets[:-1]]
+    return np.linalg.norm(first - expected, axis=1)
+
+
+@pytest.mark.parametrize("deform", ["armature", "shape key", "wave"])
+def test_fur_on_a_deforming_surface_follows_it_and_is_lit_live_as_baked_per_frame(mods, deform):
+    import test_live_shading as live
+
+    body = _character(deform)
+    bpy.context.scene.frame_set(1)
+    with bpy.context.temp_override(active_object=body, object=body, selected_objects=[body]):
+        assert bpy.ops.codim.add_fur(count=500, length=0.25, segments=3, direction_random=0.3) == {"FINISHED"}
+    fur = bpy.context.active_object
+    fur.codim.density, fur.codim.k_specular = 0.5, 0.2
+    fur.codim.live = True
+    assert [m.name for m in fur.modifiers] == ["Codim Follow Surface", "Codim Shading"]
+    assert mods.fur.following_text(fur) and "'Body'" in mods.fur.following_text(fur)
+    assert body.add_rest_position_attribute
+    seen = []
+    for frame in FRAMES:
+        bpy.context.scene.frame_set(frame)
+        # Blender finds each root's triangle by its UV on the quads as split where they are drawn,
+        # so a few roots sit in the other half of a bent quad than the one they were grown in
+        off = _roots_on(mods, fur, body)
+        assert np.mean(off < 1e-4) > 0.9 and off.max() < 0.15, "the fur follows its surface"
+        colours = live.live_colours(fur)
+        live.assert_close(colours, live.baked(mods, fur))
+        seen.append(colours)
+    assert max(np.abs(seen[0] - s).max() for s in seen[1:]) > 0.05  # the deformation re-lights it
+
+
+def _root_normals_drawn(mods, fur, body):
+    """Unit world-space normals of the drawn surface at each strand's root (by its triangle)."""
+    surface = body.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    normals = np.empty(len(surface.vertices) * 3, dtype=np.float32)
+    surface.vertex_normals.foreach_get("vector", normals)
+    read = mods.ndstore.read_attribute
+    vertices = np.stack([read(fur.data, f"codim_root_v{j}", dtype=np.int64) for j in range(3)], axis=1)
+    n = np.einsum("sk,skn->sn", read(fur.data, "codim_root_weights", 3), normals.reshape(-1, 3)[vertices])
+    n = n @ np.array(body.matrix_world.to_3x3(), dtype=np.float64).T
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def test_a_bent_limbs_fur_darkens_where_the_limb_faces_away(mods):
+    """Conditioning follows the deformed surface's normals: strands whose root faced the sun at
+    rest and faces away once the limb is bent get only the ambient term."""
+    import test_live_shading as live
+
+    body = _character("armature")
+    bpy.context.scene.frame_set(1)
+    with bpy.context.temp_override(active_object=body, object=body, selected_objects=[body]):
+        bpy.ops.codim.add_fur(count=800, length=0.2, segments=2)
+    fur = bpy.context.active_object
+    fur.codim.live = True
+    sun = next(o for o in bpy.data.objects if o.type == "LIGHT")
+    toward = np.array(sun.matrix_world.to_3x3().col[2], dtype=np.float64)
+    per = len(fur.data.points) // len(fur.data.curves)
+    rest = live.live_colours(fur)[::per, :3].sum(axis=1)
+    facing = _root_normals_drawn(mods, fur, body) @ toward
+    bpy.context.scene.frame_set(12)
+    bent = live.live_colours(fur)[::per, :3].sum(axis=1)
+    away = (facing > 0.3) & (_root_normals_drawn(mods, fur, body) @ toward < -0.05)
+    assert away.sum() >= 10
+    ambient = 3 * fur.codim.k_ambient * np.mean(fur.codim.color)
+    assert (bent[away] < rest[away] - 0.05).all()
+    np.testing.assert_allclose(
+        bent[away], np.sum(np.float32(fur.codim.k_ambient) * np.float32(fur.codim.color)), atol=2e-3
+    )
+    assert ambient > 0
+
+
+def test_a_surface_that_deforms_without_a_uv_map_is_refused_before_anything_is_made(mods):
+    body = _character("wave")
+    body.data.uv_layers.remove(body.data.uv_layers[0])
+    before = set(bpy.data.objects)
+    with pytest.raises(ValueError, match="no UV map"):
+        mods.fur.make_fur(body, count=50)
+    assert set(bpy.data.objects) == before
+
+
+_PLAY_WITHOUT_CODIM = r"""
+import sys
+import bpy
+import numpy as np
+
+bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
+assert not hasattr(bpy.types.Object, "codim"), "Codim is installed in this Blender"
+scene = bpy.context.scene
+fur = bpy.data.objects[sys.argv[3]]
+out = {}
+for frame in (1, 6, 12):
+    scene.frame_set(frame)
+    data = fur.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    attribute = data.attributes["codim_shading"]
+    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", values)
+    out[f"frame{frame}"] = values.reshape(-1, 4)
+scene.render.filepath = sys.argv[4]
+bpy.ops.render.render(write_still=True)
+np.savez(sys.argv[2], **out)
+"""
+
+
+def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_same_colours(
+    mods, tmp_path, without_codim
+):
+    import test_live_shading as live
+
+    body = _character("armature")
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    with bpy.context.temp_override(active_object=body, object=body, selected_objects=[body]):
+        bpy.ops.codim.add_fur(count=400, length=0.25, segments=3)
+    fur = bpy.context.active_object
+    fur.codim.density = 0.5
+    fur.codim.live = True
+    live._render(scene, tmp_path / "with.png")
+    blend = tmp_path / "character.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    without_codim(
+        _PLAY_WITHOUT_CODIM, blend, tmp_path / "out.npz", fur.name, tmp_path / "without.png", home=tmp_path / "home"
+    )
+    played = np.load(tmp_path / "out.npz")
+    for frame in (1, 6, 12):
+        scene.frame_set(frame)
+        here = live.live_colours(fur)
+        assert np.abs(played[f"frame{frame}"] - here).max() <= live.LEVEL
+    assert np.abs(played["frame1"] - played["frame12"]).max() > 0.05
+    scene.frame_set(12)
+    bpy.ops.render.render(write_still=True)
+    rendered = live._pixels(tmp_path / "with.png")
+    assert rendered[..., :3].max() > 0.1
+    assert np.abs(live._pixels(tmp_path / "without.png") - rendered).max() <= 2 * live.LEVEL
