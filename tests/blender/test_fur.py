@@ -631,7 +631,7 @@ np.savez(sys.argv[2], **out)
 
 
 def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_same_colours(
-    mods, tmp_path, without_codim
+    mods, tmp_path, without_codim, blender_tool
 ):
     import test_live_shading as live
 
@@ -660,3 +660,7 @@ def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_sam
     rendered = live._pixels(tmp_path / "with.png")
     assert rendered[..., :3].max() > 0.1
     assert np.abs(live._pixels(tmp_path / "without.png") - rendered).max() <= 2 * live.LEVEL
+    # the command line (./codim render) lights the frame the same way
+    done = blender_tool("-c", "codim", "render", blend.name, "--frames", "12", "--output", "cli_####.png", cwd=tmp_path)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert np.abs(live._pixels(tmp_path / "cli_0012.png") - rendered).max() <= 2 * live.LEVEL
