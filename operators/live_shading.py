@@ -575,13 +575,26 @@ def _on_frame_change(scene, depsgraph=None):
 @persistent
 def _on_load(*_args):
     _cameras.clear()
+    _stacks.clear()
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
                 node_builder.repair_drivers(tree)
+            for obj in live_objects(scene):
+                _keep_rest_of_older_file(obj)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
+
+
+def _keep_rest_of_older_file(obj):
+    """A live Codim object of 3-space saved before the group compared points with their rest
+    positions keeps its analytic tangents but no ``ndstore.REST``: its data's positions are those
+    they were computed from (hair's are recomputed with theirs by the depsgraph handler)."""
+    attributes = obj.data.attributes
+    if obj.library is None and ndstore.REST not in attributes and ndstore.TANGENT.format(0) in attributes:
+        if _analytic(obj) and view_nodes.modifier(obj) is None:
+            _keep_rest(obj.data)
 
 
 class CODIM_OT_live_move_last(bpy.types.Operator):

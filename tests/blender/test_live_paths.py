@@ -202,3 +202,23 @@ def test_fur_gets_a_deformer_added_later_before_its_shading(mods, drawn):
     assert names[-1] == "Codim Shading" and "Deform" in names
     assert _choice(drawn, fur).all()
     assert_close(live_colours(fur), baked(mods, fur))
+
+
+def test_a_live_torus_saved_before_rest_positions_keeps_its_analytic_frames(mods, drawn, tmp_path):
+    """A file saved by the version before: the torus's kept tangents, no rest positions; on
+    opening it the group lights the analytic frames again (not the drawn normals)."""
+    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    _camera()
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    torus.codim.k_specular = 0.3
+    torus.codim.live = True
+    name = torus.name
+    torus.data.attributes.remove(torus.data.attributes["codim_rest"])
+    assert _choice(drawn, torus).all()  # without them it lights what is drawn
+    path = tmp_path / "older.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    torus = bpy.data.objects[name]
+    assert not _choice(drawn, torus).any()
+    assert_close(live_colours(torus), baked(mods, torus))
