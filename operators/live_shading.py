@@ -590,11 +590,13 @@ def _on_load(*_args):
 def _keep_rest_of_older_file(obj):
     """A live Codim object of 3-space saved before the group compared points with their rest
     positions keeps its analytic tangents but no ``ndstore.REST``: its data's positions are those
-    they were computed from (hair's are recomputed with theirs by the depsgraph handler)."""
+    they were computed from; hair's tangents are computed again with theirs."""
     attributes = obj.data.attributes
     if obj.library is None and ndstore.REST not in attributes and ndstore.TANGENT.format(0) in attributes:
         if _analytic(obj) and view_nodes.modifier(obj) is None:
             _keep_rest(obj.data)
+        elif _strands(obj) and not view_nodes.draws_fibre_tangents(obj) and obj.mode == "OBJECT":
+            keep_strand_tangents(obj)
 
 
 class CODIM_OT_live_move_last(bpy.types.Operator):

@@ -222,3 +222,16 @@ def test_a_live_torus_saved_before_rest_positions_keeps_its_analytic_frames(mods
     torus = bpy.data.objects[name]
     assert not _choice(drawn, torus).any()
     assert_close(live_colours(torus), baked(mods, torus))
+
+
+def test_fur_saved_before_rest_positions_keeps_its_stored_frames(mods, drawn, tmp_path):
+    _, fur = _fur()
+    name = fur.name
+    fur.data.attributes.remove(fur.data.attributes["codim_rest"])
+    assert _choice(drawn, fur).all()
+    path = tmp_path / "older.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    fur = bpy.data.objects[name]
+    assert not _choice(drawn, fur).any()
+    assert_close(live_colours(fur), baked(mods, fur))
