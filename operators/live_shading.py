@@ -186,9 +186,10 @@ def keep_strand_tangents(obj, positions=None, crc=None):
 
 def _check_strand_tangents(obj, data_changed):
     """Keep ``obj``'s strand tangents in step with its positions: recomputed when they changed
-    (``data_changed``: the depsgraph reported its data) or were never computed in this session
-    (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
-    them, so Blender's own curve tangents stand in until the object is back in Object Mode."""
+        (``data_changed``: the depsgraph reported its data) or were never computed in this session
+        (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
+        them, so the group's polyline tangents of the drawn points stand in (it sees them off their rest
+    positions) until the object is back in Object Mode."""
     uid = obj.data.session_uid
     if (uid in _kept and not data_changed) or not len(obj.data.curves):
         return

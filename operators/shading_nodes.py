@@ -17,10 +17,12 @@ the choice is a Switch on one value at the sum's inputs, which Geometry Nodes ev
 it does the switches on Fibre, Specular and the coat. A surface's frame is Blender's vertex normal,
 or for Codim objects the cross product of the pushed-forward analytic tangents kept as
 ``ndstore.TANGENT`` (turned outward by the vertex normal, MODEL.md eq. 6b); a fibre's a kept tangent (analytic,
-or the bake's polyline tangent of hair drawn as its data) or Blender's curve tangent. Fur is
+or the bake's polyline tangent of hair drawn as its data) or, wherever the points it receives moved
+from where those were computed (``ndstore.REST``), the same polyline tangent of the drawn points. Fur is
 conditioned and attenuated by its stored root normals and coat depths, or, for hair from Blender's
-own hair node groups and fur changed by modifiers, by the surface's vertex normals sampled at
-``surface_uv_coordinate`` and the strand's height above its root's tangent plane.
+own hair node groups and fur whose points moved, by the surface's vertex normals at each root
+(Codim fur: by the triangle and weights it was grown at, :func:`_indexed_normal`; other hair: at
+``surface_uv_coordinate``) and the strand's height above its root's tangent plane.
 
 :func:`ensure_group` builds a scene's groups for its lamps (``scene_data.lamps``) whenever they
 change (names and types), always into new groups that replace the old ones only once complete: a
@@ -164,8 +166,8 @@ def _surface_frame(b, g, similar, M, NM, kept):
 def _fibre_frame(b, g, similar, M, kept):
     """Unit tangents: the ones Codim keeps (``ndstore.TANGENT``: the analytic tangents of its n-D
     curves, or the bake's polyline tangents of hair drawn as its data, kept in step by
-    ``live_shading``), or Blender's curve tangents for hair that modifiers make or change (the
-    chord bisector, the bake's central difference wherever points are evenly spaced)."""
+    ``live_shading``) where ``kept`` (the points are where they were computed), else the bake's
+    polyline tangents of the drawn points (:func:`_strand_tangent`)."""
     with b.frame("fibre: the unit tangent f = t"):
         curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)
         tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
