@@ -102,21 +102,58 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
+_stacks = {}
+"""Object (``session_uid``) -> the ``persistent_uid`` of each of its modifiers when last seen."""
+
+
+def _remember_stack(obj):
+    _stacks[obj.session_uid] = frozenset(m.persistent_uid for m in obj.modifiers)
+
+
+def keep_order(obj):
+    """After the user added a modifier to the live ``obj`` (Blender adds it last, after Codim's
+    Shading, where it would change what is drawn after it was lit): Codim's Shading last again, and
+    its View first. A stack the user reorders without adding is left as it is (the panel says when
+    Codim's Shading is not last, with the button). Returns whether it moved a modifier."""
+    before = _stacks.get(obj.session_uid)
+    _remember_stack(obj)
+    if before is None or _stacks[obj.session_uid] <= before:
+        return False
+    moved = not is_last(obj)
+    move_last(obj)
+    view = view_nodes.modifier(obj)
+    if view is not None and obj.modifiers[0] != view:
+        obj.modifiers.move(list(obj.modifiers).index(view), 0)
+        moved = True
+    return moved
+
+
 def _lit(obj):
-    """What live shading lights ``obj`` as: the bake's :func:`subject.subject`, in 3-space, with
-    the cheap answer to whether what is drawn differs from the data (``subject.may_deform``)."""
-    return subject.subject(obj, space="PROJECTED")
+    """What live shading lights ``obj`` as while it is drawn as its data: the bake's
+    :func:`subject.subject` in 3-space, undeformed. Whether it is drawn as its data is the
+    group's to decide (``shading_nodes._as_data``, from the points it receives, against
+    ``ndstore.REST``), never Python's from the list of modifiers."""
+    return subject.subject(obj, deformed=False, space="PROJECTED")
 
 
 def _analytic(obj):
-    """Whether ``obj`` is lit with Codim's analytic frames: a Codim curve or surface drawn as its
-    data (deformed or generated, it is lit with the frames of what is drawn, as the bake does)."""
+    """Whether ``obj`` is lit with Codim's analytic frames while drawn as its data: a Codim curve or
+    surface (deformed or generated, the group lights it with the frames of what is drawn, as the
+    bake does)."""
     return _lit(obj).frames == subject.ANALYTIC
 
 
 def _strands(obj):
-    """Whether ``obj`` is hair drawn as its data, whose fibre tangents live shading keeps."""
+    """Whether ``obj`` is hair, whose fibre tangents live shading keeps for while it is drawn as its data."""
     return _lit(obj).frames == subject.KEPT
+
+
+def _keep_rest(data, positions=None):
+    """Keep the positions the kept tangents were computed from (``ndstore.REST``), which the group
+    compares with the points it receives."""
+    if positions is None:
+        positions = ndstore.read_positions(data)
+    ndstore.write_attribute(data, ndstore.REST, positions, "FLOAT_VECTOR")
 
 
 _kept = {}
@@ -131,6 +168,9 @@ def keep_strand_tangents(obj, positions=None, crc=None):
     an 8-bit level. ``positions`` and their ``crc`` when the caller has them. Returns whether
     they were kept."""
     data = obj.data
+    if not len(data.curves):  # hair that modifiers make (Blender's hair node groups): nothing to keep
+        _kept[data.session_uid] = None
+        return False
     if positions is None:
         positions = ndstore.read_positions(data)
     if crc is None:
@@ -141,6 +181,7 @@ def keep_strand_tangents(obj, positions=None, crc=None):
         _kept[data.session_uid] = None
         return False
     ndstore.write_attribute(data, ndstore.TANGENT.format(0), tangent[:, 0], "FLOAT_VECTOR")
+    _keep_rest(data, positions)
     data.update_tag()  # 4.2 does not re-evaluate for an attribute written from a handler alone
     _kept[data.session_uid] = crc
     return True
@@ -148,11 +189,12 @@ def keep_strand_tangents(obj, positions=None, crc=None):
 
 def _check_strand_tangents(obj, data_changed):
     """Keep ``obj``'s strand tangents in step with its positions: recomputed when they changed
-    (``data_changed``: the depsgraph reported its data) or were never computed in this session
-    (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
-    them, so Blender's own curve tangents stand in until the object is back in Object Mode."""
+        (``data_changed``: the depsgraph reported its data) or were never computed in this session
+        (a file just opened, an undo), in Object Mode; in Edit or Sculpt Mode a stroke would wait for
+        them, so the group's polyline tangents of the drawn points stand in (it sees them off their rest
+    positions) until the object is back in Object Mode."""
     uid = obj.data.session_uid
-    if uid in _kept and not data_changed:
+    if (uid in _kept and not data_changed) or not len(obj.data.curves):
         return
     positions = ndstore.read_positions(obj.data)
     crc = zlib.crc32(positions)
@@ -165,21 +207,19 @@ def _check_strand_tangents(obj, data_changed):
 
 
 def _kept_frame(obj):
-    """Whether the modifier lights ``obj`` with the tangents Codim keeps: Codim's analytic ones,
-    or the strand tangents of hair whose positions they were computed from."""
+    """Whether ``obj`` has tangents Codim keeps (Codim's analytic ones, hair's polyline tangents),
+    which the group uses wherever the points it receives are those they were computed from
+    (``ndstore.REST``; a note, not a choice: the group makes that)."""
     if _analytic(obj) or (_strands(obj) and view_nodes.draws_fibre_tangents(obj)):
         return True  # n-D fur: its View modifier stores the strands' polyline tangents
-    return (
-        _strands(obj)
-        and _kept.get(obj.data.session_uid) is not None
-        and ndstore.TANGENT.format(0) in obj.data.attributes
-    )
+    return _strands(obj) and ndstore.TANGENT.format(0) in obj.data.attributes
 
 
 def _root_normals(obj):
-    """Where fibres find their root normals (``subject.Subject.roots``): the stored ones of Codim
-    fur drawn as it is (exact, also for n-D fur), else the surface sampled at
-    ``surface_uv_coordinate`` (Blender's own hair, and fur changed by modifiers), else none."""
+    """What fibres have for root normals (``subject.Subject.roots`` drawn as its data): the stored
+    ones of Codim fur (exact, also for n-D fur; the group samples the surface instead wherever the
+    points it receives moved), the surface sampled at ``surface_uv_coordinate`` (Blender's own
+    hair), or none."""
     return _lit(obj).roots
 
 
@@ -289,11 +329,13 @@ def enable(obj, scene):
         pass  # the View modifier draws the tangents
     elif _analytic(obj):
         ndview.write_tangents(obj)
+        _keep_rest(obj.data)
     elif _strands(obj):
         keep_strand_tangents(obj)
     mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = group(scene)
     move_last(obj)
+    _remember_stack(obj)
     _show_attribute(obj)
     if not materials.has_display_material(obj):
         materials.ensure_display_material(obj)
@@ -314,8 +356,8 @@ def disable(obj):
         _sync_view(obj)
     _kept.pop(obj.data.session_uid, None)
     attributes = obj.data.attributes
-    for j in range(2):
-        attribute = attributes.get(ndstore.TANGENT.format(j))
+    for name in (ndstore.TANGENT.format(0), ndstore.TANGENT.format(1), ndstore.REST):
+        attribute = attributes.get(name)
         if attribute is not None:
             attributes.remove(attribute)
 
@@ -507,6 +549,11 @@ def problems(obj, scene):
             f"The lamps of collection instance {names} light the bake, not Live: "
             "Object > Apply > Make Instances Real to light it live"
         )
+    if obj.codim.space == "AMBIENT" and subject.may_deform(obj):
+        found.append(
+            f"Lit in n-space from its n-D coordinates (as the bake lights it): {subject.what_changes(obj)} "
+            "what is drawn, which is not lit; set Lit In to 3-Space to light what is drawn"
+        )
     if scene.camera is None and obj.codim.space == "PROJECTED":
         attributes = obj.data.attributes
         coat = obj.type == "CURVES" and ndstore.ROOT_NORMAL in attributes and ndstore.COAT_DEPTH in attributes
@@ -589,6 +636,7 @@ def _on_depsgraph_update(scene, depsgraph):
             if obj.type not in {"MESH", "CURVES"} or obj.library:
                 continue  # linked objects cannot be changed here
             if is_live(obj):
+                keep_order(obj)
                 if _strands(obj) and not view_nodes.draws_fibre_tangents(obj):
                     _check_strand_tangents(obj, obj.data in changed)
                 sync(obj, scene)
@@ -610,16 +658,30 @@ def _on_frame_change(scene, depsgraph=None):
 def _on_load(*_args):
     _cameras.clear()
     _lamps_of.clear()
+    _stacks.clear()
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
                 node_builder.repair_drivers(tree)
-            for obj in live_objects(scene):  # files saved before the settings drove the inputs
-                if obj.library is None:
+            for obj in live_objects(scene):
+                _keep_rest_of_older_file(obj)
+                if obj.library is None:  # files saved before the settings drove the inputs
                     sync(obj, scene)
         except Exception as error:
             print(f"Codim: updating live shading failed: {error}")
+
+
+def _keep_rest_of_older_file(obj):
+    """A live Codim object of 3-space saved before the group compared points with their rest
+    positions keeps its analytic tangents but no ``ndstore.REST``: its data's positions are those
+    they were computed from; hair's tangents are computed again with theirs."""
+    attributes = obj.data.attributes
+    if obj.library is None and ndstore.REST not in attributes and ndstore.TANGENT.format(0) in attributes:
+        if _analytic(obj) and view_nodes.modifier(obj) is None:
+            _keep_rest(obj.data)
+        elif _strands(obj) and not view_nodes.draws_fibre_tangents(obj) and obj.mode == "OBJECT":
+            keep_strand_tangents(obj)
 
 
 class CODIM_OT_live_move_last(bpy.types.Operator):

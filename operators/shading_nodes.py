@@ -17,10 +17,12 @@ the choice is a Switch on one value at the sum's inputs, which Geometry Nodes ev
 it does the switches on Fibre, Specular and the coat. A surface's frame is Blender's vertex normal,
 or for Codim objects the cross product of the pushed-forward analytic tangents kept as
 ``ndstore.TANGENT`` (turned outward by the vertex normal, MODEL.md eq. 6b); a fibre's a kept tangent (analytic,
-or the bake's polyline tangent of hair drawn as its data) or Blender's curve tangent. Fur is
+or the bake's polyline tangent of hair drawn as its data) or, wherever the points it receives moved
+from where those were computed (``ndstore.REST``), the same polyline tangent of the drawn points. Fur is
 conditioned and attenuated by its stored root normals and coat depths, or, for hair from Blender's
-own hair node groups and fur changed by modifiers, by the surface's vertex normals sampled at
-``surface_uv_coordinate`` and the strand's height above its root's tangent plane.
+own hair node groups and fur whose points moved, by the surface's vertex normals at each root
+(Codim fur: by the triangle and weights it was grown at, :func:`_indexed_normal`; other hair: at
+``surface_uv_coordinate``) and the strand's height above its root's tangent plane.
 
 :func:`ensure_group` builds a scene's groups for its lamps (``scene_data.lamps``) whenever they
 change (names and types), always into new groups that replace the old ones only once complete: a
@@ -82,7 +84,7 @@ _NSPACE = (NSPACE, "BOOLEAN", False, "Lit in n-space: keep the colour the Codim 
 
 _GEOMETRY = ("Geometry", "GEOMETRY", None)
 _SUM_INPUTS = (_GEOMETRY, *INPUTS, ("Fibre", "BOOLEAN", False, "Light the curves (fibres), not the mesh"))
-_SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)),)
+_SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)), ("Drawn Frames", "BOOLEAN", False))
 _Z = (0.0, 0.0, 1.0)
 
 
@@ -122,7 +124,24 @@ def _in_space(b, similar, matrix, value, unit=False, point=False):
     return b.select(similar, b.unit(world) if unit else world, value)
 
 
-def _surface_frame(b, g, similar, M, NM):
+def _as_data(b, g):
+    """Whether the points the group receives are those the kept frames were computed from: every
+    point at its stored rest position (``ndstore.REST``, bitwise, as the bake compares what is
+    drawn with the data), found in one pass (the largest squared distance). A single value, so
+    the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
+    point keep the fast path, any that moves one lights what is drawn; viewport and render each
+    decide on what they evaluate."""
+    with b.frame("drawn as its data: every P at its rest position"):
+        rest = b.attribute(ndstore.REST)
+        offset = b.vsub(b.node("GeometryNodeInputPosition").outputs[0], rest)
+        largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
+        b.set(largest.inputs["Geometry"], g["Geometry"])
+        # a single value (a field would switch per point, evaluating both branches): no rest, moved
+        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), 1.0, b.dot(offset, offset)))
+        return b.name(b.logical_not(b.greater(b.output(largest, "Max"), 0.0)), "as its data")
+
+
+def _surface_frame(b, g, similar, M, NM, kept):
     """Unit outward normals: Blender's vertex normals m, or for Codim objects the kept analytic
     tangents' c = t_0 x t_1 turned outward as ``frames.outward_normals`` turns the bake's (MODEL.md
     eq. 6b: to m's side where m says it clearly, else to the side most of the surface takes; m
@@ -141,21 +160,84 @@ def _surface_frame(b, g, similar, M, NM):
         clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
         side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), clear, most)
         analytic = b.select(fold, b.vscale(unit, side), m)
-        return b.name(b.select(g["Analytic Frame"], m, analytic), "n")
+        return b.name(b.select(kept, m, analytic), "n")
 
 
-def _fibre_frame(b, g, similar, M):
+def _fibre_frame(b, g, similar, M, kept):
     """Unit tangents: the ones Codim keeps (``ndstore.TANGENT``: the analytic tangents of its n-D
     curves, or the bake's polyline tangents of hair drawn as its data, kept in step by
-    ``live_shading``), or Blender's curve tangents for hair that modifiers make or change (the
-    chord bisector, the bake's central difference wherever points are evenly spaced)."""
+    ``live_shading``) where ``kept`` (the points are where they were computed), else the bake's
+    polyline tangents of the drawn points (:func:`_strand_tangent`)."""
     with b.frame("fibre: the unit tangent f = t"):
-        curve = _in_space(b, similar, M, b.node("GeometryNodeInputTangent").outputs[0], unit=True)
-        kept = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
-        return b.name(b.select(g["Analytic Frame"], curve, kept), "t")
+        curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)
+        tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
+        return b.name(b.select(kept, curve, tangent), "t")
 
 
-def _roots(b, g, similar, M, NM, to_space, length, P):
+def _strand_tangent(b):
+    """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
+    chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
+    the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
+    no evaluated curve."""
+    with b.frame("fibre: chord-length central difference of the drawn points"):
+        P = b.node("GeometryNodeInputPosition").outputs[0]
+        index = b.node("GeometryNodeInputIndex").outputs[0]
+        curve = b.node("GeometryNodeCurveOfPoint")
+        i = b.output(curve, "Index in Curve")
+        total = b.output(
+            b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))]), "Total"
+        )
+        first = b.sub(index, i)
+        cyclic = b.attribute("cyclic", "BOOLEAN")
+        after = b.select(b.greater(b.sub(total, 1.0), i), b.select(cyclic, i, 0.0), b.add(i, 1.0))
+        before = b.select(b.greater(i, 0.0), b.select(cyclic, i, b.sub(total, 1.0)), b.sub(i, 1.0))
+        ends = []
+        for offset in (after, before):
+            at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
+            b.set(at.inputs["Index"], b.add(first, offset))
+            b.set(at.inputs["Value"], P)
+            ends.append(at.outputs[0])
+        f, back = b.vsub(ends[0], P), b.vsub(P, ends[1])
+        ff, bb = b.dot(f, f), b.dot(back, back)
+        central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
+        inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
+        return b.unit(b.name(b.select(inside, b.vadd(f, back), central), "h_b e_f + h_f e_b"))
+
+
+def _indexed_normal(b, g, surface, normal):
+    """The surface's vertex ``normal`` (a field on its points) at each root, by the triangle's
+    vertices and barycentric weights stored at growth (``ndstore.ROOT_VERTEX``, ``ROOT_WEIGHTS``),
+    once per strand, and whether it applies: stored, and the surface's evaluated mesh still has the
+    vertices it was grown on (deformed, not remeshed)."""
+    with b.frame("fur: the root normal by the root's triangle and weights"):
+        geometry = b.output(surface, "Geometry")
+        weights = b.separate(b.attribute(ndstore.ROOT_WEIGHTS))
+        total = (0.0, 0.0, 0.0)
+        for j, w in enumerate(weights):
+            at = b.node("GeometryNodeSampleIndex", data_type="FLOAT_VECTOR", domain="POINT")
+            b.set(at.inputs["Geometry"], geometry)
+            b.set(b.input(at, "Value"), normal)
+            b.set(at.inputs["Index"], b.attribute(ndstore.ROOT_VERTEX.format(j), "INT"))
+            total = b.vadd(total, b.vscale(b.output(at, "Value"), w))
+        per_strand = b.node("GeometryNodeFieldOnDomain", [(0, total)], domain="CURVE", data_type="FLOAT_VECTOR")
+        same = True
+        for name, counted, component in (
+            (ndstore.SURFACE_POINTS, geometry, "MESH"),
+            (ndstore.STRANDS, g["Geometry"], "CURVE"),
+        ):
+            size = b.node("GeometryNodeAttributeDomainSize", [(0, counted)], component=component)
+            first = b.node("GeometryNodeSampleIndex", data_type="INT", domain="CURVE")
+            b.set(first.inputs["Geometry"], g["Geometry"])
+            b.set(b.input(first, "Value"), b.attribute(name, "INT"))  # 0 on hair grown otherwise
+            count = b.output(size, "Point Count" if component == "MESH" else "Spline Count")
+            same = b.logical_and(same, b.equal(count, b.output(first, "Value")))
+        kept = b.node("GeometryNodeSampleIndex", data_type="BOOLEAN", domain="CURVE")
+        b.set(kept.inputs["Geometry"], g["Geometry"])
+        b.set(b.input(kept, "Value"), b.exists(ndstore.ROOT_WEIGHTS))  # one value, not a field
+        return per_strand.outputs[0], b.logical_and(same, b.output(kept, "Value"))
+
+
+def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
     """Root normals n (unit) and coat depths h (world lengths) of fibres, stored with Codim fur or
     sampled on the surface at ``surface_uv_coordinate``. A stored depth is a displacement along the
     stored normal: in world space it scales by the length of that normal through M (the bake's
@@ -180,9 +262,13 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
         b.set(sample.inputs["Value"], vertex_normal)
         b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
         b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
+        by_uv = b.node("GeometryNodeFieldOnDomain", [(0, b.output(sample, "Value"))], domain="CURVE")
+        by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
+        indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
+        found = b.select(grown_here, by_uv.outputs[0], indexed)
         surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
         to_here = b.select(similar, surface_normal_matrix, b.matmul(to_space, surface_normal_matrix))
-        sampled_normal = b.unit(b.transform_direction(to_here, b.output(sample, "Value")))
+        sampled_normal = b.unit(b.transform_direction(to_here, found))
         curve = b.node("GeometryNodeCurveOfPoint")
         points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
         last = b.sub(b.sub(b.output(points, "Total"), 1.0), b.output(curve, "Index in Curve"))
@@ -191,7 +277,12 @@ def _roots(b, g, similar, M, NM, to_space, length, P):
         b.set(tip.inputs["Value"], P)
         sampled_depth = b.mul(b.maximum(b.dot(b.vsub(tip.outputs[0], P), sampled_normal), 0.0), length)
 
-        on_surface = b.equal(g["Root Normals"], float(ROOT_SURFACE))
+        # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
+        size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
+        attached = b.greater(b.output(size, "Point Count"), 0.0)
+        stored = b.equal(g["Root Normals"], float(ROOT_STORED))
+        moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
+        on_surface = b.logical_or(b.equal(g["Root Normals"], float(ROOT_SURFACE)), moved)
         normal = b.name(b.select(on_surface, stored_normal, sampled_normal), "n")
         return normal, b.name(b.select(on_surface, stored_depth, sampled_depth), "h")
 
@@ -257,8 +348,10 @@ def _sum(scene, lamps):
         similar, to_space, NM, length = _space(b, M)
         with b.frame("P: the points"):
             P = b.name(_in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P")
-        f = b.select(fibre, _surface_frame(b, g, similar, M, NM), _fibre_frame(b, g, similar, M))
-        n, h = _roots(b, g, similar, M, NM, to_space, length, P)
+        as_data = _as_data(b, g)
+        kept = b.name(b.logical_and(g["Analytic Frame"], as_data), "kept frames")
+        f = b.select(fibre, _surface_frame(b, g, similar, M, NM, kept), _fibre_frame(b, g, similar, M, kept))
+        n, h = _roots(b, g, similar, M, NM, to_space, length, P, as_data)
         v = _view(b, scene, to_space, P)
         # each lamp's Object Info and drivers are made in the Lamps group that lights with it
         found = [lambda b, lamp=lamp: _lamp(b, lamp) for lamp in lamps] or [lambda b: _default_lamp(b, scene)]
@@ -282,7 +375,9 @@ def _sum(scene, lamps):
             centre=centre,
             self_shadowing=g["Self-Shadowing"],
         )
-        return {"Colour": colour}
+        stored_roots = b.logical_and(fibre, b.equal(g["Root Normals"], float(ROOT_STORED)))
+        drawn = b.logical_not(b.logical_and(as_data, b.logical_or(kept, stored_roots)))
+        return {"Colour": colour, "Drawn Frames": drawn}
 
     return function
 
@@ -306,7 +401,11 @@ def _shading(sum_tree):
                 store.domain = "POINT"
                 b.set(store.inputs["Name"], ndstore.SHADING)
                 b.set(b.input(store, "Value"), node.outputs["Colour"])
-                b.set(join.inputs[0], store.outputs[0])
+                choice = b.node("GeometryNodeStoreNamedAttribute", [(0, store.outputs[0])], data_type="BOOLEAN")
+                choice.domain = "POINT"
+                b.set(choice.inputs["Name"], ndstore.DRAWN_FRAMES)
+                b.set(b.input(choice, "Value"), node.outputs["Drawn Frames"])
+                b.set(join.inputs[0], choice.outputs[0])
         for other in parts.outputs:
             if other.name not in {"Mesh", "Curve"} and other.enabled:
                 b.set(join.inputs[0], other)

@@ -363,6 +363,8 @@ def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
     bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
     fur = bpy.context.active_object
     _nodes_modifier(fur, _offset)
+    # hair grown otherwise (no root triangles kept at growth) finds its roots by their UV
+    fur.data.attributes.remove(fur.data.attributes["codim_root_weights"])
     uv = fur.data.attributes["surface_uv_coordinate"]
     off = np.empty(len(uv.data) * 2, dtype=np.float32)
     uv.data.foreach_get("vector", off)
@@ -438,7 +440,7 @@ def _uneven_strands(count=60, seed=3):
     return _link(bpy.data.objects.new("Uneven", curves))
 
 
-def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
+def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods, drawn):
     _lamp("SUN", rotation=(1.1, 0.3, 0.2))
     _camera()
     obj = _uneven_strands()
@@ -446,7 +448,7 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     obj.codim.live = True
     live = live_colours(obj)
     assert_close(live, baked(mods, obj))
-    assert mods.live_shading.inputs(obj)["Analytic Frame"]  # the kept tangents are in use
+    assert not drawn.attribute(obj, "codim_drawn_frames").any()  # the kept tangents are in use
     # an edit of the points in Object Mode: the kept tangents follow on the next update
     position = obj.data.attributes["position"]
     points = np.empty(len(position.data) * 3, dtype=np.float32)
@@ -467,10 +469,10 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods):
     position.data.foreach_set("vector", points.ravel())
     obj.data.update_tag()
     bpy.context.view_layer.update()
-    assert not mods.live_shading.inputs(obj)["Analytic Frame"]
+    assert drawn.attribute(obj, "codim_drawn_frames").all()  # the group sees points off their rest
     bpy.ops.object.mode_set(mode="OBJECT")
     bpy.context.view_layer.update()
-    assert mods.live_shading.inputs(obj)["Analytic Frame"]
+    assert not drawn.attribute(obj, "codim_drawn_frames").any()
     assert_close(live_colours(obj), baked(mods, obj))
 
 
@@ -602,10 +604,13 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         assert_close(live_colours(clifford), baked(mods, clifford))
 
 
-def test_a_modifier_added_after_it_is_reported_and_moved_last(mods):
+def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
     obj = _sphere()
     obj.codim.live = True
     obj.modifiers.new("Later", "SIMPLE_DEFORM")
+    bpy.context.view_layer.update()  # a modifier added goes before it (test_live_paths)
+    obj.modifiers.move(1, 0)
+    bpy.context.view_layer.update()
     assert not mods.live_shading.is_last(obj)
     with bpy.context.temp_override(active_object=obj, object=obj):
         assert bpy.ops.codim.live_move_last() == {"FINISHED"}
