@@ -7,9 +7,9 @@ registers the submodules in order and unregisters them in reverse. Operators sta
 Blender data into numpy arrays, call one function of ``codim_addon`` and write the result back.
 """
 
-from . import add, auto_rebake, bake, cli, export, fur, live_shading, ndview, panel, properties
+from . import add, auto_rebake, bake, cli, export, fur, live_shading, ndview, panel, plain_render, properties
 
-_modules = (properties, ndview, add, bake, export, fur, auto_rebake, live_shading, panel, cli)
+_modules = (properties, ndview, add, bake, export, fur, auto_rebake, live_shading, panel, plain_render, cli)
 """The submodules that register something, in order; the others (ndstore, objects, scene_data,
 materials, quality, shading_nodes, handlers, checks) hold plain functions."""
 

@@ -4,8 +4,10 @@
 bpy wheel). ``bake`` opens the file, bakes the named (or all) Codim objects, optionally at one
 frame, and saves a copy to ``--output`` (the input is never written unless ``--output`` names it);
 ``render`` renders a frame range, baking every frame, to files named from a ``####`` pattern;
-``info`` lists the Codim objects. One progress line per object or frame goes to stdout, errors to
-stderr. Exit status: 0 done, 1 a user error (missing file, not a .blend, unknown object, failed
+``info`` lists the Codim objects and, per object, whether a Blender without Codim renders it right
+(``plain_render``); ``info --json`` prints the same as one JSON document (README "Command line" gives
+its schema) and nothing else on stdout. One progress line per object or frame goes to stdout,
+errors to stderr. Exit status: 0 done, 1 a user error (missing file, not a .blend, unknown object, failed
 bake or render, an output that cannot be written), 2 bad usage; never a Python traceback.
 
 Paths take the forms Blender takes: absolute, relative to the folder the command was started in
@@ -19,23 +21,27 @@ and leaves Live on, ``render`` lets them shade themselves. Inputs may be Blender
 (``.blend1``, ``.blend2``...); a ``render --output`` without an extension gets the file's format's.
 
 Render farms: ``render`` writes each frame to a name that depends only on the pattern and the frame
-number (``frame_####.png`` -> ``frame_0007.png``), so a manager can split a range into chunks, each
-with its own ``--frames A-B``; chunks never write each other's files. The job definitions Codim ships
+number (``frame_####.png`` -> ``frame_0007.png``, ``-1`` -> ``frame_-0001.png`` as Blender names
+pre-roll frames), so a manager can split a range into chunks, each with its own ``--frames``
+(Blender's and the farms' list syntax: ``1-10``, ``-5--1``, ``1,3,5..7``, ``1-9:2``); chunks never
+write each other's files. The job definitions Codim ships
 (``farm/``, README "Render farms") run plain Blender instead, which renders live and baked objects
 without Codim installed.
 """
 
 import argparse
 import contextlib
+import json
 import os
 import re
 import sys
+import tempfile
 import time
 
 import bpy
 
 from . import auto_rebake as live
-from . import bake, live_shading, ndstore, scene_data, shown
+from . import bake, live_shading, ndstore, plain_render, scene_data, shown
 from . import objects as blender_objects
 
 PROG = "blender -c codim"
@@ -77,7 +83,11 @@ def _parser():
     )
     render.add_argument("blend", help="the .blend file to read (never written)")
     render.add_argument(
-        "--frames", required=True, type=_frame_range, help="frame range A-B (inclusive) or a single frame N"
+        "--frames",
+        required=True,
+        type=frame_list,
+        help="the frames: N, A-B or A..B (inclusive), A-B:S (every S-th), comma lists of these; negative frames "
+        "(pre-roll) too: -5--1, -2..3",
     )
     render.add_argument(
         "--output",
@@ -85,6 +95,11 @@ def _parser():
         required=True,
         help="file name pattern; the run of # becomes the zero-padded frame number, e.g. out/frame_####.png "
         "(without an extension, out/frame_####, Blender adds the file's format's)",
+    )
+    render.add_argument(
+        "--format",
+        choices=sorted(set(_FORMATS.values())),
+        help="image format when --output has no extension (default: the file's own)",
     )
     render.add_argument("--samples", type=_positive, help="render samples (Cycles and EEVEE)")
     render.add_argument("--scene", help="scene name (default: the file's active scene)")
@@ -96,18 +111,43 @@ def _parser():
     )
     info.add_argument("blend", help="the .blend file to read")
     info.add_argument("--scene", help="scene name (default: the file's active scene)")
+    info.add_argument("--json", action="store_true", help="print one JSON document (schema: README) and nothing else")
     return parser
 
 
-def _frame_range(text):
-    match = re.fullmatch(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+)\s*)?", text)
-    if not match:
-        raise argparse.ArgumentTypeError(f"expected A-B or N, got {text!r}")
-    start = int(match.group(1))
-    end = int(match.group(2)) if match.group(2) is not None else start
-    if end < start:
-        raise argparse.ArgumentTypeError(f"the range {text!r} ends before it starts")
-    return start, end
+_PART = re.compile(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+)\s*(?::\s*(\d+)\s*)?)?")
+
+
+def frame_list(text):
+    """The frames ``text`` names, in order, each once: comma-separated parts ``N``, ``A-B`` or
+    ``A..B`` (inclusive; Blender's ``-f`` and the farms' forms) and ``A-B:S`` (every S-th from A, as
+    Open Job Description writes steps); negative frames too (``-5--1``, ``-2..3``)."""
+    frames = []
+    for part in text.split(","):
+        match = _PART.fullmatch(part)
+        if not match:
+            raise argparse.ArgumentTypeError(f"expected frames like 1-10, -5--1 or 1,3,5..7, got {text!r}")
+        start = int(match.group(1))
+        end = int(match.group(2)) if match.group(2) is not None else start
+        step = int(match.group(3) or 1)
+        if end < start:
+            raise argparse.ArgumentTypeError(f"the range {part.strip()!r} ends before it starts")
+        if step < 1:
+            raise argparse.ArgumentTypeError(f"the step of {part.strip()!r} must be at least 1")
+        frames.extend(range(start, end + 1, step))
+    return list(dict.fromkeys(frames))
+
+
+def frames_text(frames):
+    """``frames`` written short, runs of consecutive frames as ``A..B`` (``1..3,7``)."""
+    parts, run = [], [frames[0]]
+    for frame in frames[1:] + [None]:
+        if frame is not None and frame == run[-1] + 1:
+            run.append(frame)
+            continue
+        parts.append(f"{run[0]}..{run[-1]}" if len(run) > 1 else f"{run[0]}")
+        run = [frame]
+    return ",".join(parts)
 
 
 def _positive(text):
@@ -120,19 +160,25 @@ def _positive(text):
     return value
 
 
+def frame_number(frame, digits):
+    """``frame`` as Blender writes it for a run of ``digits`` '#' (C's ``%.*d``: the digits padded,
+    a minus sign before them: -1 -> ``-0001``)."""
+    return f"{'-' if frame < 0 else ''}{abs(frame):0{digits}d}"
+
+
 def frame_filename(pattern, frame):
     """The file a frame renders to: the last run of '#' in ``pattern`` replaced by the frame number
-    zero-padded to its length (``frame_####.png``, 7 -> ``frame_0007.png``); without '#', ``_####``
-    goes before the extension."""
+    zero-padded to its length (``frame_####.png``, 7 -> ``frame_0007.png``, -1 -> ``frame_-0001.png``);
+    without '#', ``_####`` goes before the extension."""
     directory, name = os.path.split(pattern)
     runs = list(re.finditer(r"#+", name))
     if runs:
         run = runs[-1]
-        number = f"{frame:0{len(run.group())}d}"
+        number = frame_number(frame, len(run.group()))
         name = name[: run.start()] + number + name[run.end() :]
     else:
         stem, extension = os.path.splitext(name)
-        name = f"{stem}_{frame:04d}{extension}"
+        name = f"{stem}_{frame_number(frame, 4)}{extension}"
     return os.path.join(directory, name)
 
 
@@ -181,22 +227,46 @@ def resolve(text, blend=None):
 
 
 def writable_folder(folder, what):
-    """Raise UserError unless ``folder`` is an existing folder this process can write into."""
+    """Raise UserError unless ``folder`` is an existing folder this process can write a file into
+    (tried with a file of its own: permissions alone do not say it, e.g. /proc as root)."""
     if not os.path.isdir(folder):
         problem = "is a file, not a folder" if os.path.exists(folder) else "does not exist"
         raise UserError(f"the folder of {what} {problem}: {folder}")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise UserError(f"the folder of {what} is not writable: {folder}")
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".codim-write-test-"):
+            pass
+    except OSError as error:
+        raise UserError(f"the folder of {what} cannot hold new files ({error.strerror or error}): {folder}") from None
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr():
+    """Blender's own messages while a file is read (``Read blend: ...``, written by its C code on
+    file descriptor 1) go to stderr: stdout holds the command's output only (``info --json``)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _open(path):
     path = resolve(path)
+    if os.path.isdir(path):
+        raise UserError(f"{path} is a folder, not a .blend file: give the .blend file inside it")
     if not os.path.isfile(path):
         raise UserError(f"no such file: {path}")
     if not re.search(r"\.blend\d*$", path.lower()):  # .blend1, .blend2...: Blender's backups open too
         raise UserError(f"not a .blend file: {path}")
     try:
-        bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
+        with _stdout_to_stderr():
+            bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
     except RuntimeError as error:
         raise UserError(f"could not open {path}: {str(error).strip()}") from None
     return path
@@ -317,24 +387,28 @@ def _cmd_render(args):
     scene = _scene(args.scene)
     if scene.camera is None:
         raise UserError(f"scene {scene.name!r} has no camera to render with")
-    start, end = args.frames
+    frames = args.frames
     pattern = resolve(args.output, path)
-    folder = os.path.dirname(frame_filename(pattern, start))
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"cannot make the folder of --output {folder}: {error.strerror or error}") from None
-    writable_folder(folder, "--output")
-    extension = output_extension(pattern)
+    extension = output_extension(pattern)  # checked before any folder is made
     if extension in _FORMATS:
-        scene.render.image_settings.file_format = _FORMATS[extension]
+        if args.format and args.format != _FORMATS[extension]:
+            raise UserError(f"--format {args.format} and the extension {extension!r} of --output disagree")
+        _set_format(scene, _FORMATS[extension])
     elif extension:
         raise UserError(f"unknown image extension {extension!r}; use one of {', '.join(sorted(_FORMATS))}")
+    elif args.format:
+        _set_format(scene, args.format)
     elif scene.render.is_movie_format:
         raise UserError(
             f"the file renders to a movie ({scene.render.image_settings.file_format}): give --output an "
             f"image extension, one of {', '.join(sorted(_FORMATS))}"
         )
+    folder = os.path.dirname(frame_filename(pattern, frames[0]))
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot make the folder of --output {folder}: {error.strerror or error}") from None
+    writable_folder(folder, "--output")
     scene.render.use_file_extension = not extension  # none given: Blender adds the format's, as it does
     if args.samples is not None:
         if hasattr(scene, "cycles"):
@@ -345,11 +419,11 @@ def _cmd_render(args):
     baked = [obj for obj in objects if not live_shading.is_live(obj)]  # live ones shade themselves
     live_count = len(objects) - len(baked)
     _say(
-        f"rendering frames {start}-{end} of {os.path.basename(path)} ({len(objects)} Codim object(s)"
+        f"rendering frames {frames_text(frames)} of {os.path.basename(path)} ({len(objects)} Codim object(s)"
         + (f", {live_count} live" if live_count else "")
         + ")"
     )
-    for frame in range(start, end + 1):
+    for frame in frames:
         started = time.perf_counter()
         with _quiet_frames():
             scene.frame_set(frame)
@@ -366,22 +440,70 @@ def _cmd_render(args):
     return 0
 
 
-def _cmd_info(args):
-    path = _open(args.blend)
-    scene = _scene(args.scene)
-    objects = codim_objects(scene)
-    print(f"{os.path.basename(path)}, scene {scene.name!r}: {len(objects)} Codim object(s)")
-    for obj in objects:
+def _set_format(scene, name):
+    settings = scene.render.image_settings
+    if hasattr(settings, "media_type"):  # Blender 5: the media type first, then its format
+        settings.media_type = "MULTI_LAYER_IMAGE" if name == "OPEN_EXR_MULTILAYER" else "IMAGE"
+    settings.file_format = name
+
+
+SCHEMA = 1
+"""The version of ``info --json``'s document (README "Command line"); raised when a field changes."""
+
+
+def info(path, scene):
+    """What ``info`` reports, as ``info --json`` prints it (README "Command line" has the schema)."""
+    needs = plain_render.needs(scene)
+    objects = []
+    for obj in codim_objects(scene):
         settings = obj.codim
         k, n = blender_objects.dimensions(obj)
         if live_shading.is_live(obj):
-            baked = "live"
+            state = "live"
         else:
-            baked = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
+            state = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"
+        need = needs.get(obj.name)
+        objects.append(
+            {
+                "name": obj.name,
+                "kind": settings.kind,
+                "k": k,
+                "n": n,
+                "space": settings.space,
+                "compensation": settings.compensation,
+                "compensation_text": blender_objects.compensation_text(obj),
+                "points": ndstore.point_count(obj.data),
+                "state": state,
+                "plain_blender": need is None,
+                "needs": None if need is None else need["needs"],
+                "reason": None if need is None else need["reason"],
+            }
+        )
+    return {
+        "schema": SCHEMA,
+        "file": path,
+        "scene": scene.name,
+        "frame_start": scene.frame_start,
+        "frame_end": scene.frame_end,
+        "frame_step": scene.frame_step,
+        "plain_blender": all(entry["plain_blender"] for entry in objects),
+        "objects": objects,
+    }
+
+
+def _cmd_info(args):
+    path = _open(args.blend)
+    report = info(path, _scene(args.scene))
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"{os.path.basename(path)}, scene {report['scene']!r}: {len(report['objects'])} Codim object(s)")
+    for entry in report["objects"]:
+        plain = "a plain Blender renders it right" if entry["plain_blender"] else f"needs Codim: {entry['reason']}"
         print(
-            f"  {obj.name}: kind {settings.kind}, k={k}, n={n}, space {settings.space}, compensation "
-            f"{settings.compensation} ({blender_objects.compensation_text(obj)}), "
-            f"{ndstore.point_count(obj.data):,} points, {baked}"
+            f"  {entry['name']}: kind {entry['kind']}, k={entry['k']}, n={entry['n']}, space {entry['space']}, "
+            f"compensation {entry['compensation']} ({entry['compensation_text']}), {entry['points']:,} points, "
+            f"{entry['state']}; {plain}"
         )
     return 0
 
@@ -389,10 +511,22 @@ def _cmd_info(args):
 _COMMANDS = {"bake": _cmd_bake, "render": _cmd_render, "info": _cmd_info}
 
 
+def _joined(argv):
+    """``--frames -5--1`` read as ``--frames=-5--1``: argparse takes a value starting with '-' for
+    an option unless it is joined to its option."""
+    out = []
+    for i, arg in enumerate(argv):
+        if i and argv[i - 1] == "--frames" and arg.startswith("-") and out and out[-1] == "--frames":
+            out[-1] = f"--frames={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def main(argv):
     """Run the command line with ``argv`` (without the program name); returns the exit status."""
     try:
-        args = _parser().parse_args(list(argv))
+        args = _parser().parse_args(_joined(list(argv)))
     except SystemExit as exit_:
         return 0 if exit_.code in (0, None) else 2
     try:

@@ -15,7 +15,8 @@ LAYERS = (
     {"live_shading", "checks"},  # live shading (never through the bake); what a bake refuses
     {"gather", "bake_write"},  # what a bake lights; writing its colours
     {"bake"},  # the bake and its operators
-    {"auto_rebake", "cli", "export"},  # Auto Re-Bake and animation; the command line; export hooks
+    {"auto_rebake", "plain_render", "cli", "export"},  # Auto Re-Bake and animation; what a Blender without
+    # Codim renders right; the command line; export hooks
     {"panel", "properties", "add", "fur"},  # the user interface: panels, settings, operators
 )
 """Each module of operators/ by layer, lowest first: a module imports from its own layer or lower."""

@@ -1,0 +1,101 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What a Blender without Codim renders right (issue 28), said per object and written into the file.
+
+A live object (its Codim Shading modifier, and a View object's node tree) is evaluated by Blender
+itself: any Blender renders it right. A baked object keeps the colours of the frame it was baked
+at: right on every frame unless something its light depends on changes from frame to frame (a
+lamp, the camera, the scene's Codim light, the object itself or the surface its fur grows on:
+what ``auto_rebake.animated_objects`` re-bakes); then only a Blender with Codim (its frame handler
+re-bakes) or ``codim render`` (which bakes every frame) renders it right. A Codim object never
+baked and not live has no Codim colours at all: only ``codim render`` renders it right.
+
+Blender runs no Python from a file unless auto-run is allowed (``-y``), so a file cannot guard its
+own render. Codim therefore writes what it needs into the file when it is saved, as the scene's
+custom property :data:`KEY` (JSON ``{object: {"needs": "codim" | "render", "reason": text}}``),
+readable by any Blender without Codim; ``codim info`` prints it and the farm jobs Codim ships
+(``farm/``) read it on the worker and stop with one line naming the objects when the worker cannot
+render them right.
+"""
+
+import json
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import auto_rebake, handlers, live_shading, ndstore
+from .bake import codim_objects
+
+KEY = "codim_needs"
+"""The scene custom property a saved file says what it needs in (absent: nothing)."""
+
+
+def _animated_cause(scene, obj):
+    """Why ``obj``'s light changes from frame to frame (it is among ``animated_objects``)."""
+    if auto_rebake._animated(scene):  # noqa: SLF001 (the same tests the frame handler makes)
+        return "the scene's Codim light is animated"
+    for other in scene.objects:
+        if other.type in {"LIGHT", "CAMERA"} and auto_rebake._moves(other):  # noqa: SLF001
+            if other.type == "LIGHT":
+                return f"the lamp {other.name!r} is animated"
+            return f"the camera {other.name!r} is animated (specular light follows the eye)"
+    if obj.type == "CURVES" and not auto_rebake._moves(obj):  # noqa: SLF001
+        return "the surface its fur grows on is animated"
+    return "it is animated (its transform, Codim settings or n-D view)"
+
+
+def needs(scene):
+    """``{object name: None | {"needs": "codim" | "render", "reason": text}}`` for every Codim object
+    of ``scene``: None when a plain Blender renders it right."""
+    animated = {obj.name for obj in auto_rebake.animated_objects(scene)}
+    found = {}
+    for obj in codim_objects(scene):
+        if live_shading.is_live(obj):
+            found[obj.name] = None
+        elif ndstore.SHADING not in obj.data.attributes:
+            found[obj.name] = {
+                "needs": "render",
+                "reason": "not baked and not live: only `codim render` gives it Codim's light",
+            }
+        elif obj.name in animated:
+            cause = _animated_cause(scene, obj)
+            found[obj.name] = {
+                "needs": "codim",
+                "reason": f"baked at one frame, but {cause}: a Blender without Codim renders every frame "
+                "with that frame's colours",
+            }
+        else:
+            found[obj.name] = None
+    return found
+
+
+def write(scene):
+    """Write :data:`KEY` of ``scene`` from :func:`needs` (removed when nothing is needed)."""
+    wanted = {name: need for name, need in needs(scene).items() if need}
+    if wanted:
+        text = json.dumps(wanted, sort_keys=True)
+        if scene.get(KEY) != text:
+            scene[KEY] = text
+    elif KEY in scene:
+        del scene[KEY]
+
+
+@persistent
+def _on_save(*_args):
+    for scene in bpy.data.scenes:
+        try:
+            write(scene)
+        except (AttributeError, ReferenceError, TypeError):  # a scene half set up: say nothing
+            continue
+
+
+_handlers = ((bpy.app.handlers.save_pre, _on_save),)
+
+classes = ()
+
+
+def register():
+    handlers.attach(_handlers)
+
+
+def unregister():
+    handlers.detach(_handlers)
