@@ -42,9 +42,7 @@ MINAFRAME, MAXFRAME = -1048574, 1048574
 
 _FORMATS = {"TGA": "TARGA", "RAWTGA": "TARGA_RAW", "JP2": "JPEG2000", "EXR": "OPEN_EXR"}
 _FORMATS |= {"MULTILAYER": "OPEN_EXR_MULTILAYER", "IRIZ": "IRIS"}
-_FORMAT_NAMES = (
-    "TGA RAWTGA JPEG IRIS PNG BMP HDR TIFF OPEN_EXR OPEN_EXR_MULTILAYER FFMPEG CINEON DPX JP2 WEBP".split()
-)
+_FORMAT_NAMES = "TGA RAWTGA JPEG IRIS PNG BMP HDR TIFF OPEN_EXR OPEN_EXR_MULTILAYER FFMPEG CINEON DPX JP2 WEBP".split()
 """What ``-F`` takes (BKE_imtype_from_arg), as Blender's --help lists them."""
 
 _IGNORED = {"-b", "--background", "-y", "--enable-autoexec", "-Y", "--disable-autoexec", "--factory-startup"}
@@ -233,7 +231,7 @@ def version_lines(bpy):
 
 def _short_version(bpy):
     app = bpy.app
-    hash_, date, time_ = (v.decode() if isinstance(v, bytes) else v for v in (app.build_hash, app.build_date, app.build_time))
+    hash_, date, time_ = (v.decode() for v in (app.build_hash, app.build_date, app.build_time))
     return f"Blender {app.version_string} (hash {hash_} built {date} {time_})"
 
 

@@ -9,6 +9,8 @@ bpy, because Blender reads ``BLENDER_USER_*`` from the environment when it loads
 
 import atexit
 import contextlib
+import fnmatch
+import hashlib
 import importlib
 import importlib.util
 import os
@@ -17,6 +19,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import tomllib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPO = "codim_test"
@@ -59,6 +62,79 @@ def build(output_dir, source=ROOT):
     if checked.returncode != 0:
         raise RuntimeError(f"blender_ext validate rejected {zips[-1]}:\n{checked.stdout}{checked.stderr}")
     return zips[-1]
+
+
+def _excluded(relative, patterns):
+    """Whether ``relative`` (a POSIX path in the source, folders ending in '/') matches the
+    manifest's ``paths_exclude_pattern`` (gitignore-like: '/x/' anchored, 'x/' any folder, globs)."""
+    parts = relative.rstrip("/").split("/")
+    folders = parts if relative.endswith("/") else parts[:-1]
+    for pattern in patterns:
+        body = pattern.strip("/")
+        if pattern.startswith("/"):
+            candidates = folders[:1] if pattern.endswith("/") else [relative.rstrip("/")]
+        else:
+            candidates = folders if pattern.endswith("/") else parts
+        if any(fnmatch.fnmatchcase(part, body) for part in candidates):
+            return True
+    return False
+
+
+def _source_files(source, patterns):
+    for folder, dirs, files in os.walk(source):
+        base = pathlib.Path(folder).relative_to(source).as_posix()
+        prefix = "" if base == "." else f"{base}/"
+        dirs[:] = sorted(d for d in dirs if not _excluded(f"{prefix}{d}/", patterns))
+        for name in sorted(files):
+            if not _excluded(prefix + name, patterns):
+                yield prefix + name
+
+
+def source_digest(source=ROOT):
+    """A digest of what goes into the extension zip of ``source``: every file the manifest does not
+    exclude (name and contents), and the Blender whose ``blender_ext.py`` builds it."""
+    source = pathlib.Path(source)
+    manifest = tomllib.loads((source / "blender_manifest.toml").read_text(encoding="utf-8"))
+    patterns = manifest.get("build", {}).get("paths_exclude_pattern", [])
+    digest = hashlib.sha256(str(bpy_scripts()).encode())
+    for relative in _source_files(source, patterns):
+        digest.update(relative.encode() + b"\0" + (source / relative).read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+CACHE_KEEP = 3
+"""How many built zips :func:`cached_build` keeps (other processes may still be installing one)."""
+
+
+def cached_build(source=ROOT, cache=None):
+    """The extension zip of ``source``, built only when its files changed since the last build:
+    kept in ``cache`` (default: ``codim-build`` in this Python's environment, or a temporary folder
+    when that cannot be written) under :func:`source_digest`. Returns its path."""
+    cache = pathlib.Path(cache or pathlib.Path(sys.prefix) / "codim-build")
+    key = source_digest(source)
+    done = cache / key
+    zips = sorted(done.glob("codim-*.zip"))
+    if zips:
+        return zips[-1]
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        staging = pathlib.Path(tempfile.mkdtemp(prefix=f".{key}-", dir=cache))
+    except OSError:  # a Python environment we may not write (another user's): build for this run only
+        staging = pathlib.Path(tempfile.mkdtemp(prefix="codim-build-"))
+        atexit.register(shutil.rmtree, staging, ignore_errors=True)
+        return build(staging, source)
+    built = build(staging, source)
+    try:
+        staging.rename(done)
+    except OSError:  # another process built the same source meanwhile: use its zip
+        shutil.rmtree(staging, ignore_errors=True)
+    else:
+        for old in sorted(
+            (p for p in cache.iterdir() if p.name != key and not p.name.startswith(".")),
+            key=lambda p: p.stat().st_mtime,
+        )[: -CACHE_KEEP + 1 or None]:
+            shutil.rmtree(old, ignore_errors=True)
+    return sorted(done.glob("codim-*.zip"))[-1] if done.is_dir() else built
 
 
 def build_repo(directory, source=ROOT):
@@ -126,7 +202,7 @@ def start(home=None, zip_path=None):
     for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
         os.environ[f"BLENDER_USER_{name}"] = str(home / name.lower())
     if zip_path is None:
-        zip_path = build(home / "dist")
+        zip_path = cached_build()
     import bpy
 
     add_bundled_python_packages(bpy)  # before the extension registers: it looks for pxr then

@@ -166,11 +166,14 @@ steps:
                 needs = json.loads(scene.get("codim_needs", "{}"))
                 if codim is None and needs:
                     names = ", ".join(f"{name} ({need['reason']})" for name, need in sorted(needs.items()))
-                    raise SystemExit(f"codim: error: a Blender without Codim renders these objects wrong: {names}; "
-                                     "install Codim on the workers or run the job with codim render")
+                    raise SystemExit(
+                        f"codim: error: a Blender without Codim renders these objects wrong: {names}; "
+                        "install Codim on the workers or run the job with codim render"
+                    )
                 unbaked = sorted(name for name, need in needs.items() if need["needs"] == "render")
                 if unbaked:
-                    raise SystemExit(f"codim: error: {', '.join(unbaked)} not baked: bake the file or run the job with codim render")
+                    names = ", ".join(unbaked)
+                    raise SystemExit(f"codim: error: {names} not baked: bake the file or run the job with codim render")
                 settings = scene.render.image_settings
                 if image_format != "FILE":
                     if hasattr(settings, "media_type"):
