@@ -4,8 +4,9 @@
 A live object (its Codim Shading modifier, and a View object's node tree) is evaluated by Blender
 itself: any Blender renders it right. A baked object keeps the colours of the frame it was baked
 at: right on every frame unless something its light depends on changes from frame to frame (a
-lamp, the camera, the scene's Codim light, the object itself or the surface its fur grows on:
-what ``auto_rebake.animated_objects`` re-bakes); then only a Blender with Codim (its frame handler
+lamp or the camera for an object lit as drawn, the scene's Codim light, the object itself or the
+surface its fur grows on; keyframes, or drivers that read the frame or something keyframed); then
+only a Blender with Codim (its frame handler
 re-bakes) or ``codim render`` (which bakes every frame) renders it right. A Codim object never
 baked and not live has no Codim colours at all: only ``codim render`` renders it right.
 
@@ -22,31 +23,66 @@ import json
 import bpy
 from bpy.app.handlers import persistent
 
-from . import auto_rebake, handlers, live_shading, ndstore
+from . import handlers, live_shading, ndstore
 from .bake import codim_objects
 
 KEY = "codim_needs"
 """The scene custom property a saved file says what it needs in (absent: nothing)."""
 
 
-def _animated_cause(scene, obj):
-    """Why ``obj``'s light changes from frame to frame (it is among ``animated_objects``)."""
-    if auto_rebake._animated(scene):  # noqa: SLF001 (the same tests the frame handler makes)
+def varies(id_data, seen=None):
+    """Whether ``id_data``'s animation changes it from frame to frame: keyframes (an action), or a
+    driver that reads the frame or something that varies (Codim's own drivers read the scene's
+    n-D light: still unless the scene is animated)."""
+    seen = set() if seen is None else seen
+    animation = getattr(id_data, "animation_data", None)
+    if animation is None or id_data.session_uid in seen:
+        return False
+    seen.add(id_data.session_uid)
+    if animation.action is not None:
+        return True
+    for curve in animation.drivers:
+        driver = curve.driver
+        if driver.type == "SCRIPTED" and "frame" in driver.expression:
+            return True
+        targets = (target.id for variable in driver.variables for target in variable.targets)
+        if any(target is not None and varies(target, seen) for target in targets):
+            return True
+    return False
+
+
+def moves(obj):
+    """Whether ``obj``, its data or a parent varies from frame to frame (:func:`varies`)."""
+    while obj is not None:
+        if varies(obj) or varies(obj.data):
+            return True
+        obj = obj.parent
+    return False
+
+
+def _cause(scene, obj, movers):
+    """Why the light of the baked ``obj`` changes from frame to frame, or None: the scene's Codim
+    light, a lamp or the camera for an object lit as drawn ('PROJECTED'; one lit in n-space sees
+    the scene's n-D light and eye only), the object itself, the surface its fur grows on."""
+    if varies(scene):
         return "the scene's Codim light is animated"
-    for other in scene.objects:
-        if other.type in {"LIGHT", "CAMERA"} and auto_rebake._moves(other):  # noqa: SLF001
-            if other.type == "LIGHT":
-                return f"the lamp {other.name!r} is animated"
-            return f"the camera {other.name!r} is animated (specular light follows the eye)"
-    if obj.type == "CURVES" and not auto_rebake._moves(obj):  # noqa: SLF001
+    if obj.codim.space == "PROJECTED" and movers:
+        other = movers[0]
+        if other.type == "LIGHT":
+            return f"the lamp {other.name!r} is animated"
+        return f"the camera {other.name!r} is animated (specular light follows the eye)"
+    if moves(obj):
+        return "it is animated (its transform, Codim settings or n-D view)"
+    if obj.type == "CURVES" and moves(obj.codim.surface):
         return "the surface its fur grows on is animated"
-    return "it is animated (its transform, Codim settings or n-D view)"
+    return None
 
 
 def needs(scene):
     """``{object name: None | {"needs": "codim" | "render", "reason": text}}`` for every Codim object
     of ``scene``: None when a plain Blender renders it right."""
-    animated = {obj.name for obj in auto_rebake.animated_objects(scene)}
+    movers = [o for o in scene.objects if o.type in {"LIGHT", "CAMERA"} and moves(o)]
+    movers.sort(key=lambda o: (o.type != "LIGHT", o.name))
     found = {}
     for obj in codim_objects(scene):
         if live_shading.is_live(obj):
@@ -56,8 +92,7 @@ def needs(scene):
                 "needs": "render",
                 "reason": "not baked and not live: only `codim render` gives it Codim's light",
             }
-        elif obj.name in animated:
-            cause = _animated_cause(scene, obj)
+        elif (cause := _cause(scene, obj, movers)) is not None:
             found[obj.name] = {
                 "needs": "codim",
                 "reason": f"baked at one frame, but {cause}: a Blender without Codim renders every frame "

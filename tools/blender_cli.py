@@ -294,7 +294,9 @@ def render_frame(bpy, scene, frame):
 def _run_python(source, name, what, exit_code):
     try:
         exec(compile(source, name, "exec"), {"__name__": "__main__", "__file__": name})
-    except SystemExit as done:  # sys.exit() in a script ends Blender with that status
+    except SystemExit as done:  # sys.exit() in a script ends Blender with that status (a text: 1)
+        if done.code is not None and not isinstance(done.code, int):
+            print(done.code, file=sys.stderr, flush=True)
         raise Exit(done.code if isinstance(done.code, int) else (0 if done.code is None else 1)) from None
     except Exception:
         traceback.print_exc()

@@ -137,19 +137,28 @@ def cached_build(source=ROOT, cache=None):
     return sorted(done.glob("codim-*.zip"))[-1] if done.is_dir() else built
 
 
+ARCHIVE = "archive"
+"""The folder of an extensions repository (``build_repo``) that keeps the versions published before."""
+
+
 def build_repo(directory, source=ROOT):
     """Make ``directory`` a static extensions repository holding this build of Codim, as Blender's
-    ``extension server-generate`` writes one: the zip (older Codim zips there are removed: a
-    repository offers one version of an extension), ``index.json`` and ``index.html``. Users add
-    ``.../index.json`` as a remote repository and get updates from it. Returns the index path."""
+    ``extension server-generate`` writes one: the zip, ``index.json`` and ``index.html``. Users add
+    ``.../index.json`` as a remote repository and get updates from it. What was published before
+    stays downloadable: older Codim zips move to ``archive/`` (not scanned: the index lists the
+    newest only, as Blender wants one version per extension); a build of a version already
+    published replaces its zip. Returns the index path."""
     directory = pathlib.Path(directory)
     if directory.exists() and not directory.is_dir():
         raise RuntimeError(f"{directory} is a file, not a folder")
     directory.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="codim-build-") as staging:
         built = build(staging, source)
+        archive = directory / ARCHIVE
         for old in directory.glob("codim-*.zip"):
-            old.unlink()
+            if old.name != built.name:
+                archive.mkdir(exist_ok=True)
+                old.replace(archive / old.name)
         shutil.copy2(built, directory / built.name)
     done = blender_ext("server-generate", "--repo-dir", str(directory), "--html")
     if done.returncode != 0:
@@ -201,8 +210,10 @@ def start(home=None, zip_path=None):
     home = pathlib.Path(home)
     for name in ("EXTENSIONS", "CONFIG", "SCRIPTS"):
         os.environ[f"BLENDER_USER_{name}"] = str(home / name.lower())
-    if zip_path is None:
-        zip_path = cached_build()
+    if zip_path is None:  # the cached build, copied where callers find it (home/dist)
+        built = cached_build()
+        (home / "dist").mkdir(parents=True, exist_ok=True)
+        zip_path = pathlib.Path(shutil.copy2(built, home / "dist" / built.name))
     import bpy
 
     add_bundled_python_packages(bpy)  # before the extension registers: it looks for pxr then

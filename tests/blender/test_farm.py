@@ -1,15 +1,18 @@
-"""Render farms (issue 20): the Open Job Description template farm/openjd/render.yaml checked and run
-with the reference runner (openjd-cli, installed by ./codim: ``CODIM_OPENJD``) on a worker without
-Codim, whose frames equal ``blender -c codim render`` of the same file; the Flamenco job type
-farm/flamenco/codim_render.js compiled by node on a recorded job (tests/tools/flamenco_compile.mjs
-stands in for Manager's author API) and its commands run as Flamenco's Worker runs them, with the
-same frames; and tools/blender, the ``blender`` stand-in the farm tests run, read as Blender reads
-its command line."""
+"""Render farms (issues 20, 28): the Open Job Description template farm/openjd/render.yaml checked and
+run with the reference runner (openjd-cli, installed by ./codim: ``CODIM_OPENJD``) on a worker without
+Codim, in chunks of 1, 2 and 3 frames of a range with pre-roll (negative frames), by a step and with
+the file's own step; the Flamenco job type farm/flamenco/codim_render.js compiled by node on a
+recorded job (tests/tools/flamenco_compile.mjs stands in for Manager's author API) and its commands
+run as Flamenco's Worker runs them, the same way. Every written file's name and image is checked
+against ``blender -c codim render`` of the same file. A file that needs Codim stops a worker without
+it with one line, and renders right with ``RunCodim``. And tools/blender, the ``blender`` stand-in
+the farm tests run, read as Blender reads its command line, case by case."""
 
 import json
 import math
 import os
 import pathlib
+import re
 import shlex
 import subprocess
 import sys
@@ -21,7 +24,10 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 TEMPLATE = ROOT / "farm" / "openjd" / "render.yaml"
 JOB_TYPE = ROOT / "farm" / "flamenco" / "codim_render.js"
+SCRIPT = ROOT / "farm" / "render_chunk.py"
 TOOLS = ROOT / "tests" / "tools"
+FRAMES = (-1, 0, 1, 2)
+"""The shot's frames as the farm tests render them: two of pre-roll."""
 
 
 def _openjd():
@@ -38,14 +44,19 @@ def _pixels(path):
         bpy.data.images.remove(image)
 
 
+def _name(frame):
+    return f"frame_{'-' if frame < 0 else ''}{abs(frame):04d}.png"
+
+
 @pytest.fixture
 def shot(tmp_path):
-    """A two-frame shot as a farm gets it: a live torus under a sun that turns between frames 1 and
-    2, a 4-D torus curve lit in n-space and baked (its light does not move), and a camera."""
+    """A shot as a farm gets it: a live torus under a sun that turns from frame -1 (pre-roll) to 2,
+    a 4-D torus curve lit in n-space and baked (its light does not move, so a plain Blender renders
+    it right), and a camera."""
     scene = bpy.context.scene
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     scene.collection.objects.link(sun)
-    for frame, angle in ((1, 0.3), (2, 1.4)):
+    for frame, angle in ((-1, 0.3), (2, 1.4)):
         sun.rotation_euler = (angle, 0.2, 0.5)
         sun.keyframe_insert("rotation_euler", frame=frame)
     bpy.ops.codim.add_torus(dimension=3)
@@ -71,48 +82,71 @@ def shot(tmp_path):
     return path
 
 
+@pytest.fixture
+def reference(shot, tmp_path, blender_tool):
+    """``-c codim render`` of the shot's frames -1..2 (it bakes every frame itself): {frame: pixels}."""
+    done = blender_tool(
+        "-c", "codim", "render", shot.name, "--frames", "-1-2", "--output", "codim/frame_####", cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    images = {frame: _pixels(tmp_path / "codim" / _name(frame)) for frame in FRAMES}
+    assert all(np.abs(images[f] - images[2]).max() > 0.05 for f in FRAMES[:-1])  # the sun turns each frame
+    assert images[2][..., :3].std() > 0.05  # something was drawn
+    return images
+
+
+def _same_frames(folder, reference, frames):
+    """``folder`` holds exactly ``frames``, by Blender's names, each equal to ``reference``'s."""
+    assert sorted(p.name for p in folder.iterdir()) == sorted(_name(f) for f in frames)
+    for frame in frames:
+        image = _pixels(folder / _name(frame))
+        assert image.shape == reference[frame].shape == (32, 48, 4)
+        assert np.abs(image - reference[frame]).max() <= 1.0 / 255.0, frame
+
+
 def test_openjd_checks_the_template(tmp_path):
     done = subprocess.run([_openjd(), "check", str(TEMPLATE)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "passes validation" in done.stdout
 
 
-def test_openjd_run_on_a_worker_without_codim_equals_codim_render(shot, tmp_path, blender_tool):
-    """``openjd run`` of the template in chunks of one frame, BlenderExecutable=tools/blender without
-    Codim installed: the frames equal ``-c codim render``'s (which bakes every frame itself)."""
-    env = dict(os.environ, CODIM_PYTHON=sys.executable, CODIM_PLAIN_BLENDER="1")
-    params = {
-        "BlendFile": shot,
-        "Frames": "1-2",
-        "ChunkSize": 1,
-        "OutputPattern": tmp_path / "farm" / "frame_####",
-        "BlenderExecutable": blender_tool.path,
-    }
-    argv = [_openjd(), "run", str(TEMPLATE)]
+def test_the_templates_carry_render_chunk_as_it_is():
+    """farm/render_chunk.py is said once: the OpenJD template embeds it, the Flamenco job type holds it."""
+    template = TEMPLATE.read_text()
+    embedded = template[template.index("          data: |\n") :].split("\n", 1)[1]
+    assert "".join(line[12:] + "\n" for line in embedded.splitlines()) == SCRIPT.read_text()
+    job_type = JOB_TYPE.read_text()
+    assert job_type[job_type.index("String.raw`") + len("String.raw`") : job_type.rindex("`;")] == SCRIPT.read_text()
+
+
+def _openjd_run(tmp_path, blender_tool, plain=True, **params):
+    env = dict(os.environ, CODIM_PYTHON=sys.executable)
+    if plain:
+        env["CODIM_PLAIN_BLENDER"] = "1"
+    argv = [_openjd(), "run", str(TEMPLATE), "-p", f"BlenderExecutable={blender_tool.path}"]
     for key, value in params.items():
         argv += ["-p", f"{key}={value}"]
-    done = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert "Chunks run: 2" in done.stdout
-    assert "Codim" not in "".join(line for line in done.stdout.splitlines() if "Registered" in line)
-
-    _same_as_codim_render(shot, tmp_path, tmp_path / "farm", blender_tool)
+    return subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
 
 
-def _same_as_codim_render(shot, tmp_path, folder, blender_tool):
-    """The frames 1 and 2 in ``folder`` equal ``-c codim render``'s of ``shot``, and differ."""
-    codim = blender_tool(
-        "-c", "codim", "render", shot.name, "--frames", "1-2", "--output", "codim/frame_####", cwd=tmp_path
-    )
-    assert codim.returncode == 0, codim.stderr
-    assert sorted(p.name for p in folder.iterdir()) == ["frame_0001.png", "frame_0002.png"]
-    farm = [_pixels(folder / f"frame_000{f}.png") for f in (1, 2)]
-    own = [_pixels(tmp_path / "codim" / f"frame_000{f}.png") for f in (1, 2)]
-    for a, b in zip(farm, own):
-        assert a.shape == b.shape == (32, 48, 4)
-        assert np.abs(a - b).max() <= 1.0 / 255.0
-    assert np.abs(farm[0] - farm[1]).max() > 0.1  # the live torus followed the turning sun
-    assert farm[0][..., :3].std() > 0.05  # something was drawn
+def test_openjd_chunks_of_any_size_pre_roll_and_steps(shot, reference, tmp_path, blender_tool):
+    """``openjd run`` on a worker without Codim, frames -1..2 in chunks of 1, 2 and 3 (which does not
+    divide 4), and every second frame: each written file has Blender's name and ``codim render``'s image."""
+    for chunk, step, frames, tasks in ((1, 0, FRAMES, 4), (2, 0, FRAMES, 2), (3, 0, FRAMES, 2), (3, 2, (-1, 1), 2)):
+        folder = tmp_path / f"farm-{chunk}-{step}"
+        done = _openjd_run(
+            tmp_path,
+            blender_tool,
+            BlendFile=shot,
+            Frames="-1-2",
+            ChunkSize=chunk,
+            FrameStep=step,
+            OutputPattern=folder / "frame_####",
+        )
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert f"Chunks run: {tasks}" in done.stdout
+        assert "Registered" not in done.stdout or "Codim" not in done.stdout
+        _same_frames(folder, reference, frames)
 
 
 def _compile(tmp_path, **settings):
@@ -132,46 +166,68 @@ def _compile(tmp_path, **settings):
     return json.loads(done.stdout), done.returncode
 
 
-def test_flamenco_job_type_renders_chunks(tmp_path):
+def _args(task):
+    (command,) = task["commands"]
+    return command["parameters"]["args"]
+
+
+def test_flamenco_job_type_authors_chunks(tmp_path):
     authored, status = _compile(tmp_path)
     assert status == 0
     assert authored["jobType"]["label"] == "Codim Render"
     keys = {setting["key"] for setting in authored["jobType"]["settings"]}
-    assert {"frames", "chunk_size", "render_output_path", "blendfile", "format"} <= keys
-    assert [task["name"] for task in authored["tasks"]] == ["render-1-10", "render-11-20", "render-21-25"]
+    assert {"frames", "frame_step", "chunk_size", "render_output_path", "run_codim", "blendfile", "format"} <= keys
+    assert [task["name"] for task in authored["tasks"]] == ["render-1..10", "render-11..20", "render-21..25"]
     (command,) = authored["tasks"][2]["commands"]
     assert command["name"] == "blender-render" and authored["tasks"][2]["type"] == "blender"
-    assert command["parameters"] == {
+    parameters = command["parameters"]
+    assert {k: parameters[k] for k in ("exe", "exeArgs", "argsBefore", "blendfile")} == {
         "exe": "{blender}",
         "exeArgs": "{blenderArgs}",
         "argsBefore": [],
         "blendfile": "/projects/shot/shot.flamenco.blend",
-        "args": ["--render-output", "/render/shot/frame_####", "--render-format", "PNG", "--render-frame", "21..25"],
     }
-    two, _ = _compile(tmp_path, frames="1-3", chunk_size=2)
-    assert [t["commands"][0]["parameters"]["args"][-1] for t in two["tasks"]] == ["1,2", "3"]
+    args = parameters["args"]
+    assert args[:4] == ["--render-output", "/render/shot/frame_####", "--python-exit-code", "1"]
+    assert args[4] == "--python-expr" and args[5] == SCRIPT.read_text()
+    assert args[6:] == ["--", "21..25", "1..25", "0", "PNG", "no"]
+    # pre-roll, lists and steps, chunks of a size that does not divide them
+    two, _ = _compile(tmp_path, frames="-3--1, 4, 6-10:2", chunk_size=2, frame_step=0)
+    assert [_args(t)[7] for t in two["tasks"]] == ["-3..-2", "-1,4", "6,8", "10"]
+    stepped, _ = _compile(tmp_path, frames="1-7", chunk_size=3, frame_step=3, run_codim=True)
+    assert [_args(t)[7:] for t in stepped["tasks"]] == [["1,4,7", "1..7", "1", "PNG", "yes"]]
+
+
+@pytest.mark.parametrize(
+    ("path", "pattern"),
+    [
+        ("/render/shot/frame_####", "/render/shot/frame_####"),
+        ("/render/shot/frame_", "/render/shot/frame_####"),  # a prefix, as Blender reads it: not a folder
+        ("/render/shot/", "/render/shot/####"),
+    ],
+)
+def test_flamenco_output_path_is_read_as_blender_reads_it(tmp_path, path, pattern):
+    authored, status = _compile(tmp_path, render_output_path=path)
+    assert status == 0 and _args(authored["tasks"][0])[1] == pattern
 
 
 @pytest.mark.parametrize(
     ("settings", "message"),
-    [({"format": "FFMPEG"}, "image sequences"), ({"render_output_path": "/render/shot/frame"}, "run of #")],
+    [({"format": "FFMPEG"}, "image sequences"), ({"frames": "5-2"}, "empty"), ({"frames": "1-a"}, "frames must")],
 )
 def test_flamenco_job_type_refuses_what_it_cannot_render(tmp_path, settings, message):
     authored, status = _compile(tmp_path, **settings)
     assert status == 1 and message in authored["error"]
 
 
-def test_flamenco_commands_render_as_codim_render(shot, tmp_path, blender_tool):
+def _run_authored(authored, tmp_path, blender_tool, plain=True):
     """Each authored command run as Flamenco's Worker runs ``blender-render`` (exe, exeArgs split
     as a shell would, argsBefore, blendfile, args), with Manager's default variables ``{blender}``
-    (here tools/blender, without Codim) and ``{blenderArgs}`` = ``-b -y``."""
-    output = tmp_path / "flamenco" / "frame_####"
-    authored, status = _compile(
-        tmp_path, blendfile=str(shot), frames="1-2", chunk_size=1, render_output_path=str(output)
-    )
-    assert status == 0 and len(authored["tasks"]) == 2
+    (here tools/blender) and ``{blenderArgs}`` = ``-b -y``."""
     variables = {"{blender}": str(blender_tool.path), "{blenderArgs}": "-b -y"}
-    env = dict(os.environ, CODIM_PYTHON=sys.executable, CODIM_PLAIN_BLENDER="1")
+    env = dict(os.environ, CODIM_PYTHON=sys.executable)
+    if plain:
+        env["CODIM_PLAIN_BLENDER"] = "1"
     for task in authored["tasks"]:
         for command in task["commands"]:
             parameters = command["parameters"]
@@ -185,22 +241,188 @@ def test_flamenco_commands_render_as_codim_render(shot, tmp_path, blender_tool):
             done = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
             assert done.returncode == 0, done.stdout + done.stderr
             assert "Saved: " in done.stdout  # what the Worker reads as "output produced"
-    _same_as_codim_render(shot, tmp_path, output.parent, blender_tool)
 
 
-def test_tools_blender_reads_blenders_command_line_in_order(shot, tmp_path, blender_tool):
-    """-b FILE, then -o/-F/-s/-e before -a, -f N, --python-expr, and -c: as Blender reads them."""
-    done = blender_tool("-b", shot.name, "-o", "//anim/f_##", "-F", "JPEG", "-s", "2", "-e", "2", "-a", cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
-    assert [p.name for p in (tmp_path / "anim").iterdir()] == ["f_02.jpg"]
-    expr = "import bpy; print('frames', bpy.context.scene.frame_start, bpy.context.scene.frame_end)"
-    done = blender_tool(
-        "-b", shot.name, "-o", "still/s_###", "-f", "1", "-s", "5", "-e", "9", "--python-expr", expr, cwd=tmp_path
+def test_flamenco_commands_render_any_chunk_as_codim_render(shot, reference, tmp_path, blender_tool):
+    """Frames -1..2 in chunks of 1, 2 and 3 on a worker without Codim; then the file's own frame step
+    (2, counted from the first frame) over a list: every file's name and image as ``codim render``'s."""
+    for chunk in (1, 2, 3):
+        folder = tmp_path / f"flamenco-{chunk}"
+        authored, status = _compile(
+            tmp_path, blendfile=str(shot), frames="-1-2", chunk_size=chunk, render_output_path=str(folder / "frame_")
+        )
+        assert status == 0 and len(authored["tasks"]) == -(-4 // chunk)
+        _run_authored(authored, tmp_path, blender_tool)
+        _same_frames(folder, reference, FRAMES)
+    bpy.ops.wm.open_mainfile(filepath=str(shot))
+    bpy.context.scene.frame_step = 2
+    stepped = tmp_path / "stepped.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(stepped))
+    folder = tmp_path / "flamenco-step"
+    authored, _ = _compile(
+        tmp_path, blendfile=str(stepped), frames="-1,0..2", chunk_size=4, frame_step=0, render_output_path=f"{folder}/"
     )
+    _run_authored(authored, tmp_path, blender_tool)
+    assert sorted(p.name for p in folder.iterdir()) == ["-0001.png", "0001.png"]
+
+
+@pytest.fixture
+def needs_codim(tmp_path):
+    """A torus baked at frame 1 under a sun that turns by frame 2 (lit as drawn): only Codim renders
+    frame 2 right."""
+    scene = bpy.context.scene
+    scene.codim.live_new_objects = False
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    for frame, angle in ((1, 0.2), (2, 1.5)):
+        sun.rotation_euler = (angle, 0.3, 0.4)
+        sun.keyframe_insert("rotation_euler", frame=frame)
+    scene.frame_set(1)
+    bpy.ops.codim.add_torus(dimension=3)
+    torus = bpy.context.active_object
+    torus.name = "Torus"
+    bpy.ops.codim.bake()
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -8.0, 0.0)
+    camera.rotation_euler = (math.radians(90), 0.0, 0.0)
+    scene.camera = camera
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.frame_start, scene.frame_end = 1, 2
+    path = tmp_path / "needs.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+def test_a_worker_without_codim_stops_on_a_file_that_needs_it(needs_codim, tmp_path, blender_tool):
+    """The file says so (``info``, and the scene's ``codim_needs`` written on save); the farm task on
+    a worker without Codim ends with one line naming the object and why, writing nothing; with
+    RunCodim the worker runs Codim's render, which re-bakes frame 2 under the turned sun."""
+    info = blender_tool("-c", "codim", "info", needs_codim.name, "--json", cwd=tmp_path)
+    (torus,) = json.loads(info.stdout)["objects"]
+    assert torus["plain_blender"] is False and torus["needs"] == "codim" and "'Sun'" in torus["reason"]
+    bpy.ops.wm.open_mainfile(filepath=str(needs_codim))
+    assert json.loads(bpy.context.scene["codim_needs"])["Torus"]["needs"] == "codim"
+
+    common = {"BlendFile": needs_codim, "Frames": "1-2", "ChunkSize": 2}
+    refused = _openjd_run(tmp_path, blender_tool, OutputPattern=tmp_path / "plain" / "f_##", **common)
+    assert refused.returncode != 0
+    errors = [line for line in refused.stdout.splitlines() if "codim: error:" in line]
+    assert len(errors) == 1 and "Torus" in errors[0] and "'Sun'" in errors[0] and "install Codim" in errors[0]
+    assert not (tmp_path / "plain").exists() or not any((tmp_path / "plain").iterdir())
+
+    done = _openjd_run(
+        tmp_path, blender_tool, plain=False, OutputPattern=tmp_path / "codim" / "f_##", RunCodim="yes", **common
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert sorted(p.name for p in (tmp_path / "codim").iterdir()) == ["f_01.png", "f_02.png"]
+    first, second = (_pixels(tmp_path / "codim" / f"f_0{f}.png") for f in (1, 2))
+    assert np.abs(first - second).max() > 0.1  # frame 2 re-baked under the turned sun
+
+
+# ------------------------------------------------------------------------------------------------
+# tools/blender read as Blender reads its command line (the manual's "Command Line Arguments")
+
+
+@pytest.fixture
+def small(tmp_path):
+    """A plain scene of frames 1-3, 8 x 6 pixels of Workbench: for tools/blender's cases."""
+    scene = bpy.context.scene
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.render.resolution_x, scene.render.resolution_y = 8, 6
+    scene.frame_start, scene.frame_end = 1, 3
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    path = tmp_path / "small.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+def _files(folder):
+    return sorted(p.name for p in folder.iterdir()) if folder.exists() else []
+
+
+@pytest.mark.parametrize(
+    ("args", "folder", "names"),
+    [
+        (["-o", "//fl/f_##", "-f", "1,3"], "fl", ["f_01.png", "f_03.png"]),  # each frame its own name
+        (["-o", "fl/f_##", "-f", "1..2"], "fl", ["f_01.png", "f_02.png"]),
+        (["-o", "fl/f_##", "-f", "-1"], "fl", ["f_03.png"]),  # end - 1 + 1
+        (["-o", "fl/f_##", "-f", "+1,2..-1"], "fl", ["f_02.png", "f_03.png"]),  # start + 1; 2..end
+        (["-o", "fl/f_##", "-f", "+-2"], "fl", ["f_-01.png"]),  # start - 2: Blender's %.*d
+        (["-o", "fl/render_", "-f", "2"], "fl", ["render_0002.png"]),  # no #: #### appended
+        (["-o", "fl/a_##_b.png", "-x", "0", "-F", "JPEG", "-f", "2"], "fl", ["a_02_b.png"]),
+        (["-o", "fl/r_", "-x", "0", "-f", "2"], "fl", ["r_0002"]),
+        (["-o", "fl/s_#", "-s", "+1", "-e", "-1", "-a"], "fl", ["s_2.png"]),  # start + 1 .. end - 1
+        (["-o", "fl/j_#", "-j", "2", "-F", "TGA", "-a"], "fl", ["j_1.tga", "j_3.tga"]),
+    ],
+)
+def test_tools_blender_renders_frames_as_blender(small, tmp_path, blender_tool, args, folder, names):
+    done = blender_tool("-b", small.name, *args, cwd=tmp_path, plain=True)
     assert done.returncode == 0, done.stderr
-    assert [p.name for p in (tmp_path / "still").iterdir()] == ["s_001.png"]
-    assert "frames 5 9" in done.stdout
+    assert _files(tmp_path / folder) == names
+    assert done.stdout.startswith("Blender ") and " (hash " in done.stdout.splitlines()[0]  # -b's line
+
+
+def test_tools_blender_settings_python_and_messages(small, tmp_path, blender_tool):
+    """-s/-e relative forms, -t, -E, Python and --python-exit-code, and Blender's own error lines
+    for bad values (the run goes on, as in Blender)."""
+    show = "import bpy; s = bpy.context.scene; print('range', s.frame_start, s.frame_end, s.render.threads)"
+    steps = ["-s", "+1", "-e", "+2", "--python-expr", show, "-s", "-1", "-e", "-3", "--python-expr", show]
+    done = blender_tool("-b", small.name, "-t", "2", *steps, "-f", "x", "-E", "CYCLES", cwd=tmp_path, plain=True)
+    assert done.returncode == 0, done.stderr
+    assert re.findall(r"range (-?\d+) (-?\d+) (\d+)", done.stdout) == [("2", "5", "2"), ("1", "2", "2")]
+    assert "Error: not a number '-f / --render-frame x'." in done.stderr
+    script = tmp_path / "fail.py"
+    script.write_text("raise ValueError('planted')\n")
+    failed = blender_tool("-b", small.name, "--python-exit-code", "3", "--python", script, cwd=tmp_path, plain=True)
+    assert failed.returncode == 3 and "planted" in failed.stderr and "script failed" in failed.stderr
+    going_on = blender_tool(
+        "-b", small.name, "--python", script, "--python-expr", "print('after')", cwd=tmp_path, plain=True
+    )
+    assert going_on.returncode == 0 and "after" in going_on.stdout
+    engine = blender_tool("-b", small.name, "-E", "BOGUS", "-f", "1", cwd=tmp_path, plain=True)
+    assert engine.returncode == 1 and "Error: engine not found 'BOGUS'" in engine.stderr
     missing = blender_tool("-b", "nowhere.blend", "-f", "1", cwd=tmp_path, plain=True)
     assert missing.returncode == 1 and "no such file" in missing.stderr
+    folder = blender_tool("-b", tmp_path, "-f", "1", cwd=tmp_path, plain=True)
+    assert folder.returncode == 1 and "is a folder" in folder.stderr
+
+
+def test_tools_blender_answers_the_information_flags(tmp_path, blender_tool):
+    version = blender_tool("--version", cwd=tmp_path, plain=True)
+    lines = version.stdout.splitlines()
+    assert version.returncode == 0 and lines[0] == f"Blender {bpy.app.version_string}"
+    assert f"\tbuild hash: {bpy.app.build_hash.decode()}" in lines  # what Flamenco's Manager reads
+    helped = blender_tool("-b", "--help", cwd=tmp_path, plain=True)
+    assert helped.returncode == 0 and "Usage: blender [args ...] [file] [args ...]" in helped.stdout
+    assert "-f, --render-frame <frame>" in helped.stdout
+    engines = blender_tool("-E", "help", cwd=tmp_path, plain=True)
+    assert engines.returncode == 0 and engines.stdout.splitlines()[0] == "Blender Engine Listing:"
+    assert {"\tCYCLES", "\tBLENDER_WORKBENCH"} <= set(engines.stdout.splitlines())
+    formats = blender_tool("-F", "help", cwd=tmp_path, plain=True)
+    assert formats.returncode == 0 and "\tOPEN_EXR" in formats.stdout.splitlines()
+    commands = blender_tool("-c", "help", cwd=tmp_path)
+    assert commands.returncode == 0 and commands.stdout.splitlines()[-2:] == ["Blender Command Listing:", "\tcodim"]
     unknown = blender_tool("-c", "paint", cwd=tmp_path)
-    assert unknown.returncode == 1 and "codim" in unknown.stderr
+    assert unknown.returncode == 1 and 'Unrecognized command: "paint"' in unknown.stderr and "codim" in unknown.stderr
+
+
+def test_the_egl_lines_are_blenders_first_opengl_try(small, tmp_path, blender_tool):
+    """EEVEE and Workbench draw through EGL: Blender asks for OpenGL 4.6 first, Mesa's software driver
+    offers 4.5, and each refused try prints an ``EGL_BAD_MATCH`` line; Blender then draws with 4.5.
+    Telling Mesa to offer 4.6 (``MESA_GL_VERSION_OVERRIDE=4.6``) removes the lines and changes no
+    pixel (README "Render farms")."""
+    plain = blender_tool("-b", small.name, "-o", "a/f_#", "-f", "1", cwd=tmp_path, plain=True)
+    if "EGL_BAD_MATCH" not in plain.stderr:
+        pytest.skip("this machine's OpenGL prints no EGL_BAD_MATCH lines")
+    os.environ["MESA_GL_VERSION_OVERRIDE"] = "4.6"
+    try:
+        quiet = blender_tool("-b", small.name, "-o", "b/f_#", "-f", "1", cwd=tmp_path, plain=True)
+    finally:
+        del os.environ["MESA_GL_VERSION_OVERRIDE"]
+    assert quiet.returncode == 0 and "EGL" not in quiet.stderr
+    assert np.array_equal(_pixels(tmp_path / "a" / "f_1.png"), _pixels(tmp_path / "b" / "f_1.png"))
