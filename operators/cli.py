@@ -31,6 +31,7 @@ without Codim installed.
 
 import argparse
 import contextlib
+import ctypes
 import json
 import os
 import re
@@ -252,8 +253,16 @@ def _stdout_to_stderr():
         yield
     finally:
         sys.stdout.flush()
+        _flush_c_stdio()  # Blender's log may sit in C's stdout buffer: out before fd 1 is put back
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def _flush_c_stdio():
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to ask (not on Linux or macOS): nothing buffered to lose
+        pass
 
 
 def _open(path):

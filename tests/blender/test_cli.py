@@ -5,9 +5,13 @@ and message for bad usage and user errors."""
 
 import hashlib
 import importlib
+import json
 import math
+import os
 import pathlib
+import shutil
 import subprocess
+import tempfile
 
 import addon_utils
 import bpy
@@ -126,6 +130,9 @@ def test_info_lists_codim_objects(cli, scene_file, capsys):
         ["bake", "x.blend"],
         ["render", "x.blend", "--frames", "5-2", "--output", "f.png"],
         ["render", "x.blend", "--frames", "a-b", "--output", "f.png"],
+        ["render", "x.blend", "--frames", "1,,2", "--output", "f.png"],
+        ["render", "x.blend", "--frames", "-1--3", "--output", "f.png"],
+        ["render", "x.blend", "--frames", "1-5:0", "--output", "f.png"],
         ["info", "x.blend", "--bogus"],
         ["render", "x.blend", "--frames", "1", "--output", "f.png", "--samples", "0"],
     ],
@@ -315,7 +322,7 @@ def test_info_lists_live_objects(live_file, tmp_path, blender_tool):
     assert "2 Codim object(s)" in done.stdout
     torus = next(line for line in done.stdout.splitlines() if "Torus:" in line)
     blob = next(line for line in done.stdout.splitlines() if "Blob:" in line)
-    assert torus.endswith(", live") and blob.endswith(", live")
+    assert torus.endswith(", live; a plain Blender renders it right") and ", live; " in blob
 
 
 def test_bake_keeps_the_colours_live_shows(live_file, tmp_path):
@@ -403,3 +410,209 @@ def test_bake_named_live_objects(cli, live_file, tmp_path, capsys):
     assert np.abs(_stored(bpy.data.objects["Torus"]) - shown).max() <= LEVEL
     blob = bpy.data.objects["Blob"]
     assert blob.codim.live and [m.name for m in blob.modifiers] == ["Subdivision", "Codim Shading"]
+
+
+# ------------------------------------------------------------------------------------------------
+# frames as farms write them, what a file needs, info --json, bad input (issue 28)
+
+
+def test_frame_lists(cli):
+    """Blender's and the farms' forms: lists, ranges with - or .., steps, negative frames."""
+    assert cli.frame_list("1,3,5..7") == [1, 3, 5, 6, 7]
+    assert cli.frame_list("-5--1") == [-5, -4, -3, -2, -1]
+    assert cli.frame_list("-2..1, 4") == [-2, -1, 0, 1, 4]
+    assert cli.frame_list("1-9:4,2,1") == [1, 5, 9, 2]
+    assert cli.frames_text([-2, -1, 0, 3, 5, 6]) == "-2..0,3,5..6"
+
+
+def test_pre_roll_frames_are_named_as_blender_names_them(cli):
+    """A negative frame's name is Blender's own (C's %.*d: the sign before the padded digits)."""
+    scene = bpy.context.scene
+    for pattern in ("/r/f_####.png", "/r/f_##.png"):
+        scene.render.filepath = pattern
+        scene.render.use_file_extension = False
+        for frame in (-12, -1, 0, 7):
+            assert cli.frame_filename(pattern, frame) == scene.render.frame_path(frame=frame)
+
+
+def test_render_takes_lists_and_pre_roll(cli, scene_file, tmp_path, capsys):
+    """``--frames -2--1`` as a farm passes it (not joined to its option) and a list ``1,3``."""
+    out = tmp_path / "frames" / "f_####.png"
+    assert cli.main(["render", str(scene_file), "--frames", "-2--1", "-o", str(out), "--samples", "1"]) == 0
+    assert cli.main(["render", str(scene_file), "--frames", "1,3", "-o", str(out), "--samples", "1"]) == 0
+    names = sorted(p.name for p in out.parent.iterdir())
+    assert names == ["f_-0001.png", "f_-0002.png", "f_0001.png", "f_0003.png"]
+    printed = capsys.readouterr().out
+    assert "rendering frames -2..-1 of" in printed and "rendering frames 1,3 of" in printed
+    jpeg = ["render", str(scene_file), "--frames", "2", "-o", str(tmp_path / "x" / "f_#"), "--format", "JPEG"]
+    assert cli.main([*jpeg, "--samples", "1"]) == 0
+    assert [p.name for p in (tmp_path / "x").iterdir()] == ["f_2.jpg"]
+
+
+@pytest.fixture
+def mixed_file(tmp_path):
+    """A live torus, a torus baked under a sun that turns (lit as drawn), a 4-D curve baked in
+    n-space (its n-D light is still) and a sphere made a Codim object but never baked."""
+    scene = bpy.context.scene
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    for frame, angle in ((1, 0.2), (3, 1.5)):
+        sun.rotation_euler = (angle, 0.3, 0.4)
+        sun.keyframe_insert("rotation_euler", frame=frame)
+    bpy.ops.codim.add_torus(dimension=3)
+    bpy.context.active_object.name = "Live"
+    scene.codim.live_new_objects = False
+    bpy.ops.codim.add_torus(dimension=3)
+    bpy.context.active_object.name = "Baked"
+    bpy.ops.codim.bake()
+    bpy.ops.codim.add_torus_curve(dimension=4)
+    knot = bpy.context.active_object
+    knot.name = "Knot"
+    knot.codim.space = "AMBIENT"
+    bpy.ops.codim.bake()
+    bpy.ops.codim.add_torus(dimension=3)
+    bpy.context.active_object.name = "Unbaked"
+    path = tmp_path / "mixed.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+def test_info_json_says_what_a_plain_blender_renders_right(mixed_file, tmp_path):
+    """``./codim info --json`` from another folder: one JSON document on stdout and nothing else
+    (Blender's "Read blend:" line goes to stderr), per object whether a Blender without Codim
+    renders it right and why not; the text form says the same."""
+    done = subprocess.run(
+        [str(CODIM), "info", mixed_file.name, "--json"], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("{"), done.stdout[:300]
+    report = json.loads(done.stdout)  # the whole of stdout
+    assert "Read blend" in done.stderr
+    assert {k: report[k] for k in ("schema", "file", "scene", "frame_start", "frame_end", "plain_blender")} == {
+        "schema": 1,
+        "file": str(mixed_file),
+        "scene": "Scene",
+        "frame_start": 1,
+        "frame_end": 250,
+        "plain_blender": False,
+    }
+    objects = {entry["name"]: entry for entry in report["objects"]}
+    assert set(objects) == {"Live", "Baked", "Knot", "Unbaked"}
+    assert {name: (e["state"], e["plain_blender"], e["needs"]) for name, e in objects.items()} == {
+        "Live": ("live", True, None),
+        "Baked": ("baked", False, "codim"),
+        "Knot": ("baked", True, None),
+        "Unbaked": ("not baked", False, "render"),
+    }
+    assert "'Sun' is animated" in objects["Baked"]["reason"] and objects["Knot"]["reason"] is None
+    assert objects["Knot"]["k"] == 1 and objects["Knot"]["n"] == 4 and objects["Knot"]["points"] > 0
+    text = subprocess.run([str(CODIM), "info", str(mixed_file)], capture_output=True, text=True, timeout=300)
+    baked = next(line for line in text.stdout.splitlines() if "Baked:" in line)
+    assert "needs Codim: baked at one frame, but the lamp 'Sun' is animated" in baked
+    assert "Read blend" not in text.stdout
+
+
+def test_a_folder_as_input_is_named_as_a_folder(cli, tmp_path, capsys):
+    folder = tmp_path / "shot.blend"
+    folder.mkdir()
+    assert cli.main(["info", str(folder)]) == 1
+    assert (
+        capsys.readouterr().err
+        == f"codim: error: {folder} is a folder, not a .blend file: give the .blend file inside it\n"
+    )
+
+
+def test_an_unknown_image_extension_leaves_no_folder(cli, scene_file, tmp_path, capsys):
+    assert cli.main(["render", str(scene_file), "--frames", "1", "-o", str(tmp_path / "new" / "f_#.gif")]) == 1
+    assert "unknown image extension '.gif'" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()
+
+
+def test_an_output_that_takes_no_files_fails_before_baking(cli, scene_file, capsys):
+    """/proc takes no new files, even for root (whose permission bits say yes): the bake is not run."""
+    assert cli.main(["bake", str(scene_file), "-o", "/proc/codim-out.blend"]) == 1
+    captured = capsys.readouterr()
+    assert "baked" not in captured.out and captured.err.startswith("codim: error: the folder of --output")
+    assert cli.main(["render", str(scene_file), "--frames", "1", "-o", "/proc/f_#.png"]) == 1
+    assert "rendering" not in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------------------------
+# ./codim never destroys a working environment (issue 28)
+
+
+def _bare_env(home):
+    """A farm service account's environment: no pyenv, no Python 3.13 on PATH, a home of its own."""
+    return {"PATH": "/usr/bin:/bin", "HOME": str(home), "LANG": "C.UTF-8"}
+
+
+def _venv_state(venv):
+    return {
+        p: p.stat().st_mtime_ns for p in (venv / ".codim-requirements", venv / "bin" / "python", venv / "pyvenv.cfg")
+    }
+
+
+def test_codim_runs_from_its_venv_without_a_python_on_path(scene_file, tmp_path):
+    venv = CODIM.parent / ".venv"
+    before = _venv_state(venv)
+    done = subprocess.run(
+        [str(CODIM), "info", scene_file.name, "--json"],
+        cwd=tmp_path,
+        env=_bare_env(tmp_path),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert {o["name"] for o in json.loads(done.stdout)["objects"]} == {"Torus", "Knot"}
+    assert "setting up" not in done.stderr and "making it again" not in done.stderr
+    assert _venv_state(venv) == before
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("setpriv"), reason="needs root and setpriv")
+def test_codim_as_another_user_says_what_it_needs_in_one_line(tmp_path):
+    """As ``nobody`` (setpriv), who cannot run the venv's Python (it lives in root's home here) or
+    write the repository: one line saying so and what to do; the venv is left as it is."""
+    venv = CODIM.parent / ".venv"
+    before = _venv_state(venv)
+    public = pathlib.Path(tempfile.mkdtemp(prefix="codim-nobody-"))
+    try:
+        public.chmod(0o755)
+        argv = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups", str(CODIM), "info", "x.blend"]
+        done = subprocess.run(argv, cwd=public, env=_bare_env(public), capture_output=True, text=True, timeout=300)
+    finally:
+        shutil.rmtree(public)
+    lines = done.stderr.splitlines()
+    if done.returncode == 0 or lines[-1].startswith("codim: error: no such file"):
+        pytest.skip("user nobody can run this venv's Python here")
+    assert done.returncode == 1 and len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"codim: {venv} exists but its Python") and "as user nobody" in lines[0]
+    assert "removes no venv" in lines[0]
+    assert _venv_state(venv) == before
+
+
+@pytest.mark.parametrize(
+    ("python", "message"),
+    [
+        ("#!/bin/sh\necho 3.12\n", "runs Python 3.12"),  # a venv of another Python
+        ("#!/bin/sh\nexit 1\n", "its Python (/made/elsewhere/python) cannot run"),  # one that cannot run
+    ],
+)
+def test_codim_removes_no_venv_it_cannot_use(tmp_path, python, message):
+    """A copy of ./codim beside a .venv it did not make: one line naming the venv and what to do;
+    every file of the venv stays."""
+    root = tmp_path / "repo"
+    (root / "tests").mkdir(parents=True)
+    shutil.copy2(CODIM, root / "codim")
+    shutil.copy2(CODIM.parent / "tests" / "requirements.txt", root / "tests" / "requirements.txt")
+    (root / ".venv" / "bin").mkdir(parents=True)
+    (root / ".venv" / "bin" / "python").write_text(python)
+    (root / ".venv" / "bin" / "python").chmod(0o755)
+    (root / ".venv" / "pyvenv.cfg").write_text("home = /made/elsewhere\n")
+    (root / ".venv" / "work.txt").write_text("someone's")
+    done = subprocess.run(
+        [str(root / "codim"), "info", "x.blend"], env=_bare_env(tmp_path), capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 1 and len(done.stderr.splitlines()) == 1, done.stderr
+    assert message in done.stderr and "removes no venv" in done.stderr
+    assert (root / ".venv" / "work.txt").read_text() == "someone's" and (root / ".venv" / "bin" / "python").is_file()
