@@ -1,7 +1,9 @@
-"""The extensions repository (issue 20): ``./codim build --repo DIR`` writes a static repository
+"""The extensions repository (issues 20, 28): ``./codim build --repo DIR`` writes a static repository
 (the zip, ``index.json`` and ``index.html``, as Blender's ``extension server-generate`` writes
 them); a clean Blender (the bpy wheel with user folders of its own, tests/tools/extension_client.py)
-adds it by URL, installs Codim from it, and after a newer build is written there updates to it."""
+adds it by URL, installs Codim from it, and after a newer build is written there updates to it,
+while the version published before stays in ``archive/``. And the zip is built again only when
+the source it is built from changed (``blender_wheel.cached_build``)."""
 
 import json
 import os
@@ -76,9 +78,12 @@ def test_build_repo_writes_a_repository_blender_installs_and_updates_from(tmp_pa
         done = {"results": [["FINISHED"], ["FINISHED"]], "enabled": True, "registered": True}
         assert first == {**done, "version": version}
 
+        published = (repo / f"codim-{version}.zip").read_bytes()
         blender_wheel.build_repo(repo, copy)
         assert [p.name for p in repo.glob("codim-*.zip")] == [f"codim-{newer}.zip"]
-        assert json.loads((repo / "index.json").read_text())["data"][0]["version"] == newer
+        assert [e["version"] for e in json.loads((repo / "index.json").read_text())["data"]] == [newer]
+        # what was published stays, byte for byte, for studios that pin it (README)
+        assert (repo / "archive" / f"codim-{version}.zip").read_bytes() == published
         process.stdin.write("updated\n")
         process.stdin.flush()
         assert _report(process) == {**done, "version": newer}
@@ -97,3 +102,24 @@ def test_build_repo_bad_input_is_one_error(tmp_path):
         f"codim: error: {target} is a file, not a folder"
     ]
     assert target.read_text() == "a file"
+
+
+def test_the_zip_is_built_again_only_when_its_source_changed(tmp_path, monkeypatch):
+    """Built once per source: a second call finds it (no build); a change in a file the zip holds
+    builds again, a change in a file it leaves out (tests/, README-like files excluded by the
+    manifest) does not."""
+    copy, _, _ = _newer_source(tmp_path)
+    cache = tmp_path / "cache"
+    first = blender_wheel.cached_build(copy, cache)
+    builds = []
+    real = blender_wheel.build
+    monkeypatch.setattr(blender_wheel, "build", lambda *a: builds.append(a) or real(*a))
+    assert blender_wheel.cached_build(copy, cache) == first and builds == []
+    (copy / "tests" / "core" / "test_model.py").write_text("# not in the zip\n", encoding="utf-8")
+    assert blender_wheel.cached_build(copy, cache) == first and builds == []
+    engine = copy / "codim_addon" / "model.py"
+    engine.write_text(engine.read_text(encoding="utf-8") + "\n# changed\n", encoding="utf-8")
+    second = blender_wheel.cached_build(copy, cache)
+    assert second != first and len(builds) == 1
+    with zipfile.ZipFile(second) as archive:
+        assert archive.read("codim_addon/model.py").endswith(b"# changed\n")
