@@ -119,7 +119,7 @@ def _on_save(*_args):
     for scene in bpy.data.scenes:
         try:
             write(scene)
-        except (AttributeError, ReferenceError, TypeError):  # a scene half set up: say nothing
+        except (AttributeError, ReferenceError, RuntimeError, TypeError):  # linked or half set up: leave it
             continue
 
 

@@ -307,9 +307,18 @@ def _run_python(source, name, what, exit_code):
 
 def _information(args):
     """The flags Blender answers before anything else (--version, --help): the status, or None."""
+    values = {"-o", "--render-output", "-F", "--render-format", "-x", "--use-extension", "-E", "--engine"}
+    values |= {"-t", "--threads", "-S", "--scene", "-s", "--frame-start", "-e", "--frame-end", "-j", "--frame-jump"}
+    values |= {"-f", "--render-frame", "--python-exit-code", "--python-expr", "-P", "--python", "--python-text"}
+    values |= _IGNORED_WITH_VALUE
+    skip = False
     for arg in args:
-        if arg == "--":
+        if skip:
+            skip = False
+            continue
+        if arg in {"--", "-c", "--command"}:  # a command's own --help is the command's
             return None
+        skip = arg in values
         if arg in {"-v", "--version"}:
             import bpy  # noqa: PLC0415
 

@@ -407,6 +407,8 @@ def test_tools_blender_answers_the_information_flags(tmp_path, blender_tool):
     assert formats.returncode == 0 and "\tOPEN_EXR" in formats.stdout.splitlines()
     commands = blender_tool("-c", "help", cwd=tmp_path)
     assert commands.returncode == 0 and commands.stdout.splitlines()[-2:] == ["Blender Command Listing:", "\tcodim"]
+    own = blender_tool("-c", "codim", "render", "--help", cwd=tmp_path)  # the command's help, not Blender's
+    assert own.returncode == 0 and "--frames" in own.stdout and "Usage: blender" not in own.stdout
     unknown = blender_tool("-c", "paint", cwd=tmp_path)
     assert unknown.returncode == 1 and 'Unrecognized command: "paint"' in unknown.stderr and "codim" in unknown.stderr
 
