@@ -48,11 +48,12 @@ def _name(frame):
     return f"frame_{'-' if frame < 0 else ''}{abs(frame):04d}.png"
 
 
-@pytest.fixture
-def shot(tmp_path):
+@pytest.fixture(scope="module")
+def shot(tmp_path_factory):
     """A shot as a farm gets it: a live torus under a sun that turns from frame -1 (pre-roll) to 2,
     a 4-D torus curve lit in n-space and baked (its light does not move, so a plain Blender renders
-    it right), and a camera."""
+    it right), and a camera. Made once for the module (its frames are rendered once, ``reference``)."""
+    bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     scene.collection.objects.link(sun)
@@ -77,19 +78,19 @@ def shot(tmp_path):
     scene.render.resolution_x, scene.render.resolution_y = 48, 32
     scene.render.resolution_percentage = 100
     scene.frame_start, scene.frame_end = 1, 2
-    path = tmp_path / "shot.blend"
+    path = tmp_path_factory.mktemp("shot") / "shot.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     return path
 
 
-@pytest.fixture
-def reference(shot, tmp_path, blender_tool):
+@pytest.fixture(scope="module")
+def reference(shot, blender_tool):
     """``-c codim render`` of the shot's frames -1..2 (it bakes every frame itself): {frame: pixels}."""
     done = blender_tool(
-        "-c", "codim", "render", shot.name, "--frames", "-1-2", "--output", "codim/frame_####", cwd=tmp_path
+        "-c", "codim", "render", shot.name, "--frames", "-1-2", "--output", "codim/frame_####", cwd=shot.parent
     )
     assert done.returncode == 0, done.stderr
-    images = {frame: _pixels(tmp_path / "codim" / _name(frame)) for frame in FRAMES}
+    images = {frame: _pixels(shot.parent / "codim" / _name(frame)) for frame in FRAMES}
     assert all(np.abs(images[f] - images[2]).max() > 0.05 for f in FRAMES[:-1])  # the sun turns each frame
     assert images[2][..., :3].std() > 0.05  # something was drawn
     return images
@@ -345,25 +346,28 @@ def _files(folder):
     return sorted(p.name for p in folder.iterdir()) if folder.exists() else []
 
 
-@pytest.mark.parametrize(
-    ("args", "folder", "names"),
-    [
-        (["-o", "//fl/f_##", "-f", "1,3"], "fl", ["f_01.png", "f_03.png"]),  # each frame its own name
-        (["-o", "fl/f_##", "-f", "1..2"], "fl", ["f_01.png", "f_02.png"]),
-        (["-o", "fl/f_##", "-f", "-1"], "fl", ["f_03.png"]),  # end - 1 + 1
-        (["-o", "fl/f_##", "-f", "+1,2..-1"], "fl", ["f_02.png", "f_03.png"]),  # start + 1; 2..end
-        (["-o", "fl/f_##", "-f", "+-2"], "fl", ["f_-01.png"]),  # start - 2: Blender's %.*d
-        (["-o", "fl/render_", "-f", "2"], "fl", ["render_0002.png"]),  # no #: #### appended
-        (["-o", "fl/a_##_b.png", "-x", "0", "-F", "JPEG", "-f", "2"], "fl", ["a_02_b.png"]),
-        (["-o", "fl/r_", "-x", "0", "-f", "2"], "fl", ["r_0002"]),
-        (["-o", "fl/s_#", "-s", "+1", "-e", "-1", "-a"], "fl", ["s_2.png"]),  # start + 1 .. end - 1
-        (["-o", "fl/j_#", "-j", "2", "-F", "TGA", "-a"], "fl", ["j_1.tga", "j_3.tga"]),
-    ],
+RENDER_CASES = (  # (arguments, folder, the files Blender writes there): processed in order, in one run
+    (["-o", "//a/f_##", "-f", "1,3"], "a", ["f_01.png", "f_03.png"]),  # each frame its own name
+    (["-o", "b/f_##", "-f", "1..2"], "b", ["f_01.png", "f_02.png"]),
+    (["-o", "c/f_##", "-f", "-1"], "c", ["f_03.png"]),  # end - 1 + 1: the last frame
+    (["-o", "d/f_##", "-f", "+1,2..-1"], "d", ["f_02.png", "f_03.png"]),  # start + 1; 2..end
+    (["-o", "e/f_##", "-f", "+-2"], "e", ["f_-01.png"]),  # start - 2, named by C's %.*d
+    (["-o", "f/render_", "-f", "2"], "f", ["render_0002.png"]),  # no '#': '####' appended
+    (["-o", "g/a_##_b.png", "-x", "0", "-F", "JPEG", "-f", "2"], "g", ["a_02_b.png"]),
+    (["-o", "h/r_", "-f", "2"], "h", ["r_0002"]),  # -x 0 still holds: no extension
+    (["-x", "1", "-F", "TGA", "-o", "i/j_#", "-j", "2", "-a"], "i", ["j_1.tga", "j_3.tga"]),
+    (["-F", "PNG", "-j", "1", "-o", "j/s_#", "-s", "+1", "-e", "-1", "-a"], "j", ["s_2.png"]),  # 1+1 .. 3-1
 )
-def test_tools_blender_renders_frames_as_blender(small, tmp_path, blender_tool, args, folder, names):
-    done = blender_tool("-b", small.name, *args, cwd=tmp_path, plain=True)
+
+
+def test_tools_blender_renders_frames_as_blender(small, tmp_path, blender_tool):
+    """-f lists, ranges and relative frames, -o with '#' runs, '//' and none, -x, -F, -j, -s/-e
+    relative, -a: every case in one run, as Blender processes its arguments in order."""
+    done = blender_tool("-b", small.name, *(arg for case in RENDER_CASES for arg in case[0]), cwd=tmp_path, plain=True)
     assert done.returncode == 0, done.stderr
-    assert _files(tmp_path / folder) == names
+    assert {folder: _files(tmp_path / folder) for _, folder, _ in RENDER_CASES} == {
+        folder: names for _, folder, names in RENDER_CASES
+    }
     assert done.stdout.startswith("Blender ") and " (hash " in done.stdout.splitlines()[0]  # -b's line
 
 

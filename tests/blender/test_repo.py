@@ -105,9 +105,8 @@ def test_build_repo_bad_input_is_one_error(tmp_path):
 
 
 def test_the_zip_is_built_again_only_when_its_source_changed(tmp_path, monkeypatch):
-    """Built once per source: a second call finds it (no build); a change in a file the zip holds
-    builds again, a change in a file it leaves out (tests/, README-like files excluded by the
-    manifest) does not."""
+    """Built once per source: a second call finds it (no build); a change in a file the manifest
+    leaves out of the zip (tests/) does not build again, a change in a file the zip holds does."""
     copy, _, _ = _newer_source(tmp_path)
     cache = tmp_path / "cache"
     first = blender_wheel.cached_build(copy, cache)
