@@ -24,9 +24,9 @@ Render farms: ``render`` writes each frame to a name that depends only on the pa
 number (``frame_####.png`` -> ``frame_0007.png``, ``-1`` -> ``frame_-0001.png`` as Blender names
 pre-roll frames), so a manager can split a range into chunks, each with its own ``--frames``
 (Blender's and the farms' list syntax: ``1-10``, ``-5--1``, ``1,3,5..7``, ``1-9:2``); chunks never
-write each other's files. The job definitions Codim ships
-(``farm/``, README "Render farms") run plain Blender instead, which renders live and baked objects
-without Codim installed.
+write each other's files. The job definitions Codim ships (``farm/``, README "Render farms") run
+Blender itself, which renders live objects and objects baked under a still light without Codim
+(``plain_render`` says which), or, when asked, this ``render`` on workers that have Codim.
 """
 
 import argparse
