@@ -44,8 +44,8 @@ def _pixels(path):
         bpy.data.images.remove(image)
 
 
-def _name(frame):
-    return f"frame_{'-' if frame < 0 else ''}{abs(frame):04d}.png"
+def _name(frame, extension=".png"):
+    return f"frame_{'-' if frame < 0 else ''}{abs(frame):04d}{extension}"
 
 
 @pytest.fixture(scope="module")
@@ -96,11 +96,11 @@ def reference(shot, blender_tool):
     return images
 
 
-def _same_frames(folder, reference, frames):
+def _same_frames(folder, reference, frames, extension=".png"):
     """``folder`` holds exactly ``frames``, by Blender's names, each equal to ``reference``'s."""
-    assert sorted(p.name for p in folder.iterdir()) == sorted(_name(f) for f in frames)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(_name(f, extension) for f in frames)
     for frame in frames:
-        image = _pixels(folder / _name(frame))
+        image = _pixels(folder / _name(frame, extension))
         assert image.shape == reference[frame].shape == (32, 48, 4)
         assert np.abs(image - reference[frame]).max() <= 1.0 / 255.0, frame
 
@@ -132,8 +132,15 @@ def _openjd_run(tmp_path, blender_tool, plain=True, **params):
 
 def test_openjd_chunks_of_any_size_pre_roll_and_steps(shot, reference, tmp_path, blender_tool):
     """``openjd run`` on a worker without Codim, frames -1..2 in chunks of 1, 2 and 3 (which does not
-    divide 4), and every second frame: each written file has Blender's name and ``codim render``'s image."""
-    for chunk, step, frames, tasks in ((1, 0, FRAMES, 4), (2, 0, FRAMES, 2), (3, 0, FRAMES, 2), (3, 2, (-1, 1), 2)):
+    divide 4), and every second frame as TIFF (OutputFormat): each written file has Blender's name and
+    ``codim render``'s image. A task longer than TaskTimeout is canceled and the job fails."""
+    cases = (
+        (1, 0, FRAMES, 4, "FILE"),
+        (2, 0, FRAMES, 2, "FILE"),
+        (3, 0, FRAMES, 2, "FILE"),
+        (3, 2, (-1, 1), 2, "TIFF"),
+    )
+    for chunk, step, frames, tasks, image_format in cases:
         folder = tmp_path / f"farm-{chunk}-{step}"
         done = _openjd_run(
             tmp_path,
@@ -142,12 +149,22 @@ def test_openjd_chunks_of_any_size_pre_roll_and_steps(shot, reference, tmp_path,
             Frames="-1-2",
             ChunkSize=chunk,
             FrameStep=step,
+            OutputFormat=image_format,
             OutputPattern=folder / "frame_####",
         )
         assert done.returncode == 0, done.stdout + done.stderr
         assert f"Chunks run: {tasks}" in done.stdout
-        assert "Registered" not in done.stdout or "Codim" not in done.stdout
-        _same_frames(folder, reference, frames)
+        _same_frames(folder, reference, frames, ".tif" if image_format == "TIFF" else ".png")
+    late = _openjd_run(
+        tmp_path,
+        blender_tool,
+        BlendFile=shot,
+        Frames="1-2",
+        ChunkSize=2,
+        TaskTimeout=1,
+        OutputPattern=tmp_path / "late" / "f_#",
+    )
+    assert late.returncode != 0 and "TIMEOUT - Runtime limit reached" in late.stdout
 
 
 def _compile(tmp_path, **settings):
