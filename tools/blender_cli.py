@@ -258,14 +258,16 @@ def _engines(bpy):
     return list(dict.fromkeys(names))
 
 
-def _set_engine(bpy, scene, value):
-    if value == "BLENDER_EEVEE_NEXT":  # Blender's backwards compatibility
-        value = "BLENDER_EEVEE_NEXT" if bpy.app.version < (4, 3, 0) else "BLENDER_EEVEE"
-    try:
-        scene.render.engine = value
-    except TypeError:
-        _error(f"engine not found '{value}'")
-        raise Exit(1) from None
+def _set_engine(scene, value):
+    names = [value] + (["BLENDER_EEVEE"] if value == "BLENDER_EEVEE_NEXT" else [])  # 5.x's compatibility
+    for name in names:
+        try:
+            scene.render.engine = name
+        except TypeError:
+            continue
+        return
+    _error(f"engine not found '{value}'")
+    raise Exit(1)
 
 
 def _render(bpy, scene, **options):
@@ -431,7 +433,7 @@ def _process(bpy, args, commands):  # noqa: C901, PLR0912, PLR0915 (one branch p
                 print("Blender Engine Listing:")
                 print("".join(f"\t{name}\n" for name in _engines(bpy)), end="")
                 return 0
-            _set_engine(bpy, scene, value)
+            _set_engine(scene, value)
         elif arg in {"-s", "--frame-start", "-e", "--frame-end"}:
             value = _value(args, i)
             start = arg in {"-s", "--frame-start"}
