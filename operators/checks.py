@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What a bake checks and repairs before it writes (issue 13): scenes a user makes without thinking
+"""What a bake checks and repairs before it writes: scenes a user makes without thinking
 twice get a right bake or one clear refusal that changes nothing.
 
 Refused (:func:`refusal` returns the sentence the bake raises as its error): an object linked from

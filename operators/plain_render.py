@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What a Blender without Codim renders right (issue 28), said per object and written into the file.
+"""What a Blender without Codim renders right, said per object and written into the file.
 
 A live object (its Codim Shading modifier, and a View object's node tree) is evaluated by Blender
 itself: any Blender renders it right. A baked object keeps the colours of the frame it was baked

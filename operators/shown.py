@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The colours Live shows, kept in the object's data: what the command line's ``bake`` writes for a
-live object, and what turning Live off leaves behind (issue 20). A live object's "Codim Shading"
+live object, and what turning Live off leaves behind. A live object's "Codim Shading"
 modifier (``ndstore.LIVE_MODIFIER``) stores ``codim_shading`` on the geometry Blender draws;
 :func:`evaluated_colours` reads that attribute from the evaluated object, and :func:`keep` writes
 it into ``obj.data`` as a bake does (the same attribute, made active, the display material, a

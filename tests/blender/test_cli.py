@@ -198,7 +198,7 @@ def test_registered_as_a_blender_command_while_enabled(cli, codim):
 
 
 # ------------------------------------------------------------------------------------------------
-# paths in the forms Blender takes, resolved where the user typed them (issue 13)
+# paths in the forms Blender takes, resolved where the user typed them
 
 
 def test_relative_paths_resolve_in_the_callers_folder(cli, scene_file, tmp_path, monkeypatch):
@@ -267,7 +267,7 @@ def test_the_codim_script_passes_the_callers_folder(scene_file, tmp_path):
 
 
 # ------------------------------------------------------------------------------------------------
-# live files (issue 20), through tools/blender and ./codim as a user types them, from another folder
+# live files, through tools/blender and ./codim as a user types them, from another folder
 
 LEVEL = 1.0 / 255.0
 
@@ -413,7 +413,7 @@ def test_bake_named_live_objects(cli, live_file, tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------------------------
-# frames as farms write them, what a file needs, info --json, bad input (issue 28)
+# frames as farms write them, what a file needs, info --json, bad input
 
 
 def test_frame_lists(cli):
@@ -538,7 +538,7 @@ def test_an_output_that_takes_no_files_fails_before_baking(cli, scene_file, caps
 
 
 # ------------------------------------------------------------------------------------------------
-# ./codim never destroys a working environment (issue 28)
+# ./codim never destroys a working environment
 
 
 def _bare_env(home):

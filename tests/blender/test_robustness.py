@@ -1,4 +1,4 @@
-"""Scenes a new user makes without thinking twice (issue 13): each gets a right bake or a clear
+"""Scenes a new user makes without thinking twice: each gets a right bake or a clear
 refusal that changes nothing. Linked library data, Bake pressed in Edit Mode, an ordinary mesh
 joined into an n-D torus, edited k and n, linked duplicates, meshes of loose edges or vertices,
 extreme scales, and the warnings 4D fur gets. The operators run as the interface runs them;
