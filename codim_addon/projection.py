@@ -28,6 +28,8 @@ __all__ = [
     "eye_position",
     "view_directions",
     "embed",
+    "stage_depths",
+    "lift",
 ]
 
 AXIS_LETTERS = "xyzwvuts"
@@ -322,3 +324,57 @@ def embed(positions, R):
     view = np.zeros((len(p), r.shape[0]), dtype=p.dtype)
     view[:, :3] = p
     return view @ r.astype(p.dtype)
+
+
+def stage_depths(points, *, mode="PERSPECTIVE", distance=DEFAULT_DISTANCE):
+    """The coordinate each stage of :func:`project` removes (MODEL.md, "Projection from n-space"):
+    (N, n - 3), column 0 the n-th coordinate of the rotated ``points`` (N, n), column n - 4 the
+    4th coordinate after the stages above it (a perspective stage scales what it keeps by
+    s = d / (d - x_m)). With the drawn 3D positions they give the points back (:func:`lift`).
+    Points at or behind an eye get depth 0 from that stage on."""
+    p = as_float(points, "points")
+    if p.ndim != 2 or p.shape[1] < 3:
+        raise ValueError(f"points must have shape (N, n) with n >= 3, got shape {p.shape}")
+    check_finite(p, "points")
+    perspective = str(mode).upper() == "PERSPECTIVE"
+    d = p.dtype.type(_distance(distance)) if perspective else None
+    x, found = p, []
+    for _ in range(p.shape[1], 3, -1):
+        xm, rest = x[:, -1], x[:, :-1]
+        if d is None:
+            found.append(xm)
+            x = rest
+            continue
+        denom = d - xm
+        bad = denom <= d * p.dtype.type(max(1e-6, 100 * np.finfo(p.dtype).eps))
+        found.append(np.where(bad, 0, xm))
+        x = rest * np.where(bad, 0, d / np.where(bad, 1, denom))[:, None]
+    return np.stack(found, axis=1) if found else np.zeros((len(p), 0), p.dtype)
+
+
+def lift(positions, depths, R, *, mode="PERSPECTIVE", distance=DEFAULT_DISTANCE):
+    """n-D points that the view (``R``, ``mode``, ``distance``) draws at ``positions`` (N, 3), each at
+    the given stage ``depths`` (N, n - 3, as :func:`stage_depths` orders them): the projection of
+    MODEL.md, "Projection from n-space", inverted stage by stage, x_(<m) = y (d - x_m) / d with
+    x_m the kept depth (orthographic: y with x_m appended), then the rotation undone, x = R^T y.
+    A depth at or behind this view's eye (d - x_m <= 1e-6 d) is taken as 0 there, where the stage
+    keeps the point as it is (as :func:`embed` places points). Returns (N, n) float64."""
+    y = as_float(positions, "positions").astype(np.float64)
+    w = as_float(depths, "depths").astype(np.float64)
+    r = as_float(R, "R").astype(np.float64)
+    n = r.shape[0]
+    if y.ndim != 2 or y.shape[1] != 3 or w.shape != (len(y), n - 3) or r.shape != (n, n):
+        raise ValueError(
+            f"positions (N, 3), depths (N, n - 3) and R (n, n) expected, got {y.shape}, {w.shape}, {r.shape}"
+        )
+    check_finite(y, "positions")
+    check_finite(w, "depths")
+    perspective = str(mode).upper() == "PERSPECTIVE"
+    d = _distance(distance) if perspective else None
+    for column in range(n - 4, -1, -1):
+        depth = w[:, column]
+        if d is not None:
+            depth = np.where(d - depth <= d * 1e-6, 0.0, depth)
+            y = y * ((d - depth) / d)[:, None]
+        y = np.concatenate([y, depth[:, None]], axis=1)
+    return y @ r

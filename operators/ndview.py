@@ -22,6 +22,8 @@ positions are the points themselves. Points joined in from 3-space (Ctrl+J) are 
 n-space where they are drawn (:func:`embed_joined`).
 """
 
+from typing import NamedTuple
+
 import bpy
 import numpy as np
 from bpy.app.handlers import persistent
@@ -298,9 +300,10 @@ def lit_in_own_space(obj):
     return settings.kind != "FUR" and settings.ambient_dimension == 3 and settings.space == "AMBIENT"
 
 
-def attach_view(obj, scene=None):
+def attach_view(obj, scene=None, view=None):
     """Give the Codim n-D object ``obj`` its View modifier (first in the stack), with the view it
-    has (an older file's saved settings, for objects made before the modifier existed), its n-D
+    has (``view``: (angles, mode, distance); else an older file's saved settings, for objects made
+    before the modifier existed), its n-D
     light driven by ``scene``'s (default: the first scene it is in), fur's view by its surface's,
     and keyframes on ``Object.codim``'s view moved onto the modifier. Returns the modifier, or
     None for objects without an n-D view (n > 3) or an n-space light (:func:`lit_in_own_space`)."""
@@ -308,7 +311,7 @@ def attach_view(obj, scene=None):
         return None
     values = None
     if view_nodes.modifier(obj) is None:
-        angles, mode, distance = view_settings(obj)  # read before the modifier takes them over
+        angles, mode, distance = view or view_settings(obj)  # read before the modifier takes them over
         n = obj.codim.ambient_dimension
         values = dict(zip(projection.plane_names(n), (float(a) for a in angles)))
         values.update({view_nodes.ORTHOGRAPHIC: mode == "ORTHOGRAPHIC", view_nodes.EYE: distance})
@@ -322,6 +325,7 @@ def attach_view(obj, scene=None):
         attach_view(owner, scene)
         view_nodes.drive_view(obj, owner)
     view_nodes.migrate_animation(obj)
+    remember(obj)
     return mod
 
 
@@ -449,13 +453,14 @@ def embed_joined(obj):
         return 0
     data = obj.data
     n = obj.codim.ambient_dimension
+    parts = place_joined_parts(obj)
     points, _ = ndstore.read_nd(data, n)
     drawn = ndstore.read_positions(data).astype(np.float64)
     placed = ~points.any(axis=1) & drawn.any(axis=1)
     count = int(np.count_nonzero(placed))
-    data[ndstore.JOINED] = ndstore.counts(data) + [count]
+    data[ndstore.JOINED] = ndstore.counts(data) + [count + parts]
     if not count:
-        return 0
+        return parts
     points[placed] = projection.embed(drawn[placed], joined_view_rotation(obj))
     ndstore.write_nd_points(data, points)
     plural = "s" if count != 1 else ""
@@ -464,17 +469,167 @@ def embed_joined(obj):
         f"{'they are' if plural else 'it is'} drawn, so n-D turns move them with the object "
         "(lit with discrete frames)"
     )
-    return count
+    return count + parts
+
+
+# ------------------------------------------------------------------------------------------------
+# n-D objects joined into another (Ctrl+J), and a View modifier applied, removed or left without
+# its group. Join removes the objects it joins and keeps their n-D coordinates, which the joined
+# object's view would draw through its own view, at its location: so Codim remembers where each
+# n-D object it draws was last seen (its matrix and view, when the depsgraph last updated it, as
+# Blender's Join reads its matrix), finds a removed one's points in the joined data by its first
+# n-D point, and places them in n-space where they were drawn: the drawn position through the
+# inverse of the joined object's view, each point's depths in its own view kept
+# (``projection.lift``). A View modifier applied or removed, or its group deleted, is given back
+# before the depsgraph evaluates (no invalid drivers), with the view last seen.
+
+
+class _Seen(NamedTuple):
+    name: str
+    matrix: np.ndarray
+    n: int
+    view: tuple
+    count: int
+    first: np.ndarray
+
+
+_seen = {}
+"""Object ``session_uid`` -> :class:`_Seen`: each n-D object the View modifier draws, as last seen."""
+
+
+def remember(obj):
+    """Keep where ``obj`` (an n-D object its View modifier draws) is seen now, for a Join."""
+    mod = view_nodes.modifier(obj)
+    if mod is None or mod.node_group is None or not needs_view(obj) or view_owner(obj) is not obj:
+        return
+    n = int(obj.codim.ambient_dimension)
+    attributes = obj.data.attributes
+    count = ndstore.point_count(obj.data)
+    if not count:
+        return
+    first = np.array([attributes[ndstore.POSITION.format(i)].data[0].value for i in range(n)], dtype=np.float32)
+    view = view_nodes.view_values(mod, n)
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first)
+
+
+def _part_start(points, seen, start, taken):
+    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``)."""
+    rows = np.flatnonzero((points[start:].astype(np.float32) == seen.first).all(axis=1)) + start
+    for row in rows:
+        if row + seen.count <= len(points) and not any(row < b and a < row + seen.count for a, b in taken):
+            return int(row)
+    return None
+
+
+def place_joined_parts(obj):
+    """Place the points of n-D objects joined into ``obj`` (removed by the Join) in n-space where
+    they were drawn, through ``obj``'s view with their depths kept; says so in the note. Returns
+    how many points were placed."""
+    own = _seen.get(obj.session_uid)
+    n = int(obj.codim.ambient_dimension)
+    if own is None or own.n != n or view_nodes.modifier(obj) is None:
+        return 0
+    alive = {o.session_uid for o in bpy.data.objects}
+    gone = [(uid, s) for uid, s in _seen.items() if uid not in alive and s.n == n]
+    data = obj.data
+    points, _ = ndstore.read_nd(data, n)
+    if not gone or points is None or len(points) <= own.count:
+        return 0
+    angles, mode, distance = view_settings(obj)
+    R = projection.rotation_matrix(n, angles)
+    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
+    taken, names, placed = [], [], 0
+    for uid, seen in gone:
+        start = _part_start(points, seen, own.count, taken)
+        if start is None:
+            continue
+        part = slice(start, start + seen.count)
+        their = projection.rotation_matrix(n, seen.view[0])
+        rotated = projection.rotate(points[part], their)
+        result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
+        world = result.points @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
+        local = world @ to_local[:3, :3].T + to_local[:3, 3]
+        depths = projection.stage_depths(rotated, mode=seen.view[1], distance=seen.view[2])
+        points[part] = projection.lift(local, depths, R, mode=mode, distance=distance)
+        taken.append((start, start + seen.count))
+        names.append(f"'{seen.name}'")
+        placed += seen.count
+        del _seen[uid]
+    if not placed:
+        return 0
+    ndstore.write_nd_points(data, points)
+    ndstore.write_positions(data, project_object(obj, with_tangents=False)[0])  # the data shows the view
+    data[ndstore.VIEW_KEY] = _view_key(obj)
+    obj.codim.note = (
+        f"{', '.join(names)} joined: {placed:,} points placed in {n}-space where they were drawn (their depth "
+        "in their own view kept), so n-D turns move them with this object's view (lit with discrete frames)"
+    )
+    remember(obj)
+    return placed
+
+
+VIEW_RESTORED = (
+    "'{name}': its Codim View modifier was {what}, which draws its {n}-D data: Codim gave it back with its "
+    "view (to keep a mesh as drawn, use Object > Convert > Mesh on a copy)"
+)
+
+
+def _restore_view(obj, seen):
+    """Give ``obj`` back the View modifier it lost (applied or removed) or the group its modifier
+    lost, with the view ``seen`` last. Returns whether anything was done."""
+    mod = view_nodes.modifier(obj)
+    if mod is not None and mod.node_group is not None:
+        return False
+    values = dict(zip(projection.plane_names(seen.n), (float(a) for a in seen.view[0])))
+    values.update({view_nodes.ORTHOGRAPHIC: seen.view[1] == "ORTHOGRAPHIC", view_nodes.EYE: seen.view[2]})
+    if mod is None:
+        data = obj.data
+        applied = ndstore.point_count(data) == seen.count and ndstore.BEHIND in data.attributes
+        for name in (ndstore.BEHIND, ndstore.FOLDED):  # what the modifier stored, applied into the data
+            if name in data.attributes:
+                data.attributes.remove(data.attributes[name])
+        attach_view(obj, view=seen.view)
+        if applied:  # the data now shows the view it was applied with
+            data[ndstore.VIEW_KEY] = _view_key(obj)
+        obj.codim.note = VIEW_RESTORED.format(name=obj.name, what="applied" if applied else "removed", n=seen.n)
+    else:
+        view_nodes.ensure(obj, values)
+        view_nodes.drive_light(obj, obj.users_scene[0] if obj.users_scene else bpy.context.scene)
+        keep_frames(obj)
+    return True
+
+
+@persistent
+def _restore_before_update(*_args):
+    """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it back."""
+    try:
+        for uid, seen in list(_seen.items()):
+            obj = bpy.data.objects.get(seen.name)
+            if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
+                continue
+            mod = view_nodes.modifier(obj)
+            if mod is None or mod.node_group is None:
+                _restore_view(obj, seen)
+    except Exception as error:  # a handler must never break the interface
+        print(f"Codim: giving an n-D object its View modifier back failed: {error}")
 
 
 @persistent
 def _embed_joined_on_update(scene, depsgraph):
     try:
+        updated, everything = [], False
         for update in depsgraph.updates:
             obj = update.id.original
-            if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
+            everything = everything or isinstance(obj, bpy.types.Scene)
+            if not isinstance(obj, bpy.types.Object):
+                continue
+            updated.append(obj)
+            if update.is_updated_geometry and _candidate(obj):
                 embed_joined(obj)
                 keep_frames(obj)
+        for obj in scene.objects if everything else updated:  # a selection updates the scene
+            remember(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
 
@@ -579,11 +734,15 @@ def _upgrade_on_load(*_args):
                 view_nodes.ensure(obj)
             node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
+        _seen.clear()
+        for obj in bpy.data.objects:
+            remember(obj)
     except Exception as error:
         print(f"Codim: giving n-D objects their View modifier failed: {error}")
 
 
 _handlers = (
+    (bpy.app.handlers.depsgraph_update_pre, _restore_before_update),
     (bpy.app.handlers.depsgraph_update_post, _embed_joined_on_update),
     (bpy.app.handlers.depsgraph_update_post, _migrate_on_update),
     (bpy.app.handlers.frame_change_pre, _migrate_before_frame),
