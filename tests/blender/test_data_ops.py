@@ -6,6 +6,7 @@ are compared with Codim's projection (1e-5 relative), colours with a bake (1/255
 
 import bpy
 import numpy as np
+import pytest
 
 PRECISION = 1e-5
 LEVEL = 1.0 / 255.0
@@ -89,3 +90,73 @@ def test_separate_keeps_both_parts_where_they_were(mods, drawn):
     # every point is drawn where one was (vertices on the cut are in both parts)
     nearest = np.abs(shown[:, None, :] - before[None, :, :]).max(axis=2).min(axis=1)
     assert nearest.max() <= PRECISION * max(1.0, np.abs(before).max()), nearest.max()
+
+
+# ------------------------------------------------------------------------------------------------
+# Apply and Remove of the View modifier, its group deleted
+
+
+def _sun():
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.2, 0.4)
+    return sun
+
+
+def _live_equals_bake(obj, mods, drawn):
+    baked, _ = mods.bake.compute(obj, bpy.context.scene)
+    worst = float(np.abs(drawn.colours(obj) - baked).max())
+    assert worst <= LEVEL, f"live is {worst * 255:.1f}/255 from the bake"
+
+
+@pytest.mark.parametrize("how", ["remove", "apply"])
+def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods, drawn, capfd, how):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    torus = _torus(turn={2: 0.7})
+    before = drawn.positions(torus)
+    capfd.readouterr()
+    if how == "remove":
+        torus.modifiers.remove(torus.modifiers["Codim View"])
+    else:
+        _select([torus], torus)
+        assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert mods.view_nodes.modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6, list(torus.codim.rotation)[:6]
+    _close(drawn.positions(torus), before, "drawn after the modifier came back")
+    note = torus.codim.note
+    assert "Codim View modifier was " + ("removed" if how == "remove" else "applied") in note, note
+    torus.codim.rotation[3] = 0.5  # the next turn keeps the earlier one
+    bpy.context.view_layer.update()
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+    _close(drawn.positions(torus), _projected(torus, mods), "after the next turn")
+    angles, _, _ = mods.ndview.view_settings(torus)
+    assert abs(angles[2] - 0.7) < 1e-6 and abs(angles[3] - 0.5) < 1e-6
+    _live_equals_bake(torus, mods, drawn)
+    printed = "".join(capfd.readouterr())
+    assert "Invalid driver" not in printed, printed[-2000:]
+
+
+def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    torus = _torus(turn={2: 0.7})
+    torus.codim.space = "AMBIENT"
+    bpy.context.view_layer.update()
+    before, colours = drawn.positions(torus), drawn.colours(torus)
+    capfd.readouterr()
+    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.context.view_layer.update()
+    mod = mods.view_nodes.modifier(torus)
+    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+    _close(drawn.positions(torus), before, "drawn after the group was rebuilt")
+    assert np.abs(drawn.colours(torus) - colours).max() <= LEVEL
+    torus.codim.rotation[0] = 0.3  # turning it still turns it
+    bpy.context.view_layer.update()
+    _close(drawn.positions(torus), _projected(torus, mods), "after a turn")
+    assert np.abs(drawn.positions(torus) - before).max() > 1e-3
+    _live_equals_bake(torus, mods, drawn)
+    printed = "".join(capfd.readouterr())
+    assert "Invalid driver" not in printed, printed[-2000:]
