@@ -179,6 +179,12 @@ def edited(data):
     return _STAMP in data and list(data[_STAMP]) != _counts(data)
 
 
+def mark_edited(data):
+    """Record that points of ``data`` moved since its derivatives were written (they no longer
+    apply there): it counts as :func:`edited` from now on."""
+    data[_STAMP] = [-1, -1]
+
+
 def write_root_frame(curves, frame):
     """Store n-D fur's root tangent planes, (S, 2, n): one per strand (CURVE domain)."""
     frame = np.asarray(frame)

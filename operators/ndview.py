@@ -463,6 +463,8 @@ def embed_joined(obj):
         return parts
     points[placed] = projection.embed(drawn[placed], joined_view_rotation(obj))
     ndstore.write_nd_points(data, points)
+    if view_nodes.modifier(obj) is not None:
+        show_view(obj)
     plural = "s" if count != 1 else ""
     obj.codim.note = (
         f"{count:,} joined point{plural} had no {n}-D coordinates: placed in {n}-space where "
@@ -504,6 +506,8 @@ def remember(obj):
         return
     n = int(obj.codim.ambient_dimension)
     attributes = obj.data.attributes
+    if obj.mode != "OBJECT" or "position" not in attributes:
+        return
     count = ndstore.point_count(obj.data)
     if not count:
         return
@@ -559,8 +563,7 @@ def place_joined_parts(obj):
     if not placed:
         return 0
     ndstore.write_nd_points(data, points)
-    ndstore.write_positions(data, project_object(obj, with_tangents=False)[0])  # the data shows the view
-    data[ndstore.VIEW_KEY] = _view_key(obj)
+    show_view(obj)
     obj.codim.note = (
         f"{', '.join(names)} joined: {placed:,} points placed in {n}-space where they were drawn (their depth "
         "in their own view kept), so n-D turns move them with this object's view (lit with discrete frames)"
@@ -600,6 +603,93 @@ def _restore_view(obj, seen):
     return True
 
 
+# ------------------------------------------------------------------------------------------------
+# points moved in Edit Mode. Edit Mode edits the data's positions, which the View modifier replaces
+# by the projection of the n-D points: so a move would snap back. The data's positions are the
+# projection of the n-D points with the view kept in ``ndstore.VIEW_KEY`` (the Add operators, a
+# Join, a re-projection write both): a point whose position differs from it was moved there in
+# Edit Mode, by that difference, on what is drawn (the modifier's result is the cage). It is
+# placed in n-space where it is now drawn plus the move, through the inverse of the view with its
+# depth kept (``projection.lift``), and the data shows the current view again. Points added or
+# removed in Edit Mode (subdivide, extrude) take the n-D coordinates Blender interpolates.
+
+
+MOVED_NOTE = (
+    "{count:,} point{s} moved in Edit Mode: placed in {n}-space where {they} now drawn (the depth in the "
+    "view kept), so n-D turns move {them} with the object (lit with discrete frames)"
+)
+
+
+def _key_view(obj):
+    """(angles, mode, distance) of ``ndstore.VIEW_KEY``, the view the data's positions show, or None."""
+    parts = str(obj.data.get(ndstore.VIEW_KEY, "")).split("|")
+    n = obj.codim.ambient_dimension
+    if len(parts) != 4 or parts[0] != str(n):
+        return None
+    try:
+        angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
+        return (angles, parts[1], float(parts[2])) if len(angles) == n * (n - 1) // 2 else None
+    except ValueError:
+        return None
+
+
+def show_view(obj):
+    """Write into ``obj``'s data the positions its View modifier draws now (Codim's projection of
+    its n-D points) and record that view (``ndstore.VIEW_KEY``), so the data's positions differ from
+    that projection only where the user moves points. Returns whether they were written (not while
+    points lie at or behind an eye)."""
+    try:
+        positions = project_object(obj, with_tangents=False)[0]
+    except ValueError:
+        return False
+    ndstore.write_positions(obj.data, positions)
+    obj.data[ndstore.VIEW_KEY] = _view_key(obj)
+    return True
+
+
+def place_moved(obj):
+    """Place the points of ``obj`` moved in Edit Mode in n-space where they are now drawn (module
+    notes above). Returns how many were placed (0 also when the point count changed since the
+    data's positions were projected)."""
+    data = obj.data
+    key = _key_view(obj)
+    seen = _seen.get(obj.session_uid)
+    n = int(obj.codim.ambient_dimension)
+    if key is None or obj.mode != "OBJECT" or "position" not in data.attributes or view_nodes.modifier(obj) is None:
+        return 0
+    if seen is None:
+        return 0
+    if seen.count != ndstore.point_count(data):  # points added or removed: the data shows the view again
+        show_view(obj)
+        return 0
+    points, _ = ndstore.read_nd(data, n)
+    try:
+        expected, _ = project_points(points, None, *key)
+    except ValueError:  # points behind the eye of the data's view: nothing to compare with
+        return 0
+    delta = ndstore.read_positions(data).astype(np.float64) - expected
+    size = max(1.0, float(np.abs(expected).max()) if len(expected) else 1.0)
+    moved = np.abs(delta).max(axis=1) > 1e-4 * size
+    count = int(np.count_nonzero(moved))
+    if not count:
+        return 0
+    angles, mode, distance = view_settings(obj)
+    R = projection.rotation_matrix(n, angles)
+    rotated = projection.rotate(points[moved], R)
+    drawn = projection.project(rotated, mode=mode, distance=distance, on_behind="mask").points
+    depths = projection.stage_depths(rotated, mode=mode, distance=distance)
+    points[moved] = projection.lift(drawn + delta[moved], depths, R, mode=mode, distance=distance)
+    ndstore.write_nd_points(data, points)
+    ndstore.mark_edited(data)
+    data[ndstore.JOINED] = ndstore.counts(data) + [0]
+    show_view(obj)
+    keep_frames(obj)
+    plural = count != 1
+    they, them = ("they are", "them") if plural else ("it is", "it")
+    obj.codim.note = MOVED_NOTE.format(count=count, s="s" if plural else "", n=n, they=they, them=them)
+    return count
+
+
 @persistent
 def _restore_before_update(*_args):
     """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it back."""
@@ -618,16 +708,21 @@ def _restore_before_update(*_args):
 @persistent
 def _embed_joined_on_update(scene, depsgraph):
     try:
-        updated, everything = [], False
+        updated, everything, edited = [], False, set()
         for update in depsgraph.updates:
             obj = update.id.original
             everything = everything or isinstance(obj, bpy.types.Scene)
+            if isinstance(obj, (bpy.types.Mesh, bpy.types.Curves)) and update.is_updated_geometry:
+                edited.add(obj.session_uid)
             if not isinstance(obj, bpy.types.Object):
                 continue
             updated.append(obj)
             if update.is_updated_geometry and _candidate(obj):
                 embed_joined(obj)
                 keep_frames(obj)
+        for obj in updated:  # the data changed, the object not in Edit Mode: points moved there?
+            if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
+                place_moved(obj)
         for obj in scene.objects if everything else updated:  # a selection updates the scene
             remember(obj)
     except Exception as error:  # a handler must never break the interface

@@ -160,3 +160,59 @@ def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, ca
     _live_equals_bake(torus, mods, drawn)
     printed = "".join(capfd.readouterr())
     assert "Invalid driver" not in printed, printed[-2000:]
+
+
+# ------------------------------------------------------------------------------------------------
+# Edit Mode
+
+
+def _move_in_edit_mode(obj, moved, offset):
+    """Enter Edit Mode, move the points ``moved`` (bool mask) by ``offset`` in the object's space as
+    the Move tool does (on what is drawn), and leave it."""
+    _select([obj], obj)
+    bpy.ops.object.mode_set(mode="EDIT")
+    if obj.type == "MESH":
+        import bmesh
+
+        mesh = bmesh.from_edit_mesh(obj.data)
+        mesh.verts.ensure_lookup_table()
+        for index in np.flatnonzero(moved):
+            mesh.verts[int(index)].co += __import__("mathutils").Vector(offset)
+        bmesh.update_edit_mesh(obj.data)
+    else:
+        attribute = obj.data.attributes["position"]
+        values = np.empty(len(attribute.data) * 3, np.float32)
+        attribute.data.foreach_get("vector", values)
+        values = values.reshape(-1, 3)
+        values[moved] += offset
+        attribute.data.foreach_set("vector", values.ravel())
+        obj.data.update_tag()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.context.view_layer.update()
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
+    if kind == "surface":
+        obj = _torus(turn={2: 0.7, 4: 0.3})
+    else:
+        bpy.ops.codim.add_torus_curve(dimension=4, samples=96)
+        obj = bpy.context.active_object
+        obj.codim.rotation[2] = 0.7
+        bpy.context.view_layer.update()
+    before = drawn.positions(obj).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[np.random.default_rng(1).permutation(len(before))[:64]] = True
+    offset = np.array([0.1, -0.05, 0.2])
+    _move_in_edit_mode(obj, moved, offset)
+    after = drawn.positions(obj).astype(np.float64)
+    stayed = int(np.count_nonzero(np.abs(after[moved] - (before[moved] + offset)).max(axis=1) <= 1e-4))
+    bad = np.abs(after[moved] - (before[moved] + offset)).max(axis=1)
+    assert stayed == 64, f"{stayed} of 64 stayed moved {bad[bad > 1e-4]} {obj.codim.note}"
+    _close(after[moved], before[moved] + offset, "the moved points")
+    _close(after[~moved], before[~moved], "the points not moved")
+    _close(after, _projected(obj, mods), "against Codim's projection")
+    assert "moved in Edit Mode" in obj.codim.note, obj.codim.note
+    obj.codim.rotation[3] = 0.4  # a turn turns the moved points with the object
+    bpy.context.view_layer.update()
+    _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
