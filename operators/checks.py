@@ -22,9 +22,9 @@ import bpy
 import numpy as np
 
 from ..codim_addon import transforms
-from . import live_shading, ndview
+from . import live_shading, ndview, shown
 
-SAME_COLOUR = 0.5 / 255.0
+SAME_COLOUR = shown.SAME_COLOUR
 """Linked duplicates may share one bake when their colours differ by less than half an 8-bit level."""
 
 

@@ -25,6 +25,7 @@ older version. A file saved with live objects shows, re-lights and renders them 
 import zlib
 
 import bpy
+import numpy as np
 from bpy.app.handlers import persistent
 
 from ..codim_addon import frames, model
@@ -345,9 +346,10 @@ def on_live_changed(obj, context):
             except ValueError as error:
                 obj.codim.note = str(error)
                 obj.codim.live = False
-        else:
-            _keep_shown(obj, _scene(context))
+        elif _keep_shown(obj, _scene(context)):
             disable(obj)
+        else:  # Live stays on: turning it off would show a linked duplicate colours not its own
+            obj.codim.live = True
     finally:
         _toggling = False
 
@@ -366,21 +368,106 @@ def _untick(obj):
 
 def _keep_shown(obj, scene):
     """Live going off: the colours the modifier shows are written into the data (``shown.keep``),
-    so the object looks as it did a moment before; where they cannot be (modifiers change the
-    number of points) the all-white attribute left for Solid mode goes and the note says why."""
+    so the object looks as it did a moment before. Where modifiers change the number of points,
+    the colours written are those the modifiers then show as Live showed (:func:`_keep_through`;
+    the note gives the difference when it exceeds an 8-bit level); where they cannot be kept the
+    all-white attribute left for Solid mode goes and the note says why. Returns False, writing
+    nothing, when a linked duplicate not shaded live would show these colours and shows others
+    (:func:`_twin_refusal`): Live then stays on."""
     if not is_live(obj):
-        return
+        return True
     if scene is None or obj.name not in scene.objects:
         scene = next(iter(obj.users_scene), None)
     if scene is None:
         reason = "it is in no scene, so the colours Live showed cannot be read"
     else:
-        reason = shown.keep(obj, scene_data.depsgraph(scene))[1]
+        depsgraph = scene_data.depsgraph(scene)
+        rgba, reason = shown.evaluated_colours(obj, depsgraph)
+        refusal = _twin_refusal(obj, rgba) if rgba is not None else None
+        if refusal is not None:
+            obj.codim.note = refusal
+            return False
+        if rgba is not None or not reason.startswith(f"'{obj.name}': " + subject.what_changes(obj)):
+            reason = shown.keep(obj, depsgraph)[1]
+        else:
+            reason = _keep_through(obj, scene)
     if reason is None:
-        return
+        return True
     if shown.is_placeholder(obj.data):
         obj.data.attributes.remove(obj.data.attributes[ndstore.SHADING])
     obj.codim.note = f"Live off: {reason}"
+    return True
+
+
+TWIN_NOTE = (
+    "Live stays on: '{name}' shares its {kind} '{data}' with {names} (linked duplicates), which show other "
+    "colours, and one {kind} holds one set of colours: make it single-user (Object > Relations > Make "
+    "Single User > Object & Data) to turn Live off"
+)
+
+
+def _twin_refusal(obj, rgba):
+    """Why ``obj``'s shown colours ``rgba`` cannot be written into its data: another object drawn
+    with that data and not shaded live shows other colours (more than ``shown.SAME_COLOUR``
+    apart), which it would show from then on. None when none does."""
+    data = obj.data
+    if data.users < 2:
+        return None
+    differ = []
+    for other in bpy.data.objects:
+        if other is obj or other.data != data or is_live(other):
+            continue
+        scene = next(iter(other.users_scene), None)
+        theirs = None if scene is None else shown.drawn_colours(other, scene_data.depsgraph(scene))
+        if theirs is None or theirs.shape != rgba.shape or np.abs(theirs - rgba).max() > shown.SAME_COLOUR:
+            differ.append(f"'{other.name}'")
+    if not differ:
+        return None
+    kind = obj.type.lower() if obj.type == "MESH" else "curves"
+    return TWIN_NOTE.format(name=obj.name, kind=kind, data=data.name, names=", ".join(differ))
+
+
+KEEP_STEPS = 6
+"""Corrections of the colours kept through modifiers that change the point count (each one an
+evaluation of the object)."""
+
+
+def _keep_through(obj, scene):
+    """Live off where ``obj``'s modifiers change its number of points: the live modifier goes and
+    the data gets the colours that, carried through the modifiers, show what Live showed. Blender's
+    modifiers keep the data's points first and carry attributes linearly, so the shown colours at
+    those points are corrected by what the modifiers then show there (a few evaluations). Returns
+    the note's reason when what they show is more than an 8-bit level from what Live showed, else
+    None."""
+    depsgraph = scene_data.depsgraph(scene)
+    target = shown.drawn_colours(obj, depsgraph)
+    data = obj.data
+    count = ndstore.point_count(data)
+    what = f"'{obj.name}': {subject.what_changes(obj)} the number of points ({count:,} to {len(target):,})"
+    if target is None or len(target) < count:
+        return f"{what}, so the colours Live shows cannot be kept on its data: apply the modifiers and bake"
+    disable(obj)
+    colours, worst = target[:count].copy(), None
+    for _ in range(KEEP_STEPS):
+        ndstore.write_attribute(data, ndstore.SHADING, np.clip(colours, 0.0, 1.0), "FLOAT_COLOR", "POINT")
+        data.update_tag()
+        now = shown.drawn_colours(obj, scene_data.depsgraph(scene))
+        if now is None or now.shape != target.shape:
+            return f"{what}, and they do not carry its colours: apply the modifiers and bake"
+        residual = target - now
+        worst = float(np.abs(residual).max())
+        if worst <= shown.SAME_COLOUR:
+            break
+        colours = colours + residual[:count]
+    materials.make_active(data)
+    if not materials.has_display_material(obj):
+        materials.ensure_display_material(obj)
+    if worst <= 1.0 / 255.0:
+        return None
+    return (
+        f"{what}: the colours kept on its data show through them {worst * 255:.1f}/255 from what Live "
+        "showed (apply the modifiers and bake for the exact colours)"
+    )
 
 
 def start(obj, scene):

@@ -5,9 +5,10 @@ modifier (``ndstore.LIVE_MODIFIER``) stores ``codim_shading`` on the geometry Bl
 :func:`evaluated_colours` reads that attribute from the evaluated object, and :func:`keep` writes
 it into ``obj.data`` as a bake does (the same attribute, made active, the display material, a
 Curves object's viewport colour), so an exporter that ignores modifiers, an older tool or Blender
-without the modifier shows exactly what Live showed. That is possible only where the drawn
-geometry has as many points as the data; where modifiers before the live one change the count
-(Subdivision Surface, generators), nothing is written and the reason comes back as one sentence.
+without the modifier shows exactly what Live showed. That is exact where the drawn
+geometry has as many points as the data; where modifiers change the count (Subdivision Surface,
+generators), ``live_shading`` keeps the colours those modifiers then show as Live showed
+(:func:`drawn_colours` reads them) and says how far they are.
 Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 """
 
@@ -15,6 +16,8 @@ import numpy as np
 
 from . import materials, ndstore, subject
 
+SAME_COLOUR = 0.5 / 255.0
+"""Colours closer than half an 8-bit level look the same (linked duplicates may share them)."""
 PLACEHOLDER = 1.0
 """The value of every channel of the attribute Live leaves on a mesh for Solid mode until a bake."""
 
@@ -53,6 +56,21 @@ def evaluated_colours(obj, depsgraph):
     rgba = np.empty(drawn * 4, dtype=np.float32)
     attribute.data.foreach_get("color", rgba)
     return rgba.reshape(-1, 4), None
+
+
+def drawn_colours(obj, depsgraph):
+    """The ``codim_shading`` (M, 4) float32 that ``obj`` draws in ``depsgraph`` (whatever the point
+    count), or None when it draws none."""
+    try:
+        data = obj.evaluated_get(depsgraph).data
+    except (RuntimeError, ReferenceError, AttributeError, TypeError):
+        return None
+    attribute = data.attributes.get(ndstore.SHADING) if data is not None else None
+    if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT_COLOR":
+        return None
+    rgba = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", rgba)
+    return rgba.reshape(-1, 4)
 
 
 def is_placeholder(data):

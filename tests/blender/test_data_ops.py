@@ -216,3 +216,87 @@ def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
     obj.codim.rotation[3] = 0.4  # a turn turns the moved points with the object
     bpy.context.view_layer.update()
     _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
+
+
+# ------------------------------------------------------------------------------------------------
+# Live off keeps the look: modifiers that change the point count, linked duplicates
+
+
+def _difference(note):
+    """The difference a Live-off note reports, in levels of 255 (None when it reports none)."""
+    import re
+
+    found = re.search(r"([\d.]+)/255", note)
+    return float(found.group(1)) if found else None
+
+
+@pytest.mark.parametrize("dimension", [3, 4])
+@pytest.mark.parametrize("before_live", [True, False])
+def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimension, before_live):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    bpy.ops.codim.add_torus(dimension=dimension, resolution_u=24, resolution_v=16)
+    torus = bpy.context.active_object
+    assert torus.codim.live
+    subdivision = torus.modifiers.new("Subdivision", "SUBSURF")
+    subdivision.levels = 1
+    if before_live:  # the live modifier last: it lights what the Subdivision draws
+        mods.live_shading.move_last(torus)
+    bpy.context.view_layer.update()
+    shown = drawn.colours(torus)
+    assert len(shown) > ndstore_points(torus) and np.ptp(shown[:, :3]) > 0.1
+    torus.codim.live = False
+    assert not mods.live_shading.is_live(torus)
+    now = drawn.colours(torus)
+    assert now is not None and now.shape == shown.shape, "the colours are gone"
+    worst = float(np.abs(now - shown).max())
+    note = torus.codim.note
+    if worst > LEVEL:
+        reported = _difference(note)
+        assert reported is not None and abs(reported - worst * 255) <= 0.05 + 1e-3 * worst * 255, (note, worst * 255)
+    else:
+        assert "cannot" not in note, note
+    # the Subdivision keeps the data's points first, with their colours: there, what Live showed
+    count = ndstore_points(torus)
+    assert np.abs(now[:count] - shown[:count]).max() <= LEVEL
+    assert np.isfinite(now).all() and now.min() >= 0.0 and now.max() <= 1.0
+
+
+def ndstore_points(obj):
+    return len(obj.data.attributes["position"].data)
+
+
+def _twins(space):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    a = _torus(turn={2: 0.7})
+    a.codim.space = space
+    _select([a], a)
+    twins = [a]
+    for i in range(2):
+        bpy.ops.object.duplicate_move_linked()
+        twin = bpy.context.active_object
+        twin.location.x += 3.0
+        twin.rotation_euler.z = 1.1 * (i + 1)
+        twin.codim.rotation[4] = 0.6 * (i + 1)
+        twins.append(twin)
+    bpy.context.view_layer.update()
+    assert all(t.data == a.data and t.codim.live for t in twins)
+    return twins
+
+
+@pytest.mark.parametrize("space", ["AMBIENT", "PROJECTED"])
+def test_live_off_on_linked_duplicates_never_shows_a_twin_another_ones_colours(mods, drawn, space):
+    _, b, c = twins = _twins(space)
+    scene = bpy.context.scene
+    own = {t.name: drawn.colours(t) for t in twins}
+    assert np.abs(own[b.name] - own[c.name]).max() > 0.05  # they are lit differently
+    b.codim.live = False
+    c.codim.live = False
+    for twin in twins:  # every twin shows its own look: live, or its own colours kept in the data
+        shows = drawn.colours(twin)
+        assert np.abs(shows - own[twin.name]).max() <= LEVEL, f"'{twin.name}' shows colours that are not its own"
+        if not mods.live_shading.is_live(twin):
+            baked, _ = mods.bake.compute(twin, scene)
+            assert np.abs(shows - baked).max() <= LEVEL, f"'{twin.name}' against its own bake"
+    assert "shares its mesh" in c.codim.note, c.codim.note

@@ -1,7 +1,8 @@
 """Live off keeps what was shown (issue 20): turning ``Object.codim.live`` off writes the colours
 the live modifier showed into the object's data as a bake (within 1/255), for meshes and fur;
-where modifiers change the number of points, one clear note and never the all-white attribute
-Live leaves for Solid mode."""
+where modifiers change the number of points, the colours that the modifiers then show as Live
+showed, the difference in the note when it exceeds an 8-bit level (issue 25), and never the
+all-white attribute Live leaves for Solid mode."""
 
 import bpy
 import numpy as np
@@ -62,18 +63,29 @@ def test_live_off_keeps_the_colours_of_fur():
     assert np.ptp(kept[:, :3]) > 0.01
 
 
-def test_live_off_with_more_points_drawn_says_why_and_leaves_no_white():
+def test_live_off_with_more_points_drawn_keeps_what_they_show_and_says_how_far():
+    """Modifiers that change the point count (issue 25): the colours kept on the data are those
+    the modifiers then show as Live showed, the note gives the difference beyond an 8-bit level."""
     _sun()
     bpy.ops.mesh.primitive_cube_add()
     cube = bpy.context.active_object
     cube.modifiers.new("Subdivision", "SUBSURF")
     cube.codim.live = True
     assert np.all(_colours(cube.data) == 1.0)  # the attribute Live leaves for Solid mode
+    shown = _shown(cube)
     cube.codim.live = False
     assert [m.name for m in cube.modifiers] == ["Subdivision"]
-    assert SHADING not in cube.data.attributes
+    assert SHADING in cube.data.attributes and not np.all(_colours(cube.data) == 1.0)
+    now = _shown(cube)
+    assert now.shape == shown.shape == (26, 4)
+    assert np.abs(now[:8] - shown[:8]).max() <= LEVEL  # the cube's own corners show what Live showed
+    worst = float(np.abs(now - shown).max())
     note = cube.codim.note
-    assert note.startswith("Live off: ") and "'Subdivision'" in note and "(8 to 26)" in note
+    if worst > LEVEL:
+        assert note.startswith("Live off: ") and "'Subdivision'" in note and "(8 to 26)" in note, note
+        assert f"{worst * 255:.1f}/255" in note, (note, worst * 255)
+    else:
+        assert note == ""
 
 
 def test_live_off_replaces_an_older_bake_with_what_was_shown():
