@@ -743,7 +743,10 @@ def keep_frames(obj):
     _, derivatives = ndstore.read_nd(data, n, k)
     if derivatives is not None and not frames.tangent_frame(derivatives)[1].any():
         return False
-    _, frame, _, _ = nd_frames(obj)
+    try:
+        _, frame, _, _ = nd_frames(obj)
+    except ValueError:  # no faces left to build frames from: the bake and Live refuse it, and say why
+        return False
     for j in range(frame.shape[1]):
         for i in range(frame.shape[2]):
             ndstore.write_attribute(data, ndstore.DERIVATIVE.format(j, i), frame[:, j, i])

@@ -30,6 +30,7 @@ runs that many random sequences of up to 40 steps and prints its figures after e
 Undo steps are pushed after every step, as the interface does for operators with the UNDO flag,
 and undo and redo move along them with ``ed.undo_history`` (see test_undo.py)."""
 
+import builtins
 import collections
 import os
 import pickle
@@ -128,6 +129,27 @@ have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
+PENDING = bool(os.environ.get("CODIM_PENDING"))
+"""Actions whose invariants need the material settings and the n-D light on modifier inputs and
+scene-independent drivers (issue 25's other half, on another branch): append from a saved file, copy
+a scene (full and linked), keyframe a material setting and play, and live against the bake on an
+object with a deformer. ``CODIM_PENDING=1`` runs them; the lead enables them after the merge."""
+ERRORS = []
+"""Exceptions raised inside Codim's update callbacks and handlers (which Blender prints and goes
+on from: ``sys.excepthook``) and the failures Codim's handlers catch and print ("Codim: ... failed")."""
+
+
+def _record_exception(kind, value, trace):
+    import traceback
+
+    ERRORS.append("".join(traceback.format_exception(kind, value, trace))[-1500:])
+
+
+def _recording_print(*args, **kwargs):
+    text = " ".join(str(a) for a in args)
+    if text.startswith("Codim:") and "failed" in text:
+        ERRORS.append(text)
+    builtins.print(*args, **kwargs)
 
 
 def _objects(types=("MESH", "CURVES")):
@@ -384,6 +406,61 @@ def _reuse_view_groups():
             target.node_groups = [n for n in source.node_groups if n in _KEPT]
 
 
+def _plain_stack(obj):
+    """Whether ``obj`` draws its data through Codim's modifiers only (no modifier, shape key or
+    deforming parent of the user's moves what is drawn)."""
+    return not FIXTURES["mods"].subject.may_deform(obj)
+
+
+def _drawn_local(obj):
+    bpy.context.view_layer.update()
+    return _evaluated(obj, bpy.context.evaluated_depsgraph_get(), "position", "vector", 3).astype(np.float64)
+
+
+def _world_drawn(obj):
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    return _drawn_local(obj) @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _assert_near(shown, before, what):
+    """Every point of ``shown`` is drawn where one of ``before`` was (within 1e-5 relative)."""
+    from mathutils.kdtree import KDTree
+
+    tree = KDTree(len(before))
+    for i, point in enumerate(before):
+        tree.insert(point, i)
+    tree.balance()
+    far = [float(np.linalg.norm(p - tree.find(p)[0])) / max(1.0, float(np.abs(p).max())) for p in shown]
+    assert not far or max(far) <= 1e-5, f"{what}: a point drawn {max(far):.3g} (relative) from where any was"
+
+
+def _codim_groups():
+    tag = FIXTURES["mods"].node_builder.GROUP_TAG
+    users = {m.node_group.name for o in bpy.data.objects for m in o.modifiers if m.type == "NODES" and m.node_group}
+    return sorted(t.name for t in bpy.data.node_groups if t.get(tag) and t.name in users)
+
+
+def _move_points(obj, offset):
+    """Move every third point of ``obj`` (in Edit Mode) by ``offset`` in its own space."""
+    if obj.type == "MESH":
+        import bmesh
+        from mathutils import Vector
+
+        mesh = bmesh.from_edit_mesh(obj.data)
+        mesh.verts.ensure_lookup_table()
+        for index in range(0, len(mesh.verts), 3):
+            mesh.verts[index].co += Vector(offset)
+        bmesh.update_edit_mesh(obj.data)
+    else:
+        attribute = obj.data.attributes["position"]
+        values = np.empty(len(attribute.data) * 3, np.float32)
+        attribute.data.foreach_get("vector", values)
+        values = values.reshape(-1, 3)
+        values[::3] += np.asarray(offset, np.float32)
+        attribute.data.foreach_set("vector", values.ravel())
+        obj.data.update_tag()
+
+
 class UserSession(RuleBasedStateMachine):
     def __init__(self):
         super().__init__()
@@ -406,6 +483,7 @@ class UserSession(RuleBasedStateMachine):
         camera.rotation_euler = (1.45, 0.0, 0.0)
         scene.camera = camera
         FIGURES["sequences"] += 1
+        ERRORS.clear()  # what the last sequence's teardown printed belongs to no step of this one
         self._push("start", first=True)
 
     def _push(self, name, first=False):
@@ -614,6 +692,156 @@ class UserSession(RuleBasedStateMachine):
         settings.light_intensity = strength
         self._push("n-D light")
 
+    # -------------------------------------------------------------------------------- data operations (issue 25)
+
+    @precondition(lambda self: _objects(("MESH",)))
+    @rule(pick=PICK)
+    def separate(self, pick):
+        """Separate half of a mesh's vertices (Edit Mode, P > Selection): every point is drawn where one was."""
+        meshes = _objects(("MESH",))
+        obj = bpy.data.objects[meshes[pick % len(meshes)]]
+        if not len(obj.data.vertices) or obj.data.users > 1:
+            return
+        check = _plain_stack(obj) and not _behind_anywhere([obj.name])
+        before = _world_drawn(obj) if check else None
+        _select([obj.name])
+        half = np.zeros(len(obj.data.vertices), dtype=bool)
+        half[: len(half) // 2] = True
+        obj.data.vertices.foreach_set("select", half)
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        result = _blender(bpy.ops.mesh.separate, type="SELECTED")
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+        if before is not None and result == {"FINISHED"}:
+            parts = [o for o in bpy.context.selected_objects if o.type == "MESH"]
+            shown = np.concatenate([_world_drawn(o) for o in parts])
+            _assert_near(shown, before, f"separating '{obj.name}'")
+        self._push("separate")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, which=st.sampled_from(["view", "shading", "user"]), apply=st.booleans())
+    def apply_or_remove_modifier(self, pick, which, apply):
+        """Apply or remove the View, the Shading or a modifier of the user's."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        mods = FIXTURES["mods"]
+        chosen = {
+            "view": mods.view_nodes.modifier(obj),
+            "shading": mods.live_shading.modifier(obj),
+            "user": next(iter(mods.subject.deforming_modifiers(obj)), None),
+        }[which]
+        if chosen is None:
+            return
+        rotation = list(obj.codim.rotation)
+        name = chosen.name
+        if apply:
+            _select([obj.name])
+            _blender(bpy.ops.object.modifier_apply, modifier=name)
+        else:
+            obj.modifiers.remove(chosen)
+        bpy.context.view_layer.update()
+        if which == "view" and mods.ndview.needs_view(obj):
+            assert mods.view_nodes.modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
+            assert list(obj.codim.rotation) == rotation, f"'{obj.name}''s n-D rotation changed"
+        self._push("apply" if apply else "remove")
+
+    @precondition(lambda self: _codim_groups())
+    @rule(pick=PICK)
+    def delete_group(self, pick):
+        """Delete one of the node groups Codim built (a View group, a scene's shading group ...)."""
+        groups = _codim_groups()
+        bpy.data.node_groups.remove(bpy.data.node_groups[groups[pick % len(groups)]])
+        bpy.context.view_layer.update()
+        self._push("delete group")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, offset=st.sampled_from([(0.1, 0.0, 0.0), (0.0, -0.3, 0.2), (1e-3, 1e-3, 0.0)]))
+    def move_in_edit_mode(self, pick, offset):
+        """Move every third point in Edit Mode: an n-D object draws them moved, the others where they were."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        mods = FIXTURES["mods"]
+        check = (
+            mods.ndview.needs_view(obj)
+            and mods.view_nodes.modifier(obj) is not None
+            and mods.ndview.view_owner(obj) == obj
+            and _plain_stack(obj)
+            and not _behind_anywhere([obj.name])
+        )
+        before = _drawn_local(obj) if check else None
+        _select([obj.name])
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        _move_points(obj, offset)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+        if before is not None and len(before) and not _behind_anywhere([obj.name]):
+            after = _drawn_local(obj)
+            moved = np.zeros(len(before), dtype=bool)
+            moved[::3] = True
+            expected = before + np.where(moved[:, None], np.asarray(offset), 0.0)
+            scale = np.maximum(np.abs(expected), 1.0)
+            worst = float((np.abs(after - expected) / scale).max())
+            assert worst <= 1e-4, (
+                f"'{obj.name}': points moved in Edit Mode drawn {worst:.3g} from where they were moved"
+            )
+        self._push("edit move")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, kind=st.sampled_from(["SIMPLE_DEFORM", "DISPLACE"]), first=st.booleans())
+    def add_deformer(self, pick, kind, first):
+        """A deformer after the View modifier (or first in the stack)."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        modifier = obj.modifiers.new("Deform", kind)
+        if modifier is None:  # hair curves take Geometry Nodes modifiers only
+            return
+        if kind == "SIMPLE_DEFORM":
+            modifier.deform_method, modifier.angle = "BEND", 0.6
+        else:
+            modifier.strength = 0.05
+        if first:
+            obj.modifiers.move(len(obj.modifiers) - 1, 0)
+        self._push("deformer")
+
+    @precondition(lambda self: PENDING and _objects())
+    @rule(pick=PICK)
+    def append_from_saved_file(self, pick):
+        """PENDING: File > Append of an object from a saved copy of this file, into this scene."""
+        names = _objects()
+        name = names[pick % len(names)]
+        path = os.path.join(self.folder, "append.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+        _blender(bpy.ops.wm.append, filepath=f"{path}/Object/{name}", directory=f"{path}/Object/", filename=name)
+        self._push("append")
+
+    @precondition(lambda self: PENDING and len(bpy.data.scenes) < 4)
+    @rule(kind=st.sampled_from(["FULL_COPY", "LINK_COPY"]))
+    def copy_scene(self, kind):
+        """PENDING: Scene > New > Full Copy or Linked Copy (the copy becomes the window's scene)."""
+        _blender(bpy.ops.scene.new, type=kind)
+        self._push("copy scene")
+
+    @precondition(lambda self: PENDING and _objects())
+    @rule(
+        pick=PICK,
+        setting=st.sampled_from(["color", "k_specular", "k_diffuse", "exponent", "shininess"]),
+        frames=st.tuples(st.integers(1, 12), st.integers(13, 24)),
+        play=st.integers(1, 30),
+    )
+    def keyframe_material_and_play(self, pick, setting, frames, play):
+        """PENDING: key a material setting at two frames (as the I key over the panel's field) and play."""
+        names = _objects()
+        settings = bpy.data.objects[names[pick % len(names)]].codim
+        values = {"color": [(0.9, 0.2, 0.1), (0.1, 0.5, 0.9)], "exponent": [1.0, 3.0], "shininess": [2.0, 60.0]}
+        values = values.get(setting, [0.2, 0.9])
+        for frame, value in zip(frames, values):
+            setattr(settings, setting, value)
+            settings.id_data.keyframe_insert(f"codim.{setting}", frame=frame)
+        bpy.context.scene.frame_set(play)
+        self._push("keyframe material")
+
     # -------------------------------------------------------------------------------- baking
 
     def _snapshot(self):
@@ -770,6 +998,27 @@ class UserSession(RuleBasedStateMachine):
     # -------------------------------------------------------------------------------- always
 
     @invariant()
+    def no_exception_inside_codims_callbacks_and_handlers(self):
+        """Blender prints an exception raised in an update callback or a handler and goes on: here
+        it fails the sequence (as does a failure one of Codim's handlers catches and prints)."""
+        errors, ERRORS[:] = list(ERRORS), []
+        assert not errors, "raised inside Codim's callbacks or handlers:\n" + "\n".join(errors[:3])
+
+    @invariant()
+    def every_nd_object_has_its_view(self):
+        """An n-D object (n > 3) is drawn by its View modifier, with a View group, in Object Mode."""
+        if bpy.context.mode != "OBJECT":
+            return
+        mods = FIXTURES["mods"]
+        for name in _objects():
+            obj = bpy.data.objects[name]
+            if mods.ndview.needs_view(obj):
+                mod = mods.view_nodes.modifier(obj)
+                assert mod is not None and mods.view_nodes.is_view_group(mod.node_group), (
+                    f"'{name}' is not drawn by a View modifier with its group"
+                )
+
+    @invariant()
     def nd_objects_draw_what_codim_projects_and_lights(self):
         """Every n-D object the View modifier draws: finite positions, ``codim_behind`` where Codim's
         projection puts points at or behind an eye, elsewhere Codim's projection (within 1e-5,
@@ -831,7 +1080,7 @@ class UserSession(RuleBasedStateMachine):
         depsgraph = bpy.context.evaluated_depsgraph_get()
         for name in _objects():
             rgba, _ = _drawn(bpy.data.objects[name], depsgraph)
-            if rgba is not None:
+            if rgba is not None and len(rgba):
                 assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0, name
 
 
@@ -848,8 +1097,17 @@ TestUserSession = UserSession.TestCase
 
 
 @pytest.fixture(autouse=True)
-def _fixtures(mods, snapshot, engine):
+def _fixtures(mods, snapshot, engine, codim):
     FIXTURES.update(mods=mods, snapshot=snapshot, engine=engine)
+    hook, modules = sys.excepthook, [m for n, m in sys.modules.items() if n.startswith(codim.__name__ + ".")]
+    sys.excepthook = _record_exception
+    for module in modules:
+        module.print = _recording_print
+    ERRORS.clear()
+    yield
+    sys.excepthook = hook
+    for module in modules:
+        module.__dict__.pop("print", None)
 
 
 def _figures_line():
