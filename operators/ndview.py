@@ -445,7 +445,7 @@ def _candidate(obj):
     return ndstore.has_nd(data, settings.ambient_dimension)
 
 
-def embed_joined(obj):
+def embed_joined(obj, gone=None):
     """Give the points of ``obj`` that have no n-D coordinates (all zero) but are drawn away from
     the origin the n-D coordinates of where they are drawn. Returns how many were placed (0 when
     none, or ``obj`` is not an edited Codim surface or curve) and says so in ``obj.codim.note``."""
@@ -453,7 +453,7 @@ def embed_joined(obj):
         return 0
     data = obj.data
     n = obj.codim.ambient_dimension
-    parts = place_joined_parts(obj)
+    parts = place_joined_parts(obj, gone)
     points, _ = ndstore.read_nd(data, n)
     drawn = ndstore.read_positions(data).astype(np.float64)
     placed = ~points.any(axis=1) & drawn.any(axis=1)
@@ -502,7 +502,7 @@ _seen = {}
 def remember(obj):
     """Keep where ``obj`` (an n-D object its View modifier draws) is seen now, for a Join."""
     mod = view_nodes.modifier(obj)
-    if mod is None or mod.node_group is None or not needs_view(obj) or view_owner(obj) is not obj:
+    if mod is None or mod.node_group is None or not needs_view(obj):
         return
     n = int(obj.codim.ambient_dimension)
     attributes = obj.data.attributes
@@ -526,55 +526,87 @@ def _part_start(points, seen, start, taken):
     return None
 
 
-def place_joined_parts(obj):
-    """Place the points of n-D objects joined into ``obj`` (removed by the Join) in n-space where
-    they were drawn, through ``obj``'s view with their depths kept; says so in the note. Returns
+def _take_gone():
+    """The remembered n-D objects that no longer exist (a Join removed them), taken out of the memory."""
+    gone = {}
+    for uid, seen in list(_seen.items()):
+        obj = bpy.data.objects.get(seen.name)
+        if obj is None or obj.session_uid != uid:
+            gone[uid] = _seen.pop(uid)
+    return gone
+
+
+def _drawn_there(obj, points, seen):
+    """Where the removed object ``seen`` drew its n-D ``points``, in ``obj``'s space, and their
+    depths in its view (None, None when some lay at or behind its eye: it drew them at the origin)."""
+    rotated = projection.rotate(points, projection.rotation_matrix(seen.n, seen.view[0]))
+    result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
+    if result.behind.any():
+        return None, None
+    world = result.points @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
+    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
+    depths = projection.stage_depths(rotated, mode=seen.view[1], distance=seen.view[2])
+    return world @ to_local[:3, :3].T + to_local[:3, 3], depths
+
+
+def place_joined_parts(obj, gone=None):
+    """Place the points of n-D objects joined into ``obj`` (removed by the Join; ``gone``, default
+    those found removed now) where they were drawn: in n-space through ``obj``'s view with their
+    depths kept, or, ``obj`` being no n-D object, as its positions; says so in the note. Returns
     how many points were placed."""
+    gone = _take_gone() if gone is None else gone
+    if not gone or obj.type != "MESH" or "position" not in obj.data.attributes:
+        return 0
+    nd = needs_view(obj) and view_nodes.modifier(obj) is not None
     own = _seen.get(obj.session_uid)
     n = int(obj.codim.ambient_dimension)
-    if own is None or own.n != n or view_nodes.modifier(obj) is None:
+    if nd and (own is None or own.n != n):
         return 0
-    alive = {o.session_uid for o in bpy.data.objects}
-    gone = [(uid, s) for uid, s in _seen.items() if uid not in alive and s.n == n]
     data = obj.data
-    points, _ = ndstore.read_nd(data, n)
-    if not gone or points is None or len(points) <= own.count:
-        return 0
-    angles, mode, distance = view_settings(obj)
-    R = projection.rotation_matrix(n, angles)
-    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
-    taken, names, placed = [], [], 0
-    for uid, seen in gone:
-        start = _part_start(points, seen, own.count, taken)
+    positions = None if nd else ndstore.read_positions(data).astype(np.float64)
+    taken, names, placed, points = [], [], 0, None
+    for uid, seen in list(gone.items()):
+        points = ndstore.read_nd(data, seen.n)[0] if not nd or points is None else points
+        if points is None or (nd and seen.n != n):
+            continue
+        start = _part_start(points, seen, own.count if nd else 0, taken)
         if start is None:
             continue
         part = slice(start, start + seen.count)
-        their = projection.rotation_matrix(n, seen.view[0])
-        rotated = projection.rotate(points[part], their)
-        result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
-        world = result.points @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
-        local = world @ to_local[:3, :3].T + to_local[:3, 3]
-        depths = projection.stage_depths(rotated, mode=seen.view[1], distance=seen.view[2])
-        points[part] = projection.lift(local, depths, R, mode=mode, distance=distance)
+        local, depths = _drawn_there(obj, points[part], seen)
+        if local is None:
+            continue
+        if nd:
+            angles, mode, distance = view_settings(obj)
+            R = projection.rotation_matrix(n, angles)
+            points[part] = projection.lift(local, depths, R, mode=mode, distance=distance)
+        else:
+            positions[part] = local
         taken.append((start, start + seen.count))
         names.append(f"'{seen.name}'")
         placed += seen.count
-        del _seen[uid]
+        del gone[uid]
     if not placed:
         return 0
-    ndstore.write_nd_points(data, points)
-    show_view(obj)
-    obj.codim.note = (
-        f"{', '.join(names)} joined: {placed:,} points placed in {n}-space where they were drawn (their depth "
-        "in their own view kept), so n-D turns move them with this object's view (lit with discrete frames)"
-    )
-    remember(obj)
+    if nd:
+        ndstore.write_nd_points(data, points)
+        show_view(obj)
+        obj.codim.note = (
+            f"{', '.join(names)} joined: {placed:,} points placed in {n}-space where they were drawn (their depth "
+            "in their own view kept), so n-D turns move them with this object's view (lit with discrete frames)"
+        )
+        remember(obj)
+    else:
+        ndstore.write_positions(data, positions)
+        obj.codim.note = (
+            f"{', '.join(names)} joined into this object, which has no n-D view: {placed:,} points kept where "
+            "they were drawn (they no longer turn in n-space)"
+        )
     return placed
 
 
 VIEW_RESTORED = (
-    "'{name}': its Codim View modifier was {what}, which draws its {n}-D data: Codim gave it back with its "
-    "view (to keep a mesh as drawn, use Object > Convert > Mesh on a copy)"
+    "'{name}': its Codim View modifier was {what}, which draws its {n}-D data: Codim gave it back with its view"
 )
 
 
@@ -657,6 +689,8 @@ def place_moved(obj):
     n = int(obj.codim.ambient_dimension)
     if key is None or obj.mode != "OBJECT" or "position" not in data.attributes or view_nodes.modifier(obj) is None:
         return 0
+    if obj.codim.kind == "FUR":  # seen through its surface's view: its strands are the fur's own
+        return 0
     if seen is None:
         return 0
     if seen.count != ndstore.point_count(data):  # points added or removed: the data shows the view again
@@ -709,6 +743,7 @@ def _restore_before_update(*_args):
 def _embed_joined_on_update(scene, depsgraph):
     try:
         updated, everything, edited = [], False, set()
+        gone = _take_gone() if _seen else {}
         for update in depsgraph.updates:
             obj = update.id.original
             everything = everything or isinstance(obj, bpy.types.Scene)
@@ -718,8 +753,10 @@ def _embed_joined_on_update(scene, depsgraph):
                 continue
             updated.append(obj)
             if update.is_updated_geometry and _candidate(obj):
-                embed_joined(obj)
+                embed_joined(obj, gone)
                 keep_frames(obj)
+            elif update.is_updated_geometry and gone:  # an n-D object joined into another mesh
+                place_joined_parts(obj, gone)
         for obj in updated:  # the data changed, the object not in Edit Mode: points moved there?
             if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
                 place_moved(obj)

@@ -69,6 +69,19 @@ def test_join_draws_the_second_torus_where_it_was(mods, drawn):
     assert np.abs(drawn.positions(a)[len(before_a) :] - (after[len(before_a) :] - 0)).max() > 1e-3
 
 
+def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
+    cube = bpy.context.active_object
+    b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
+    before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
+    _select([cube, b], cube)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(cube, drawn.positions(cube))
+    _close(after[: len(before_cube)], before_cube, "the cube")
+    _close(after[len(before_cube) :], before_b, "the torus joined into it")
+    assert "no n-D view" in cube.codim.note, cube.codim.note
+
+
 def test_separate_keeps_both_parts_where_they_were(mods, drawn):
     a = _torus(location=(1.0, 0.0, 0.0), turn={2: 0.7, 5: 0.2})
     before = _world(a, drawn.positions(a))

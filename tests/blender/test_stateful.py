@@ -562,8 +562,15 @@ class UserSession(RuleBasedStateMachine):
         first, second = meshes[pick % len(meshes)], meshes[other % len(meshes)]
         if first == second or _points(first) + _points(second) > 4 * LARGEST:
             return
+        objects = [bpy.data.objects[first], bpy.data.objects[second]]
+        check = all(_plain_stack(o) and o.data.users == 1 for o in objects) and not _behind_anywhere([first, second])
+        before = np.concatenate([_world_drawn(o) for o in objects]) if check else None
         _select([first, second])
-        _blender(bpy.ops.object.join)
+        result = _blender(bpy.ops.object.join)
+        if before is not None and result == {"FINISHED"} and len(before):
+            joined = bpy.data.objects[first]
+            if _plain_stack(joined) and not _behind_anywhere([first]):
+                _assert_near(_world_drawn(joined), before, f"joining '{second}' into '{first}'")
         self._push("join")
 
     # -------------------------------------------------------------------------------- changing
