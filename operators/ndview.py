@@ -500,19 +500,20 @@ _seen = {}
 
 
 def remember(obj):
-    """Keep where ``obj`` (an n-D object its View modifier draws) is seen now, for a Join."""
-    mod = view_nodes.modifier(obj)
-    if mod is None or mod.node_group is None or not needs_view(obj):
+    """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, or one of 3-space,
+    drawn as its data) is seen now, for a Join."""
+    if obj.mode != "OBJECT" or not _describes_data(obj) or "position" not in obj.data.attributes:
         return
     n = int(obj.codim.ambient_dimension)
-    attributes = obj.data.attributes
-    if obj.mode != "OBJECT" or "position" not in attributes:
+    mod = view_nodes.modifier(obj)
+    if n > 3 and (mod is None or mod.node_group is None):
         return
     count = ndstore.point_count(obj.data)
-    if not count:
+    if not count or n < 3:
         return
+    attributes = obj.data.attributes
     first = np.array([attributes[ndstore.POSITION.format(i)].data[0].value for i in range(n)], dtype=np.float32)
-    view = view_nodes.view_values(mod, n)
+    view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
     _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first)
 
@@ -539,11 +540,15 @@ def _take_gone():
 def _drawn_there(obj, points, seen):
     """Where the removed object ``seen`` drew its n-D ``points``, in ``obj``'s space, and their
     depths in its view (None, None when some lay at or behind its eye: it drew them at the origin)."""
-    rotated = projection.rotate(points, projection.rotation_matrix(seen.n, seen.view[0]))
-    result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
-    if result.behind.any():
-        return None, None
-    world = result.points @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
+    if seen.n <= 3:  # drawn as its points
+        rotated, drawn = points, points
+    else:
+        rotated = projection.rotate(points, projection.rotation_matrix(seen.n, seen.view[0]))
+        result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
+        if result.behind.any():
+            return None, None
+        drawn = result.points
+    world = drawn @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
     to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
     depths = projection.stage_depths(rotated, mode=seen.view[1], distance=seen.view[2])
     return world @ to_local[:3, :3].T + to_local[:3, 3], depths
@@ -566,16 +571,18 @@ def place_joined_parts(obj, gone=None):
     positions = None if nd else ndstore.read_positions(data).astype(np.float64)
     taken, names, placed, points = [], [], 0, None
     for uid, seen in list(gone.items()):
-        points = ndstore.read_nd(data, seen.n)[0] if not nd or points is None else points
-        if points is None or (nd and seen.n != n):
+        points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
+        if points is None or (nd and seen.n > n) or (not nd and seen.n <= 3):
             continue
-        start = _part_start(points, seen, own.count if nd else 0, taken)
+        start = _part_start(points[:, : seen.n], seen, own.count if nd else 0, taken)
         if start is None:
             continue
         part = slice(start, start + seen.count)
-        local, depths = _drawn_there(obj, points[part], seen)
+        local, depths = _drawn_there(obj, points[part, : seen.n], seen)
         if local is None:
             continue
+        if nd and seen.n < n:  # an object of 3-space, drawn as its data: placed on the 3-flat the eye looks along
+            local, depths = ndstore.read_positions(data)[part].astype(np.float64), np.zeros((seen.count, n - 3))
         if nd:
             angles, mode, distance = view_settings(obj)
             R = projection.rotation_matrix(n, angles)

@@ -69,6 +69,22 @@ def test_join_draws_the_second_torus_where_it_was(mods, drawn):
     assert np.abs(drawn.positions(a)[len(before_a) :] - (after[len(before_a) :] - 0)).max() > 1e-3
 
 
+def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, drawn):
+    a = _torus(turn={2: 0.7})
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+    b = bpy.context.active_object
+    b.location = (2.5, 0.0, 0.5)
+    b.rotation_euler = (0.3, 0.0, 0.8)
+    bpy.context.view_layer.update()
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(a, drawn.positions(a))
+    _close(after[: len(before_a)], before_a, "the n-D torus")
+    _close(after[len(before_a) :], before_b, "the torus of 3-space joined into it")
+    _close(drawn.positions(a), _projected(a, mods), "against Codim's projection")
+
+
 def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
     cube = bpy.context.active_object
