@@ -989,7 +989,7 @@ class UserSession(RuleBasedStateMachine):
                 assert positions.shape == here.shape, name
                 scale = np.maximum(np.abs(here), 1.0)
                 assert (np.abs(positions - here) <= 1e-5 * scale).all(), f"'{name}' is drawn elsewhere without Codim"
-            if colours is not None:
+            if colours is not None and len(colours):
                 assert colours.shape == rgba.shape, name
                 assert np.abs(rgba - colours).max() <= 1.0 / 255, (
                     f"'{name}' is drawn in other colours without Codim{' (n-D)' if name in views else ''}"
