@@ -502,11 +502,17 @@ _seen = {}
 def remember(obj):
     """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, or one of 3-space,
     drawn as its data) is seen now, for a Join."""
-    if obj.mode != "OBJECT" or not _describes_data(obj) or "position" not in obj.data.attributes:
+    if not _describes_data(obj):
         return
     n = int(obj.codim.ambient_dimension)
     mod = view_nodes.modifier(obj)
     if n > 3 and (mod is None or mod.node_group is None):
+        return
+    if obj.mode != "OBJECT" or "position" not in obj.data.attributes:  # Edit Mode: the view it is edited in
+        seen = _seen.get(obj.session_uid)
+        if seen is not None and n > 3:
+            view = view_nodes.view_values(mod, n)
+            _seen[obj.session_uid] = seen._replace(view=view, matrix=np.array(obj.matrix_world, dtype=np.float64))
         return
     count = ndstore.point_count(obj.data)
     if not count or n < 3:
@@ -703,6 +709,9 @@ def place_moved(obj):
     if seen.count != ndstore.point_count(data):  # points added or removed: the data shows the view again
         show_view(obj)
         return 0
+    angles, mode, distance = view_nodes.view_values(view_nodes.modifier(obj), n)
+    if not (np.array_equal(angles, seen.view[0]) and (mode, distance) == tuple(seen.view[1:])):
+        return 0  # a turn: the depsgraph reports the data updated too, and nothing moved
     points, _ = ndstore.read_nd(data, n)
     try:
         expected, _ = project_points(points, None, *key)
@@ -714,7 +723,6 @@ def place_moved(obj):
     count = int(np.count_nonzero(moved))
     if not count:
         return 0
-    angles, mode, distance = view_settings(obj)
     R = projection.rotation_matrix(n, angles)
     rotated = projection.rotate(points[moved], R)
     drawn = projection.project(rotated, mode=mode, distance=distance, on_behind="mask").points

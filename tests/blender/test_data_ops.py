@@ -200,6 +200,7 @@ def _move_in_edit_mode(obj, moved, offset):
     the Move tool does (on what is drawn), and leave it."""
     _select([obj], obj)
     bpy.ops.object.mode_set(mode="EDIT")
+    bpy.context.view_layer.update()  # as the interface does after switching modes
     if obj.type == "MESH":
         import bmesh
 
@@ -329,3 +330,32 @@ def test_live_off_on_linked_duplicates_never_shows_a_twin_another_ones_colours(m
             baked, _ = mods.bake.compute(twin, scene)
             assert np.abs(shows - baked).max() <= LEVEL, f"'{twin.name}' against its own bake"
     assert "shares its mesh" in c.codim.note, c.codim.note
+
+
+def test_points_moved_in_edit_mode_at_a_keyed_frame_stay_moved(mods, drawn):
+    torus = _torus()
+    torus.codim.rotation[2] = 0.0
+    torus.keyframe_insert("codim.rotation", index=2, frame=1)
+    torus.codim.rotation[2] = 1.2
+    torus.keyframe_insert("codim.rotation", index=2, frame=11)
+    bpy.context.view_layer.update()
+    bpy.context.scene.frame_set(6)
+    before = drawn.positions(torus).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[:10] = True
+    _move_in_edit_mode(torus, moved, np.array([0.0, 0.2, 0.0]))
+    _close(drawn.positions(torus)[moved], before[moved] + [0.0, 0.2, 0.0], "the moved points at frame 6")
+    _close(drawn.positions(torus)[~moved], before[~moved], "the others")
+
+
+def test_a_turn_projects_nothing_in_python(mods, monkeypatch):
+    """The handlers that keep joins and edits look at the data only when it changed, not on a turn."""
+    torus = _torus()
+    bpy.context.scene.codim.live_new_objects = True
+    calls = []
+    original = mods.ndview.project_points
+    monkeypatch.setattr(mods.ndview, "project_points", lambda *a, **k: calls.append(1) or original(*a, **k))
+    for angle in (0.1, 0.2, 0.3):
+        torus.codim.rotation[2] = angle
+        bpy.context.view_layer.update()
+    assert not calls

@@ -780,6 +780,7 @@ class UserSession(RuleBasedStateMachine):
         _select([obj.name])
         if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
             return
+        bpy.context.view_layer.update()  # as the interface does after switching modes
         _move_points(obj, offset)
         bpy.ops.object.mode_set(mode="OBJECT")
         bpy.context.view_layer.update()
