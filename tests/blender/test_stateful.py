@@ -6,9 +6,19 @@ reopens; and it drives live n-D objects (issue 19): adds live 4D Clifford tori a
 turns them in random planes (``Object.codim.rotation`` or the View modifier's input), sets the
 projection and eye distances that put points behind the eye, Lit In, keyframes the rotation as
 scripts do (``keyframe_insert("codim.rotation", index=i)``), steps frames, toggles Live and moves
-the n-D light. After every step:
+the n-D light; and Blender's data operations (issue 25): separates half a mesh, applies or removes
+the View, the Shading or a modifier of the user's, deletes a node group Codim built, moves points in
+Edit Mode, adds a deformer (Simple Deform, Displace; after the View or first) and, with
+``CODIM_PENDING=1`` (the other half of issue 25, for the lead after the merge), appends an object
+from a saved copy of the file, copies the scene (Full and Linked Copy) and keys a material setting
+at two frames and plays. After every step:
 
-- no exception but a reported user error (a Codim operator's ERROR report, never a traceback);
+- no exception but a reported user error (a Codim operator's ERROR report, never a traceback),
+  and none inside Codim's update callbacks and handlers (Blender prints those and goes on: the
+  test records them through ``sys.excepthook``, and the failures Codim's handlers catch and print);
+- every n-D object (n > 3) is drawn by its View modifier with a View group; a join and a separate
+  draw every point where one was drawn before (1e-5 relative), points moved in Edit Mode are drawn
+  moved (1e-4), and the View modifier applied or removed keeps ``Object.codim.rotation``;
 - every reported bake success leaves every drawn point of the baked objects shaded (the evaluated
   geometry's ``codim_shading``), finite and in [0, 1], and what a bake wrote is what the model
   computes for every object drawn with that data and not shaded live;
