@@ -1092,6 +1092,29 @@ class UserSession(RuleBasedStateMachine):
             )
 
     @invariant()
+    def live_deformed_objects_show_their_bake(self):
+        """PENDING (issue 26's deformers): a live object with a deformer shows what the bake computes."""
+        if not PENDING or bpy.context.mode != "OBJECT":
+            return
+        mods = FIXTURES["mods"]
+        scene = bpy.context.scene
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for name in _objects():
+            obj = bpy.data.objects[name]
+            if not mods.live_shading.is_live(obj) or not mods.subject.deforming_modifiers(obj):
+                continue
+            if _behind_anywhere([name]):
+                continue
+            rgba, count = _drawn(obj, depsgraph)
+            try:
+                baked, _ = mods.bake.compute(obj, scene, depsgraph=depsgraph)
+            except mods.bake.BakeError:
+                continue
+            if rgba is not None and rgba.shape == baked.shape:
+                worst = float(np.abs(rgba - baked).max())
+                assert worst <= 1.0 / 255, f"'{name}' live with a deformer is {worst * 255:.1f}/255 from its bake"
+
+    @invariant()
     def drawn_colours_are_finite_and_in_range(self):
         if bpy.context.mode != "OBJECT":
             return
