@@ -493,6 +493,10 @@ class _Seen(NamedTuple):
     view: tuple
     count: int
     first: np.ndarray
+    data: str = ""
+    keys: tuple = None
+    """(action, slot identifier, {F-curve path: View input}) when its view is keyed: a Join at
+    another frame than the one it was last seen at reads its view from the keys."""
 
 
 _seen = {}
@@ -521,7 +525,61 @@ def remember(obj):
     first = np.array([attributes[ndstore.POSITION.format(i)].data[0].value for i in range(n)], dtype=np.float32)
     view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
-    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first)
+    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
+
+
+def _keys(obj, n):
+    anim = obj.animation_data
+    if n <= 3 or anim is None or anim.action is None:
+        return None
+    names = (*projection.plane_names(n), view_nodes.ORTHOGRAPHIC, view_nodes.EYE)
+    paths = {view_nodes.path(obj, name): name for name in names}
+    slot = getattr(anim, "action_slot", None)
+    return anim.action.name, getattr(slot, "identifier", ""), paths
+
+
+def _view_at(seen, frame):
+    """The view of the removed object ``seen`` at ``frame``: its keys evaluated there, else as seen."""
+    if seen.keys is None:
+        return seen.view
+    name, identifier, paths = seen.keys
+    action = bpy.data.actions.get(name)
+    if action is None:
+        return seen.view
+    if hasattr(action, "layers") and len(getattr(action, "layers", ())):
+        from bpy_extras import anim_utils
+
+        slot = next((s for s in action.slots if s.identifier == identifier), None)
+        bag = anim_utils.action_get_channelbag_for_slot(action, slot) if slot is not None else None
+        fcurves = bag.fcurves if bag is not None else ()
+    else:
+        fcurves = getattr(action, "fcurves", ())
+    angles, mode, distance = np.array(seen.view[0], dtype=np.float64), seen.view[1], seen.view[2]
+    planes = projection.plane_names(seen.n)
+    for fcurve in fcurves:
+        name = paths.get(fcurve.data_path)
+        if name in planes:
+            angles[planes.index(name)] = fcurve.evaluate(frame)
+        elif name == view_nodes.EYE:
+            distance = float(fcurve.evaluate(frame))
+        elif name == view_nodes.ORTHOGRAPHIC:
+            mode = "ORTHOGRAPHIC" if fcurve.evaluate(frame) >= 0.5 else "PERSPECTIVE"
+    return angles, mode, distance
+
+
+def _joined_transform(obj, seen, part):
+    """The affine map (4, 3) Blender's Join took the removed object's data positions through into
+    ``obj``'s space, found from its data (still in the file until saved), or None."""
+    mesh = bpy.data.meshes.get(seen.data) if seen.data else None
+    if mesh is None or "position" not in mesh.attributes or ndstore.point_count(mesh) != seen.count:
+        return None
+    source = np.hstack([ndstore.read_positions(mesh).astype(np.float64), np.ones((seen.count, 1))])
+    target = ndstore.read_positions(obj.data)[part].astype(np.float64)
+    if np.linalg.matrix_rank(source) < 4:
+        return None
+    transform, *_ = np.linalg.lstsq(source, target, rcond=None)
+    size = max(1.0, float(np.abs(target).max()))
+    return transform if np.abs(source @ transform - target).max() <= 1e-4 * size else None
 
 
 def _part_start(points, seen, start, taken):
@@ -533,30 +591,40 @@ def _part_start(points, seen, start, taken):
     return None
 
 
-def _take_gone():
-    """The remembered n-D objects that no longer exist (a Join removed them), taken out of the memory."""
+def _take_gone(scene=None):
+    """The remembered objects that no longer exist or are in no scene (a Join removes them, or
+    only unlinks one another object still points at, e.g. a surface with fur), taken out of the
+    memory."""
+    scene = scene or bpy.context.scene
     gone = {}
     for uid, seen in list(_seen.items()):
         obj = bpy.data.objects.get(seen.name)
         if obj is None or obj.session_uid != uid:
             gone[uid] = _seen.pop(uid)
+        elif (scene is None or scene.objects.get(seen.name) is None) and not obj.users_scene:
+            gone[uid] = _seen.pop(uid)
     return gone
 
 
-def _drawn_there(obj, points, seen):
-    """Where the removed object ``seen`` drew its n-D ``points``, in ``obj``'s space, and their
-    depths in its view (None, None when some lay at or behind its eye: it drew them at the origin)."""
+def _drawn_there(obj, points, seen, part):
+    """Where the removed object ``seen`` drew its n-D ``points`` (rows ``part`` of ``obj``'s data),
+    in ``obj``'s space, and their depths in its view (None, None when some lay at or behind its
+    eye: it drew them at the origin)."""
+    angles, mode, distance = _view_at(seen, bpy.context.scene.frame_current) if seen.n > 3 else seen.view
     if seen.n <= 3:  # drawn as its points
         rotated, drawn = points, points
     else:
-        rotated = projection.rotate(points, projection.rotation_matrix(seen.n, seen.view[0]))
-        result = projection.project(rotated, mode=seen.view[1], distance=seen.view[2], on_behind="mask")
+        rotated = projection.rotate(points, projection.rotation_matrix(seen.n, angles))
+        result = projection.project(rotated, mode=mode, distance=distance, on_behind="mask")
         if result.behind.any():
             return None, None
         drawn = result.points
+    depths = projection.stage_depths(rotated, mode=mode, distance=distance)
+    transform = _joined_transform(obj, seen, part)
+    if transform is not None:
+        return drawn @ transform[:3] + transform[3], depths
     world = drawn @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
     to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
-    depths = projection.stage_depths(rotated, mode=seen.view[1], distance=seen.view[2])
     return world @ to_local[:3, :3].T + to_local[:3, 3], depths
 
 
@@ -584,7 +652,7 @@ def place_joined_parts(obj, gone=None):
         if start is None:
             continue
         part = slice(start, start + seen.count)
-        local, depths = _drawn_there(obj, points[part, : seen.n], seen)
+        local, depths = _drawn_there(obj, points[part, : seen.n], seen, part)
         if local is None:
             continue
         if nd and seen.n < n:  # an object of 3-space, drawn as its data: placed on the 3-flat the eye looks along
@@ -758,7 +826,7 @@ def _restore_before_update(*_args):
 def _embed_joined_on_update(scene, depsgraph):
     try:
         updated, everything, edited = [], False, set()
-        gone = _take_gone() if _seen else {}
+        gone = _take_gone(scene) if _seen else {}
         for update in depsgraph.updates:
             obj = update.id.original
             everything = everything or isinstance(obj, bpy.types.Scene)

@@ -69,6 +69,38 @@ def test_join_draws_the_second_torus_where_it_was(mods, drawn):
     assert np.abs(drawn.positions(a)[len(before_a) :] - (after[len(before_a) :] - 0)).max() > 1e-3
 
 
+def test_join_at_a_frame_of_keyed_views_and_locations_draws_where_it_was(mods, drawn):
+    a = _torus(turn={2: 0.7})
+    b = _torus(location=(3.0, 0.0, 0.0))
+    for frame, angle, x in ((1, 0.0, 3.0), (11, 1.5, 5.0)):
+        b.codim.rotation[2] = angle
+        b.keyframe_insert("codim.rotation", index=2, frame=frame)
+        b.location.x = x
+        b.keyframe_insert("location", frame=frame)
+    bpy.context.view_layer.update()  # b is last seen at frame 1's values
+    bpy.context.scene.frame_set(6)
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(a, drawn.positions(a))
+    _close(after[len(before_a) :], before_b, "the joined torus at frame 6")
+
+
+def test_a_torus_with_fur_joined_into_another_is_drawn_where_it_was(drawn):
+    """The fur keeps pointing at its surface, so Join only unlinks the torus it joins."""
+    a = _torus(turn={2: 0.7})
+    b = _torus(location=(3.0, 0.0, 0.0), turn={4: 0.5})
+    bpy.ops.codim.add_fur(count=30, length=0.1)
+    bpy.context.view_layer.update()
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    assert b.name in bpy.data.objects and not bpy.data.objects[b.name].users_scene
+    after = _world(a, drawn.positions(a))
+    _close(after[: len(before_a)], before_a, "the first torus")
+    _close(after[len(before_a) :], before_b, "the torus with fur joined into it")
+
+
 def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, drawn):
     a = _torus(turn={2: 0.7})
     bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
