@@ -519,10 +519,12 @@ def remember(obj):
             _seen[obj.session_uid] = seen._replace(view=view, matrix=np.array(obj.matrix_world, dtype=np.float64))
         return
     count = ndstore.point_count(obj.data)
-    if not count or n < 3:
+    if n < 3:
         return
     attributes = obj.data.attributes
-    first = np.array([attributes[ndstore.POSITION.format(i)].data[0].value for i in range(n)], dtype=np.float32)
+    first = np.array(
+        [attributes[ndstore.POSITION.format(i)].data[0].value if count else 0.0 for i in range(n)], dtype=np.float32
+    )  # an object without points is remembered too: its View modifier is given back
     view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
     _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
@@ -645,6 +647,8 @@ def place_joined_parts(obj, gone=None):
     positions = None if nd else ndstore.read_positions(data).astype(np.float64)
     taken, names, placed, points = [], [], 0, None
     for uid, seen in list(gone.items()):
+        if not seen.count:
+            continue
         points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
         if points is None or (nd and seen.n > n) or (not nd and seen.n <= 3):
             continue

@@ -391,3 +391,18 @@ def test_a_turn_projects_nothing_in_python(mods, monkeypatch):
         torus.codim.rotation[2] = angle
         bpy.context.view_layer.update()
     assert not calls
+
+
+def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods):
+    """Every vertex separated or deleted: the object still gets its View group back (the soak)."""
+    torus = _torus(turn={2: 0.7})
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="SELECT")
+    bpy.ops.mesh.delete(type="VERT")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.context.view_layer.update()
+    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.context.view_layer.update()
+    mod = mods.view_nodes.modifier(torus)
+    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
