@@ -393,13 +393,17 @@ def test_a_turn_projects_nothing_in_python(mods, monkeypatch):
     assert not calls
 
 
-def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods):
-    """Every vertex separated or deleted: the object still gets its View group back (the soak)."""
+def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods, tmp_path):
+    """Every vertex separated or deleted, the file saved and opened again: the object still gets
+    its View group back (the soak)."""
     torus = _torus(turn={2: 0.7})
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.delete(type="VERT")
     bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "empty.blend"))
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "empty.blend"))
+    torus = bpy.data.objects["Clifford Torus"]
     bpy.context.view_layer.update()
     bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
     bpy.context.view_layer.update()
