@@ -139,11 +139,13 @@ have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
-PENDING = bool(os.environ.get("CODIM_PENDING"))
+_PENDING = os.environ.get("CODIM_PENDING", "")
+PENDING = {"append", "scenes", "keys", "deformer"} if _PENDING == "1" else set(filter(None, _PENDING.split(",")))
 """Actions whose invariants need the material settings and the n-D light on modifier inputs and
-scene-independent drivers (issue 25's other half, on another branch): append from a saved file, copy
-a scene (full and linked), keyframe a material setting and play, and live against the bake on an
-object with a deformer. ``CODIM_PENDING=1`` runs them; the lead enables them after the merge."""
+scene-independent drivers (issue 25's other half, on another branch): append from a saved file
+("append"), copy a scene, full and linked ("scenes"), keyframe a material setting and play ("keys"),
+and live against the bake on an object with a deformer (issue 26, "deformer"). ``CODIM_PENDING=1``
+runs them all, ``CODIM_PENDING=append,keys`` some; the lead enables them after the merges."""
 ERRORS = []
 """Exceptions raised inside Codim's update callbacks and handlers (which Blender prints and goes
 on from: ``sys.excepthook``) and the failures Codim's handlers catch and print ("Codim: ... failed")."""
@@ -823,7 +825,7 @@ class UserSession(RuleBasedStateMachine):
             obj.modifiers.move(len(obj.modifiers) - 1, 0)
         self._push("deformer")
 
-    @precondition(lambda self: PENDING and _objects())
+    @precondition(lambda self: "append" in PENDING and _objects())
     @rule(pick=PICK)
     def append_from_saved_file(self, pick):
         """PENDING: File > Append of an object from a saved copy of this file, into this scene."""
@@ -834,14 +836,14 @@ class UserSession(RuleBasedStateMachine):
         _blender(bpy.ops.wm.append, filepath=f"{path}/Object/{name}", directory=f"{path}/Object/", filename=name)
         self._push("append")
 
-    @precondition(lambda self: PENDING and len(bpy.data.scenes) < 4)
+    @precondition(lambda self: "scenes" in PENDING and len(bpy.data.scenes) < 4)
     @rule(kind=st.sampled_from(["FULL_COPY", "LINK_COPY"]))
     def copy_scene(self, kind):
         """PENDING: Scene > New > Full Copy or Linked Copy (the copy becomes the window's scene)."""
         _blender(bpy.ops.scene.new, type=kind)
         self._push("copy scene")
 
-    @precondition(lambda self: PENDING and _objects())
+    @precondition(lambda self: "keys" in PENDING and _objects())
     @rule(
         pick=PICK,
         setting=st.sampled_from(["color", "k_specular", "k_diffuse", "exponent", "shininess"]),
@@ -1094,7 +1096,7 @@ class UserSession(RuleBasedStateMachine):
     @invariant()
     def live_deformed_objects_show_their_bake(self):
         """PENDING (issue 26's deformers): a live object with a deformer shows what the bake computes."""
-        if not PENDING or bpy.context.mode != "OBJECT":
+        if "deformer" not in PENDING or bpy.context.mode != "OBJECT":
             return
         mods = FIXTURES["mods"]
         scene = bpy.context.scene
