@@ -831,7 +831,8 @@ class UserSession(RuleBasedStateMachine):
         """PENDING: File > Append of an object from a saved copy of this file, into this scene."""
         names = _objects()
         name = names[pick % len(names)]
-        path = tempfile.mktemp(suffix=".blend", prefix="append-", dir=self.folder)  # a file once appended from is in use
+        # a file once appended from is in use: a new one each time
+        path = tempfile.mktemp(suffix=".blend", prefix="append-", dir=self.folder)
         bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
         _blender(bpy.ops.wm.append, filepath=f"{path}/Object/{name}", directory=f"{path}/Object/", filename=name)
         self._push("append")
