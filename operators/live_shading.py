@@ -387,10 +387,11 @@ def _keep_shown(obj, scene):
         if refusal is not None:
             obj.codim.note = refusal
             return False
-        if rgba is not None or not reason.startswith(f"'{obj.name}': " + subject.what_changes(obj)):
-            reason = shown.keep(obj, depsgraph)[1]
-        else:
+        drawn = shown.drawn_colours(obj, depsgraph) if rgba is None else None
+        if drawn is not None and len(drawn) != ndstore.point_count(obj.data):  # modifiers change the count
             reason = _keep_through(obj, scene)
+        else:
+            reason = shown.keep(obj, depsgraph)[1]
     if reason is None:
         return True
     if shown.is_placeholder(obj.data):
