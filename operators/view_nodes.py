@@ -335,12 +335,13 @@ def draws_fibre_tangents(obj):
 
 
 def ensure(obj, values=None):
-    """Give ``obj`` (a Codim n-D mesh or curves object, n > 3) its View modifier, first in the stack,
-    with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
+    """Give ``obj`` (a Codim n-D mesh or curves object, n > 3) its View modifier, a new one first in
+    the stack, with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
     n = int(obj.codim.ambient_dimension)
     tree = view_group(n, _group_kind(obj))
     mod = modifier(obj)
-    if mod is None:
+    new = mod is None
+    if new:
         mod = obj.modifiers.new(MODIFIER, "NODES")
         mod.show_in_editmode = True
         mod.show_on_cage = True
@@ -356,8 +357,8 @@ def ensure(obj, values=None):
     for name, value in (values or {}).items():
         write(mod, name, value)
     index = list(obj.modifiers).index(mod)
-    if index:
-        obj.modifiers.move(index, 0)
+    if index and new:  # a new one goes first; the user's order of an existing stack is theirs (and
+        obj.modifiers.move(index, 0)  # a file plays the same without Codim, which reorders nothing)
     return mod
 
 

@@ -410,3 +410,15 @@ def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods, tmp_pa
     mod = mods.view_nodes.modifier(torus)
     assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
     assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+
+
+def test_a_modifier_put_before_the_view_stays_there_after_reopening(mods, drawn, tmp_path):
+    """Codim reorders nothing it did not add: a file draws the same with and without Codim (the soak)."""
+    torus = _torus(turn={2: 0.7})
+    deform = torus.modifiers.new("Deform", "SIMPLE_DEFORM")
+    torus.modifiers.move(len(torus.modifiers) - 1, 0)
+    order = [m.name for m in torus.modifiers]
+    assert order[0] == deform.name
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "order.blend"))
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "order.blend"))
+    assert [m.name for m in bpy.data.objects["Clifford Torus"].modifiers] == order
