@@ -625,8 +625,11 @@ def _drawn_there(obj, points, seen, part):
     transform = _joined_transform(obj, seen, part)
     if transform is not None:
         return drawn @ transform[:3] + transform[3], depths
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    if abs(np.linalg.det(matrix[:3, :3])) <= 1e-300:  # a scale of 0: its space holds no drawn place
+        return None, None
     world = drawn @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
-    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
+    to_local = np.linalg.inv(matrix)
     return world @ to_local[:3, :3].T + to_local[:3, 3], depths
 
 

@@ -422,3 +422,16 @@ def test_a_modifier_put_before_the_view_stays_there_after_reopening(mods, drawn,
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "order.blend"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "order.blend"))
     assert [m.name for m in bpy.data.objects["Clifford Torus"].modifiers] == order
+
+
+def test_a_part_joined_into_an_object_of_zero_scale_is_left_as_it_is(mods):
+    """The soak: joined into an object scaled to 0 whose Join transform cannot be read back from
+    the removed object's data, the part cannot be placed (that space holds no drawn place): left
+    as Blender joined it, never an exception in the handler."""
+    a = _torus()
+    a.scale = (1.0, 0.0, 1.0)
+    b = _torus(location=(3.0, 0.0, 0.0), turn={2: 0.4})
+    bpy.context.view_layer.update()
+    seen = mods.ndview._seen[b.session_uid]._replace(data="")
+    points, _ = mods.ndstore.read_nd(b.data, 4)
+    assert mods.ndview._drawn_there(a, points, seen, slice(0, len(points))) == (None, None)
