@@ -740,6 +740,27 @@ MOVED_NOTE = (
 )
 
 
+COUNT_NOTE = (
+    "Points were added or removed in Edit Mode: points moved in the same session are drawn where their "
+    "n-D coordinates (interpolated by Blender) put them, not where they were moved; leave Edit Mode "
+    "after adding or removing points, then move them"
+)
+
+
+def _moved_far(obj, key, n):
+    """Whether points of ``obj`` lie further from the projection of their n-D points with the data's
+    view ``key`` than interpolation explains (1% of the object's size): moved in Edit Mode."""
+    points, _ = ndstore.read_nd(obj.data, n)
+    try:
+        expected, _ = project_points(points, None, *key)
+    except ValueError:
+        return False
+    if not len(expected):
+        return False
+    size = max(1e-12, float(np.ptp(expected, axis=0).max()))
+    return float(np.abs(ndstore.read_positions(obj.data) - expected).max()) > 1e-2 * size
+
+
 def _key_view(obj):
     """(angles, mode, distance) of ``ndstore.VIEW_KEY``, the view the data's positions show, or None."""
     parts = str(obj.data.get(ndstore.VIEW_KEY, "")).split("|")
@@ -782,6 +803,8 @@ def place_moved(obj):
     if seen is None:
         return 0
     if seen.count != ndstore.point_count(data):  # points added or removed: the data shows the view again
+        if _moved_far(obj, key, n):
+            obj.codim.note = COUNT_NOTE
         show_view(obj)
         return 0
     angles, mode, distance = view_nodes.view_values(view_nodes.modifier(obj), n)

@@ -435,3 +435,28 @@ def test_a_part_joined_into_an_object_of_zero_scale_is_left_as_it_is(mods):
     seen = mods.ndview._seen[b.session_uid]._replace(data="")
     points, _ = mods.ndstore.read_nd(b.data, 4)
     assert mods.ndview._drawn_there(a, points, seen, slice(0, len(points))) == (None, None)
+
+
+def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods, drawn):
+    """A move cannot be told from Blender's interpolation once points are added: a clear note."""
+    import bmesh
+    from mathutils import Vector
+
+    torus = _torus(turn={2: 0.7})
+    subdivided = _torus(location=(4.0, 0.0, 0.0), turn={2: 0.7})
+    for obj, move in ((torus, True), (subdivided, False)):
+        _select([obj], obj)
+        bpy.ops.object.mode_set(mode="EDIT")
+        bpy.context.view_layer.update()
+        mesh = bmesh.from_edit_mesh(obj.data)
+        bmesh.ops.subdivide_edges(mesh, edges=mesh.edges[:], cuts=1, use_grid_fill=True)
+        if move:
+            mesh.verts.ensure_lookup_table()
+            for vertex in mesh.verts[:20]:
+                vertex.co += Vector((0.0, 0.0, 0.3))
+        bmesh.update_edit_mesh(obj.data)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+    assert torus.codim.note == mods.ndview.COUNT_NOTE
+    assert subdivided.codim.note != mods.ndview.COUNT_NOTE, "a subdivision alone is no move"
+    _close(drawn.positions(torus), _projected(torus, mods), "against Codim's projection")
