@@ -418,18 +418,9 @@ classes = ()
 def joined_view_rotation(obj):
     """The n x n rotation of the view ``obj``'s positions were last projected with (read from
     ``ndstore.VIEW_KEY``; the current view when that is missing or for another n)."""
-    n = obj.codim.ambient_dimension
-    key = str(obj.data.get(ndstore.VIEW_KEY, ""))
-    parts = key.split("|")
-    if view_nodes.modifier(obj) is not None:  # it draws the current view, whatever the data shows
-        parts = []
-    if n > 3 and len(parts) == 4 and parts[0] == str(n):
-        try:
-            angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
-            if len(angles) == n * (n - 1) // 2:
-                return projection.rotation_matrix(n, angles)
-        except ValueError:
-            pass
+    key = _key_view(obj) if view_nodes.modifier(obj) is None else None  # a modifier draws the current view
+    if key is not None and obj.codim.ambient_dimension > 3:
+        return projection.rotation_matrix(obj.codim.ambient_dimension, key[0])
     return view_rotation(obj)
 
 
