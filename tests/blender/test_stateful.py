@@ -576,6 +576,8 @@ class UserSession(RuleBasedStateMachine):
             return
         objects = [bpy.data.objects[first], bpy.data.objects[second]]
         check = all(_plain_stack(o) and o.data.users == 1 for o in objects) and not _behind_anywhere([first, second])
+        # into an object scaled to 0 Blender itself cannot keep the places (its space holds none)
+        check = check and abs(np.linalg.det(np.array(objects[0].matrix_world)[:3, :3])) > 1e-12
         before = np.concatenate([_world_drawn(o) for o in objects]) if check else None
         _select([first, second])
         result = _blender(bpy.ops.object.join)
