@@ -22,6 +22,8 @@ positions are the points themselves. Points joined in from 3-space (Ctrl+J) are 
 n-space where they are drawn (:func:`embed_joined`).
 """
 
+from typing import NamedTuple
+
 import bpy
 import numpy as np
 from bpy.app.handlers import persistent
@@ -298,9 +300,10 @@ def lit_in_own_space(obj):
     return settings.kind != "FUR" and settings.ambient_dimension == 3 and settings.space == "AMBIENT"
 
 
-def attach_view(obj, scene=None):
+def attach_view(obj, scene=None, view=None):
     """Give the Codim n-D object ``obj`` its View modifier (first in the stack), with the view it
-    has (an older file's saved settings, for objects made before the modifier existed), its n-D
+    has (``view``: (angles, mode, distance); else an older file's saved settings, for objects made
+    before the modifier existed), its n-D
     light driven by ``scene``'s (default: the first scene it is in), fur's view by its surface's,
     and keyframes on ``Object.codim``'s view moved onto the modifier. Returns the modifier, or
     None for objects without an n-D view (n > 3) or an n-space light (:func:`lit_in_own_space`)."""
@@ -308,7 +311,7 @@ def attach_view(obj, scene=None):
         return None
     values = None
     if view_nodes.modifier(obj) is None:
-        angles, mode, distance = view_settings(obj)  # read before the modifier takes them over
+        angles, mode, distance = view or view_settings(obj)  # read before the modifier takes them over
         n = obj.codim.ambient_dimension
         values = dict(zip(projection.plane_names(n), (float(a) for a in angles)))
         values.update({view_nodes.ORTHOGRAPHIC: mode == "ORTHOGRAPHIC", view_nodes.EYE: distance})
@@ -322,6 +325,7 @@ def attach_view(obj, scene=None):
         attach_view(owner, scene)
         view_nodes.drive_view(obj, owner)
     view_nodes.migrate_animation(obj)
+    remember(obj)
     return mod
 
 
@@ -414,18 +418,9 @@ classes = ()
 def joined_view_rotation(obj):
     """The n x n rotation of the view ``obj``'s positions were last projected with (read from
     ``ndstore.VIEW_KEY``; the current view when that is missing or for another n)."""
-    n = obj.codim.ambient_dimension
-    key = str(obj.data.get(ndstore.VIEW_KEY, ""))
-    parts = key.split("|")
-    if view_nodes.modifier(obj) is not None:  # it draws the current view, whatever the data shows
-        parts = []
-    if n > 3 and len(parts) == 4 and parts[0] == str(n):
-        try:
-            angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
-            if len(angles) == n * (n - 1) // 2:
-                return projection.rotation_matrix(n, angles)
-        except ValueError:
-            pass
+    key = _key_view(obj) if view_nodes.modifier(obj) is None else None  # a modifier draws the current view
+    if key is not None and obj.codim.ambient_dimension > 3:
+        return projection.rotation_matrix(obj.codim.ambient_dimension, key[0])
     return view_rotation(obj)
 
 
@@ -441,7 +436,7 @@ def _candidate(obj):
     return ndstore.has_nd(data, settings.ambient_dimension)
 
 
-def embed_joined(obj):
+def embed_joined(obj, gone=None):
     """Give the points of ``obj`` that have no n-D coordinates (all zero) but are drawn away from
     the origin the n-D coordinates of where they are drawn. Returns how many were placed (0 when
     none, or ``obj`` is not an edited Codim surface or curve) and says so in ``obj.codim.note``."""
@@ -449,32 +444,428 @@ def embed_joined(obj):
         return 0
     data = obj.data
     n = obj.codim.ambient_dimension
+    parts = place_joined_parts(obj, gone)
     points, _ = ndstore.read_nd(data, n)
     drawn = ndstore.read_positions(data).astype(np.float64)
     placed = ~points.any(axis=1) & drawn.any(axis=1)
     count = int(np.count_nonzero(placed))
-    data[ndstore.JOINED] = ndstore.counts(data) + [count]
+    data[ndstore.JOINED] = ndstore.counts(data) + [count + parts]
     if not count:
-        return 0
+        return parts
     points[placed] = projection.embed(drawn[placed], joined_view_rotation(obj))
     ndstore.write_nd_points(data, points)
+    if view_nodes.modifier(obj) is not None:
+        show_view(obj)
     plural = "s" if count != 1 else ""
     obj.codim.note = (
         f"{count:,} joined point{plural} had no {n}-D coordinates: placed in {n}-space where "
         f"{'they are' if plural else 'it is'} drawn, so n-D turns move them with the object "
         "(lit with discrete frames)"
     )
+    return count + parts
+
+
+# ------------------------------------------------------------------------------------------------
+# n-D objects joined into another (Ctrl+J), and a View modifier applied, removed or left without
+# its group. Join removes the objects it joins and keeps their n-D coordinates, which the joined
+# object's view would draw through its own view, at its location: so Codim remembers where each
+# n-D object it draws was last seen (its matrix and view, when the depsgraph last updated it, as
+# Blender's Join reads its matrix), finds a removed one's points in the joined data by its first
+# n-D point, and places them in n-space where they were drawn: the drawn position through the
+# inverse of the joined object's view, each point's depths in its own view kept
+# (``projection.lift``). A View modifier applied or removed, or its group deleted, is given back
+# before the depsgraph evaluates (no invalid drivers), with the view last seen.
+
+
+class _Seen(NamedTuple):
+    name: str
+    matrix: np.ndarray
+    n: int
+    view: tuple
+    count: int
+    first: np.ndarray
+    data: str = ""
+    keys: tuple = None
+    """(action, slot identifier, {F-curve path: View input}) when its view is keyed: a Join at
+    another frame than the one it was last seen at reads its view from the keys."""
+
+
+_seen = {}
+"""Object ``session_uid`` -> :class:`_Seen`: each n-D object the View modifier draws, as last seen."""
+
+
+def remember(obj):
+    """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, or one of 3-space,
+    drawn as its data) is seen now, for a Join."""
+    if not _describes_data(obj):
+        return
+    n = int(obj.codim.ambient_dimension)
+    mod = view_nodes.modifier(obj)
+    if n > 3 and (mod is None or mod.node_group is None):
+        return
+    if obj.mode != "OBJECT" or "position" not in obj.data.attributes:  # Edit Mode: the view it is edited in
+        seen = _seen.get(obj.session_uid)
+        if seen is not None and n > 3:
+            view = view_nodes.view_values(mod, n)
+            _seen[obj.session_uid] = seen._replace(view=view, matrix=np.array(obj.matrix_world, dtype=np.float64))
+        return
+    count = ndstore.point_count(obj.data)
+    if n < 3:
+        return
+    attributes = obj.data.attributes
+    first = np.array(
+        [attributes[ndstore.POSITION.format(i)].data[0].value if count else 0.0 for i in range(n)], dtype=np.float32
+    )  # an object without points is remembered too: its View modifier is given back
+    view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
+
+
+def _keys(obj, n):
+    anim = obj.animation_data
+    if n <= 3 or anim is None or anim.action is None:
+        return None
+    names = (*projection.plane_names(n), view_nodes.ORTHOGRAPHIC, view_nodes.EYE)
+    paths = {view_nodes.path(obj, name): name for name in names}
+    slot = getattr(anim, "action_slot", None)
+    return anim.action.name, getattr(slot, "identifier", ""), paths
+
+
+def _view_at(seen, frame):
+    """The view of the removed object ``seen`` at ``frame``: its keys evaluated there, else as seen."""
+    if seen.keys is None:
+        return seen.view
+    name, identifier, paths = seen.keys
+    action = bpy.data.actions.get(name)
+    if action is None:
+        return seen.view
+    if hasattr(action, "layers") and len(getattr(action, "layers", ())):
+        from bpy_extras import anim_utils
+
+        slot = next((s for s in action.slots if s.identifier == identifier), None)
+        bag = anim_utils.action_get_channelbag_for_slot(action, slot) if slot is not None else None
+        fcurves = bag.fcurves if bag is not None else ()
+    else:
+        fcurves = getattr(action, "fcurves", ())
+    angles, mode, distance = np.array(seen.view[0], dtype=np.float64), seen.view[1], seen.view[2]
+    planes = projection.plane_names(seen.n)
+    for fcurve in fcurves:
+        name = paths.get(fcurve.data_path)
+        if name in planes:
+            angles[planes.index(name)] = fcurve.evaluate(frame)
+        elif name == view_nodes.EYE:
+            distance = float(fcurve.evaluate(frame))
+        elif name == view_nodes.ORTHOGRAPHIC:
+            mode = "ORTHOGRAPHIC" if fcurve.evaluate(frame) >= 0.5 else "PERSPECTIVE"
+    return angles, mode, distance
+
+
+def _joined_transform(obj, seen, part):
+    """The affine map (4, 3) Blender's Join took the removed object's data positions through into
+    ``obj``'s space, found from its data (still in the file until saved), or None."""
+    mesh = bpy.data.meshes.get(seen.data) if seen.data else None
+    if mesh is None or "position" not in mesh.attributes or ndstore.point_count(mesh) != seen.count:
+        return None
+    source = np.hstack([ndstore.read_positions(mesh).astype(np.float64), np.ones((seen.count, 1))])
+    target = ndstore.read_positions(obj.data)[part].astype(np.float64)
+    if np.linalg.matrix_rank(source) < 4:
+        return None
+    transform, *_ = np.linalg.lstsq(source, target, rcond=None)
+    size = max(1.0, float(np.abs(target).max()))
+    return transform if np.abs(source @ transform - target).max() <= 1e-4 * size else None
+
+
+def _part_start(points, seen, start, taken):
+    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``)."""
+    rows = np.flatnonzero((points[start:].astype(np.float32) == seen.first).all(axis=1)) + start
+    for row in rows:
+        if row + seen.count <= len(points) and not any(row < b and a < row + seen.count for a, b in taken):
+            return int(row)
+    return None
+
+
+def _take_gone(scene=None):
+    """The remembered objects that no longer exist or are in no scene (a Join removes them, or
+    only unlinks one another object still points at, e.g. a surface with fur), taken out of the
+    memory."""
+    scene = scene or bpy.context.scene
+    gone = {}
+    for uid, seen in list(_seen.items()):
+        obj = bpy.data.objects.get(seen.name)
+        if obj is None or obj.session_uid != uid:
+            gone[uid] = _seen.pop(uid)
+        elif (scene is None or scene.objects.get(seen.name) is None) and not obj.users_scene:
+            gone[uid] = _seen.pop(uid)
+    return gone
+
+
+def _drawn_there(obj, points, seen, part):
+    """Where the removed object ``seen`` drew its n-D ``points`` (rows ``part`` of ``obj``'s data),
+    in ``obj``'s space, and their depths in its view (None, None when some lay at or behind its
+    eye: it drew them at the origin)."""
+    angles, mode, distance = _view_at(seen, bpy.context.scene.frame_current) if seen.n > 3 else seen.view
+    if seen.n <= 3:  # drawn as its points
+        rotated, drawn = points, points
+    else:
+        rotated = projection.rotate(points, projection.rotation_matrix(seen.n, angles))
+        result = projection.project(rotated, mode=mode, distance=distance, on_behind="mask")
+        if result.behind.any():
+            return None, None
+        drawn = result.points
+    depths = projection.stage_depths(rotated, mode=mode, distance=distance)
+    transform = _joined_transform(obj, seen, part)
+    if transform is not None:
+        return drawn @ transform[:3] + transform[3], depths
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    if abs(np.linalg.det(matrix[:3, :3])) <= 1e-300:  # a scale of 0: its space holds no drawn place
+        return None, None
+    world = drawn @ seen.matrix[:3, :3].T + seen.matrix[:3, 3]
+    to_local = np.linalg.inv(matrix)
+    return world @ to_local[:3, :3].T + to_local[:3, 3], depths
+
+
+def place_joined_parts(obj, gone=None):
+    """Place the points of n-D objects joined into ``obj`` (removed by the Join; ``gone``, default
+    those found removed now) where they were drawn: in n-space through ``obj``'s view with their
+    depths kept, or, ``obj`` being no n-D object, as its positions; says so in the note. Returns
+    how many points were placed."""
+    gone = _take_gone() if gone is None else gone
+    if not gone or obj.type != "MESH" or "position" not in obj.data.attributes:
+        return 0
+    nd = needs_view(obj) and view_nodes.modifier(obj) is not None
+    own = _seen.get(obj.session_uid)
+    n = int(obj.codim.ambient_dimension)
+    if nd and (own is None or own.n != n):
+        return 0
+    data = obj.data
+    positions = None if nd else ndstore.read_positions(data).astype(np.float64)
+    taken, names, placed, points = [], [], 0, None
+    for uid, seen in list(gone.items()):
+        if not seen.count:
+            continue
+        points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
+        if points is None or (nd and seen.n > n) or (not nd and seen.n <= 3):
+            continue
+        start = _part_start(points[:, : seen.n], seen, own.count if nd else 0, taken)
+        if start is None:
+            continue
+        part = slice(start, start + seen.count)
+        local, depths = _drawn_there(obj, points[part, : seen.n], seen, part)
+        if local is None:
+            continue
+        if nd and seen.n < n:  # an object of 3-space, drawn as its data: placed on the 3-flat the eye looks along
+            local, depths = ndstore.read_positions(data)[part].astype(np.float64), np.zeros((seen.count, n - 3))
+        if nd:
+            angles, mode, distance = view_settings(obj)
+            R = projection.rotation_matrix(n, angles)
+            points[part] = projection.lift(local, depths, R, mode=mode, distance=distance)
+        else:
+            positions[part] = local
+        taken.append((start, start + seen.count))
+        names.append(f"'{seen.name}'")
+        placed += seen.count
+        del gone[uid]
+    if not placed:
+        return 0
+    if nd:
+        ndstore.write_nd_points(data, points)
+        show_view(obj)
+        obj.codim.note = (
+            f"{', '.join(names)} joined: {placed:,} points placed in {n}-space where they were drawn (their depth "
+            "in their own view kept), so n-D turns move them with this object's view (lit with discrete frames)"
+        )
+        remember(obj)
+    else:
+        ndstore.write_positions(data, positions)
+        obj.codim.note = (
+            f"{', '.join(names)} joined into this object, which has no n-D view: {placed:,} points kept where "
+            "they were drawn (they no longer turn in n-space)"
+        )
+    return placed
+
+
+VIEW_RESTORED = (
+    "'{name}': its Codim View modifier was {what}, which draws its {n}-D data: Codim gave it back with its view"
+)
+
+
+def _restore_view(obj, seen):
+    """Give ``obj`` back the View modifier it lost (applied or removed) or the group its modifier
+    lost, with the view ``seen`` last. Returns whether anything was done."""
+    mod = view_nodes.modifier(obj)
+    if mod is not None and mod.node_group is not None:
+        return False
+    values = dict(zip(projection.plane_names(seen.n), (float(a) for a in seen.view[0])))
+    values.update({view_nodes.ORTHOGRAPHIC: seen.view[1] == "ORTHOGRAPHIC", view_nodes.EYE: seen.view[2]})
+    if mod is None:
+        data = obj.data
+        applied = ndstore.point_count(data) == seen.count and ndstore.BEHIND in data.attributes
+        for name in (ndstore.BEHIND, ndstore.FOLDED):  # what the modifier stored, applied into the data
+            if name in data.attributes:
+                data.attributes.remove(data.attributes[name])
+        attach_view(obj, view=seen.view)
+        if applied:  # the data now shows the view it was applied with
+            data[ndstore.VIEW_KEY] = _view_key(obj)
+        obj.codim.note = VIEW_RESTORED.format(name=obj.name, what="applied" if applied else "removed", n=seen.n)
+    else:
+        view_nodes.ensure(obj, values)
+        view_nodes.drive_light(obj, obj.users_scene[0] if obj.users_scene else bpy.context.scene)
+        keep_frames(obj)
+    return True
+
+
+# ------------------------------------------------------------------------------------------------
+# points moved in Edit Mode. Edit Mode edits the data's positions, which the View modifier replaces
+# by the projection of the n-D points: so a move would snap back. The data's positions are the
+# projection of the n-D points with the view kept in ``ndstore.VIEW_KEY`` (the Add operators, a
+# Join, a re-projection write both): a point whose position differs from it was moved there in
+# Edit Mode, by that difference, on what is drawn (the modifier's result is the cage). It is
+# placed in n-space where it is now drawn plus the move, through the inverse of the view with its
+# depth kept (``projection.lift``), and the data shows the current view again. Points added or
+# removed in Edit Mode (subdivide, extrude) take the n-D coordinates Blender interpolates.
+
+
+MOVED_NOTE = (
+    "{count:,} point{s} moved in Edit Mode: placed in {n}-space where {they} now drawn (the depth in the "
+    "view kept), so n-D turns move {them} with the object (lit with discrete frames)"
+)
+
+
+COUNT_NOTE = (
+    "Points were added or removed in Edit Mode: points moved in the same session are drawn where their "
+    "n-D coordinates (interpolated by Blender) put them, not where they were moved; leave Edit Mode "
+    "after adding or removing points, then move them"
+)
+
+
+def _moved_far(obj, key, n):
+    """Whether points of ``obj`` lie further from the projection of their n-D points with the data's
+    view ``key`` than interpolation explains (1% of the object's size): moved in Edit Mode."""
+    points, _ = ndstore.read_nd(obj.data, n)
+    try:
+        expected, _ = project_points(points, None, *key)
+    except ValueError:
+        return False
+    if not len(expected):
+        return False
+    size = max(1e-12, float(np.ptp(expected, axis=0).max()))
+    return float(np.abs(ndstore.read_positions(obj.data) - expected).max()) > 1e-2 * size
+
+
+def _key_view(obj):
+    """(angles, mode, distance) of ``ndstore.VIEW_KEY``, the view the data's positions show, or None."""
+    parts = str(obj.data.get(ndstore.VIEW_KEY, "")).split("|")
+    n = obj.codim.ambient_dimension
+    if len(parts) != 4 or parts[0] != str(n):
+        return None
+    try:
+        angles = np.array([float(a) for a in parts[3].split(",")], dtype=np.float64)
+        return (angles, parts[1], float(parts[2])) if len(angles) == n * (n - 1) // 2 else None
+    except ValueError:
+        return None
+
+
+def show_view(obj):
+    """Write into ``obj``'s data the positions its View modifier draws now (Codim's projection of
+    its n-D points) and record that view (``ndstore.VIEW_KEY``), so the data's positions differ from
+    that projection only where the user moves points. Returns whether they were written (not while
+    points lie at or behind an eye)."""
+    try:
+        positions = project_object(obj, with_tangents=False)[0]
+    except ValueError:
+        return False
+    ndstore.write_positions(obj.data, positions)
+    obj.data[ndstore.VIEW_KEY] = _view_key(obj)
+    return True
+
+
+def place_moved(obj):
+    """Place the points of ``obj`` moved in Edit Mode in n-space where they are now drawn (module
+    notes above). Returns how many were placed (0 also when the point count changed since the
+    data's positions were projected)."""
+    data = obj.data
+    key = _key_view(obj)
+    seen = _seen.get(obj.session_uid)
+    n = int(obj.codim.ambient_dimension)
+    if key is None or obj.mode != "OBJECT" or "position" not in data.attributes or view_nodes.modifier(obj) is None:
+        return 0
+    if obj.codim.kind == "FUR":  # seen through its surface's view: its strands are the fur's own
+        return 0
+    if seen is None:
+        return 0
+    if seen.count != ndstore.point_count(data):  # points added or removed: the data shows the view again
+        if _moved_far(obj, key, n):
+            obj.codim.note = COUNT_NOTE
+        show_view(obj)
+        return 0
+    angles, mode, distance = view_nodes.view_values(view_nodes.modifier(obj), n)
+    if not (np.array_equal(angles, seen.view[0]) and (mode, distance) == tuple(seen.view[1:])):
+        return 0  # a turn: the depsgraph reports the data updated too, and nothing moved
+    points, _ = ndstore.read_nd(data, n)
+    try:
+        expected, _ = project_points(points, None, *key)
+    except ValueError:  # points behind the eye of the data's view: nothing to compare with
+        return 0
+    delta = ndstore.read_positions(data).astype(np.float64) - expected
+    size = max(1.0, float(np.abs(expected).max()) if len(expected) else 1.0)
+    moved = np.abs(delta).max(axis=1) > 1e-4 * size
+    count = int(np.count_nonzero(moved))
+    if not count:
+        return 0
+    R = projection.rotation_matrix(n, angles)
+    rotated = projection.rotate(points[moved], R)
+    drawn = projection.project(rotated, mode=mode, distance=distance, on_behind="mask").points
+    depths = projection.stage_depths(rotated, mode=mode, distance=distance)
+    points[moved] = projection.lift(drawn + delta[moved], depths, R, mode=mode, distance=distance)
+    ndstore.write_nd_points(data, points)
+    ndstore.mark_edited(data)
+    data[ndstore.JOINED] = ndstore.counts(data) + [0]
+    show_view(obj)
+    keep_frames(obj)
+    plural = count != 1
+    they, them = ("they are", "them") if plural else ("it is", "it")
+    obj.codim.note = MOVED_NOTE.format(count=count, s="s" if plural else "", n=n, they=they, them=them)
     return count
+
+
+@persistent
+def _restore_before_update(*_args):
+    """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it back."""
+    try:
+        for uid, seen in list(_seen.items()):
+            obj = bpy.data.objects.get(seen.name)
+            if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
+                continue
+            mod = view_nodes.modifier(obj)
+            if mod is None or mod.node_group is None:
+                _restore_view(obj, seen)
+    except Exception as error:  # a handler must never break the interface
+        print(f"Codim: giving an n-D object its View modifier back failed: {error}")
 
 
 @persistent
 def _embed_joined_on_update(scene, depsgraph):
     try:
+        updated, everything, edited = [], False, set()
+        gone = _take_gone(scene) if _seen else {}
         for update in depsgraph.updates:
             obj = update.id.original
-            if isinstance(obj, bpy.types.Object) and update.is_updated_geometry and _candidate(obj):
-                embed_joined(obj)
+            everything = everything or isinstance(obj, bpy.types.Scene)
+            if isinstance(obj, (bpy.types.Mesh, bpy.types.Curves)) and update.is_updated_geometry:
+                edited.add(obj.session_uid)
+            if not isinstance(obj, bpy.types.Object):
+                continue
+            updated.append(obj)
+            if update.is_updated_geometry and _candidate(obj):
+                embed_joined(obj, gone)
                 keep_frames(obj)
+            elif update.is_updated_geometry and gone:  # an n-D object joined into another mesh
+                place_joined_parts(obj, gone)
+        for obj in updated:  # the data changed, the object not in Edit Mode: points moved there?
+            if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
+                place_moved(obj)
+        for obj in scene.objects if everything else updated:  # a selection updates the scene
+            remember(obj)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
 
@@ -493,7 +884,10 @@ def keep_frames(obj):
     _, derivatives = ndstore.read_nd(data, n, k)
     if derivatives is not None and not frames.tangent_frame(derivatives)[1].any():
         return False
-    _, frame, _, _ = nd_frames(obj)
+    try:
+        _, frame, _, _ = nd_frames(obj)
+    except ValueError:  # no faces left to build frames from: the bake and Live refuse it, and say why
+        return False
     for j in range(frame.shape[1]):
         for i in range(frame.shape[2]):
             ndstore.write_attribute(data, ndstore.DERIVATIVE.format(j, i), frame[:, j, i])
@@ -580,11 +974,15 @@ def _upgrade_on_load(*_args):
                 view_nodes.repair_light(obj)
             node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
+        _seen.clear()
+        for obj in bpy.data.objects:
+            remember(obj)
     except Exception as error:
         print(f"Codim: giving n-D objects their View modifier failed: {error}")
 
 
 _handlers = (
+    (bpy.app.handlers.depsgraph_update_pre, _restore_before_update),
     (bpy.app.handlers.depsgraph_update_post, _embed_joined_on_update),
     (bpy.app.handlers.depsgraph_update_post, _migrate_on_update),
     (bpy.app.handlers.frame_change_pre, _migrate_before_frame),

@@ -6,9 +6,19 @@ reopens; and it drives live n-D objects (issue 19): adds live 4D Clifford tori a
 turns them in random planes (``Object.codim.rotation`` or the View modifier's input), sets the
 projection and eye distances that put points behind the eye, Lit In, keyframes the rotation as
 scripts do (``keyframe_insert("codim.rotation", index=i)``), steps frames, toggles Live and moves
-the n-D light. After every step:
+the n-D light; and Blender's data operations (issue 25): separates half a mesh, applies or removes
+the View, the Shading or a modifier of the user's, deletes a node group Codim built, moves points in
+Edit Mode, adds a deformer (Simple Deform, Displace; after the View or first) and, with
+``CODIM_PENDING=1`` (the other half of issue 25, for the lead after the merge), appends an object
+from a saved copy of the file, copies the scene (Full and Linked Copy) and keys a material setting
+at two frames and plays. After every step:
 
-- no exception but a reported user error (a Codim operator's ERROR report, never a traceback);
+- no exception but a reported user error (a Codim operator's ERROR report, never a traceback),
+  and none inside Codim's update callbacks and handlers (Blender prints those and goes on: the
+  test records them through ``sys.excepthook``, and the failures Codim's handlers catch and print);
+- every n-D object (n > 3) is drawn by its View modifier with a View group; a join and a separate
+  draw every point where one was drawn before (1e-5 relative), points moved in Edit Mode are drawn
+  moved (1e-4), and the View modifier applied or removed keeps ``Object.codim.rotation``;
 - every reported bake success leaves every drawn point of the baked objects shaded (the evaluated
   geometry's ``codim_shading``), finite and in [0, 1], and what a bake wrote is what the model
   computes for every object drawn with that data and not shaded live;
@@ -30,6 +40,7 @@ runs that many random sequences of up to 40 steps and prints its figures after e
 Undo steps are pushed after every step, as the interface does for operators with the UNDO flag,
 and undo and redo move along them with ``ed.undo_history`` (see test_undo.py)."""
 
+import builtins
 import collections
 import os
 import pickle
@@ -128,6 +139,29 @@ have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
+_PENDING = os.environ.get("CODIM_PENDING", "")
+PENDING = {"append", "scenes", "keys", "deformer"} if _PENDING == "1" else set(filter(None, _PENDING.split(",")))
+"""Actions whose invariants need the material settings and the n-D light on modifier inputs and
+scene-independent drivers (issue 25's other half, on another branch): append from a saved file
+("append"), copy a scene, full and linked ("scenes"), keyframe a material setting and play ("keys"),
+and live against the bake on an object with a deformer (issue 26, "deformer"). ``CODIM_PENDING=1``
+runs them all, ``CODIM_PENDING=append,keys`` some; the lead enables them after the merges."""
+ERRORS = []
+"""Exceptions raised inside Codim's update callbacks and handlers (which Blender prints and goes
+on from: ``sys.excepthook``) and the failures Codim's handlers catch and print ("Codim: ... failed")."""
+
+
+def _record_exception(kind, value, trace):
+    import traceback
+
+    ERRORS.append("".join(traceback.format_exception(kind, value, trace))[-1500:])
+
+
+def _recording_print(*args, **kwargs):
+    text = " ".join(str(a) for a in args)
+    if text.startswith("Codim:") and "failed" in text:
+        ERRORS.append(text)
+    builtins.print(*args, **kwargs)
 
 
 def _objects(types=("MESH", "CURVES")):
@@ -384,6 +418,61 @@ def _reuse_view_groups():
             target.node_groups = [n for n in source.node_groups if n in _KEPT]
 
 
+def _plain_stack(obj):
+    """Whether ``obj`` draws its data through Codim's modifiers only (no modifier, shape key or
+    deforming parent of the user's moves what is drawn)."""
+    return not FIXTURES["mods"].subject.may_deform(obj)
+
+
+def _drawn_local(obj):
+    bpy.context.view_layer.update()
+    return _evaluated(obj, bpy.context.evaluated_depsgraph_get(), "position", "vector", 3).astype(np.float64)
+
+
+def _world_drawn(obj):
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    return _drawn_local(obj) @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _assert_near(shown, before, what):
+    """Every point of ``shown`` is drawn where one of ``before`` was (within 1e-5 relative)."""
+    from mathutils.kdtree import KDTree
+
+    tree = KDTree(len(before))
+    for i, point in enumerate(before):
+        tree.insert(point, i)
+    tree.balance()
+    far = [float(np.linalg.norm(p - tree.find(p)[0])) / max(1.0, float(np.abs(p).max())) for p in shown]
+    assert not far or max(far) <= 1e-5, f"{what}: a point drawn {max(far):.3g} (relative) from where any was"
+
+
+def _codim_groups():
+    tag = FIXTURES["mods"].node_builder.GROUP_TAG
+    users = {m.node_group.name for o in bpy.data.objects for m in o.modifiers if m.type == "NODES" and m.node_group}
+    return sorted(t.name for t in bpy.data.node_groups if t.get(tag) and t.name in users)
+
+
+def _move_points(obj, offset):
+    """Move every third point of ``obj`` (in Edit Mode) by ``offset`` in its own space."""
+    if obj.type == "MESH":
+        import bmesh
+        from mathutils import Vector
+
+        mesh = bmesh.from_edit_mesh(obj.data)
+        mesh.verts.ensure_lookup_table()
+        for index in range(0, len(mesh.verts), 3):
+            mesh.verts[index].co += Vector(offset)
+        bmesh.update_edit_mesh(obj.data)
+    else:
+        attribute = obj.data.attributes["position"]
+        values = np.empty(len(attribute.data) * 3, np.float32)
+        attribute.data.foreach_get("vector", values)
+        values = values.reshape(-1, 3)
+        values[::3] += np.asarray(offset, np.float32)
+        attribute.data.foreach_set("vector", values.ravel())
+        obj.data.update_tag()
+
+
 class UserSession(RuleBasedStateMachine):
     def __init__(self):
         super().__init__()
@@ -406,6 +495,7 @@ class UserSession(RuleBasedStateMachine):
         camera.rotation_euler = (1.45, 0.0, 0.0)
         scene.camera = camera
         FIGURES["sequences"] += 1
+        ERRORS.clear()  # what the last sequence's teardown printed belongs to no step of this one
         self._push("start", first=True)
 
     def _push(self, name, first=False):
@@ -484,8 +574,17 @@ class UserSession(RuleBasedStateMachine):
         first, second = meshes[pick % len(meshes)], meshes[other % len(meshes)]
         if first == second or _points(first) + _points(second) > 4 * LARGEST:
             return
+        objects = [bpy.data.objects[first], bpy.data.objects[second]]
+        check = all(_plain_stack(o) and o.data.users == 1 for o in objects) and not _behind_anywhere([first, second])
+        # into an object scaled to 0 Blender itself cannot keep the places (its space holds none)
+        check = check and abs(np.linalg.det(np.array(objects[0].matrix_world)[:3, :3])) > 1e-12
+        before = np.concatenate([_world_drawn(o) for o in objects]) if check else None
         _select([first, second])
-        _blender(bpy.ops.object.join)
+        result = _blender(bpy.ops.object.join)
+        if before is not None and result == {"FINISHED"} and len(before):
+            joined = bpy.data.objects[first]
+            if _plain_stack(joined) and not _behind_anywhere([first]):
+                _assert_near(_world_drawn(joined), before, f"joining '{second}' into '{first}'")
         self._push("join")
 
     # -------------------------------------------------------------------------------- changing
@@ -613,6 +712,158 @@ class UserSession(RuleBasedStateMachine):
         settings.light_direction = direction
         settings.light_intensity = strength
         self._push("n-D light")
+
+    # -------------------------------------------------------------------------------- data operations (issue 25)
+
+    @precondition(lambda self: _objects(("MESH",)))
+    @rule(pick=PICK)
+    def separate(self, pick):
+        """Separate half of a mesh's vertices (Edit Mode, P > Selection): every point is drawn where one was."""
+        meshes = _objects(("MESH",))
+        obj = bpy.data.objects[meshes[pick % len(meshes)]]
+        if not len(obj.data.vertices) or obj.data.users > 1:
+            return
+        check = _plain_stack(obj) and not _behind_anywhere([obj.name])
+        before = _world_drawn(obj) if check else None
+        _select([obj.name])
+        half = np.zeros(len(obj.data.vertices), dtype=bool)
+        half[: len(half) // 2] = True
+        obj.data.vertices.foreach_set("select", half)
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        result = _blender(bpy.ops.mesh.separate, type="SELECTED")
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+        if before is not None and result == {"FINISHED"}:
+            parts = [o for o in bpy.context.selected_objects if o.type == "MESH"]
+            shown = np.concatenate([_world_drawn(o) for o in parts])
+            _assert_near(shown, before, f"separating '{obj.name}'")
+        self._push("separate")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, which=st.sampled_from(["view", "shading", "user"]), apply=st.booleans())
+    def apply_or_remove_modifier(self, pick, which, apply):
+        """Apply or remove the View, the Shading or a modifier of the user's."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        mods = FIXTURES["mods"]
+        chosen = {
+            "view": mods.view_nodes.modifier(obj),
+            "shading": mods.live_shading.modifier(obj),
+            "user": next(iter(mods.subject.deforming_modifiers(obj)), None),
+        }[which]
+        if chosen is None:
+            return
+        rotation = list(obj.codim.rotation)
+        name = chosen.name
+        if apply:
+            _select([obj.name])
+            _blender(bpy.ops.object.modifier_apply, modifier=name)
+        else:
+            obj.modifiers.remove(chosen)
+        bpy.context.view_layer.update()
+        if which == "view" and mods.ndview.needs_view(obj):
+            assert mods.view_nodes.modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
+            assert list(obj.codim.rotation) == rotation, f"'{obj.name}''s n-D rotation changed"
+        self._push("apply" if apply else "remove")
+
+    @precondition(lambda self: _codim_groups())
+    @rule(pick=PICK)
+    def delete_group(self, pick):
+        """Delete one of the node groups Codim built (a View group, a scene's shading group ...)."""
+        groups = _codim_groups()
+        bpy.data.node_groups.remove(bpy.data.node_groups[groups[pick % len(groups)]])
+        bpy.context.view_layer.update()
+        self._push("delete group")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, offset=st.sampled_from([(0.1, 0.0, 0.0), (0.0, -0.3, 0.2), (1e-3, 1e-3, 0.0)]))
+    def move_in_edit_mode(self, pick, offset):
+        """Move every third point in Edit Mode: an n-D object draws them moved, the others where they were."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        mods = FIXTURES["mods"]
+        check = (
+            mods.ndview.needs_view(obj)
+            and mods.view_nodes.modifier(obj) is not None
+            and mods.ndview.view_owner(obj) == obj
+            and _plain_stack(obj)
+            and not _behind_anywhere([obj.name])
+        )
+        before = _drawn_local(obj) if check else None
+        _select([obj.name])
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        bpy.context.view_layer.update()  # as the interface does after switching modes
+        _move_points(obj, offset)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+        if before is not None and len(before) and not _behind_anywhere([obj.name]):
+            after = _drawn_local(obj)
+            moved = np.zeros(len(before), dtype=bool)
+            moved[::3] = True
+            expected = before + np.where(moved[:, None], np.asarray(offset), 0.0)
+            scale = np.maximum(np.abs(expected), 1.0)
+            worst = float((np.abs(after - expected) / scale).max())
+            assert worst <= 1e-4, (
+                f"'{obj.name}': points moved in Edit Mode drawn {worst:.3g} from where they were moved"
+            )
+        self._push("edit move")
+
+    @precondition(lambda self: _objects())
+    @rule(pick=PICK, kind=st.sampled_from(["SIMPLE_DEFORM", "DISPLACE"]), first=st.booleans())
+    def add_deformer(self, pick, kind, first):
+        """A deformer after the View modifier (or first in the stack)."""
+        names = _objects()
+        obj = bpy.data.objects[names[pick % len(names)]]
+        modifier = obj.modifiers.new("Deform", kind)
+        if modifier is None:  # hair curves take Geometry Nodes modifiers only
+            return
+        if kind == "SIMPLE_DEFORM":
+            modifier.deform_method, modifier.angle = "BEND", 0.6
+        else:
+            modifier.strength = 0.05
+        if first:
+            obj.modifiers.move(len(obj.modifiers) - 1, 0)
+        self._push("deformer")
+
+    @precondition(lambda self: "append" in PENDING and _objects())
+    @rule(pick=PICK)
+    def append_from_saved_file(self, pick):
+        """PENDING: File > Append of an object from a saved copy of this file, into this scene."""
+        names = _objects()
+        name = names[pick % len(names)]
+        # a file once appended from is in use: a new one each time
+        path = tempfile.mktemp(suffix=".blend", prefix="append-", dir=self.folder)
+        bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+        _blender(bpy.ops.wm.append, filepath=f"{path}/Object/{name}", directory=f"{path}/Object/", filename=name)
+        self._push("append")
+
+    @precondition(lambda self: "scenes" in PENDING and len(bpy.data.scenes) < 4)
+    @rule(kind=st.sampled_from(["FULL_COPY", "LINK_COPY"]))
+    def copy_scene(self, kind):
+        """PENDING: Scene > New > Full Copy or Linked Copy (the copy becomes the window's scene)."""
+        _blender(bpy.ops.scene.new, type=kind)
+        self._push("copy scene")
+
+    @precondition(lambda self: "keys" in PENDING and _objects())
+    @rule(
+        pick=PICK,
+        setting=st.sampled_from(["color", "k_specular", "k_diffuse", "exponent", "shininess"]),
+        frames=st.tuples(st.integers(1, 12), st.integers(13, 24)),
+        play=st.integers(1, 30),
+    )
+    def keyframe_material_and_play(self, pick, setting, frames, play):
+        """PENDING: key a material setting at two frames (as the I key over the panel's field) and play."""
+        names = _objects()
+        settings = bpy.data.objects[names[pick % len(names)]].codim
+        values = {"color": [(0.9, 0.2, 0.1), (0.1, 0.5, 0.9)], "exponent": [1.0, 3.0], "shininess": [2.0, 60.0]}
+        values = values.get(setting, [0.2, 0.9])
+        for frame, value in zip(frames, values):
+            setattr(settings, setting, value)
+            settings.id_data.keyframe_insert(f"codim.{setting}", frame=frame)
+        bpy.context.scene.frame_set(play)
+        self._push("keyframe material")
 
     # -------------------------------------------------------------------------------- baking
 
@@ -754,7 +1005,7 @@ class UserSession(RuleBasedStateMachine):
                 assert positions.shape == here.shape, name
                 scale = np.maximum(np.abs(here), 1.0)
                 assert (np.abs(positions - here) <= 1e-5 * scale).all(), f"'{name}' is drawn elsewhere without Codim"
-            if colours is not None:
+            if colours is not None and len(colours):
                 assert colours.shape == rgba.shape, name
                 assert np.abs(rgba - colours).max() <= 1.0 / 255, (
                     f"'{name}' is drawn in other colours without Codim{' (n-D)' if name in views else ''}"
@@ -768,6 +1019,27 @@ class UserSession(RuleBasedStateMachine):
                 _print_reasons()
 
     # -------------------------------------------------------------------------------- always
+
+    @invariant()
+    def no_exception_inside_codims_callbacks_and_handlers(self):
+        """Blender prints an exception raised in an update callback or a handler and goes on: here
+        it fails the sequence (as does a failure one of Codim's handlers catches and prints)."""
+        errors, ERRORS[:] = list(ERRORS), []
+        assert not errors, "raised inside Codim's callbacks or handlers:\n" + "\n".join(errors[:3])
+
+    @invariant()
+    def every_nd_object_has_its_view(self):
+        """An n-D object (n > 3) is drawn by its View modifier, with a View group, in Object Mode."""
+        if bpy.context.mode != "OBJECT":
+            return
+        mods = FIXTURES["mods"]
+        for name in _objects():
+            obj = bpy.data.objects[name]
+            if mods.ndview.needs_view(obj):
+                mod = mods.view_nodes.modifier(obj)
+                assert mod is not None and mods.view_nodes.is_view_group(mod.node_group), (
+                    f"'{name}' is not drawn by a View modifier with its group"
+                )
 
     @invariant()
     def nd_objects_draw_what_codim_projects_and_lights(self):
@@ -825,13 +1097,36 @@ class UserSession(RuleBasedStateMachine):
             )
 
     @invariant()
+    def live_deformed_objects_show_their_bake(self):
+        """PENDING (issue 26's deformers): a live object with a deformer shows what the bake computes."""
+        if "deformer" not in PENDING or bpy.context.mode != "OBJECT":
+            return
+        mods = FIXTURES["mods"]
+        scene = bpy.context.scene
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for name in _objects():
+            obj = bpy.data.objects[name]
+            if not mods.live_shading.is_live(obj) or not mods.subject.deforming_modifiers(obj):
+                continue
+            if _behind_anywhere([name]):
+                continue
+            rgba, count = _drawn(obj, depsgraph)
+            try:
+                baked, _ = mods.bake.compute(obj, scene, depsgraph=depsgraph)
+            except mods.bake.BakeError:
+                continue
+            if rgba is not None and rgba.shape == baked.shape:
+                worst = float(np.abs(rgba - baked).max())
+                assert worst <= 1.0 / 255, f"'{name}' live with a deformer is {worst * 255:.1f}/255 from its bake"
+
+    @invariant()
     def drawn_colours_are_finite_and_in_range(self):
         if bpy.context.mode != "OBJECT":
             return
         depsgraph = bpy.context.evaluated_depsgraph_get()
         for name in _objects():
             rgba, _ = _drawn(bpy.data.objects[name], depsgraph)
-            if rgba is not None:
+            if rgba is not None and len(rgba):
                 assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0, name
 
 
@@ -848,8 +1143,17 @@ TestUserSession = UserSession.TestCase
 
 
 @pytest.fixture(autouse=True)
-def _fixtures(mods, snapshot, engine):
+def _fixtures(mods, snapshot, engine, codim):
     FIXTURES.update(mods=mods, snapshot=snapshot, engine=engine)
+    hook, modules = sys.excepthook, [m for n, m in sys.modules.items() if n.startswith(codim.__name__ + ".")]
+    sys.excepthook = _record_exception
+    for module in modules:
+        module.print = _recording_print
+    ERRORS.clear()
+    yield
+    sys.excepthook = hook
+    for module in modules:
+        module.__dict__.pop("print", None)
 
 
 def _figures_line():

@@ -1,0 +1,462 @@
+"""Blender's data operations on Codim's n-D objects (issue 25): Join and Separate, Apply and Remove
+of the View modifier, deleting its node group, Edit Mode, Live off after modifiers that change the
+point count and on linked duplicates. Each either gives the right result (drawn where it was, the
+n-D rotation kept, the group rebuilt, an edit that stays) or says clearly what happened; positions
+are compared with Codim's projection (1e-5 relative), colours with a bake (1/255)."""
+
+import bpy
+import numpy as np
+import pytest
+
+PRECISION = 1e-5
+LEVEL = 1.0 / 255.0
+
+
+def _world(obj, positions):
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    return positions.astype(np.float64) @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _close(a, b, what):
+    scale = np.maximum(np.abs(b), 1.0)
+    worst = float((np.abs(a - b) / scale).max())
+    assert worst <= PRECISION, f"{what}: {worst:.3g} (relative) away"
+
+
+def _torus(location=(0.0, 0.0, 0.0), turn=None, **kw):
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=10, **kw)
+    obj = bpy.context.active_object
+    obj.location = location
+    for index, angle in (turn or {}).items():
+        obj.codim.rotation[index] = angle
+    bpy.context.view_layer.update()
+    return obj
+
+
+def _select(objects, active):
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(False)
+    for obj in objects:
+        obj.select_set(True)
+    bpy.context.view_layer.objects.active = active
+
+
+def _projected(obj, mods):
+    return mods.ndview.project_object(obj, with_tangents=False)[0]
+
+
+# ------------------------------------------------------------------------------------------------
+# Join and Separate
+
+
+def test_join_draws_the_second_torus_where_it_was(mods, drawn):
+    a = _torus(turn={2: 0.7})
+    b = _torus(location=(3.0, 0.5, 0.0), turn={1: 0.4, 4: -0.3})
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    bpy.context.view_layer.update()
+    after = _world(a, drawn.positions(a))
+    assert len(after) == len(before_a) + len(before_b)
+    _close(after[: len(before_a)], before_a, "the first torus")
+    _close(after[len(before_a) :], before_b, "the joined torus")
+    _close(drawn.positions(a), _projected(a, mods), "the joined object against Codim's projection")
+    note = a.codim.note
+    assert "joined" in note and "'Clifford Torus.001'" in note, note
+    a.codim.rotation[3] = 0.5  # a turn turns both parts through the joined object's view
+    bpy.context.view_layer.update()
+    _close(drawn.positions(a), _projected(a, mods), "after a turn")
+    assert np.abs(drawn.positions(a)[len(before_a) :] - (after[len(before_a) :] - 0)).max() > 1e-3
+
+
+def test_join_at_a_frame_of_keyed_views_and_locations_draws_where_it_was(mods, drawn):
+    a = _torus(turn={2: 0.7})
+    b = _torus(location=(3.0, 0.0, 0.0))
+    for frame, angle, x in ((1, 0.0, 3.0), (11, 1.5, 5.0)):
+        b.codim.rotation[2] = angle
+        b.keyframe_insert("codim.rotation", index=2, frame=frame)
+        b.location.x = x
+        b.keyframe_insert("location", frame=frame)
+    bpy.context.view_layer.update()  # b is last seen at frame 1's values
+    bpy.context.scene.frame_set(6)
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(a, drawn.positions(a))
+    _close(after[len(before_a) :], before_b, "the joined torus at frame 6")
+
+
+def test_a_torus_with_fur_joined_into_another_is_drawn_where_it_was(drawn):
+    """The fur keeps pointing at its surface, so Join only unlinks the torus it joins."""
+    a = _torus(turn={2: 0.7})
+    b = _torus(location=(3.0, 0.0, 0.0), turn={4: 0.5})
+    bpy.ops.codim.add_fur(count=30, length=0.1)
+    bpy.context.view_layer.update()
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    assert b.name in bpy.data.objects and not bpy.data.objects[b.name].users_scene
+    after = _world(a, drawn.positions(a))
+    _close(after[: len(before_a)], before_a, "the first torus")
+    _close(after[len(before_a) :], before_b, "the torus with fur joined into it")
+
+
+def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, drawn):
+    a = _torus(turn={2: 0.7})
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+    b = bpy.context.active_object
+    b.location = (2.5, 0.0, 0.5)
+    b.rotation_euler = (0.3, 0.0, 0.8)
+    bpy.context.view_layer.update()
+    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
+    _select([a, b], a)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(a, drawn.positions(a))
+    _close(after[: len(before_a)], before_a, "the n-D torus")
+    _close(after[len(before_a) :], before_b, "the torus of 3-space joined into it")
+    _close(drawn.positions(a), _projected(a, mods), "against Codim's projection")
+
+
+def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
+    cube = bpy.context.active_object
+    b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
+    before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
+    _select([cube, b], cube)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(cube, drawn.positions(cube))
+    _close(after[: len(before_cube)], before_cube, "the cube")
+    _close(after[len(before_cube) :], before_b, "the torus joined into it")
+    assert "no n-D view" in cube.codim.note, cube.codim.note
+
+
+def test_separate_keeps_both_parts_where_they_were(mods, drawn):
+    a = _torus(location=(1.0, 0.0, 0.0), turn={2: 0.7, 5: 0.2})
+    before = _world(a, drawn.positions(a))
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="DESELECT")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    half = np.zeros(len(a.data.vertices), dtype=bool)
+    half[: len(half) // 2] = True
+    a.data.vertices.foreach_set("select", half)
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.mesh.separate(type="SELECTED") == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    parts = [o for o in bpy.context.scene.objects if o.type == "MESH"]
+    assert len(parts) == 2
+    shown = np.concatenate([_world(o, drawn.positions(o)) for o in parts])
+    for obj in parts:
+        _close(drawn.positions(obj), _projected(obj, mods), f"'{obj.name}' against Codim's projection")
+        assert abs(obj.codim.rotation[2] - 0.7) < 1e-6
+    # every point is drawn where one was (vertices on the cut are in both parts)
+    nearest = np.abs(shown[:, None, :] - before[None, :, :]).max(axis=2).min(axis=1)
+    assert nearest.max() <= PRECISION * max(1.0, np.abs(before).max()), nearest.max()
+
+
+# ------------------------------------------------------------------------------------------------
+# Apply and Remove of the View modifier, its group deleted
+
+
+def _sun():
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.7, 0.2, 0.4)
+    return sun
+
+
+def _live_equals_bake(obj, mods, drawn):
+    baked, _ = mods.bake.compute(obj, bpy.context.scene)
+    worst = float(np.abs(drawn.colours(obj) - baked).max())
+    assert worst <= LEVEL, f"live is {worst * 255:.1f}/255 from the bake"
+
+
+@pytest.mark.parametrize("how", ["remove", "apply"])
+def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods, drawn, capfd, how):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    torus = _torus(turn={2: 0.7})
+    before = drawn.positions(torus)
+    capfd.readouterr()
+    if how == "remove":
+        torus.modifiers.remove(torus.modifiers["Codim View"])
+    else:
+        _select([torus], torus)
+        assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert mods.view_nodes.modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6, list(torus.codim.rotation)[:6]
+    _close(drawn.positions(torus), before, "drawn after the modifier came back")
+    note = torus.codim.note
+    assert "Codim View modifier was " + ("removed" if how == "remove" else "applied") in note, note
+    torus.codim.rotation[3] = 0.5  # the next turn keeps the earlier one
+    bpy.context.view_layer.update()
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+    _close(drawn.positions(torus), _projected(torus, mods), "after the next turn")
+    angles, _, _ = mods.ndview.view_settings(torus)
+    assert abs(angles[2] - 0.7) < 1e-6 and abs(angles[3] - 0.5) < 1e-6
+    _live_equals_bake(torus, mods, drawn)
+    printed = "".join(capfd.readouterr())
+    assert "Invalid driver" not in printed, printed[-2000:]
+
+
+def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    torus = _torus(turn={2: 0.7})
+    torus.codim.space = "AMBIENT"
+    bpy.context.view_layer.update()
+    before, colours = drawn.positions(torus), drawn.colours(torus)
+    capfd.readouterr()
+    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.context.view_layer.update()
+    mod = mods.view_nodes.modifier(torus)
+    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+    _close(drawn.positions(torus), before, "drawn after the group was rebuilt")
+    assert np.abs(drawn.colours(torus) - colours).max() <= LEVEL
+    torus.codim.rotation[0] = 0.3  # turning it still turns it
+    bpy.context.view_layer.update()
+    _close(drawn.positions(torus), _projected(torus, mods), "after a turn")
+    assert np.abs(drawn.positions(torus) - before).max() > 1e-3
+    _live_equals_bake(torus, mods, drawn)
+    printed = "".join(capfd.readouterr())
+    assert "Invalid driver" not in printed, printed[-2000:]
+
+
+# ------------------------------------------------------------------------------------------------
+# Edit Mode
+
+
+def _move_in_edit_mode(obj, moved, offset):
+    """Enter Edit Mode, move the points ``moved`` (bool mask) by ``offset`` in the object's space as
+    the Move tool does (on what is drawn), and leave it."""
+    _select([obj], obj)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.context.view_layer.update()  # as the interface does after switching modes
+    if obj.type == "MESH":
+        import bmesh
+
+        mesh = bmesh.from_edit_mesh(obj.data)
+        mesh.verts.ensure_lookup_table()
+        for index in np.flatnonzero(moved):
+            mesh.verts[int(index)].co += __import__("mathutils").Vector(offset)
+        bmesh.update_edit_mesh(obj.data)
+    else:
+        attribute = obj.data.attributes["position"]
+        values = np.empty(len(attribute.data) * 3, np.float32)
+        attribute.data.foreach_get("vector", values)
+        values = values.reshape(-1, 3)
+        values[moved] += offset
+        attribute.data.foreach_set("vector", values.ravel())
+        obj.data.update_tag()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.context.view_layer.update()
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
+    if kind == "surface":
+        obj = _torus(turn={2: 0.7, 4: 0.3})
+    else:
+        bpy.ops.codim.add_torus_curve(dimension=4, samples=96)
+        obj = bpy.context.active_object
+        obj.codim.rotation[2] = 0.7
+        bpy.context.view_layer.update()
+    before = drawn.positions(obj).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[np.random.default_rng(1).permutation(len(before))[:64]] = True
+    offset = np.array([0.1, -0.05, 0.2])
+    _move_in_edit_mode(obj, moved, offset)
+    after = drawn.positions(obj).astype(np.float64)
+    stayed = int(np.count_nonzero(np.abs(after[moved] - (before[moved] + offset)).max(axis=1) <= 1e-4))
+    bad = np.abs(after[moved] - (before[moved] + offset)).max(axis=1)
+    assert stayed == 64, f"{stayed} of 64 stayed moved {bad[bad > 1e-4]} {obj.codim.note}"
+    _close(after[moved], before[moved] + offset, "the moved points")
+    _close(after[~moved], before[~moved], "the points not moved")
+    _close(after, _projected(obj, mods), "against Codim's projection")
+    assert "moved in Edit Mode" in obj.codim.note, obj.codim.note
+    obj.codim.rotation[3] = 0.4  # a turn turns the moved points with the object
+    bpy.context.view_layer.update()
+    _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
+
+
+# ------------------------------------------------------------------------------------------------
+# Live off keeps the look: modifiers that change the point count, linked duplicates
+
+
+def _difference(note):
+    """The difference a Live-off note reports, in levels of 255 (None when it reports none)."""
+    import re
+
+    found = re.search(r"([\d.]+)/255", note)
+    return float(found.group(1)) if found else None
+
+
+@pytest.mark.parametrize("dimension", [3, 4])
+@pytest.mark.parametrize("before_live", [True, False])
+def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimension, before_live):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    bpy.ops.codim.add_torus(dimension=dimension, resolution_u=24, resolution_v=16)
+    torus = bpy.context.active_object
+    assert torus.codim.live
+    subdivision = torus.modifiers.new("Subdivision", "SUBSURF")
+    subdivision.levels = 1
+    if before_live:  # the live modifier last: it lights what the Subdivision draws
+        mods.live_shading.move_last(torus)
+    bpy.context.view_layer.update()
+    shown = drawn.colours(torus)
+    assert len(shown) > ndstore_points(torus) and np.ptp(shown[:, :3]) > 0.1
+    torus.codim.live = False
+    assert not mods.live_shading.is_live(torus)
+    now = drawn.colours(torus)
+    assert now is not None and now.shape == shown.shape, "the colours are gone"
+    worst = float(np.abs(now - shown).max())
+    note = torus.codim.note
+    if worst > LEVEL:
+        reported = _difference(note)
+        assert reported is not None and abs(reported - worst * 255) <= 0.05 + 1e-3 * worst * 255, (note, worst * 255)
+    else:
+        assert "cannot" not in note, note
+    # the Subdivision keeps the data's points first, with their colours: there, what Live showed
+    count = ndstore_points(torus)
+    assert np.abs(now[:count] - shown[:count]).max() <= LEVEL
+    assert np.isfinite(now).all() and now.min() >= 0.0 and now.max() <= 1.0
+
+
+def ndstore_points(obj):
+    return len(obj.data.attributes["position"].data)
+
+
+def _twins(space):
+    _sun()
+    bpy.context.scene.codim.live_new_objects = True
+    a = _torus(turn={2: 0.7})
+    a.codim.space = space
+    _select([a], a)
+    twins = [a]
+    for i in range(2):
+        bpy.ops.object.duplicate_move_linked()
+        twin = bpy.context.active_object
+        twin.location.x += 3.0
+        twin.rotation_euler.z = 1.1 * (i + 1)
+        twin.codim.rotation[4] = 0.6 * (i + 1)
+        twins.append(twin)
+    bpy.context.view_layer.update()
+    assert all(t.data == a.data and t.codim.live for t in twins)
+    return twins
+
+
+@pytest.mark.parametrize("space", ["AMBIENT", "PROJECTED"])
+def test_live_off_on_linked_duplicates_never_shows_a_twin_another_ones_colours(mods, drawn, space):
+    _, b, c = twins = _twins(space)
+    scene = bpy.context.scene
+    own = {t.name: drawn.colours(t) for t in twins}
+    assert np.abs(own[b.name] - own[c.name]).max() > 0.05  # they are lit differently
+    b.codim.live = False
+    c.codim.live = False
+    for twin in twins:  # every twin shows its own look: live, or its own colours kept in the data
+        shows = drawn.colours(twin)
+        assert np.abs(shows - own[twin.name]).max() <= LEVEL, f"'{twin.name}' shows colours that are not its own"
+        if not mods.live_shading.is_live(twin):
+            baked, _ = mods.bake.compute(twin, scene)
+            assert np.abs(shows - baked).max() <= LEVEL, f"'{twin.name}' against its own bake"
+    assert "shares its mesh" in c.codim.note, c.codim.note
+
+
+def test_points_moved_in_edit_mode_at_a_keyed_frame_stay_moved(mods, drawn):
+    torus = _torus()
+    torus.codim.rotation[2] = 0.0
+    torus.keyframe_insert("codim.rotation", index=2, frame=1)
+    torus.codim.rotation[2] = 1.2
+    torus.keyframe_insert("codim.rotation", index=2, frame=11)
+    bpy.context.view_layer.update()
+    bpy.context.scene.frame_set(6)
+    before = drawn.positions(torus).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[:10] = True
+    _move_in_edit_mode(torus, moved, np.array([0.0, 0.2, 0.0]))
+    _close(drawn.positions(torus)[moved], before[moved] + [0.0, 0.2, 0.0], "the moved points at frame 6")
+    _close(drawn.positions(torus)[~moved], before[~moved], "the others")
+
+
+def test_a_turn_projects_nothing_in_python(mods, monkeypatch):
+    """The handlers that keep joins and edits look at the data only when it changed, not on a turn."""
+    torus = _torus()
+    bpy.context.scene.codim.live_new_objects = True
+    calls = []
+    original = mods.ndview.project_points
+    monkeypatch.setattr(mods.ndview, "project_points", lambda *a, **k: calls.append(1) or original(*a, **k))
+    for angle in (0.1, 0.2, 0.3):
+        torus.codim.rotation[2] = angle
+        bpy.context.view_layer.update()
+    assert not calls
+
+
+def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods, tmp_path):
+    """Every vertex separated or deleted, the file saved and opened again: the object still gets
+    its View group back (the soak)."""
+    torus = _torus(turn={2: 0.7})
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="SELECT")
+    bpy.ops.mesh.delete(type="VERT")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "empty.blend"))
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "empty.blend"))
+    torus = bpy.data.objects["Clifford Torus"]
+    bpy.context.view_layer.update()
+    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.context.view_layer.update()
+    mod = mods.view_nodes.modifier(torus)
+    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
+
+
+def test_a_modifier_put_before_the_view_stays_there_after_reopening(mods, drawn, tmp_path):
+    """Codim reorders nothing it did not add: a file draws the same with and without Codim (the soak)."""
+    torus = _torus(turn={2: 0.7})
+    deform = torus.modifiers.new("Deform", "SIMPLE_DEFORM")
+    torus.modifiers.move(len(torus.modifiers) - 1, 0)
+    order = [m.name for m in torus.modifiers]
+    assert order[0] == deform.name
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "order.blend"))
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "order.blend"))
+    assert [m.name for m in bpy.data.objects["Clifford Torus"].modifiers] == order
+
+
+def test_a_part_joined_into_an_object_of_zero_scale_is_left_as_it_is(mods):
+    """The soak: joined into an object scaled to 0 whose Join transform cannot be read back from
+    the removed object's data, the part cannot be placed (that space holds no drawn place): left
+    as Blender joined it, never an exception in the handler."""
+    a = _torus()
+    a.scale = (1.0, 0.0, 1.0)
+    b = _torus(location=(3.0, 0.0, 0.0), turn={2: 0.4})
+    bpy.context.view_layer.update()
+    seen = mods.ndview._seen[b.session_uid]._replace(data="")
+    points, _ = mods.ndstore.read_nd(b.data, 4)
+    assert mods.ndview._drawn_there(a, points, seen, slice(0, len(points))) == (None, None)
+
+
+def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods, drawn):
+    """A move cannot be told from Blender's interpolation once points are added: a clear note."""
+    import bmesh
+    from mathutils import Vector
+
+    torus = _torus(turn={2: 0.7})
+    subdivided = _torus(location=(4.0, 0.0, 0.0), turn={2: 0.7})
+    for obj, move in ((torus, True), (subdivided, False)):
+        _select([obj], obj)
+        bpy.ops.object.mode_set(mode="EDIT")
+        bpy.context.view_layer.update()
+        mesh = bmesh.from_edit_mesh(obj.data)
+        bmesh.ops.subdivide_edges(mesh, edges=mesh.edges[:], cuts=1, use_grid_fill=True)
+        if move:
+            mesh.verts.ensure_lookup_table()
+            for vertex in mesh.verts[:20]:
+                vertex.co += Vector((0.0, 0.0, 0.3))
+        bmesh.update_edit_mesh(obj.data)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.update()
+    assert torus.codim.note == mods.ndview.COUNT_NOTE
+    assert subdivided.codim.note != mods.ndview.COUNT_NOTE, "a subdivision alone is no move"
+    _close(drawn.positions(torus), _projected(torus, mods), "against Codim's projection")
