@@ -589,6 +589,8 @@ def _rebind(obj, mod, scene):
     if mod.node_group is None or obj.library is not None or not _in_scene(obj, scene):
         return False
     scenes = lit_by(mod)
+    if scenes is not None and shading_nodes.find_group(scenes) != mod.node_group:
+        scenes = None  # a second group tagged with the scene's name: appended from a scene named alike
     if scenes is not None and _in_scene(obj, scenes):
         return False
     stale = mod.node_group

@@ -395,6 +395,26 @@ def test_appended_objects_are_lit_by_the_scene_they_are_put_in(mods, drawn, tmp_
         assert f"'{name}'" in notes and "Appended with the lamps" in notes, (brought, notes)
 
 
+def test_objects_appended_from_a_scene_named_as_this_one_are_lit_by_this_one(mods, drawn, tmp_path):
+    """Every file's first scene is "Scene": a live group appended from one is tagged with this
+    scene's name too, and is not taken for this scene's own (the soak: 115/255 from the bake)."""
+    blend = _save_source(tmp_path)
+    shot = bpy.context.scene
+    shot.name = "Scene"
+    for name in ("First", "Second"):
+        assert bpy.ops.wm.append(directory=f"{blend}/Object/", filename="Sphere") == {"FINISHED"}
+        bpy.data.objects["Sphere"].name = name
+        bpy.context.view_layer.update()
+    spheres = [bpy.data.objects[name] for name in ("First", "Second")]
+    for sphere in spheres:
+        assert_live_is_the_bake(drawn, mods, sphere, shot)
+    assert len({mods.live_shading.modifier(sphere).node_group for sphere in spheres}) == 1
+    # the second brings a lamp with a group this scene already has one of: said in its note (the
+    # first's group, the only one tagged "Scene" then, became the scene's, its lamp the scene's)
+    brought = sorted(o.name for o in shot.objects if o.type == "LIGHT" and o.name != "Sun")
+    assert len(brought) == 2 and f"'{brought[-1]}'" in spheres[1].codim.note, (brought, spheres[1].codim.note)
+
+
 def test_a_linked_torus_is_lit_by_the_scene_it_is_linked_into(mods, drawn, tmp_path):
     blend = _save_source(tmp_path)
     shot = bpy.context.scene
