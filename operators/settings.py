@@ -191,9 +191,12 @@ def drive(obj, mod, k, n):
         size = len(value(obj, name)) if isinstance(value(obj, name), list) else 0
         for index in range(size) if size else (None,):
             source = f'["{key(name)}"]' + (f"[{index}]" if index is not None else "")
-            if not _driven_by(_find(obj, path, index), obj, [source]):
+            fcurve = _find(obj, path, index)
+            if not _driven_by(fcurve, obj, [source]):
                 node_builder.plain_driver(obj, path, index, "OBJECT", obj, source)
                 made = True
+            else:
+                made = _revive(fcurve) or made
     if EXPONENT in ids:
         path = modifier_inputs.path(mod, ids[EXPONENT])
         fcurve = _find(obj, path, None)
@@ -203,7 +206,19 @@ def drive(obj, mod, k, n):
             variables = (("c", "OBJECT", obj, sources[0]), ("e", "OBJECT", obj, sources[1]))
             node_builder.expression_driver(obj, path, None, expression, variables)
             made = True
+        else:
+            made = _revive(fcurve) or made
     return made
+
+
+def _revive(fcurve):
+    """Let Blender evaluate ``fcurve``'s driver again when it stopped because its input was missing
+    for a while (the modifier's group deleted, then rebuilt): Blender never retries a driver it
+    found invalid. Returns whether it had stopped."""
+    if fcurve.driver.is_valid:
+        return False
+    fcurve.driver.is_valid = True
+    return True
 
 
 def undrive(obj, mod):

@@ -300,6 +300,22 @@ def test_a_duplicate_keeps_its_own_settings(mods, drawn):
     assert np.abs(_colours(drawn, obj) - _colours(drawn, copy)).max() > 0.1
 
 
+def test_a_keyed_colour_plays_after_the_shading_group_was_deleted_and_rebuilt(mods, drawn):
+    """Deleting the live group leaves the drivers from the settings without their input for a
+    while; Blender stops evaluating such a driver for good, so the rebuilt group would keep the
+    colour of the moment (the soak: 72/255 from the bake at a keyed frame)."""
+    obj = _sphere()
+    bpy.data.node_groups.remove(mods.live_shading.modifier(obj).node_group)
+    bpy.context.view_layer.update()
+    assert mods.live_shading.modifier(obj).node_group is not None
+    _key(mods, obj, "color", "whole", (0.9, 0.2, 0.1), 1)
+    _key(mods, obj, "color", "whole", (0.1, 0.4, 0.9), 9)
+    for frame in (1, 5, 9):
+        bpy.context.scene.frame_set(frame)
+        assert_live_is_the_bake(drawn, mods, obj)
+    assert all(curve.driver.is_valid for curve in obj.animation_data.drivers)
+
+
 # ------------------------------------------------------------------------------------------------
 # 2. lit by the scene it is in
 
