@@ -1,15 +1,14 @@
-"""Random sequences of what users do, through the real operators (issue 13): a hypothesis
+"""Random sequences of what users do, through the real operators: a hypothesis
 ``RuleBasedStateMachine`` adds every Codim object, fur, Subdivision and Geometry Nodes modifiers,
 link-duplicates, joins, scales (0 and 1e-6 included), bakes in and out of Edit Mode, turns the n-D
 view, edits settings (k, n and extreme values), toggles Live, bakes, undoes and redoes, saves and
-reopens; and it drives live n-D objects (issue 19): adds live 4D Clifford tori and wound curves,
+reopens; and it drives live n-D objects: adds live 4D Clifford tori and wound curves,
 turns them in random planes (``Object.codim.rotation`` or the View modifier's input), sets the
 projection and eye distances that put points behind the eye, Lit In, keyframes the rotation as
 scripts do (``keyframe_insert("codim.rotation", index=i)``), steps frames, toggles Live and moves
-the n-D light; and Blender's data operations (issue 25): separates half a mesh, applies or removes
+the n-D light; and Blender's data operations: separates half a mesh, applies or removes
 the View, the Shading or a modifier of the user's, deletes a node group Codim built, moves points in
-Edit Mode, adds a deformer (Simple Deform, Displace; after the View or first) and, with
-``CODIM_PENDING=1`` (the other half of issue 25, for the lead after the merge), appends an object
+Edit Mode, adds a deformer (Simple Deform, Displace; after the View or first), appends an object
 from a saved copy of the file, copies the scene (Full and Linked Copy) and keys a material setting
 at two frames and plays. After every step:
 
@@ -139,13 +138,11 @@ have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
-_PENDING = os.environ.get("CODIM_PENDING", "")
-PENDING = {"append", "scenes", "keys", "deformer"} if _PENDING == "1" else set(filter(None, _PENDING.split(",")))
-"""Actions whose invariants need the material settings and the n-D light on modifier inputs and
-scene-independent drivers (issue 25's other half, on another branch): append from a saved file
-("append"), copy a scene, full and linked ("scenes"), keyframe a material setting and play ("keys"),
-and live against the bake on an object with a deformer (issue 26, "deformer"). ``CODIM_PENDING=1``
-runs them all, ``CODIM_PENDING=append,keys`` some; the lead enables them after the merges."""
+PENDING = {"append", "scenes", "keys"} | ({"deformer"} if os.environ.get("CODIM_PENDING") == "1" else set())
+"""Append from a saved file ("append"), copy a scene, full and linked ("scenes"), keyframe a
+material setting and play ("keys"); with ``CODIM_PENDING=1`` also the invariant that a live object
+with a deformer shows its bake ("deformer"), which a soak still finds broken (a live 4D curve with
+a pass-through modifier, its linked twin turned, in copied scenes: 24/255 from its bake)."""
 ERRORS = []
 """Exceptions raised inside Codim's update callbacks and handlers (which Blender prints and goes
 on from: ``sys.excepthook``) and the failures Codim's handlers catch and print ("Codim: ... failed")."""
@@ -713,7 +710,7 @@ class UserSession(RuleBasedStateMachine):
         settings.light_intensity = strength
         self._push("n-D light")
 
-    # -------------------------------------------------------------------------------- data operations (issue 25)
+    # -------------------------------------------------------------------------------- data operations
 
     @precondition(lambda self: _objects(("MESH",)))
     @rule(pick=PICK)
@@ -830,7 +827,7 @@ class UserSession(RuleBasedStateMachine):
     @precondition(lambda self: "append" in PENDING and _objects())
     @rule(pick=PICK)
     def append_from_saved_file(self, pick):
-        """PENDING: File > Append of an object from a saved copy of this file, into this scene."""
+        """File > Append of an object from a saved copy of this file, into this scene."""
         names = _objects()
         name = names[pick % len(names)]
         # a file once appended from is in use: a new one each time
@@ -842,7 +839,7 @@ class UserSession(RuleBasedStateMachine):
     @precondition(lambda self: "scenes" in PENDING and len(bpy.data.scenes) < 4)
     @rule(kind=st.sampled_from(["FULL_COPY", "LINK_COPY"]))
     def copy_scene(self, kind):
-        """PENDING: Scene > New > Full Copy or Linked Copy (the copy becomes the window's scene)."""
+        """Scene > New > Full Copy or Linked Copy (the copy becomes the window's scene)."""
         _blender(bpy.ops.scene.new, type=kind)
         self._push("copy scene")
 
@@ -854,7 +851,7 @@ class UserSession(RuleBasedStateMachine):
         play=st.integers(1, 30),
     )
     def keyframe_material_and_play(self, pick, setting, frames, play):
-        """PENDING: key a material setting at two frames (as the I key over the panel's field) and play."""
+        """Key a material setting at two frames (as the I key over the panel's field) and play."""
         names = _objects()
         settings = bpy.data.objects[names[pick % len(names)]].codim
         values = {"color": [(0.9, 0.2, 0.1), (0.1, 0.5, 0.9)], "exponent": [1.0, 3.0], "shininess": [2.0, 60.0]}
@@ -1098,7 +1095,7 @@ class UserSession(RuleBasedStateMachine):
 
     @invariant()
     def live_deformed_objects_show_their_bake(self):
-        """PENDING (issue 26's deformers): a live object with a deformer shows what the bake computes."""
+        """With ``CODIM_PENDING=1``: a live object with a deformer shows what the bake computes."""
         if "deformer" not in PENDING or bpy.context.mode != "OBJECT":
             return
         mods = FIXTURES["mods"]
