@@ -413,10 +413,16 @@ def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods, tmp_pa
 
 
 def test_a_modifier_put_before_the_view_stays_there_after_reopening(mods, drawn, tmp_path):
-    """Codim reorders nothing it did not add: a file draws the same with and without Codim (the soak)."""
+    """A modifier the user adds goes after the View (which draws the n-D data: before it a deformer
+    moves nothing) on the next update; a saved stack is never reordered on reopening, so a file
+    draws the same with and without Codim (the soak)."""
     torus = _torus(turn={2: 0.7})
     deform = torus.modifiers.new("Deform", "SIMPLE_DEFORM")
     torus.modifiers.move(len(torus.modifiers) - 1, 0)
+    bpy.context.view_layer.update()
+    assert [m.name for m in torus.modifiers] == ["Codim View", deform.name, "Codim Shading"]
+    torus.modifiers.move(1, 0)  # reordered by hand: left as it is
+    bpy.context.view_layer.update()
     order = [m.name for m in torus.modifiers]
     assert order[0] == deform.name
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "order.blend"))
