@@ -25,7 +25,7 @@ import contextlib
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake, handlers, live_shading, ndstore
+from . import bake, handlers, live_shading, ndstore, plain_render
 
 INTERVAL = 0.1
 """Seconds between two live re-bake batches (the throttle)."""
@@ -154,28 +154,14 @@ def flush(scene=None):
     return baked
 
 
-def _animated(id_data):
-    animation = getattr(id_data, "animation_data", None) if id_data is not None else None
-    return bool(animation and (animation.action or len(animation.drivers)))
-
-
-def _moves(obj):
-    """Whether ``obj``, its data or a parent is animated."""
-    while obj is not None:
-        if _animated(obj) or _animated(obj.data):
-            return True
-        obj = obj.parent
-    return False
-
-
 def animated_objects(scene):
     """The Codim objects of ``scene`` whose colours can change from frame to frame: animated
     themselves (e.g. a keyframed n-D rotation) or their fur surface, or every one when a lamp, the
     camera or the scene's Codim light is animated."""
     objects = codim_objects(scene)
-    if _animated(scene) or any(_moves(obj) for obj in scene.objects if obj.type in {"LIGHT", "CAMERA"}):
+    if plain_render.varies(scene) or any(plain_render.moves(o) for o in scene.objects if o.type in {"LIGHT", "CAMERA"}):
         return objects
-    return [obj for obj in objects if _moves(obj) or (obj.type == "CURVES" and _moves(obj.codim.surface))]
+    return [o for o in objects if plain_render.moves(o) or (o.type == "CURVES" and plain_render.moves(o.codim.surface))]
 
 
 @contextlib.contextmanager
