@@ -8,7 +8,6 @@ ambient, lit in 3-space. Prints a table and writes benchmarks/results/bake.json.
 """
 
 import argparse
-import importlib
 import json
 import os
 import pathlib
@@ -70,7 +69,7 @@ def hair(bpy, np, strands, segments, name):
 
 
 def measure(modules, obj, scene, repeat):
-    bake, gather, subject, bake_write = (modules[name] for name in ("bake", "gather", "subject", "bake_write"))
+    bake, gather, subject, bake_write = (modules[name] for name in ("bake", "gather", "subject", "write"))
     phases = {"read": [], "shade": [], "write": [], "total": []}
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -102,10 +101,7 @@ def main():
     import bpy
     import numpy as np
 
-    modules = {
-        name: importlib.import_module(f"{codim.__name__}.operators.{name}")
-        for name in ("bake", "gather", "subject", "bake_write")
-    }
+    modules = {name: blender_wheel.module(codim, name) for name in ("bake", "gather", "subject", "write")}
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))

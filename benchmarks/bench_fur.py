@@ -47,14 +47,13 @@ def _start(zip_path):
     import blender_wheel
 
     codim = blender_wheel.start(zip_path=zip_path)
-    import importlib
 
     import bpy
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    mods = {name: importlib.import_module(f"{codim.__name__}.operators.{name}") for name in ("fur", "add", "ndstore")}
+    mods = {name: blender_wheel.module(codim, name) for name in ("fur", "add", "ndstore")}
     try:
-        mods["bake"] = importlib.import_module(f"{codim.__name__}.operators.bake")
+        mods["bake"] = blender_wheel.module(codim, "bake")
     except ImportError:
         mods["bake"] = None
     return codim, bpy, mods

@@ -22,7 +22,6 @@ Writes benchmarks/results/live.json and, with matplotlib, benchmarks/plots/live.
 """
 
 import argparse
-import importlib
 import json
 import os
 import pathlib
@@ -177,7 +176,7 @@ def main():
     import bpy
 
     def module(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     add, bake, fur = module("add"), module("bake"), module("fur")
     scene, lamp = sun_and_camera(bpy)
@@ -190,7 +189,6 @@ def main():
     surface.hide_viewport = True
     points = len(coat.data.points)
     bake.bake_object(coat, scene)  # the first bake makes the attribute and material
-    live_shading = module("live_shading")
 
     def rebake():
         bake.bake_object(coat, scene)
@@ -223,7 +221,7 @@ def main():
         coat.modifiers.remove(floor)
         coat.codim.live = True
         bpy.context.view_layer.update()
-        modifier = live_shading.modifier(coat)
+        modifier = module("codim_modifiers").live_modifier(coat)
         rounds["live"].append(_median_update(bpy, lamp, args.repeat))
         kept(modifier, False)
         rounds["live_blender_tangents"].append(_median_update(bpy, lamp, args.repeat))
@@ -243,7 +241,7 @@ def main():
         "rounds_ms": {key: [round(v * 1e3, 1) for v in values] for key, values in rounds.items()},
         "goal": "live <= 1/3 of the re-bake",
     }
-    results["node_costs_ms"] = _node_costs(bpy, coat, live_shading.modifier(coat), lamp, args.repeat)
+    results["node_costs_ms"] = _node_costs(bpy, coat, module("codim_modifiers").live_modifier(coat), lamp, args.repeat)
     bpy.data.objects.remove(coat)
     bpy.data.objects.remove(surface)
 

@@ -26,7 +26,6 @@ Writes benchmarks/results/live_fur.json and, with matplotlib, benchmarks/plots/l
 """
 
 import argparse
-import importlib
 import json
 import os
 import pathlib
@@ -115,7 +114,7 @@ def _choice(bpy, obj):
 def _coat(bpy, module, codim, lamp, strands, args):
     """The standing coat, default way: lamp moves (live, pass-through after, before; a deformer
     before), each against its floor."""
-    add, fur, live_shading = module("add"), module("fur"), module("live_shading")
+    add, fur = module("add"), module("fur")
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
     coat = fur.make_fur(surface, count=strands, length=0.15, segments=2, radius=0.002, seed=1)
     coat.codim.density, coat.codim.k_specular = 0.5, 0.1
@@ -128,7 +127,7 @@ def _coat(bpy, module, codim, lamp, strands, args):
 
     def codim(on):
         for obj in (surface, coat):
-            live_shading.modifier(obj).show_viewport = on
+            module("codim_modifiers").live_modifier(obj).show_viewport = on
 
     def floor_on(deformer=None):
         def setup():
@@ -195,12 +194,12 @@ def _coat(bpy, module, codim, lamp, strands, args):
 
 def _character(bpy, module, lamp, strands, args):
     """Fur on an animated character: frame changes and lamp moves, Live on and Codim's modifier off."""
-    fur, live_shading = module("fur"), module("live_shading")
+    fur = module("fur")
     body, coat, rig = _character_scene(bpy, fur, strands)
     scene = bpy.context.scene
     coat.codim.live = True
     bpy.context.view_layer.update()
-    shading = live_shading.modifier(coat)
+    shading = module("codim_modifiers").live_modifier(coat)
     return _character_rows(bpy, lamp, scene, body, coat, rig, shading, strands, args)
 
 
@@ -299,12 +298,12 @@ def _variant(bpy, sum_tree, tangent=None, normals=None):
 def _stages(bpy, module, lamp, strands, args):
     """What each change of the deformed path saves: fur on the animated character, a frame change
     with Live on, the scene's sum swapped for variants (:func:`_variant`), interleaved."""
-    fur, live_shading = module("fur"), module("live_shading")
+    fur = module("fur")
     objects = _character_scene(bpy, fur, strands)
     scene, coat = bpy.context.scene, objects[1]
     coat.codim.live = True
     bpy.context.view_layer.update()
-    shading = live_shading.modifier(coat).node_group
+    shading = module("codim_modifiers").live_modifier(coat).node_group
     nodes = [n for n in shading.nodes if n.bl_idname == "GeometryNodeGroup"]
     original = nodes[0].node_tree
     variants = {
@@ -395,7 +394,7 @@ def main():
     import bpy
 
     def module(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     results = {"blender": bpy.app.version_string, "cpu_count": os.cpu_count(), "repeat": args.repeat}
     results["coat"], results["character"], results["stages"] = [], [], []

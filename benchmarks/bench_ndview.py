@@ -31,8 +31,6 @@ benchmarks/results/ndview.json and, with matplotlib, benchmarks/plots/ndview.png
 """
 
 import argparse
-import importlib
-import importlib.util
 import json
 import os
 import pathlib
@@ -68,13 +66,16 @@ class Session:
 
     def __init__(self, codim, bpy, space="AMBIENT"):
         self.codim, self.bpy, self.space = codim, bpy, space
-        self.new = importlib.util.find_spec(f"{codim.__name__}.operators.view_nodes") is not None
+        try:
+            self.view_nodes = self.module("view_nodes")
+        except ModuleNotFoundError:  # a revision before the View modifier
+            self.view_nodes = None
+        self.new = self.view_nodes is not None
         self.bake = self.module("bake")
-        self.view_nodes = self.module("view_nodes") if self.new else None
         self.modifier_inputs = self.module("modifier_inputs") if self.new else None
 
     def module(self, name):
-        return importlib.import_module(f"{self.codim.__name__}.operators.{name}")
+        return blender_wheel.module(self.codim, name)
 
     def update(self):
         self.bpy.context.view_layer.update()
@@ -90,7 +91,7 @@ class Session:
         started = time.perf_counter()
         if self.new and live:
             obj.codim.live = True
-            lit = self.view_nodes.read(self.view_nodes.modifier(obj), self.view_nodes.LIT, False)
+            lit = self.view_nodes.read(self.module("codim_modifiers").view_modifier(obj), self.view_nodes.LIT, False)
             if lit != (self.space == "AMBIENT") or not obj.codim.live:
                 raise RuntimeError(f"{obj.name}: Live on but not lit in {self.space} ({obj.codim.note!r})")
         elif not self.new:
@@ -106,7 +107,7 @@ class Session:
         parts = {}
         t0 = time.perf_counter()
         if direct:
-            mod = self.view_nodes.modifier(owner)
+            mod = self.module("codim_modifiers").view_modifier(owner)
             name = list(self.view_nodes.identifiers(mod))[i]  # the planes come first
             self.modifier_inputs.write(mod, self.view_nodes.identifiers(mod)[name], angle)
             owner.update_tag()  # as an F-curve's or driver's write tags it
@@ -135,7 +136,7 @@ class Session:
         """Nodes of ``obj``'s View group and of the groups it uses (each counted once)."""
         if not self.new:
             return None
-        seen, stack, count = set(), [self.view_nodes.modifier(obj).node_group], 0
+        seen, stack, count = set(), [self.module("codim_modifiers").view_modifier(obj).node_group], 0
         while stack:
             tree = stack.pop()
             if tree is None or tree.name in seen:
@@ -143,7 +144,10 @@ class Session:
             seen.add(tree.name)
             count += len(tree.nodes)
             stack.extend(n.node_tree for n in tree.nodes if n.bl_idname == "GeometryNodeGroup")
-        return {"group": len(self.view_nodes.modifier(obj).node_group.nodes), "with_subgroups": count}
+        return {
+            "group": len(self.module("codim_modifiers").view_modifier(obj).node_group.nodes),
+            "with_subgroups": count,
+        }
 
 
 def _floor_group(bpy, poly=False):

@@ -22,7 +22,6 @@ benchmarks/results/rebake.json (``--quick``: 100,000 strands, rebake_quick.json)
 """
 
 import argparse
-import importlib
 import json
 import math
 import os
@@ -82,10 +81,7 @@ def main():
     import bpy
     import numpy as np
 
-    mods = {
-        name: importlib.import_module(f"{codim.__name__}.operators.{name}")
-        for name in ("fur", "add", "ndstore", "bake", "bake_cache")
-    }
+    mods = {name: blender_wheel.module(codim, name) for name in ("fur", "add", "ndstore", "bake", "cache")}
     bake, ndstore = mods["bake"], mods["ndstore"]
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -168,7 +164,7 @@ def main():
         bake.bake_object(obj, scene)
         cached, _ = bake.compute(obj, scene)
         stats = dict(bake.cache_stats)
-        cache_mib = _cache_mib(mods["bake_cache"])
+        cache_mib = _cache_mib(mods["cache"])
         bake.clear_cache()
         uncached, _ = bake.compute(obj, scene)
     finally:

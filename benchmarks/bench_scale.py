@@ -53,9 +53,9 @@ def _build(case, points, bpy, np, codim):
         obj = bench_bake.hair(bpy, np, max(points // per, 1), per, case)
     obj.codim.k_specular, obj.codim.shininess = 0.3, 20.0
     if case == "fur":
-        import importlib
+        import blender_wheel
 
-        nd = importlib.import_module(codim.__name__ + ".operators.ndstore")
+        nd = blender_wheel.module(codim, "ndstore")
         count = nd.point_count(obj.data)
         normal = np.tile(np.float32([0.0, 0.0, 1.0]), (count, 1))
         depth = np.tile(np.float32([0.1, 0.0]), count // 2)
@@ -71,12 +71,11 @@ def run_case(case, points, repeat):
     import blender_wheel
 
     codim = blender_wheel.start()
-    import importlib
 
     import bpy
     import numpy as np
 
-    bake = importlib.import_module(codim.__name__ + ".operators.bake")
+    bake = blender_wheel.module(codim, "bake")
     bpy.ops.wm.read_homefile(use_empty=True)
     obj = _build(case, points, bpy, np, codim)
     scene = bpy.context.scene

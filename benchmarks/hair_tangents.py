@@ -136,14 +136,13 @@ def measure(bpy, np, mods, engine, trim):
 
 def main():
     codim = blender_wheel.start()
-    import importlib
 
     import bpy
     import numpy as np
 
     class Mods:
         def __getattr__(self, name):
-            return importlib.import_module(f"{codim.__name__}.operators.{name}")
+            return blender_wheel.module(codim, name)
 
     rows = [measure(bpy, np, Mods(), codim.codim_addon, trim) for trim in (True, False)]
     for row in rows:

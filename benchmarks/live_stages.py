@@ -11,7 +11,6 @@ Writes benchmarks/results/live_stages.json.
 
 import argparse
 import dataclasses
-import importlib
 import json
 import pathlib
 import statistics
@@ -129,11 +128,11 @@ def main():
     import bpy
 
     def module(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     eq = codim.codim_addon.equations
     add, bake, fur = module("add"), module("bake"), module("fur")
-    shading_nodes, node_builder, live_shading = module("shading_nodes"), module("node_builder"), module("live_shading")
+    shading_nodes, node_builder = module("shading_nodes"), module("node_builder")
     scene_data = module("scene_data")
     scene, lamp = sun_and_camera(bpy)
     surface = add.add_sampled("Bumpy Torus", codim.codim_addon.geometry.bumpy_torus(nu=256, nv=128))
@@ -151,7 +150,7 @@ def main():
     floors = {name: [] for name in names}
 
     def floor_time():
-        modifier = live_shading.modifier(coat)
+        modifier = module("codim_modifiers").live_modifier(coat)
         modifier.show_viewport = False
         floor = coat.modifiers.new("Floor", "NODES")
         floor.node_group = floor_group

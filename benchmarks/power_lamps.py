@@ -7,7 +7,6 @@ Writes benchmarks/results/power_lamps.json.
     .venv/bin/python benchmarks/power_lamps.py
 """
 
-import importlib
 import json
 import pathlib
 import statistics
@@ -24,7 +23,7 @@ def main():
     eq = codim.codim_addon.equations
 
     def module(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     shading_nodes, node_builder, scene_data = module("shading_nodes"), module("node_builder"), module("scene_data")
     bpy.ops.wm.read_homefile(use_empty=True)

@@ -1,17 +1,21 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Codim's Blender half: everything that touches bpy.
-
-Each submodule holds one concern (settings, add operators, bake, display materials, panels, live
-re-bake and animation handlers, command line) and registers its own classes tuple; this package
-registers the submodules in order and unregisters them in reverse. Operators stay thin: they read
-Blender data into numpy arrays, call one function of ``codim_addon`` and write the result back.
+"""Codim's Blender half: everything that touches bpy, in packages that import one way, lowest first:
+``data`` (what Codim keeps in Blender's data), ``nodes`` (the node groups and their builder),
+``view`` (the n-D View), then ``live`` (live shading) and ``bake`` (the bake), which never import
+each other, then ``pipeline`` (command line, export hooks) and ``ui`` (settings, panel, operators).
+The modules that register classes do so from their own classes tuple; this package registers them in
+order and unregisters them in reverse. Operators stay thin: they read Blender data into numpy
+arrays, call ``codim_addon`` and write the result back.
 """
 
-from . import add, auto_rebake, bake, cli, export, fur, live_shading, ndview, panel, plain_render, properties
+from .bake import auto_rebake, bake, plain_render
+from .live import live_shading
+from .pipeline import cli, export
+from .ui import add, fur, panel, properties
+from .view import ndview
 
 _modules = (properties, ndview, add, bake, export, fur, auto_rebake, live_shading, panel, plain_render, cli)
-"""The submodules that register something, in order; the others (ndstore, objects, scene_data,
-materials, quality, shading_nodes, handlers, checks) hold plain functions."""
+"""The modules that register something, in order."""
 
 
 def register():

@@ -75,9 +75,13 @@ def add_fur(surface, **kwargs):
 
 
 def extension_module(name):
-    """The installed extension's ``operators.<name>`` module (its plain Python API), e.g. "bake"."""
-    suffix = f".codim.operators.{name}"
-    found = [module for key, module in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix)]
+    """The installed extension's module ``name`` of ``operators`` (its plain Python API, in
+    whichever package holds it), e.g. "bake"."""
+    found = [
+        module
+        for key, module in sys.modules.items()
+        if key.startswith("bl_ext.") and ".codim.operators." in key and key.rsplit(".", 1)[1] == name
+    ]
     if not found:
         raise RuntimeError("the Codim extension is not enabled in this Blender")
     return found[0]

@@ -343,7 +343,7 @@ def _start():
     import blender_wheel  # noqa: PLC0415
 
     codim = blender_wheel.start(HOME)
-    return {"codim": codim.operators.cli.main}
+    return {"codim": codim.operators.pipeline.cli.main}
 
 
 def _command(args, i, commands):

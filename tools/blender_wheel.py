@@ -226,3 +226,20 @@ def start(home=None, zip_path=None):
     if result != {"FINISHED"}:
         raise RuntimeError(f"installing {zip_path} failed: {result}")
     return importlib.import_module(f"bl_ext.{REPO}.codim")
+
+
+def module(codim, name):
+    """The module ``name`` of the installed extension's ``operators`` ("bake", "ndstore", ...), in
+    whichever of its packages holds it (module names are unique across them), or directly under
+    ``operators`` as in revisions before the packages (benchmarks run those too). Raises
+    ModuleNotFoundError when no package holds it."""
+    import pkgutil
+
+    operators = importlib.import_module(f"{codim.__name__}.operators")
+    packages = [info.name for info in pkgutil.iter_modules(operators.__path__) if info.ispkg]
+    places = [f"{operators.__name__}.{package}.{name}" for package in packages]
+    places.append(f"{operators.__name__}.{name}")  # last: the package "bake" holds the module "bake"
+    for place in places:
+        if importlib.util.find_spec(place) is not None:
+            return importlib.import_module(place)
+    raise ModuleNotFoundError(f"no module {name!r} in {operators.__name__}")

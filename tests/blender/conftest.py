@@ -3,7 +3,6 @@ tool, installed into a temporary user extensions folder and enabled (see tools/b
 Every test starts from an empty scene; the installed package is the ``codim`` fixture."""
 
 import atexit
-import importlib
 import os
 import pathlib
 import shutil
@@ -35,7 +34,7 @@ def mods(codim):
     class Modules:
         def __getattr__(self, name):
             try:
-                return importlib.import_module(f"{codim.__name__}.operators.{name}")
+                return blender_wheel.module(codim, name)
             except ModuleNotFoundError as error:  # hasattr() probes (hypothesis does) get False
                 raise AttributeError(name) from error
 

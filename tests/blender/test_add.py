@@ -2,10 +2,10 @@
 closed topology, UVs, k and n, stored n-D coordinates and exact derivatives, at the 3D cursor,
 selected and active; bad formulas are refused and create nothing."""
 
-import importlib
 import math
 from fractions import Fraction
 
+import blender_wheel
 import bpy
 import numpy as np
 import pytest
@@ -14,7 +14,7 @@ import pytest
 @pytest.fixture(scope="module")
 def mods(codim):
     def get(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     return {name: get(name) for name in ("ndstore", "ndview", "objects", "add")}
 

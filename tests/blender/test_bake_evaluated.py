@@ -274,7 +274,7 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
         _material(obj)
         before = _compute(mods, obj)
         obj.codim.live = True
-        live = mods.live_shading.modifier(obj)
+        live = mods.codim_modifiers.live_modifier(obj)
         live.name = "Renamed"  # still Codim's
         assert not mods.subject.may_deform(obj)  # never evaluated for
         np.testing.assert_array_equal(_compute(mods, obj), before)
@@ -492,21 +492,21 @@ def test_rebake_cache_is_bounded(mods, monkeypatch):
     _lit_scene()
     small = [_sphere(f"S{i}", transform=False) for i in range(3)]
     size = len(small[0].data.vertices)
-    monkeypatch.setattr(mods.bake_cache, "CACHE_POINTS", 2 * size)
+    monkeypatch.setattr(mods.cache, "CACHE_POINTS", 2 * size)
     for obj in small:
         _compute(mods, obj)
-    assert len(mods.bake_cache._cache) == 2  # the least recently used one was dropped
-    assert sum(e.size for e in mods.bake_cache._cache.values()) <= 2 * size
-    monkeypatch.setattr(mods.bake_cache, "CACHE_POINTS", size - 1)
+    assert len(mods.cache._cache) == 2  # the least recently used one was dropped
+    assert sum(e.size for e in mods.cache._cache.values()) <= 2 * size
+    monkeypatch.setattr(mods.cache, "CACHE_POINTS", size - 1)
     mods.bake.clear_cache()
     np.testing.assert_array_equal(_compute(mods, small[0]), _uncached(mods, small[0]))
-    assert len(mods.bake_cache._cache) == 0  # too large to keep
+    assert len(mods.cache._cache) == 0  # too large to keep
 
 
 def test_loading_a_file_empties_the_rebake_cache(mods):
     _lit_scene()
     obj = _sphere()
     _compute(mods, obj)
-    assert len(mods.bake_cache._cache) == 1
+    assert len(mods.cache._cache) == 1
     bpy.ops.wm.read_homefile(use_empty=True)
-    assert len(mods.bake_cache._cache) == 0 and mods.bake.cache_stats == {"hits": 0, "misses": 0}
+    assert len(mods.cache._cache) == 0 and mods.bake.cache_stats == {"hits": 0, "misses": 0}

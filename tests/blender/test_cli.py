@@ -14,6 +14,7 @@ import subprocess
 import tempfile
 
 import addon_utils
+import blender_wheel
 import bpy
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ CODIM = pathlib.Path(__file__).resolve().parents[2] / "codim"
 
 @pytest.fixture
 def cli(codim):
-    return importlib.import_module(codim.__name__ + ".operators.cli")
+    return blender_wheel.module(codim, "cli")
 
 
 def _small_render(scene, samples):

@@ -183,7 +183,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
         _select([torus], torus)
         assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
     bpy.context.view_layer.update()
-    assert mods.view_nodes.modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
+    assert mods.codim_modifiers.view_modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
     assert abs(torus.codim.rotation[2] - 0.7) < 1e-6, list(torus.codim.rotation)[:6]
     _close(drawn.positions(torus), before, "drawn after the modifier came back")
     note = torus.codim.note
@@ -207,10 +207,10 @@ def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, ca
     bpy.context.view_layer.update()
     before, colours = drawn.positions(torus), drawn.colours(torus)
     capfd.readouterr()
-    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.data.node_groups.remove(mods.codim_modifiers.view_modifier(torus).node_group)
     bpy.context.view_layer.update()
-    mod = mods.view_nodes.modifier(torus)
-    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    mod = mods.codim_modifiers.view_modifier(torus)
+    assert mod is not None and mods.codim_modifiers.is_view_group(mod.node_group)
     assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
     _close(drawn.positions(torus), before, "drawn after the group was rebuilt")
     assert np.abs(drawn.colours(torus) - colours).max() <= LEVEL
@@ -308,7 +308,7 @@ def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimensi
     shown = drawn.colours(torus)
     assert len(shown) > ndstore_points(torus) and np.ptp(shown[:, :3]) > 0.1
     torus.codim.live = False
-    assert not mods.live_shading.is_live(torus)
+    assert not mods.codim_modifiers.is_live(torus)
     now = drawn.colours(torus)
     assert now is not None and now.shape == shown.shape, "the colours are gone"
     worst = float(np.abs(now - shown).max())
@@ -358,7 +358,7 @@ def test_live_off_on_linked_duplicates_never_shows_a_twin_another_ones_colours(m
     for twin in twins:  # every twin shows its own look: live, or its own colours kept in the data
         shows = drawn.colours(twin)
         assert np.abs(shows - own[twin.name]).max() <= LEVEL, f"'{twin.name}' shows colours that are not its own"
-        if not mods.live_shading.is_live(twin):
+        if not mods.codim_modifiers.is_live(twin):
             baked, _ = mods.bake.compute(twin, scene)
             assert np.abs(shows - baked).max() <= LEVEL, f"'{twin.name}' against its own bake"
     assert "shares its mesh" in c.codim.note, c.codim.note
@@ -405,10 +405,10 @@ def test_a_deleted_view_group_is_rebuilt_for_a_torus_without_points(mods, tmp_pa
     bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "empty.blend"))
     torus = bpy.data.objects["Clifford Torus"]
     bpy.context.view_layer.update()
-    bpy.data.node_groups.remove(mods.view_nodes.modifier(torus).node_group)
+    bpy.data.node_groups.remove(mods.codim_modifiers.view_modifier(torus).node_group)
     bpy.context.view_layer.update()
-    mod = mods.view_nodes.modifier(torus)
-    assert mod is not None and mods.view_nodes.is_view_group(mod.node_group)
+    mod = mods.codim_modifiers.view_modifier(torus)
+    assert mod is not None and mods.codim_modifiers.is_view_group(mod.node_group)
     assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
 
 

@@ -3,12 +3,11 @@ Blender's own hair, seeded reproducibility, roots on the surface, the root norma
 the bake needs, direction fields, vertex groups, legacy particle hair, n-D surfaces, bad input,
 and (when the bake exists) conditioning and attenuation of the baked colour."""
 
-import importlib
-import importlib.util
 import math
 import pathlib
 import sys
 
+import blender_wheel
 import bpy
 import numpy as np
 import pytest
@@ -299,7 +298,7 @@ def test_particle_hair_converts_with_root_normals(fur, nd):
 
 
 def _clifford(codim, nu=24, nv=24):
-    add = importlib.import_module(codim.__name__ + ".operators.add")
+    add = blender_wheel.module(codim, "add")
     geometry = codim.codim_addon.geometry
     return add.add_sampled("Clifford", geometry.clifford_torus(nu=nu, nv=nv))
 
@@ -319,7 +318,7 @@ def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
     assert np.all(np.abs(np.linalg.norm(roots[:, :2], axis=1) - 1) < 0.01)
     assert np.all(np.abs(np.linalg.norm(roots[:, 2:], axis=1) - 1) < 0.01)
     # the 3D points are the surface's projection of the n-D points
-    ndview = importlib.import_module(codim.__name__ + ".operators.ndview")
+    ndview = blender_wheel.module(codim, "ndview")
     expected, _ = ndview.project_object(obj)
     assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
     # the surface's view re-projects the fur with it (its View modifier, driven by the surface's)

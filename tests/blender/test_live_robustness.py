@@ -52,7 +52,7 @@ def test_a_renamed_modifier_stays_connected(mods):
     obj.codim.live = True
     mod = obj.modifiers["Codim Shading"]
     mod.name = "My Shading"
-    assert mods.live_shading.modifier(obj) == mod and mods.live_shading.is_live(obj)
+    assert mods.codim_modifiers.live_modifier(obj) == mod and mods.codim_modifiers.is_live(obj)
     obj.codim.color = (0.1, 0.9, 0.2)  # the settings still reach it
     assert_close(live_colours(obj), baked(mods, obj))
     obj.codim.live = False
@@ -70,7 +70,7 @@ def test_a_renamed_modifier_keeps_a_codim_objects_analytic_frames(mods):
     bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=16)
     torus = bpy.context.active_object
     torus.codim.live = True
-    mods.live_shading.modifier(torus).name = "My Shading"
+    mods.codim_modifiers.live_modifier(torus).name = "My Shading"
     assert_close(live_colours(torus), baked(mods, torus))
 
 
@@ -80,7 +80,7 @@ def test_a_users_own_modifier_named_codim_shading_is_not_taken_for_it(mods):
     theirs = obj.modifiers.new("Codim Shading", "SUBSURF")
     theirs.levels = 1
     obj.codim.live = True
-    ours = mods.live_shading.modifier(obj)
+    ours = mods.codim_modifiers.live_modifier(obj)
     assert ours is not None and ours != theirs and ours.type == "NODES" and obj.modifiers[-1] == ours
     assert obj.modifiers[0] == theirs  # kept, with its name
     assert_close(live_colours(obj), baked(mods, applied_copy(obj)))
@@ -97,9 +97,9 @@ def test_a_users_nodes_modifier_named_codim_shading_is_not_taken_for_it(mods):
     tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
     tree.links.new(tree.nodes.new("NodeGroupInput").outputs[0], tree.nodes.new("NodeGroupOutput").inputs[0])
     theirs.node_group = tree
-    assert mods.live_shading.modifier(obj) is None and not mods.live_shading.is_live(obj)
+    assert mods.codim_modifiers.live_modifier(obj) is None and not mods.codim_modifiers.is_live(obj)
     obj.codim.live = True
-    ours = mods.live_shading.modifier(obj)
+    ours = mods.codim_modifiers.live_modifier(obj)
     assert ours != theirs and theirs.node_group == tree
     assert_close(live_colours(obj), baked(mods, obj))
     obj.codim.live = False
@@ -110,10 +110,10 @@ def test_deleting_the_node_group_restores_it_while_live_is_on(mods):
     _lamp()
     obj = _sphere()
     obj.codim.live = True
-    bpy.data.node_groups.remove(mods.live_shading.modifier(obj).node_group)
+    bpy.data.node_groups.remove(mods.codim_modifiers.live_modifier(obj).node_group)
     bpy.context.view_layer.update()
-    assert obj.codim.live and mods.live_shading.is_live(obj)
-    assert mods.live_shading.modifier(obj).node_group is not None
+    assert obj.codim.live and mods.codim_modifiers.is_live(obj)
+    assert mods.codim_modifiers.live_modifier(obj).node_group is not None
     assert_close(live_colours(obj), baked(mods, obj))
     obj.codim.live = False
     assert len(obj.modifiers) == 0
@@ -141,7 +141,7 @@ def test_an_object_that_can_no_longer_be_live_is_unticked_with_its_reason(mods):
     bpy.ops.mesh.primitive_torus_add()
     torus = bpy.context.active_object
     torus.codim.live = True
-    assert mods.live_shading.is_live(torus)
+    assert mods.codim_modifiers.is_live(torus)
     torus.codim.space = "AMBIENT"  # an ordinary mesh in its own space: the bake lights it
     bpy.context.view_layer.update()
     assert not torus.codim.live and not torus.modifiers

@@ -326,7 +326,7 @@ def test_deformed_fur_samples_its_surface_when_baked_as_when_live(mods):
     fur.codim.density, fur.codim.k_specular = 0.6, 0.2
     _nodes_modifier(fur, _offset)
     lit = mods.subject.subject(fur)
-    assert lit.deformed and lit.roots == mods.shading_nodes.ROOT_SURFACE
+    assert lit.deformed and lit.roots == mods.subject.ROOT_SURFACE
     fur.codim.live = True
     assert_close(live_colours(fur), baked(mods, fur))
 
@@ -590,9 +590,9 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
     assert mods.live_shading.why_not_live(torus) == mods.live_shading.AMBIENT_NOTE
-    assert not mods.live_shading.is_live(torus)
+    assert not mods.codim_modifiers.is_live(torus)
     torus.codim.live = True
-    assert not torus.codim.live and not mods.live_shading.is_live(torus)
+    assert not torus.codim.live and not mods.codim_modifiers.is_live(torus)
     assert "n-space" in torus.codim.note
     for dimension in (3, 4):  # Codim's objects are lit by their View modifier
         bpy.ops.codim.add_torus(dimension=dimension, resolution_u=12, resolution_v=12)
@@ -600,7 +600,7 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         clifford.codim.space = "AMBIENT"
         assert mods.live_shading.why_not_live(clifford) is None
         clifford.codim.live = True
-        assert mods.live_shading.is_live(clifford)
+        assert mods.codim_modifiers.is_live(clifford)
         assert_close(live_colours(clifford), baked(mods, clifford))
 
 
@@ -619,10 +619,10 @@ def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
 
 def test_new_codim_objects_start_live_unless_the_scene_says_no(mods):
     bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=8)
-    assert mods.live_shading.is_live(bpy.context.active_object)
+    assert mods.codim_modifiers.is_live(bpy.context.active_object)
     bpy.context.scene.codim.live_new_objects = False
     bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=8)
-    assert not mods.live_shading.is_live(bpy.context.active_object)
+    assert not mods.codim_modifiers.is_live(bpy.context.active_object)
 
 
 def test_undo_and_redo_of_toggling_live():
@@ -841,7 +841,7 @@ def test_applied_blender_hair_is_lit_by_its_surface_in_the_bake_as_live(mods, en
     assert_close(live_colours(hair), reference)
     assert_close(baked(mods, hair), live_colours(hair))
     subject = mods.subject.subject(hair)
-    assert (subject.kind, subject.roots) == ("FIBRE", mods.shading_nodes.ROOT_SURFACE)
+    assert (subject.kind, subject.roots) == ("FIBRE", mods.subject.ROOT_SURFACE)
 
 
 # ------------------------------------------------------------------------------------------------

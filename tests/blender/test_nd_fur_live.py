@@ -95,13 +95,15 @@ def _check_frame(mods, scene, fur, frame, space):
 def test_live_fur_equals_the_bake_in_3_space_as_the_view_turns(mods, engine, projection):
     scene = bpy.context.scene
     torus, fur = _coat(mods, projection)
-    assert mods.view_nodes.modifier(fur).node_group.name.startswith("Codim View 4D fur")
+    assert mods.codim_modifiers.view_modifier(fur).node_group.name.startswith("Codim View 4D fur")
     names = [*engine.projection.plane_names(4), mods.view_nodes.ORTHOGRAPHIC, mods.view_nodes.EYE]
     seen = []
     for frame in FRAMES:
         positions, data, baked = _check_frame(mods, scene, fur, frame, "3-space")
         # the surface's view, driven onto the fur's inputs
-        driven = [mods.view_nodes.read(mods.view_nodes.modifier(o), name) for o in (fur, torus) for name in names]
+        driven = [
+            mods.view_nodes.read(mods.codim_modifiers.view_modifier(o), name) for o in (fur, torus) for name in names
+        ]
         assert np.allclose(driven[: len(names)], driven[len(names) :]), f"frame {frame}: fur's view inputs"
         counts = mods.objects.curve_counts(fur.data)
         tangents, _ = _attribute(data, mods.ndstore.TANGENT.format(0), 3)
@@ -127,7 +129,7 @@ def test_live_fur_equals_the_bake_in_n_space_as_the_view_turns(mods, projection)
     _, fur = _coat(mods, projection)
     fur.codim.space = "AMBIENT"
     assert fur.codim.live, fur.codim.note
-    assert mods.view_nodes.read(mods.view_nodes.modifier(fur), mods.view_nodes.LIT)
+    assert mods.view_nodes.read(mods.codim_modifiers.view_modifier(fur), mods.view_nodes.LIT)
     colours = [_check_frame(mods, scene, fur, frame, "n-space")[2] for frame in FRAMES]
     assert np.abs(colours[0] - colours[2]).max() > 0.05  # the n-D view turns the fibres' n-D tangents
 
@@ -185,7 +187,7 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     obj = mods.objects.new_curves_object("Loop", shown, [len(t)], 0.01, nd_points=nd, cyclic=True)
     assert mods.ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
     mods.ndview.mark_projected(obj)
-    assert mods.view_nodes.modifier(obj).node_group.name.startswith("Codim View 4D curve without derivatives")
+    assert mods.codim_modifiers.view_modifier(obj).node_group.name.startswith("Codim View 4D curve without derivatives")
     obj.codim.k_specular, obj.codim.space = 0.3, "PROJECTED"
     obj.codim.live = True
     assert obj.codim.live, obj.codim.note
@@ -231,7 +233,7 @@ def test_fur_is_drawn_as_polylines_in_the_viewport_and_keeps_its_type(mods):
     shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
     curve = mods.objects.new_curves_object("Open", shown, [len(t)], 0.01, nd_points=nd)
     mods.ndview.mark_projected(curve)
-    assert mods.view_nodes.modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
+    assert mods.codim_modifiers.view_modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
     assert (_curve_types(_evaluated(curve)) == 0).all()
 
 

@@ -154,7 +154,7 @@ def test_a_formula_surface_in_5_space(mods, drawn):
     assert result == {"FINISHED"}
     obj = bpy.context.active_object
     assert (obj.codim.ambient_dimension, obj.codim.manifold_dimension) == (5, 2)
-    assert mods.view_nodes.modifier(obj) is not None
+    assert mods.codim_modifiers.view_modifier(obj) is not None
     _live_in_n_space(obj, compensation="AUTO", k_specular=0.3, shininess=10.0)
     _turn(obj, {0: 0.4, 3: -0.7, 9: 0.5})  # x-v, x1-x4... and the last plane of 5-space
     assert_positions(drawn, mods, obj)
@@ -215,7 +215,7 @@ def test_illustration_1_objects_live(mods, drawn, illustration_1, k, n, row):
     obj = created[illustration_1.name(k, n, row)]
     obj.codim.live = True
     assert obj.codim.live, obj.codim.note
-    assert mods.view_nodes.modifier(obj) is not None  # n = 3: it lights the object as drawn
+    assert mods.codim_modifiers.view_modifier(obj) is not None  # n = 3: it lights the object as drawn
     if n == 4:
         assert_positions(drawn, mods, obj)
     assert_colours(drawn, mods, obj)
@@ -247,7 +247,7 @@ def test_an_animated_4d_rotation_and_light_play_the_same_without_codim(mods, dra
         target = mods.view_nodes.path(curve, name)
         assert target is not None and target.startswith("modifiers[")
         for frame, angle in zip((1, 21), angles):
-            mods.view_nodes.write(mods.view_nodes.modifier(curve), name, angle)
+            mods.view_nodes.write(mods.codim_modifiers.view_modifier(curve), name, angle)
             assert curve.keyframe_insert(data_path=target, frame=frame)
     _keyed_light(scene, {1: (0.7, 0.6, 0.38, 0.0), 21: (-0.3, 0.2, 0.5, 0.8)})
     scene.frame_start, scene.frame_end = 1, 21
@@ -486,7 +486,7 @@ def test_linked_duplicates_each_draw_and_light_their_own_view(mods, drawn, space
     twin.location.x += 3.0
     _turn(twin, {0: 0.9, 4: -0.4})
     assert tuple(obj.codim.rotation[:6]) == (0.0,) * 6  # the turn is the twin's own
-    assert mods.view_nodes.modifier(twin) is not mods.view_nodes.modifier(obj)
+    assert mods.codim_modifiers.view_modifier(twin) is not mods.codim_modifiers.view_modifier(obj)
     for each in (obj, twin):
         assert_positions(drawn, mods, each)
     assert np.abs(drawn.positions(obj) - drawn.positions(twin)).max() > 0.05
@@ -567,7 +567,7 @@ def test_a_file_saved_by_the_previous_version_opens_upgraded(mods, drawn, engine
     assert bpy.ops.wm.open_mainfile(filepath=path) == {"FINISHED"}
     obj = bpy.data.objects["Old Torus"]
     view = mods.view_nodes
-    mod = view.modifier(obj)
+    mod = mods.codim_modifiers.view_modifier(obj)
     assert mod is not None and obj.modifiers[0] == mod
     names = projection.plane_names(4)
     saved = {"xw": 0.0, "yw": 0.0, "zw": 0.4, "xy": 0.0, "xz": 0.0, "yz": 0.3}

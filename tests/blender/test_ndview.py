@@ -7,6 +7,7 @@ discrete frames, which the modifier draws with too."""
 import importlib
 import math
 
+import blender_wheel
 import bmesh
 import bpy
 import numpy as np
@@ -16,7 +17,7 @@ import pytest
 @pytest.fixture(scope="module")
 def mods(codim):
     def get(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
+        return blender_wheel.module(codim, name)
 
     return {name: get(name) for name in ("fur", "ndstore", "ndview", "objects", "view_nodes")}
 

@@ -145,7 +145,7 @@ def test_a_saved_group_of_another_layout_is_rebuilt_and_an_unchanged_one_kept(mo
     assert main.get("marker") is None  # rebuilt
     assert any(n.label == "world to space" for n in sum_tree.nodes)
     obj = bpy.data.objects[name]
-    assert mods.live_shading.modifier(obj).node_group == main
+    assert mods.codim_modifiers.live_modifier(obj).node_group == main
     assert_close(live_colours(obj), baked(mods, obj))
 
 
@@ -165,7 +165,7 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     _lamp("POINT", location=(0.0, -3.0, 1.0))
     bpy.context.view_layer.update()
     assert sorted(t.name for t in bpy.data.node_groups) == names  # nothing half-built left
-    assert mods.live_shading.modifier(obj).node_group == main
+    assert mods.codim_modifiers.live_modifier(obj).node_group == main
     assert np.abs(live_colours(obj) - before).max() <= LEVEL  # the old group, still working
     assert "a socket was renamed" in obj.codim.note and "could not follow" in obj.codim.note
 
@@ -188,10 +188,10 @@ def test_a_file_saved_by_the_previous_version_is_upgraded_on_opening(mods, tmp_p
     bpy.ops.wm.open_mainfile(filepath=str(path))
     obj = bpy.data.objects["Ball"]
     main, sum_tree = _trees(mods, bpy.context.scene)
-    assert mods.live_shading.modifier(obj).node_group == main
+    assert mods.codim_modifiers.live_modifier(obj).node_group == main
     assert len(_group_nodes(main, "Codim Sum")) == 2  # the new layout
     assert len([t for t in bpy.data.node_groups if t.get("codim_live_scene")]) == 1  # the old one gone
-    mod = mods.live_shading.modifier(obj)
+    mod = mods.codim_modifiers.live_modifier(obj)
     ids = {i.name: i.identifier for i in main.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"}
     assert mods.modifier_inputs.read(mod, ids["Color"])[:3] == pytest.approx((0.2, 0.8, 0.3))  # the values it held
     assert mods.modifier_inputs.read(mod, ids["Specular"]) == pytest.approx(0.3)

@@ -236,7 +236,8 @@ def _views():
     return [
         n
         for n in _objects()
-        if mods.ndview.needs_view(bpy.data.objects[n]) and mods.view_nodes.modifier(bpy.data.objects[n]) is not None
+        if mods.ndview.needs_view(bpy.data.objects[n])
+        and mods.codim_modifiers.view_modifier(bpy.data.objects[n]) is not None
     ]
 
 
@@ -389,7 +390,7 @@ VIEW_GROUPS = os.path.join(tempfile.mkdtemp(prefix="codim-stateful-groups-"), "g
 
 
 def _view_group_names():
-    return sorted(t.name for t in bpy.data.node_groups if FIXTURES["mods"].view_nodes.is_view_group(t))
+    return sorted(t.name for t in bpy.data.node_groups if FIXTURES["mods"].codim_modifiers.is_view_group(t))
 
 
 def _keep_view_groups():
@@ -658,7 +659,7 @@ class UserSession(RuleBasedStateMachine):
         planes = FIXTURES["engine"].projection.plane_names(obj.codim.ambient_dimension)
         if on_modifier:  # as the modifier's panel or a script setting the input does
             view_nodes = FIXTURES["mods"].view_nodes
-            view_nodes.write(view_nodes.modifier(obj), planes[plane % len(planes)], angle)
+            view_nodes.write(FIXTURES["mods"].codim_modifiers.view_modifier(obj), planes[plane % len(planes)], angle)
             obj.update_tag()
         else:
             obj.codim.rotation[plane % len(planes)] = angle
@@ -745,8 +746,8 @@ class UserSession(RuleBasedStateMachine):
         obj = bpy.data.objects[names[pick % len(names)]]
         mods = FIXTURES["mods"]
         chosen = {
-            "view": mods.view_nodes.modifier(obj),
-            "shading": mods.live_shading.modifier(obj),
+            "view": mods.codim_modifiers.view_modifier(obj),
+            "shading": mods.codim_modifiers.live_modifier(obj),
             "user": next(iter(mods.subject.deforming_modifiers(obj)), None),
         }[which]
         if chosen is None:
@@ -760,7 +761,7 @@ class UserSession(RuleBasedStateMachine):
             obj.modifiers.remove(chosen)
         bpy.context.view_layer.update()
         if which == "view" and mods.ndview.needs_view(obj):
-            assert mods.view_nodes.modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
+            assert mods.codim_modifiers.view_modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
             assert list(obj.codim.rotation) == rotation, f"'{obj.name}''s n-D rotation changed"
         self._push("apply" if apply else "remove")
 
@@ -782,7 +783,7 @@ class UserSession(RuleBasedStateMachine):
         mods = FIXTURES["mods"]
         check = (
             mods.ndview.needs_view(obj)
-            and mods.view_nodes.modifier(obj) is not None
+            and mods.codim_modifiers.view_modifier(obj) is not None
             and mods.ndview.view_owner(obj) == obj
             and _plain_stack(obj)
             and not _behind_anywhere([obj.name])
@@ -912,14 +913,13 @@ class UserSession(RuleBasedStateMachine):
         scene = bpy.context.scene
         bpy.context.view_layer.update()
         depsgraph = bpy.context.evaluated_depsgraph_get()
-        live_shading = FIXTURES["mods"].live_shading
         for obj in targets:
             rgba, count = _drawn(obj, depsgraph)
             assert rgba is not None and len(rgba) == count, f"'{obj.name}' reported baked but not shaded"
             assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0, obj.name
-            if live_shading.is_live(obj):
+            if FIXTURES["mods"].codim_modifiers.is_live(obj):
                 continue
-            users = [o for o in scene.objects if o.data == obj.data and not live_shading.is_live(o)]
+            users = [o for o in scene.objects if o.data == obj.data and not FIXTURES["mods"].codim_modifiers.is_live(o)]
             for user in users:  # what is drawn is what the model gives, for every object drawing this data
                 expected, _ = bake.compute(user, scene)
                 stored, _ = _drawn(user, depsgraph)
@@ -1033,8 +1033,8 @@ class UserSession(RuleBasedStateMachine):
         for name in _objects():
             obj = bpy.data.objects[name]
             if mods.ndview.needs_view(obj):
-                mod = mods.view_nodes.modifier(obj)
-                assert mod is not None and mods.view_nodes.is_view_group(mod.node_group), (
+                mod = mods.codim_modifiers.view_modifier(obj)
+                assert mod is not None and mods.codim_modifiers.is_view_group(mod.node_group), (
                     f"'{name}' is not drawn by a View modifier with its group"
                 )
 
@@ -1077,7 +1077,7 @@ class UserSession(RuleBasedStateMachine):
                 f"'{name}' drawn {float((error / scale).max()):.2g} (relative to its n-D point) from "
                 f"Codim's projection; n-D points up to {float(size.max()):.3g} long"
             )
-            if behind.any() or not mods.live_shading.is_live(obj):
+            if behind.any() or not mods.codim_modifiers.is_live(obj):
                 continue
             rgba, count = _drawn(obj, depsgraph)
             assert rgba is not None and len(rgba) == count, f"'{name}' is live but not shaded"
@@ -1103,7 +1103,7 @@ class UserSession(RuleBasedStateMachine):
         depsgraph = bpy.context.evaluated_depsgraph_get()
         for name in _objects():
             obj = bpy.data.objects[name]
-            if not mods.live_shading.is_live(obj) or not mods.subject.deforming_modifiers(obj):
+            if not mods.codim_modifiers.is_live(obj) or not mods.subject.deforming_modifiers(obj):
                 continue
             if _behind_anywhere([name]):
                 continue

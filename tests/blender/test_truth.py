@@ -263,7 +263,7 @@ def test_settings_survive_live_off_and_on_saving_and_undo(mods, drawn, tmp_path)
     obj.codim.exponent = 2.5
     live = assert_live_is_the_bake(drawn, mods, obj)
     obj.codim.live = False
-    assert mods.live_shading.modifier(obj) is None
+    assert mods.codim_modifiers.live_modifier(obj) is None
     obj.codim.k_diffuse = 0.6  # set while baked, not live
     assert obj.codim.k_diffuse == pytest.approx(0.6)
     obj.codim.live = True
@@ -305,9 +305,9 @@ def test_a_keyed_colour_plays_after_the_shading_group_was_deleted_and_rebuilt(mo
     while; Blender stops evaluating such a driver for good, so the rebuilt group would keep the
     colour of the moment (the soak: 72/255 from the bake at a keyed frame)."""
     obj = _sphere()
-    bpy.data.node_groups.remove(mods.live_shading.modifier(obj).node_group)
+    bpy.data.node_groups.remove(mods.codim_modifiers.live_modifier(obj).node_group)
     bpy.context.view_layer.update()
-    assert mods.live_shading.modifier(obj).node_group is not None
+    assert mods.codim_modifiers.live_modifier(obj).node_group is not None
     _key(mods, obj, "color", "whole", (0.9, 0.2, 0.1), 1)
     _key(mods, obj, "color", "whole", (0.1, 0.4, 0.9), 9)
     for frame in (1, 5, 9):
@@ -424,7 +424,7 @@ def test_objects_appended_from_a_scene_named_as_this_one_are_lit_by_this_one(mod
     spheres = [bpy.data.objects[name] for name in ("First", "Second")]
     for sphere in spheres:
         assert_live_is_the_bake(drawn, mods, sphere, shot)
-    assert len({mods.live_shading.modifier(sphere).node_group for sphere in spheres}) == 1
+    assert len({mods.codim_modifiers.live_modifier(sphere).node_group for sphere in spheres}) == 1
     # the second brings a lamp with a group this scene already has one of: said in its note (the
     # first's group, the only one tagged "Scene" then, became the scene's, its lamp the scene's)
     brought = sorted(o.name for o in shot.objects if o.type == "LIGHT" and o.name != "Sun")

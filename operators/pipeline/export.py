@@ -30,7 +30,7 @@ import importlib.util
 import bpy
 import numpy as np
 
-from . import ndstore
+from ..data import ndstore
 
 DISPLAY_COLOR = "displayColor"
 """The standard USD primvar authored from ``ndstore.SHADING``."""

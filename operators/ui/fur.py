@@ -19,9 +19,12 @@ import numpy as np
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Matrix
 
-from ..codim_addon import frames, presets
-from ..codim_addon import fur as engine
-from . import add, live_shading, ndstore, ndview, subject
+from ...codim_addon import frames, presets
+from ...codim_addon import fur as engine
+from ..data import ndstore, subject
+from ..live import live_shading
+from ..view import ndview
+from . import add
 
 DIRECTIONS = (
     ("NORMAL", "Normal", "Strands stand along the surface normal (the paper's straight fibres)"),

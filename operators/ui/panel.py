@@ -11,8 +11,12 @@ draw settings; the work is done by the operators they show.
 
 import bpy
 
-from ..codim_addon import projection
-from . import add, fur, live_shading, modifier_inputs, ndstore, ndview, objects, settings, view_nodes
+from ...codim_addon import projection
+from ..data import codim_modifiers, modifier_inputs, ndstore, objects
+from ..live import live_shading
+from ..nodes import settings, view_nodes
+from ..view import ndview
+from . import add, fur
 
 CATEGORY = "Codim"
 
@@ -126,7 +130,7 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = True
         owner = ndview.view_owner(obj)
-        mod = view_nodes.modifier(owner)
+        mod = codim_modifiers.view_modifier(owner)
         if mod is None or mod.node_group is None:  # not set up yet: the settings, which set it up
             column = layout.column(align=True, heading="Rotation")
             for index, name in enumerate(projection.plane_names(n)):
@@ -198,7 +202,7 @@ def draw_live(layout, obj, scene=None):
     box.prop(obj.codim, "live", icon="SHADING_RENDERED")
     if fur.following_text(obj):
         box.label(text=fur.following_text(obj), icon="MOD_SIMPLEDEFORM")
-    if live_shading.is_live(obj) and not live_shading.is_last(obj):
+    if codim_modifiers.is_live(obj) and not live_shading.is_last(obj):
         box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
         box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")
     for problem in live_shading.problems(obj, scene or bpy.context.scene):

@@ -28,8 +28,9 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames, projection
-from . import handlers, ndstore, node_builder, objects, view_nodes
+from ...codim_addon import frames, projection
+from ..data import codim_modifiers, handlers, ndstore, objects
+from ..nodes import node_builder, view_nodes
 
 VIEW_PRECISION = 1e-5
 """Relative precision of what the View modifier draws against ``project_object`` (float32 against
@@ -136,7 +137,7 @@ def drawn_positions(obj):
     """(N, 3) float32 positions of ``obj`` as drawn before any modifier of the user's: for an
     object the View modifier draws, Codim's projection of its n-D data (what the modifier
     computes, in float64); else its data's positions."""
-    if needs_view(obj) and view_nodes.modifier(obj) is not None:
+    if needs_view(obj) and codim_modifiers.view_modifier(obj) is not None:
         return project_object(obj, with_tangents=False)[0].astype(np.float32)
     return ndstore.read_positions(obj.data)
 
@@ -310,7 +311,7 @@ def attach_view(obj, scene=None, view=None):
     if not (needs_view(obj) or lit_in_own_space(obj)):
         return None
     values = None
-    if view_nodes.modifier(obj) is None:
+    if codim_modifiers.view_modifier(obj) is None:
         angles, mode, distance = view or view_settings(obj)  # read before the modifier takes them over
         n = obj.codim.ambient_dimension
         values = dict(zip(projection.plane_names(n), (float(a) for a in angles)))
@@ -333,7 +334,7 @@ def on_view_changed(obj, context=None):
     """Update callback of the view settings: the View modifier redraws the object by itself; an
     object made before it existed gets it now. Never raises into Blender."""
     try:
-        if needs_view(obj) and view_nodes.modifier(obj) is None:
+        if needs_view(obj) and codim_modifiers.view_modifier(obj) is None:
             attach_view(obj, getattr(context, "scene", None))
     except Exception as error:  # an update callback must not raise into Blender
         try:
@@ -418,7 +419,7 @@ classes = ()
 def joined_view_rotation(obj):
     """The n x n rotation of the view ``obj``'s positions were last projected with (read from
     ``ndstore.VIEW_KEY``; the current view when that is missing or for another n)."""
-    key = _key_view(obj) if view_nodes.modifier(obj) is None else None  # a modifier draws the current view
+    key = _key_view(obj) if codim_modifiers.view_modifier(obj) is None else None  # a modifier draws the current view
     if key is not None and obj.codim.ambient_dimension > 3:
         return projection.rotation_matrix(obj.codim.ambient_dimension, key[0])
     return view_rotation(obj)
@@ -454,7 +455,7 @@ def embed_joined(obj, gone=None):
         return parts
     points[placed] = projection.embed(drawn[placed], joined_view_rotation(obj))
     ndstore.write_nd_points(data, points)
-    if view_nodes.modifier(obj) is not None:
+    if codim_modifiers.view_modifier(obj) is not None:
         show_view(obj)
     plural = "s" if count != 1 else ""
     obj.codim.note = (
@@ -500,7 +501,7 @@ def remember(obj):
     if not _describes_data(obj):
         return
     n = int(obj.codim.ambient_dimension)
-    mod = view_nodes.modifier(obj)
+    mod = codim_modifiers.view_modifier(obj)
     if n > 3 and (mod is None or mod.node_group is None):
         return
     if obj.mode != "OBJECT" or "position" not in obj.data.attributes:  # Edit Mode: the view it is edited in
@@ -632,7 +633,7 @@ def place_joined_parts(obj, gone=None):
     gone = _take_gone() if gone is None else gone
     if not gone or obj.type != "MESH" or "position" not in obj.data.attributes:
         return 0
-    nd = needs_view(obj) and view_nodes.modifier(obj) is not None
+    nd = needs_view(obj) and codim_modifiers.view_modifier(obj) is not None
     own = _seen.get(obj.session_uid)
     n = int(obj.codim.ambient_dimension)
     if nd and (own is None or own.n != n):
@@ -692,7 +693,7 @@ VIEW_RESTORED = (
 def _restore_view(obj, seen):
     """Give ``obj`` back the View modifier it lost (applied or removed) or the group its modifier
     lost, with the view ``seen`` last. Returns whether anything was done."""
-    mod = view_nodes.modifier(obj)
+    mod = codim_modifiers.view_modifier(obj)
     if mod is not None and mod.node_group is not None:
         return False
     values = dict(zip(projection.plane_names(seen.n), (float(a) for a in seen.view[0])))
@@ -787,7 +788,12 @@ def place_moved(obj):
     key = _key_view(obj)
     seen = _seen.get(obj.session_uid)
     n = int(obj.codim.ambient_dimension)
-    if key is None or obj.mode != "OBJECT" or "position" not in data.attributes or view_nodes.modifier(obj) is None:
+    if (
+        key is None
+        or obj.mode != "OBJECT"
+        or "position" not in data.attributes
+        or codim_modifiers.view_modifier(obj) is None
+    ):
         return 0
     if obj.codim.kind == "FUR":  # seen through its surface's view: its strands are the fur's own
         return 0
@@ -798,7 +804,7 @@ def place_moved(obj):
             obj.codim.note = COUNT_NOTE
         show_view(obj)
         return 0
-    angles, mode, distance = view_nodes.view_values(view_nodes.modifier(obj), n)
+    angles, mode, distance = view_nodes.view_values(codim_modifiers.view_modifier(obj), n)
     if not (np.array_equal(angles, seen.view[0]) and (mode, distance) == tuple(seen.view[1:])):
         return 0  # a turn: the depsgraph reports the data updated too, and nothing moved
     points, _ = ndstore.read_nd(data, n)
@@ -836,7 +842,7 @@ def _restore_before_update(*_args):
             obj = bpy.data.objects.get(seen.name)
             if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
                 continue
-            mod = view_nodes.modifier(obj)
+            mod = codim_modifiers.view_modifier(obj)
             if mod is None or mod.node_group is None:
                 _restore_view(obj, seen)
     except Exception as error:  # a handler must never break the interface
@@ -878,7 +884,7 @@ def keep_frames(obj):
     the bake lights. The stamp stays: ``ndstore.read_nd`` still treats edited data as no longer
     analytic. Returns whether anything was written."""
     data = obj.data
-    if view_nodes.modifier(obj) is None or obj.codim.kind == "FUR":  # fur: its strands' polylines
+    if codim_modifiers.view_modifier(obj) is None or obj.codim.kind == "FUR":  # fur: its strands' polylines
         return False
     n, k = obj.codim.ambient_dimension, view_nodes.wanted_k(obj)
     _, derivatives = ndstore.read_nd(data, n, k)
@@ -967,9 +973,9 @@ def _upgrade_on_load(*_args):
         for obj in bpy.data.objects:
             if not needs_view(obj) or obj.library is not None:
                 continue
-            if view_nodes.modifier(obj) is None:
+            if codim_modifiers.view_modifier(obj) is None:
                 attach_view(obj)
-            elif view_nodes.is_view_group(view_nodes.modifier(obj).node_group):
+            elif codim_modifiers.is_view_group(codim_modifiers.view_modifier(obj).node_group):
                 view_nodes.ensure(obj)
                 view_nodes.repair_light(obj)
             node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')

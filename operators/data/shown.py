@@ -14,16 +14,12 @@ Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 
 import numpy as np
 
-from . import materials, ndstore, subject
+from . import codim_modifiers, materials, ndstore, subject
 
 SAME_COLOUR = 0.5 / 255.0
 """Colours closer than half an 8-bit level look the same (linked duplicates may share them)."""
 PLACEHOLDER = 1.0
 """The value of every channel of the attribute Live leaves on a mesh for Solid mode until a bake."""
-
-
-def _live_modifier(obj):
-    return next((m for m in obj.modifiers if subject.is_live_modifier(m)), None)
 
 
 def _count_changed(obj, expected, drawn):
@@ -37,7 +33,7 @@ def _count_changed(obj, expected, drawn):
 def evaluated_colours(obj, depsgraph):
     """(colours (N, 4) float32, None) of what ``obj``'s live modifier shows in ``depsgraph``, N the
     data's points, or (None, the reason they cannot be kept on its data)."""
-    if obj.type not in {"MESH", "CURVES"} or _live_modifier(obj) is None:
+    if obj.type not in {"MESH", "CURVES"} or codim_modifiers.live_modifier(obj) is None:
         return None, f"'{obj.name}' is not live"
     try:
         evaluated = obj.evaluated_get(depsgraph)

@@ -16,7 +16,7 @@ strand's ``surface_uv_coordinate`` (Blender's own hair, deformed fur), else stor
 
 from dataclasses import dataclass
 
-from . import ndstore, shading_nodes, view_nodes
+from . import codim_modifiers, ndstore
 from . import objects as blender_objects
 
 SURFACE, FIBRE = "SURFACE", "FIBRE"
@@ -27,6 +27,10 @@ ANALYTIC, KEPT, DISCRETE = "ANALYTIC", "KEPT", "DISCRETE"
 polyline tangents of hair drawn as its data, which live keeps as ``ndstore.TANGENT``; the frames
 of what is drawn (vertex normals, polyline or edge tangents computed from the drawn points)."""
 
+ROOT_NONE, ROOT_STORED, ROOT_SURFACE = 0, 1, 2
+"""Where fibres find their root normals (the Shading group's "Root Normals" input): none (plain
+fibres), stored at growth (Codim fur drawn as its data), sampled on the attached surface."""
+
 
 @dataclass(frozen=True)
 class Subject:
@@ -35,7 +39,7 @@ class Subject:
     coordinates); ``n`` the dimension of that space; ``codim`` whether it has n-D data for it;
     ``fur`` whether it stores root normals (``ndstore.ROOT_NORMAL``); ``deformed`` whether what is
     drawn differs from its data; ``frames`` :data:`ANALYTIC`, :data:`KEPT` or :data:`DISCRETE`;
-    ``roots`` ``shading_nodes.ROOT_NONE``, ``ROOT_STORED`` or ``ROOT_SURFACE``."""
+    ``roots`` ``ROOT_NONE``, ``ROOT_STORED`` or ``ROOT_SURFACE``."""
 
     kind: str
     wire: bool
@@ -58,26 +62,6 @@ def is_wire(obj):
     return obj.type == "MESH" and not len(obj.data.polygons) and len(obj.data.edges) > 0
 
 
-def lost_live_modifier(modifier):
-    """Whether ``modifier`` is a live modifier whose group was deleted: a Geometry Nodes modifier
-    without a group, named "Codim Shading" (or "Codim Shading.001"... when a modifier of the user's
-    held the name)."""
-    name, base = modifier.name, ndstore.LIVE_MODIFIER
-    return (
-        modifier.type == "NODES"
-        and modifier.node_group is None
-        and (name == base or (name.startswith(base + ".") and name[len(base) + 1 :].isdigit()))
-    )
-
-
-def is_live_modifier(modifier):
-    """Whether ``modifier`` is Codim's live-shading modifier, which never changes what is drawn:
-    known by its group (``shading_nodes.is_shading_group``), whatever it is named."""
-    return modifier.type == "NODES" and (
-        shading_nodes.is_shading_group(modifier.node_group) or lost_live_modifier(modifier)
-    )
-
-
 def deforming_modifiers(obj):
     """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
     renders, except Codim's own live-shading modifier and its View modifier (which draws the n-D
@@ -85,7 +69,9 @@ def deforming_modifiers(obj):
     return [
         m
         for m in obj.modifiers
-        if (m.show_viewport or m.show_render) and not is_live_modifier(m) and not view_nodes.is_view_modifier(m)
+        if (m.show_viewport or m.show_render)
+        and not codim_modifiers.is_live_modifier(m)
+        and not codim_modifiers.is_view_modifier(m)
     ]
 
 
@@ -142,11 +128,11 @@ def subject(obj, *, deformed=None, space=None):
     else:
         frames = DISCRETE
     if obj.type != "CURVES" or (analytic and n > 3):  # n-D fur: its root normals are 3-D
-        roots = shading_nodes.ROOT_NONE
+        roots = ROOT_NONE
     elif fur and not deformed:
-        roots = shading_nodes.ROOT_STORED
+        roots = ROOT_STORED
     elif _surface(obj) is not None:
-        roots = shading_nodes.ROOT_SURFACE
+        roots = ROOT_SURFACE
     else:
-        roots = shading_nodes.ROOT_STORED if fur else shading_nodes.ROOT_NONE
+        roots = ROOT_STORED if fur else ROOT_NONE
     return Subject(kind, wire, space, n, codim, fur, deformed, frames, roots)

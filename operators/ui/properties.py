@@ -24,7 +24,8 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import ndstore, settings, view_nodes
+from ..data import codim_modifiers, ndstore
+from ..nodes import settings, view_nodes
 
 MAX_DIMENSION = 8
 """Largest ambient dimension an object can have in Blender (the engine itself has no limit)."""
@@ -39,7 +40,7 @@ MAX_PLANES = MAX_DIMENSION * (MAX_DIMENSION - 1) // 2
 
 
 def _get_rotation(self):
-    mod = view_nodes.modifier(self.id_data)
+    mod = codim_modifiers.view_modifier(self.id_data)
     angles = [0.0] * MAX_PLANES
     if mod is None:
         saved = ndstore.saved(self, "rotation", angles)
@@ -50,7 +51,7 @@ def _get_rotation(self):
 
 
 def _set_rotation(self, values):
-    mod = view_nodes.modifier(self.id_data)
+    mod = codim_modifiers.view_modifier(self.id_data)
     if mod is None:
         ndstore.save(self, "rotation", [float(a) for a in values])
         return
@@ -63,12 +64,12 @@ def _view_input(key, name, default, kind):
     object without the modifier keeps it stored as ``key``."""
 
     def get(self):
-        mod = view_nodes.modifier(self.id_data)
+        mod = codim_modifiers.view_modifier(self.id_data)
         value = ndstore.saved(self, key, default) if mod is None else view_nodes.read(mod, name, default)
         return type(default)(value)
 
     def set(self, value):
-        mod = view_nodes.modifier(self.id_data)
+        mod = codim_modifiers.view_modifier(self.id_data)
         if mod is None:
             ndstore.save(self, key, type(default)(value))
         else:
@@ -82,7 +83,7 @@ _get_eye, _set_eye = _view_input("eye_distance", view_nodes.EYE, 4.0, float)
 
 
 def _view_changed(self, context):
-    from . import ndview
+    from ..view import ndview
 
     ndview.on_view_changed(self.id_data, context)
 
@@ -118,7 +119,8 @@ live modifiers' inputs: keys, drivers and copies act on them in any Blender."""
 def _setting_changed(self, context):
     """Sync the live modifiers and ask the live re-bake; never raises into Blender (which would
     print it and go on with a half-done sync): a failure is the object's note."""
-    from . import auto_rebake, live_shading
+    from ..bake import auto_rebake
+    from ..live import live_shading
 
     try:
         live_shading.sync(self.id_data)
@@ -128,13 +130,13 @@ def _setting_changed(self, context):
 
 
 def _live_changed(self, context):
-    from . import live_shading
+    from ..live import live_shading
 
     live_shading.on_live_changed(self.id_data, context)
 
 
 def _scene_setting_changed(self, context):
-    from . import auto_rebake
+    from ..bake import auto_rebake
 
     auto_rebake.on_scene_setting_changed(self.id_data, context)
 

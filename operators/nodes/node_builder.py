@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ..codim_addon.numpy_builder import NumpyBuilder
-from . import ndstore
+from ...codim_addon.numpy_builder import NumpyBuilder
+from ..data import ndstore
 
 GROUP_TAG = ndstore.NODE_GROUP
 HASH_TAG = ndstore.NODE_HASH

@@ -11,7 +11,7 @@ the Add operators, the fur operator and scripts import and call them. What an ob
 import bpy
 import numpy as np
 
-from ..codim_addon import model
+from ...codim_addon import model
 from . import ndstore
 
 

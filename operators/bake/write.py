@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import checks, materials, ndstore
+from ..data import materials, ndstore
+from . import checks
 
 
 @dataclass

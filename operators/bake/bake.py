@@ -36,9 +36,13 @@ from dataclasses import dataclass, field
 import bpy
 from bpy.app.handlers import persistent
 
-from ..codim_addon import model, shading
-from . import bake_cache, bake_write, checks, gather, handlers, materials, ndstore, ndview, quality, scene_data, subject
-from . import objects as blender_objects
+from ...codim_addon import model, shading
+from ..data import handlers, materials, ndstore, quality, scene_data, subject
+from ..data import objects as blender_objects
+from ..view import ndview
+from . import cache as bake_cache
+from . import checks, gather
+from . import write as bake_write
 
 BakeError = gather.BakeError
 bakeable = gather.bakeable

@@ -8,7 +8,7 @@ coat). Surfaces and curves are recognised by the ``codim_sampling`` tag the Add 
 or hand-made meshes) get no note. Reads only counts and settings; no per-element work.
 """
 
-from ..codim_addon import presets
+from ...codim_addon import presets
 from . import ndstore
 
 _SURFACE_RISK = "shading may show facets"

@@ -30,22 +30,10 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..codim_addon import frames
-from . import (
-    handlers,
-    materials,
-    modifier_inputs,
-    ndstore,
-    ndview,
-    node_builder,
-    objects,
-    scene_data,
-    settings,
-    shading_nodes,
-    shown,
-    subject,
-    view_nodes,
-)
+from ...codim_addon import frames
+from ..data import codim_modifiers, handlers, materials, modifier_inputs, ndstore, objects, scene_data, shown, subject
+from ..nodes import node_builder, settings, shading_nodes, view_nodes
+from ..view import ndview
 
 MODIFIER = ndstore.LIVE_MODIFIER
 """The name of the live-shading modifier (a contract: scripts look for it)."""
@@ -72,33 +60,14 @@ def why_not_live(obj):
     return None
 
 
-def modifier(obj):
-    """The object's live-shading modifier, or None: the Geometry Nodes modifier whose group is a
-    Codim shading group, whatever the modifier is named (a modifier of the user's named "Codim
-    Shading" is not it); or, its group deleted, the one ``subject.lost_live_modifier`` recognises."""
-    lost = None
-    for mod in obj.modifiers:
-        if mod.type != "NODES":
-            continue
-        if shading_nodes.is_shading_group(mod.node_group):
-            return mod
-        if lost is None and subject.lost_live_modifier(mod):
-            lost = mod
-    return lost
-
-
-def is_live(obj):
-    return obj is not None and obj.type in {"MESH", "CURVES"} and modifier(obj) is not None
-
-
 def is_last(obj):
     """Whether the live modifier is the last one of the stack (what it shades is what is drawn)."""
-    mod = modifier(obj)
+    mod = codim_modifiers.live_modifier(obj)
     return mod is None or obj.modifiers[-1] == mod
 
 
 def move_last(obj):
-    mod = modifier(obj)
+    mod = codim_modifiers.live_modifier(obj)
     if mod is not None and not is_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
@@ -122,7 +91,7 @@ def keep_order(obj):
         return False
     moved = not is_last(obj)
     move_last(obj)
-    view = view_nodes.modifier(obj)
+    view = codim_modifiers.view_modifier(obj)
     if view is not None and obj.modifiers[0] != view:
         obj.modifiers.move(list(obj.modifiers).index(view), 0)
         moved = True
@@ -283,7 +252,7 @@ def group(scene):
 def sync(obj, scene=None):
     """Bring ``obj``'s live modifier up to date with its settings (and its frames), or take it off
     when the object can no longer be live. Returns the modifier or None."""
-    mod = modifier(obj)
+    mod = codim_modifiers.live_modifier(obj)
     if mod is None:
         return None
     reason = why_not_live(obj)
@@ -298,7 +267,7 @@ def sync(obj, scene=None):
         return mod
     if scene is not None:
         _rebind(obj, mod, scene)
-        if view_nodes.modifier(obj) is not None:
+        if codim_modifiers.view_modifier(obj) is not None:
             view_nodes.ensure_light(scene)  # its n-D light drivers read the scene's
             view_nodes.repair_light(obj)  # appended from a file saved before they did
     changed = settings.drive(obj, mod, 2 if obj.type == "MESH" else 1, 3)
@@ -311,13 +280,13 @@ def sync(obj, scene=None):
 def _sync_view(obj):
     """The View modifier's n-space light: on while ``obj`` is live and lit in n-space, with its
     material and p(k, n) of n-space. Returns whether an input changed."""
-    view = view_nodes.modifier(obj)
-    if view is None and modifier(obj) is not None and ndview.lit_in_own_space(obj):
+    view = codim_modifiers.view_modifier(obj)
+    if view is None and codim_modifiers.live_modifier(obj) is not None and ndview.lit_in_own_space(obj):
         view = ndview.attach_view(obj)
     if view is None or view.node_group is None:
         return False
     changed = settings.drive(obj, view, view_nodes.wanted_k(obj), obj.codim.ambient_dimension)
-    lit = obj.codim.space == "AMBIENT" and modifier(obj) is not None
+    lit = obj.codim.space == "AMBIENT" and codim_modifiers.live_modifier(obj) is not None
     return _set_inputs(view, {view_nodes.LIT: lit}) or changed
 
 
@@ -333,7 +302,7 @@ def enable(obj, scene):
         _keep_rest(obj.data)
     elif _strands(obj):
         keep_strand_tangents(obj)
-    mod = modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
+    mod = codim_modifiers.live_modifier(obj) or obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = group(scene)
     move_last(obj)
     _remember_stack(obj)
@@ -350,7 +319,7 @@ def enable(obj, scene):
 def disable(obj):
     """Take the live modifier off ``obj`` (and the View modifier's n-space light), and the tangents
     kept for it (so re-projections stop writing them); nothing of the user's changes."""
-    mod = modifier(obj)
+    mod = codim_modifiers.live_modifier(obj)
     if mod is not None:
         settings.undrive(obj, mod)
         obj.modifiers.remove(mod)
@@ -414,7 +383,7 @@ def _keep_shown(obj, scene):
     all-white attribute left for Solid mode goes and the note says why. Returns False, writing
     nothing, when a linked duplicate not shaded live would show these colours and shows others
     (:func:`_twin_refusal`): Live then stays on."""
-    if not is_live(obj):
+    if not codim_modifiers.is_live(obj):
         return True
     if scene is None or obj.name not in scene.objects:
         scene = next(iter(obj.users_scene), None)
@@ -456,7 +425,7 @@ def _twin_refusal(obj, rgba):
         return None
     differ = []
     for other in bpy.data.objects:
-        if other is obj or other.data != data or is_live(other):
+        if other is obj or other.data != data or codim_modifiers.is_live(other):
             continue
         scene = next(iter(other.users_scene), None)
         theirs = None if scene is None else shown.drawn_colours(other, scene_data.depsgraph(scene))
@@ -527,7 +496,7 @@ APPLIED_NOTE = (
 def _scene_of(mod):
     """The scene whose lamps ``mod``'s group is built for, or None."""
     tree = mod.node_group
-    return bpy.data.scenes.get(tree.get(shading_nodes.SCENE_TAG, "")) if tree is not None else None
+    return bpy.data.scenes.get(tree.get(ndstore.LIVE_SCENE, "")) if tree is not None else None
 
 
 APPENDED_NOTE = (
@@ -595,7 +564,7 @@ def _rebind(obj, mod, scene):
         return False
     stale = mod.node_group
     if scenes is None:
-        stale[shading_nodes.SCENE_TAG] = ""  # no scene's: never found as one's again
+        stale[ndstore.LIVE_SCENE] = ""  # no scene's: never found as one's again
         brought = sorted(lamp.name for lamp in _group_lamps(stale) if _in_scene(lamp, scene))
         if brought:  # Append put the lamps its group held into this scene, where they light everything
             names = ", ".join(f"'{name}'" for name in brought)
@@ -612,7 +581,7 @@ def problems(obj, scene):
     lights it): an object in several scenes, or linked from a library, is lit live by one scene's
     lamps (named) in all of them; lamps of collection instances light the bake, not Live; a term
     that needs a view, without a camera (the bake refuses it)."""
-    mod = modifier(obj) if obj is not None else None
+    mod = codim_modifiers.live_modifier(obj) if obj is not None else None
     if mod is None:
         return []
     found = []
@@ -621,7 +590,7 @@ def problems(obj, scene):
     if obj.codim.space == "PROJECTED":
         if lamps_of is None:
             where = f" of '{obj.library.filepath}'" if obj.library is not None else ""
-            tagged = mod.node_group.get(shading_nodes.SCENE_TAG, "") or "another file"
+            tagged = mod.node_group.get(ndstore.LIVE_SCENE, "") or "another file"
             found.append(
                 f"Live lights it with the lamps of scene '{tagged}'{where}, not of '{scene.name}': "
                 "bake it here, or make it local (Object > Relations > Make Local)"
@@ -654,7 +623,7 @@ def problems(obj, scene):
 
 
 def live_objects(scene):
-    return [obj for obj in scene.objects if is_live(obj)]
+    return [obj for obj in scene.objects if codim_modifiers.is_live(obj)]
 
 
 _failed = set()
@@ -725,7 +694,7 @@ def _on_depsgraph_update(scene, depsgraph):
         for obj in objects:  # e.g. a modifier added before the live one: re-check inputs
             if obj.type not in {"MESH", "CURVES"} or obj.library:
                 continue  # linked objects cannot be changed here
-            if is_live(obj):
+            if codim_modifiers.is_live(obj):
                 keep_order(obj)
                 if _strands(obj) and not view_nodes.draws_fibre_tangents(obj):
                     _check_strand_tangents(obj, obj.data in changed)
@@ -768,7 +737,7 @@ def _keep_rest_of_older_file(obj):
     they were computed from; hair's tangents are computed again with theirs."""
     attributes = obj.data.attributes
     if obj.library is None and ndstore.REST not in attributes and ndstore.TANGENT.format(0) in attributes:
-        if _analytic(obj) and view_nodes.modifier(obj) is None:
+        if _analytic(obj) and codim_modifiers.view_modifier(obj) is None:
             _keep_rest(obj.data)
         elif _strands(obj) and not view_nodes.draws_fibre_tangents(obj) and obj.mode == "OBJECT":
             keep_strand_tangents(obj)
@@ -784,7 +753,7 @@ class CODIM_OT_live_move_last(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         obj = getattr(context, "active_object", None)
-        return is_live(obj) and not is_last(obj)
+        return codim_modifiers.is_live(obj) and not is_last(obj)
 
     def execute(self, context):
         move_last(context.active_object)

@@ -21,8 +21,9 @@ import contextlib
 import bpy
 import numpy as np
 
-from ..codim_addon import transforms
-from . import live_shading, ndview, shown
+from ...codim_addon import transforms
+from ..data import codim_modifiers, shown
+from ..view import ndview
 
 SAME_COLOUR = shown.SAME_COLOUR
 """Linked duplicates may share one bake when their colours differ by less than half an 8-bit level."""
@@ -75,7 +76,7 @@ def edges(mesh):
 
 def shaded_live(obj):
     """Whether ``obj`` is shaded by its live modifier (it never shows a baked attribute)."""
-    return live_shading.is_live(obj)
+    return codim_modifiers.is_live(obj)
 
 
 def sharers(obj, scene):

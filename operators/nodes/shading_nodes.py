@@ -33,8 +33,9 @@ version builds, so a layout change rebuilds saved groups with no hand-kept numbe
 
 import bpy
 
-from ..codim_addon import equations, frames
-from . import modifier_inputs, ndstore, node_builder
+from ...codim_addon import equations, frames
+from ..data import modifier_inputs, ndstore, subject
+from . import node_builder
 from .node_builder import Driven
 
 GROUP_NAME = "Codim Shading"
@@ -42,8 +43,6 @@ SUM_NAME = "Codim Sum"
 SCENE_TAG = ndstore.LIVE_SCENE
 SIGNATURE_TAG = ndstore.LIVE_SIGNATURE  # see :func:`signature`
 
-ROOT_NONE, ROOT_STORED, ROOT_SURFACE = 0, 1, 2
-"""Values of the "Root Normals" input: plain fibres, Codim fur (stored), sampled on the surface."""
 
 INPUTS = (
     # (name, kind, default, description)
@@ -280,9 +279,9 @@ def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
         # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
         size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
         attached = b.greater(b.output(size, "Point Count"), 0.0)
-        stored = b.equal(g["Root Normals"], float(ROOT_STORED))
+        stored = b.equal(g["Root Normals"], float(subject.ROOT_STORED))
         moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
-        on_surface = b.logical_or(b.equal(g["Root Normals"], float(ROOT_SURFACE)), moved)
+        on_surface = b.logical_or(b.equal(g["Root Normals"], float(subject.ROOT_SURFACE)), moved)
         normal = b.name(b.select(on_surface, stored_normal, sampled_normal), "n")
         return normal, b.name(b.select(on_surface, stored_depth, sampled_depth), "h")
 
@@ -375,7 +374,7 @@ def _sum(scene, lamps):
             centre=centre,
             self_shadowing=g["Self-Shadowing"],
         )
-        stored_roots = b.logical_and(fibre, b.equal(g["Root Normals"], float(ROOT_STORED)))
+        stored_roots = b.logical_and(fibre, b.equal(g["Root Normals"], float(subject.ROOT_STORED)))
         drawn = b.logical_not(b.logical_and(as_data, b.logical_or(kept, stored_roots)))
         return {"Colour": colour, "Drawn Frames": drawn}
 
@@ -445,12 +444,6 @@ def _build(scene, lamps):
     tree[SCENE_TAG] = scene.name
     tree[SIGNATURE_TAG] = signature(scene, lamps)
     return tree
-
-
-def is_shading_group(tree):
-    """Whether ``tree`` is a Codim shading group (known by its tag, :data:`SCENE_TAG`, whatever it
-    is named)."""
-    return tree is not None and tree.bl_idname == "GeometryNodeTree" and SCENE_TAG in tree
 
 
 def find_group(scene):

@@ -23,7 +23,7 @@ import json
 import bpy
 from bpy.app.handlers import persistent
 
-from . import handlers, live_shading, ndstore
+from ..data import codim_modifiers, handlers, ndstore
 from .bake import codim_objects
 
 KEY = "codim_needs"
@@ -85,7 +85,7 @@ def needs(scene):
     movers.sort(key=lambda o: (o.type != "LIGHT", o.name))
     found = {}
     for obj in codim_objects(scene):
-        if live_shading.is_live(obj):
+        if codim_modifiers.is_live(obj):
             found[obj.name] = None
         elif ndstore.SHADING not in obj.data.attributes:
             found[obj.name] = {

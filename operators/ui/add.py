@@ -17,8 +17,10 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
-from ..codim_addon import geometry, presets
-from . import live_shading, ndstore, ndview, objects
+from ...codim_addon import geometry, presets
+from ..data import ndstore, objects
+from ..live import live_shading
+from ..view import ndview
 from .properties import MAX_DIMENSION, CODIM_PG_object
 
 

@@ -25,7 +25,8 @@ import contextlib
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake, handlers, live_shading, ndstore, plain_render
+from ..data import codim_modifiers, handlers, ndstore
+from . import bake, plain_render
 
 INTERVAL = 0.1
 """Seconds between two live re-bake batches (the throttle)."""
@@ -52,7 +53,7 @@ _suspended = 0
 def looked_after(obj):
     """Whether the live re-bake looks after ``obj``: one ``codim.bake_all`` bakes (a bakeable Codim
     object, or one baked before), and not shaded live (its modifier follows the scene by itself)."""
-    if obj is None or obj.type not in {"MESH", "CURVES"} or live_shading.is_live(obj):
+    if obj is None or obj.type not in {"MESH", "CURVES"} or codim_modifiers.is_live(obj):
         return False
     try:
         return bake.in_bake_all(obj)
@@ -63,7 +64,7 @@ def looked_after(obj):
 def codim_objects(scene):
     """The objects of ``scene`` the live re-bake looks after: those ``codim.bake_all`` bakes, less
     those shaded live."""
-    return [obj for obj in bake.codim_objects(scene) if not live_shading.is_live(obj)]
+    return [obj for obj in bake.codim_objects(scene) if not codim_modifiers.is_live(obj)]
 
 
 def _with_fur(objects, scene):

@@ -29,10 +29,14 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ..codim_addon import frames, projection, shading, transforms
-from ..codim_addon import fur as engine_fur
-from . import bake_cache, checks, ndstore, ndview, scene_data, shading_nodes, subject, view_nodes
-from . import objects as blender_objects
+from ...codim_addon import frames, projection, shading, transforms
+from ...codim_addon import fur as engine_fur
+from ..data import codim_modifiers, ndstore, scene_data, subject
+from ..data import objects as blender_objects
+from ..nodes import view_nodes
+from ..view import ndview
+from . import cache as bake_cache
+from . import checks
 
 
 class BakeError(ValueError):
@@ -85,7 +89,7 @@ def _drawn_normals(obj, depsgraph=None, linear=None):
 
 
 def _object_normals(obj, depsgraph):
-    if ndview.needs_view(obj) and view_nodes.modifier(obj) is not None:
+    if ndview.needs_view(obj) and codim_modifiers.view_modifier(obj) is not None:
         try:
             scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
             mesh = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
@@ -198,7 +202,7 @@ def drawn(obj, scene, depsgraph):
 def _as_viewed(obj, drawn, local):
     """Whether ``drawn`` is what the View modifier draws of ``obj`` (``local``, Codim's float64
     projection of it) up to its float32 arithmetic: no other modifier moved a point."""
-    if view_nodes.modifier(obj) is None or not np.isfinite(drawn).all():
+    if codim_modifiers.view_modifier(obj) is None or not np.isfinite(drawn).all():
         return False
     scale = max(float(np.abs(local).max(initial=0.0)), 1e-30)
     return float(np.abs(drawn - local).max(initial=0.0)) <= ndview.VIEW_PRECISION * scale
@@ -233,9 +237,9 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         offsets = _curve_offsets(source)
         cyclic = _cyclic(obj, source)
         inputs += [offsets, cyclic]
-        if lit.roots == shading_nodes.ROOT_STORED:
+        if lit.roots == subject.ROOT_STORED:
             inputs += list(_read_fur(obj))
-        elif lit.roots == shading_nodes.ROOT_SURFACE:
+        elif lit.roots == subject.ROOT_SURFACE:
             inputs += list(_surface_inputs(obj, source, depsgraph))
     key = (obj.name_full, obj.type, space, drawn is not None)
     geometry = bake_cache.cached(key, inputs)
@@ -252,13 +256,13 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         tangent, _ = frames.polyline_tangents(points, counts, cyclic)
         fur = None
         off_surface = 0
-        if lit.roots == shading_nodes.ROOT_STORED:
+        if lit.roots == subject.ROOT_STORED:
             normal, depth = inputs[-2:]
             _finite(obj, normal, "root normals")
             if depth is not None:
                 _finite(obj, depth, "coat depths")
             fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
-        elif lit.roots == shading_nodes.ROOT_SURFACE:
+        elif lit.roots == subject.ROOT_SURFACE:
             fur, off_surface = _sampled_roots(obj, points, counts, linear, *inputs[-4:])
         geometry = Geometry(points, tangent, False, 1, 3, fur=fur, off_surface=off_surface)
     bake_cache.keep(key, inputs, geometry)

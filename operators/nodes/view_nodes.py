@@ -29,12 +29,12 @@ import contextlib
 import bpy
 import numpy as np
 
-from ..codim_addon import equations, nd_equations
-from ..codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
-from . import modifier_inputs, ndstore, node_builder, settings, shading_nodes
+from ...codim_addon import equations, nd_equations
+from ...codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
+from ..data import codim_modifiers, modifier_inputs, ndstore
+from . import node_builder, settings, shading_nodes
 
 MODIFIER = ndstore.VIEW_MODIFIER
-GROUP_PREFIX = "Codim View"
 DEFAULT_LIGHT = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
 """``Scene.codim.light_direction``'s default: the light of the paper's Illustration 1."""
 
@@ -87,7 +87,7 @@ def _kind_name(k):
 
 
 def group_name(n, k):
-    return f"{GROUP_PREFIX} {n}D {_kind_name(k)}"
+    return f"{codim_modifiers.VIEW_GROUP_PREFIX} {n}D {_kind_name(k)}"
 
 
 def _read(b, n, k):
@@ -259,24 +259,6 @@ def view_group(n, k):
     return node_builder.build_group(description(n, k), {})
 
 
-def is_view_group(tree):
-    return tree is not None and str(tree.get(node_builder.GROUP_TAG, "")).startswith(GROUP_PREFIX)
-
-
-def is_view_modifier(mod):
-    """Whether ``mod`` is a Codim View modifier (known by its group; or named so, its group lost)."""
-    if mod.type != "NODES":
-        return False
-    if is_view_group(mod.node_group):
-        return True
-    return mod.node_group is None and (mod.name == MODIFIER or mod.name.startswith(MODIFIER + "."))
-
-
-def modifier(obj):
-    """``obj``'s Codim View modifier, or None."""
-    return next((m for m in getattr(obj, "modifiers", ()) if is_view_modifier(m)), None)
-
-
 _identifiers = {}
 """(group pointer, content hash) -> its inputs' identifiers: a View group never changes once built."""
 
@@ -314,7 +296,7 @@ def write(mod, name, value):
 
 def path(obj, name):
     """The animation path (from the object) of the View modifier's input ``name``, or None."""
-    mod = modifier(obj)
+    mod = codim_modifiers.view_modifier(obj)
     identifier = identifiers(mod).get(name) if mod is not None else None
     return None if identifier is None else modifier_inputs.path(mod, identifier)
 
@@ -341,7 +323,7 @@ def _group_kind(obj):
 def draws_fibre_tangents(obj):
     """Whether ``obj``'s View modifier draws its strands' polyline tangents and root normals
     (the fur group), so nothing needs to keep them in its data."""
-    mod = modifier(obj)
+    mod = codim_modifiers.view_modifier(obj)
     tree = mod.node_group if mod is not None else None
     tag = str(tree.get(node_builder.GROUP_TAG, "")) if tree is not None else ""
     return tag.endswith((f" {_kind_name(FUR)}", f" {_kind_name(STRANDS)}"))
@@ -352,7 +334,7 @@ def ensure(obj, values=None):
     the stack, with its group for its n and k; ``values`` (name -> value) for a new one. Returns it."""
     n = int(obj.codim.ambient_dimension)
     tree = view_group(n, _group_kind(obj))
-    mod = modifier(obj)
+    mod = codim_modifiers.view_modifier(obj)
     new = mod is None
     if new:
         mod = obj.modifiers.new(MODIFIER, "NODES")
@@ -507,7 +489,11 @@ def _target(owner, fcurve):
 def _beyond_planes(owner, fcurve):
     """Whether ``fcurve`` keys an angle of ``codim.rotation`` past the planes of the object's View
     (which has n (n - 1) / 2 of ``Object.codim.rotation``'s 28): it never moves anything."""
-    if fcurve.data_path != "codim.rotation" or isinstance(owner, bpy.types.Scene) or modifier(owner) is None:
+    if (
+        fcurve.data_path != "codim.rotation"
+        or isinstance(owner, bpy.types.Scene)
+        or codim_modifiers.view_modifier(owner) is None
+    ):
         return False
     return fcurve.array_index >= len(planes(int(owner.codim.ambient_dimension)))
 

@@ -32,8 +32,8 @@ direction toward the camera (its +Z axis).
 import bpy
 import numpy as np
 
-from ..codim_addon import equations, shading
-from ..codim_addon.numpy_builder import NumpyBuilder
+from ...codim_addon import equations, shading
+from ...codim_addon.numpy_builder import NumpyBuilder
 
 DEFAULT_LIGHT = "no lamps in the scene: lit by a default white light from the upper left"
 """The note given when the default light is used."""

@@ -41,9 +41,10 @@ import time
 
 import bpy
 
-from . import auto_rebake as live
-from . import bake, live_shading, ndstore, plain_render, scene_data, shown
-from . import objects as blender_objects
+from ..bake import auto_rebake as live
+from ..bake import bake, plain_render
+from ..data import codim_modifiers, ndstore, scene_data, shown
+from ..data import objects as blender_objects
 
 PROG = "blender -c codim"
 
@@ -327,7 +328,7 @@ def _bake_all(objects, scene, prefix=""):
         for index, obj in enumerate(objects, 1):
             started = time.perf_counter()
             what = ""
-            if live_shading.is_live(obj):
+            if codim_modifiers.is_live(obj):
                 points, reason = shown.keep(obj, scene_data.depsgraph(scene))
                 if reason is not None:
                     _say(f"{prefix}{obj.name} [{index}/{len(objects)}] is live and left as it is: {reason}")
@@ -425,7 +426,7 @@ def _cmd_render(args):
         if hasattr(scene, "eevee"):
             scene.eevee.taa_render_samples = args.samples
     objects = codim_objects(scene)
-    baked = [obj for obj in objects if not live_shading.is_live(obj)]  # live ones shade themselves
+    baked = [obj for obj in objects if not codim_modifiers.is_live(obj)]  # live ones shade themselves
     live_count = len(objects) - len(baked)
     _say(
         f"rendering frames {frames_text(frames)} of {os.path.basename(path)} ({len(objects)} Codim object(s)"
@@ -467,7 +468,7 @@ def info(path, scene):
     for obj in codim_objects(scene):
         settings = obj.codim
         k, n = blender_objects.dimensions(obj)
-        if live_shading.is_live(obj):
+        if codim_modifiers.is_live(obj):
             state = "live"
         else:
             state = "baked" if ndstore.SHADING in obj.data.attributes else "not baked"

@@ -11,8 +11,9 @@ frame (``Object.codim`` reads and writes them, :func:`accessors`). Keys made on
 ``codim.<setting>`` (scripts) are moved onto the custom properties (``view_nodes.migrate_animation``).
 """
 
-from ..codim_addon import model
-from . import modifier_inputs, ndstore, node_builder
+from ...codim_addon import model
+from ..data import modifier_inputs, ndstore
+from . import node_builder
 
 COMPENSATIONS = ("NONE", "AUTO", "CUSTOM")
 """Compensation as the custom property keeps it: its index here (an enum keys as an integer)."""
