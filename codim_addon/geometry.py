@@ -1,30 +1,31 @@
 """Parametric generators for the manifolds of the paper's figures (MODEL.md, "Geometry of the paper's
 figures"): the Clifford torus in R^4, the ordinary torus in R^3, curves wound on either torus
 (w = A u), the satin-ball sphere with its meridian fibre field (Illustration 2), the bumpy torus
-(Illustration 3) and general formula-defined k-manifolds in n-space. Every generator returns a
-:class:`Sampled`: positions, ANALYTIC derivatives with respect to the parameters (not normalised;
-their rows span the tangent space T that ``model.diffuse``/``model.specular`` need after
-orthonormalisation), parameter values and, for surfaces, Blender-style polygon topology
-(``loops`` = vertex index per face corner, ``loop_totals`` = corners per face, 3 or 4, faces stored
-consecutively) with per-corner UVs in [0, 1] (the corner at a periodic seam gets 1, not 0), or for
-curves the points per strand (``counts``). Closed surfaces never duplicate seam vertices and every
-edge is shared by exactly two faces; faces are wound so that du x dv (the outward normal for the
-surfaces in R^3) follows the right-hand rule on the corner order. The underlying maps
-(``*_map`` functions returning points and derivatives at arbitrary parameter arrays) are public so
-that callers and tests can evaluate them anywhere.
+(Illustration 3), and the vertex normals of a surface in R^3; general formula-defined k-manifolds
+in n-space are :mod:`formula_manifolds`' :func:`parametric`, re-exported here. Every generator
+returns a :class:`sampled.Sampled` (also re-exported): positions, ANALYTIC derivatives with respect
+to the parameters (not normalised; their rows span the tangent space T that
+``model.diffuse``/``model.specular`` need after orthonormalisation), parameter values and, for
+surfaces, Blender-style polygon topology (``loops`` = vertex index per face corner, ``loop_totals``
+= corners per face, 3 or 4, faces stored consecutively) with per-corner UVs in [0, 1] (the corner at
+a periodic seam gets 1, not 0), or for curves the points per strand (``counts``). Closed surfaces
+never duplicate seam vertices and every edge is shared by exactly two faces; faces are wound so that
+du x dv (the outward normal for the surfaces in R^3) follows the right-hand rule on the corner
+order. The underlying maps (``*_map`` functions returning points and derivatives at arbitrary
+parameter arrays) are public so that callers and tests can evaluate them anywhere.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 from numbers import Integral, Real
 
 import numpy as np
 
 from .arrays import integer, real_number
-from .formula import compile_formula
+from .formula_manifolds import parametric
 from .frames import triangulate_polygons
+from .sampled import TWO_PI, Sampled, grid, grid_surface
 
 __all__ = [
     "Sampled",
@@ -45,109 +46,6 @@ __all__ = [
     "torus_curve_map",
     "winding_fraction",
 ]
-
-TWO_PI = 2.0 * np.pi
-
-
-@dataclass
-class Sampled:
-    """A sampled k-manifold in n-space (MODEL.md, "Notation and convention").
-
-    points      (N, n) float64   positions
-    derivatives (N, k, n) float64 d points / d params, analytic, not normalised
-    params      (N, k) float64   parameter values (u[, v])
-    loops       (L,) int32 or None       k=2: vertex index of every face corner, faces consecutive
-    loop_totals (F,) int32 or None       k=2: corners per face (3 or 4)
-    uv          (L, 2) float32 or None   k=2: per-corner UVs in [0, 1], seams get u (or v) = 1
-    counts      (S,) int32 or None       k=1: points per strand, strands concatenated in points
-    cyclic      bool                     k=1: strands are closed (end point not duplicated)
-    poles       (N,) bool or None        parametric singularities (derivatives degenerate there)
-    """
-
-    points: np.ndarray
-    derivatives: np.ndarray
-    params: np.ndarray
-    loops: np.ndarray | None = None
-    loop_totals: np.ndarray | None = None
-    uv: np.ndarray | None = None
-    counts: np.ndarray | None = None
-    cyclic: bool = False
-    poles: np.ndarray | None = None
-
-    def __post_init__(self):
-        N, n = self.points.shape
-        if self.derivatives.shape[0] != N or self.derivatives.shape[2] != n:
-            raise ValueError(f"derivatives shape {self.derivatives.shape} does not match points {self.points.shape}")
-        k = self.derivatives.shape[1]
-        if self.params.shape != (N, k):
-            raise ValueError(f"params shape {self.params.shape} is not ({N}, {k})")
-        if self.loops is not None:
-            if self.loop_totals is None or int(self.loop_totals.sum()) != len(self.loops):
-                raise ValueError("loop_totals do not add up to the number of loops")
-            if self.uv is not None and self.uv.shape != (len(self.loops), 2):
-                raise ValueError(f"uv shape {self.uv.shape} is not ({len(self.loops)}, 2)")
-        if self.counts is not None and int(self.counts.sum()) != N:
-            raise ValueError(f"counts add up to {int(self.counts.sum())}, not {N} points")
-        if self.poles is not None and self.poles.shape != (N,):
-            raise ValueError(f"poles shape {self.poles.shape} is not ({N},)")
-
-    @property
-    def k(self) -> int:
-        """Manifold dimension (number of parameters)."""
-        return self.derivatives.shape[1]
-
-    @property
-    def n(self) -> int:
-        """Ambient dimension."""
-        return self.points.shape[1]
-
-    @property
-    def loop_starts(self) -> np.ndarray | None:
-        """First loop index of every face (Blender's ``polygons.loop_start``)."""
-        if self.loop_totals is None:
-            return None
-        starts = np.zeros(len(self.loop_totals), dtype=np.int32)
-        np.cumsum(self.loop_totals[:-1], out=starts[1:])
-        return starts
-
-
-# ------------------------------------------------------------------------------------------------
-# validation helpers
-
-
-def _grid(u, v):
-    uu, vv = np.meshgrid(np.asarray(u, np.float64), np.asarray(v, np.float64), indexing="ij")
-    return uu.ravel(), vv.ravel()
-
-
-def _grid_topology(nu, nv, closed_u, closed_v):
-    """Quads of an nu x nv vertex grid (vertex index i * nv + j; MODEL.md, "Geometry"). A closed
-    direction wraps (nu quads), an open one has nu - 1. Corner order (i,j), (i+1,j), (i+1,j+1),
-    (i,j+1): counter-clockwise in the (u, v) plane, so du x dv is the face normal. UVs use the
-    unwrapped corner index, so the corner at a seam gets 1."""
-    cu = nu if closed_u else nu - 1
-    cv = nv if closed_v else nv - 1
-    ii, jj = np.meshgrid(np.arange(cu), np.arange(cv), indexing="ij")
-    ii, jj = ii.ravel(), jj.ravel()
-    ci = np.stack([ii, ii + 1, ii + 1, ii], axis=1)  # unwrapped corner indices
-    cj = np.stack([jj, jj, jj + 1, jj + 1], axis=1)
-    loops = ((ci % nu) * nv + (cj % nv)).astype(np.int32).ravel()
-    uv = np.stack([ci.ravel() / cu, cj.ravel() / cv], axis=1).astype(np.float32)
-    totals = np.full(cu * cv, 4, dtype=np.int32)
-    return loops, totals, uv
-
-
-def _surface(points, derivatives, uu, vv, nu, nv, closed_u=True, closed_v=True, poles=None):
-    loops, totals, uv = _grid_topology(nu, nv, closed_u, closed_v)
-    return Sampled(
-        points=points,
-        derivatives=derivatives,
-        params=np.stack([uu, vv], axis=1),
-        loops=loops,
-        loop_totals=totals,
-        uv=uv,
-        poles=poles,
-    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -174,9 +72,9 @@ def clifford_torus(*, r1=1.0, r2=1.0, nu=64, nv=64) -> Sampled:
     It lies on the 3-sphere of radius sqrt(r1^2 + r2^2)."""
     r1, r2 = real_number(r1, "r1", lo=0.0, lo_open=True), real_number(r2, "r2", lo=0.0, lo_open=True)
     nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
-    uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
+    uu, vv = grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = clifford_torus_map(uu, vv, r1, r2)
-    return _surface(points, derivs, uu, vv, nu, nv)
+    return grid_surface(points, derivs, uu, vv, nu, nv)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -232,9 +130,9 @@ def torus3(*, R=1.5, r=0.75, nu=64, nv=32) -> Sampled:
     is the face normal (MODEL.md, "Geometry"). Defaults are the paper's radii 1.5 and 0.75."""
     R, r = _check_torus_radii(R, r)
     nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
-    uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
+    uu, vv = grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = torus3_map(uu, vv, R, r)
-    return _surface(points, derivs, uu, vv, nu, nv)
+    return grid_surface(points, derivs, uu, vv, nu, nv)
 
 
 def bumpy_torus(*, R=1.5, r=0.75, bumps=(8, 4), amplitude=0.1, nu=128, nv=64) -> Sampled:
@@ -246,9 +144,9 @@ def bumpy_torus(*, R=1.5, r=0.75, bumps=(8, 4), amplitude=0.1, nu=128, nv=64) ->
     amplitude = real_number(amplitude, "amplitude", lo=-1.0, lo_open=True, hi=1.0, hi_open=True)
     R, r = _check_torus_radii(R, r, amplitude)
     nu, nv = integer(nu, "nu", 3), integer(nv, "nv", 3)
-    uu, vv = _grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
+    uu, vv = grid(np.arange(nu) * (TWO_PI / nu), np.arange(nv) * (TWO_PI / nv))
     points, derivs = bumpy_torus_map(uu, vv, R, r, tuple(int(b) for b in bumps), float(amplitude))
-    return _surface(points, derivs, uu, vv, nu, nv)
+    return grid_surface(points, derivs, uu, vv, nu, nv)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -347,7 +245,7 @@ def satin_sphere(*, radius=1.0, nu=64, nv=32) -> Sampled:
     lon = np.arange(nu) * (TWO_PI / nu)
     lat = -0.5 * np.pi + np.pi * np.arange(1, nv) / nv
     # ring vertices ordered ring-major: index 1 + ring * nu + i
-    vv, uu = _grid(lat, lon)
+    vv, uu = grid(lat, lon)
     uu_all = np.concatenate([[0.0], uu, [0.0]])
     vv_all = np.concatenate([[-0.5 * np.pi], vv, [0.5 * np.pi]])
     points, derivs = sphere_map(uu_all, vv_all, radius)
@@ -432,7 +330,7 @@ def satin_fibres(*, radius=1.0, meridians=64, samples=33, pole_gap=0.0) -> Sampl
     pole_gap = real_number(pole_gap, "pole_gap", lo=0.0, hi=0.5 * np.pi, hi_open=True)
     lon = np.arange(meridians) * (TWO_PI / meridians)
     lat = np.linspace(-0.5 * np.pi + pole_gap, 0.5 * np.pi - pole_gap, samples)
-    uu, vv = _grid(lon, lat)
+    uu, vv = grid(lon, lat)
     points, derivs = sphere_map(uu, vv, radius)
     poles = np.abs(np.cos(vv)) <= 1e-12
     return Sampled(
@@ -479,107 +377,3 @@ def surface_normals(sampled: Sampled, *, tol=1e-12):
         fb = np.where(fb_norm > 0, fb / np.where(fb_norm > 0, fb_norm, 1.0), np.array([0.0, 0.0, 1.0]))
         normals[degenerate] = fb
     return normals, degenerate
-
-
-# ------------------------------------------------------------------------------------------------
-# general formula manifolds
-
-
-def parametric(formulas, *, k=None, ranges=None, resolution=64, closed=None) -> Sampled:
-    """A k-manifold (k = 1 or 2) in n-space, n = len(formulas), 2 <= n <= 8, k < n, from coordinate
-    formula strings in u (and v for k = 2) compiled by :mod:`formula` (MODEL.md, "Geometry").
-    Derivatives are exact, by forward-mode automatic differentiation in the formula evaluator.
-    ranges: k pairs (lo, hi), default (0, 2 pi); resolution: int or k ints (samples per
-    parameter); closed: k bools, default False. A closed parameter is sampled without its end
-    point and its topology wraps; the formulas must then agree at lo and hi (checked).
-    k defaults to 2 when any formula uses v, else 1."""
-    if isinstance(formulas, str) or not hasattr(formulas, "__len__"):
-        raise ValueError("formulas must be a sequence of formula strings, one per coordinate")
-    n = len(formulas)
-    if not 2 <= n <= 8:
-        raise ValueError(f"parametric needs 2 to 8 coordinate formulas, got {n}")
-    compiled = [compile_formula(f, ("u", "v")) for f in formulas]
-    k = _formula_k(compiled, k, n)
-    ranges, res, closed = _parametric_sampling(k, ranges, resolution, closed)
-    axes = [lo + (hi - lo) * np.arange(m) / (m if c else m - 1) for (lo, hi), m, c in zip(ranges, res, closed)]
-    uu, vv = (axes[0], np.zeros_like(axes[0])) if k == 1 else _grid(axes[0], axes[1])
-    points, derivs = _evaluate_all(compiled, uu, vv, k)
-    _check_closed(compiled, k, axes, ranges, closed, float(np.abs(points).max()))
-    if k == 1:
-        return Sampled(
-            points=points,
-            derivatives=derivs,
-            params=uu[:, None],
-            counts=np.array([len(uu)], dtype=np.int32),
-            cyclic=closed[0],
-        )
-    return _surface(points, derivs, uu, vv, res[0], res[1], closed[0], closed[1])
-
-
-def _formula_k(compiled, k, n):
-    """The manifold dimension: 1 or 2, below n; by default 2 when any formula uses v."""
-    uses_v = any("v" in f.variables_used for f in compiled)
-    if k is None:
-        k = 2 if uses_v else 1
-    if k not in (1, 2) or isinstance(k, bool):
-        raise ValueError(f"k must be 1 or 2, got {k!r}")
-    if k >= n:
-        raise ValueError(f"k={k} must be less than n={n}")
-    if k == 1 and uses_v:
-        bad = next(f.text for f in compiled if "v" in f.variables_used)
-        raise ValueError(f"formula {bad!r} uses v, but a curve (k=1) has only u")
-    return k
-
-
-def _parametric_sampling(k, ranges, resolution, closed):
-    """:func:`parametric`'s ranges, resolution and closed flags, one per parameter, checked."""
-    if ranges is None:
-        ranges = [(0.0, TWO_PI)] * k
-    ranges = [tuple(map(float, r)) for r in ranges]
-    if len(ranges) != k or any(len(r) != 2 for r in ranges):
-        raise ValueError(f"ranges must be {k} pairs (lo, hi)")
-    for lo, hi in ranges:
-        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
-            raise ValueError(f"range ({lo}, {hi}) must be finite with hi > lo")
-    if isinstance(resolution, Integral):
-        resolution = (resolution,) * k
-    resolution = tuple(resolution)
-    if len(resolution) != k:
-        raise ValueError(f"resolution must be an int or {k} ints")
-    res = tuple(integer(r, "resolution", 3) for r in resolution)
-    if closed is None:
-        closed = (False,) * k
-    elif isinstance(closed, bool):
-        closed = (closed,) * k
-    closed = tuple(bool(c) for c in closed)
-    if len(closed) != k:
-        raise ValueError(f"closed must be a bool or {k} bools")
-    return ranges, res, closed
-
-
-def _check_closed(compiled, k, axes, ranges, closed, largest):
-    """A closed parameter's formulas must agree at its lo and hi (within 1e-6 of the largest
-    coordinate, at least 1)."""
-    for axis, ((lo, hi), c) in enumerate(zip(ranges, closed)):
-        if not c:
-            continue
-        other = axes[1 - axis] if k == 2 else np.zeros(1)
-        a_u, a_v = (np.full_like(other, lo), other) if axis == 0 else (other, np.full_like(other, lo))
-        b_u, b_v = (np.full_like(other, hi), other) if axis == 0 else (other, np.full_like(other, hi))
-        pa, _ = _evaluate_all(compiled, a_u, a_v, k)
-        pb, _ = _evaluate_all(compiled, b_u, b_v, k)
-        if not np.allclose(pa, pb, rtol=0.0, atol=1e-6 * max(1.0, largest)):
-            name = "uv"[axis]
-            raise ValueError(f"closed={closed}: the formulas differ at {name}={lo:g} and {name}={hi:g}")
-
-
-def _evaluate_all(compiled, uu, vv, k):
-    values, du, dv = zip(*(f.evaluate(uu, vv) for f in compiled))
-    points = np.stack(values, axis=1)
-    derivs = np.stack([np.stack(du, axis=1), np.stack(dv, axis=1)][:k], axis=1)
-    bad = ~np.all(np.isfinite(points), axis=1) | ~np.all(np.isfinite(derivs), axis=(1, 2))
-    if np.any(bad):
-        idx = int(np.flatnonzero(bad)[0])
-        where = f"u={uu[idx]:g}" + (f", v={vv[idx]:g}" if k == 2 else "")
-        raise ValueError(f"the formulas or their derivatives are not finite at {where} ({int(bad.sum())} samples)")
-    return points, derivs
