@@ -52,13 +52,15 @@ class Group:
 def _split(b, f, x, fibre):
     """Split the unit direction x by the frame vector f: the projection a = f . x and |x_N|^2, for a
     surface's normal f a^2, for a fibre's tangent f the squared explicit residual x - a f (never
-    1 - a^2: MODEL.md's numerics)."""
+    1 - a^2: MODEL.md's numerics). The fused 3-space form of ``nd_equations.split`` (a test holds
+    the two together)."""
     with b.frame("eqs. 1, 3: x = x_T + x_N"):
         a = b.name(b.dot(f, x), "a = f . x")
         residual = b.name(b.vmul_add(f, b.mul(a, -1.0), x), "x_N = x - a t")
-        tangent = b.dot(residual, residual)
-        squared = b.name(b.select(fibre, b.mul(a, a), tangent), "|x_N|^2")
-        return {"a": a, "x_N^2": squared, "|x_N|": b.name(b.select(fibre, b.absolute(a), b.sqrt(tangent)), "|x_N|")}
+        residual_squared = b.dot(residual, residual)
+        squared = b.name(b.select(fibre, b.mul(a, a), residual_squared), "|x_N|^2")
+        norm = b.select(fibre, b.absolute(a), b.sqrt(residual_squared))
+        return {"a": a, "x_N^2": squared, "|x_N|": b.name(norm, "|x_N|")}
 
 
 SPLIT = Group(
@@ -95,7 +97,21 @@ def specular_cosine(b, al, l_N, av, v_N, l, v, fibre):
     with b.frame("eq. 3: S = |l_N||v_N| - l_T . v_T"):
         product = b.mul(al, av)
         tangential = b.select(fibre, b.sub(b.dot(l, v), product), product)
-        return b.name(b.sub(b.mul(l_N, v_N), b.name(tangential, "l_T . v_T")), "S")
+        return reflection_cosine(b, l_N, v_N, b.name(tangential, "l_T . v_T"))
+
+
+def reflection_cosine(b, l_N, v_N, tangential):
+    """S = v . r = |l_N| |v_N| - l_T . v_T (eq. 3), the cosine between v and the reflection nearest
+    to it, from the norms and ``tangential`` = l_T . v_T; the 3-space sum (:func:`specular_cosine`)
+    and the n-space sum (``nd_equations``) both end here."""
+    return b.name(b.sub(b.mul(l_N, v_N), tangential), "S")
+
+
+def add_highlight(b, colour, rgb, amount, specular):
+    """``colour`` + ``rgb`` ``amount``, the specular term of "Putting it together" added where
+    ``specular`` (k_s > 0) holds, else ``colour`` as it is (so k_s = 0 costs nothing); both sums
+    add their highlights through it."""
+    return b.select(specular, colour, b.vmul_add(rgb, amount, colour))
 
 
 WHOLE_BITS = 10
@@ -235,8 +251,8 @@ def _lamp_term(b, **i):
     with b.frame("I (k_d C sin^p + k_s C_s clamp(S)^e) w"):
         colour = b.vmul_add(b.vmul(intensity, i["k_d C"]), b.mul(sin_p, w), i["Colour In"])
         specular = b.mul(highlight(b, S, i["e"]), w)
-        with_specular = b.vmul_add(b.vmul(intensity, i["k_s C_s"]), specular, colour)
-        return {"Colour Out": b.name(b.select(i["Specular"], colour, with_specular), "colour")}
+        colour = add_highlight(b, colour, b.vmul(intensity, i["k_s C_s"]), specular, i["Specular"])
+        return {"Colour Out": b.name(colour, "colour")}
 
 
 _V = (0.0, 0.0, 0.0)
@@ -400,7 +416,12 @@ def shade(b, *, P, f, fibre, v, n, lamps, material, to_space, centre, self_shado
     }
     for first in range(0, len(lamps), LAMPS_PER_GROUP):
         shared["Colour In"] = b.call(lamps_group(lamps[first : first + LAMPS_PER_GROUP], first), **shared)["Colour Out"]
-    colour = shared["Colour In"]
+    return clamp_colour(b, shared["Colour In"])
+
+
+def clamp_colour(b, colour):
+    """The sum's RGB clamped to [0, 1] (MODEL.md, "Putting it together"); the 3-space and the
+    n-space sum both end here."""
     with b.frame("clamp to [0, 1]"):
         return b.name(b.vmaximum(b.vminimum(colour, (1.0, 1.0, 1.0)), (0.0, 0.0, 0.0)), "colour")
 

@@ -250,7 +250,10 @@ def view_direction(b, x, orthographic, d):
 
 def split(b, frame, x):
     """(a_j = t_j . x, |x_N|^2, |x_N|) of a unit n-D direction by the orthonormal tangent rows
-    ``frame``: the explicit residual x_N = x - sum a_j t_j (eqs. 1 and 3; MODEL.md's numerics)."""
+    ``frame``: the explicit residual x_N = x - sum a_j t_j (eqs. 1 and 3; MODEL.md's numerics).
+    ``equations.split`` is its fused 3-space form (one frame vector, 3-vector operations);
+    ``tests/core/test_nd_equations.py::test_the_3_space_split_is_the_n_space_split`` holds the two
+    together."""
     with b.frame("eqs. 1, 3: x = x_T + x_N in n-space"):
         a = [ndot(b, t, x) for t in frame]
         residual = list(x)
@@ -316,12 +319,10 @@ def _shade(b, *, frame, v, light, intensity, material):
         tangential = b.mul(a_l[0], a_v[0])
         for x, y in zip(a_l[1:], a_v[1:]):
             tangential = b.mul_add(x, y, tangential)
-        S = b.name(b.sub(b.mul(l_N, v_N), tangential), "S")
+        S = equations.reflection_cosine(b, l_N, v_N, tangential)
         specular = b.mul(equations.highlight(b, S, m["e"]), b.mul(m["k_s"], intensity))
-        with_specular = b.vmul_add(m["C_s"], specular, colour)
-    colour = b.select(b.greater(m["k_s"], 0.0), colour, with_specular)
-    with b.frame("clamp to [0, 1]"):
-        return b.name(b.vmaximum(b.vminimum(colour, (1.0, 1.0, 1.0)), (0.0, 0.0, 0.0)), "colour")
+    colour = equations.add_highlight(b, colour, m["C_s"], specular, b.greater(m["k_s"], 0.0))
+    return equations.clamp_colour(b, colour)
 
 
 def view(b, *, x, derivatives, angles, orthographic, d=DEFAULT_DISTANCE):

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from codim_addon import frames, model, nd_equations, projection, shading
+from codim_addon import equations, frames, model, nd_equations, projection, shading
 from codim_addon.numpy_builder import NumpyBuilder
 
 B = NumpyBuilder()
@@ -101,6 +101,29 @@ def test_view_directions_equal_projections(scene, ortho, d):
     v = nd_equations.view_direction(B, columns(points), ortho, d)
     reference = projection.view_directions(points, mode=mode, distance=d)
     np.testing.assert_allclose(stack(v, len(points)), reference, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-7, 1e-3]), st.booleans())
+def test_the_3_space_split_is_the_n_space_split(seed, eps, along):
+    """The split is written twice (eqs. 1, 3): ``equations.split`` on 3-vectors by one frame vector,
+    ``nd_equations.split`` on lists of scalars by k tangent rows. Held together here: a fibre's
+    tangent t is the n-space frame [t] (the same explicit residual, to rounding), a surface's normal
+    n the frame of two unit tangents orthogonal to it (|x_N| = |n . x| there), at grazing angles."""
+    rng = np.random.default_rng(seed)
+    frame = np.linalg.qr(rng.normal(size=(50, 3, 3)))[0]  # orthonormal columns
+    t, u, n = frame[:, :, 0], frame[:, :, 1], frame[:, :, 2]
+    x = (t if along else n) + eps * rng.normal(size=(50, 3)) + (0.0 if eps else rng.normal(size=(50, 3)))
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    a, squared, norm = equations.split(B, t, x, True)
+    nd_a, nd_squared, nd_norm = nd_equations.split(B, [columns(t)], columns(x))
+    np.testing.assert_allclose(a, nd_a[0], rtol=1e-15, atol=1e-16)
+    np.testing.assert_allclose(squared, nd_squared, rtol=1e-14, atol=1e-30)
+    np.testing.assert_allclose(norm, nd_norm, rtol=1e-14, atol=1e-16)
+    _, squared, norm = equations.split(B, n, x, False)
+    _, nd_squared, nd_norm = nd_equations.split(B, [columns(t), columns(u)], columns(x))
+    np.testing.assert_allclose(squared, nd_squared, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(norm, nd_norm, rtol=1e-9, atol=1e-15)
 
 
 def _light(rng, n, frame, grazing):
