@@ -95,8 +95,9 @@ class Builder(Protocol):
     def logical_not(self, a):
         """not a"""
 
-    def select(self, condition, false, true):
-        """``true`` where ``condition`` holds, else ``false`` (Switch's argument order)."""
+    def select(self, condition, if_true, if_false):
+        """``if_true`` where ``condition`` holds, else ``if_false`` (numpy.where's order; the node
+        builder links them to Switch's True and False sockets)."""
 
     def capture(self, values):
         """``values`` (a list) kept as evaluated, so later reads do not evaluate them again."""

@@ -58,8 +58,9 @@ def _split(b, f, x, fibre):
         a = b.name(b.dot(f, x), "a = f . x")
         residual = b.name(b.vmul_add(f, b.mul(a, -1.0), x), "x_N = x - a t")
         residual_squared = b.dot(residual, residual)
-        squared = b.name(b.select(fibre, b.mul(a, a), residual_squared), "|x_N|^2")
-        norm = b.select(fibre, b.absolute(a), b.sqrt(residual_squared))
+        squared = b.name(b.select(fibre, residual_squared, b.mul(a, a)), "|x_N|^2")
+        along_normal = b.absolute(a)  # a surface's |x_N| = |n . x|
+        norm = b.select(fibre, b.sqrt(residual_squared), along_normal)
         return {"a": a, "x_N^2": squared, "|x_N|": b.name(norm, "|x_N|")}
 
 
@@ -87,7 +88,7 @@ def split(b, f, x, fibre):
 def diffuse(b, x_N2, x_N, p):
     """sin^p(alpha) = (|l_N|^2)^(p/2), the norm |l_N| = ``x_N`` itself when p = 1: eqs. (1) and (5)."""
     with b.frame("eqs. 1, 5: sin^p(alpha) = |l_N|^p"):
-        return b.name(b.select(b.equal(p, 1.0), power(b, x_N2, b.mul(p, 0.5)), x_N), "sin^p")
+        return b.name(b.select(b.equal(p, 1.0), x_N, power(b, x_N2, b.mul(p, 0.5))), "sin^p")
 
 
 def specular_cosine(b, al, l_N, av, v_N, l, v, fibre):
@@ -96,7 +97,7 @@ def specular_cosine(b, al, l_N, av, v_N, l, v, fibre):
     needs no case)."""
     with b.frame("eq. 3: S = |l_N||v_N| - l_T . v_T"):
         product = b.mul(al, av)
-        tangential = b.select(fibre, b.sub(b.dot(l, v), product), product)
+        tangential = b.select(fibre, product, b.sub(b.dot(l, v), product))
         return reflection_cosine(b, l_N, v_N, b.name(tangential, "l_T . v_T"))
 
 
@@ -111,7 +112,7 @@ def add_highlight(b, colour, rgb, amount, specular):
     """``colour`` + ``rgb`` ``amount``, the specular term of "Putting it together" added where
     ``specular`` (k_s > 0) holds, else ``colour`` as it is (so k_s = 0 costs nothing); both sums
     add their highlights through it."""
-    return b.select(specular, colour, b.vmul_add(rgb, amount, colour))
+    return b.select(specular, b.vmul_add(rgb, amount, colour), colour)
 
 
 WHOLE_BITS = 10
@@ -129,7 +130,7 @@ def _power(b, x, e):
         rest = e
         for i in reversed(range(WHOLE_BITS)):
             bit = b.greater(rest, 2.0**i - 0.5)
-            rest = b.select(bit, rest, b.sub(rest, 2.0**i))
+            rest = b.select(bit, b.sub(rest, 2.0**i), rest)
             bits.append(bit)
         result = None
         square = x
@@ -137,9 +138,9 @@ def _power(b, x, e):
             if i:
                 square = b.mul(square, square)
             result = b.select(
-                bit, 1.0 if result is None else result, square if result is None else b.mul(result, square)
+                bit, square if result is None else b.mul(result, square), 1.0 if result is None else result
             )
-        return {"x^e": b.select(b.equal(rest, 0.0), b.power(x, e), result)}
+        return {"x^e": b.select(b.equal(rest, 0.0), result, b.power(x, e))}
 
 
 POWER = Group(
@@ -206,11 +207,8 @@ def lamp(b, kind, colour, power, matrix, axis, spot_size, spot_blend, centre, P,
         position = b.name(b.transform_point(matrix, (0.0, 0.0, 0.0)), "lamp position")
         axis = b.name(b.unit(b.transform_direction(matrix, axis)), "lamp axis")
         sun = b.equal(kind, float(SUN))
-        toward = b.select(
-            sun,
-            b.unit(b.vsub(b.transform_point(to_space, position), P)),
-            b.unit(b.transform_direction(to_space, axis)),
-        )
+        to_lamp = b.unit(b.vsub(b.transform_point(to_space, position), P))
+        toward = b.select(sun, b.unit(b.transform_direction(to_space, axis)), to_lamp)
         offset = b.vsub(centre, position)
         r = b.name(b.maximum(b.length(offset), MIN_DISTANCE), "r")
         r2 = b.mul(r, r)
@@ -223,11 +221,11 @@ def lamp(b, kind, colour, power, matrix, axis, spot_size, spot_blend, centre, P,
         area = b.div(b.maximum(cos_theta, 0.0), b.mul(r2, math.pi))
         factor = b.select(
             b.equal(kind, float(AREA)),
-            b.select(b.equal(kind, float(SPOT)), point, b.mul(point, cone)),
             area,
+            b.select(b.equal(kind, float(SPOT)), b.mul(point, cone), point),
         )
         rgb = b.vscale(colour, power)
-        intensity = b.vmaximum(b.vscale(rgb, b.select(sun, factor, 1.0)), (0.0, 0.0, 0.0))
+        intensity = b.vmaximum(b.vscale(rgb, b.select(sun, 1.0, factor)), (0.0, 0.0, 0.0))
         return b.name(toward, "l"), b.name(intensity, "I_source")
 
 
@@ -243,10 +241,10 @@ def _lamp_term(b, **i):
     with b.frame("eqs. 6, 6a, 8: the light's weight w"):
         nl = b.name(b.dot(i["n"], l), "n . l")
         fur = b.mul(
-            b.select(i["Conditioned"], 1.0, conditioning(b, nl)),
-            b.select(i["Attenuated"], 1.0, attenuation(b, i["h log(1 - rho)"], path_factor(b, nl), i["1/sin_out"])),
+            b.select(i["Conditioned"], conditioning(b, nl), 1.0),
+            b.select(i["Attenuated"], attenuation(b, i["h log(1 - rho)"], path_factor(b, nl), i["1/sin_out"]), 1.0),
         )
-        w = b.name(b.select(fibre, b.select(i["Self-Shadowing"], 1.0, one_sided(b, al)), fur), "w")
+        w = b.name(b.select(fibre, fur, b.select(i["Self-Shadowing"], one_sided(b, al), 1.0)), "w")
     S = specular_cosine(b, al, l_N, i["a_v"], i["|v_N|"], l, i["v"], fibre)
     with b.frame("I (k_d C sin^p + k_s C_s clamp(S)^e) w"):
         colour = b.vmul_add(b.vmul(intensity, i["k_d C"]), b.mul(sin_p, w), i["Colour In"])

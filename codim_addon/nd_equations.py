@@ -152,9 +152,9 @@ def _stage(b, x, tangents, orthographic, d, m):
     with b.frame(f"projection {m}D -> {m - 1}D: s = d / (d - x_{m})"):
         denom = b.name(b.sub(d, x[-1]), f"d - x_{m}")
         bad = b.logical_and(b.logical_not(orthographic), b.less_equal(denom, b.mul(d, BEHIND)))
-        safe = b.select(bad, denom, 1.0)
-        s = b.name(b.select(orthographic, b.select(bad, b.div(d, safe), 0.0), 1.0), "s")
-        g = b.name(b.select(orthographic, b.select(bad, b.div(1.0, safe), 0.0), 0.0), "1 / (d - x_m)")
+        safe = b.select(bad, 1.0, denom)
+        s = b.name(b.select(orthographic, 1.0, b.select(bad, 0.0, b.div(d, safe))), "s")
+        g = b.name(b.select(orthographic, 0.0, b.select(bad, 0.0, b.div(1.0, safe))), "1 / (d - x_m)")
         x = [b.mul(c, s) for c in x[:-1]]
         tangents = [[b.mul_add(s, t_i, b.mul(b.mul(t[-1], g), x_i)) for t_i, x_i in zip(t[:-1], x)] for t in tangents]
         return x, tangents, b.name(bad, "behind the eye")
@@ -245,7 +245,7 @@ def view_direction(b, x, orthographic, d):
     with b.frame("v toward the n-D eye"):
         toward = unit(b, [b.mul(c, -1.0) for c in x[:-1]] + [b.sub(d, x[-1])])
         axis = [0.0] * (len(x) - 1) + [1.0]
-        return [b.name(b.select(orthographic, t, a), "v") for t, a in zip(toward, axis)]
+        return [b.name(b.select(orthographic, a, t), "v") for t, a in zip(toward, axis)]
 
 
 def split(b, frame, x):
@@ -352,8 +352,8 @@ def polyline_tangent(b, x, previous, following, has_previous, has_following, uni
         h_f2 = b.name(ndot(b, forward, forward), "h_f^2")
         h_b2 = b.name(ndot(b, backward, backward), "h_b^2")
         # h_b e_f + h_f e_b = (h_b^2 (p_(i+1) - p_i) + h_f^2 (p_i - p_(i-1))) / (h_f h_b), 0 where a chord is 0
-        w_f = b.select(has_previous, 1.0, b.select(has_following, 0.0, h_b2))
-        w_b = b.select(has_previous, 0.0, b.select(has_following, 1.0, h_f2))
+        w_f = b.select(has_previous, b.select(has_following, h_b2, 0.0), 1.0)
+        w_b = b.select(has_previous, b.select(has_following, h_f2, 1.0), 0.0)
         t = [b.mul_add(w_f, f, b.mul(w_b, k)) for f, k in zip(forward, backward)]
         return [b.name(c, "t") for c in (unit(b, t) if unit_length else t)]
 
@@ -379,8 +379,8 @@ def strands(b, x, closable=True):
         closed = b.name(closed, "closed")
         before_tip, _ = b.curve_offset(-1.0, tip)
         after_first, _ = b.curve_offset(1.0, first)
-        previous = b.select(has_previous, b.select(closed, previous, before_tip), previous)
-        following = b.select(has_following, b.select(closed, following, after_first), following)
+        previous = b.select(has_previous, previous, b.select(closed, before_tip, previous))
+        following = b.select(has_following, following, b.select(closed, after_first, following))
         return (previous, b.logical_or(has_previous, closed)), (following, b.logical_or(has_following, closed))
 
 
@@ -423,7 +423,7 @@ def root_normal(b, tangents, grow):
     with b.frame("n: the projected root plane's normal, toward the strand"):
         normal = cross(b, tangents[0], tangents[1])
         away = b.greater(0.0, ndot(b, normal, grow))
-        normal = [b.select(away, c, b.mul(c, -1.0)) for c in normal]
+        normal = [b.select(away, b.mul(c, -1.0), c) for c in normal]
         return [b.name(c, "n_root") for c in unit(b, normal)]
 
 
@@ -464,10 +464,10 @@ def fur_view(
     point = b.capture(point)
     with b.frame("T in 3-space: the projected strand's polyline tangent"):
         polyline = strand_tangent(b, point, structure)
-        tangent = [b.select(fur, p, q) for p, q in zip(pushed, polyline)]
+        tangent = [b.select(fur, q, p) for p, q in zip(pushed, polyline)]
     normal = b.per_strand(_root_normal(b, x, root_frame, point, (first, tip), angles, orthographic, d))
     if stored_normal is not None:
-        normal = [b.select(stored_normal[1], s, c) for s, c in zip(stored_normal[0], normal)]
+        normal = [b.select(stored_normal[1], c, s) for s, c in zip(stored_normal[0], normal)]
     return rx, [nd_tangent], point, [tangent], normal, behind
 
 

@@ -174,11 +174,11 @@ class NumpyBuilder:
     def logical_not(self, a):
         return np.logical_not(a)
 
-    def select(self, condition, false, true):
+    def select(self, condition, if_true, if_false):
         c = np.asarray(condition)
         if c.size == 1:
-            return self._a(true if bool(c.reshape(-1)[0]) else false)
-        return np.where(c, self._a(true), self._a(false))
+            return self._a(if_true if bool(c.reshape(-1)[0]) else if_false)
+        return np.where(c, self._a(if_true), self._a(if_false))
 
     def capture(self, values):
         """Values kept once evaluated: arrays already are."""

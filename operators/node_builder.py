@@ -403,15 +403,15 @@ class NodeBuilder:
     def logical_not(self, a):
         return self._boolean("NOT", a)
 
-    def select(self, condition, false, true):
+    def select(self, condition, if_true, if_false):
         if _constant(condition):
-            return true if condition else false
-        kinds = {_kind(v) for v in (false, true) if v is not None}
+            return if_true if condition else if_false
+        kinds = {_kind(v) for v in (if_false, if_true) if v is not None}
         kind = next(k for k in ("GEOMETRY", "MATRIX", "VECTOR", "FLOAT", "INT", "BOOLEAN") if k in kinds)
         node = self.node("GeometryNodeSwitch", input_type=kind)
         self.set(node.inputs[0], condition)
-        self.set(node.inputs[1], false)
-        self.set(node.inputs[2], true)
+        self.set(node.inputs[1], if_false)  # Switch's False socket
+        self.set(node.inputs[2], if_true)
         return node.outputs[0]
 
     def combine(self, x, y, z):

@@ -171,7 +171,7 @@ def test_the_similarity_nodes_equal_the_numpy_test(mods, engine, shear):
 
     def function(b, **i):
         similar, s = equations.similarity(b, *[_constant(b, c) for c in columns])
-        return b.vscale(i["P"], b.select(similar, 0.0, s))
+        return b.vscale(i["P"], b.select(similar, s, 0.0))
 
     got = _evaluate(mods, {"P": np.ones((4, 3))}, function)
     similar, s = equations.similarity(B, *linear.T)

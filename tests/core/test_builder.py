@@ -30,12 +30,12 @@ def test_the_numpy_backend_implements_the_interface():
 
 def test_a_backend_that_lacks_an_operation_or_names_a_parameter_otherwise_is_told():
     class Lacking(NumpyBuilder):
-        def select(self, condition, true, false):
-            return super().select(condition, false, true)
+        def select(self, condition, false, true):
+            return super().select(condition, true, false)
 
     Lacking.cross = None
     found = builder.mismatches(Lacking)
-    assert found[0].startswith("Lacking.select(self, condition, true, false) is not Builder.select")
+    assert found[0].startswith("Lacking.select(self, condition, false, true) is not Builder.select")
     assert found[1] == "Lacking has no cross"
     assert len(found) == 2
 
