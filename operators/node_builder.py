@@ -497,7 +497,7 @@ class NodeBuilder:
             moved = self.node("FunctionNodeIntegerMath", [(0, index), (1, offset)], operation="ADD").outputs[0]
         else:
             moved, _ = self.curve_offset(float(offset))
-        return self.select(valid, index, moved), valid
+        return self.select(valid, moved, index), valid
 
     geometry = None
     """The geometry the fields are evaluated on, where :meth:`capture` stores what it captures."""

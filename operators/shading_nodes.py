@@ -112,16 +112,16 @@ def _space(b, M):
     similar, s = equations.similarity(b, *columns)
     with b.frame("the sum's space: the object's own when M is a similarity"):
         inverse = b.name(b.invert(M), "M^-1")
-        to_space = b.name(b.select(similar, None, inverse), "world to space")
+        to_space = b.name(b.select(similar, inverse, None), "world to space")
         normal_matrix = b.name(b.transpose(inverse), "M^-T")
-        length = b.name(b.select(similar, 1.0, s), "length scale")
+        length = b.name(b.select(similar, s, 1.0), "length scale")
     return similar, to_space, normal_matrix, length
 
 
 def _in_space(b, similar, matrix, value, unit=False, point=False):
     """``value`` (object space) in the sum's space: through ``matrix`` when it is world space."""
     world = b.transform_point(matrix, value) if point else b.transform_direction(matrix, value)
-    return b.select(similar, b.unit(world) if unit else world, value)
+    return b.select(similar, value, b.unit(world) if unit else world)
 
 
 def _as_data(b, g):
@@ -137,7 +137,7 @@ def _as_data(b, g):
         largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
         b.set(largest.inputs["Geometry"], g["Geometry"])
         # a single value (a field would switch per point, evaluating both branches): no rest, moved
-        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), 1.0, b.dot(offset, offset)))
+        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), b.dot(offset, offset), 1.0))
         return b.name(b.logical_not(b.greater(b.output(largest, "Max"), 0.0)), "as its data")
 
 
@@ -151,16 +151,16 @@ def _surface_frame(b, g, similar, M, NM, kept):
         t0 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)))
         t1 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(1)))
         c, size, fold = equations.fold(b, t0, t1)
-        unit = b.vscale(c, b.div(1.0, b.select(fold, size, 1.0)))
+        unit = b.vscale(c, b.div(1.0, b.select(fold, 1.0, size)))
         agree = b.name(b.dot(unit, m), "c . m")
         total = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
         b.set(total.inputs["Geometry"], g["Geometry"])
-        b.set(b.input(total, "Attribute"), b.select(fold, agree, 0.0))
-        most = b.name(b.select(b.greater(0.0, b.output(total, "Sum")), 1.0, -1.0), "most of the surface's side")
-        clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
-        side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), clear, most)
-        analytic = b.select(fold, b.vscale(unit, side), m)
-        return b.name(b.select(kept, m, analytic), "n")
+        b.set(b.input(total, "Attribute"), b.select(fold, 0.0, agree))
+        most = b.name(b.select(b.greater(0.0, b.output(total, "Sum")), -1.0, 1.0), "most of the surface's side")
+        clear = b.select(b.greater(0.0, agree), -1.0, 1.0)
+        side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), most, clear)
+        analytic = b.select(fold, m, b.vscale(unit, side))
+        return b.name(b.select(kept, analytic, m), "n")
 
 
 def _fibre_frame(b, g, similar, M, kept):
@@ -171,7 +171,7 @@ def _fibre_frame(b, g, similar, M, kept):
     with b.frame("fibre: the unit tangent f = t"):
         curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)
         tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
-        return b.name(b.select(kept, curve, tangent), "t")
+        return b.name(b.select(kept, tangent, curve), "t")
 
 
 def _strand_tangent(b):
@@ -189,8 +189,12 @@ def _strand_tangent(b):
         )
         first = b.sub(index, i)
         cyclic = b.attribute("cyclic", "BOOLEAN")
-        after = b.select(b.greater(b.sub(total, 1.0), i), b.select(cyclic, i, 0.0), b.add(i, 1.0))
-        before = b.select(b.greater(i, 0.0), b.select(cyclic, i, b.sub(total, 1.0)), b.sub(i, 1.0))
+        before_tip = b.greater(b.sub(total, 1.0), i)
+        after_tip = b.select(cyclic, 0.0, i)  # the root on a closed strand, else the tip itself
+        after = b.select(before_tip, b.add(i, 1.0), after_tip)
+        after_root = b.greater(i, 0.0)
+        before_root = b.select(cyclic, b.sub(total, 1.0), i)
+        before = b.select(after_root, b.sub(i, 1.0), before_root)
         ends = []
         for offset in (after, before):
             at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
@@ -201,7 +205,7 @@ def _strand_tangent(b):
         ff, bb = b.dot(f, f), b.dot(back, back)
         central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
         inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
-        return b.unit(b.name(b.select(inside, b.vadd(f, back), central), "h_b e_f + h_f e_b"))
+        return b.unit(b.name(b.select(inside, central, b.vadd(f, back)), "h_b e_f + h_f e_b"))
 
 
 def _indexed_normal(b, g, surface, normal):
@@ -246,7 +250,7 @@ def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
         local = b.attribute(ndstore.ROOT_NORMAL)  # unit as every writer stores it (tested)
         depth = b.maximum(b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0)
         stored_normal = _in_space(b, similar, NM, local, unit=True)
-        stored_depth = b.mul(depth, b.select(similar, b.length(b.transform_direction(M, local)), length))
+        stored_depth = b.mul(depth, b.select(similar, length, b.length(b.transform_direction(M, local))))
 
         surface = b.node("GeometryNodeObjectInfo", [("Object", g["Surface"])], transform_space="ORIGINAL")
         # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
@@ -265,9 +269,9 @@ def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
         by_uv = b.node("GeometryNodeFieldOnDomain", [(0, b.output(sample, "Value"))], domain="CURVE")
         by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
         indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
-        found = b.select(grown_here, by_uv.outputs[0], indexed)
+        found = b.select(grown_here, indexed, by_uv.outputs[0])
         surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
-        to_here = b.select(similar, surface_normal_matrix, b.matmul(to_space, surface_normal_matrix))
+        to_here = b.select(similar, b.matmul(to_space, surface_normal_matrix), surface_normal_matrix)
         sampled_normal = b.unit(b.transform_direction(to_here, found))
         curve = b.node("GeometryNodeCurveOfPoint")
         points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
@@ -283,8 +287,8 @@ def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
         stored = b.equal(g["Root Normals"], float(ROOT_STORED))
         moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
         on_surface = b.logical_or(b.equal(g["Root Normals"], float(ROOT_SURFACE)), moved)
-        normal = b.name(b.select(on_surface, stored_normal, sampled_normal), "n")
-        return normal, b.name(b.select(on_surface, stored_depth, sampled_depth), "h")
+        normal = b.name(b.select(on_surface, sampled_normal, stored_normal), "n")
+        return normal, b.name(b.select(on_surface, sampled_depth, stored_depth), "h")
 
 
 def _view(b, scene, to_space, P):
@@ -300,7 +304,8 @@ def _view(b, scene, to_space, P):
         ortho = b.equal(camera_type, 1.0)  # 'PERSP' 0, 'ORTHO' 1, 'PANO' 2
         eye = b.transform_point(to_space, b.output(camera, "Location"))
         axis = b.transform_direction(to_space, b.transform_direction(b.output(camera, "Transform"), _Z))
-        return b.name(b.select(ortho, b.unit(b.vsub(eye, P)), b.unit(axis)), "v")
+        toward_eye = b.unit(b.vsub(eye, P))
+        return b.name(b.select(ortho, b.unit(axis), toward_eye), "v")
 
 
 def _centre(b, geometry, M):
@@ -350,7 +355,8 @@ def _sum(scene, lamps):
             P = b.name(_in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P")
         as_data = _as_data(b, g)
         kept = b.name(b.logical_and(g["Analytic Frame"], as_data), "kept frames")
-        f = b.select(fibre, _surface_frame(b, g, similar, M, NM, kept), _fibre_frame(b, g, similar, M, kept))
+        surface_frame = _surface_frame(b, g, similar, M, NM, kept)
+        f = b.select(fibre, _fibre_frame(b, g, similar, M, kept), surface_frame)
         n, h = _roots(b, g, similar, M, NM, to_space, length, P, as_data)
         v = _view(b, scene, to_space, P)
         # each lamp's Object Info and drivers are made in the Lamps group that lights with it
@@ -410,7 +416,7 @@ def _shading(sum_tree):
             if other.name not in {"Mesh", "Curve"} and other.enabled:
                 b.set(join.inputs[0], other)
         with b.frame("lit in n-space by the Codim View modifier: its colour kept"):
-            return {"Geometry": b.select(g[NSPACE], join.outputs[0], g["Geometry"])}
+            return {"Geometry": b.select(g[NSPACE], g["Geometry"], join.outputs[0])}
 
     return function
 

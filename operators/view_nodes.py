@@ -111,7 +111,7 @@ def _function(n, k):
         )
         drawn = _draw(b, g["Geometry"], n, point, behind)
         geometry = _for_3_space(b, drawn, n, k, tangents)
-        return {"Geometry": b.select(g[LIT], geometry, _lit(b, drawn, n, k, g, rx, rd))}
+        return {"Geometry": b.select(g[LIT], _lit(b, drawn, n, k, g, rx, rd), geometry)}
 
     return function
 
@@ -140,7 +140,7 @@ def _strands_function(b, n, k, g):
         closable=closable,
     )  # fmt: skip
     geometry = _for_3_space(b, _draw(b, b.geometry, n, point, behind), n, k, tangents, normal)
-    geometry = b.select(g[LIT], geometry, lit)
+    geometry = b.select(g[LIT], lit, geometry)
     return {"Geometry": _polylines(b, geometry) if k == FUR else geometry}
 
 
@@ -153,7 +153,7 @@ def _polylines(b, geometry):
     with b.frame("in the viewport: drawn as polylines"):
         poly = b.node("GeometryNodeCurveSplineType", [("Curve", geometry)], spline_type="POLY")
         viewport = b.node("GeometryNodeIsViewport").outputs[0]
-        return b.select(viewport, geometry, poly.outputs[0])
+        return b.select(viewport, poly.outputs[0], geometry)
 
 
 def _draw(b, geometry, n, point, behind):
@@ -212,7 +212,7 @@ def _light(b, light):
         for c in light[1:]:
             largest = b.maximum(largest, b.absolute(c))
         largest = b.name(largest, "max |l_i|")
-        return [b.div(c, b.select(b.greater(largest, 0.0), 1.0, largest)) for c in light]
+        return [b.div(c, b.select(b.greater(largest, 0.0), largest, 1.0)) for c in light]
 
 
 def _folded(b, tangents):
@@ -230,9 +230,9 @@ def _one_sided(b, frame, light, self_shadowing):
     with b.frame("eq. 6a: a closed surface lit on its outward side"):
         normal = b.unit(b.cross(b.combine(*frame[0]), b.combine(*frame[1])))
         vertex = b.node("GeometryNodeInputNormal").outputs[0]
-        outward = b.select(b.greater(0.0, b.dot(normal, vertex)), normal, b.vscale(normal, -1.0))
+        outward = b.select(b.greater(0.0, b.dot(normal, vertex)), b.vscale(normal, -1.0), normal)
         lit = equations.one_sided(b, b.dot(outward, b.unit(b.combine(*light))))
-        return b.name(b.select(self_shadowing, 1.0, lit), "w")
+        return b.name(b.select(self_shadowing, lit, 1.0), "w")
 
 
 def _store(b, geometry, name, value, kind):
