@@ -227,7 +227,7 @@ def _character_scene(bpy, fur, strands):
     scene = bpy.context.scene
     scene.frame_set(1)
     coat = fur.make_fur(body, count=strands, length=0.1, segments=2, radius=0.002, seed=1)
-    assert fur.follows(coat) is not None
+    assert coat.modifiers and coat.modifiers[0].name == "Codim Follow Surface"  # it follows the rig
     coat.codim.density, coat.codim.k_specular = 0.5, 0.1
     return body, coat, rig
 

@@ -4,11 +4,9 @@ wound on them, the satin ball (a sphere with its meridian fibres), Illustration 
 and any formula-defined curve or surface in 2- to 8-space. Each operator samples the manifold with
 one ``codim_addon.geometry`` generator and hands it to :func:`add_sampled`, which projects it with
 the default n-D view and builds the Blender object (``objects``), keeping the n-D coordinates and
-analytic derivatives so the object can be re-projected and lit later. Objects appear at the 3D
-cursor, selected and active; every operator has a redo panel and undoes in one step. Resolutions
-the caller does not set come from the scene's quality preset (``Scene.codim.quality``,
-``codim_addon.presets``); they are not remembered between calls, so the preset applies each time,
-and each object is tagged with how it was sampled for the bake-time check (``quality.notes``).
+analytic derivatives so the object can be re-projected and lit later. What the operators share
+(placing the objects, the resolutions the quality preset chooses, the sampling tag) is in
+``add_base``; every operator has a redo panel and undoes in one step.
 """
 
 import math
@@ -19,13 +17,9 @@ from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ...codim_addon import geometry, presets
 from ..data import ndstore, objects
-from ..live import live_shading
 from ..view import ndview
-from .properties import MAX_DIMENSION, CODIM_PG_object
-
-
-def _default(name):
-    return CODIM_PG_object.bl_rna.properties[name].default
+from . import add_base
+from .properties import MAX_DIMENSION
 
 
 def add_sampled(name, sampled, *, radius=0.01, collection=None):
@@ -35,7 +29,9 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
     nothing, when the default view cannot show it (points behind the n-D eye). Returns the
     object; its positions are relative to its origin."""
     angles = np.zeros(sampled.n * (sampled.n - 1) // 2)
-    positions, _ = ndview.project_points(sampled.points, None, angles, _default("projection"), _default("eye_distance"))
+    positions, _ = ndview.project_points(
+        sampled.points, None, angles, add_base.object_default("projection"), add_base.object_default("eye_distance")
+    )
     if sampled.k == 2:
         obj = objects.new_mesh_object(name, sampled, positions, collection)
     elif sampled.k == 1:
@@ -61,95 +57,7 @@ def _draw_radii(layout, op):
         layout.prop(op, name)
 
 
-class _AddOperator:
-    bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        return context.mode == "OBJECT"
-
-    def build(self, context):
-        """Return the new objects (the first becomes active); raise ValueError for bad input."""
-        raise NotImplementedError
-
-    def execute(self, context):
-        try:
-            created = self.build(context)
-        except ValueError as error:
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
-        objects.place(context, created[:1])
-        for obj in created[1:]:
-            obj.select_set(True)
-        for obj in created:
-            live_shading.start(obj, context.scene)
-        return {"FINISHED"}
-
-
-def _resolution(name, default, minimum=3):
-    return IntProperty(
-        name=name,
-        default=default,
-        min=minimum,
-        soft_max=512,
-        max=4096,
-        description=f"Number of samples along {name.split()[-1]}",
-    )
-
-
-PRESET_NOTE = "; unless you set it, the scene's Quality preset chooses it (Codim sidebar: Add)"
-
-
-def _preset_resolution(name, default):
-    """A resolution the quality preset chooses unless the caller sets it (not remembered between
-    calls, so the preset, not the last value, applies next time)."""
-    return IntProperty(
-        name=name,
-        default=default,
-        min=3,
-        soft_max=512,
-        max=4096,
-        options={"SKIP_SAVE"},
-        description=f"Number of samples along {name.split()[-1]}{PRESET_NOTE}",
-    )
-
-
-def scene_quality(context):
-    """The scene's quality preset name ('DRAFT', 'PREVIEW' or 'FINAL')."""
-    scene = getattr(context, "scene", None)
-    return getattr(getattr(scene, "codim", None), "quality", "PREVIEW")
-
-
-def chosen(op, prop, preset_value):
-    """``op``'s ``prop`` when the caller set it explicitly, else ``preset_value``."""
-    return getattr(op, prop) if op.properties.is_property_set(prop) else preset_value
-
-
-def surface_resolution(op, context, surface, shininess=0.0):
-    """(nu, nv) of an add operator: explicit resolution_u / resolution_v win, each on its own;
-    the rest comes from the scene's quality preset for ``surface``."""
-    nu, nv = presets.surface_resolution(surface, scene_quality(context), shininess)
-    return chosen(op, "resolution_u", nu), chosen(op, "resolution_v", nv)
-
-
-def tag(obj, sampling, resolution):
-    """Record how ``obj`` was sampled, for the bake-time quality check."""
-    obj[ndstore.SAMPLING] = sampling
-    obj[ndstore.RESOLUTION] = [int(x) for x in resolution]
-    return obj
-
-
-def _draw_preset(layout, op, context, surface):
-    nu, nv = surface_resolution(op, context, surface)
-    label = presets.preset(scene_quality(context)).label
-    layout.label(text=f"Using {nu} x {nv} ({label} preset unless set)", icon="INFO")
-
-
-def _length(name, default, description):
-    return FloatProperty(name=name, default=default, min=1e-4, soft_max=10.0, unit="LENGTH", description=description)
-
-
-class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
+class CODIM_OT_add_torus(add_base.AddOperator, bpy.types.Operator):
     """Add a torus surface: the Clifford torus in 4-space, or the ordinary torus in 3-space"""
 
     bl_idname = "codim.add_torus"
@@ -162,12 +70,12 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
         max=4,
         description="4: the Clifford torus (r1 cos u, r1 sin u, r2 cos v, r2 sin v); 3: the ordinary torus",
     )
-    radius_1: _length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
-    radius_2: _length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
-    major_radius: _length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
-    minor_radius: _length("Minor Radius", 0.75, "Ordinary torus: radius r of the tube")
-    resolution_u: _preset_resolution("Resolution u", 64)
-    resolution_v: _preset_resolution("Resolution v", 48)
+    radius_1: add_base.length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
+    radius_2: add_base.length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
+    major_radius: add_base.length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
+    minor_radius: add_base.length("Minor Radius", 0.75, "Ordinary torus: radius r of the tube")
+    resolution_u: add_base.preset_resolution("Resolution u", 64)
+    resolution_v: add_base.preset_resolution("Resolution v", 48)
 
     def draw(self, context):
         layout = self.layout
@@ -176,21 +84,21 @@ class CODIM_OT_add_torus(_AddOperator, bpy.types.Operator):
         _draw_radii(layout, self)
         layout.prop(self, "resolution_u")
         layout.prop(self, "resolution_v")
-        _draw_preset(layout, self, context, "clifford" if self.dimension == 4 else "torus3")
+        add_base.draw_preset(layout, self, context, "clifford" if self.dimension == 4 else "torus3")
 
     def build(self, context):
         surface = "clifford" if self.dimension == 4 else "torus3"
-        nu, nv = surface_resolution(self, context, surface)
+        nu, nv = add_base.surface_resolution(self, context, surface)
         if self.dimension == 4:
             sampled = geometry.clifford_torus(r1=self.radius_1, r2=self.radius_2, nu=nu, nv=nv)
             name = "Clifford Torus"
         else:
             sampled = geometry.torus3(R=self.major_radius, r=self.minor_radius, nu=nu, nv=nv)
             name = "Torus"
-        return [tag(add_sampled(name, sampled), surface, (nu, nv))]
+        return [add_base.tag(add_sampled(name, sampled), surface, (nu, nv))]
 
 
-class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
+class CODIM_OT_add_torus_curve(add_base.AddOperator, bpy.types.Operator):
     """Add a closed curve w = A u wound on a torus (the Clifford torus in 4-space or the ordinary torus)"""
 
     bl_idname = "codim.add_torus_curve"
@@ -239,10 +147,10 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
         unit="LENGTH",
         description="Radius Cycles draws the curve with",
     )
-    radius_1: _length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
-    radius_2: _length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
-    major_radius: _length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
-    minor_radius: _length("Minor Radius", 0.75, "Ordinary torus: radius r of the tube")
+    radius_1: add_base.length("Radius 1", 1.0, "Clifford torus: radius r1 of the circle in the xy plane")
+    radius_2: add_base.length("Radius 2", 1.0, "Clifford torus: radius r2 of the circle in the zw plane")
+    major_radius: add_base.length("Major Radius", 1.5, "Ordinary torus: radius R of the central circle")
+    minor_radius: add_base.length("Minor Radius", 0.75, "Ordinary torus: radius r of the tube")
 
     def winding_value(self):
         """The winding as given: the pair (a, b) when b is not 0, else the float Winding."""
@@ -263,7 +171,7 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
         layout.prop(self, "samples")
         if not self.samples:
             turns = max(abs(fraction.numerator), fraction.denominator, 1)
-            quality = scene_quality(context)
+            quality = add_base.scene_quality(context)
             layout.label(
                 text=f"Using {presets.curve_samples(quality, turns)} points ({presets.preset(quality).label} preset)",
                 icon="INFO",
@@ -274,7 +182,7 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
     def build(self, context):
         fraction = geometry.winding_fraction(self.winding_value())
         turns = max(abs(fraction.numerator), fraction.denominator, 1)
-        samples = self.samples or presets.curve_samples(scene_quality(context), turns)
+        samples = self.samples or presets.curve_samples(add_base.scene_quality(context), turns)
         sampled = geometry.torus_curve(
             dimension=self.dimension,
             winding=fraction,
@@ -285,18 +193,18 @@ class CODIM_OT_add_torus_curve(_AddOperator, bpy.types.Operator):
             r=self.minor_radius,
         )
         name = f"Torus Curve {fraction.numerator}/{fraction.denominator}"
-        return [tag(add_sampled(name, sampled, radius=self.radius), "torus_curve", (samples, turns))]
+        return [add_base.tag(add_sampled(name, sampled, radius=self.radius), "torus_curve", (samples, turns))]
 
 
-class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
+class CODIM_OT_add_satin_sphere(add_base.AddOperator, bpy.types.Operator):
     """Add the satin ball of Illustration 2: a sphere and, optionally, its north-south meridian fibres"""
 
     bl_idname = "codim.add_satin_sphere"
     bl_label = "Satin Sphere"
 
-    radius: _length("Radius", 1.0, "Radius of the sphere")
-    resolution_u: _preset_resolution("Resolution u", 64)
-    resolution_v: _preset_resolution("Resolution v", 32)
+    radius: add_base.length("Radius", 1.0, "Radius of the sphere")
+    resolution_u: add_base.preset_resolution("Resolution u", 64)
+    resolution_v: add_base.preset_resolution("Resolution v", 32)
     fibres: BoolProperty(
         name="Fibres", default=True, description="Add the meridian fibres as a hair curves object on the sphere"
     )
@@ -310,7 +218,7 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
         soft_max=256,
         max=4096,
         options={"SKIP_SAVE"},
-        description=f"Points per fibre{PRESET_NOTE}",
+        description=f"Points per fibre{add_base.PRESET_NOTE}",
     )
     fibre_radius: FloatProperty(
         name="Fibre Radius",
@@ -331,8 +239,8 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
 
     def build(self, context):
         # a new object has the default material: shininess 20, no specular term
-        nu, nv = surface_resolution(self, context, "sphere", _default("shininess"))
-        samples = chosen(self, "fibre_samples", presets.fibre_samples(scene_quality(context)))
+        nu, nv = add_base.surface_resolution(self, context, "sphere", add_base.object_default("shininess"))
+        samples = add_base.chosen(self, "fibre_samples", presets.fibre_samples(add_base.scene_quality(context)))
         sphere = geometry.satin_sphere(radius=self.radius, nu=nu, nv=nv)
         fibres = None
         if self.fibres:
@@ -344,10 +252,10 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
                 pole_gap=self.pole_gap,
             )
             normals = geometry.sphere_normal(fibres.points)
-        sphere_obj = tag(add_sampled("Satin Sphere", sphere), "sphere", (nu, nv))
+        sphere_obj = add_base.tag(add_sampled("Satin Sphere", sphere), "sphere", (nu, nv))
         created = [sphere_obj]
         if fibres is not None:
-            fibre_obj = tag(
+            fibre_obj = add_base.tag(
                 add_sampled("Satin Fibres", fibres, radius=self.fibre_radius), "meridian_fibres", (samples,)
             )
             fibre_obj.codim.kind = "FUR"
@@ -360,14 +268,14 @@ class CODIM_OT_add_satin_sphere(_AddOperator, bpy.types.Operator):
         return created
 
 
-class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
+class CODIM_OT_add_bumpy_torus(add_base.AddOperator, bpy.types.Operator):
     """Add the bumpy torus of Illustration 3 (radii 1.5 and 0.75, with bumps)"""
 
     bl_idname = "codim.add_bumpy_torus"
     bl_label = "Bumpy Torus"
 
-    major_radius: _length("Major Radius", 1.5, "Radius R of the central circle (the paper's figure: 1.5)")
-    minor_radius: _length("Minor Radius", 0.75, "Mean radius r of the bumpy tube (the paper's figure: 0.75)")
+    major_radius: add_base.length("Major Radius", 1.5, "Radius R of the central circle (the paper's figure: 1.5)")
+    minor_radius: add_base.length("Minor Radius", 0.75, "Mean radius r of the bumpy tube (the paper's figure: 0.75)")
     bumps_u: IntProperty(
         name="Bumps Around", default=8, min=0, soft_max=64, description="Bumps around the central circle"
     )
@@ -375,11 +283,11 @@ class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
     amplitude: FloatProperty(
         name="Amplitude", default=0.1, min=-0.99, max=0.99, description="Bump height as a fraction of the minor radius"
     )
-    resolution_u: _preset_resolution("Resolution u", 128)
-    resolution_v: _preset_resolution("Resolution v", 64)
+    resolution_u: add_base.preset_resolution("Resolution u", 128)
+    resolution_v: add_base.preset_resolution("Resolution v", 64)
 
     def build(self, context):
-        nu, nv = surface_resolution(self, context, "bumpy_torus")
+        nu, nv = add_base.surface_resolution(self, context, "bumpy_torus")
         sampled = geometry.bumpy_torus(
             R=self.major_radius,
             r=self.minor_radius,
@@ -388,7 +296,7 @@ class CODIM_OT_add_bumpy_torus(_AddOperator, bpy.types.Operator):
             nu=nu,
             nv=nv,
         )
-        return [tag(add_sampled("Bumpy Torus", sampled), "bumpy_torus", (nu, nv))]
+        return [add_base.tag(add_sampled("Bumpy Torus", sampled), "bumpy_torus", (nu, nv))]
 
 
 _FORMULA_DEFAULTS = ("cos(u)", "sin(u)", "cos(v)", "sin(v)", "0", "0", "0", "0")
@@ -405,7 +313,7 @@ def _formula(i):
     )
 
 
-class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
+class CODIM_OT_add_parametric(add_base.AddOperator, bpy.types.Operator):
     """Add a curve or surface in n-space given by a formula for each coordinate"""
 
     bl_idname = "codim.add_parametric"
@@ -433,8 +341,8 @@ class CODIM_OT_add_parametric(_AddOperator, bpy.types.Operator):
     u_max: FloatProperty(name="u To", default=2.0 * math.pi, description="End of the range of the parameter u")
     v_min: FloatProperty(name="v From", default=0.0, description="Start of the range of v (surfaces)")
     v_max: FloatProperty(name="v To", default=2.0 * math.pi, description="End of the range of v (surfaces)")
-    resolution_u: _resolution("Resolution u", 64)
-    resolution_v: _resolution("Resolution v", 64)
+    resolution_u: add_base.resolution("Resolution u", 64)
+    resolution_v: add_base.resolution("Resolution v", 64)
     closed_u: BoolProperty(
         name="Closed in u", default=True, description="The formulas agree at both ends of u: join them (checked)"
     )
@@ -495,19 +403,6 @@ ADD_ENTRIES = (
 """Codim's generators as the Add > Codim menu and the sidebar's Add panel both show them."""
 
 
-def draw_entries(layout, entries, prefix=""):
-    """Draw a table of entries (:data:`ADD_ENTRIES`, ``fur.FUR_ENTRIES``) into ``layout``: one
-    operator button per entry, its label after ``prefix``, its properties set."""
-    for entry in entries:
-        if entry is None:
-            layout.separator()
-            continue
-        idname, label, icon, properties = entry
-        button = layout.operator(idname, text=prefix + label, icon=icon)
-        for key, value in properties.items():
-            setattr(button, key, value)
-
-
 class VIEW3D_MT_codim_add(bpy.types.Menu):
     """Codim's entries in the Add menu"""
 
@@ -517,7 +412,7 @@ class VIEW3D_MT_codim_add(bpy.types.Menu):
     def draw(self, context):
         layout = self.layout
         layout.operator_context = "EXEC_REGION_WIN"
-        draw_entries(layout, ADD_ENTRIES)
+        add_base.draw_entries(layout, ADD_ENTRIES)
 
 
 def menu_func(self, context):

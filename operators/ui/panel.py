@@ -16,7 +16,7 @@ from ..data import codim_modifiers, modifier_inputs, ndstore, objects
 from ..live import live_shading
 from ..nodes import settings, view_nodes
 from ..view import ndview
-from . import add, fur
+from . import add, add_base, fur, fur_follow
 
 CATEGORY = "Codim"
 
@@ -39,10 +39,10 @@ class CODIM_PT_add(_Panel, bpy.types.Panel):
 
     def draw(self, context):
         self.layout.prop(context.scene.codim, "quality")
-        add.draw_entries(self.layout.column(align=True), add.ADD_ENTRIES)
+        add_base.draw_entries(self.layout.column(align=True), add.ADD_ENTRIES)
         column = self.layout.column(align=True)
         column.label(text="Fur on the active mesh:")
-        add.draw_entries(column, fur.FUR_ENTRIES)
+        add_base.draw_entries(column, fur.FUR_ENTRIES)
 
 
 class CODIM_PT_object(_Panel, bpy.types.Panel):
@@ -200,8 +200,8 @@ def draw_live(layout, obj, scene=None):
         box.label(text=f"Live: {reason}", icon="INFO")
         return
     box.prop(obj.codim, "live", icon="SHADING_RENDERED")
-    if fur.following_text(obj):
-        box.label(text=fur.following_text(obj), icon="MOD_SIMPLEDEFORM")
+    if fur_follow.following_text(obj):
+        box.label(text=fur_follow.following_text(obj), icon="MOD_SIMPLEDEFORM")
     if codim_modifiers.is_live(obj) and not live_shading.is_last(obj):
         box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
         box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")

@@ -439,10 +439,10 @@ def test_bake_coat_darkens_roots(bake, fur, nd, empty_scene):
     assert np.all(colour[lit, 0] <= colour[lit, 1] + 1e-6) and np.all(colour[lit, 1] <= colour[lit, 2] + 1e-6)
 
 
-def test_particle_hair_bakes(bake, fur, nd, empty_scene):
+def test_particle_hair_bakes(bake, mods, nd, empty_scene):
     surface = _particle_emitter(children=False)
     _sun_from_top(empty_scene)
-    obj = fur.convert_particle_hair(surface)
+    obj = mods.particle_hair.convert_particle_hair(surface)
     _fibre_settings(obj)
     colour = _baked(bake, nd, obj, empty_scene)
     assert colour.shape == (len(obj.data.points), 4)
@@ -542,7 +542,7 @@ def test_fur_on_a_deforming_surface_follows_it_and_is_lit_live_as_baked_per_fram
     fur.codim.density, fur.codim.k_specular = 0.5, 0.2
     fur.codim.live = True
     assert [m.name for m in fur.modifiers] == ["Codim Follow Surface", "Codim Shading"]
-    assert mods.fur.following_text(fur) and "'Body'" in mods.fur.following_text(fur)
+    assert mods.fur_follow.following_text(fur) and "'Body'" in mods.fur_follow.following_text(fur)
     assert body.add_rest_position_attribute
     seen = []
     for frame in FRAMES:
