@@ -1,5 +1,5 @@
 """The command line (``blender -c codim ...``, ``./codim bake|render|info``), called through
-``operators.cli.main`` as Blender would: baking a saved .blend into a new file without touching
+``operators.pipeline.cli.main`` as Blender would: baking a saved .blend into a new file without touching
 the input, rendering a frame range to deterministic names, listing objects, and the exit status
 and message for bad usage and user errors."""
 
@@ -26,6 +26,12 @@ CODIM = pathlib.Path(__file__).resolve().parents[2] / "codim"
 @pytest.fixture
 def cli(codim):
     return blender_wheel.module(codim, "cli")
+
+
+@pytest.fixture
+def frame_files(codim):
+    """The frame lists and frame file names of ``render``."""
+    return blender_wheel.module(codim, "frame_files")
 
 
 def _small_render(scene, samples):
@@ -104,10 +110,10 @@ def test_render_two_frames(cli, scene_file, tmp_path, capsys):
     assert tuple(image.size) == (32, 24)
 
 
-def test_frame_filename(cli):
-    assert cli.frame_filename("out/frame_####.png", 7) == "out/frame_0007.png"
-    assert cli.frame_filename("/r/#/shot_##.exr", 123) == "/r/#/shot_123.exr"
-    assert cli.frame_filename("shot.png", 3) == "shot_0003.png"
+def test_frame_filename(frame_files):
+    assert frame_files.frame_filename("out/frame_####.png", 7) == "out/frame_0007.png"
+    assert frame_files.frame_filename("/r/#/shot_##.exr", 123) == "/r/#/shot_123.exr"
+    assert frame_files.frame_filename("shot.png", 3) == "shot_0003.png"
 
 
 def test_info_lists_codim_objects(cli, scene_file, capsys):
@@ -202,11 +208,11 @@ def test_registered_as_a_blender_command_while_enabled(cli, codim):
 # paths in the forms Blender takes, resolved where the user typed them
 
 
-def test_relative_paths_resolve_in_the_callers_folder(cli, scene_file, tmp_path, monkeypatch):
+def test_relative_paths_resolve_in_the_callers_folder(cli, codim, scene_file, tmp_path, monkeypatch):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)  # as ./codim does: the process runs in another folder
-    monkeypatch.setenv(cli.CALLER_CWD, str(tmp_path))
+    monkeypatch.setenv(blender_wheel.module(codim, "blend_files").CALLER_CWD, str(tmp_path))
     assert cli.main(["bake", scene_file.name, "--output", "baked.blend"]) == 0
     assert (tmp_path / "baked.blend").is_file() and not (elsewhere / "baked.blend").exists()
     assert cli.main(["info", "baked.blend"]) == 0
@@ -367,13 +373,13 @@ def test_render_counts_live_objects_and_adds_the_formats_extension(live_file, tm
     assert f"frame 3: wrote {target}" in done.stdout
 
 
-def test_render_output_forms(cli, scene_file, tmp_path, capsys):
+def test_render_output_forms(cli, scene_file, tmp_path, capsys, frame_files):
     """``frame.####`` takes the format's extension too; a path with an extension keeps it."""
     assert cli.main(["render", str(scene_file), "--frames", "2", "-o", str(tmp_path / "a" / "f.####")]) == 0
     assert cli.main(["render", str(scene_file), "--frames", "2", "-o", str(tmp_path / "b" / "f_##.jpg")]) == 0
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["f.0002.png"]
     assert [p.name for p in (tmp_path / "b").iterdir()] == ["f_02.jpg"]
-    assert cli.output_extension("out/frame.####") == "" and cli.output_extension("o/f_#.EXR") == ".exr"
+    assert frame_files.output_extension("out/frame.####") == "" and frame_files.output_extension("o/f_#.EXR") == ".exr"
 
 
 def test_a_blend_backup_opens(live_file, tmp_path, blender_tool):
@@ -417,23 +423,23 @@ def test_bake_named_live_objects(cli, live_file, tmp_path, capsys):
 # frames as farms write them, what a file needs, info --json, bad input
 
 
-def test_frame_lists(cli):
+def test_frame_lists(frame_files):
     """Blender's and the farms' forms: lists, ranges with - or .., steps, negative frames."""
-    assert cli.frame_list("1,3,5..7") == [1, 3, 5, 6, 7]
-    assert cli.frame_list("-5--1") == [-5, -4, -3, -2, -1]
-    assert cli.frame_list("-2..1, 4") == [-2, -1, 0, 1, 4]
-    assert cli.frame_list("1-9:4,2,1") == [1, 5, 9, 2]
-    assert cli.frames_text([-2, -1, 0, 3, 5, 6]) == "-2..0,3,5..6"
+    assert frame_files.frame_list("1,3,5..7") == [1, 3, 5, 6, 7]
+    assert frame_files.frame_list("-5--1") == [-5, -4, -3, -2, -1]
+    assert frame_files.frame_list("-2..1, 4") == [-2, -1, 0, 1, 4]
+    assert frame_files.frame_list("1-9:4,2,1") == [1, 5, 9, 2]
+    assert frame_files.frames_text([-2, -1, 0, 3, 5, 6]) == "-2..0,3,5..6"
 
 
-def test_pre_roll_frames_are_named_as_blender_names_them(cli):
+def test_pre_roll_frames_are_named_as_blender_names_them(frame_files):
     """A negative frame's name is Blender's own (C's %.*d: the sign before the padded digits)."""
     scene = bpy.context.scene
     for pattern in ("/r/f_####.png", "/r/f_##.png"):
         scene.render.filepath = pattern
         scene.render.use_file_extension = False
         for frame in (-12, -1, 0, 7):
-            assert cli.frame_filename(pattern, frame) == scene.render.frame_path(frame=frame)
+            assert frame_files.frame_filename(pattern, frame) == scene.render.frame_path(frame=frame)
 
 
 def test_render_takes_lists_and_pre_roll(cli, scene_file, tmp_path, capsys):
