@@ -24,7 +24,8 @@ reuses the same material. No per-point Python loops: data moves with ``foreach_g
 
 The work is split by job: ``subject`` decides what an object is lit as (shared with live
 shading), ``gather`` reads what to light (:func:`compute` shades it), ``bake_cache`` keeps what
-re-bakes reuse, ``bake_write`` writes the colours; this module holds :func:`compute`,
+re-bakes reuse, ``bake_write`` writes the colours, ``reports`` words what the bake tells the user;
+this module holds :func:`compute` (checks, gather, lights, conditioning, shade, in named steps),
 :func:`bake_objects`, the linked-duplicate policy and the operators. ``BakeError``,
 ``bakeable``, ``clear_cache`` and ``cache_stats`` stay importable from here.
 """
@@ -37,11 +38,11 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ...codim_addon import model, shading
-from ..data import handlers, materials, ndstore, quality, scene_data, subject
+from ..data import codim_modifiers, handlers, materials, ndstore, quality, scene_data, subject
 from ..data import objects as blender_objects
 from ..view import ndview
 from . import cache as bake_cache
-from . import checks, gather
+from . import checks, gather, reports
 from . import write as bake_write
 
 BakeError = gather.BakeError
@@ -92,11 +93,53 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     modifiers, shape keys and transforms (default ``bpy.context.evaluated_depsgraph_get()``, so a
     script that moved the object, a lamp or the camera need not update the view layer first).
     Raises BakeError."""
-    if not bakeable(obj):
-        raise BakeError(
-            f"'{getattr(obj, 'name', obj)}' cannot be baked: Codim bakes mesh and hair curves objects "
-            "with at least one point"
+    depsgraph = _checked(obj, scene, depsgraph)
+    settings = obj.codim
+    messages = quality.notes(obj, scene)
+    try:
+        drawn, local = gather.drawn(obj, scene, depsgraph)
+        lit = subject.subject(obj, deformed=drawn is not None)
+        geometry = gather.geometry(obj, lit, depsgraph, drawn, local)
+        if settings.space == "AMBIENT":
+            messages += reports.lit_in_n_space(
+                obj,
+                geometry.n,
+                deformation_ignored=drawn is not None and lit.frames == subject.ANALYTIC,
+                fur_unconditioned=_fur_like(obj) and geometry.fur is None and geometry.n > 3,
+            )
+        lights, view, default_light = _lights_and_view(obj, scene, geometry, depsgraph)
+        if default_light:
+            messages.append(scene_data.DEFAULT_LIGHT)
+        if geometry.off_surface:
+            messages.append(reports.off_surface(obj, geometry.off_surface))
+        rgba = shading.shade(
+            geometry.points,
+            geometry.basis,
+            _material(settings),
+            lights,
+            frame_is_normal=geometry.is_normal,
+            exponent=exponent(settings, geometry.k, geometry.n),
+            progress=progress,
+            **view,
+            **_conditioning(obj, lit, geometry, depsgraph),
         )
+    except BakeError:
+        raise
+    except ValueError as error:
+        raise BakeError(reports.engine_error(obj, error)) from error
+    return rgba, messages
+
+
+def _fur_like(obj):
+    """Whether ``obj`` is hair with root normals (Codim's fur, or converted particle hair)."""
+    return obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
+
+
+def _checked(obj, scene, depsgraph):
+    """The depsgraph a bake of ``obj`` reads (in 'PROJECTED' space the scene's, evaluated now, when
+    none is given and there is a view layer); raises BakeError for what a bake refuses."""
+    if not bakeable(obj):
+        raise BakeError(reports.not_bakeable(obj))
     if depsgraph is None and obj.codim.space == "PROJECTED":
         try:  # the object, its lamps and the camera where they are now, not where last drawn
             depsgraph = scene_data.depsgraph(scene)
@@ -106,83 +149,41 @@ def compute(obj, scene, *, depsgraph=None, progress=None):
     if reason is not None:
         raise BakeError(reason)
     settings = obj.codim
-    space = settings.space
-    messages = quality.notes(obj, scene)
-    fur_like = obj.type == "CURVES" and ndstore.ROOT_NORMAL in obj.data.attributes
-    if space == "PROJECTED" and scene.camera is None:
-        term = scene_data.needs_view(settings, fur_like and ndstore.COAT_DEPTH in obj.data.attributes)
+    if settings.space == "PROJECTED" and scene.camera is None:
+        term = scene_data.needs_view(settings, _fur_like(obj) and ndstore.COAT_DEPTH in obj.data.attributes)
         if term is not None:
-            raise BakeError(f"'{obj.name}': {term} needs a view: add a camera (Add > Camera) or set {term} to 0")
-    try:
-        drawn, local = gather.drawn(obj, scene, depsgraph)
-        lit = subject.subject(obj, deformed=drawn is not None)
-        geometry = gather.geometry(obj, lit, depsgraph, drawn, local)
-        points, basis, is_normal, k, n, fur = (
-            geometry.points,
-            geometry.basis,
-            geometry.is_normal,
-            geometry.k,
-            geometry.n,
-            geometry.fur,
-        )
-        if space == "AMBIENT":
-            if drawn is not None and lit.frames == subject.ANALYTIC:
-                messages.append(
-                    f"'{obj.name}': lit in {n}-space from its n-D coordinates: the deformation its "
-                    "modifiers or shape keys draw in 3-space is not lit"
-                )
-            if fur_like and fur is None and n > 3:
-                messages.append(
-                    f"'{obj.name}': fur lit in {n}-space is not conditioned or attenuated "
-                    "(its root normals are 3-D): Self-Shadowing and Coat Density act when it is "
-                    "lit in 3-Space"
-                )
-            lights = [gather.nd_light(obj, scene, n)]
-            view = gather.nd_view(obj, n)
-        else:
-            centre = (0.0, 0.0, 0.0)
-            if scene_data.has_positional(scene):
-                centre = geometry.box_centre()
-            lights, default = scene_data.scene_lights(scene, centre, depsgraph)
-            if default:
-                messages.append(scene_data.DEFAULT_LIGHT)
-            view = scene_data.scene_view(scene, depsgraph) or {}
-        kwargs = {}
-        if geometry.off_surface:
-            plural = "s have roots" if geometry.off_surface != 1 else " has its root"
-            messages.append(
-                f"'{obj.name}': {geometry.off_surface:,} strand{plural} "
-                f"on no face of the UV map '{obj.data.surface_uv_map or 'UVMap'}' of its surface "
-                f"'{obj.data.surface.name}': they are lit by the ambient term only, as live shading lights them"
-            )
-        if lit.kind == subject.SURFACE and (k, n) == (2, 3) and is_normal and settings.condition:
-            # a surface of codimension 1 shadows itself: lit one-sided, clamp(n . l) (Illustration 2 B)
-            outward = geometry.outward
-            if outward is None:
-                outward = gather.outward(obj, basis, space, depsgraph)
-            kwargs.update(surface_normal=outward, condition=True, one_sided=True)
-        if fur is not None:
-            normal, depth = fur
-            kwargs.update(surface_normal=normal, condition=bool(settings.condition))
-            if depth is not None and settings.density > 0:
-                kwargs.update(height=depth, density=float(settings.density))
-        rgba = shading.shade(
-            points,
-            basis,
-            _material(settings),
-            lights,
-            frame_is_normal=is_normal,
-            exponent=exponent(settings, k, n),
-            progress=progress,
-            **view,
-            **kwargs,
-        )
-    except BakeError:
-        raise
-    except ValueError as error:
-        text = str(error)
-        raise BakeError(text if text.startswith(f"'{obj.name}'") else f"'{obj.name}': {text}") from error
-    return rgba, messages
+            raise BakeError(reports.needs_camera(obj, term))
+    return depsgraph
+
+
+def _lights_and_view(obj, scene, geometry, depsgraph):
+    """(lights, the view's keyword arguments for ``shading.shade``, whether the default light is
+    used): in 'AMBIENT' space the n-D light and eye, else the scene's lamps (positional ones aimed
+    from the centre of the object's box) and camera."""
+    if obj.codim.space == "AMBIENT":
+        return [gather.nd_light(obj, scene, geometry.n)], gather.nd_view(obj, geometry.n), False
+    centre = geometry.box_centre() if scene_data.has_positional(scene) else (0.0, 0.0, 0.0)
+    lights, default = scene_data.scene_lights(scene, centre, depsgraph)
+    return lights, scene_data.scene_view(scene, depsgraph) or {}, default
+
+
+def _conditioning(obj, lit, geometry, depsgraph):
+    """The keyword arguments of ``shading.shade`` that condition and attenuate: a surface of
+    codimension 1 with Self-Shadowing on is lit one-sided by its outward normal, clamp(n . l) (the
+    paper's Illustration 2 B); fur by its root normals and, with a coat density, its coat depths."""
+    settings = obj.codim
+    kwargs = {}
+    if lit.kind == subject.SURFACE and (geometry.k, geometry.n) == (2, 3) and geometry.is_normal and settings.condition:
+        outward = geometry.outward
+        if outward is None:
+            outward = gather.outward(obj, geometry.basis, settings.space, depsgraph)
+        kwargs.update(surface_normal=outward, condition=True, one_sided=True)
+    if geometry.fur is not None:
+        normal, depth = geometry.fur
+        kwargs.update(surface_normal=normal, condition=bool(settings.condition))
+        if depth is not None and settings.density > 0:
+            kwargs.update(height=depth, density=float(settings.density))
+    return kwargs
 
 
 def bake_object(obj, scene, *, depsgraph=None, progress=None):
@@ -215,7 +216,7 @@ def _one_per_data(results, scene, depsgraph=None):
         groups.setdefault((baked.obj.type, baked.obj.data.name_full), []).append(baked)  # meshes and curves share names
     chosen = []
     for group in groups.values():
-        unlit = [b for b in group if not checks.shaded_live(b.obj)]
+        unlit = [b for b in group if not codim_modifiers.is_live(b.obj)]
         writer = (unlit or group)[-1]
         known = {b.obj.name_full: b.rgba for b in group}
         others = []
@@ -269,7 +270,7 @@ def bake_objects(objects, scene, *, progress=None):
             if obj not in todo:
                 todo.append(obj)
         elif obj is not None:
-            summary.messages.append(f"'{obj.name}' skipped: Codim bakes mesh and hair curves objects")
+            summary.messages.append(reports.skipped(obj))
     for obj in todo:
         summary.messages.extend(_prepare(obj))
     sizes = [ndstore.point_count(o.data) for o in todo]
@@ -326,7 +327,7 @@ class _BakeOperator:
     def _run(self, context):
         targets = self.targets(context)
         if not targets:
-            self.report({"ERROR"}, "Nothing to bake: select a mesh or hair curves object")
+            self.report({"ERROR"}, reports.NOTHING_SELECTED)
             return {"CANCELLED"}
         scene = context.scene
         total = sum(ndstore.point_count(o.data) for o in targets)
@@ -352,10 +353,7 @@ class _BakeOperator:
         materials.show_attribute_colors(context.screen, scene.codim.set_flat_lighting, scene)
         for message in summary.messages:
             self.report({"WARNING"}, message)
-        plural = "s" if summary.objects != 1 else ""
-        self.report(
-            {"INFO"}, f"Baked {summary.objects} object{plural}, {summary.points:,} points in {summary.seconds:.2f} s"
-        )
+        self.report({"INFO"}, reports.summary(summary.objects, summary.points, summary.seconds))
         return {"FINISHED"}
 
 

@@ -74,17 +74,12 @@ def edges(mesh):
 # linked duplicates
 
 
-def shaded_live(obj):
-    """Whether ``obj`` is shaded by its live modifier (it never shows a baked attribute)."""
-    return codim_modifiers.is_live(obj)
-
-
 def sharers(obj, scene):
     """The other objects of ``scene`` drawn with ``obj``'s data and not shaded live (live ones
     shade themselves and never show the baked attribute)."""
     if obj.data.users < 2:
         return []
-    return [o for o in scene.objects if o is not obj and o.data == obj.data and not shaded_live(o)]
+    return [o for o in scene.objects if o is not obj and o.data == obj.data and not codim_modifiers.is_live(o)]
 
 
 def shared_refusal(obj, rgba, others):

@@ -1,16 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Writing a bake: the colours ``bake`` computed go into the ``codim_shading`` colour attribute
-(``ndstore.SHADING``, FLOAT_COLOR per point), made the active and render colour attribute, with
-the "Codim Shading" display material (``materials``); hair curves also get their mean colour as
-the viewport colour. Data linked from a library gets a local copy first (``checks.make_data_local``).
-Called only once every object of a bake was computed, so a refused bake writes nothing.
+"""Writing a bake: the colours ``bake`` computed go into the object's data as the colours Live
+shows do (``shown.write_colours``: the ``codim_shading`` attribute, made the active and render
+colour attribute, the "Codim Shading" display material, a hair object's mean colour as its viewport
+colour). Data linked from a library gets a local copy first (``checks.make_data_local``). Called
+only once every object of a bake was computed, so a refused bake writes nothing.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..data import materials, ndstore
+from ..data import shown
 from . import checks
 
 
@@ -24,19 +24,8 @@ class Baked:
 
 
 def write(baked):
-    """Write ``baked``'s colours into its object's data and show them (display material, active
-    colour attribute; for hair curves the mean colour as the viewport colour)."""
-    obj = baked.obj
-    data = obj.data
-    ndstore.write_attribute(data, ndstore.SHADING, baked.rgba, "FLOAT_COLOR", "POINT")
-    materials.make_active(data)
-    if not materials.has_display_material(obj):
-        materials.ensure_display_material(obj)
-    if obj.type == "CURVES":
-        # the mean colour, as one BLAS product (a strided numpy mean over the rows costs 7x more)
-        mean = np.ones(len(baked.rgba), dtype=baked.rgba.dtype) @ baked.rgba / max(len(baked.rgba), 1)
-        materials.set_viewport_color(obj, mean[:3])
-    data.update_tag()
+    """Write ``baked``'s colours into its object's data and show them (``shown.write_colours``)."""
+    shown.write_colours(baked.obj, baked.rgba)
 
 
 def write_local(baked):
