@@ -77,10 +77,13 @@ def add_fur(surface, **kwargs):
 def extension_module(name):
     """The installed extension's module ``name`` of ``operators`` (its plain Python API, in
     whichever package holds it), e.g. "bake"."""
-    found = [
+    found = [  # the module, not a package of the same name (the package "bake" holds the module "bake")
         module
         for key, module in sys.modules.items()
-        if key.startswith("bl_ext.") and ".codim.operators." in key and key.rsplit(".", 1)[1] == name
+        if key.startswith("bl_ext.")
+        and ".codim.operators." in key
+        and key.rsplit(".", 1)[1] == name
+        and not hasattr(module, "__path__")
     ]
     if not found:
         raise RuntimeError("the Codim extension is not enabled in this Blender")

@@ -167,7 +167,7 @@ def main(chunk, job, step, image_format, mode):
         argv += ["--frames", ",".join(map(str, todo))] if todo else []
         argv += [] if image_format == "FILE" else ["--format", image_format]
         if todo:
-            status = codim.operators.cli.main(argv)
+            status = codim.operators.pipeline.cli.main(argv)
             if status:
                 raise SystemExit(status)
         return

@@ -159,7 +159,7 @@ steps:
                     argv += ["--frames", ",".join(map(str, todo))] if todo else []
                     argv += [] if image_format == "FILE" else ["--format", image_format]
                     if todo:
-                        status = codim.operators.cli.main(argv)
+                        status = codim.operators.pipeline.cli.main(argv)
                         if status:
                             raise SystemExit(status)
                     return
