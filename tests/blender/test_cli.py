@@ -535,6 +535,14 @@ def test_an_unknown_image_extension_leaves_no_folder(cli, scene_file, tmp_path, 
     assert not (tmp_path / "new").exists()
 
 
+def test_a_format_the_extension_contradicts_is_refused_before_rendering(cli, scene_file, tmp_path, capsys):
+    out = tmp_path / "new" / "f_#.png"
+    assert cli.main(["render", str(scene_file), "--frames", "1", "-o", str(out), "--format", "JPEG"]) == 1
+    captured = capsys.readouterr()
+    assert "--format JPEG and the extension '.png' of --output disagree" in captured.err
+    assert "rendering" not in captured.out and not (tmp_path / "new").exists()
+
+
 def test_an_output_that_takes_no_files_fails_before_baking(cli, scene_file, capsys):
     """/proc takes no new files, even for root (whose permission bits say yes): the bake is not run."""
     assert cli.main(["bake", str(scene_file), "-o", "/proc/codim-out.blend"]) == 1
