@@ -661,8 +661,8 @@ def _hair_groups():
 
 
 def _modifier_inputs():
-    """The installed extension's ``operators.modifier_inputs`` (inputs differ by Blender version)."""
-    suffix = ".codim.operators.modifier_inputs"
+    """The installed extension's ``operators.data.modifier_inputs`` (inputs differ by Blender version)."""
+    suffix = ".codim.operators.data.modifier_inputs"
     return next(m for key, m in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix))
 
 
