@@ -304,7 +304,7 @@ def test_random_smooth_trees_derivatives_match_finite_differences(tree):
     scale = 1.0 + np.abs(value)
     pairs = [(ad, np.broadcast_to(fd, u.shape)) for ad, fd in ((du, fd_u), (dv, fd_v))]
     oks = [np.isfinite(fd) & (np.abs(fd) < 1e6) for _, fd in pairs]
-    # a tree that overflows everywhere has nothing to compare: it does not count as a pass
-    assume(any(ok.any() for ok in oks))
+    # a derivative that overflows everywhere has nothing to compare: the case does not count as a pass
+    assume(all(ok.any() for ok in oks))
     for (ad, fd), ok in zip(pairs, oks):
         np.testing.assert_allclose(ad[ok], fd[ok], rtol=1e-4, atol=1e-4 * scale[ok].max(initial=1.0))
