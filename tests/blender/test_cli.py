@@ -23,8 +23,8 @@ CODIM = pathlib.Path(__file__).resolve().parents[2] / "codim"
 
 
 @pytest.fixture
-def cli(codim):
-    return importlib.import_module(codim.__name__ + ".operators.cli")
+def cli(mods):
+    return mods.cli
 
 
 def _small_render(scene, samples):

@@ -3,17 +3,12 @@ Blender's own hair, seeded reproducibility, roots on the surface, the root norma
 the bake needs, direction fields, vertex groups, legacy particle hair, n-D surfaces, bad input,
 and (when the bake exists) conditioning and attenuation of the baked colour."""
 
-import importlib
-import importlib.util
 import math
-import pathlib
-import sys
 
 import bpy
+import helpers
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(pathlib.Path(__file__).parent))  # the helpers of the live tests
 
 
 @pytest.fixture
@@ -35,11 +30,6 @@ def _strands(nd, obj, per):
     return nd.read_positions(obj.data).astype(np.float64).reshape(-1, per, 3)
 
 
-def _sphere(segments=32, rings=16, location=(0.0, 0.0, 0.0)):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=rings, radius=1.0, location=location)
-    return bpy.context.object
-
-
 def _grid():
     """A 2 x 2 grid in z = 0 whose UVs are ((x + 1) / 2, (y + 1) / 2)."""
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=9, y_subdivisions=9, size=2.0)
@@ -47,7 +37,7 @@ def _grid():
 
 
 def test_counts(fur):
-    surface = _sphere()
+    surface = helpers.sphere()
     for count, segments in ((500, 1), (321, 4)):
         obj = fur.make_fur(surface, count=count, segments=segments, length=0.1)
         assert obj.type == "CURVES"
@@ -87,7 +77,7 @@ def test_attachment_like_blender_hair(fur, nd):
 
 
 def test_seeded_reproducibility(fur, nd):
-    surface = _sphere()
+    surface = helpers.sphere()
     kwargs = dict(count=300, segments=2, length_random=0.5, direction_random=0.3)
     a = nd.read_positions(fur.make_fur(surface, seed=7, **kwargs).data)
     b = nd.read_positions(fur.make_fur(surface, seed=7, **kwargs).data)
@@ -127,7 +117,7 @@ def test_roots_on_surface_and_uniform_by_area(fur, nd):
 
 
 def test_root_normal_and_coat_depth_for_straight_normal_strands(fur, nd):
-    surface = _sphere()
+    surface = helpers.sphere()
     length, segments = 0.25, 3
     obj = fur.make_fur(surface, count=1000, length=length, segments=segments)
     per = segments + 1
@@ -147,7 +137,7 @@ def test_root_normal_and_coat_depth_for_straight_normal_strands(fur, nd):
 
 
 def test_coat_depth_matches_engine_for_tilted_strands(fur, nd, engine):
-    surface = _sphere()
+    surface = helpers.sphere()
     segments = 3
     obj = fur.make_fur(surface, count=500, length=0.2, segments=segments, direction_random=2.0, length_random=0.3)
     per = segments + 1
@@ -160,7 +150,7 @@ def test_coat_depth_matches_engine_for_tilted_strands(fur, nd, engine):
 
 
 def test_length_randomness_shortens(fur, nd):
-    surface = _sphere()
+    surface = helpers.sphere()
     obj = fur.make_fur(surface, count=2000, length=0.2, length_random=0.5)
     strands = _strands(nd, obj, 2)
     lengths = np.linalg.norm(strands[:, 1] - strands[:, 0], axis=1)
@@ -171,7 +161,7 @@ def test_length_randomness_shortens(fur, nd):
 
 
 def test_meridian_field_points_north_in_tangent_plane(fur, nd):
-    surface = _sphere(segments=64, rings=32)
+    surface = helpers.sphere(segments=64, rings=32)
     obj = fur.make_fur(surface, count=2000, length=0.1, direction="MERIDIAN")
     strands = _strands(nd, obj, 2)
     roots = strands[:, 0]
@@ -232,7 +222,7 @@ def test_bad_input_creates_nothing(fur):
     before = (len(bpy.data.objects), len(bpy.data.hair_curves))
     with pytest.raises(ValueError, match="no faces"):
         fur.make_fur(loose, count=10)
-    surface = _sphere()
+    surface = helpers.sphere()
     before = (len(bpy.data.objects), len(bpy.data.hair_curves))
     with pytest.raises(ValueError, match="at least one strand"):
         fur.make_fur(surface, count=0)
@@ -246,7 +236,7 @@ def test_bad_input_creates_nothing(fur):
 
 
 def test_operator_grows_fur_on_active_mesh(fur, nd):
-    surface = _sphere()
+    surface = helpers.sphere()
     assert bpy.ops.codim.add_fur(count=123, length=0.05, segments=2, seed=4) == {"FINISHED"}
     obj = bpy.context.active_object
     assert obj.type == "CURVES" and obj.codim.kind == "FUR" and obj.data.surface == surface
@@ -256,7 +246,7 @@ def test_operator_grows_fur_on_active_mesh(fur, nd):
 
 
 def _particle_emitter(count=40, children=True):
-    surface = _sphere(location=(2.0, 0.0, 0.0))
+    surface = helpers.sphere(location=(2.0, 0.0, 0.0))
     surface.modifiers.new("hair", "PARTICLE_SYSTEM")
     settings = surface.particle_systems[0].settings
     settings.type = "HAIR"
@@ -294,18 +284,16 @@ def test_particle_hair_converts_with_root_normals(fur, nd):
     assert np.allclose(depth[offsets[1:] - 1], 0.0, atol=1e-6)
     assert not surface.modifiers[0].show_render  # not drawn twice
     with pytest.raises(RuntimeError, match="no hair particle system"):
-        bpy.context.view_layer.objects.active = _sphere()
+        bpy.context.view_layer.objects.active = helpers.sphere()
         bpy.ops.codim.convert_particle_hair()
 
 
-def _clifford(codim, nu=24, nv=24):
-    add = importlib.import_module(codim.__name__ + ".operators.add")
-    geometry = codim.codim_addon.geometry
-    return add.add_sampled("Clifford", geometry.clifford_torus(nu=nu, nv=nv))
+def _clifford(mods, engine, nu=24, nv=24):
+    return mods.add.add_sampled("Clifford", engine.geometry.clifford_torus(nu=nu, nv=nv))
 
 
-def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
-    surface = _clifford(codim)
+def test_fur_on_clifford_torus_grows_in_4_space(mods, engine, fur, nd):
+    surface = _clifford(mods, engine)
     assert surface.codim.kind == "SURFACE" and surface.codim.ambient_dimension == 4
     length = 0.2
     obj = fur.make_fur(surface, count=500, length=length, segments=2)
@@ -319,7 +307,7 @@ def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
     assert np.all(np.abs(np.linalg.norm(roots[:, :2], axis=1) - 1) < 0.01)
     assert np.all(np.abs(np.linalg.norm(roots[:, 2:], axis=1) - 1) < 0.01)
     # the 3D points are the surface's projection of the n-D points
-    ndview = importlib.import_module(codim.__name__ + ".operators.ndview")
+    ndview = mods.ndview
     expected, _ = ndview.project_object(obj)
     assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
     # the surface's view re-projects the fur with it (its View modifier, driven by the surface's)
@@ -351,10 +339,10 @@ def _projected_surface_normals_at(surface, points):
     return normals[nearest]
 
 
-def test_root_normals_of_4d_fur_follow_the_projected_surface(codim, fur, nd):
+def test_root_normals_of_4d_fur_follow_the_projected_surface(mods, engine, fur, nd):
     """In 3-space the coat is conditioned by the projected surface's normal at each root, and that
     normal changes when the n-D view turns the surface: it is recomputed on every re-projection."""
-    surface = _clifford(codim, nu=48, nv=48)
+    surface = _clifford(mods, engine, nu=48, nv=48)
     obj = fur.make_fur(surface, count=300, length=0.05, segments=1, seed=4)
     roots = lambda: nd.read_positions(obj.data)[::2]  # noqa: E731
     normal_before = nd.read_attribute(obj.data, nd.ROOT_NORMAL, 3)[::2]
@@ -380,17 +368,10 @@ def _baked(bake, nd, obj, scene):
     return nd.read_attribute(obj.data, nd.SHADING, 4)
 
 
-def _sun_from_top(scene):
-    light = bpy.data.lights.new("Sun", "SUN")
-    light.energy = 1.0
-    sun = bpy.data.objects.new("Sun", light)
-    scene.collection.objects.link(sun)  # points down -Z: light comes from +Z
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    camera.location = (0.0, -6.0, 0.0)
-    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    return sun
+def _sun_from_top():
+    """A Sun shining straight down (the light comes from +Z) and a camera on -Y facing the origin."""
+    helpers.camera((0.0, -6.0, 0.0), (math.pi / 2, 0.0, 0.0))
+    return helpers.sun()
 
 
 def _fibre_settings(obj, density=0.0, condition=True):
@@ -403,8 +384,8 @@ def _fibre_settings(obj, density=0.0, condition=True):
 
 
 def test_bake_conditioning_shadows_the_far_side(bake, fur, nd, empty_scene):
-    surface = _sphere()
-    _sun_from_top(empty_scene)
+    surface = helpers.sphere()
+    _sun_from_top()
     obj = fur.make_fur(surface, count=400, length=0.1)
     _fibre_settings(obj, condition=True)
     colour = _baked(bake, nd, obj, empty_scene).reshape(-1, 2, 4)
@@ -422,8 +403,8 @@ def test_bake_conditioning_shadows_the_far_side(bake, fur, nd, empty_scene):
 
 
 def test_bake_coat_darkens_roots(bake, fur, nd, empty_scene):
-    surface = _sphere()
-    _sun_from_top(empty_scene)
+    surface = helpers.sphere()
+    _sun_from_top()
     # seen from the top, as lit; strands seen edge-on are left out: there the view term
     # 1 / |n . v| of eq. 8 changes from one point of a strand to the next as fast as the depth does
     empty_scene.camera.location, empty_scene.camera.rotation_euler = (0.0, 0.0, 6.0), (0.0, 0.0, 0.0)
@@ -442,7 +423,7 @@ def test_bake_coat_darkens_roots(bake, fur, nd, empty_scene):
 
 def test_particle_hair_bakes(bake, fur, nd, empty_scene):
     surface = _particle_emitter(children=False)
-    _sun_from_top(empty_scene)
+    _sun_from_top()
     obj = fur.convert_particle_hair(surface)
     _fibre_settings(obj)
     colour = _baked(bake, nd, obj, empty_scene)
@@ -450,12 +431,12 @@ def test_particle_hair_bakes(bake, fur, nd, empty_scene):
     assert np.all(np.isfinite(colour)) and colour[:, :3].max() > 0.1 * 0.8 + 0.01
 
 
-def test_every_writer_stores_unit_root_normals(codim, fur, nd):
+def test_every_writer_stores_unit_root_normals(mods, engine, fur, nd):
     """Live reads ``ndstore.ROOT_NORMAL`` as it is (the bake normalises): make_fur on a mesh and on
     a 4-D surface (again after an n-D turn), the satin sphere's fibres and converted particle
     hair all store unit normals."""
-    coats = [fur.make_fur(_sphere(), count=200, length=0.1, segments=2, seed=1)]
-    surface = _clifford(codim, nu=24, nv=24)
+    coats = [fur.make_fur(helpers.sphere(), count=200, length=0.1, segments=2, seed=1)]
+    surface = _clifford(mods, engine, nu=24, nv=24)
     coats.append(fur.make_fur(surface, count=200, length=0.05, segments=1, seed=2))
     bpy.ops.codim.add_satin_sphere()
     coats.append(next(o for o in bpy.context.scene.objects if o.type == "CURVES" and o.name.startswith("Satin")))
@@ -480,14 +461,12 @@ FRAMES = (1, 6, 12)
 def _character(deform):
     """A UV sphere deformed over frames 1-12 by ``deform``: a posed, keyframed Armature bending
     its upper half, an animated shape key, or a Wave modifier (animated by time)."""
-    import test_live_shading as live
-
-    live._lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    live._camera()
-    body = live._sphere()
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    body = helpers.sphere(24, 12)
     body.name = "Body"
     if deform == "armature":
-        rig = live._armature_deformed(body)
+        rig = helpers.armature_deformed(body)
         group = body.vertex_groups["Bone"]
         upper = [v.index for v in body.data.vertices if v.co.z <= 0.0]
         group.remove(upper)  # the lower half stays, the upper half bends: a limb
@@ -533,8 +512,6 @@ def _roots_on(mods, fur, body):
 
 @pytest.mark.parametrize("deform", ["armature", "shape key", "wave"])
 def test_fur_on_a_deforming_surface_follows_it_and_is_lit_live_as_baked_per_frame(mods, deform):
-    import test_live_shading as live
-
     body = _character(deform)
     bpy.context.scene.frame_set(1)
     with bpy.context.temp_override(active_object=body, object=body, selected_objects=[body]):
@@ -552,8 +529,8 @@ def test_fur_on_a_deforming_surface_follows_it_and_is_lit_live_as_baked_per_fram
         # so a few roots sit in the other half of a bent quad than the one they were grown in
         off = _roots_on(mods, fur, body)
         assert np.mean(off < 1e-4) > 0.9 and off.max() < 0.15, "the fur follows its surface"
-        colours = live.live_colours(fur)
-        live.assert_close(colours, live.baked(mods, fur))
+        colours = helpers.live_colours(fur)
+        helpers.assert_close(colours, helpers.baked(mods, fur))
         seen.append(colours)
     assert max(np.abs(seen[0] - s).max() for s in seen[1:]) > 0.05  # the deformation re-lights it
 
@@ -573,8 +550,6 @@ def _root_normals_drawn(mods, fur, body):
 def test_a_bent_limbs_fur_darkens_where_the_limb_faces_away(mods):
     """Conditioning follows the deformed surface's normals: strands whose root faced the sun at
     rest and faces away once the limb is bent get only the ambient term."""
-    import test_live_shading as live
-
     body = _character("armature")
     bpy.context.scene.frame_set(1)
     with bpy.context.temp_override(active_object=body, object=body, selected_objects=[body]):
@@ -584,10 +559,10 @@ def test_a_bent_limbs_fur_darkens_where_the_limb_faces_away(mods):
     sun = next(o for o in bpy.data.objects if o.type == "LIGHT")
     toward = np.array(sun.matrix_world.to_3x3().col[2], dtype=np.float64)
     per = len(fur.data.points) // len(fur.data.curves)
-    rest = live.live_colours(fur)[::per, :3].sum(axis=1)
+    rest = helpers.live_colours(fur)[::per, :3].sum(axis=1)
     facing = _root_normals_drawn(mods, fur, body) @ toward
     bpy.context.scene.frame_set(12)
-    bent = live.live_colours(fur)[::per, :3].sum(axis=1)
+    bent = helpers.live_colours(fur)[::per, :3].sum(axis=1)
     away = (facing > 0.3) & (_root_normals_drawn(mods, fur, body) @ toward < -0.05)
     assert away.sum() >= 10
     ambient = 3 * fur.codim.k_ambient * np.mean(fur.codim.color)
@@ -633,8 +608,6 @@ np.savez(sys.argv[2], **out)
 def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_same_colours(
     mods, tmp_path, without_codim, blender_tool
 ):
-    import test_live_shading as live
-
     body = _character("armature")
     scene = bpy.context.scene
     scene.frame_set(1)
@@ -643,7 +616,7 @@ def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_sam
     fur = bpy.context.active_object
     fur.codim.density = 0.5
     fur.codim.live = True
-    live._render(scene, tmp_path / "with.png")
+    helpers.tiny_render(scene, tmp_path / "with.png")
     blend = tmp_path / "character.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
     without_codim(
@@ -652,15 +625,15 @@ def test_an_animated_characters_fur_plays_and_renders_without_codim_with_the_sam
     played = np.load(tmp_path / "out.npz")
     for frame in (1, 6, 12):
         scene.frame_set(frame)
-        here = live.live_colours(fur)
-        assert np.abs(played[f"frame{frame}"] - here).max() <= live.LEVEL
+        here = helpers.live_colours(fur)
+        assert np.abs(played[f"frame{frame}"] - here).max() <= helpers.LEVEL
     assert np.abs(played["frame1"] - played["frame12"]).max() > 0.05
     scene.frame_set(12)
     bpy.ops.render.render(write_still=True)
-    rendered = live._pixels(tmp_path / "with.png")
+    rendered = helpers.pixels(tmp_path / "with.png")
     assert rendered[..., :3].max() > 0.1
-    assert np.abs(live._pixels(tmp_path / "without.png") - rendered).max() <= 2 * live.LEVEL
+    assert np.abs(helpers.pixels(tmp_path / "without.png") - rendered).max() <= 2 * helpers.LEVEL
     # the command line (./codim render) lights the frame the same way
     done = blender_tool("-c", "codim", "render", blend.name, "--frames", "12", "--output", "cli_####.png", cwd=tmp_path)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert np.abs(live._pixels(tmp_path / "cli_0012.png") - rendered).max() <= 2 * live.LEVEL
+    assert np.abs(helpers.pixels(tmp_path / "cli_0012.png") - rendered).max() <= 2 * helpers.LEVEL

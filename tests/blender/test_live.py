@@ -8,7 +8,6 @@ the throttle is driven through ``live.mark_dirty`` / ``live.flush`` / ``live._ti
 """
 
 import hashlib
-import importlib
 import math
 
 import bpy
@@ -25,8 +24,8 @@ def not_live_shaded(empty_scene):
 
 
 @pytest.fixture
-def live(codim):
-    module = importlib.import_module(codim.__name__ + ".operators.auto_rebake")
+def live(mods):
+    module = mods.auto_rebake
     module.clear()
     module.reset_stats()
     yield module

@@ -4,24 +4,10 @@ tangents and stored root normals while the points are the data's, whatever the s
 those of what is drawn. The tests read the group's own choice back (``ndstore.DRAWN_FRAMES`` on the
 evaluated geometry), and hold live to the bake of the same evaluated frame within 1/255."""
 
-import pathlib
-import sys
-
 import bpy
+import helpers
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(pathlib.Path(__file__).parent))  # the helpers of the live tests
-from test_live_shading import (  # noqa: E402
-    _camera,
-    _lamp,
-    _nodes_modifier,
-    _offset,
-    _sphere,
-    assert_close,
-    baked,
-    live_colours,
-)
 
 DRAWN = "codim_drawn_frames"
 
@@ -41,9 +27,9 @@ def _choice(drawn, obj):
 
 
 def _fur(**settings):
-    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    _camera()
-    surface = _sphere()
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    surface = helpers.sphere(24, 12)
     surface.rotation_euler = (0.3, 0.0, 0.5)
     bpy.ops.codim.add_fur(count=600, length=0.3, segments=3, direction_random=0.4)
     fur = bpy.context.active_object
@@ -61,30 +47,30 @@ def _move(obj, index, target):
 @pytest.mark.parametrize("where", ["before", "after"])
 def test_a_harmless_modifier_before_or_after_keeps_the_fast_path(mods, drawn, where):
     _, fur = _fur()
-    alone = live_colours(fur)
+    alone = helpers.live_colours(fur)
     assert not _choice(drawn, fur).any()
-    _nodes_modifier(fur, _pass_through)
+    helpers.nodes_modifier(fur, _pass_through)
     if where == "before":
         fur.modifiers.move(len(fur.modifiers) - 1, 0)
     names = [m.name for m in fur.modifiers]
     assert names.index("Deform") == (0 if where == "before" else len(names) - 1)
     assert not _choice(drawn, fur).any(), "a modifier that moves nothing keeps the kept frames"
-    assert np.array_equal(live_colours(fur), alone)
-    assert_close(live_colours(fur), baked(mods, fur))
+    assert np.array_equal(helpers.live_colours(fur), alone)
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
 
 
 def test_a_real_deformer_before_switches_to_the_drawn_frames(mods, drawn):
     _, fur = _fur()
-    alone = live_colours(fur)
-    _nodes_modifier(fur, _offset)
+    alone = helpers.live_colours(fur)
+    helpers.nodes_modifier(fur, helpers.offset)
     fur.modifiers.move(len(fur.modifiers) - 1, 0)
     assert _choice(drawn, fur).all()
-    live = live_colours(fur)
+    live = helpers.live_colours(fur)
     assert np.abs(live - alone).max() > 0.05
-    assert_close(live, baked(mods, fur))
+    helpers.assert_close(live, helpers.baked(mods, fur))
     fur.modifiers["Deform"].show_viewport = False  # hidden in the viewport, on in renders
     assert not _choice(drawn, fur).any(), "the viewport decides on what it evaluates"
-    assert np.array_equal(live_colours(fur), alone)
+    assert np.array_equal(helpers.live_colours(fur), alone)
 
 
 def test_moved_points_of_the_data_light_as_drawn_until_the_tangents_follow(mods, drawn):
@@ -98,7 +84,7 @@ def test_moved_points_of_the_data_light_as_drawn_until_the_tangents_follow(mods,
     data.update_tag()
     bpy.context.view_layer.update()
     assert not _choice(drawn, fur).any()  # the handler kept the new positions' tangents
-    assert_close(live_colours(fur), baked(mods, fur))
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
     rest = mods.ndstore.read_attribute(data, mods.ndstore.REST, 3)
     assert np.array_equal(rest, positions)
 
@@ -106,47 +92,47 @@ def test_moved_points_of_the_data_light_as_drawn_until_the_tangents_follow(mods,
 def test_a_codim_torus_with_simple_deform_after_its_view_lights_the_deformed_frames(mods, drawn):
     """Issue 25: a 3D Codim torus with a Simple Deform after its View: live lit the undeformed
     (analytic) frames, the bake the deformed geometry, 0.485 apart."""
-    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=3)
     torus = bpy.context.active_object
     torus.codim.k_specular = 0.3
     torus.codim.live = True
     assert not _choice(drawn, torus).any()  # analytic frames while drawn as its data
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
     deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
     deform.deform_method, deform.angle = "TWIST", 1.2
     mods.live_shading.move_last(torus)
     assert _choice(drawn, torus).all()
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
 def test_a_clifford_torus_deformed_after_its_view_lights_the_deformed_frames(mods, drawn):
-    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=4)
     torus = bpy.context.active_object
     torus.codim.space = "PROJECTED"
     torus.codim.live = True
     assert not _choice(drawn, torus).any()
-    kept = live_colours(torus)
-    _nodes_modifier(torus, _pass_through)
+    kept = helpers.live_colours(torus)
+    helpers.nodes_modifier(torus, _pass_through)
     mods.live_shading.move_last(torus)
     assert not _choice(drawn, torus).any()
-    assert np.array_equal(live_colours(torus), kept)
+    assert np.array_equal(helpers.live_colours(torus), kept)
     torus.modifiers.remove(torus.modifiers["Deform"])
     deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
     deform.deform_method, deform.angle = "TWIST", 1.2
     mods.live_shading.move_last(torus)
     assert _choice(drawn, torus).all()
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
 def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_not_lit(mods):
     """Lit in n-space (its own 3-space, by its View), a twisted torus is lit from its n-D data
     live and in the bake alike (as n-D objects are), and the panel and the bake say so."""
-    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=3)
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
@@ -158,7 +144,7 @@ def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_no
     assert any("'Twist'" in p and "not lit" in p for p in mods.live_shading.problems(torus, bpy.context.scene))
     bpy.context.view_layer.update()
     rgba, summary = mods.bake.compute(torus, bpy.context.scene)
-    assert_close(live_colours(torus), rgba)
+    helpers.assert_close(helpers.live_colours(torus), rgba)
     assert any("not lit" in m for m in summary), summary
 
 
@@ -167,14 +153,14 @@ def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_no
 
 
 def test_a_modifier_the_user_adds_lands_before_codims_shading(mods):
-    _lamp()
-    _camera()
-    obj = _sphere(k_specular=0.3)
+    helpers.lamp()
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.3)
     obj.codim.live = True
     obj.modifiers.new("Later", "SIMPLE_DEFORM")
     bpy.context.view_layer.update()
     assert [m.name for m in obj.modifiers] == ["Later", "Codim Shading"]
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
     # moved after it on purpose: left there, and the panel's button says so
     obj.modifiers.move(0, 1)
     bpy.context.view_layer.update()
@@ -196,19 +182,19 @@ def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods):
 
 def test_fur_gets_a_deformer_added_later_before_its_shading(mods, drawn):
     _, fur = _fur()
-    _nodes_modifier(fur, _offset)
+    helpers.nodes_modifier(fur, helpers.offset)
     bpy.context.view_layer.update()
     names = [m.name for m in fur.modifiers]
     assert names[-1] == "Codim Shading" and "Deform" in names
     assert _choice(drawn, fur).all()
-    assert_close(live_colours(fur), baked(mods, fur))
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
 
 
 def test_a_live_torus_saved_before_rest_positions_keeps_its_analytic_frames(mods, drawn, tmp_path):
     """A file saved by the version before: the torus's kept tangents, no rest positions; on
     opening it the group lights the analytic frames again (not the drawn normals)."""
-    _lamp("SUN", rotation=(0.7, 0.3, 0.2))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=3)
     torus = bpy.context.active_object
     torus.codim.k_specular = 0.3
@@ -221,7 +207,7 @@ def test_a_live_torus_saved_before_rest_positions_keeps_its_analytic_frames(mods
     bpy.ops.wm.open_mainfile(filepath=str(path))
     torus = bpy.data.objects[name]
     assert not _choice(drawn, torus).any()
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
 def test_fur_saved_before_rest_positions_keeps_its_stored_frames(mods, drawn, tmp_path):
@@ -234,4 +220,4 @@ def test_fur_saved_before_rest_positions_keeps_its_stored_frames(mods, drawn, tm
     bpy.ops.wm.open_mainfile(filepath=str(path))
     fur = bpy.data.objects[name]
     assert not _choice(drawn, fur).any()
-    assert_close(live_colours(fur), baked(mods, fur))
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))

@@ -4,26 +4,10 @@ applying the modifier, an object in two scenes, switching the active camera; and
 light an object, in bake and live alike, are the ones Cycles lights it with (excluded collections,
 collections disabled for renders, hidden ones, lamp rigs brought in as collection instances)."""
 
-import pathlib
-import sys
-
 import bpy
+import helpers
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(pathlib.Path(__file__).parent))  # the helpers of the live and panel tests
-from test_live_shading import (  # noqa: E402
-    LEVEL,
-    _camera,
-    _lamp,
-    _link,
-    _render,
-    _sphere,
-    applied_copy,
-    assert_close,
-    baked,
-    live_colours,
-)
 from test_panel import Recorder  # noqa: E402
 
 
@@ -47,14 +31,14 @@ def _ours(obj):
 
 
 def test_a_renamed_modifier_stays_connected(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     mod = obj.modifiers["Codim Shading"]
     mod.name = "My Shading"
     assert mods.live_shading.modifier(obj) == mod and mods.live_shading.is_live(obj)
     obj.codim.color = (0.1, 0.9, 0.2)  # the settings still reach it
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
     obj.codim.live = False
     assert len(obj.modifiers) == 0  # Live off takes it, whatever its name
     obj.codim.live = True
@@ -65,32 +49,32 @@ def test_a_renamed_modifier_stays_connected(mods):
 
 
 def test_a_renamed_modifier_keeps_a_codim_objects_analytic_frames(mods):
-    _lamp()
-    _camera()
+    helpers.lamp()
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=16)
     torus = bpy.context.active_object
     torus.codim.live = True
     mods.live_shading.modifier(torus).name = "My Shading"
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
 def test_a_users_own_modifier_named_codim_shading_is_not_taken_for_it(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     theirs = obj.modifiers.new("Codim Shading", "SUBSURF")
     theirs.levels = 1
     obj.codim.live = True
     ours = mods.live_shading.modifier(obj)
     assert ours is not None and ours != theirs and ours.type == "NODES" and obj.modifiers[-1] == ours
     assert obj.modifiers[0] == theirs  # kept, with its name
-    assert_close(live_colours(obj), baked(mods, applied_copy(obj)))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, helpers.applied_copy(obj)))
     obj.codim.live = False
     assert list(obj.modifiers) == [theirs]
 
 
 def test_a_users_nodes_modifier_named_codim_shading_is_not_taken_for_it(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     theirs = obj.modifiers.new("Codim Shading", "NODES")
     tree = bpy.data.node_groups.new("Mine", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
@@ -101,28 +85,28 @@ def test_a_users_nodes_modifier_named_codim_shading_is_not_taken_for_it(mods):
     obj.codim.live = True
     ours = mods.live_shading.modifier(obj)
     assert ours != theirs and theirs.node_group == tree
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
     obj.codim.live = False
     assert list(obj.modifiers) == [theirs]
 
 
 def test_deleting_the_node_group_restores_it_while_live_is_on(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     bpy.data.node_groups.remove(mods.live_shading.modifier(obj).node_group)
     bpy.context.view_layer.update()
     assert obj.codim.live and mods.live_shading.is_live(obj)
     assert mods.live_shading.modifier(obj).node_group is not None
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
     obj.codim.live = False
     assert len(obj.modifiers) == 0
 
 
 @pytest.mark.parametrize("how", ["apply", "remove"])
 def test_applying_or_removing_the_modifier_turns_live_off_and_says_so(mods, how):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     if how == "apply":
         with bpy.context.temp_override(object=obj, active_object=obj):
@@ -134,7 +118,7 @@ def test_applying_or_removing_the_modifier_turns_live_off_and_says_so(mods, how)
     assert obj.codim.note.startswith("Live off") and "no longer follow" in obj.codim.note
     obj.codim.live = True  # on again: one modifier, lit
     assert len(_ours(obj)) == 1
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_an_object_that_can_no_longer_be_live_is_unticked_with_its_reason(mods):
@@ -153,8 +137,8 @@ def test_an_object_that_can_no_longer_be_live_is_unticked_with_its_reason(mods):
 
 
 def test_an_object_in_two_scenes_is_lit_by_one_and_the_panel_says_which(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     here = bpy.context.scene
     other = bpy.data.scenes.new("Other")
@@ -166,50 +150,50 @@ def test_an_object_in_two_scenes_is_lit_by_one_and_the_panel_says_which(mods):
 
 
 def test_switching_the_active_camera_between_perspective_and_orthographic(mods):
-    _lamp()
-    persp = _camera("PERSP")
-    ortho = _camera("ORTHO", location=(-4.0, -5.0, 3.0))
-    obj = _sphere(k_specular=0.8, shininess=8.0)
+    helpers.lamp()
+    persp = helpers.camera(kind="PERSP")
+    ortho = helpers.camera(kind="ORTHO", location=(-4.0, -5.0, 3.0))
+    obj = helpers.sphere(24, 12, k_specular=0.8, shininess=8.0)
     scene = bpy.context.scene
     scene.camera = persp
     obj.codim.live = True
-    first = live_colours(obj)
-    assert_close(first, baked(mods, obj))
+    first = helpers.live_colours(obj)
+    helpers.assert_close(first, helpers.baked(mods, obj))
     scene.camera = ortho
-    second = live_colours(obj)
+    second = helpers.live_colours(obj)
     assert np.abs(second - first).max() > 0.01
-    assert_close(second, baked(mods, obj))
+    helpers.assert_close(second, helpers.baked(mods, obj))
     scene.camera = persp
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_camera_markers_switching_perspective_and_orthographic(mods):
-    _lamp()
-    persp = _camera("PERSP")
-    ortho = _camera("ORTHO", location=(-4.0, -5.0, 3.0))
+    helpers.lamp()
+    persp = helpers.camera(kind="PERSP")
+    ortho = helpers.camera(kind="ORTHO", location=(-4.0, -5.0, 3.0))
     scene = bpy.context.scene
     scene.timeline_markers.new("P", frame=1).camera = persp
     scene.timeline_markers.new("O", frame=5).camera = ortho
-    obj = _sphere(k_specular=0.8, shininess=8.0)
+    obj = helpers.sphere(24, 12, k_specular=0.8, shininess=8.0)
     scene.frame_set(1)
     obj.codim.live = True
-    first = live_colours(obj)
+    first = helpers.live_colours(obj)
     scene.frame_set(6)
     assert scene.camera == ortho
-    second = live_colours(obj)
+    second = helpers.live_colours(obj)
     assert np.abs(second - first).max() > 0.01
-    assert_close(second, baked(mods, obj))
+    helpers.assert_close(second, helpers.baked(mods, obj))
 
 
 def test_specular_without_a_camera_says_what_the_bake_says(mods):
-    _lamp()
-    obj = _sphere(k_specular=0.5)
+    helpers.lamp()
+    obj = helpers.sphere(24, 12, k_specular=0.5)
     obj.codim.live = True
     with pytest.raises(mods.bake.BakeError, match="needs a view") as refused:
-        baked(mods, obj)
+        helpers.baked(mods, obj)
     assert any("needs a view" in label for label in _labels(mods, obj))
     assert str(refused.value).split(": ", 1)[1] in " ".join(_labels(mods, obj))
-    _camera()
+    helpers.camera()
     assert not any("needs a view" in label for label in _labels(mods, obj))
 
 
@@ -242,7 +226,7 @@ def _layer(collection):
 def _cycles(tmp_path, name):
     """A tiny Cycles render of the scene, as pixels."""
     scene = bpy.context.scene
-    _render(scene, tmp_path / f"{name}.png")
+    helpers.tiny_render(scene, tmp_path / f"{name}.png")
     scene.cycles.samples = 4
     bpy.ops.render.render(write_still=True)
     image = bpy.data.images.load(str(tmp_path / f"{name}.png"))
@@ -261,33 +245,33 @@ HIDINGS = {
 
 @pytest.mark.parametrize("hiding", list(HIDINGS))
 def test_a_lamp_in_a_hidden_collection_lights_neither_bake_nor_live(mods, hiding, tmp_path):
-    _camera()
-    key = _lamp("SUN", color=(0.2, 0.4, 1.0))
-    obj = _sphere()
+    helpers.camera()
+    key = helpers.lamp("SUN", color=(0.2, 0.4, 1.0))
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     rig = _collection("Rig")
-    extra = _into(_lamp("POINT", location=(0.0, -3.0, 1.0), color=(1.0, 0.3, 0.1), energy=1500.0), rig)
-    lit = live_colours(obj)
-    assert_close(lit, baked(mods, obj))
+    extra = _into(helpers.lamp("POINT", location=(0.0, -3.0, 1.0), color=(1.0, 0.3, 0.1), energy=1500.0), rig)
+    lit = helpers.live_colours(obj)
+    helpers.assert_close(lit, helpers.baked(mods, obj))
     render_lit = _cycles(tmp_path, "lit") if hiding in {"excluded", "disabled in renders"} else None
     HIDINGS[hiding](rig)
     bpy.context.view_layer.update()
     assert mods.scene_data.lamps(bpy.context.scene) == [key]
-    live = live_colours(obj)
+    live = helpers.live_colours(obj)
     assert np.abs(live - lit).max() > 0.1
-    assert_close(live, baked(mods, obj))
+    helpers.assert_close(live, helpers.baked(mods, obj))
     if render_lit is not None:  # Cycles does not light with it either
         render_hidden = _cycles(tmp_path, "hidden")
         bpy.data.objects.remove(extra)
-        assert np.abs(_cycles(tmp_path, "without") - render_hidden).max() <= 2 * LEVEL
+        assert np.abs(_cycles(tmp_path, "without") - render_hidden).max() <= 2 * helpers.LEVEL
         assert np.abs(render_lit - render_hidden).max() > 0.1
 
 
 def test_a_nested_collection_inherits_its_parents_exclusion(mods):
-    key = _lamp("SUN")
+    key = helpers.lamp("SUN")
     outer = _collection("Outer")
     inner = _collection("Inner", outer)
-    _into(_lamp("POINT"), inner)
+    _into(helpers.lamp("POINT"), inner)
     assert len(mods.scene_data.lamps(bpy.context.scene)) == 2
     outer.hide_render = True
     assert mods.scene_data.lamps(bpy.context.scene) == [key]
@@ -304,7 +288,7 @@ def _rig_instance(lamps, offset=(0.0, 0.0, 0.0)):
         _into(lamp, rig)
     rig.instance_offset = offset
     _layer(rig).exclude = True
-    instance = _link(bpy.data.objects.new("Rig Instance", None))
+    instance = helpers.link(bpy.data.objects.new("Rig Instance", None))
     instance.instance_type = "COLLECTION"
     instance.instance_collection = rig
     instance.location = (1.0, -1.0, 0.5)
@@ -314,10 +298,10 @@ def _rig_instance(lamps, offset=(0.0, 0.0, 0.0)):
 
 
 def test_a_lamp_rig_instance_lights_the_bake_where_it_stands(mods, tmp_path):
-    _camera()
-    obj = _sphere(k_specular=0.3)
-    sun = _lamp("SUN", color=(0.2, 0.4, 1.0))
-    point = _lamp("POINT", location=(0.0, -3.0, 1.0), color=(1.0, 0.3, 0.1), energy=1500.0)
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.3)
+    sun = helpers.lamp("SUN", color=(0.2, 0.4, 1.0))
+    point = helpers.lamp("POINT", location=(0.0, -3.0, 1.0), color=(1.0, 0.3, 0.1), energy=1500.0)
     instance = _rig_instance([sun, point], offset=(0.5, 0.0, 0.0))
     assert mods.scene_data.lamps(bpy.context.scene) == []
     rgba, messages = mods.bake.compute(obj, bpy.context.scene)
@@ -334,20 +318,20 @@ def test_a_lamp_rig_instance_lights_the_bake_where_it_stands(mods, tmp_path):
     real, _ = mods.bake.compute(obj, bpy.context.scene)
     assert np.abs(rgba - real).max() <= 1e-6
     assert np.ptp(real[:, :3]) > 0.05
-    assert np.abs(_cycles(tmp_path, "real") - render_rig).max() <= 2 * LEVEL  # and so does Cycles
+    assert np.abs(_cycles(tmp_path, "real") - render_rig).max() <= 2 * helpers.LEVEL  # and so does Cycles
 
 
 def test_live_says_it_does_not_see_lamps_of_collection_instances(mods):
-    obj = _sphere()
-    _camera()
+    obj = helpers.sphere(24, 12)
+    helpers.camera()
     obj.codim.live = True
-    _rig_instance([_lamp("SUN")])
+    _rig_instance([helpers.lamp("SUN")])
     labels = _labels(mods, obj)
     assert any("Rig Instance" in label and "Make Instances Real" in label for label in labels), labels
-    near = _lamp("SUN", rotation=(0.1, 0.2, 0.3))
+    near = helpers.lamp("SUN", rotation=(0.1, 0.2, 0.3))
     bpy.context.view_layer.update()
     assert any("Rig Instance" in label for label in _labels(mods, obj))
-    assert_close(live_colours(obj), _bake_with_only(mods, obj, [near]))
+    helpers.assert_close(helpers.live_colours(obj), _bake_with_only(mods, obj, [near]))
 
 
 def _bake_with_only(mods, obj, lamps):
@@ -356,16 +340,16 @@ def _bake_with_only(mods, obj, lamps):
     for o in hidden:
         o.hide_render = True
     try:
-        return baked(mods, obj)
+        return helpers.baked(mods, obj)
     finally:
         for o in hidden:
             o.hide_render = False
 
 
 def test_lamps_in_the_viewport_only_or_renders_only_do_not_light(mods):
-    key = _lamp("SUN")
-    hidden = _lamp("POINT")
+    key = helpers.lamp("SUN")
+    hidden = helpers.lamp("POINT")
     hidden.hide_set(True)
-    unrendered = _lamp("POINT")
+    unrendered = helpers.lamp("POINT")
     unrendered.hide_render = True
     assert mods.scene_data.lamps(bpy.context.scene) == [key]

@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -17,101 +18,12 @@ LEVEL = 1.0 / 255.0
 
 
 # ------------------------------------------------------------------------------------------------
-# helpers
-
-
-def _link(obj):
-    bpy.context.scene.collection.objects.link(obj)
-    return obj
-
-
-def _lamp(kind="SUN", location=(2.0, -3.0, 4.0), rotation=(0.6, 0.2, 0.4), color=(1.0, 1.0, 1.0), energy=None):
-    data = bpy.data.lights.new(kind.title(), kind)
-    data.color = color
-    data.energy = energy if energy is not None else (2.0 if kind == "SUN" else 800.0)
-    if kind == "SPOT":
-        data.spot_size = 1.2
-        data.spot_blend = 0.4
-    lamp = _link(bpy.data.objects.new(data.name, data))
-    lamp.location = location
-    lamp.rotation_euler = rotation
-    return lamp
-
-
-def _aim(obj, target=(0.0, 0.0, 0.0)):
-    """Turn ``obj`` (a lamp or camera, which look along -Z) toward ``target``."""
-    from mathutils import Vector
-
-    direction = Vector(target) - obj.location
-    obj.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
-
-
-def _camera(kind="PERSP", location=(4.0, -5.0, 3.0)):
-    camera = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")))
-    camera.data.type = kind
-    camera.location = location
-    _aim(camera)
-    bpy.context.scene.camera = camera
-    return camera
-
-
-def _sphere(**settings):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12)
-    obj = bpy.context.active_object
-    for key, value in settings.items():
-        setattr(obj.codim, key, value)
-    return obj
-
-
-def _evaluated(obj):
-    bpy.context.view_layer.update()
-    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-
-
-def live_colours(obj):
-    """The colours the live modifier stored on the evaluated geometry, (N, 4)."""
-    data = _evaluated(obj).data
-    attribute = data.attributes[SHADING]
-    assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT"
-    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
-def baked(mods, obj):
-    """The numpy engine's bake of ``obj`` (nothing written)."""
-    bpy.context.view_layer.update()
-    rgba, _ = mods.bake.compute(obj, bpy.context.scene)
-    return rgba
-
-
-def applied_copy(obj):
-    """A plain copy of what ``obj`` draws (modifiers and shape keys applied), same transform and
-    Codim settings, without the live modifier."""
-    mesh = bpy.data.meshes.new_from_object(_evaluated(obj))
-    copy = _link(bpy.data.objects.new(obj.name + " applied", mesh))
-    copy.matrix_world = obj.matrix_world
-    for key in ("k_ambient", "k_diffuse", "k_specular", "shininess", "condition", "compensation", "space"):
-        setattr(copy.codim, key, getattr(obj.codim, key))
-    copy.codim.color = obj.codim.color
-    return copy
-
-
-def assert_close(live, reference):
-    assert live.shape == reference.shape
-    assert np.isfinite(live).all()
-    error = np.abs(live - reference).max()
-    assert error <= LEVEL, f"live differs from the bake by {error:.4g} (> 1/255)"
-    assert np.ptp(reference[:, :3]) > 0.05  # a lit, shaded object, not a flat colour
-
-
-# ------------------------------------------------------------------------------------------------
 # live equals the bake of what is drawn
 
 
 def test_live_adds_one_modifier_last_and_removes_only_it(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.modifiers.new("Bend", "SIMPLE_DEFORM")
     obj.codim.live = True
     assert [m.name for m in obj.modifiers] == ["Bend", "Codim Shading"]
@@ -125,19 +37,19 @@ def test_live_adds_one_modifier_last_and_removes_only_it(mods):
 
 
 def test_subdivided_mesh_matches_the_bake_of_an_applied_copy(mods):
-    _lamp()
-    _camera()
-    obj = _sphere(k_specular=0.4, shininess=12.0)
+    helpers.lamp()
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.4, shininess=12.0)
     obj.modifiers.new("Subdivision", "SUBSURF").levels = 2
     obj.codim.live = True
-    live = live_colours(obj)
+    live = helpers.live_colours(obj)
     assert len(live) > len(obj.data.vertices) * 3  # the drawn, subdivided points
-    assert_close(live, baked(mods, applied_copy(obj)))
+    helpers.assert_close(live, helpers.baked(mods, helpers.applied_copy(obj)))
 
 
 def test_shape_keyed_mesh_matches_the_bake_of_an_applied_copy(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.shape_key_add(name="Basis")
     key = obj.shape_key_add(name="Squash")
     co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
@@ -148,119 +60,92 @@ def test_shape_keyed_mesh_matches_the_bake_of_an_applied_copy(mods):
     key.data.foreach_set("co", co.ravel())
     key.value = 0.8
     obj.codim.live = True
-    live = live_colours(obj)
-    reference = baked(mods, applied_copy(obj))
-    assert_close(live, reference)
-    plain = _sphere()
+    live = helpers.live_colours(obj)
+    reference = helpers.baked(mods, helpers.applied_copy(obj))
+    helpers.assert_close(live, reference)
+    plain = helpers.sphere(24, 12)
     plain.codim.live = True
-    assert np.abs(live_colours(plain) - live).max() > 0.05  # the shape key is seen
-
-
-def _armature_deformed(obj):
-    """``obj`` deformed by a posed one-bone armature (every vertex weighted to the bone)."""
-    armature = _link(bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig")))
-    bpy.context.view_layer.objects.active = armature
-    bpy.ops.object.mode_set(mode="EDIT")
-    bone = armature.data.edit_bones.new("Bone")
-    bone.head, bone.tail = (0.0, 0.0, -1.0), (0.0, 0.0, 1.0)
-    bpy.ops.object.mode_set(mode="OBJECT")
-    group = obj.vertex_groups.new(name="Bone")
-    group.add(list(range(len(obj.data.vertices))), 1.0, "REPLACE")
-    obj.modifiers.new("Armature", "ARMATURE").object = armature
-    pose = armature.pose.bones["Bone"]
-    pose.rotation_mode = "XYZ"
-    pose.rotation_euler = (0.9, 0.0, 0.4)
-    pose.scale = (1.0, 1.6, 1.0)  # a stretch along the bone: the normals change, not only turn
-    return armature
-
-
-def _nodes_modifier(obj, build):
-    tree = bpy.data.node_groups.new("Deform", "GeometryNodeTree")
-    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
-    inp, out = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
-    tree.links.new(build(tree, inp.outputs[0]), out.inputs[0])
-    obj.modifiers.new("Deform", "NODES").node_group = tree
+    assert np.abs(helpers.live_colours(plain) - live).max() > 0.05  # the shape key is seen
 
 
 def _stretch_and_subdivide(tree, geometry):
     """Set Position by position * (0.5, -0.3, 0.8) (a deformation), then Subdivide Mesh (a generator)."""
     subdivide = tree.nodes.new("GeometryNodeSubdivideMesh")
-    tree.links.new(_offset(tree, geometry, (0.5, -0.3, 0.8)), subdivide.inputs["Mesh"])
+    tree.links.new(helpers.offset(tree, geometry, (0.5, -0.3, 0.8)), subdivide.inputs["Mesh"])
     return subdivide.outputs[0]
 
 
 @pytest.mark.parametrize("deform", ["armature", "geometry nodes"])
 def test_armature_and_geometry_nodes_match_the_bake_of_an_applied_copy(mods, deform):
-    _lamp()
-    _camera()
-    obj = _sphere(k_specular=0.4, shininess=12.0)
+    helpers.lamp()
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.4, shininess=12.0)
     obj.codim.live = True
-    before = live_colours(obj)
+    before = helpers.live_colours(obj)
     if deform == "armature":
-        _armature_deformed(obj)
+        helpers.armature_deformed(obj)
     else:
-        _nodes_modifier(obj, _stretch_and_subdivide)
+        helpers.nodes_modifier(obj, _stretch_and_subdivide)
     mods.live_shading.move_last(obj)
-    live = live_colours(obj)
+    live = helpers.live_colours(obj)
     if deform == "geometry nodes":
         assert len(live) > len(obj.data.vertices) * 3  # the generated points
     else:
         assert np.abs(live - before).max() > 0.1  # the pose is seen
-    assert_close(live, baked(mods, applied_copy(obj)))
+    helpers.assert_close(live, helpers.baked(mods, helpers.applied_copy(obj)))
 
 
 @pytest.mark.parametrize("kind", ["SUN", "POINT", "SPOT", "AREA"])
 def test_each_lamp_type_in_colour(mods, kind):
-    lamp = _lamp(kind, location=(2.5, -2.0, 3.0), color=(1.0, 0.6, 0.3))
-    _aim(lamp, (0.3, 0.0, 0.0))
-    obj = _sphere()
+    lamp = helpers.lamp(kind, location=(2.5, -2.0, 3.0), color=(1.0, 0.6, 0.3))
+    helpers.aim(lamp, (0.3, 0.0, 0.0))
+    obj = helpers.sphere(24, 12)
     obj.location = (0.3, 0.2, -0.1)
     obj.codim.live = True
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_several_lamps_and_specular_from_a_perspective_camera(mods):
     for kind, place in (("SUN", (0, 0, 5)), ("POINT", (3, 1, 2)), ("SPOT", (-2, -3, 3)), ("AREA", (0, 4, 1))):
-        _aim(_lamp(kind, location=place, color=(0.9, 0.8, 1.0)))
-    _camera("PERSP")
-    obj = _sphere(k_specular=0.6, shininess=30.0)
+        helpers.aim(helpers.lamp(kind, location=place, color=(0.9, 0.8, 1.0)))
+    helpers.camera(kind="PERSP")
+    obj = helpers.sphere(24, 12, k_specular=0.6, shininess=30.0)
     obj.codim.live = True
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_whole_and_fractional_shininess_match_the_bake(mods):
     """clamp(S)^e by squaring for a whole e below 2^10 and by Power otherwise: each as baked."""
-    _lamp()
-    _camera("PERSP")
-    obj = _sphere(k_specular=0.8, shininess=20.0)
+    helpers.lamp()
+    helpers.camera(kind="PERSP")
+    obj = helpers.sphere(24, 12, k_specular=0.8, shininess=20.0)
     obj.codim.live = True
     seen = []
     for e in (20.0, 20.5, 1.0, 7.0, 1023.0, 1024.0, 3.25):
         obj.codim.shininess = e
-        live = live_colours(obj)
-        assert_close(live, baked(mods, obj))
+        live = helpers.live_colours(obj)
+        helpers.assert_close(live, helpers.baked(mods, obj))
         seen.append(live)
     assert np.abs(seen[0] - seen[1]).max() > 1e-3  # the exponent reaches the highlight
     assert np.abs(seen[2] - seen[3]).max() > 0.05
 
 
 def test_specular_from_an_orthographic_camera(mods):
-    _lamp()
-    camera = _camera("ORTHO")
-    obj = _sphere(k_specular=0.8, shininess=8.0)
+    helpers.lamp()
+    camera = helpers.camera(kind="ORTHO")
+    obj = helpers.sphere(24, 12, k_specular=0.8, shininess=8.0)
     obj.codim.live = True
-    ortho = live_colours(obj)
-    assert_close(ortho, baked(mods, obj))
+    ortho = helpers.live_colours(obj)
+    helpers.assert_close(ortho, helpers.baked(mods, obj))
     camera.data.type = "PERSP"  # the camera type reaches the tree through a driver
-    persp = live_colours(obj)
-    assert_close(persp, baked(mods, obj))
+    persp = helpers.live_colours(obj)
+    helpers.assert_close(persp, helpers.baked(mods, obj))
     assert np.abs(ortho - persp).max() > 0.01
 
 
 def test_codim_objects_use_their_analytic_frames(mods):
-    _lamp()
-    _camera()
+    helpers.lamp()
+    helpers.camera()
     bpy.ops.codim.add_torus(dimension=4, resolution_u=24, resolution_v=24)
     torus = bpy.context.active_object
     torus.codim.k_specular = 0.3
@@ -269,23 +154,23 @@ def test_codim_objects_use_their_analytic_frames(mods):
     curve.codim.compensation = "AUTO"
     for obj in (torus, curve):
         obj.codim.live = True
-        assert_close(live_colours(obj), baked(mods, obj))
+        helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
     torus.codim.rotation[0] = 0.8  # re-projected: positions and tangents follow
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
     bend = torus.modifiers.new("Twist", "SIMPLE_DEFORM")  # deformed: the frames of what is drawn
     bend.deform_method = "TWIST"
     bend.angle = 1.2
     mods.live_shading.move_last(torus)
-    assert_close(live_colours(torus), baked(mods, torus))
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
     torus.codim.live = False  # the tangents kept for live shading go with it
     assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
 
 
 def test_fur_with_conditioning_and_attenuation(mods):
-    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    _lamp("POINT", location=(-2.0, 1.0, 2.0))
-    _camera()
-    surface = _sphere()
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.lamp("POINT", location=(-2.0, 1.0, 2.0))
+    helpers.camera()
+    surface = helpers.sphere(24, 12)
     surface.rotation_euler = (0.3, 0.0, 0.5)
     surface.scale = (1.5, 1.5, 1.5)
     bpy.ops.codim.add_fur(count=1500, length=0.3, segments=3, direction_random=0.4)
@@ -293,53 +178,40 @@ def test_fur_with_conditioning_and_attenuation(mods):
     fur.codim.density = 0.6
     fur.codim.k_specular = 0.2
     fur.codim.live = True
-    live = live_colours(fur)
-    reference = baked(mods, fur)
-    assert_close(live, reference)
+    live = helpers.live_colours(fur)
+    reference = helpers.baked(mods, fur)
+    helpers.assert_close(live, reference)
     fur.codim.condition = False
-    assert np.abs(live_colours(fur) - live).max() > 0.05  # conditioning is on the live path
-    assert_close(live_colours(fur), baked(mods, fur))
-
-
-def _offset(tree, geometry, factor=(0.3, -0.2, 0.4)):
-    """Set Position by position * ``factor``: a deformation that keeps the point count."""
-    nodes, links = tree.nodes, tree.links
-    scale = nodes.new("ShaderNodeVectorMath")
-    scale.operation = "MULTIPLY"
-    scale.inputs[1].default_value = factor
-    links.new(nodes.new("GeometryNodeInputPosition").outputs[0], scale.inputs[0])
-    setter = nodes.new("GeometryNodeSetPosition")
-    links.new(geometry, setter.inputs["Geometry"])
-    links.new(scale.outputs[0], setter.inputs["Offset"])
-    return setter.outputs[0]
+    assert np.abs(helpers.live_colours(fur) - live).max() > 0.05  # conditioning is on the live path
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
 
 
 def test_deformed_fur_samples_its_surface_when_baked_as_when_live(mods):
     """Fur whose points a modifier moves no longer matches the coat depths it was grown with: bake
     and live both sample its surface at the roots' UVs (one predicate, ``subject``)."""
-    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    _camera()
-    surface = _sphere()
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    surface = helpers.sphere(24, 12)
     surface.rotation_euler = (0.3, 0.0, 0.5)
     bpy.ops.codim.add_fur(count=800, length=0.3, segments=3, direction_random=0.4)
     fur = bpy.context.active_object
     fur.codim.density, fur.codim.k_specular = 0.6, 0.2
-    _nodes_modifier(fur, _offset)
+    helpers.nodes_modifier(fur, helpers.offset)
     lit = mods.subject.subject(fur)
     assert lit.deformed and lit.roots == mods.shading_nodes.ROOT_SURFACE
     fur.codim.live = True
-    assert_close(live_colours(fur), baked(mods, fur))
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
 
 
 def test_roots_sampled_in_object_space_are_the_world_ones_mapped_back(mods):
     """Lit in its own coordinates ('AMBIENT'), deformed fur samples the same surface normals, taken
     to its object space by the transpose of its own linear map."""
-    surface = _sphere()
+    surface = helpers.sphere(24, 12)
     surface.rotation_euler = (0.3, 0.0, 0.5)
     surface.scale = (1.0, 1.4, 0.8)
     bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
     fur = bpy.context.active_object
-    _nodes_modifier(fur, _offset)
+    helpers.nodes_modifier(fur, helpers.offset)
     from mathutils import Matrix
 
     fur.matrix_world = fur.matrix_world @ Matrix.Rotation(0.7, 4, "X")
@@ -357,12 +229,12 @@ def test_roots_sampled_in_object_space_are_the_world_ones_mapped_back(mods):
 
 
 def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
-    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    _camera()
-    _sphere()
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    helpers.sphere(24, 12)
     bpy.ops.codim.add_fur(count=200, length=0.3, segments=3)
     fur = bpy.context.active_object
-    _nodes_modifier(fur, _offset)
+    helpers.nodes_modifier(fur, helpers.offset)
     # hair grown otherwise (no root triangles kept at growth) finds its roots by their UV
     fur.data.attributes.remove(fur.data.attributes["codim_root_weights"])
     uv = fur.data.attributes["surface_uv_coordinate"]
@@ -377,21 +249,21 @@ def test_strands_off_the_uv_map_get_the_ambient_term_and_the_bake_says_so(mods):
     np.testing.assert_allclose(rgba[: 10 * per, :3], np.broadcast_to(ambient, (10 * per, 3)), atol=1e-6)
     assert (rgba[10 * per :, :3] > ambient + 0.01).any()
     fur.codim.live = True
-    assert_close(live_colours(fur), rgba)
+    helpers.assert_close(helpers.live_colours(fur), rgba)
 
 
 def test_linked_duplicates_are_each_lit_by_their_own_transform(mods):
-    _lamp()
-    first = _sphere()
+    helpers.lamp()
+    first = helpers.sphere(24, 12)
     first.codim.live = True
     second = first.copy()  # Alt+D: the same mesh
-    _link(second)
+    helpers.link(second)
     second.location = (3.0, 0.0, 0.0)
     second.rotation_euler = (1.2, 0.0, 0.7)
     assert second.data is first.data
-    a, b = live_colours(first), live_colours(second)
-    assert_close(a, baked(mods, first))
-    assert_close(b, baked(mods, second))
+    a, b = helpers.live_colours(first), helpers.live_colours(second)
+    helpers.assert_close(a, helpers.baked(mods, first))
+    helpers.assert_close(b, helpers.baked(mods, second))
     assert np.abs(a - b).max() > 0.1
 
 
@@ -407,10 +279,10 @@ TRANSFORMS = {
 @pytest.mark.parametrize("transform", list(TRANSFORMS))
 def test_any_object_transform_matches_the_bake(mods, transform):
     rotation, scale = TRANSFORMS[transform]
-    _aim(_lamp("POINT", location=(3.0, -2.0, 2.5)))
-    _lamp("SUN", rotation=(0.9, 0.1, 0.3))
-    _camera()
-    obj = _sphere(k_specular=0.5, shininess=15.0)
+    helpers.aim(helpers.lamp("POINT", location=(3.0, -2.0, 2.5)))
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.5, shininess=15.0)
     obj.rotation_euler, obj.scale = rotation, scale
     bpy.ops.codim.add_fur(count=800, length=0.3, segments=3, direction_random=0.4)
     fur = bpy.context.active_object
@@ -423,7 +295,7 @@ def test_any_object_transform_matches_the_bake(mods, transform):
     for each in (obj, fur, torus):
         each.codim.live = True
         assert mods.live_shading.inputs(each)["Analytic Frame"] == (each is not obj)
-        assert_close(live_colours(each), baked(mods, each))
+        helpers.assert_close(helpers.live_colours(each), helpers.baked(mods, each))
 
 
 def _uneven_strands(count=60, seed=3):
@@ -437,17 +309,17 @@ def _uneven_strands(count=60, seed=3):
     angle = rng.uniform(0, 2 * np.pi, (count, 1))
     points = np.stack([np.cos(angle) + 0.3 * s, np.sin(angle) + 0.6 * s**2, 0.8 * s], axis=-1)
     curves.attributes["position"].data.foreach_set("vector", points.astype(np.float32).ravel())
-    return _link(bpy.data.objects.new("Uneven", curves))
+    return helpers.link(bpy.data.objects.new("Uneven", curves))
 
 
 def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods, drawn):
-    _lamp("SUN", rotation=(1.1, 0.3, 0.2))
-    _camera()
+    helpers.lamp("SUN", rotation=(1.1, 0.3, 0.2))
+    helpers.camera()
     obj = _uneven_strands()
     obj.codim.k_specular = 0.4
     obj.codim.live = True
-    live = live_colours(obj)
-    assert_close(live, baked(mods, obj))
+    live = helpers.live_colours(obj)
+    helpers.assert_close(live, helpers.baked(mods, obj))
     assert not drawn.attribute(obj, "codim_drawn_frames").any()  # the kept tangents are in use
     # an edit of the points in Object Mode: the kept tangents follow on the next update
     position = obj.data.attributes["position"]
@@ -458,9 +330,9 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods, draw
     position.data.foreach_set("vector", points.ravel())
     obj.data.update_tag()
     bpy.context.view_layer.update()  # its handler recomputes the tangents
-    edited = live_colours(obj)
+    edited = helpers.live_colours(obj)
     assert np.abs(edited - live).max() > 0.05
-    assert_close(edited, baked(mods, obj))
+    helpers.assert_close(edited, helpers.baked(mods, obj))
     # in Edit Mode a stroke would wait for them: Blender's curve tangents stand in until Object Mode
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
@@ -473,7 +345,7 @@ def test_hair_keeps_the_bakes_strand_tangents_in_step_with_its_points(mods, draw
     bpy.ops.object.mode_set(mode="OBJECT")
     bpy.context.view_layer.update()
     assert not drawn.attribute(obj, "codim_drawn_frames").any()
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def _workbench(tmp_path, name):
@@ -495,7 +367,7 @@ def _workbench(tmp_path, name):
 def test_solid_mode_shows_the_live_colours_as_they_are(mods, tmp_path):
     """Live sets Solid mode (and Workbench renders) to Flat lighting with attribute colours, and
     what Workbench draws is the live colour of each vertex: Studio lighting would light it again."""
-    _lamp("POINT", location=(0.4, -0.3, 0.9), energy=60.0)
+    helpers.lamp("POINT", location=(0.4, -0.3, 0.9), energy=60.0)
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=12, y_subdivisions=12, size=2.0)
     grid = bpy.context.active_object
     own = grid.data.color_attributes.new("Col", "BYTE_COLOR", "POINT")  # the user's own, active
@@ -503,10 +375,10 @@ def test_solid_mode_shows_the_live_colours_as_they_are(mods, tmp_path):
     grid.codim.live = True
     shading = bpy.context.scene.display.shading
     assert (shading.light, shading.color_type) == ("FLAT", "VERTEX")
-    camera = _camera("ORTHO", location=(0.0, 0.0, 5.0))
+    camera = helpers.camera(kind="ORTHO", location=(0.0, 0.0, 5.0))
     camera.rotation_euler = (0.0, 0.0, 0.0)
     camera.data.ortho_scale = 2.0  # the grid fills the frame
-    live = live_colours(grid)[:, :3]
+    live = helpers.live_colours(grid)[:, :3]
     assert np.ptp(live) > 0.1
     co = np.empty(len(grid.data.vertices) * 3, dtype=np.float32)
     grid.data.vertices.foreach_get("co", co)
@@ -531,54 +403,54 @@ def test_solid_mode_shows_the_live_colours_as_they_are(mods, tmp_path):
 
 
 def test_colours_follow_a_turning_lamp_and_a_moving_camera(mods):
-    lamp = _lamp()
-    camera = _camera()
-    obj = _sphere(k_specular=0.7, shininess=10.0)
+    lamp = helpers.lamp()
+    camera = helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.7, shininess=10.0)
     obj.codim.live = True
-    first = live_colours(obj)
+    first = helpers.live_colours(obj)
     lamp.rotation_euler = (-0.7, 0.9, 0.0)
-    turned = live_colours(obj)
+    turned = helpers.live_colours(obj)
     assert np.abs(turned - first).max() > 0.1
-    assert_close(turned, baked(mods, obj))
+    helpers.assert_close(turned, helpers.baked(mods, obj))
     lamp.data.color = (0.2, 0.5, 1.0)
     lamp.data.energy = 3.0
-    recoloured = live_colours(obj)
+    recoloured = helpers.live_colours(obj)
     assert np.abs(recoloured - turned).max() > 0.1
-    assert_close(recoloured, baked(mods, obj))
+    helpers.assert_close(recoloured, helpers.baked(mods, obj))
     camera.location = (-5.0, 2.0, 1.0)
-    _aim(camera)
-    moved = live_colours(obj)
+    helpers.aim(camera)
+    moved = helpers.live_colours(obj)
     assert np.abs(moved - recoloured).max() > 0.02
-    assert_close(moved, baked(mods, obj))
+    helpers.assert_close(moved, helpers.baked(mods, obj))
     obj.location = (1.0, 2.0, 0.5)
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_adding_and_removing_a_lamp_relights(mods):
-    obj = _sphere()
-    _camera()
+    obj = helpers.sphere(24, 12)
+    helpers.camera()
     obj.codim.live = True
-    default = live_colours(obj)
-    assert_close(default, baked(mods, obj))  # the default light, from the camera
-    lamp = _lamp("POINT", location=(0.0, -3.0, 0.5))
-    lit = live_colours(obj)
+    default = helpers.live_colours(obj)
+    helpers.assert_close(default, helpers.baked(mods, obj))  # the default light, from the camera
+    lamp = helpers.lamp("POINT", location=(0.0, -3.0, 0.5))
+    lit = helpers.live_colours(obj)
     assert np.abs(lit - default).max() > 0.1
-    assert_close(lit, baked(mods, obj))
+    helpers.assert_close(lit, helpers.baked(mods, obj))
     bpy.data.objects.remove(lamp)
-    assert np.abs(live_colours(obj) - default).max() <= LEVEL
+    assert np.abs(helpers.live_colours(obj) - default).max() <= LEVEL
 
 
 def test_settings_reach_the_modifier(mods):
-    _lamp()
-    obj = _sphere()
+    helpers.lamp()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
-    before = live_colours(obj)
+    before = helpers.live_colours(obj)
     obj.codim.color = (0.1, 0.9, 0.2)
     obj.codim.compensation = "CUSTOM"
     obj.codim.exponent = 3.0
-    after = live_colours(obj)
+    after = helpers.live_colours(obj)
     assert np.abs(after - before).max() > 0.1
-    assert_close(after, baked(mods, obj))
+    helpers.assert_close(after, helpers.baked(mods, obj))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -601,11 +473,11 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         assert mods.live_shading.why_not_live(clifford) is None
         clifford.codim.live = True
         assert mods.live_shading.is_live(clifford)
-        assert_close(live_colours(clifford), baked(mods, clifford))
+        helpers.assert_close(helpers.live_colours(clifford), helpers.baked(mods, clifford))
 
 
 def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
-    obj = _sphere()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     obj.modifiers.new("Later", "SIMPLE_DEFORM")
     bpy.context.view_layer.update()  # a modifier added goes before it (test_live_paths)
@@ -627,7 +499,7 @@ def test_new_codim_objects_start_live_unless_the_scene_says_no(mods):
 
 def test_undo_and_redo_of_toggling_live():
     assert bpy.ops.ed.undo_push(message="empty") == {"FINISHED"}  # 0
-    name = _sphere().name
+    name = helpers.sphere(24, 12).name
     assert bpy.ops.ed.undo_push(message="sphere") == {"FINISHED"}  # 1
     bpy.data.objects[name].codim.live = True
     assert bpy.ops.ed.undo_push(message="live") == {"FINISHED"}  # 2
@@ -637,7 +509,7 @@ def test_undo_and_redo_of_toggling_live():
     assert bpy.ops.ed.undo_history(item=2) == {"FINISHED"}
     obj = bpy.data.objects[name]
     assert obj.codim.live and "Codim Shading" in obj.modifiers
-    assert SHADING in _evaluated(obj).data.attributes
+    assert SHADING in helpers.evaluated(obj).data.attributes
 
 
 # ------------------------------------------------------------------------------------------------
@@ -692,7 +564,7 @@ def _hair_object(surface, name="Hair"):
     curves = bpy.data.hair_curves.new(name)
     curves.surface = surface
     curves.surface_uv_map = "UVMap"
-    obj = _link(bpy.data.objects.new(name, curves))
+    obj = helpers.link(bpy.data.objects.new(name, curves))
     obj.parent = surface
     return obj
 
@@ -734,7 +606,7 @@ def _engine_reference(mods, engine, obj, density):
     """What the model gives for the drawn strands of ``obj``: the numpy engine on the evaluated
     points, conditioned by the UV-sampled root normals and attenuated by the height of each point
     below its strand's tip, above the root's tangent plane."""
-    data = _evaluated(obj).data
+    data = helpers.evaluated(obj).data
     points = np.empty(len(data.points) * 3, dtype=np.float32)
     data.position_data.foreach_get("vector", points)
     m = np.array(obj.matrix_world, dtype=np.float64)
@@ -766,11 +638,11 @@ def _engine_reference(mods, engine, obj, density):
 
 
 def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand(mods, engine):
-    _lamp("SUN", rotation=(0.7, -0.3, 0.2))
-    _lamp("POINT", location=(1.5, -2.0, 1.0))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, -0.3, 0.2))
+    helpers.lamp("POINT", location=(1.5, -2.0, 1.0))
+    helpers.camera()
     groups = _hair_groups()
-    surface = _sphere()
+    surface = helpers.sphere(24, 12)
     bpy.ops.object.shade_smooth()
     surface.rotation_euler = (0.2, 0.0, 0.4)
 
@@ -795,11 +667,11 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
         obj.codim.density = 0.5
         obj.codim.live = True
         assert obj.modifiers[-1].name == "Codim Shading"
-        drawn = _evaluated(obj).data
+        drawn = helpers.evaluated(obj).data
         assert len(drawn.points) > 2 * max(len(obj.data.points), 100)  # the node groups' strands
-        live = live_colours(obj)
+        live = helpers.live_colours(obj)
         reference = _engine_reference(mods, engine, obj, 0.5)
-        assert_close(live, reference)
+        helpers.assert_close(live, reference)
         assert (live[:, :3].max(axis=1) > 0.0).all()  # no black points
 
 
@@ -825,21 +697,21 @@ def _applied_generated_hair(groups, surface, name="Applied"):
 def test_applied_blender_hair_is_lit_by_its_surface_in_the_bake_as_live(mods, engine):
     """The one predicate of what is drawn (``subject``): hair attached to a surface is conditioned
     and attenuated by the surface's normals at its roots' UVs when baked, as when live."""
-    _lamp("SUN", rotation=(0.7, -0.3, 0.2))
-    _lamp("POINT", location=(1.5, -2.0, 1.0))
-    _camera()
+    helpers.lamp("SUN", rotation=(0.7, -0.3, 0.2))
+    helpers.lamp("POINT", location=(1.5, -2.0, 1.0))
+    helpers.camera()
     groups = _hair_groups()
-    surface = _sphere()
+    surface = helpers.sphere(24, 12)
     bpy.ops.object.shade_smooth()
     surface.rotation_euler = (0.2, 0.0, 0.4)
     hair = _applied_generated_hair(groups, surface)
     hair.codim.density = 0.5
     hair.codim.k_specular = 0.3
     reference = _engine_reference(mods, engine, hair, 0.5)
-    assert_close(baked(mods, hair), reference)
+    helpers.assert_close(helpers.baked(mods, hair), reference)
     hair.codim.live = True
-    assert_close(live_colours(hair), reference)
-    assert_close(baked(mods, hair), live_colours(hair))
+    helpers.assert_close(helpers.live_colours(hair), reference)
+    helpers.assert_close(helpers.baked(mods, hair), helpers.live_colours(hair))
     subject = mods.subject.subject(hair)
     assert (subject.kind, subject.roots) == ("FIBRE", mods.shading_nodes.ROOT_SURFACE)
 
@@ -877,36 +749,20 @@ np.savez(sys.argv[2], **out)
 """
 
 
-def _render(scene, path):
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = 1
-    scene.cycles.device = "CPU"
-    scene.render.resolution_x, scene.render.resolution_y = 48, 36
-    scene.render.image_settings.file_format = "PNG"
-    scene.render.filepath = str(path)
-
-
-def _pixels(path):
-    image = bpy.data.images.load(str(path))
-    pixels = np.array(image.pixels[:], dtype=np.float32).reshape(image.size[1], image.size[0], 4)
-    bpy.data.images.remove(image)
-    return pixels
-
-
 def test_a_saved_file_relights_and_renders_without_codim(mods, tmp_path):
     scene = bpy.context.scene
-    sun = _lamp("SUN")
+    sun = helpers.lamp("SUN")
     sun.keyframe_insert("rotation_euler", frame=1)
     sun.rotation_euler = (-0.8, 0.5, 0.0)
     sun.keyframe_insert("rotation_euler", frame=12)
-    _lamp("POINT", location=(2.0, -2.0, 1.0), color=(0.3, 0.6, 1.0))
-    _camera()
-    obj = _sphere(k_specular=0.3)
+    helpers.lamp("POINT", location=(2.0, -2.0, 1.0), color=(0.3, 0.6, 1.0))
+    helpers.camera()
+    obj = helpers.sphere(24, 12, k_specular=0.3)
     obj.name = "Sphere"
     obj.modifiers.new("Subdivision", "SUBSURF").levels = 1
     obj.codim.live = True
     blend = tmp_path / "live.blend"
-    _render(scene, tmp_path / "with.png")
+    helpers.tiny_render(scene, tmp_path / "with.png")
     bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
 
     home = tmp_path / "home"
@@ -923,18 +779,18 @@ def test_a_saved_file_relights_and_renders_without_codim(mods, tmp_path):
 
     for frame in (1, 12):
         scene.frame_set(frame)
-        here = live_colours(obj)
+        here = helpers.live_colours(obj)
         assert np.abs(without[f"frame{frame}"] - here).max() <= LEVEL
-        assert_close(here, baked(mods, applied_copy(obj)))
+        helpers.assert_close(here, helpers.baked(mods, helpers.applied_copy(obj)))
     assert np.abs(without["frame1"] - without["frame12"]).max() > 0.1  # the animated lamp re-lights
     bpy.data.objects["Point"].location = (-2.0, -2.0, 1.0)
-    moved = live_colours(obj)
+    moved = helpers.live_colours(obj)
     assert np.abs(without["moved"] - moved).max() <= LEVEL
     assert np.abs(without["moved"] - without["frame12"]).max() > 0.02
 
     scene.frame_set(12)
     bpy.data.objects["Point"].location = (-2.0, -2.0, 1.0)
     bpy.ops.render.render(write_still=True)
-    rendered = _pixels(tmp_path / "with.png")
+    rendered = helpers.pixels(tmp_path / "with.png")
     assert rendered[..., :3].max() > 0.2
-    assert np.abs(_pixels(tmp_path / "without.png") - rendered).max() <= 2 * LEVEL
+    assert np.abs(helpers.pixels(tmp_path / "without.png") - rendered).max() <= 2 * LEVEL

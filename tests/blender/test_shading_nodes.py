@@ -10,10 +10,9 @@ import os
 import pathlib
 
 import bpy
+import helpers
 import numpy as np
 import pytest
-
-from .test_live_shading import LEVEL, _camera, _lamp, _sphere, assert_close, baked, live_colours
 
 GOLDEN = pathlib.Path(__file__).parent / "golden" / "codim_shading.txt"
 GOLDEN_BLENDER = (5, 3)
@@ -33,12 +32,12 @@ EQUATIONS = (
 def _rig():
     """One lamp of each type, aimed at the origin, and a camera."""
     lamps = [
-        _lamp("SUN"),
-        _lamp("POINT", location=(0.0, -3.0, 1.0)),
-        _lamp("SPOT", location=(2.0, 2.0, 3.0), rotation=(-0.5, 0.4, 0.0)),
-        _lamp("AREA", location=(-2.0, -2.0, 2.0), rotation=(0.8, -0.6, 0.0)),
+        helpers.lamp("SUN"),
+        helpers.lamp("POINT", location=(0.0, -3.0, 1.0)),
+        helpers.lamp("SPOT", location=(2.0, 2.0, 3.0), rotation=(-0.5, 0.4, 0.0)),
+        helpers.lamp("AREA", location=(-2.0, -2.0, 2.0), rotation=(0.8, -0.6, 0.0)),
     ]
-    _camera()
+    helpers.camera()
     return lamps
 
 
@@ -54,7 +53,7 @@ def _group_nodes(tree, name):
 
 def test_the_tree_reads_like_model(mods):
     _rig()
-    obj = _sphere(k_specular=0.5)
+    obj = helpers.sphere(24, 12, k_specular=0.5)
     obj.codim.live = True
     main, sum_tree = _trees(mods, bpy.context.scene)
     lamps = _group_nodes(sum_tree, "Codim Lamps 1-4")[0].node_tree
@@ -80,11 +79,11 @@ def test_the_tree_reads_like_model(mods):
 def test_lamps_cost_what_they_add(mods):
     """Each lamp adds an Object Info, a Lamp Term group node and its drivers (to a "Codim Lamps"
     group of up to eight), not another copy of the sum; the lamp term is one shared group."""
-    obj = _sphere()
-    _camera()
+    obj = helpers.sphere(24, 12)
+    helpers.camera()
     counts = []
     for i in range(11):
-        _lamp("POINT" if i % 2 else "SUN", location=(i, -3.0, 2.0))
+        helpers.lamp("POINT" if i % 2 else "SUN", location=(i, -3.0, 2.0))
         if i == 0:
             obj.codim.live = True
         bpy.context.view_layer.update()
@@ -100,12 +99,12 @@ def test_lamps_cost_what_they_add(mods):
     assert steps == {(2, 4)}, counts  # Object Info + group node; colour (3) and power drivers
     assert len({c[3] for c in counts[1:8]}) == 1  # the sum itself does not grow
     assert len([t for t in bpy.data.node_groups if t.get("codim_group") == "Codim Lamp Term"]) == 1
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_the_dump_is_the_golden_file(mods):
     _rig()
-    obj = _sphere()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
     main, _ = _trees(mods, bpy.context.scene)
     text = mods.node_builder.dump(main) + "\n"
@@ -127,7 +126,7 @@ def test_the_dump_is_the_golden_file(mods):
 
 def test_a_saved_group_of_another_layout_is_rebuilt_and_an_unchanged_one_kept(mods, tmp_path):
     _rig()
-    name = _sphere().name
+    name = helpers.sphere(24, 12).name
     bpy.data.objects[name].codim.live = True
     main, sum_tree = _trees(mods, bpy.context.scene)
     main["marker"] = 1
@@ -146,15 +145,15 @@ def test_a_saved_group_of_another_layout_is_rebuilt_and_an_unchanged_one_kept(mo
     assert any(n.label == "world to space" for n in sum_tree.nodes)
     obj = bpy.data.objects[name]
     assert mods.live_shading.modifier(obj).node_group == main
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monkeypatch):
-    _lamp("SUN")
-    _camera()
-    obj = _sphere()
+    helpers.lamp("SUN")
+    helpers.camera()
+    obj = helpers.sphere(24, 12)
     obj.codim.live = True
-    before = live_colours(obj)
+    before = helpers.live_colours(obj)
     main, sum_tree = _trees(mods, bpy.context.scene)
     names = sorted(t.name for t in bpy.data.node_groups)
 
@@ -162,11 +161,11 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
         raise RuntimeError("a socket was renamed")
 
     monkeypatch.setattr(mods.shading_nodes, "_lamp", broken)
-    _lamp("POINT", location=(0.0, -3.0, 1.0))
+    helpers.lamp("POINT", location=(0.0, -3.0, 1.0))
     bpy.context.view_layer.update()
     assert sorted(t.name for t in bpy.data.node_groups) == names  # nothing half-built left
     assert mods.live_shading.modifier(obj).node_group == main
-    assert np.abs(live_colours(obj) - before).max() <= LEVEL  # the old group, still working
+    assert np.abs(helpers.live_colours(obj) - before).max() <= helpers.LEVEL  # the old group, still working
     assert "a socket was renamed" in obj.codim.note and "could not follow" in obj.codim.note
 
     monkeypatch.undo()
@@ -174,7 +173,7 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     bpy.context.view_layer.update()
     mods.live_shading.update_scene(bpy.context.scene)
     assert obj.codim.note == ""
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
 def test_a_file_saved_by_the_previous_version_is_upgraded_on_opening(mods, tmp_path):
@@ -195,4 +194,4 @@ def test_a_file_saved_by_the_previous_version_is_upgraded_on_opening(mods, tmp_p
     ids = {i.name: i.identifier for i in main.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"}
     assert mods.modifier_inputs.read(mod, ids["Color"])[:3] == pytest.approx((0.2, 0.8, 0.3))  # the values it held
     assert mods.modifier_inputs.read(mod, ids["Specular"]) == pytest.approx(0.3)
-    assert_close(live_colours(obj), baked(mods, obj))
+    helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
