@@ -20,6 +20,7 @@ CODIM = blender_wheel.start(HOME)
 ZIP = next((HOME / "dist").glob("codim-*.zip"))
 
 import bpy  # noqa: E402
+import helpers  # noqa: E402  (it imports bpy)
 
 
 @pytest.fixture(scope="session")
@@ -148,14 +149,9 @@ def blender_tool():
 # what Blender draws: the evaluated geometry, and a fresh process without Codim
 
 
-def _evaluated(obj):
-    bpy.context.view_layer.update()
-    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-
-
 def _evaluated_attribute(obj, name):
     """``name`` of ``obj``'s evaluated geometry as an (N, width) array (None when it has none)."""
-    data = _evaluated(obj).data
+    data = helpers.evaluated(obj).data
     attribute = data.attributes.get(name)
     if attribute is None:
         return None
@@ -172,7 +168,7 @@ def _evaluated_attribute(obj, name):
 
 def _evaluated_normals(obj):
     """The vertex normals (N, 3) of ``obj``'s evaluated mesh."""
-    mesh = _evaluated(obj).data
+    mesh = helpers.evaluated(obj).data
     values = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertex_normals.foreach_get("vector", values)
     return values.reshape(-1, 3)
@@ -190,7 +186,7 @@ def drawn():
         normals=_evaluated_normals,
         colours=lambda obj: _evaluated_attribute(obj, "codim_shading"),
         attribute=_evaluated_attribute,
-        evaluated=_evaluated,
+        evaluated=helpers.evaluated,
     )
 
 

@@ -5,42 +5,13 @@ mapping, fur, and the errors that must leave objects untouched."""
 import math
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 from mathutils import Vector
 
-
-def _sphere(name="Sphere", segments=32, rings=16):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=rings, radius=1.0)
-    obj = bpy.context.object
-    obj.name = name
-    return obj
-
-
-def _sun(direction, strength=1.0, color=(1.0, 1.0, 1.0), name="Sun"):
-    data = bpy.data.lights.new(name, "SUN")
-    data.energy = strength
-    data.color = color
-    lamp = bpy.data.objects.new(name, data)
-    lamp.rotation_mode = "QUATERNION"
-    lamp.rotation_quaternion = Vector(direction).normalized().to_track_quat("Z", "Y")
-    bpy.context.scene.collection.objects.link(lamp)
-    return lamp
-
-
-def _camera(location=(0.0, -6.0, 0.0)):
-    data = bpy.data.cameras.new("Camera")
-    cam = bpy.data.objects.new("Camera", data)
-    cam.location = location
-    cam.rotation_euler = (math.pi / 2, 0.0, 0.0)
-    bpy.context.scene.collection.objects.link(cam)
-    bpy.context.scene.camera = cam
-    return cam
-
-
-def _bake(mods, obj):
-    bpy.context.view_layer.update()  # current world matrices for objects and lamps made by the test
-    return mods.bake.bake_object(obj, bpy.context.scene)
+ALONG_Y = (math.pi / 2, 0.0, 0.0)
+"""A camera turned by this looks along +Y."""
 
 
 def _colors(obj, mods):
@@ -59,9 +30,9 @@ def _strands(mods, nd_points, counts, name="Strands", kind="CURVE"):
 
 
 def test_mesh_bake_writes_active_point_colour_attribute(mods):
-    obj = _sphere()
-    _sun((0.3, -0.5, 0.8))
-    count = _bake(mods, obj)
+    obj = helpers.sphere()
+    helpers.sun((0.3, -0.5, 0.8))
+    count = helpers.bake(mods, obj)
     mesh = obj.data
     attribute = mesh.attributes[mods.ndstore.SHADING]
     assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT"
@@ -77,8 +48,8 @@ def test_curves_bake_and_viewport_colour(mods):
     rng = np.random.default_rng(1)
     pts = rng.normal(size=(300, 3))
     obj = _strands(mods, pts, [3] * 100, kind="NONE")
-    _sun((0.0, 0.0, 1.0))
-    count = _bake(mods, obj)
+    helpers.sun((0.0, 0.0, 1.0))
+    count = helpers.bake(mods, obj)
     attribute = obj.data.attributes[mods.ndstore.SHADING]
     assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT" and count == 300
     rgba = _colors(obj, mods)
@@ -91,26 +62,26 @@ def test_ambient_equals_projected_for_a_3d_mesh(mods):
     direction = np.array([0.7, 0.6, 0.38])
     scene.codim.light_direction = tuple(direction) + (0.0,) * 5
     scene.codim.light_intensity = 0.8
-    _sun(direction, strength=0.8)
-    obj = _sphere()
+    helpers.sun(direction, energy=0.8)
+    obj = helpers.sphere()
     obj.codim.space = "PROJECTED"
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     projected = _colors(obj, mods)
     obj.codim.space = "AMBIENT"
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     np.testing.assert_allclose(_colors(obj, mods), projected, atol=1e-5)
 
 
 def test_ambient_and_projected_differ_for_the_clifford_torus(mods, engine):
     scene = bpy.context.scene
     scene.codim.light_direction = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
-    _sun((0.7, 0.6, 0.38))
+    helpers.sun((0.7, 0.6, 0.38))
     obj = _clifford(mods, engine)
     obj.codim.space = "AMBIENT"
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     ambient = _colors(obj, mods)
     obj.codim.space = "PROJECTED"
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     projected = _colors(obj, mods)
     assert np.isfinite(ambient).all() and np.isfinite(projected).all()
     assert np.abs(ambient - projected).max() > 0.05
@@ -122,12 +93,12 @@ def test_ambient_light_follows_the_nd_rotation(mods, engine):
     scene.codim.light_direction = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
     obj = _clifford(mods, engine)
     obj.codim.space = "AMBIENT"
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     before = _colors(obj, mods)
     rotation = list(obj.codim.rotation)
     rotation[0] = 0.7  # xw plane
     obj.codim.rotation = rotation
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     assert np.abs(_colors(obj, mods) - before).max() > 0.05
 
 
@@ -146,12 +117,12 @@ def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
         obj.codim.k_ambient, obj.codim.k_diffuse, obj.codim.color = 0.0, 1.0, (1.0, 1.0, 1.0)
         obj.codim.space = "AMBIENT"
     sphere.codim.condition = False  # the paper's local model (eq. 1): two-sided
-    _bake(mods, sphere)
+    helpers.bake(mods, sphere)
     surface = _colors(sphere, mods)[:, 0].mean()
     means = {}
     for mode in ("NONE", "AUTO"):
         curve.codim.compensation = mode
-        _bake(mods, curve)
+        helpers.bake(mods, curve)
         means[mode] = _colors(curve, mods)[:, 0].mean()
     assert abs(surface - 0.5) < 0.03
     assert means["NONE"] > 0.8  # 8 / (3 pi) = 0.849 for a curve in 4-space
@@ -160,17 +131,17 @@ def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
 
 
 def test_two_lamps_add(mods):
-    obj = _sphere()
+    obj = helpers.sphere()
     obj.codim.k_ambient = 0.1
     obj.codim.k_diffuse = 0.4
-    a = _sun((0.4, -0.3, 0.8), strength=0.5, color=(1.0, 0.8, 0.6), name="A")
-    b = _sun((-0.6, 0.2, 0.3), strength=0.7, color=(0.5, 0.9, 1.0), name="B")
+    a = helpers.sun((0.4, -0.3, 0.8), energy=0.5, color=(1.0, 0.8, 0.6), name="A")
+    b = helpers.sun((-0.6, 0.2, 0.3), energy=0.7, color=(0.5, 0.9, 1.0), name="B")
     ambient = obj.codim.k_ambient * np.asarray(obj.codim.color)
     results = {}
     for name, on in (("A", (a,)), ("B", (b,)), ("AB", (a, b))):
         for lamp in (a, b):
             lamp.hide_render = lamp not in on
-        _bake(mods, obj)
+        helpers.bake(mods, obj)
         results[name] = _colors(obj, mods)[:, :3]
     assert results["AB"].max() < 0.999  # unclamped
     np.testing.assert_allclose(results["AB"], results["A"] + results["B"] - ambient, atol=2e-5)
@@ -179,11 +150,11 @@ def test_two_lamps_add(mods):
 def test_a_script_need_not_update_the_view_layer_before_a_bake(mods):
     """Moving the object, a lamp and the camera from a script, then baking at once, bakes them
     where they are now (Blender updates world matrices only when the depsgraph is evaluated)."""
-    obj = _sphere()
+    obj = helpers.sphere()
     obj.codim.k_specular, obj.codim.shininess = 0.5, 10.0
-    lamp = _sun((0.4, -0.3, 0.8))
-    camera = _camera()
-    _bake(mods, obj)
+    lamp = helpers.sun((0.4, -0.3, 0.8))
+    camera = helpers.camera((0.0, -6.0, 0.0), ALONG_Y)
+    helpers.bake(mods, obj)
     before = _colors(obj, mods)
     obj.location = (0.5, 0.2, -0.3)
     obj.rotation_euler = (0.4, 0.0, 0.9)
@@ -192,7 +163,7 @@ def test_a_script_need_not_update_the_view_layer_before_a_bake(mods):
     mods.bake.bake_object(obj, bpy.context.scene)  # no view_layer.update() in between
     moved = _colors(obj, mods)
     assert np.abs(moved - before).max() > 0.1
-    _bake(mods, obj)  # the same, after an update
+    helpers.bake(mods, obj)  # the same, after an update
     np.testing.assert_array_equal(moved, _colors(obj, mods))
 
 
@@ -207,17 +178,17 @@ def test_point_lamp_matches_the_documented_sun_equivalent(mods):
     lamp = bpy.data.objects.new("Point", data)
     lamp.location = (0.0, 0.0, 2.0)
     scene.collection.objects.link(lamp)
-    _bake(mods, plane)
+    helpers.bake(mods, plane)
     point = _colors(plane, mods)[:, 0]
     lamp.hide_viewport = True
-    _sun((0.0, 0.0, 1.0), strength=10.0 / (4 * math.pi * 4.0))
-    _bake(mods, plane)
+    helpers.sun((0.0, 0.0, 1.0), energy=10.0 / (4 * math.pi * 4.0))
+    helpers.bake(mods, plane)
     np.testing.assert_allclose(point, _colors(plane, mods)[:, 0], rtol=1e-3)
     assert 0.05 < point.mean() < 0.95  # neither dark nor clamped
 
 
 def test_no_lamps_uses_a_default_light_and_says_so(mods):
-    obj = _sphere()
+    obj = helpers.sphere()
     summary = mods.bake.bake_objects([obj], bpy.context.scene)
     assert summary.objects == 1 and summary.points == len(obj.data.vertices)
     assert any("default" in m for m in summary.messages)
@@ -225,11 +196,11 @@ def test_no_lamps_uses_a_default_light_and_says_so(mods):
 
 
 def test_specular_without_camera_fails_and_writes_nothing(mods):
-    obj = _sphere()
-    _sun((0.0, 0.0, 1.0))
+    obj = helpers.sphere()
+    helpers.sun((0.0, 0.0, 1.0))
     obj.codim.k_specular = 0.5
     with pytest.raises(mods.bake.BakeError, match="camera"):
-        _bake(mods, obj)
+        helpers.bake(mods, obj)
     assert mods.ndstore.SHADING not in obj.data.attributes
     assert len(obj.material_slots) == 0
     bpy.context.view_layer.objects.active = obj
@@ -237,16 +208,16 @@ def test_specular_without_camera_fails_and_writes_nothing(mods):
     with pytest.raises(RuntimeError, match="camera"):  # background mode turns the ERROR report into this
         bpy.ops.codim.bake()
     assert mods.ndstore.SHADING not in obj.data.attributes
-    _camera()
+    helpers.camera((0.0, -6.0, 0.0), ALONG_Y)
     assert bpy.ops.codim.bake() == {"FINISHED"}
     assert bpy.context.scene.codim.last_bake_points == len(obj.data.vertices)
     assert mods.ndstore.SHADING in obj.data.attributes
 
 
 def test_nan_coordinates_fail_clearly_and_leave_the_object_unchanged(mods):
-    obj = _sphere()
-    good = _sphere("Good")
-    _bake(mods, obj)
+    obj = helpers.sphere()
+    good = helpers.sphere(name="Good")
+    helpers.bake(mods, obj)
     before = _colors(obj, mods).copy()
     co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
     obj.data.vertices.foreach_get("co", co)
@@ -260,8 +231,8 @@ def test_nan_coordinates_fail_clearly_and_leave_the_object_unchanged(mods):
 
 
 def test_rebake_is_idempotent_and_keeps_user_data(mods):
-    obj = _sphere()
-    _sun((0.2, 0.1, 1.0))
+    obj = helpers.sphere()
+    helpers.sun((0.2, 0.1, 1.0))
     mesh = obj.data
     mine = mesh.attributes.new("mine", "FLOAT", "POINT")
     values = np.arange(len(mesh.vertices), dtype=np.float32)
@@ -269,7 +240,7 @@ def test_rebake_is_idempotent_and_keeps_user_data(mods):
     user = bpy.data.materials.new("Mine")
     mesh.materials.append(user)
     for _ in range(3):
-        _bake(mods, obj)
+        helpers.bake(mods, obj)
         assert len(mesh.attributes) == len({a.name for a in mesh.attributes})
         names = [a.name for a in mesh.attributes]
         assert names.count(mods.ndstore.SHADING) == 1
@@ -281,8 +252,8 @@ def test_rebake_is_idempotent_and_keeps_user_data(mods):
 
 def test_fur_is_conditioned_attenuated_and_finite(mods):
     scene = bpy.context.scene
-    _camera((0.0, -6.0, 0.0))
-    _sun((0.6, -0.3, 0.75))
+    helpers.camera((0.0, -6.0, 0.0), ALONG_Y)
+    helpers.sun((0.6, -0.3, 0.75))
     up, down = (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)
     strands = [
         ([[0, 0, 0], [0, 0, 0.5], [0, 0, 1.0]], up),  # upright fibre, lit side
@@ -299,7 +270,7 @@ def test_fur_is_conditioned_attenuated_and_finite(mods):
     settings = obj.codim
     settings.k_ambient, settings.k_diffuse, settings.k_specular = 0.1, 0.9, 0.3
     settings.condition, settings.density = True, 0.5
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     rgba = _colors(obj, mods)
     assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
     ambient = settings.k_ambient * np.asarray(settings.color)
@@ -307,16 +278,16 @@ def test_fur_is_conditioned_attenuated_and_finite(mods):
     upright = rgba[0:3, 0]
     assert upright[0] < upright[1] < upright[2]  # attenuated toward the root, brightest at the tip
     settings.density = 0.0
-    _bake(mods, obj)
+    helpers.bake(mods, obj)
     assert _colors(obj, mods)[0, 0] > upright[0]
     scene.camera = None
     settings.k_specular, settings.density = 0.0, 0.5
     with pytest.raises(mods.bake.BakeError, match="Coat Density"):
-        _bake(mods, obj)
+        helpers.bake(mods, obj)
 
 
 def test_bake_all_bakes_codim_objects_only(mods, engine):
-    plain = _sphere("Plain")
+    plain = helpers.sphere(name="Plain")
     torus = _clifford(mods, engine, nu=8, nv=8)
     bpy.ops.codim.bake_all()
     assert mods.ndstore.SHADING in torus.data.attributes
@@ -337,12 +308,12 @@ def test_self_shadowing_makes_a_surface_one_sided(mods):
     for space in ("PROJECTED", "AMBIENT"):
         sphere.codim.space = space
         sphere.codim.condition = True
-        _bake(mods, sphere)
+        helpers.bake(mods, sphere)
         shadowed = _colors(sphere, mods)[:, 0]
         np.testing.assert_allclose(shadowed[lower], 0.1, atol=1e-6)
         assert shadowed[upper].min() > 0.2
         sphere.codim.condition = False
-        _bake(mods, sphere)
+        helpers.bake(mods, sphere)
         two_sided = _colors(sphere, mods)[:, 0]
         assert two_sided[lower].min() > 0.2
         np.testing.assert_allclose(two_sided[upper], shadowed[upper], atol=1e-6)
@@ -354,8 +325,8 @@ def test_transformed_fur_bakes_like_the_same_fur_in_world_space(mods, scale):
     the normal) whatever the transform: baking transformed fur equals baking its world-space copy."""
     from mathutils import Matrix
 
-    _camera((0.5, -7.0, 1.0))
-    _sun((0.6, -0.3, 0.75))
+    helpers.camera((0.5, -7.0, 1.0), ALONG_Y)
+    helpers.sun((0.6, -0.3, 0.75))
     rng = np.random.default_rng(3)
     roots = rng.uniform(-1.0, 1.0, (40, 3))
     normals = rng.normal(size=(40, 3))
@@ -383,7 +354,7 @@ def test_transformed_fur_bakes_like_the_same_fur_in_world_space(mods, scale):
         settings.k_ambient, settings.k_diffuse, settings.k_specular = 0.1, 0.7, 0.2
         settings.condition, settings.density = True, 0.6
         bpy.context.view_layer.update()
-        _bake(mods, obj)
+        helpers.bake(mods, obj)
         colours.append(_colors(obj, mods))
     np.testing.assert_allclose(colours[0], colours[1], atol=2e-5)
     assert colours[0][:, 0].std() > 0.02  # lit, shadowed and attenuated points: a real comparison

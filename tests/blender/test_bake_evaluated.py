@@ -6,9 +6,9 @@ colours of an uncached bake and is invalidated by every change of the geometry i
 import math
 
 import bpy
+import helpers
 import numpy as np
 import pytest
-from mathutils import Vector
 
 LEVEL = 1.0 / 255.0
 
@@ -20,15 +20,6 @@ def fresh_cache(mods):
     mods.bake.clear_cache()
 
 
-def _sun(direction=(0.4, -0.5, 0.8), strength=1.0, name="Sun"):
-    lamp = bpy.data.objects.new(name, bpy.data.lights.new(name, "SUN"))
-    lamp.data.energy = strength
-    lamp.rotation_mode = "QUATERNION"
-    lamp.rotation_quaternion = Vector(direction).normalized().to_track_quat("Z", "Y")
-    bpy.context.scene.collection.objects.link(lamp)
-    return lamp
-
-
 def _point_lamp(location=(2.0, -3.0, 2.5), energy=400.0):
     lamp = bpy.data.objects.new("Point", bpy.data.lights.new("Point", "POINT"))
     lamp.data.energy = energy
@@ -37,19 +28,10 @@ def _point_lamp(location=(2.0, -3.0, 2.5), energy=400.0):
     return lamp
 
 
-def _camera(location=(0.5, -7.0, 1.5)):
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    cam.location = location
-    cam.rotation_euler = (math.radians(80), 0.0, math.radians(4))
-    bpy.context.scene.collection.objects.link(cam)
-    bpy.context.scene.camera = cam
-    return cam
-
-
 def _lit_scene():
-    _sun()
+    helpers.sun((0.4, -0.5, 0.8))
     _point_lamp()
-    _camera()
+    helpers.camera((0.5, -7.0, 1.5), (math.radians(80), 0.0, math.radians(4)))
 
 
 def _material(obj, condition=True):
@@ -59,21 +41,14 @@ def _material(obj, condition=True):
 
 
 def _sphere(name="Sphere", transform=True):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=48, ring_count=24, radius=1.0)
-    obj = bpy.context.object
-    obj.name = name
+    """A 48 x 24 UV sphere with a specular material, moved, turned and scaled unevenly."""
+    obj = helpers.sphere(48, 24, name=name)
     if transform:
         obj.location = (0.3, 0.2, -0.1)
         obj.rotation_euler = (0.3, -0.2, 0.5)
         obj.scale = (1.2, 0.8, 1.0)
     _material(obj)
     return obj
-
-
-def _compute(mods, obj):
-    bpy.context.view_layer.update()
-    rgba, _ = mods.bake.compute(obj, bpy.context.scene)
-    return rgba
 
 
 def _colors(mods, obj):
@@ -207,16 +182,16 @@ def test_deformed_mesh_bakes_as_its_applied_copy(mods, deform, space):
     bpy.context.scene.codim.light_direction = (0.3, -0.4, 0.85, 0.0, 0.0, 0.0, 0.0, 0.0)
     obj = _sphere()
     obj.codim.space = space
-    undeformed = _compute(mods, obj)
+    undeformed = helpers.baked(mods, obj)
     if "shape keys" in deform:
         _shape_keys(obj)
     if deform in ("simple deform", "shape keys + twist"):
         _simple_deform(obj)
     if deform == "displace":
         _displace(obj)
-    baked = _compute(mods, obj)
+    baked = helpers.baked(mods, obj)
     copy = _applied_copy(obj, "Applied")
-    applied = _compute(mods, copy)
+    applied = helpers.baked(mods, copy)
     assert np.abs(baked - applied).max() <= LEVEL
     assert np.abs(baked - undeformed).max() > 0.1  # the deformation shows: a real comparison
 
@@ -229,15 +204,15 @@ def test_deformed_codim_surface_bakes_what_is_drawn(mods):
     torus = bpy.context.active_object
     _material(torus)
     torus.codim.space = "PROJECTED"
-    plain = _compute(mods, torus)
+    plain = helpers.baked(mods, torus)
     modifier = _simple_deform(torus)
     modifier.angle = 0.9
-    baked = _compute(mods, torus)
-    applied = _compute(mods, _applied_copy(torus, "Applied Torus"))
+    baked = helpers.baked(mods, torus)
+    applied = helpers.baked(mods, _applied_copy(torus, "Applied Torus"))
     assert np.abs(baked - applied).max() <= LEVEL
     assert np.abs(baked - plain).max() > 0.1
     modifier.show_viewport = modifier.show_render = False
-    np.testing.assert_array_equal(_compute(mods, torus), plain)
+    np.testing.assert_array_equal(helpers.baked(mods, torus), plain)
 
 
 def test_deformed_fur_bakes_its_drawn_points_with_its_stored_root_normals(mods):
@@ -245,9 +220,9 @@ def test_deformed_fur_bakes_its_drawn_points_with_its_stored_root_normals(mods):
     points; fur keeps the root normals and coat depths it was grown with."""
     _lit_scene()
     fur = _fur(mods)
-    undeformed = _compute(mods, fur)
+    undeformed = helpers.baked(mods, fur)
     _nodes_modifier(fur, "Stretch", _stretch)
-    baked = _compute(mods, fur)
+    baked = helpers.baked(mods, fur)
     bpy.context.view_layer.update()
     drawn = mods.ndstore.read_positions(fur.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
     copy = _fur(mods, name="Drawn Fur")
@@ -256,7 +231,7 @@ def test_deformed_fur_bakes_its_drawn_points_with_its_stored_root_normals(mods):
         mods.ndstore.read_attribute(copy.data, mods.ndstore.ROOT_NORMAL, 3),
         mods.ndstore.read_attribute(fur.data, mods.ndstore.ROOT_NORMAL, 3),
     )
-    applied = _compute(mods, copy)
+    applied = helpers.baked(mods, copy)
     assert np.abs(baked - applied).max() <= LEVEL
     assert np.abs(baked - undeformed).max() > 0.1
 
@@ -272,15 +247,15 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
     sphere = _sphere()
     for obj in (torus, sphere):
         _material(obj)
-        before = _compute(mods, obj)
+        before = helpers.baked(mods, obj)
         obj.codim.live = True
         live = mods.live_shading.modifier(obj)
         live.name = "Renamed"  # still Codim's
         assert not mods.subject.may_deform(obj)  # never evaluated for
-        np.testing.assert_array_equal(_compute(mods, obj), before)
+        np.testing.assert_array_equal(helpers.baked(mods, obj), before)
         _nodes_modifier(obj, mods.bake.LIVE_MODIFIER, _pass_through)  # the user's, named like Codim's
         assert mods.subject.may_deform(obj)
-        np.testing.assert_array_equal(_compute(mods, obj), before)
+        np.testing.assert_array_equal(helpers.baked(mods, obj), before)
 
 
 def test_ambient_nd_object_keeps_its_nd_frames_and_says_the_deformation_is_not_lit(mods, engine):
@@ -366,12 +341,12 @@ def test_an_object_of_another_scene_is_evaluated_in_its_own_scene(mods):
 
 def _uncached(mods, obj):
     mods.bake.clear_cache()
-    return _compute(mods, obj)
+    return helpers.baked(mods, obj)
 
 
 def test_rebake_cache_gives_the_colours_of_an_uncached_bake(mods):
-    _camera()
-    sun = _sun()
+    helpers.camera((0.5, -7.0, 1.5), (math.radians(80), 0.0, math.radians(4)))
+    sun = helpers.sun((0.4, -0.5, 0.8))
     lamp = _point_lamp()
     fur = _fur(mods)
     sphere = _sphere()
@@ -384,7 +359,7 @@ def test_rebake_cache_gives_the_colours_of_an_uncached_bake(mods):
             lamp.location.x -= 0.5
             bpy.context.view_layer.update()
             hits = mods.bake.cache_stats["hits"]
-            cached = _compute(mods, obj)
+            cached = helpers.baked(mods, obj)
             assert mods.bake.cache_stats["hits"] == hits + (turn > 0)  # the first bake computes, the others reuse
             np.testing.assert_array_equal(cached, _uncached(mods, obj))
             mods.bake.bake_object(obj, bpy.context.scene)  # writing the colours changes no input
@@ -460,10 +435,10 @@ def test_rebake_cache_is_invalidated_when_the_geometry_changes(mods, change):
         if change in (_turn_the_twist, _more_shape):
             _shape_keys(obj)
             _simple_deform(obj)
-    before = _compute(mods, obj)
-    np.testing.assert_array_equal(_compute(mods, obj), before)  # cached
+    before = helpers.baked(mods, obj)
+    np.testing.assert_array_equal(helpers.baked(mods, obj), before)  # cached
     change(mods, obj)
-    after = _compute(mods, obj)
+    after = helpers.baked(mods, obj)
     assert np.abs(after - before).max() > 1e-3  # the change shows
     np.testing.assert_array_equal(after, _uncached(mods, obj))
 
@@ -478,12 +453,12 @@ def test_rebake_cache_follows_an_nd_reprojection(mods):
     fur = next(o for o in bpy.context.scene.objects if o.type == "CURVES" and o.codim.surface == torus)
     fur.codim.space = "PROJECTED"
     fur.codim.k_specular = 0.3
-    before = _compute(mods, fur)
-    np.testing.assert_array_equal(_compute(mods, fur), before)
+    before = helpers.baked(mods, fur)
+    np.testing.assert_array_equal(helpers.baked(mods, fur), before)
     rotation = list(torus.codim.rotation)
     rotation[2] += 0.6
     torus.codim.rotation = rotation
-    after = _compute(mods, fur)
+    after = helpers.baked(mods, fur)
     assert np.abs(after - before).max() > 1e-3
     np.testing.assert_array_equal(after, _uncached(mods, fur))
 
@@ -494,19 +469,19 @@ def test_rebake_cache_is_bounded(mods, monkeypatch):
     size = len(small[0].data.vertices)
     monkeypatch.setattr(mods.bake_cache, "CACHE_POINTS", 2 * size)
     for obj in small:
-        _compute(mods, obj)
+        helpers.baked(mods, obj)
     assert len(mods.bake_cache._cache) == 2  # the least recently used one was dropped
     assert sum(e.size for e in mods.bake_cache._cache.values()) <= 2 * size
     monkeypatch.setattr(mods.bake_cache, "CACHE_POINTS", size - 1)
     mods.bake.clear_cache()
-    np.testing.assert_array_equal(_compute(mods, small[0]), _uncached(mods, small[0]))
+    np.testing.assert_array_equal(helpers.baked(mods, small[0]), _uncached(mods, small[0]))
     assert len(mods.bake_cache._cache) == 0  # too large to keep
 
 
 def test_loading_a_file_empties_the_rebake_cache(mods):
     _lit_scene()
     obj = _sphere()
-    _compute(mods, obj)
+    helpers.baked(mods, obj)
     assert len(mods.bake_cache._cache) == 1
     bpy.ops.wm.read_homefile(use_empty=True)
     assert len(mods.bake_cache._cache) == 0 and mods.bake.cache_stats == {"hits": 0, "misses": 0}

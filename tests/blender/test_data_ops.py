@@ -5,6 +5,7 @@ n-D rotation kept, the group rebuilt, an edit that stays) or says clearly what h
 are compared with Codim's projection (1e-5 relative), colours with a bake (1/255)."""
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -157,13 +158,6 @@ def test_separate_keeps_both_parts_where_they_were(mods, drawn):
 # Apply and Remove of the View modifier, its group deleted
 
 
-def _sun():
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(sun)
-    sun.rotation_euler = (0.7, 0.2, 0.4)
-    return sun
-
-
 def _live_equals_bake(obj, mods, drawn):
     baked, _ = mods.bake.compute(obj, bpy.context.scene)
     worst = float(np.abs(drawn.colours(obj) - baked).max())
@@ -172,7 +166,7 @@ def _live_equals_bake(obj, mods, drawn):
 
 @pytest.mark.parametrize("how", ["remove", "apply"])
 def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods, drawn, capfd, how):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     torus = _torus(turn={2: 0.7})
     before = drawn.positions(torus)
@@ -200,7 +194,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
 
 
 def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     torus = _torus(turn={2: 0.7})
     torus.codim.space = "AMBIENT"
@@ -295,7 +289,7 @@ def _difference(note):
 @pytest.mark.parametrize("dimension", [3, 4])
 @pytest.mark.parametrize("before_live", [True, False])
 def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimension, before_live):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     bpy.ops.codim.add_torus(dimension=dimension, resolution_u=24, resolution_v=16)
     torus = bpy.context.active_object
@@ -329,7 +323,7 @@ def ndstore_points(obj):
 
 
 def _twins(space):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     a = _torus(turn={2: 0.7})
     a.codim.space = space

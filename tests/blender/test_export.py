@@ -21,9 +21,9 @@ import subprocess
 import sys
 
 import bpy
+import helpers
 import numpy as np
 import pytest
-from mathutils import Vector
 
 SHADING = "codim_shading"
 TOLERANCE = 1.0 / 255.0
@@ -40,15 +40,6 @@ CURVES_COLOURS_IN_USD = bpy.app.version >= (4, 5, 0)
 # scenes
 
 
-def _sun(direction=(0.7, 0.6, 0.38), strength=0.8):
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    lamp.data.energy = strength
-    lamp.rotation_mode = "QUATERNION"
-    lamp.rotation_quaternion = Vector(direction).normalized().to_track_quat("Z", "Y")
-    bpy.context.scene.collection.objects.link(lamp)
-    return lamp
-
-
 def _select_only(obj):
     for other in bpy.context.view_layer.objects:
         other.select_set(other is obj)
@@ -57,7 +48,7 @@ def _select_only(obj):
 
 def _added(add, live):
     """A Codim object made by the operator ``add`` (3-space) under a Sun, with live shading on or off."""
-    _sun()
+    helpers.sun((0.7, 0.6, 0.38), energy=0.8)
     assert add(dimension=3) == {"FINISHED"}
     obj = bpy.context.active_object
     obj.codim.live = live

@@ -11,6 +11,7 @@ import hashlib
 import math
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -39,13 +40,6 @@ def _colours(obj):
     return values.reshape(-1, 4)
 
 
-def _sun(rotation=(0.3, 0.2, 0.0)):
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(lamp)
-    lamp.rotation_euler = rotation
-    return lamp
-
-
 def _torus(dimension=3):
     bpy.ops.codim.add_torus(dimension=dimension)
     obj = bpy.context.active_object
@@ -58,7 +52,7 @@ def _update():
 
 
 def _baked_scene(live, dimension=3):
-    lamp = _sun()
+    lamp = helpers.sun(rotation=(0.3, 0.2, 0.0), energy=10.0)
     obj = _torus(dimension)
     assert bpy.ops.codim.bake() == {"FINISHED"}
     _update()
@@ -160,7 +154,7 @@ def test_large_objects_are_skipped_with_a_note(live, monkeypatch):
 def _animated_torus():
     """A 4D torus whose xw rotation is keyframed at frames 1 and 2, lit by a sun, seen by a camera."""
     scene = bpy.context.scene
-    _sun((0.8, 0.3, 0.0))
+    helpers.sun(rotation=(0.8, 0.3, 0.0), energy=10.0)
     obj = _torus(4)
     obj.codim.rotation[0] = 0.0
     obj.keyframe_insert("codim.rotation", index=0, frame=1)
@@ -251,7 +245,7 @@ def test_handlers_unregister_cleanly(live, codim):
 
 
 def test_objects_shaded_live_are_left_to_their_modifier(live):
-    lamp = _sun()
+    lamp = helpers.sun(rotation=(0.3, 0.2, 0.0), energy=10.0)
     obj = _torus()
     obj.codim.live = True
     bpy.context.scene.codim.auto_bake = True

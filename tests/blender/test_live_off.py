@@ -5,18 +5,11 @@ showed, the difference in the note when it exceeds an 8-bit level (issue 25), an
 all-white attribute Live leaves for Solid mode."""
 
 import bpy
+import helpers
 import numpy as np
 
 SHADING = "codim_shading"
 LEVEL = 1.0 / 255.0
-
-
-def _sun():
-    scene = bpy.context.scene
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    scene.collection.objects.link(sun)
-    sun.rotation_euler = (0.7, 0.2, 0.4)
-    return sun
 
 
 def _colours(data):
@@ -31,7 +24,7 @@ def _shown(obj):
 
 
 def test_live_off_keeps_the_colours_of_a_surface():
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.ops.codim.add_torus(dimension=3)
     torus = bpy.context.active_object
     assert torus.codim.live
@@ -47,11 +40,8 @@ def test_live_off_keeps_the_colours_of_a_surface():
 
 
 def test_live_off_keeps_the_colours_of_fur():
-    _sun()
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    bpy.context.scene.collection.objects.link(camera)
-    camera.location = (0.0, -8.0, 2.0)
-    bpy.context.scene.camera = camera
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
+    helpers.camera((0.0, -8.0, 2.0), (0.0, 0.0, 0.0))
     bpy.ops.codim.add_torus(dimension=3)
     bpy.ops.codim.add_fur(count=300, length=0.3, segments=3, direction_random=0.4)
     fur = bpy.context.active_object
@@ -66,7 +56,7 @@ def test_live_off_keeps_the_colours_of_fur():
 def test_live_off_with_more_points_drawn_keeps_what_they_show_and_says_how_far():
     """Modifiers that change the point count (issue 25): the colours kept on the data are those
     the modifiers then show as Live showed, the note gives the difference beyond an 8-bit level."""
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.ops.mesh.primitive_cube_add()
     cube = bpy.context.active_object
     cube.modifiers.new("Subdivision", "SUBSURF")
@@ -90,7 +80,7 @@ def test_live_off_with_more_points_drawn_keeps_what_they_show_and_says_how_far()
 
 def test_live_off_replaces_an_older_bake_with_what_was_shown():
     """A baked mesh made live and turned off again shows the live colours, not the old bake."""
-    sun = _sun()
+    sun = helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.ops.mesh.primitive_uv_sphere_add()
     sphere = bpy.context.active_object
     bpy.ops.codim.bake()
@@ -105,7 +95,7 @@ def test_live_off_replaces_an_older_bake_with_what_was_shown():
 
 def test_live_off_of_an_object_not_drawn_leaves_no_white():
     """Disabled in viewports, the object is not evaluated: the all-white attribute is not kept."""
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.ops.mesh.primitive_uv_sphere_add()
     sphere = bpy.context.active_object
     sphere.codim.live = True

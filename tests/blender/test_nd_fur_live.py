@@ -6,6 +6,7 @@ group pushes forward count) and in n-space; the drawn positions equal Codim's pr
 stored tangents and root normals equal the bake's; nothing is NaN."""
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -16,27 +17,10 @@ KEYS = {1: (0.0, 0.0, 0.0), 20: (0.9, -0.6, 0.5)}
 PLANES = (2, 3, 5)
 
 
-def _link(obj):
-    bpy.context.scene.collection.objects.link(obj)
-    return obj
-
-
-def _aim(obj, target=(0.0, 0.0, 0.0)):
-    from mathutils import Vector
-
-    obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()
-
-
 def _scene():
     """A sun and a perspective camera, aimed at the origin."""
-    sun = _link(bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN")))
-    sun.data.energy = 2.0
-    sun.location = (3.0, -2.0, 4.0)
-    _aim(sun)
-    camera = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")))
-    camera.location = (4.0, -6.0, 3.0)
-    _aim(camera)
-    bpy.context.scene.camera = camera
+    helpers.aim(helpers.lamp("SUN", location=(3.0, -2.0, 4.0), energy=2.0))
+    helpers.camera((4.0, -6.0, 3.0))
 
 
 def _attribute(data, name, width):
@@ -45,11 +29,6 @@ def _attribute(data, name, width):
     values = np.empty(len(attribute.data) * width, dtype=np.float32)
     attribute.data.foreach_get(key, values)
     return values.reshape(-1, width), attribute.domain
-
-
-def _evaluated(obj):
-    bpy.context.view_layer.update()
-    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
 
 
 def _coat(mods, projection="PERSPECTIVE"):
@@ -74,7 +53,7 @@ def _coat(mods, projection="PERSPECTIVE"):
 
 def _check_frame(mods, scene, fur, frame, space):
     scene.frame_set(frame)
-    data = _evaluated(fur)
+    data = helpers.evaluated(fur).data
     positions = np.empty(len(data.points) * 3, dtype=np.float32)
     data.position_data.foreach_get("vector", positions)
     positions = positions.reshape(-1, 3)
@@ -142,7 +121,7 @@ def test_bake_reads_the_root_normals_of_the_current_view(mods):
     now = mods.ndview.fur_root_normals(fur, mods.ndview.drawn_positions(fur))
     assert np.median(np.abs(np.einsum("ij,ij->i", stored, now))) < 0.99  # the view moved them
     baked, _ = mods.bake.compute(fur, scene)
-    live = _attribute(_evaluated(fur), mods.ndstore.SHADING, 4)[0]
+    live = _attribute(helpers.evaluated(fur).data, mods.ndstore.SHADING, 4)[0]
     assert np.abs(live - baked).max() <= LEVEL
 
 
@@ -194,7 +173,7 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
         obj.keyframe_insert("codim.rotation", index=3, frame=frame)
     for frame in (1, 10, 4, 1):
         scene.frame_set(frame)
-        data = _evaluated(obj)
+        data = helpers.evaluated(obj).data
         positions = np.empty(len(data.points) * 3, dtype=np.float32)
         data.position_data.foreach_get("vector", positions)
         expected, _ = mods.ndview.project_object(obj, with_tangents=False)
@@ -225,14 +204,14 @@ def test_fur_is_drawn_as_polylines_in_the_viewport_and_keeps_its_type(mods):
     its curve type (renders use it); curves without derivatives are drawn as their own type."""
     _, fur = _coat(mods)
     assert (_curve_types(fur.data) == 0).all()  # Catmull-Rom, as made
-    assert (_curve_types(_evaluated(fur)) == 1).all()  # poly, as drawn in the viewport
+    assert (_curve_types(helpers.evaluated(fur).data) == 1).all()  # poly, as drawn in the viewport
     t = np.linspace(0.0, 2.0 * np.pi, 12)
     nd = np.stack([np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t)], axis=1)
     shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
     curve = mods.objects.new_curves_object("Open", shown, [len(t)], 0.01, nd_points=nd)
     mods.ndview.mark_projected(curve)
     assert mods.view_nodes.modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
-    assert (_curve_types(_evaluated(curve)) == 0).all()
+    assert (_curve_types(helpers.evaluated(curve).data) == 0).all()
 
 
 def test_fur_stays_on_a_surface_whose_n_is_set_unlike_its_data(mods):
@@ -242,7 +221,7 @@ def test_fur_stays_on_a_surface_whose_n_is_set_unlike_its_data(mods):
     torus, fur = _coat(mods)
     bpy.context.scene.frame_set(4)
     torus.codim.ambient_dimension = 2
-    data = _evaluated(fur)
+    data = helpers.evaluated(fur).data
     positions = np.empty(len(data.points) * 3, dtype=np.float32)
     data.position_data.foreach_get("vector", positions)
     expected, _ = mods.ndview.project_object(fur, with_tangents=False)

@@ -14,6 +14,7 @@ import pathlib
 import types
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -53,14 +54,8 @@ def _turn(obj, angles):
 
 
 def _sun_and_camera():
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(sun)
-    sun.rotation_euler = (0.6, 0.2, 0.4)
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    bpy.context.scene.collection.objects.link(camera)
-    camera.location = (0.0, -9.0, 2.0)
-    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
-    bpy.context.scene.camera = camera
+    helpers.sun(rotation=(0.6, 0.2, 0.4), energy=10.0)
+    helpers.camera((0.0, -9.0, 2.0), (math.radians(80), 0.0, 0.0))
 
 
 def assert_positions(drawn, mods, obj):

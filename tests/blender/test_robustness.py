@@ -5,6 +5,7 @@ extreme scales, and the warnings 4D fur gets. The operators run as the interface
 ``snapshot`` (conftest) compares every attribute, material and modifier byte for byte."""
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -44,13 +45,6 @@ def _lit(rgba):
     assert np.ptp(rgba[:, :3]) > 0.05  # shaded, not one flat colour
 
 
-def _sphere(name="Ball", **kwargs):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, **kwargs)
-    obj = bpy.context.active_object
-    obj.name = name
-    return obj
-
-
 @pytest.fixture
 def no_live():
     bpy.context.scene.codim.live_new_objects = False
@@ -62,7 +56,7 @@ def no_live():
 
 def _library(tmp_path):
     """A library file holding a collection 'Props' with a sphere 'Ball' in it."""
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     props = bpy.data.collections.new("Props")
     props.objects.link(ball)
     path = tmp_path / "library.blend"
@@ -118,7 +112,7 @@ def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path
 
 
 def test_bake_in_edit_mode_bakes_the_edited_mesh_and_the_colours_survive_leaving_it(mods, no_live):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     _select(ball)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
@@ -228,7 +222,7 @@ def test_edited_k_or_n_is_refused_with_one_clear_message(no_live, snapshot, sett
 
 
 def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_live, snapshot):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     bpy.context.scene.collection.objects.link(sun)
     sun.rotation_euler = (0.8, 0.3, 0.0)
@@ -247,7 +241,7 @@ def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_liv
 
 
 def test_linked_duplicates_lit_alike_bake_once(no_live):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.space = "AMBIENT"  # lit in object space: both are lit alike wherever they stand
     _select(ball)
     bpy.ops.object.duplicate_move_linked()
@@ -259,7 +253,7 @@ def test_linked_duplicates_lit_alike_bake_once(no_live):
 
 
 def test_linked_duplicates_with_live_are_each_right(no_live):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.live = True
     _select(ball)
     bpy.ops.object.duplicate_move_linked()
@@ -323,7 +317,7 @@ def test_loose_vertices_are_refused(snapshot):
 
 @pytest.mark.parametrize("scale", [(1e-3,) * 3, (1e4,) * 3, (1e-6,) * 3, (1.0, 1.0, 1e-3), (3.0, 0.2, 50.0)])
 def test_scales_blender_draws_bake(mods, scale):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     bpy.context.scene.collection.objects.link(sun)
     sun.rotation_euler = (0.8, 0.3, 0.0)
@@ -335,7 +329,7 @@ def test_scales_blender_draws_bake(mods, scale):
 
 @pytest.mark.parametrize("scale", [(0.0, 0.0, 0.0), (1.0, 0.0, 1.0)])
 def test_scale_zero_is_refused(snapshot, scale):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.scale = scale
     bpy.context.view_layer.update()
     before = snapshot(ball)
@@ -410,7 +404,7 @@ def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
 def test_a_mesh_and_curves_of_the_same_name_are_each_baked(mods, no_live):
     """Meshes and hair curves have separate name spaces: a mesh 'Shape' and curves 'Shape' are two
     data-blocks, each baked, not one shared by linked duplicates (found by the soak run)."""
-    ball = _sphere("Ball")
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.data.name = "Shape"
     curves = mods.objects.new_curves_object("Strands", [[0, 0, 0], [0, 0, 1], [1, 0, 1]], [3], 0.01, kind="NONE")
     curves.data.name = "Shape"

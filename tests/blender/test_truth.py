@@ -17,6 +17,7 @@ import math
 import types
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -27,24 +28,10 @@ LEVEL = 1.0 / 255.0
 # helpers
 
 
-def _link(obj):
-    bpy.context.scene.collection.objects.link(obj)
-    return obj
-
-
-def _sun(rotation=(0.6, 0.2, 0.4)):
-    sun = _link(bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN")))
-    sun.data.energy = 2.0
-    sun.rotation_euler = rotation
-    return sun
-
-
-def _camera():
-    camera = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")))
-    camera.location = (0.0, -9.0, 2.0)
-    camera.rotation_euler = (math.radians(80), 0.0, 0.0)
-    bpy.context.scene.camera = camera
-    return camera
+def _lit(rotation=(0.6, 0.2, 0.4)):
+    """A Sun of energy 2 turned by ``rotation`` and a camera on -Y, a little above, facing the origin."""
+    helpers.sun(rotation=rotation, energy=2.0)
+    helpers.camera((0.0, -9.0, 2.0), (math.radians(80), 0.0, 0.0))
 
 
 def _torus(**settings):
@@ -63,17 +50,15 @@ def _live(obj, settings):
     return obj
 
 
-def _sphere(**settings):
+def _lit_sphere(**settings):
     """A plain UV sphere, live, lit in 3-space by a Sun, seen by a camera."""
-    _sun()
-    _camera()
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12)
-    return _live(bpy.context.active_object, settings)
+    _lit()
+    return _live(helpers.sphere(24, 12), settings)
 
 
 def _fur(**settings):
     """Live fur on a sphere, lit in 3-space."""
-    surface = _sphere()
+    surface = _lit_sphere()
     surface.codim.live = False
     bpy.ops.codim.add_fur(count=600, length=0.3, segments=3)
     return _live(bpy.context.active_object, settings)
@@ -85,15 +70,9 @@ def _colours(drawn, obj):
     return colours
 
 
-def _bake(mods, obj, scene=None):
-    bpy.context.view_layer.update()
-    rgba, _ = mods.bake.compute(obj, scene or bpy.context.scene)
-    return rgba
-
-
 def assert_live_is_the_bake(drawn, mods, obj, scene=None):
     live = _colours(drawn, obj)
-    reference = _bake(mods, obj, scene)
+    reference = helpers.baked(mods, obj, scene)
     assert live.shape == reference.shape and np.isfinite(live).all()
     error = np.abs(live - reference).max()
     assert error <= LEVEL, f"'{obj.name}': live differs from the bake by {error:.4g} (> 1/255)"
@@ -113,7 +92,7 @@ SETTINGS = {
     "density": (0.0, 0.8, "fur", {}),
     "condition": (True, False, "fur", {}),
 }
-MAKERS = {"torus": _torus, "sphere": _sphere, "fur": _fur}
+MAKERS = {"torus": _torus, "sphere": _lit_sphere, "fur": _fur}
 
 
 def _size(obj, name):
@@ -222,7 +201,7 @@ def test_keys_edited_afterwards_as_the_graph_editor_edits_them_play(mods, drawn)
 def test_keyed_settings_play_the_same_without_codim(mods, drawn, played_without_codim, tmp_path):
     scene = bpy.context.scene
     fur = _fur(k_specular=0.2)
-    sphere = _sphere(k_specular=0.5)
+    sphere = _lit_sphere(k_specular=0.5)
     torus = _torus(compensation="CUSTOM", k_specular=0.3)
     other = _torus()
     sphere.name, torus.name, other.name, fur.name = "Sphere", "Torus", "Other", "Fur"
@@ -255,7 +234,7 @@ def _step(name):
 
 
 def test_settings_survive_live_off_and_on_saving_and_undo(mods, drawn, tmp_path):
-    obj = _sphere()
+    obj = _lit_sphere()
     name = obj.name
     obj.codim.k_diffuse = 0.8
     obj.codim.color = (0.2, 0.7, 0.3)
@@ -288,7 +267,7 @@ def test_settings_survive_live_off_and_on_saving_and_undo(mods, drawn, tmp_path)
 
 
 def test_a_duplicate_keeps_its_own_settings(mods, drawn):
-    obj = _sphere()
+    obj = _lit_sphere()
     with bpy.context.temp_override(selected_objects=[obj], selected_editable_objects=[obj], active_object=obj):
         assert bpy.ops.object.duplicate() == {"FINISHED"}
     copy = next(o for o in bpy.data.objects if o.type == "MESH" and o is not obj)
@@ -304,7 +283,7 @@ def test_a_keyed_colour_plays_after_the_shading_group_was_deleted_and_rebuilt(mo
     """Deleting the live group leaves the drivers from the settings without their input for a
     while; Blender stops evaluating such a driver for good, so the rebuilt group would keep the
     colour of the moment (the soak: 72/255 from the bake at a keyed frame)."""
-    obj = _sphere()
+    obj = _lit_sphere()
     bpy.data.node_groups.remove(mods.live_shading.modifier(obj).node_group)
     bpy.context.view_layer.update()
     assert mods.live_shading.modifier(obj).node_group is not None
@@ -322,7 +301,7 @@ def test_a_keyed_colour_plays_after_the_shading_group_was_deleted_and_rebuilt(mo
 
 def _scene_objects():
     """Scene 1: a Sun, a camera, a live 4D torus lit in 4-space and a live sphere lit in 3-space."""
-    sphere = _sphere(k_specular=0.3)
+    sphere = _lit_sphere(k_specular=0.3)
     sphere.name = "Sphere"
     torus = _torus(k_specular=0.3)
     torus.name = "Torus"
@@ -385,8 +364,7 @@ def _save_source(tmp_path):
     blend = tmp_path / "source.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     bpy.ops.wm.read_homefile(use_empty=True)
-    _sun(rotation=(1.1, -0.5, 2.0))
-    _camera()
+    _lit(rotation=(1.1, -0.5, 2.0))
     bpy.context.scene.name = "Shot"
     bpy.context.scene.codim.light_direction[:4] = (-0.6, 0.2, 0.1, -0.5)
     return blend
@@ -564,7 +542,7 @@ def test_setting_n_to_k_on_a_surface_refuses_with_a_note_and_no_traceback(mods, 
 
 
 def test_the_panel_of_an_object_whose_lamp_was_just_deleted_draws(mods, drawn):
-    sphere = _sphere()
+    sphere = _lit_sphere()
     bpy.context.view_layer.update()
     assert not mods.live_shading.problems(sphere, bpy.context.scene)
     lamp = next(o for o in bpy.data.objects if o.type == "LIGHT")
