@@ -2,21 +2,12 @@
 closed topology, UVs, k and n, stored n-D coordinates and exact derivatives, at the 3D cursor,
 selected and active; bad formulas are refused and create nothing."""
 
-import importlib
 import math
 from fractions import Fraction
 
 import bpy
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope="module")
-def mods(codim):
-    def get(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
-
-    return {name: get(name) for name in ("ndstore", "ndview", "objects", "add")}
 
 
 def mesh_arrays(mesh):
@@ -28,7 +19,7 @@ def mesh_arrays(mesh):
 
 
 def positions(obj, mods):
-    return mods["ndstore"].read_positions(obj.data).astype(np.float64)
+    return mods.ndstore.read_positions(obj.data).astype(np.float64)
 
 
 def assert_closed_quads(mesh, faces):
@@ -57,14 +48,14 @@ def test_add_torus_builds_a_closed_quad_mesh_with_nd_data(mods, dimension):
     uv.data.foreach_get("uv", values)
     assert values.min() >= 0.0 and values.max() <= 1.0 and values.max() > 0.9
 
-    ndstore = mods["ndstore"]
+    ndstore = mods.ndstore
     assert ndstore.has_nd(mesh, dimension) and not ndstore.edited(mesh)
     points, derivs = ndstore.read_nd(mesh, dimension, 2)
     assert points.shape == (120, dimension) and derivs.shape == (120, 2, dimension)
     if dimension == 4:  # on the Clifford torus, and drawn as its projection
         assert np.allclose(points[:, 0] ** 2 + points[:, 1] ** 2, 1.0, atol=1e-5)
         assert np.allclose(points[:, 2] ** 2 + points[:, 3] ** 2, 1.0, atol=1e-5)
-        expected, _ = mods["ndview"].project_object(obj)
+        expected, _ = mods.ndview.project_object(obj)
         assert np.allclose(positions(obj, mods), expected, atol=1e-5)
         assert not np.allclose(positions(obj, mods), points[:, :3], atol=1e-2)
     else:  # an ordinary torus: the positions are the points themselves
@@ -77,7 +68,7 @@ def test_analytic_derivatives_agree_with_finite_differences(mods):
     nu, nv = 96, 80
     bpy.ops.codim.add_torus(dimension=4, radius_1=1.3, radius_2=0.6, resolution_u=nu, resolution_v=nv)
     obj = bpy.context.active_object
-    points, derivs = mods["ndstore"].read_nd(obj.data, 4, 2)
+    points, derivs = mods.ndstore.read_nd(obj.data, 4, 2)
     grid = points.reshape(nu, nv, 4)
     du = (np.roll(grid, -1, axis=0) - np.roll(grid, 1, axis=0)) / (2 * 2 * math.pi / nu)
     dv = (np.roll(grid, -1, axis=1) - np.roll(grid, 1, axis=1)) / (2 * 2 * math.pi / nv)
@@ -97,15 +88,15 @@ def test_add_torus_curve_accepts_a_float_winding_and_draws_closed(mods):
     pos = positions(obj, mods)
     assert np.allclose(pos[0], pos[-1]), "a closed strand repeats its first point"
     assert np.linalg.norm(pos[1] - pos[0]) > 1e-3
-    radius = mods["ndstore"].read_attribute(curves, "radius")
+    radius = mods.ndstore.read_attribute(curves, "radius")
     assert radius is not None and np.allclose(radius, 0.02)
-    points, derivs = mods["ndstore"].read_nd(curves, 4, 1)
+    points, derivs = mods.ndstore.read_nd(curves, 4, 1)
     assert points.shape == (len(pos), 4) and derivs.shape == (len(pos), 1, 4)
     # w = 2 u on the Clifford torus: angle of (x3, x4) is twice the angle of (x1, x2)
     u = np.arctan2(points[:, 1], points[:, 0])
     w = np.arctan2(points[:, 3], points[:, 2])
     assert np.allclose(np.angle(np.exp(1j * (w - 2 * u))), 0.0, atol=1e-5)
-    expected, _ = mods["ndview"].project_object(obj)
+    expected, _ = mods.ndview.project_object(obj)
     assert np.allclose(pos, expected, atol=1e-5)
 
 
@@ -113,7 +104,7 @@ def test_add_torus_curve_with_integer_winding_closes_after_b_turns(mods):
     bpy.ops.codim.add_torus_curve(dimension=3, winding_a=3, winding_b=2, samples=300)
     obj = bpy.context.active_object
     assert obj.codim.ambient_dimension == 3
-    points, derivs = mods["ndstore"].read_nd(obj.data, 3, 1)
+    points, derivs = mods.ndstore.read_nd(obj.data, 3, 1)
     assert len(points) == 301 and np.allclose(points[0], points[-1])
     ring = np.hypot(points[:, 0], points[:, 1])
     assert np.allclose((ring - 1.5) ** 2 + points[:, 2] ** 2, 0.75**2, atol=1e-5)
@@ -125,7 +116,7 @@ def test_add_torus_curve_with_integer_winding_closes_after_b_turns(mods):
 
 
 def test_new_curves_object_is_a_plain_helper(mods):
-    objects = mods["objects"]
+    objects = mods.objects
     pts = np.random.default_rng(1).normal(size=(7, 3))
     nd = np.random.default_rng(2).normal(size=(7, 5))
     obj = objects.new_curves_object("H", pts, [3, 4], 0.05, None, nd_points=nd, cyclic=[False, True])
@@ -135,7 +126,7 @@ def test_new_curves_object_is_a_plain_helper(mods):
     assert list(objects.curve_cyclic(obj.data)) == [False, True]
     drawn = positions(obj, mods)
     assert np.allclose(drawn[[0, 1, 2, 3, 4, 5, 6, 7]], pts[[0, 1, 2, 3, 4, 5, 6, 3]], atol=1e-6)
-    stored, _ = mods["ndstore"].read_nd(obj.data, 5)
+    stored, _ = mods.ndstore.read_nd(obj.data, 5)
     assert np.allclose(stored[-1], nd[3]) and np.allclose(stored[:7], nd, atol=1e-6)
 
 
@@ -154,8 +145,8 @@ def test_add_satin_sphere_with_fibres_on_the_sphere(mods):
     assert fibre.type == "CURVES" and fibre.select_get()
     assert fibre.codim.kind == "FUR" and fibre.codim.surface == sphere and fibre.parent == sphere
     assert (fibre.codim.ambient_dimension, fibre.codim.manifold_dimension) == (3, 1)
-    assert list(mods["objects"].curve_counts(fibre.data)) == [9] * 20
-    ndstore = mods["ndstore"]
+    assert list(mods.objects.curve_counts(fibre.data)) == [9] * 20
+    ndstore = mods.ndstore
     normals = ndstore.read_attribute(fibre.data, ndstore.ROOT_NORMAL, 3)
     assert np.allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-5)
     radius = np.linalg.norm(positions(fibre, mods), axis=1)
@@ -175,7 +166,7 @@ def test_add_bumpy_torus(mods):
     assert obj.codim.kind == "SURFACE" and obj.codim.ambient_dimension == 3
     assert len(obj.data.vertices) == 32 * 16
     assert_closed_quads(obj.data, 32 * 16)
-    points, _ = mods["ndstore"].read_nd(obj.data, 3)
+    points, _ = mods.ndstore.read_nd(obj.data, 3)
     ring = np.hypot(points[:, 0], points[:, 1])
     tube = np.hypot(ring - 1.5, points[:, 2])
     assert tube.min() < 0.75 * 0.95 and tube.max() > 0.75 * 1.05, "the bumps are there"
@@ -199,7 +190,7 @@ def test_add_parametric_surface_and_curve(mods):
     ) == {"FINISHED"}
     curve = bpy.context.active_object
     assert curve.type == "CURVES" and (curve.codim.ambient_dimension, curve.codim.manifold_dimension) == (5, 1)
-    points, derivs = mods["ndstore"].read_nd(curve.data, 5, 1)
+    points, derivs = mods.ndstore.read_nd(curve.data, 5, 1)
     assert len(points) == 51 and np.allclose(points[:, 4], 0.3 * np.cos(3 * np.r_[np.arange(50) * 2 * np.pi / 50, 0]))
     assert np.allclose(derivs[:, 0, 4], -0.9 * np.sin(3 * np.r_[np.arange(50) * 2 * np.pi / 50, 0]), atol=1e-6)
 
@@ -220,7 +211,7 @@ def test_add_parametric_refuses_a_surface_that_does_not_close():
 
 def test_the_add_operators_are_in_the_add_menu(codim, mods):
     # (undo: tests/blender/test_undo.py)
-    add = mods["add"]
+    add = mods.add
     operators = [cls for cls in add.classes if issubclass(cls, bpy.types.Operator)]
     assert {cls.bl_idname for cls in operators} >= {
         "codim.add_torus",

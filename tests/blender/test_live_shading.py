@@ -532,13 +532,7 @@ def _hair_groups():
     return {group.name: group for group in target.node_groups}
 
 
-def _modifier_inputs():
-    """The installed extension's ``operators.modifier_inputs`` (inputs differ by Blender version)."""
-    suffix = ".codim.operators.modifier_inputs"
-    return next(m for key, m in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix))
-
-
-def _set_modifier_input(mod, name, value, kind=None, optional=False):
+def _set_modifier_input(mods, mod, name, value, kind=None, optional=False):
     """Set the group input ``name``; ``optional``: skip it when this Blender's group has none."""
     item = next(
         (
@@ -555,9 +549,9 @@ def _set_modifier_input(mod, name, value, kind=None, optional=False):
         return
     assert item is not None, f"{mod.node_group.name} has no input {name!r}"
     if item.socket_type == "NodeSocketVector":  # a field input: read the named attribute
-        _modifier_inputs().read_attribute(mod, item.identifier, value)
+        mods.modifier_inputs.read_attribute(mod, item.identifier, value)
     else:
-        _modifier_inputs().write(mod, item.identifier, value)
+        mods.modifier_inputs.write(mod, item.identifier, value)
 
 
 def _hair_object(surface, name="Hair"):
@@ -649,19 +643,19 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
     generated = _hair_object(surface, "Generated")
     mod = generated.modifiers.new("Generate", "NODES")
     mod.node_group = groups["Generate Hair Curves"]
-    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
-    _set_modifier_input(mod, "Surface UV Map", "UVMap")
-    _set_modifier_input(mod, "Hair Length", 0.4)
-    _set_modifier_input(mod, "Density", 60.0)
-    _set_modifier_input(mod, "Control Points", 5)
+    _set_modifier_input(mods, mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mods, mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mods, mod, "Hair Length", 0.4)
+    _set_modifier_input(mods, mod, "Density", 60.0)
+    _set_modifier_input(mods, mod, "Control Points", 5)
 
     guides = mods.fur.make_fur(surface, count=60, length=0.35, segments=3, direction_random=0.3)
     mod = guides.modifiers.new("Interpolate", "NODES")
     mod.node_group = groups["Interpolate Hair Curves"]
     # from 5.2 the group takes the guides' attached surface and has no surface inputs
-    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject", optional=bpy.app.version >= (5, 2, 0))
-    _set_modifier_input(mod, "Surface UV Map", "UVMap", optional=bpy.app.version >= (5, 2, 0))
-    _set_modifier_input(mod, "Density", 80.0)
+    _set_modifier_input(mods, mod, "Surface", surface, "NodeSocketObject", optional=bpy.app.version >= (5, 2, 0))
+    _set_modifier_input(mods, mod, "Surface UV Map", "UVMap", optional=bpy.app.version >= (5, 2, 0))
+    _set_modifier_input(mods, mod, "Density", 80.0)
 
     for obj in (generated, guides):
         obj.codim.density = 0.5
@@ -675,17 +669,17 @@ def test_blender_generate_and_interpolate_hair_curves_are_shaded_on_every_strand
         assert (live[:, :3].max(axis=1) > 0.0).all()  # no black points
 
 
-def _applied_generated_hair(groups, surface, name="Applied"):
+def _applied_generated_hair(mods, groups, surface, name="Applied"):
     """Hair made with Blender's Generate Hair Curves on ``surface`` and applied: plain hair curves
     attached to the surface (``surface``, ``surface_uv_coordinate``), no modifiers, no root normals."""
     hair = _hair_object(surface, name)
     mod = hair.modifiers.new("Generate", "NODES")
     mod.node_group = groups["Generate Hair Curves"]
-    _set_modifier_input(mod, "Surface", surface, "NodeSocketObject")
-    _set_modifier_input(mod, "Surface UV Map", "UVMap")
-    _set_modifier_input(mod, "Hair Length", 0.4)
-    _set_modifier_input(mod, "Density", 60.0)
-    _set_modifier_input(mod, "Control Points", 6)
+    _set_modifier_input(mods, mod, "Surface", surface, "NodeSocketObject")
+    _set_modifier_input(mods, mod, "Surface UV Map", "UVMap")
+    _set_modifier_input(mods, mod, "Hair Length", 0.4)
+    _set_modifier_input(mods, mod, "Density", 60.0)
+    _set_modifier_input(mods, mod, "Control Points", 6)
     bpy.context.view_layer.update()
     with bpy.context.temp_override(object=hair, active_object=hair, selected_objects=[hair]):
         assert bpy.ops.object.modifier_apply(modifier=mod.name) == {"FINISHED"}
@@ -704,7 +698,7 @@ def test_applied_blender_hair_is_lit_by_its_surface_in_the_bake_as_live(mods, en
     surface = helpers.sphere(24, 12)
     bpy.ops.object.shade_smooth()
     surface.rotation_euler = (0.2, 0.0, 0.4)
-    hair = _applied_generated_hair(groups, surface)
+    hair = _applied_generated_hair(mods, groups, surface)
     hair.codim.density = 0.5
     hair.codim.k_specular = 0.3
     reference = _engine_reference(mods, engine, hair, 0.5)

@@ -14,14 +14,6 @@ import pytest
 
 
 @pytest.fixture(scope="module")
-def mods(codim):
-    def get(name):
-        return importlib.import_module(f"{codim.__name__}.operators.{name}")
-
-    return {name: get(name) for name in ("fur", "ndstore", "ndview", "objects", "view_nodes")}
-
-
-@pytest.fixture(scope="module")
 def projection(engine):
     return importlib.import_module(engine.__name__ + ".projection")
 
@@ -30,7 +22,7 @@ def drawn(obj, mods, name="position"):
     """What Blender draws (the evaluated object): its positions, or attribute ``name``."""
     bpy.context.view_layer.update()
     data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    return mods["ndstore"].read_attribute(data, name, 3).astype(np.float64)
+    return mods.ndstore.read_attribute(data, name, 3).astype(np.float64)
 
 
 def torus(nu=48, nv=40, **kw):
@@ -39,7 +31,7 @@ def torus(nu=48, nv=40, **kw):
 
 
 def expected_positions(obj, mods, projection, angles, mode="PERSPECTIVE", distance=4.0):
-    points, _ = mods["ndstore"].read_nd(obj.data, 4)
+    points, _ = mods.ndstore.read_nd(obj.data, 4)
     rotated = projection.rotate(points, projection.rotation_matrix(4, angles))
     return projection.project(rotated, mode=mode, distance=distance).points
 
@@ -50,7 +42,7 @@ def test_pushed_forward_tangents_are_derivatives_of_the_projection(mods):
     obj.codim.rotation[0] = 0.4  # xw
     obj.codim.rotation[2] = -0.7  # zw
     obj.codim.rotation[4] = 0.3  # xz
-    positions, tangents = mods["ndview"].project_object(obj)
+    positions, tangents = mods.ndview.project_object(obj)
     assert tangents.shape == (nu * nv, 2, 3)
     grid = positions.reshape(nu, nv, 3)
     du = (np.roll(grid, -1, axis=0) - np.roll(grid, 1, axis=0)) / (2 * 2 * math.pi / nu)
@@ -74,7 +66,7 @@ def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     assert obj.codim.note == ""
     obj.codim.projection = "ORTHOGRAPHIC"
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"), atol=1e-5)
-    view = mods["view_nodes"]
+    view = mods.view_nodes
     assert view.read(view.modifier(obj), "yw") == pytest.approx(0.6) and view.read(view.modifier(obj), "Orthographic")
 
 
@@ -98,8 +90,8 @@ def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
     angles[0] = obj.codim.rotation[0]
     assert 0.0 < angles[0] < 1.2
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles), atol=1e-5)
-    paths = [f.data_path for f in mods["view_nodes"].fcurve_lists(obj.animation_data)[0]]
-    assert paths == [mods["view_nodes"].path(obj, "xw")], "the keys were moved onto the View modifier's input"
+    paths = [f.data_path for f in mods.view_nodes.fcurve_lists(obj.animation_data)[0]]
+    assert paths == [mods.view_nodes.path(obj, "xw")], "the keys were moved onto the View modifier's input"
 
 
 def test_a_driven_angle_reprojects_on_frame_change(mods, projection):
@@ -120,22 +112,22 @@ def test_a_driven_angle_reprojects_on_frame_change(mods, projection):
 
 def test_points_behind_the_4d_eye_are_flagged_drawn_finite_and_refused_by_the_bake(mods):
     obj = torus(16, 12)
-    before = mods["ndstore"].read_positions(obj.data).copy()
+    before = mods.ndstore.read_positions(obj.data).copy()
     obj.codim.eye_distance = 0.5  # the torus reaches w = 1
     drawn_now = drawn(obj, mods)
     assert np.all(np.isfinite(drawn_now))
-    count = mods["view_nodes"].behind_count(obj)
-    points, _ = mods["ndstore"].read_nd(obj.data, 4)
+    count = mods.view_nodes.behind_count(obj)
+    points, _ = mods.ndstore.read_nd(obj.data, 4)
     assert count == np.count_nonzero(points[:, 3] >= 0.5 * (1 - 1e-6)) > 0
     flagged = drawn_now[np.linalg.norm(drawn_now, axis=1) == 0]
     assert len(flagged) >= count, "points behind the eye are drawn at the origin"
     with pytest.raises(ValueError, match="behind the 4D eye .*increase Eye Distance"):
-        mods["ndview"].project_object(obj)
+        mods.ndview.project_object(obj)
     with pytest.raises(ValueError):
-        mods["ndview"].reproject(obj)
-    assert np.array_equal(mods["ndstore"].read_positions(obj.data), before), "the data is left as it was"
+        mods.ndview.reproject(obj)
+    assert np.array_equal(mods.ndstore.read_positions(obj.data), before), "the data is left as it was"
     obj.codim.eye_distance = 6.0
-    assert mods["view_nodes"].behind_count(obj) == 0
+    assert mods.view_nodes.behind_count(obj) == 0
     assert not np.allclose(drawn(obj, mods), before, atol=1e-3)
 
 
@@ -146,22 +138,22 @@ def test_three_dimensional_objects_are_not_projected(mods):
     obj.codim.rotation[0] = 1.0
     obj.codim.eye_distance = 0.1
     assert np.array_equal(drawn(obj, mods), before)
-    positions, tangents = mods["ndview"].project_object(obj)
-    points, derivs = mods["ndstore"].read_nd(obj.data, 3, 2)
+    positions, tangents = mods.ndview.project_object(obj)
+    points, derivs = mods.ndstore.read_nd(obj.data, 3, 2)
     assert np.allclose(positions, points) and np.allclose(tangents, derivs)
 
 
 def test_fur_follows_its_surface_view(mods, projection):
     surface = torus(16, 12)
-    points, derivs = mods["ndstore"].read_nd(surface.data, 4, 2)
+    points, derivs = mods.ndstore.read_nd(surface.data, 4, 2)
     roots = points[::7]
     nd = np.repeat(roots, 2, axis=0)
     nd[1::2] *= 1.1
-    fur = mods["objects"].new_curves_object(
+    fur = mods.objects.new_curves_object(
         "Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01, nd_points=nd, kind="FUR"
     )
     fur.codim.surface = surface
-    mods["ndview"].attach_view(fur)
+    mods.ndview.attach_view(fur)
     assert fur.codim.kind == "FUR" and fur.codim.ambient_dimension == 4
     surface.codim.rotation[2] = 0.5
     R = projection.rotation_matrix(4, [0, 0, 0.5, 0, 0, 0])
@@ -189,8 +181,8 @@ def test_codims_drivers_pass_tiny_and_unit_values_through_exactly(mods, projecti
     surface = torus(16, 12)
     surface.codim.live = True
     bpy.context.scene.collection.objects.link(bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT")))
-    fur = mods["fur"].make_fur(surface, count=30, length=0.3, segments=2, seed=5)
-    mods["ndview"].attach_view(fur)
+    fur = mods.fur.make_fur(surface, count=30, length=0.3, segments=2, seed=5)
+    mods.ndview.attach_view(fur)
     bpy.context.view_layer.update()
     owners = [surface, fur, *bpy.data.node_groups]
     made = [f for owner in owners for f in _drivers(owner)]
@@ -200,7 +192,7 @@ def test_codims_drivers_pass_tiny_and_unit_values_through_exactly(mods, projecti
         for value in (0.0, 3e-5, 1e-4, 0.37, 1.00004, -2.5, 123.0):
             assert fcurve.evaluate(value) == pytest.approx(value, rel=1e-6, abs=1e-9), (fcurve.data_path, value)
 
-    view = mods["view_nodes"]
+    view = mods.view_nodes
     name = view.plane_names(4)[2]
 
     def turned(angle):
@@ -210,7 +202,7 @@ def test_codims_drivers_pass_tiny_and_unit_values_through_exactly(mods, projecti
 
     for angle in (0.3, 1e-4, -5e-5, 1.00003, 0.0):
         assert turned(angle) == np.float32(angle)
-    points, _ = mods["ndstore"].read_nd(fur.data, 4)
+    points, _ = mods.ndstore.read_nd(fur.data, 4)
 
     # a file whose drivers still map through the default keys opens repaired
     for fcurve in made:
@@ -260,7 +252,7 @@ def test_a_driver_swapped_for_one_on_the_view_moves_before_saving(mods, tmp_path
     fcurve.driver.expression = "frame / 10"
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "swapped.blend"))
     assert not [f.data_path for f in _drivers(obj) if f.data_path.startswith("codim.")]
-    assert mods["view_nodes"].path(obj, "yz") in [f.data_path for f in _drivers(obj)]
+    assert mods.view_nodes.path(obj, "yz") in [f.data_path for f in _drivers(obj)]
 
 
 def orthonormal(frame, tol=1e-6):
@@ -270,10 +262,10 @@ def orthonormal(frame, tol=1e-6):
 
 def test_nd_frames_are_analytic_for_a_fresh_torus(mods):
     obj = torus(24, 20)
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    points, frame, degenerate, analytic = mods.ndview.nd_frames(obj)
     assert analytic and not degenerate.any() and frame.shape == (480, 2, 4)
     assert orthonormal(frame)
-    _, derivs = mods["ndstore"].read_nd(obj.data, 4, 2)
+    _, derivs = mods.ndstore.read_nd(obj.data, 4, 2)
     residual = derivs - np.einsum("pkn,pjn,pjm->pkm", derivs, frame, frame)
     assert np.abs(residual).max() < 1e-9, "the frame spans the analytic derivatives"
 
@@ -287,16 +279,16 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     bm.to_mesh(mesh)
     bm.free()
     mesh.update()
-    assert mods["ndstore"].edited(mesh)
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    assert mods.ndstore.edited(mesh)
+    points, frame, degenerate, analytic = mods.ndview.nd_frames(obj)
     assert not analytic
-    assert obj.codim.note == mods["ndview"].EDITED_NOTE
+    assert obj.codim.note == mods.ndview.EDITED_NOTE
     assert points.shape == (len(mesh.vertices), 4) and frame.shape == (len(mesh.vertices), 2, 4)
     assert np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
     assert not degenerate.any()
     bpy.context.view_layer.update()  # the edit is seen: the View modifier draws the discrete frames
     live = drawn(obj, mods, "codim_tangent_0")
-    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    _, pushed = mods.ndview.project_object(obj, tangents=frame)
     assert np.abs(live - pushed[:, 0]).max() < 1e-5 * np.abs(pushed).max()
     # at the original vertices the discrete plane is close to the analytic tangent plane
     u, w = np.arctan2(points[:, 1], points[:, 0]), np.arctan2(points[:, 3], points[:, 2])
@@ -307,9 +299,9 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     assert np.median(np.linalg.norm(residual, axis=2)) < 0.05
     # the edited mesh still re-projects from its interpolated n-D coordinates
     obj.codim.rotation[0] = 0.3
-    positions, tangents = mods["ndview"].project_object(obj)
+    positions, tangents = mods.ndview.project_object(obj)
     assert tangents is None and np.allclose(drawn(obj, mods), positions, atol=1e-5)
-    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    _, pushed = mods.ndview.project_object(obj, tangents=frame)
     assert pushed.shape == (len(mesh.vertices), 2, 3) and np.all(np.isfinite(pushed))
 
 
@@ -320,7 +312,7 @@ def test_subdivision_modifier_applied_falls_back_too(mods):
     with bpy.context.temp_override(object=obj, active_object=obj):
         bpy.ops.object.modifier_apply(modifier=modifier.name)
     assert len(obj.data.vertices) > 120
-    _, frame, _, analytic = mods["ndview"].nd_frames(obj)
+    _, frame, _, analytic = mods.ndview.nd_frames(obj)
     assert not analytic and np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
     assert "discrete frames" in obj.codim.note
 
@@ -328,14 +320,14 @@ def test_subdivision_modifier_applied_falls_back_too(mods):
 def test_nd_frames_of_curves(mods):
     bpy.ops.codim.add_torus_curve(dimension=4, winding_a=3, winding_b=2)
     obj = bpy.context.active_object
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    points, frame, degenerate, analytic = mods.ndview.nd_frames(obj)
     assert analytic and frame.shape == (len(points), 1, 4) and orthonormal(frame)
     # the discrete tangents of the (closed) polyline agree with the analytic ones
-    tangents, _ = mods["ndview"]._discrete(obj, points, 1)
+    tangents, _ = mods.ndview._discrete(obj, points, 1)
     assert np.abs(np.abs(np.einsum("pn,pn->p", tangents[:, 0], frame[:, 0])) - 1).max() < 1e-3
 
 
 def test_no_python_runs_to_turn_a_view_on_a_frame_change(mods, codim):
     """Codim's frame handlers never re-project: the View modifier draws every frame itself."""
     names = [getattr(h, "__module__", "") for h in bpy.app.handlers.frame_change_post]
-    assert not any(name.startswith(codim.__name__ + ".operators.ndview") for name in names)
+    assert not any(name.startswith(mods.ndview.__name__) for name in names)
