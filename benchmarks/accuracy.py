@@ -1,4 +1,4 @@
-"""Speed versus accuracy of Codim's bakes, measured (issue 9): what each quality knob costs and buys.
+"""Speed versus accuracy of Codim's bakes, measured: what each quality knob costs and buys.
 
 Run from the repository root: ``.venv/bin/python benchmarks/accuracy.py [--quick] [--no-plots]``.
 For every paper scene (Illustration 1: curves and tori, k = 1, 2 x n = 3, 4, plain and compensated;

@@ -1,4 +1,4 @@
-"""Reference-versus-bake machinery for ``benchmarks/accuracy.py`` (speed versus accuracy, issue 9).
+"""Reference-versus-bake machinery for ``benchmarks/accuracy.py`` (speed versus accuracy).
 
 A *bake* is what Codim stores: the engine's colour at the vertices (mesh vertices, curve points, fur
 strand points), which the viewport and Cycles then interpolate linearly inside each element (point

@@ -1,4 +1,4 @@
-"""Fur that moves (issue 26): live shading of fur against the Geometry Nodes floor and against
+"""Fur that moves: live shading of fur against the Geometry Nodes floor and against
 Blender's own deformation, in the same run, through the installed extension:
 
 * the coat made the default way (the bumpy torus and its coat, both live): a lamp move against

@@ -1,4 +1,4 @@
-"""n-D view benchmark (issue 19): one turn in 4-space of an object lit in 4-space, with the "Codim
+"""n-D view benchmark: one turn in 4-space of an object lit in 4-space, with the "Codim
 View" Geometry Nodes modifier (Live on: set one n-D rotation angle, then one depsgraph update)
 against the path before it (``--baseline b75550d``: the property update re-projects the object in
 Python, then the object is re-baked by the numpy engine, then the update that shows both), each
@@ -498,7 +498,7 @@ def main():
         "--space",
         default="AMBIENT",
         choices=["AMBIENT", "PROJECTED"],
-        help="lit in n-space (the issue's case) or in 3-space (the live modifier's sum, e.g. against a "
+        help="lit in n-space (the case the goal is set for) or in 3-space (the live modifier's sum, e.g. against a "
         "revision before MODEL.md eq. 6b: --baseline 101eb4e)",
     )
     parser.add_argument(

@@ -9,7 +9,7 @@ colours (``foreach_set`` of ``codim_shading``), plus the engine's ``shading.shad
 very arrays the bake passes it (captured from the timed re-bake). The reads and the write are
 timed as every re-bake meets the data: right after the depsgraph evaluated the previous bake's
 write, when the evaluated copy shares the attribute arrays and Blender copies each one on its
-first access through the Python API. The goal (issue 12) is a re-bake <= 1.5x that floor. Also
+first access through the Python API. The goal is a re-bake <= 1.5x that floor. Also
 reported: a strict floor, the positions alone read and the colours written on arrays Blender owns
 alone, which no re-bake after a depsgraph update meets. Also
 measured: the same re-bake with the re-bake cache emptied first (what every re-bake cost before

@@ -1,4 +1,4 @@
-"""Image-space error of the quality presets (issue 9): what Draft, Preview and Final look like in a render.
+"""Image-space error of the quality presets: what Draft, Preview and Final look like in a render.
 
 Run from the repository root: ``.venv/bin/python benchmarks/image_error.py [--samples 64] [--size 240x135]``
 (runs in the bpy wheel with the built extension, ``tools/blender_wheel.start()``). For each paper scene

@@ -1,4 +1,4 @@
-"""Blender's data operations on Codim's n-D objects (issue 25): Join and Separate, Apply and Remove
+"""Blender's data operations on Codim's n-D objects: Join and Separate, Apply and Remove
 of the View modifier, deleting its node group, Edit Mode, Live off after modifiers that change the
 point count and on linked duplicates. Each either gives the right result (drawn where it was, the
 n-D rotation kept, the group rebuilt, an edit that stays) or says clearly what happened; positions

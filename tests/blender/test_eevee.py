@@ -1,4 +1,4 @@
-"""EEVEE (issue 20): Material Preview, Rendered view and EEVEE renders show Codim's live and baked
+"""EEVEE: Material Preview, Rendered view and EEVEE renders show Codim's live and baked
 colours as Cycles renders them. One small EEVEE render per release (160 x 120, 8 samples; the first
 EEVEE render of a process compiles its shaders, about 30 s on Mesa's software EGL) of a live torus
 and a baked sphere is held to the Cycles render of the same file: over the whole image the median

@@ -1,4 +1,4 @@
-"""Render farms (issues 20, 28): the Open Job Description template farm/openjd/render.yaml checked and
+"""Render farms: the Open Job Description template farm/openjd/render.yaml checked and
 run with the reference runner (openjd-cli, installed by ./codim: ``CODIM_OPENJD``) on a worker without
 Codim, in chunks of 1, 2 and 3 frames of a range with pre-roll (negative frames), by a step and with
 the file's own step; the Flamenco job type farm/flamenco/codim_render.js compiled by node on a

@@ -1,7 +1,7 @@
-"""Live off keeps what was shown (issue 20): turning ``Object.codim.live`` off writes the colours
+"""Live off keeps what was shown: turning ``Object.codim.live`` off writes the colours
 the live modifier showed into the object's data as a bake (within 1/255), for meshes and fur;
 where modifiers change the number of points, the colours that the modifiers then show as Live
-showed, the difference in the note when it exceeds an 8-bit level (issue 25), and never the
+showed, the difference in the note when it exceeds an 8-bit level, and never the
 all-white attribute Live leaves for Solid mode."""
 
 import bpy
@@ -54,7 +54,7 @@ def test_live_off_keeps_the_colours_of_fur():
 
 
 def test_live_off_with_more_points_drawn_keeps_what_they_show_and_says_how_far():
-    """Modifiers that change the point count (issue 25): the colours kept on the data are those
+    """Modifiers that change the point count: the colours kept on the data are those
     the modifiers then show as Live showed, the note gives the difference beyond an 8-bit level."""
     helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.ops.mesh.primitive_cube_add()

@@ -90,8 +90,9 @@ def test_moved_points_of_the_data_light_as_drawn_until_the_tangents_follow(mods,
 
 
 def test_a_codim_torus_with_simple_deform_after_its_view_lights_the_deformed_frames(mods, drawn):
-    """Issue 25: a 3D Codim torus with a Simple Deform after its View: live lit the undeformed
-    (analytic) frames, the bake the deformed geometry, 0.485 apart."""
+    """A 3D Codim torus with a Simple Deform after its View is lit by the deformed frames, live as
+    baked (live once lit the undeformed, analytic frames and the bake the deformed geometry, 0.485
+    apart)."""
     helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
     helpers.camera()
     bpy.ops.codim.add_torus(dimension=3)

@@ -1,4 +1,4 @@
-"""Issue 19's acceptance tests for surfaces and curves: the "Codim View" modifier draws Codim's
+"""The n-D view of surfaces and curves: the "Codim View" modifier draws Codim's
 projection of the n-D data (within 1e-5 relative) and, lit in n-space and Live, the numpy bake's
 colours (within 1/255), for the Clifford torus and the curve wound on it turned in several planes,
 perspective and orthographic, compensated (AUTO and CUSTOM), with specular; lit in 3-space after
@@ -374,7 +374,7 @@ def test_dimensions_set_unlike_the_data_draw_the_same_after_a_reopen(
     mods, drawn, tmp_path, make, setting, value, space
 ):
     """k or n set unlike the data Codim made turns Live off at once, saying why; the bake refuses
-    it and changes nothing (issue 19's soak: the refused bake's update turned Live off); the object
+    it and changes nothing (a random session once found the refused bake's update turning Live off); the object
     is drawn as it was, also once saved and reopened (the soak: a reopen rebuilt its View for the
     new n or k, up to 0.97 apart)."""
     obj = make(resolution_u=12, resolution_v=10) if make is _torus else make()
@@ -517,7 +517,7 @@ def test_a_folded_surface_is_lit_live_as_the_bake_lights_it(mods, drawn, engine,
     """Folded by orthographic views, the soak's coarse Clifford torus (12 x 10) is lit live as the
     bake lights it, in 3-space (MODEL.md eq. 6b): at the folds by Blender's drawn normals, and
     turned outward as most of the surface is where faces of both sheets meet at a vertex, among
-    them vertices whose drawn normal is zero (issue 19's soak: 247/255 apart there)."""
+    them vertices whose drawn normal is zero (a random session found them 247/255 apart there)."""
     _sun_and_camera()
     obj = _torus(resolution_u=12, resolution_v=10)
     obj.codim.space = "PROJECTED"

@@ -1,4 +1,4 @@
-"""The extensions repository (issues 20, 28): ``./codim build --repo DIR`` writes a static repository
+"""The extensions repository: ``./codim build --repo DIR`` writes a static repository
 (the zip, ``index.json`` and ``index.html``, as Blender's ``extension server-generate`` writes
 them); a clean Blender (the bpy wheel with user folders of its own, tests/tools/extension_client.py)
 adds it by URL, installs Codim from it, and after a newer build is written there updates to it,

@@ -1,4 +1,4 @@
-"""Issue 25, one source of truth: what an object draws and how it is lit lives where Blender
+"""One source of truth: what an object draws and how it is lit lives where Blender
 evaluates it, and every way a user changes it counts.
 
 1. The material settings (colour, k_a, k_d, k_s, shininess, specular colour, compensation, exponent,

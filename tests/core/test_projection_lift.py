@@ -1,4 +1,4 @@
-"""``projection.lift`` inverts the projection at kept depths (issue 25: joined parts and points
+"""``projection.lift`` inverts the projection at kept depths (joined parts and points
 moved in Edit Mode are placed in n-space where they are drawn, their depth kept)."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Engine helpers behind issue 13's repairs: points joined in 3-space embedded into n-space so the
+"""Engine helpers behind the repairs of user-made scenes (test_robustness): points joined in 3-space embedded into n-space so the
 view projects them back unchanged (``projection.embed``), the tangent lines of loose edges
 (``frames.edge_tangents``) and the scale test relative to an object's size
 (``transforms.scale_problem``)."""

@@ -1,5 +1,5 @@
 """Make data/nd_view_b75550d.blend: a file saved by Codim at b75550d, the version before the
-"Codim View" modifier (issue 19), for test_nd_live's upgrade test. A 4D Clifford torus (16 x 12,
+"Codim View" modifier, for test_nd_live's upgrade test. A 4D Clifford torus (16 x 12,
 the Add operator's radii), its n-D rotation keyframed as sample_scenes/animated_torus.py keys it
 (``obj.keyframe_insert("codim.rotation", index=i)``: xw 0 -> 1.2 and zw 0.4 -> -0.6, frames 1 ->
 21, linear), yz at 0.3 unkeyed, eye distance 5, lit in 4-space; saved at frame 1, compressed.
