@@ -1,7 +1,7 @@
-"""Engine helpers behind the repairs of user-made scenes (test_robustness): points joined in 3-space embedded into n-space so the
-view projects them back unchanged (``projection.embed``), the tangent lines of loose edges
-(``frames.edge_tangents``) and the scale test relative to an object's size
-(``transforms.scale_problem``)."""
+"""Engine helpers behind the repairs of scenes users make (tests/blender/test_robustness.py): points
+joined in 3-space embedded into n-space so the view projects them back unchanged
+(``projection.embed``), the tangent lines of loose edges (``frames.edge_tangents``) and the scale
+test relative to an object's size (``transforms.scale_problem``)."""
 
 import numpy as np
 import pytest
