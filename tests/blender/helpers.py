@@ -83,6 +83,16 @@ def evaluated(obj):
     return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
 
 
+def stored_colours(data):
+    """The ``codim_shading`` colours (N, 4) stored on mesh or curves ``data`` (None when it has none)."""
+    attribute = data.attributes.get(SHADING)
+    if attribute is None:
+        return None
+    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
+    attribute.data.foreach_get("color", values)
+    return values.reshape(-1, 4)
+
+
 def live_colours(obj):
     """The colours the live modifier stored on the evaluated geometry, (N, 4)."""
     attribute = evaluated(obj).data.attributes[SHADING]

@@ -33,13 +33,6 @@ def live(mods):
     module.clear()
 
 
-def _colours(obj):
-    attribute = obj.data.attributes[SHADING]
-    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
 def _torus(dimension=3):
     bpy.ops.codim.add_torus(dimension=dimension)
     obj = bpy.context.active_object
@@ -64,7 +57,7 @@ def _baked_scene(live, dimension=3):
 
 def test_moving_a_lamp_rebakes_once_per_batch(live):
     lamp, obj = _baked_scene(live)
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
 
     lamp.rotation_euler.x += 0.6
     _update()
@@ -72,11 +65,11 @@ def test_moving_a_lamp_rebakes_once_per_batch(live):
     lamp.rotation_euler.y += 0.4  # a second move within the same interval
     _update()
     assert live.pending() == [obj.name]
-    assert np.array_equal(_colours(obj), before)  # nothing baked before the batch runs
+    assert np.array_equal(helpers.stored_colours(obj.data), before)  # nothing baked before the batch runs
 
     assert live.flush() == [obj.name]
     assert live.stats["batches"] == 1 and live.stats["bakes"] == 1
-    assert not np.allclose(_colours(obj), before, atol=1e-4)
+    assert not np.allclose(helpers.stored_colours(obj.data), before, atol=1e-4)
 
     _update()  # the depsgraph update our own bake caused queues nothing
     assert live.pending() == []
@@ -110,12 +103,12 @@ def test_settings_queue_their_object(live):
     bpy.ops.codim.bake()
     _update()
     live.clear()
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
     obj.codim.k_diffuse = 0.95
     obj.codim.k_ambient = 0.3
     assert live.pending() == [obj.name]
     assert live.flush() == [obj.name]
-    assert not np.allclose(_colours(obj), before)
+    assert not np.allclose(helpers.stored_colours(obj.data), before)
     assert other.name not in live.pending()
 
     obj.codim.space = "AMBIENT"
@@ -141,14 +134,14 @@ def test_moving_a_surface_queues_its_fur(live):
 
 def test_large_objects_are_skipped_with_a_note(live, monkeypatch):
     lamp, obj = _baked_scene(live)
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
     monkeypatch.setattr(live, "POINT_BUDGET", 10)
     lamp.rotation_euler.x += 0.6
     _update()
     assert live.flush() == []
     assert live.stats["skipped"] == 1
     assert obj.codim.note == live.TOO_LARGE
-    assert np.array_equal(_colours(obj), before)
+    assert np.array_equal(helpers.stored_colours(obj.data), before)
 
 
 def _animated_torus():
@@ -173,29 +166,29 @@ def test_keyframed_rotation_changes_colours_per_frame(live):
     obj = _animated_torus()
     scene = bpy.context.scene
     scene.frame_set(1)
-    first = _colours(obj).copy()
+    first = helpers.stored_colours(obj.data).copy()
     scene.frame_set(2)
-    second = _colours(obj).copy()
+    second = helpers.stored_colours(obj.data).copy()
     assert not np.allclose(first, second, atol=1e-3)
     assert live.stats["frame_bakes"] >= 2
     scene.frame_set(1)
-    assert np.allclose(_colours(obj), first, atol=1e-6)
+    assert np.allclose(helpers.stored_colours(obj.data), first, atol=1e-6)
 
     scene.codim.auto_bake = True  # playback with auto-bake: the frame bakes queue no second bake
     live.clear()
     scene.frame_set(2)
     _update()
     assert live.pending() == []
-    assert np.allclose(_colours(obj), second, atol=1e-6)
+    assert np.allclose(helpers.stored_colours(obj.data), second, atol=1e-6)
 
 
 def test_animation_render_bakes_every_frame(live, tmp_path):
     obj = _animated_torus()
     scene = bpy.context.scene
     scene.frame_set(1)
-    expected = {1: _colours(obj).copy()}
+    expected = {1: helpers.stored_colours(obj.data).copy()}
     scene.frame_set(2)
-    expected[2] = _colours(obj).copy()
+    expected[2] = helpers.stored_colours(obj.data).copy()
 
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 1
@@ -208,7 +201,8 @@ def test_animation_render_bakes_every_frame(live, tmp_path):
     seen = {}
 
     def record(scene, depsgraph=None):  # runs after Codim's handlers (appended last)
-        seen[scene.frame_current] = hashlib.sha1(_colours(bpy.data.objects[obj.name]).tobytes()).hexdigest()
+        colours = helpers.stored_colours(bpy.data.objects[obj.name].data)
+        seen[scene.frame_current] = hashlib.sha1(colours.tobytes()).hexdigest()
 
     bpy.app.handlers.frame_change_post.append(record)
     try:

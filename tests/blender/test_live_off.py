@@ -12,15 +12,8 @@ SHADING = "codim_shading"
 LEVEL = 1.0 / 255.0
 
 
-def _colours(data):
-    attribute = data.attributes[SHADING]
-    values = np.empty(len(attribute.data) * 4, np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
 def _shown(obj):
-    return _colours(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
+    return helpers.stored_colours(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
 
 
 def test_live_off_keeps_the_colours_of_a_surface():
@@ -32,7 +25,7 @@ def test_live_off_keeps_the_colours_of_a_surface():
     assert np.ptp(shown[:, :3]) > 0.1
     torus.codim.live = False
     assert "Codim Shading" not in torus.modifiers
-    kept = _colours(torus.data)
+    kept = helpers.stored_colours(torus.data)
     assert kept.shape == shown.shape and np.abs(kept - shown).max() <= LEVEL
     assert torus.data.color_attributes.active_color_name == SHADING
     assert np.abs(_shown(torus) - shown).max() <= LEVEL  # what is drawn now: the same colours
@@ -48,7 +41,7 @@ def test_live_off_keeps_the_colours_of_fur():
     assert fur.type == "CURVES" and fur.codim.live
     shown = _shown(fur)
     fur.codim.live = False
-    kept = _colours(fur.data)
+    kept = helpers.stored_colours(fur.data)
     assert kept.shape == shown.shape and np.abs(kept - shown).max() <= LEVEL
     assert np.ptp(kept[:, :3]) > 0.01
 
@@ -61,11 +54,11 @@ def test_live_off_with_more_points_drawn_keeps_what_they_show_and_says_how_far()
     cube = bpy.context.active_object
     cube.modifiers.new("Subdivision", "SUBSURF")
     cube.codim.live = True
-    assert np.all(_colours(cube.data) == 1.0)  # the attribute Live leaves for Solid mode
+    assert np.all(helpers.stored_colours(cube.data) == 1.0)  # the attribute Live leaves for Solid mode
     shown = _shown(cube)
     cube.codim.live = False
     assert [m.name for m in cube.modifiers] == ["Subdivision"]
-    assert SHADING in cube.data.attributes and not np.all(_colours(cube.data) == 1.0)
+    assert SHADING in cube.data.attributes and not np.all(helpers.stored_colours(cube.data) == 1.0)
     now = _shown(cube)
     assert now.shape == shown.shape == (26, 4)
     assert np.abs(now[:8] - shown[:8]).max() <= LEVEL  # the cube's own corners show what Live showed
@@ -84,13 +77,13 @@ def test_live_off_replaces_an_older_bake_with_what_was_shown():
     bpy.ops.mesh.primitive_uv_sphere_add()
     sphere = bpy.context.active_object
     bpy.ops.codim.bake()
-    old = _colours(sphere.data).copy()
+    old = helpers.stored_colours(sphere.data).copy()
     sphere.codim.live = True
     sun.rotation_euler = (2.0, 0.5, 1.0)  # the live modifier follows the lamp; the old bake does not
     shown = _shown(sphere)
     assert np.abs(shown - old).max() > 0.05
     sphere.codim.live = False
-    assert np.abs(_colours(sphere.data) - shown).max() <= LEVEL
+    assert np.abs(helpers.stored_colours(sphere.data) - shown).max() <= LEVEL
 
 
 def test_live_off_of_an_object_not_drawn_leaves_no_white():

@@ -30,15 +30,6 @@ def _bake(*objects):
         return {"CANCELLED"}, str(error)
 
 
-def _colours(obj):
-    attribute = obj.data.attributes.get(SHADING)
-    if attribute is None:
-        return None
-    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
 def _lit(rgba):
     assert rgba is not None
     assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
@@ -97,13 +88,13 @@ def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path
     assert ball.override_library is not None and ball.data.library is not None  # Blender keeps the mesh linked
     result, _ = _bake(ball)
     assert result == {"FINISHED"}
-    baked = _colours(ball)
+    baked = helpers.stored_colours(ball.data)
     _lit(baked)
     saved = tmp_path / "shot.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(saved))
     bpy.ops.wm.open_mainfile(filepath=str(saved))
     ball = next(o for o in bpy.data.objects if o.type == "MESH" and o.library is None)
-    np.testing.assert_array_equal(_colours(ball), baked)
+    np.testing.assert_array_equal(helpers.stored_colours(ball.data), baked)
     assert any(slot.material is not None and slot.material.name == "Codim Shading" for slot in ball.material_slots)
 
 
@@ -121,7 +112,7 @@ def test_bake_in_edit_mode_bakes_the_edited_mesh_and_the_colours_survive_leaving
     assert result == {"FINISHED"}
     assert bpy.context.mode == "EDIT_MESH"  # where the user was
     bpy.ops.object.mode_set(mode="OBJECT")
-    rgba = _colours(ball)
+    rgba = helpers.stored_colours(ball.data)
     assert len(rgba) == len(ball.data.vertices) > 16 * 7 + 2  # the subdivided mesh, as seen
     _lit(rgba)
     expected, _ = mods.bake.compute(ball, bpy.context.scene)
@@ -135,7 +126,7 @@ def test_bake_in_edit_mode_of_a_codim_torus(no_live):
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
     bpy.ops.object.mode_set(mode="OBJECT")
-    _lit(_colours(torus))
+    _lit(helpers.stored_colours(torus.data))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -177,7 +168,7 @@ def test_a_joined_mesh_is_baked_where_it_is_drawn(mods, no_live):
     sun.rotation_euler = (0.7, 0.4, 0.0)
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
-    rgba = _colours(torus)
+    rgba = helpers.stored_colours(torus.data)
     _lit(rgba)
     positions = mods.ndstore.read_positions(torus.data)
     ball = np.linalg.norm(positions - (4.0, 0.0, 0.0), axis=1) < 0.6
@@ -249,7 +240,7 @@ def test_linked_duplicates_lit_alike_bake_once(no_live):
     twin.location = (3.0, 0.0, 0.0)
     result, _ = _bake(ball, twin)
     assert result == {"FINISHED"}
-    _lit(_colours(ball))
+    _lit(helpers.stored_colours(ball.data))
 
 
 def test_linked_duplicates_with_live_are_each_right(no_live):
@@ -287,7 +278,7 @@ def test_loose_edges_are_lit_as_curves(mods, engine):
     sun.rotation_euler = (0.9, 0.4, 0.0)
     result, _ = _bake(wire)
     assert result == {"FINISHED"}
-    rgba = _colours(wire)
+    rgba = helpers.stored_colours(wire.data)
     _lit(rgba)
     # the same ring as hair curves (k = 1, polyline tangents) is lit the same
     ring_curves = mods.objects.new_curves_object("Ring", ring, [40], 0.01, cyclic=True, kind="NONE")
@@ -324,7 +315,7 @@ def test_scales_blender_draws_bake(mods, scale):
     ball.scale = scale
     result, _ = _bake(ball)
     assert result == {"FINISHED"}
-    _lit(_colours(ball))
+    _lit(helpers.stored_colours(ball.data))
 
 
 @pytest.mark.parametrize("scale", [(0.0, 0.0, 0.0), (1.0, 0.0, 1.0)])
@@ -371,7 +362,7 @@ def test_a_turn_lights_with_the_normals_of_the_turned_surface(mods, no_live, tmp
     torus.codim.rotation[0] = -4.0238
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
-    before = _colours(torus)
+    before = helpers.stored_colours(torus.data)
     path = tmp_path / "turned.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     bpy.ops.wm.open_mainfile(filepath=str(path))
@@ -413,4 +404,4 @@ def test_a_mesh_and_curves_of_the_same_name_are_each_baked(mods, no_live):
     assert result == {"FINISHED"}
     for obj in (ball, curves):
         expected, _ = mods.bake.compute(obj, bpy.context.scene)
-        np.testing.assert_array_equal(_colours(obj), expected)
+        np.testing.assert_array_equal(helpers.stored_colours(obj.data), expected)
