@@ -1,8 +1,11 @@
 """The Blender tests' scene builders and readers, written once: lamps, cameras and spheres linked to
 the active scene, what Blender draws of an object (its evaluated copy, the colours the live
-modifier stored on it), the numpy engine's bake of it, and the 1/255 comparison of the two. Plain
-functions (``from helpers import sun, camera``): conftest.py has installed the extension before
-any test module imports this one; the operators modules come in through the ``mods`` fixture."""
+modifier stored on it), the numpy engine's bake of it, the 1/255 comparison of the two, and a
+recording layout that draws a panel as a real ``UILayout`` would. Plain functions, called as
+``helpers.sun(...)`` (tests/blender is on pytest's pythonpath); conftest.py has installed the
+extension before any test module imports this one; operators modules come in through ``mods``."""
+
+import types
 
 import bpy
 import numpy as np
@@ -194,3 +197,70 @@ def pixels(path):
     values = np.array(image.pixels[:], dtype=np.float32).reshape(image.size[1], image.size[0], 4)
     bpy.data.images.remove(image)
     return values
+
+
+# ------------------------------------------------------------------------------------------------
+# what a panel draws
+
+LAYOUT = bpy.types.UILayout.bl_rna
+"""What a real layout offers: its methods (``functions``) and settable properties."""
+
+
+class OperatorSettings:
+    """What ``Recorder.operator`` returns: records each property a panel sets on the button."""
+
+    def __init__(self, idname, log):
+        object.__setattr__(self, "_where", (idname, log))
+
+    def __setattr__(self, name, value):
+        idname, log = self._where
+        log.operator_props.append((idname, name, value))
+
+
+class Recorder:
+    """A stand-in for ``UILayout`` that records what a panel draws, and fails as a real layout
+    would: on a method or keyword ``UILayout`` does not have, or a layout property it does not have."""
+
+    def __init__(self, log=None):
+        log = (
+            log
+            if log is not None
+            else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[], operator_props=[])
+        )
+        object.__setattr__(self, "log", log)
+
+    def _called(self, method, kwargs, positional=0):
+        assert method in LAYOUT.functions, f"UILayout has no method {method!r}"
+        parameters = list(LAYOUT.functions[method].parameters.keys())
+        unknown = set(kwargs) - set(parameters)
+        assert not unknown, f"UILayout.{method} has no keyword {sorted(unknown)}"
+        assert positional <= len(parameters), f"UILayout.{method} takes {len(parameters)} arguments"
+        if "icon" in kwargs:
+            self.log.icons.append(kwargs["icon"])
+
+    def __setattr__(self, name, value):
+        assert name in LAYOUT.properties, f"UILayout has no property {name!r}"
+        assert not LAYOUT.properties[name].is_readonly, f"UILayout.{name} is read-only"
+
+    def prop(self, data, path, **kwargs):
+        self._called("prop", kwargs, 2)
+        self.log.props.append((data, path, kwargs))
+
+    def operator(self, idname, **kwargs):
+        self._called("operator", kwargs, 1)
+        self.log.operators.append(idname)
+        return OperatorSettings(idname, self.log)
+
+    def label(self, **kwargs):
+        self._called("label", kwargs)
+        self.log.labels.append(kwargs.get("text", ""))
+
+    def __getattr__(self, name):  # row, column, box, split, separator, menu, template_*: checked, recorded
+        if name.startswith("__"):
+            raise AttributeError(name)
+
+        def method(*args, **kwargs):
+            self._called(name, kwargs, len(args))
+            return Recorder(self.log)
+
+        return method

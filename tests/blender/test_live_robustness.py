@@ -8,12 +8,11 @@ import bpy
 import helpers
 import numpy as np
 import pytest
-from test_panel import Recorder  # noqa: E402
 
 
 def _labels(mods, obj):
     """What the Bake panel's live box says about ``obj``."""
-    layout = Recorder()
+    layout = helpers.Recorder()
     mods.panel.draw_live(layout, obj, bpy.context.scene)
     return layout.log.labels
 

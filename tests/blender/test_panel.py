@@ -5,75 +5,14 @@ each panel shows only for the objects it applies to."""
 import types
 
 import bpy
+import helpers
 import pytest
 
 ICONS = set(bpy.types.UILayout.bl_rna.functions["prop"].parameters["icon"].enum_items.keys())
-LAYOUT = bpy.types.UILayout.bl_rna
-"""What a real layout offers: its methods (``functions``) and settable properties."""
-
-
-class OperatorSettings:
-    """What ``Recorder.operator`` returns: records each property a panel sets on the button."""
-
-    def __init__(self, idname, log):
-        object.__setattr__(self, "_where", (idname, log))
-
-    def __setattr__(self, name, value):
-        idname, log = self._where
-        log.operator_props.append((idname, name, value))
-
-
-class Recorder:
-    """A stand-in for ``UILayout`` that records what a panel draws, and fails as a real layout
-    would: on a method or keyword ``UILayout`` does not have, or a layout property it does not have."""
-
-    def __init__(self, log=None):
-        log = (
-            log
-            if log is not None
-            else types.SimpleNamespace(props=[], operators=[], labels=[], icons=[], operator_props=[])
-        )
-        object.__setattr__(self, "log", log)
-
-    def _called(self, method, kwargs, positional=0):
-        assert method in LAYOUT.functions, f"UILayout has no method {method!r}"
-        parameters = list(LAYOUT.functions[method].parameters.keys())
-        unknown = set(kwargs) - set(parameters)
-        assert not unknown, f"UILayout.{method} has no keyword {sorted(unknown)}"
-        assert positional <= len(parameters), f"UILayout.{method} takes {len(parameters)} arguments"
-        if "icon" in kwargs:
-            self.log.icons.append(kwargs["icon"])
-
-    def __setattr__(self, name, value):
-        assert name in LAYOUT.properties, f"UILayout has no property {name!r}"
-        assert not LAYOUT.properties[name].is_readonly, f"UILayout.{name} is read-only"
-
-    def prop(self, data, path, **kwargs):
-        self._called("prop", kwargs, 2)
-        self.log.props.append((data, path, kwargs))
-
-    def operator(self, idname, **kwargs):
-        self._called("operator", kwargs, 1)
-        self.log.operators.append(idname)
-        return OperatorSettings(idname, self.log)
-
-    def label(self, **kwargs):
-        self._called("label", kwargs)
-        self.log.labels.append(kwargs.get("text", ""))
-
-    def __getattr__(self, name):  # row, column, box, split, separator, menu, template_*: checked, recorded
-        if name.startswith("__"):
-            raise AttributeError(name)
-
-        def method(*args, **kwargs):
-            self._called(name, kwargs, len(args))
-            return Recorder(self.log)
-
-        return method
 
 
 def test_recorder_fails_where_a_real_layout_would():
-    layout = Recorder()
+    layout = helpers.Recorder()
     layout.use_property_split = True
     layout.column(align=True).row(heading="Fibres").separator()
     with pytest.raises(AssertionError, match="no method 'propp'"):
@@ -101,7 +40,7 @@ def _context(obj):
 
 
 def _draw(cls, obj):
-    layout = Recorder()
+    layout = helpers.Recorder()
     cls.draw(types.SimpleNamespace(layout=layout), _context(obj))
     return layout.log
 
@@ -314,7 +253,7 @@ def test_every_redo_panel_draws_real_documented_properties(mods):
             rna = getattr(bpy.ops.codim, cls.bl_idname.split(".")[1]).get_rna_type()
             names = {p.identifier for p in rna.properties}
             for dimension in (3, 4):
-                layout = Recorder()
+                layout = helpers.Recorder()
                 op = _operator_stand_in(cls, rna, layout)
                 if hasattr(op, "dimension"):
                     op.dimension = dimension
@@ -337,7 +276,7 @@ def test_every_operator_property_has_a_tooltip():
 
 
 def test_add_menus_and_the_add_panel_show_the_same_entries_and_icons(panel, mods):
-    menu, curve = Recorder(), Recorder()
+    menu, curve = helpers.Recorder(), helpers.Recorder()
     mods.add.VIEW3D_MT_codim_add.draw(types.SimpleNamespace(layout=menu), bpy.context)
     mods.fur._menu(types.SimpleNamespace(layout=curve), bpy.context)
     side = _draw(panel.CODIM_PT_add, None)
