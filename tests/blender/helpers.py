@@ -21,6 +21,15 @@ def link(obj):
     return obj
 
 
+def select(*objects):
+    """Select ``objects`` alone in the view layer, the first one active, as a click and shift-clicks do."""
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(False)
+    for obj in objects:
+        obj.select_set(True)
+    bpy.context.view_layer.objects.active = objects[0]
+
+
 def aim(obj, target=(0.0, 0.0, 0.0)):
     """Turn ``obj`` (a lamp or camera, which look along -Z) toward ``target``."""
     obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()

@@ -34,14 +34,6 @@ def _torus(location=(0.0, 0.0, 0.0), turn=None, **kw):
     return obj
 
 
-def _select(objects, active):
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(False)
-    for obj in objects:
-        obj.select_set(True)
-    bpy.context.view_layer.objects.active = active
-
-
 def _projected(obj, mods):
     return mods.ndview.project_object(obj, with_tangents=False)[0]
 
@@ -54,7 +46,7 @@ def test_join_draws_the_second_torus_where_it_was(mods, drawn):
     a = _torus(turn={2: 0.7})
     b = _torus(location=(3.0, 0.5, 0.0), turn={1: 0.4, 4: -0.3})
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     bpy.context.view_layer.update()
     after = _world(a, drawn.positions(a))
@@ -81,7 +73,7 @@ def test_join_at_a_frame_of_keyed_views_and_locations_draws_where_it_was(mods, d
     bpy.context.view_layer.update()  # b is last seen at frame 1's values
     bpy.context.scene.frame_set(6)
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(a, drawn.positions(a))
     _close(after[len(before_a) :], before_b, "the joined torus at frame 6")
@@ -94,7 +86,7 @@ def test_a_torus_with_fur_joined_into_another_is_drawn_where_it_was(drawn):
     bpy.ops.codim.add_fur(count=30, length=0.1)
     bpy.context.view_layer.update()
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     assert b.name in bpy.data.objects and not bpy.data.objects[b.name].users_scene
     after = _world(a, drawn.positions(a))
@@ -110,7 +102,7 @@ def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, 
     b.rotation_euler = (0.3, 0.0, 0.8)
     bpy.context.view_layer.update()
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(a, drawn.positions(a))
     _close(after[: len(before_a)], before_a, "the n-D torus")
@@ -123,7 +115,7 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     cube = bpy.context.active_object
     b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
     before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
-    _select([cube, b], cube)
+    helpers.select(cube, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(cube, drawn.positions(cube))
     _close(after[: len(before_cube)], before_cube, "the cube")
@@ -174,7 +166,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
     if how == "remove":
         torus.modifiers.remove(torus.modifiers["Codim View"])
     else:
-        _select([torus], torus)
+        helpers.select(torus)
         assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
     bpy.context.view_layer.update()
     assert mods.view_nodes.modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
@@ -224,7 +216,7 @@ def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, ca
 def _move_in_edit_mode(obj, moved, offset):
     """Enter Edit Mode, move the points ``moved`` (bool mask) by ``offset`` in the object's space as
     the Move tool does (on what is drawn), and leave it."""
-    _select([obj], obj)
+    helpers.select(obj)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.context.view_layer.update()  # as the interface does after switching modes
     if obj.type == "MESH":
@@ -327,7 +319,7 @@ def _twins(space):
     bpy.context.scene.codim.live_new_objects = True
     a = _torus(turn={2: 0.7})
     a.codim.space = space
-    _select([a], a)
+    helpers.select(a)
     twins = [a]
     for i in range(2):
         bpy.ops.object.duplicate_move_linked()
@@ -445,7 +437,7 @@ def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods,
     torus = _torus(turn={2: 0.7})
     subdivided = _torus(location=(4.0, 0.0, 0.0), turn={2: 0.7})
     for obj, move in ((torus, True), (subdivided, False)):
-        _select([obj], obj)
+        helpers.select(obj)
         bpy.ops.object.mode_set(mode="EDIT")
         bpy.context.view_layer.update()
         mesh = bmesh.from_edit_mesh(obj.data)

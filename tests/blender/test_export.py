@@ -40,12 +40,6 @@ CURVES_COLOURS_IN_USD = bpy.app.version >= (4, 5, 0)
 # scenes
 
 
-def _select_only(obj):
-    for other in bpy.context.view_layer.objects:
-        other.select_set(other is obj)
-    bpy.context.view_layer.objects.active = obj
-
-
 def _added(add, live):
     """A Codim object made by the operator ``add`` (3-space) under a Sun, with live shading on or off."""
     helpers.sun((0.7, 0.6, 0.38), energy=0.8)
@@ -53,7 +47,7 @@ def _added(add, live):
     obj = bpy.context.active_object
     obj.codim.live = live
     assert [m.name for m in obj.modifiers] == (["Codim Shading"] if live else [])
-    _select_only(obj)
+    helpers.select(obj)
     bpy.context.view_layer.update()
     return obj
 
@@ -152,7 +146,7 @@ def accessor(document, buffers, index):
 
 
 def export_gltf(obj, path, apply_modifiers=False):
-    _select_only(obj)
+    helpers.select(obj)
     fmt = "GLB" if pathlib.Path(path).suffix == ".glb" else "GLTF_SEPARATE"
     done = bpy.ops.export_scene.gltf(
         filepath=str(path),
@@ -217,7 +211,7 @@ def read_usd(path, *primvars):
 
 
 def export_usd(obj, path):
-    _select_only(obj)
+    helpers.select(obj)
     # Blender's USD exporter always writes evaluated geometry (modifiers applied, Render settings)
     assert bpy.ops.wm.usd_export(
         filepath=str(path),

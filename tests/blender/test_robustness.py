@@ -12,17 +12,9 @@ import pytest
 SHADING = "codim_shading"
 
 
-def _select(*objects):
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(False)
-    for obj in objects:
-        obj.select_set(True)
-    bpy.context.view_layer.objects.active = objects[0]
-
-
 def _bake(*objects):
     """codim.bake on ``objects`` as the interface runs it: (result, the reports' text)."""
-    _select(*objects)
+    helpers.select(*objects)
     bpy.context.view_layer.update()
     try:
         return bpy.ops.codim.bake(), ""
@@ -82,7 +74,7 @@ def test_an_object_linked_from_a_library_is_refused_with_the_override_to_make(tm
 def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path):
     path = _library(tmp_path)
     instance = _link_props(path)
-    _select(instance)
+    helpers.select(instance)
     assert bpy.ops.object.make_override_library() == {"FINISHED"}
     ball = next(o for o in bpy.data.objects if o.type == "MESH" and o.library is None)
     assert ball.override_library is not None and ball.data.library is not None  # Blender keeps the mesh linked
@@ -104,7 +96,7 @@ def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path
 
 def test_bake_in_edit_mode_bakes_the_edited_mesh_and_the_colours_survive_leaving_it(mods, no_live):
     ball = helpers.sphere(16, 8, name="Ball")
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.subdivide()  # an edit the mesh data does not hold yet
@@ -138,7 +130,7 @@ def _joined(dimension, add=bpy.ops.mesh.primitive_cube_add, **kwargs):
     torus = bpy.context.active_object
     add(location=(4.0, 0.0, 0.0), **({"size": 0.5} if not kwargs else kwargs))
     other = bpy.context.active_object
-    _select(torus, other)
+    helpers.select(torus, other)
     assert bpy.ops.object.join() == {"FINISHED"}
     return torus
 
@@ -217,7 +209,7 @@ def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_liv
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     bpy.context.scene.collection.objects.link(sun)
     sun.rotation_euler = (0.8, 0.3, 0.0)
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
@@ -234,7 +226,7 @@ def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_liv
 def test_linked_duplicates_lit_alike_bake_once(no_live):
     ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.space = "AMBIENT"  # lit in object space: both are lit alike wherever they stand
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.location = (3.0, 0.0, 0.0)
@@ -246,7 +238,7 @@ def test_linked_duplicates_lit_alike_bake_once(no_live):
 def test_linked_duplicates_with_live_are_each_right(no_live):
     ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.live = True
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
@@ -380,7 +372,7 @@ def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.subdivide()
     bpy.ops.object.mode_set(mode="OBJECT")
-    _select(torus)
+    helpers.select(torus)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
