@@ -49,17 +49,17 @@ def lamp(kind="SUN", location=(2.0, -3.0, 4.0), rotation=(0.6, 0.2, 0.4), color=
     return obj
 
 
-def sun(direction=None, *, rotation=None, energy=1.0, color=(1.0, 1.0, 1.0), name="Sun"):
-    """A Sun lamp whose light comes from ``direction`` (its +Z axis, as a quaternion), or turned by
-    the Euler ``rotation`` (neither: straight down). Blender gives a new lamp an energy of 10."""
+def sun(direction=(0.0, 0.0, 1.0), *, rotation=None, energy=1.0, color=(1.0, 1.0, 1.0), name="Sun"):
+    """A Sun lamp whose light comes from ``direction`` (its +Z axis, as a quaternion; by default from
+    straight above), or turned by the Euler ``rotation``. Blender gives a new lamp an energy of 10."""
     obj = link(bpy.data.objects.new(name, bpy.data.lights.new(name, "SUN")))
     obj.data.energy = energy
     obj.data.color = color
-    if direction is not None:
+    if rotation is not None:
+        obj.rotation_euler = rotation
+    else:
         obj.rotation_mode = "QUATERNION"
         obj.rotation_quaternion = Vector(direction).normalized().to_track_quat("Z", "Y")
-    elif rotation is not None:
-        obj.rotation_euler = rotation
     return obj
 
 
