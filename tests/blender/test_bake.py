@@ -14,10 +14,6 @@ ALONG_Y = (math.pi / 2, 0.0, 0.0)
 """A camera turned by this looks along +Y."""
 
 
-def _colors(obj, mods):
-    return mods.ndstore.read_attribute(obj.data, mods.ndstore.SHADING, 4)
-
-
 def _clifford(mods, engine, nu=24, nv=24):
     sampled = engine.geometry.clifford_torus(nu=nu, nv=nv)
     positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
@@ -39,7 +35,7 @@ def test_mesh_bake_writes_active_point_colour_attribute(mods):
     assert count == len(attribute.data) == len(mesh.vertices)
     assert mesh.color_attributes.active_color_name == mods.ndstore.SHADING
     assert mesh.color_attributes[mesh.color_attributes.render_color_index].name == mods.ndstore.SHADING
-    rgba = _colors(obj, mods)
+    rgba = helpers.stored_colours(obj.data)
     assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
     assert rgba[:, 0].std() > 0.05  # actually lit, not flat ambient
 
@@ -52,7 +48,7 @@ def test_curves_bake_and_viewport_colour(mods):
     count = helpers.bake(mods, obj)
     attribute = obj.data.attributes[mods.ndstore.SHADING]
     assert attribute.data_type == "FLOAT_COLOR" and attribute.domain == "POINT" and count == 300
-    rgba = _colors(obj, mods)
+    rgba = helpers.stored_colours(obj.data)
     assert np.isfinite(rgba).all() and 0.0 <= rgba.min() and rgba.max() <= 1.0
     np.testing.assert_allclose(obj.color[:3], rgba[:, :3].mean(axis=0), atol=1e-5)
 
@@ -66,10 +62,10 @@ def test_ambient_equals_projected_for_a_3d_mesh(mods):
     obj = helpers.sphere()
     obj.codim.space = "PROJECTED"
     helpers.bake(mods, obj)
-    projected = _colors(obj, mods)
+    projected = helpers.stored_colours(obj.data)
     obj.codim.space = "AMBIENT"
     helpers.bake(mods, obj)
-    np.testing.assert_allclose(_colors(obj, mods), projected, atol=1e-5)
+    np.testing.assert_allclose(helpers.stored_colours(obj.data), projected, atol=1e-5)
 
 
 def test_ambient_and_projected_differ_for_the_clifford_torus(mods, engine):
@@ -79,10 +75,10 @@ def test_ambient_and_projected_differ_for_the_clifford_torus(mods, engine):
     obj = _clifford(mods, engine)
     obj.codim.space = "AMBIENT"
     helpers.bake(mods, obj)
-    ambient = _colors(obj, mods)
+    ambient = helpers.stored_colours(obj.data)
     obj.codim.space = "PROJECTED"
     helpers.bake(mods, obj)
-    projected = _colors(obj, mods)
+    projected = helpers.stored_colours(obj.data)
     assert np.isfinite(ambient).all() and np.isfinite(projected).all()
     assert np.abs(ambient - projected).max() > 0.05
 
@@ -94,12 +90,12 @@ def test_ambient_light_follows_the_nd_rotation(mods, engine):
     obj = _clifford(mods, engine)
     obj.codim.space = "AMBIENT"
     helpers.bake(mods, obj)
-    before = _colors(obj, mods)
+    before = helpers.stored_colours(obj.data)
     rotation = list(obj.codim.rotation)
     rotation[0] = 0.7  # xw plane
     obj.codim.rotation = rotation
     helpers.bake(mods, obj)
-    assert np.abs(_colors(obj, mods) - before).max() > 0.05
+    assert np.abs(helpers.stored_colours(obj.data) - before).max() > 0.05
 
 
 def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
@@ -118,12 +114,12 @@ def test_auto_compensation_brings_a_4d_curve_toward_a_3d_surface(mods):
         obj.codim.space = "AMBIENT"
     sphere.codim.condition = False  # the paper's local model (eq. 1): two-sided
     helpers.bake(mods, sphere)
-    surface = _colors(sphere, mods)[:, 0].mean()
+    surface = helpers.stored_colours(sphere.data)[:, 0].mean()
     means = {}
     for mode in ("NONE", "AUTO"):
         curve.codim.compensation = mode
         helpers.bake(mods, curve)
-        means[mode] = _colors(curve, mods)[:, 0].mean()
+        means[mode] = helpers.stored_colours(curve.data)[:, 0].mean()
     assert abs(surface - 0.5) < 0.03
     assert means["NONE"] > 0.8  # 8 / (3 pi) = 0.849 for a curve in 4-space
     assert abs(means["AUTO"] - surface) < abs(means["NONE"] - surface)
@@ -142,7 +138,7 @@ def test_two_lamps_add(mods):
         for lamp in (a, b):
             lamp.hide_render = lamp not in on
         helpers.bake(mods, obj)
-        results[name] = _colors(obj, mods)[:, :3]
+        results[name] = helpers.stored_colours(obj.data)[:, :3]
     assert results["AB"].max() < 0.999  # unclamped
     np.testing.assert_allclose(results["AB"], results["A"] + results["B"] - ambient, atol=2e-5)
 
@@ -155,16 +151,16 @@ def test_a_script_need_not_update_the_view_layer_before_a_bake(mods):
     lamp = helpers.sun((0.4, -0.3, 0.8))
     camera = helpers.camera((0.0, -6.0, 0.0), ALONG_Y)
     helpers.bake(mods, obj)
-    before = _colors(obj, mods)
+    before = helpers.stored_colours(obj.data)
     obj.location = (0.5, 0.2, -0.3)
     obj.rotation_euler = (0.4, 0.0, 0.9)
     lamp.rotation_quaternion = Vector((-0.5, 0.4, 0.6)).normalized().to_track_quat("Z", "Y")
     camera.location = (3.0, -4.0, 2.0)
     mods.bake.bake_object(obj, bpy.context.scene)  # no view_layer.update() in between
-    moved = _colors(obj, mods)
+    moved = helpers.stored_colours(obj.data)
     assert np.abs(moved - before).max() > 0.1
     helpers.bake(mods, obj)  # the same, after an update
-    np.testing.assert_array_equal(moved, _colors(obj, mods))
+    np.testing.assert_array_equal(moved, helpers.stored_colours(obj.data))
 
 
 def test_point_lamp_matches_the_documented_sun_equivalent(mods):
@@ -179,11 +175,11 @@ def test_point_lamp_matches_the_documented_sun_equivalent(mods):
     lamp.location = (0.0, 0.0, 2.0)
     scene.collection.objects.link(lamp)
     helpers.bake(mods, plane)
-    point = _colors(plane, mods)[:, 0]
+    point = helpers.stored_colours(plane.data)[:, 0]
     lamp.hide_viewport = True
     helpers.sun((0.0, 0.0, 1.0), energy=10.0 / (4 * math.pi * 4.0))
     helpers.bake(mods, plane)
-    np.testing.assert_allclose(point, _colors(plane, mods)[:, 0], rtol=1e-3)
+    np.testing.assert_allclose(point, helpers.stored_colours(plane.data)[:, 0], rtol=1e-3)
     assert 0.05 < point.mean() < 0.95  # neither dark nor clamped
 
 
@@ -192,7 +188,7 @@ def test_no_lamps_uses_a_default_light_and_says_so(mods):
     summary = mods.bake.bake_objects([obj], bpy.context.scene)
     assert summary.objects == 1 and summary.points == len(obj.data.vertices)
     assert any("default" in m for m in summary.messages)
-    assert _colors(obj, mods)[:, 0].std() > 0.05
+    assert helpers.stored_colours(obj.data)[:, 0].std() > 0.05
 
 
 def test_specular_without_camera_fails_and_writes_nothing(mods):
@@ -218,7 +214,7 @@ def test_nan_coordinates_fail_clearly_and_leave_the_object_unchanged(mods):
     obj = helpers.sphere()
     good = helpers.sphere(name="Good")
     helpers.bake(mods, obj)
-    before = _colors(obj, mods).copy()
+    before = helpers.stored_colours(obj.data).copy()
     co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
     obj.data.vertices.foreach_get("co", co)
     co[5] = np.nan
@@ -226,7 +222,7 @@ def test_nan_coordinates_fail_clearly_and_leave_the_object_unchanged(mods):
     obj.data.update()
     with pytest.raises(mods.bake.BakeError, match="NaN"):
         mods.bake.bake_objects([good, obj], bpy.context.scene)
-    np.testing.assert_array_equal(_colors(obj, mods), before)
+    np.testing.assert_array_equal(helpers.stored_colours(obj.data), before)
     assert mods.ndstore.SHADING not in good.data.attributes  # nothing written when any object fails
 
 
@@ -271,7 +267,7 @@ def test_fur_is_conditioned_attenuated_and_finite(mods):
     settings.k_ambient, settings.k_diffuse, settings.k_specular = 0.1, 0.9, 0.3
     settings.condition, settings.density = True, 0.5
     helpers.bake(mods, obj)
-    rgba = _colors(obj, mods)
+    rgba = helpers.stored_colours(obj.data)
     assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
     ambient = settings.k_ambient * np.asarray(settings.color)
     np.testing.assert_allclose(rgba[3:6, :3], np.tile(ambient, (3, 1)), atol=1e-6)  # conditioned away
@@ -279,7 +275,7 @@ def test_fur_is_conditioned_attenuated_and_finite(mods):
     assert upright[0] < upright[1] < upright[2]  # attenuated toward the root, brightest at the tip
     settings.density = 0.0
     helpers.bake(mods, obj)
-    assert _colors(obj, mods)[0, 0] > upright[0]
+    assert helpers.stored_colours(obj.data)[0, 0] > upright[0]
     scene.camera = None
     settings.k_specular, settings.density = 0.0, 0.5
     with pytest.raises(mods.bake.BakeError, match="Coat Density"):
@@ -309,12 +305,12 @@ def test_self_shadowing_makes_a_surface_one_sided(mods):
         sphere.codim.space = space
         sphere.codim.condition = True
         helpers.bake(mods, sphere)
-        shadowed = _colors(sphere, mods)[:, 0]
+        shadowed = helpers.stored_colours(sphere.data)[:, 0]
         np.testing.assert_allclose(shadowed[lower], 0.1, atol=1e-6)
         assert shadowed[upper].min() > 0.2
         sphere.codim.condition = False
         helpers.bake(mods, sphere)
-        two_sided = _colors(sphere, mods)[:, 0]
+        two_sided = helpers.stored_colours(sphere.data)[:, 0]
         assert two_sided[lower].min() > 0.2
         np.testing.assert_allclose(two_sided[upper], shadowed[upper], atol=1e-6)
 
@@ -355,6 +351,6 @@ def test_transformed_fur_bakes_like_the_same_fur_in_world_space(mods, scale):
         settings.condition, settings.density = True, 0.6
         bpy.context.view_layer.update()
         helpers.bake(mods, obj)
-        colours.append(_colors(obj, mods))
+        colours.append(helpers.stored_colours(obj.data))
     np.testing.assert_allclose(colours[0], colours[1], atol=2e-5)
     assert colours[0][:, 0].std() > 0.02  # lit, shadowed and attenuated points: a real comparison

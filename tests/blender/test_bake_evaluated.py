@@ -51,10 +51,6 @@ def _sphere(name="Sphere", transform=True):
     return obj
 
 
-def _colors(mods, obj):
-    return mods.ndstore.read_attribute(obj.data, mods.ndstore.SHADING, 4)
-
-
 def _applied_copy(obj, name):
     """A copy of ``obj`` with its modifiers and shape keys applied by Blender, an ordinary mesh."""
     copy = obj.copy()
@@ -282,7 +278,7 @@ def test_subdivision_surface_is_refused_and_nothing_is_written(mods):
     _lit_scene()
     baked = _sphere("Baked")
     mods.bake.bake_object(baked, bpy.context.scene)
-    colours = _colors(mods, baked).copy()
+    colours = helpers.stored_colours(baked.data).copy()
     fresh = _sphere("Fresh")
     user = bpy.data.materials.new("Mine")
     fresh.data.materials.append(user)
@@ -298,7 +294,7 @@ def test_subdivision_surface_is_refused_and_nothing_is_written(mods):
         assert f"{len(obj.data.vertices):,} to " in str(error.value)
     for obj in (baked, fresh, good):
         assert _snapshot(obj) == snapshots[obj.name]
-    np.testing.assert_array_equal(_colors(mods, baked), colours)
+    np.testing.assert_array_equal(helpers.stored_colours(baked.data), colours)
     assert mods.ndstore.SHADING not in fresh.data.attributes and mods.ndstore.SHADING not in good.data.attributes
     assert fresh.data.materials[0] is user and len(fresh.material_slots) == 1
     bpy.context.view_layer.objects.active = fresh
