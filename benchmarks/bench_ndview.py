@@ -1,4 +1,4 @@
-"""n-D view benchmark (issue 19): one turn in 4-space of an object lit in 4-space, with the "Codim
+"""n-D view benchmark: one turn in 4-space of an object lit in 4-space, with the "Codim
 View" Geometry Nodes modifier (Live on: set one n-D rotation angle, then one depsgraph update)
 against the path before it (``--baseline b75550d``: the property update re-projects the object in
 Python, then the object is re-baked by the numpy engine, then the update that shows both), each
@@ -251,7 +251,7 @@ def _fur(s, args):
     }
     row.update(s.turns(surface, fur, 6, args.fur_repeat))
     if s.new:
-        row["fur_group"] = s.view_nodes.modifier(fur).node_group.name
+        row["fur_group"] = s.module("codim_modifiers").view_modifier(fur).node_group.name
         row["nodes"] = s.nodes(fur)
         row["floor_ms"] = _floor(s, fur, args.fur_repeat)
         row["floor_poly_ms"] = _floor(s, fur, args.fur_repeat, poly=True)
@@ -502,7 +502,7 @@ def main():
         "--space",
         default="AMBIENT",
         choices=["AMBIENT", "PROJECTED"],
-        help="lit in n-space (the issue's case) or in 3-space (the live modifier's sum, e.g. against a "
+        help="lit in n-space (the case the goal is set for) or in 3-space (the live modifier's sum, e.g. against a "
         "revision before MODEL.md eq. 6b: --baseline 101eb4e)",
     )
     parser.add_argument(

@@ -24,14 +24,14 @@ CODIM = pathlib.Path(__file__).resolve().parents[2] / "codim"
 
 
 @pytest.fixture
-def cli(codim):
-    return blender_wheel.module(codim, "cli")
+def cli(mods):
+    return mods.cli
 
 
 @pytest.fixture
-def frame_files(codim):
+def frame_files(mods):
     """The frame lists and frame file names of ``render``."""
-    return blender_wheel.module(codim, "frame_files")
+    return mods.frame_files
 
 
 def _small_render(scene, samples):

@@ -1,10 +1,11 @@
-"""Blender's data operations on Codim's n-D objects (issue 25): Join and Separate, Apply and Remove
+"""Blender's data operations on Codim's n-D objects: Join and Separate, Apply and Remove
 of the View modifier, deleting its node group, Edit Mode, Live off after modifiers that change the
 point count and on linked duplicates. Each either gives the right result (drawn where it was, the
 n-D rotation kept, the group rebuilt, an edit that stays) or says clearly what happened; positions
 are compared with Codim's projection (1e-5 relative), colours with a bake (1/255)."""
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -33,14 +34,6 @@ def _torus(location=(0.0, 0.0, 0.0), turn=None, **kw):
     return obj
 
 
-def _select(objects, active):
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(False)
-    for obj in objects:
-        obj.select_set(True)
-    bpy.context.view_layer.objects.active = active
-
-
 def _projected(obj, mods):
     return mods.ndview.project_object(obj, with_tangents=False)[0]
 
@@ -53,7 +46,7 @@ def test_join_draws_the_second_torus_where_it_was(mods, drawn):
     a = _torus(turn={2: 0.7})
     b = _torus(location=(3.0, 0.5, 0.0), turn={1: 0.4, 4: -0.3})
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     bpy.context.view_layer.update()
     after = _world(a, drawn.positions(a))
@@ -80,7 +73,7 @@ def test_join_at_a_frame_of_keyed_views_and_locations_draws_where_it_was(mods, d
     bpy.context.view_layer.update()  # b is last seen at frame 1's values
     bpy.context.scene.frame_set(6)
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(a, drawn.positions(a))
     _close(after[len(before_a) :], before_b, "the joined torus at frame 6")
@@ -93,7 +86,7 @@ def test_a_torus_with_fur_joined_into_another_is_drawn_where_it_was(drawn):
     bpy.ops.codim.add_fur(count=30, length=0.1)
     bpy.context.view_layer.update()
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     assert b.name in bpy.data.objects and not bpy.data.objects[b.name].users_scene
     after = _world(a, drawn.positions(a))
@@ -109,7 +102,7 @@ def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, 
     b.rotation_euler = (0.3, 0.0, 0.8)
     bpy.context.view_layer.update()
     before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    _select([a, b], a)
+    helpers.select(a, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(a, drawn.positions(a))
     _close(after[: len(before_a)], before_a, "the n-D torus")
@@ -122,7 +115,7 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     cube = bpy.context.active_object
     b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
     before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
-    _select([cube, b], cube)
+    helpers.select(cube, b)
     assert bpy.ops.object.join() == {"FINISHED"}
     after = _world(cube, drawn.positions(cube))
     _close(after[: len(before_cube)], before_cube, "the cube")
@@ -157,13 +150,6 @@ def test_separate_keeps_both_parts_where_they_were(mods, drawn):
 # Apply and Remove of the View modifier, its group deleted
 
 
-def _sun():
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(sun)
-    sun.rotation_euler = (0.7, 0.2, 0.4)
-    return sun
-
-
 def _live_equals_bake(obj, mods, drawn):
     baked, _ = mods.bake.compute(obj, bpy.context.scene)
     worst = float(np.abs(drawn.colours(obj) - baked).max())
@@ -172,7 +158,7 @@ def _live_equals_bake(obj, mods, drawn):
 
 @pytest.mark.parametrize("how", ["remove", "apply"])
 def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods, drawn, capfd, how):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     torus = _torus(turn={2: 0.7})
     before = drawn.positions(torus)
@@ -180,7 +166,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
     if how == "remove":
         torus.modifiers.remove(torus.modifiers["Codim View"])
     else:
-        _select([torus], torus)
+        helpers.select(torus)
         assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
     bpy.context.view_layer.update()
     assert mods.codim_modifiers.view_modifier(torus) is not None and torus.modifiers[0].name == "Codim View"
@@ -200,7 +186,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
 
 
 def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     torus = _torus(turn={2: 0.7})
     torus.codim.space = "AMBIENT"
@@ -230,7 +216,7 @@ def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, ca
 def _move_in_edit_mode(obj, moved, offset):
     """Enter Edit Mode, move the points ``moved`` (bool mask) by ``offset`` in the object's space as
     the Move tool does (on what is drawn), and leave it."""
-    _select([obj], obj)
+    helpers.select(obj)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.context.view_layer.update()  # as the interface does after switching modes
     if obj.type == "MESH":
@@ -295,7 +281,7 @@ def _difference(note):
 @pytest.mark.parametrize("dimension", [3, 4])
 @pytest.mark.parametrize("before_live", [True, False])
 def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimension, before_live):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     bpy.ops.codim.add_torus(dimension=dimension, resolution_u=24, resolution_v=16)
     torus = bpy.context.active_object
@@ -329,11 +315,11 @@ def ndstore_points(obj):
 
 
 def _twins(space):
-    _sun()
+    helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
     a = _torus(turn={2: 0.7})
     a.codim.space = space
-    _select([a], a)
+    helpers.select(a)
     twins = [a]
     for i in range(2):
         bpy.ops.object.duplicate_move_linked()
@@ -451,7 +437,7 @@ def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods,
     torus = _torus(turn={2: 0.7})
     subdivided = _torus(location=(4.0, 0.0, 0.0), turn={2: 0.7})
     for obj, move in ((torus, True), (subdivided, False)):
-        _select([obj], obj)
+        helpers.select(obj)
         bpy.ops.object.mode_set(mode="EDIT")
         bpy.context.view_layer.update()
         mesh = bmesh.from_edit_mesh(obj.data)

@@ -11,6 +11,7 @@ import hashlib
 import math
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
@@ -32,20 +33,6 @@ def live(mods):
     module.clear()
 
 
-def _colours(obj):
-    attribute = obj.data.attributes[SHADING]
-    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
-def _sun(rotation=(0.3, 0.2, 0.0)):
-    lamp = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    bpy.context.scene.collection.objects.link(lamp)
-    lamp.rotation_euler = rotation
-    return lamp
-
-
 def _torus(dimension=3):
     bpy.ops.codim.add_torus(dimension=dimension)
     obj = bpy.context.active_object
@@ -58,7 +45,7 @@ def _update():
 
 
 def _baked_scene(live, dimension=3):
-    lamp = _sun()
+    lamp = helpers.sun(rotation=(0.3, 0.2, 0.0), energy=10.0)
     obj = _torus(dimension)
     assert bpy.ops.codim.bake() == {"FINISHED"}
     _update()
@@ -70,7 +57,7 @@ def _baked_scene(live, dimension=3):
 
 def test_moving_a_lamp_rebakes_once_per_batch(live):
     lamp, obj = _baked_scene(live)
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
 
     lamp.rotation_euler.x += 0.6
     _update()
@@ -78,11 +65,11 @@ def test_moving_a_lamp_rebakes_once_per_batch(live):
     lamp.rotation_euler.y += 0.4  # a second move within the same interval
     _update()
     assert live.pending() == [obj.name]
-    assert np.array_equal(_colours(obj), before)  # nothing baked before the batch runs
+    assert np.array_equal(helpers.stored_colours(obj.data), before)  # nothing baked before the batch runs
 
     assert live.flush() == [obj.name]
     assert live.stats["batches"] == 1 and live.stats["bakes"] == 1
-    assert not np.allclose(_colours(obj), before, atol=1e-4)
+    assert not np.allclose(helpers.stored_colours(obj.data), before, atol=1e-4)
 
     _update()  # the depsgraph update our own bake caused queues nothing
     assert live.pending() == []
@@ -116,12 +103,12 @@ def test_settings_queue_their_object(live):
     bpy.ops.codim.bake()
     _update()
     live.clear()
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
     obj.codim.k_diffuse = 0.95
     obj.codim.k_ambient = 0.3
     assert live.pending() == [obj.name]
     assert live.flush() == [obj.name]
-    assert not np.allclose(_colours(obj), before)
+    assert not np.allclose(helpers.stored_colours(obj.data), before)
     assert other.name not in live.pending()
 
     obj.codim.space = "AMBIENT"
@@ -147,20 +134,20 @@ def test_moving_a_surface_queues_its_fur(live):
 
 def test_large_objects_are_skipped_with_a_note(live, monkeypatch):
     lamp, obj = _baked_scene(live)
-    before = _colours(obj)
+    before = helpers.stored_colours(obj.data)
     monkeypatch.setattr(live, "POINT_BUDGET", 10)
     lamp.rotation_euler.x += 0.6
     _update()
     assert live.flush() == []
     assert live.stats["skipped"] == 1
     assert obj.codim.note == live.TOO_LARGE
-    assert np.array_equal(_colours(obj), before)
+    assert np.array_equal(helpers.stored_colours(obj.data), before)
 
 
 def _animated_torus():
     """A 4D torus whose xw rotation is keyframed at frames 1 and 2, lit by a sun, seen by a camera."""
     scene = bpy.context.scene
-    _sun((0.8, 0.3, 0.0))
+    helpers.sun(rotation=(0.8, 0.3, 0.0), energy=10.0)
     obj = _torus(4)
     obj.codim.rotation[0] = 0.0
     obj.keyframe_insert("codim.rotation", index=0, frame=1)
@@ -179,29 +166,29 @@ def test_keyframed_rotation_changes_colours_per_frame(live):
     obj = _animated_torus()
     scene = bpy.context.scene
     scene.frame_set(1)
-    first = _colours(obj).copy()
+    first = helpers.stored_colours(obj.data).copy()
     scene.frame_set(2)
-    second = _colours(obj).copy()
+    second = helpers.stored_colours(obj.data).copy()
     assert not np.allclose(first, second, atol=1e-3)
     assert live.stats["frame_bakes"] >= 2
     scene.frame_set(1)
-    assert np.allclose(_colours(obj), first, atol=1e-6)
+    assert np.allclose(helpers.stored_colours(obj.data), first, atol=1e-6)
 
     scene.codim.auto_bake = True  # playback with auto-bake: the frame bakes queue no second bake
     live.clear()
     scene.frame_set(2)
     _update()
     assert live.pending() == []
-    assert np.allclose(_colours(obj), second, atol=1e-6)
+    assert np.allclose(helpers.stored_colours(obj.data), second, atol=1e-6)
 
 
 def test_animation_render_bakes_every_frame(live, tmp_path):
     obj = _animated_torus()
     scene = bpy.context.scene
     scene.frame_set(1)
-    expected = {1: _colours(obj).copy()}
+    expected = {1: helpers.stored_colours(obj.data).copy()}
     scene.frame_set(2)
-    expected[2] = _colours(obj).copy()
+    expected[2] = helpers.stored_colours(obj.data).copy()
 
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 1
@@ -214,7 +201,8 @@ def test_animation_render_bakes_every_frame(live, tmp_path):
     seen = {}
 
     def record(scene, depsgraph=None):  # runs after Codim's handlers (appended last)
-        seen[scene.frame_current] = hashlib.sha1(_colours(bpy.data.objects[obj.name]).tobytes()).hexdigest()
+        colours = helpers.stored_colours(bpy.data.objects[obj.name].data)
+        seen[scene.frame_current] = hashlib.sha1(colours.tobytes()).hexdigest()
 
     bpy.app.handlers.frame_change_post.append(record)
     try:
@@ -251,7 +239,7 @@ def test_handlers_unregister_cleanly(live, codim):
 
 
 def test_objects_shaded_live_are_left_to_their_modifier(live):
-    lamp = _sun()
+    lamp = helpers.sun(rotation=(0.3, 0.2, 0.0), energy=10.0)
     obj = _torus()
     obj.codim.live = True
     bpy.context.scene.codim.auto_bake = True

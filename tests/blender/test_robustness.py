@@ -5,23 +5,16 @@ extreme scales, and the warnings 4D fur gets. The operators run as the interface
 ``snapshot`` (conftest) compares every attribute, material and modifier byte for byte."""
 
 import bpy
+import helpers
 import numpy as np
 import pytest
 
 SHADING = "codim_shading"
 
 
-def _select(*objects):
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(False)
-    for obj in objects:
-        obj.select_set(True)
-    bpy.context.view_layer.objects.active = objects[0]
-
-
 def _bake(*objects):
     """codim.bake on ``objects`` as the interface runs it: (result, the reports' text)."""
-    _select(*objects)
+    helpers.select(*objects)
     bpy.context.view_layer.update()
     try:
         return bpy.ops.codim.bake(), ""
@@ -29,26 +22,10 @@ def _bake(*objects):
         return {"CANCELLED"}, str(error)
 
 
-def _colours(obj):
-    attribute = obj.data.attributes.get(SHADING)
-    if attribute is None:
-        return None
-    values = np.empty(len(attribute.data) * 4, dtype=np.float32)
-    attribute.data.foreach_get("color", values)
-    return values.reshape(-1, 4)
-
-
 def _lit(rgba):
     assert rgba is not None
     assert np.isfinite(rgba).all() and rgba.min() >= 0.0 and rgba.max() <= 1.0
     assert np.ptp(rgba[:, :3]) > 0.05  # shaded, not one flat colour
-
-
-def _sphere(name="Ball", **kwargs):
-    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, **kwargs)
-    obj = bpy.context.active_object
-    obj.name = name
-    return obj
 
 
 @pytest.fixture
@@ -62,7 +39,7 @@ def no_live():
 
 def _library(tmp_path):
     """A library file holding a collection 'Props' with a sphere 'Ball' in it."""
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     props = bpy.data.collections.new("Props")
     props.objects.link(ball)
     path = tmp_path / "library.blend"
@@ -97,19 +74,19 @@ def test_an_object_linked_from_a_library_is_refused_with_the_override_to_make(tm
 def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path):
     path = _library(tmp_path)
     instance = _link_props(path)
-    _select(instance)
+    helpers.select(instance)
     assert bpy.ops.object.make_override_library() == {"FINISHED"}
     ball = next(o for o in bpy.data.objects if o.type == "MESH" and o.library is None)
     assert ball.override_library is not None and ball.data.library is not None  # Blender keeps the mesh linked
     result, _ = _bake(ball)
     assert result == {"FINISHED"}
-    baked = _colours(ball)
+    baked = helpers.stored_colours(ball.data)
     _lit(baked)
     saved = tmp_path / "shot.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(saved))
     bpy.ops.wm.open_mainfile(filepath=str(saved))
     ball = next(o for o in bpy.data.objects if o.type == "MESH" and o.library is None)
-    np.testing.assert_array_equal(_colours(ball), baked)
+    np.testing.assert_array_equal(helpers.stored_colours(ball.data), baked)
     assert any(slot.material is not None and slot.material.name == "Codim Shading" for slot in ball.material_slots)
 
 
@@ -118,8 +95,8 @@ def test_a_library_override_bakes_and_keeps_its_colours_after_reopening(tmp_path
 
 
 def test_bake_in_edit_mode_bakes_the_edited_mesh_and_the_colours_survive_leaving_it(mods, no_live):
-    ball = _sphere()
-    _select(ball)
+    ball = helpers.sphere(16, 8, name="Ball")
+    helpers.select(ball)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.subdivide()  # an edit the mesh data does not hold yet
@@ -127,7 +104,7 @@ def test_bake_in_edit_mode_bakes_the_edited_mesh_and_the_colours_survive_leaving
     assert result == {"FINISHED"}
     assert bpy.context.mode == "EDIT_MESH"  # where the user was
     bpy.ops.object.mode_set(mode="OBJECT")
-    rgba = _colours(ball)
+    rgba = helpers.stored_colours(ball.data)
     assert len(rgba) == len(ball.data.vertices) > 16 * 7 + 2  # the subdivided mesh, as seen
     _lit(rgba)
     expected, _ = mods.bake.compute(ball, bpy.context.scene)
@@ -141,7 +118,7 @@ def test_bake_in_edit_mode_of_a_codim_torus(no_live):
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
     bpy.ops.object.mode_set(mode="OBJECT")
-    _lit(_colours(torus))
+    _lit(helpers.stored_colours(torus.data))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -153,7 +130,7 @@ def _joined(dimension, add=bpy.ops.mesh.primitive_cube_add, **kwargs):
     torus = bpy.context.active_object
     add(location=(4.0, 0.0, 0.0), **({"size": 0.5} if not kwargs else kwargs))
     other = bpy.context.active_object
-    _select(torus, other)
+    helpers.select(torus, other)
     assert bpy.ops.object.join() == {"FINISHED"}
     return torus
 
@@ -183,7 +160,7 @@ def test_a_joined_mesh_is_baked_where_it_is_drawn(mods, no_live):
     sun.rotation_euler = (0.7, 0.4, 0.0)
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
-    rgba = _colours(torus)
+    rgba = helpers.stored_colours(torus.data)
     _lit(rgba)
     positions = mods.ndstore.read_positions(torus.data)
     ball = np.linalg.norm(positions - (4.0, 0.0, 0.0), axis=1) < 0.6
@@ -228,11 +205,11 @@ def test_edited_k_or_n_is_refused_with_one_clear_message(no_live, snapshot, sett
 
 
 def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_live, snapshot):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     bpy.context.scene.collection.objects.link(sun)
     sun.rotation_euler = (0.8, 0.3, 0.0)
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
@@ -247,21 +224,21 @@ def test_linked_duplicates_lit_differently_are_refused_without_live(mods, no_liv
 
 
 def test_linked_duplicates_lit_alike_bake_once(no_live):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.space = "AMBIENT"  # lit in object space: both are lit alike wherever they stand
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.location = (3.0, 0.0, 0.0)
     result, _ = _bake(ball, twin)
     assert result == {"FINISHED"}
-    _lit(_colours(ball))
+    _lit(helpers.stored_colours(ball.data))
 
 
 def test_linked_duplicates_with_live_are_each_right(no_live):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.codim.live = True
-    _select(ball)
+    helpers.select(ball)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
@@ -293,7 +270,7 @@ def test_loose_edges_are_lit_as_curves(mods, engine):
     sun.rotation_euler = (0.9, 0.4, 0.0)
     result, _ = _bake(wire)
     assert result == {"FINISHED"}
-    rgba = _colours(wire)
+    rgba = helpers.stored_colours(wire.data)
     _lit(rgba)
     # the same ring as hair curves (k = 1, polyline tangents) is lit the same
     ring_curves = mods.objects.new_curves_object("Ring", ring, [40], 0.01, cyclic=True, kind="NONE")
@@ -323,19 +300,19 @@ def test_loose_vertices_are_refused(snapshot):
 
 @pytest.mark.parametrize("scale", [(1e-3,) * 3, (1e4,) * 3, (1e-6,) * 3, (1.0, 1.0, 1e-3), (3.0, 0.2, 50.0)])
 def test_scales_blender_draws_bake(mods, scale):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     bpy.context.scene.collection.objects.link(sun)
     sun.rotation_euler = (0.8, 0.3, 0.0)
     ball.scale = scale
     result, _ = _bake(ball)
     assert result == {"FINISHED"}
-    _lit(_colours(ball))
+    _lit(helpers.stored_colours(ball.data))
 
 
 @pytest.mark.parametrize("scale", [(0.0, 0.0, 0.0), (1.0, 0.0, 1.0)])
 def test_scale_zero_is_refused(snapshot, scale):
-    ball = _sphere()
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.scale = scale
     bpy.context.view_layer.update()
     before = snapshot(ball)
@@ -377,7 +354,7 @@ def test_a_turn_lights_with_the_normals_of_the_turned_surface(mods, no_live, tmp
     torus.codim.rotation[0] = -4.0238
     result, _ = _bake(torus)
     assert result == {"FINISHED"}
-    before = _colours(torus)
+    before = helpers.stored_colours(torus.data)
     path = tmp_path / "turned.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     bpy.ops.wm.open_mainfile(filepath=str(path))
@@ -395,7 +372,7 @@ def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.mesh.subdivide()
     bpy.ops.object.mode_set(mode="OBJECT")
-    _select(torus)
+    helpers.select(torus)
     bpy.ops.object.duplicate_move_linked()
     twin = bpy.context.active_object
     twin.rotation_euler = (0.0, 2.0, 0.0)
@@ -410,7 +387,7 @@ def test_a_refusal_over_linked_duplicates_leaves_every_note(no_live, snapshot):
 def test_a_mesh_and_curves_of_the_same_name_are_each_baked(mods, no_live):
     """Meshes and hair curves have separate name spaces: a mesh 'Shape' and curves 'Shape' are two
     data-blocks, each baked, not one shared by linked duplicates (found by the soak run)."""
-    ball = _sphere("Ball")
+    ball = helpers.sphere(16, 8, name="Ball")
     ball.data.name = "Shape"
     curves = mods.objects.new_curves_object("Strands", [[0, 0, 0], [0, 0, 1], [1, 0, 1]], [3], 0.01, kind="NONE")
     curves.data.name = "Shape"
@@ -419,4 +396,4 @@ def test_a_mesh_and_curves_of_the_same_name_are_each_baked(mods, no_live):
     assert result == {"FINISHED"}
     for obj in (ball, curves):
         expected, _ = mods.bake.compute(obj, bpy.context.scene)
-        np.testing.assert_array_equal(_colours(obj), expected)
+        np.testing.assert_array_equal(helpers.stored_colours(obj.data), expected)
