@@ -67,7 +67,9 @@ def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     obj.codim.projection = "ORTHOGRAPHIC"
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"), atol=1e-5)
     view = mods.view_nodes
-    assert view.read(view.modifier(obj), "yw") == pytest.approx(0.6) and view.read(view.modifier(obj), "Orthographic")
+    assert view.read(mods.codim_modifiers.view_modifier(obj), "yw") == pytest.approx(0.6) and view.read(
+        mods.codim_modifiers.view_modifier(obj), "Orthographic"
+    )
 
 
 def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
