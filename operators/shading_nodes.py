@@ -178,7 +178,11 @@ def _strand_tangent(b):
     """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
     chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
     the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
-    no evaluated curve."""
+    no evaluated curve. A strand whose last point is its first (of more than two) is closed as
+    Codim closes one (``objects.close_strands``, Blender's cyclic flag off; the View's rule,
+    ``nd_equations.strands``): its ends take their neighbours across the seam, the points after the
+    first and before the last, as the bake's tangents of the closed strand do, skipping the zero
+    closing chord."""
     with b.frame("fibre: chord-length central difference of the drawn points"):
         P = b.node("GeometryNodeInputPosition").outputs[0]
         index = b.node("GeometryNodeInputIndex").outputs[0]
@@ -188,9 +192,16 @@ def _strand_tangent(b):
             b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))]), "Total"
         )
         first = b.sub(index, i)
+        last = b.sub(total, 1.0)
         cyclic = b.attribute("cyclic", "BOOLEAN")
-        after = b.select(b.greater(b.sub(total, 1.0), i), b.select(cyclic, i, 0.0), b.add(i, 1.0))
-        before = b.select(b.greater(i, 0.0), b.select(cyclic, i, b.sub(total, 1.0)), b.sub(i, 1.0))
+        repeated = b.greater(total, 2.0)
+        for tip, root in zip(b.separate(b.at_point(P, b.add(first, last))), b.separate(b.at_point(P, first))):
+            repeated = b.logical_and(repeated, b.equal(tip, root))
+        repeated = b.name(repeated, "closed by its repeated first point")
+        after = b.select(b.greater(last, i), b.select(repeated, b.select(cyclic, i, 0.0), 1.0), b.add(i, 1.0))
+        before = b.select(
+            b.greater(i, 0.0), b.select(repeated, b.select(cyclic, i, last), b.sub(last, 1.0)), b.sub(i, 1.0)
+        )
         ends = []
         for offset in (after, before):
             at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")

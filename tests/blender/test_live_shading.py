@@ -281,6 +281,27 @@ def test_codim_objects_use_their_analytic_frames(mods):
     assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
 
 
+@pytest.mark.parametrize("dimension", [3, 4])
+def test_a_closed_curve_a_modifier_moves_is_lit_closed_at_its_seam(mods, dimension):
+    """Codim closes a curve by repeating its first point at its end (``objects.close_strands``; Blender's
+    cyclic flag stays off). Moved by a modifier, it is lit by the tangents of the drawn points: at
+    the seam the bake's run across it (``frames.polyline_tangents`` on the closed strand, skipping
+    the zero closing chord), and so must live's (the soak: a turned 4D curve with a Geometry Nodes
+    modifier after its View, 25/255 from its bake at the two seam points)."""
+    _lamp()
+    _camera()
+    bpy.ops.codim.add_torus_curve(dimension=dimension, samples=48)
+    curve = bpy.context.active_object
+    assert mods.objects.curve_cyclic(curve.data).all()
+    if dimension == 4:
+        curve.codim.rotation[2] = 0.8
+    curve.codim.live = True
+    _nodes_modifier(curve, _offset)
+    mods.live_shading.move_last(curve)
+    assert mods.subject.may_deform(curve)
+    assert_close(live_colours(curve), baked(mods, curve))
+
+
 def test_fur_with_conditioning_and_attenuation(mods):
     _lamp("SUN", rotation=(0.9, 0.1, 0.3))
     _lamp("POINT", location=(-2.0, 1.0, 2.0))
