@@ -247,17 +247,60 @@ def _owners():
 
 
 def _expected_view(obj):
-    """Codim's projection of ``obj``'s stored n-D points: (positions (N, 3), behind (N,) bool);
-    ``ndview.project_object`` where no point is at or behind an eye."""
+    """Codim's projection of ``obj``'s stored n-D points: (positions (N, 3), behind (N,) bool,
+    depth rounding (N,): :func:`_depth_rounding`); ``ndview.project_object`` where no point is at
+    or behind an eye."""
     ndview, projection = FIXTURES["mods"].ndview, FIXTURES["engine"].projection
     n = obj.codim.ambient_dimension
     points, _ = FIXTURES["mods"].ndstore.read_nd(obj.data, n)
     angles, mode, distance = ndview.view_settings(obj)
     rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
     result = projection.project(rotated, None, mode=mode, distance=distance, on_behind="mask")
+    depths = _depth_rounding(rotated, mode, distance)
     if not result.behind.any():
-        return ndview.project_object(obj, with_tangents=False)[0], result.behind
-    return result.points, result.behind
+        return ndview.project_object(obj, with_tangents=False)[0], result.behind, depths
+    return result.points, result.behind, depths
+
+
+def _depth_rounding(rotated, mode, distance):
+    """Sum over the perspective stages m of |x^(m)| / |d - x_m| per point (0 orthographic): how
+    much float32 rounding of each depth d - x_m grows in the drawn point, relative to its size.
+    The View computes x_m in float32 from all m coordinates, so x_m is held to about eps |x^(m)|
+    (absolute), whatever its size: where the depth d - x_m is far smaller than the point (a part
+    joined 1e4 from the origin and seen through a turn: x_m ~ 0 from coordinates ~ 1e4, d = 4),
+    s = d / (d - x_m) is only known to eps |x^(m)| / |d - x_m| relative, and the drawn point
+    s x_(<m) with it (seen: 9.7e-5 relative at |x| = 1e4, d - x_m = 4; numpy's float32 of the
+    same projection is as far off). Blender's Geometry Nodes compute in float32 only."""
+    if mode == "ORTHOGRAPHIC":
+        return np.zeros(len(rotated))
+    x, total = np.asarray(rotated, dtype=np.float64), np.zeros(len(rotated))
+    for _ in range(x.shape[1] - 3):
+        depth = np.abs(distance - x[:, -1])
+        total += np.linalg.norm(x, axis=1) / np.maximum(depth, 1e-300)
+        x = x[:, :-1] * (distance / np.where(depth > 0, distance - x[:, -1], 1.0))[:, None]
+    return total
+
+
+def _float32_holds_strands(obj, spaces, level=1e-3):
+    """Whether float32 holds every chord of ``obj``'s strands (a curves object) to ``level`` of its
+    length in each of ``spaces``, (points (N, m), their sizes (N,) as float32 holds them: eps times
+    this) pairs, drawn and n-D: live lights fibres by the chords of the points its View computes in
+    float32, the bake by those of Codim's float64 projection, and a chord float32 holds to 1e-3
+    turns its tangent by about 2e-3, half an 8-bit level of light. Strands 0.1 long on a part
+    joined 1e4 from the origin have chords 0.03 held to about 1e-3 in 4-space and 1 as drawn:
+    their live tangents are float32's noise (seen: 57/255 from the bake), not a wrong light."""
+    if obj.type != "CURVES":
+        return True
+    counts = FIXTURES["mods"].objects.curve_counts(obj.data)
+    strand = np.repeat(np.arange(len(counts)), counts)
+    inner = strand[1:] == strand[:-1]
+    eps = float(np.finfo(np.float32).eps)
+    for points, sizes in spaces:
+        chord = np.linalg.norm(np.diff(np.asarray(points, np.float64), axis=0), axis=1)
+        rounding = eps * np.maximum(sizes[1:], sizes[:-1])
+        if (rounding > level * chord)[inner & (chord > 0)].any():
+            return False
+    return True
 
 
 def _folded(obj, depsgraph):
@@ -1057,7 +1100,7 @@ class UserSession(RuleBasedStateMachine):
             if mods.subject.deforming_modifiers(obj) or mods.ndstore.edited(obj.data):
                 continue
             FIGURES["nd_checks"] += 1
-            expected, behind = _expected_view(obj)
+            expected, behind, depths = _expected_view(obj)
             flags = _evaluated(obj, depsgraph, "codim_behind", "value", 1, bool)
             flags = np.zeros(len(positions), bool) if flags is None else flags
             assert len(positions) == len(expected), name
@@ -1066,18 +1109,24 @@ class UserSession(RuleBasedStateMachine):
             )
             error = np.abs(positions - expected)[~behind]
             # relative to the n-D point: float32 turns all n coordinates, also those projected away;
-            # and as much more as a perspective magnifies there (near an eye, float32's rounding of
-            # the depth d - x_n is magnified with it: seen 1.2e-5 at a point drawn 300 times larger)
+            # and as much more as a perspective magnifies there; and relative to the drawn point
+            # times how much float32's rounding of each depth d - x_m grows in it (_depth_rounding:
+            # near an eye, seen 1.2e-5 at a point drawn 300 times larger; and far from the origin,
+            # 9.7e-5 at a part joined 1e4 away). 1e-5 is about 80 float32 epsilons of either.
             points, _ = mods.ndstore.read_nd(obj.data, obj.codim.ambient_dimension)
             drawn_size, nd_size = np.linalg.norm(expected, axis=1), np.linalg.norm(points, axis=1)
             magnified = np.maximum(drawn_size / np.maximum(nd_size, 1e-30), 1.0)
             size = np.maximum(drawn_size, nd_size)
-            scale = (np.maximum(size, 1.0) * magnified)[:, None][~behind]
+            held = np.maximum(np.maximum(size, 1.0) * magnified, drawn_size * depths)
+            scale = held[:, None][~behind]
             assert (error <= 1e-5 * scale).all(), (
                 f"'{name}' drawn {float((error / scale).max()):.2g} (relative to its n-D point) from "
                 f"Codim's projection; n-D points up to {float(size.max()):.3g} long"
             )
             if behind.any() or not mods.live_shading.is_live(obj):
+                continue
+            if not _float32_holds_strands(obj, [(expected, held), (points, nd_size)]):
+                REASONS["live colours not compared: float32 cannot hold its strands' chords"] += 1
                 continue
             rgba, count = _drawn(obj, depsgraph)
             assert rgba is not None and len(rgba) == count, f"'{name}' is live but not shaded"
@@ -1174,3 +1223,48 @@ def _figures():
 def _print_reasons():
     for reason, count in REASONS.most_common(12):
         print(f"  {count:5d} x {reason}", flush=True)
+
+
+def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, engine, monkeypatch):
+    """The soak's n-D fur on a sphere scaled 1e4 joined into a turned 4D torus, drawn 9.7e-5
+    (relative) from Codim's float64 projection: float32's, not a wrong view. The joined points
+    are placed in 4-space where they were drawn, so through the yw turn their depth w' is about 0,
+    from y and w about 1e4: float32 holds w' to about 1e-3, d - w' = 4 to 2.5e-4 relative, and the
+    drawn point, 1e4 long, moves with it by about 1. numpy's float32 of the same projection is
+    as far from float64, beyond the 1e-5 that holds everywhere else; the invariant allows what
+    each depth's rounding grows to (:func:`_depth_rounding`), and still finds a wrong view."""
+    FIXTURES.update(mods=mods, engine=engine)
+    bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=10)
+    torus = bpy.context.active_object
+    torus.codim.rotation[1] = 0.9  # yw
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=6, location=(2.0, 0.0, 0.0))
+    bpy.context.active_object.scale = (1e4,) * 3
+    _select([torus.name, bpy.context.active_object.name])
+    assert bpy.ops.object.join() == {"FINISHED"}
+    _select([torus.name])
+    assert bpy.ops.codim.add_fur(count=40, length=0.1) == {"FINISHED"}
+    fur = bpy.context.active_object
+    bpy.context.view_layer.update()
+    assert fur.name in _views() and not mods.subject.deforming_modifiers(fur)
+    projection = engine.projection
+    points, _ = mods.ndstore.read_nd(fur.data, 4)
+    angles, mode, distance = mods.ndview.view_settings(fur)
+    exact, _, depths = _expected_view(fur)
+    rotated = points.astype(np.float32) @ projection.rotation_matrix(4, angles).astype(np.float32).T
+    single = rotated[:, :3] * (np.float32(distance) / (np.float32(distance) - rotated[:, 3]))[:, None]
+    size = np.linalg.norm(points, axis=1)
+    assert float((np.abs(single - exact).max(axis=1) / np.maximum(size, 1.0)).max()) > 1e-5  # float32's own
+    UserSession.nd_objects_draw_what_codim_projects_and_lights(None)
+    assert REASONS["live colours not compared: float32 cannot hold its strands' chords"]
+    # and a view 0.05 rad off in xy is found (drawn 500 away: the limit there is 250, 80 times the
+    # about 3 float32 holds it to, as 1e-5 is 80 epsilons elsewhere)
+    view_settings = mods.ndview.view_settings
+
+    def turned(obj):
+        angles, mode, distance = view_settings(obj)
+        return [a + 0.05 * (i == 3) for i, a in enumerate(angles)], mode, distance
+
+    monkeypatch.setattr(mods.ndview, "view_settings", turned)
+    with pytest.raises(AssertionError, match="from Codim's projection"):
+        UserSession.nd_objects_draw_what_codim_projects_and_lights(None)
