@@ -25,9 +25,11 @@ at two frames and plays. After every step:
 - a saved and reopened file draws the colours that were drawn before saving (at its frame);
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
   Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
-  positions within 1e-5 (relative to the n-D point, times what a perspective magnifies there),
-  and a bake of it refuses while any point is behind; a live
-  one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not;
+  positions within 1e-5 (relative to the n-D point, times what a perspective magnifies there, or
+  to the drawn point times what float32's rounding of each perspective depth grows to there,
+  ``_depth_rounding``), and a bake of it refuses while any point is behind; a live
+  one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not (fibres
+  where float32 holds their chords to 1e-3);
 - every ``CODIM_WITHOUT_EVERY``-th (4th) save of a file with n-D objects is also opened in a Blender
   without Codim (the bpy wheel, no extension: one process kept running), which draws every mesh
   and curves object at the same positions (1e-5) and in the same colours (1/255) as Codim.
@@ -1234,7 +1236,7 @@ def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, en
     as far from float64, beyond the 1e-5 that holds everywhere else; the invariant allows what
     each depth's rounding grows to (:func:`_depth_rounding`), and still finds a wrong view."""
     FIXTURES.update(mods=mods, engine=engine)
-    bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    bpy.context.scene.collection.objects.link(bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN")))
     bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=10)
     torus = bpy.context.active_object
     torus.codim.rotation[1] = 0.9  # yw
