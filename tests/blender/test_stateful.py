@@ -30,6 +30,7 @@ at two frames and plays. After every step:
   ``_depth_rounding``), and a bake of it refuses while any point is behind; a live
   one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not (fibres
   where float32 holds their chords to 1e-3);
+- a live object with a deformer shows the colours its bake gives (1/255);
 - every ``CODIM_WITHOUT_EVERY``-th (4th) save of a file with n-D objects is also opened in a Blender
   without Codim (the bpy wheel, no extension: one process kept running), which draws every mesh
   and curves object at the same positions (1e-5) and in the same colours (1/255) as Codim.
@@ -140,11 +141,11 @@ have, none at all."""
 PICK = st.integers(0, 1 << 16)
 FIXTURES = {}
 """The ``mods`` and ``snapshot`` fixtures, for the machine (set by :func:`_fixtures`)."""
-PENDING = {"append", "scenes", "keys"} | ({"deformer"} if os.environ.get("CODIM_PENDING") == "1" else set())
-"""Append from a saved file ("append"), copy a scene, full and linked ("scenes"), keyframe a
-material setting and play ("keys"); with ``CODIM_PENDING=1`` also the invariant that a live object
-with a deformer shows its bake ("deformer"), which a soak still finds broken (a live 4D curve with
-a pass-through modifier, its linked twin turned, in copied scenes: 24/255 from its bake)."""
+PENDING = {"append", "scenes", "keys", "deformer"}
+"""What was held back until the code it tests was merged, all on now: append from a saved file
+("append"), copy a scene, full and linked ("scenes"), keyframe a material setting and play
+("keys"), and the invariant that a live object with a deformer shows its bake ("deformer", once
+behind ``CODIM_PENDING=1``: a closed curve a modifier moved was lit open at its seam, 25/255)."""
 ERRORS = []
 """Exceptions raised inside Codim's update callbacks and handlers (which Blender prints and goes
 on from: ``sys.excepthook``) and the failures Codim's handlers catch and print ("Codim: ... failed")."""
@@ -1146,7 +1147,8 @@ class UserSession(RuleBasedStateMachine):
 
     @invariant()
     def live_deformed_objects_show_their_bake(self):
-        """With ``CODIM_PENDING=1``: a live object with a deformer shows what the bake computes."""
+        """A live object with a deformer (a modifier of the user's that keeps its points) shows what
+        the bake computes, within an 8-bit level."""
         if "deformer" not in PENDING or bpy.context.mode != "OBJECT":
             return
         mods = FIXTURES["mods"]
