@@ -177,7 +177,11 @@ def _strand_tangent(b):
     """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
     chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
     the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
-    no evaluated curve."""
+    no evaluated curve. A strand whose last point is its first (of more than two) is closed as
+    Codim closes one (``objects.close_strands``, Blender's cyclic flag off; the View's rule,
+    ``nd_equations.strands``): its ends take their neighbours across the seam, the points after the
+    first and before the last, as the bake's tangents of the closed strand do, skipping the zero
+    closing chord."""
     with b.frame("fibre: chord-length central difference of the drawn points"):
         P = b.node("GeometryNodeInputPosition").outputs[0]
         index = b.node("GeometryNodeInputIndex").outputs[0]
@@ -187,13 +191,19 @@ def _strand_tangent(b):
             b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))]), "Total"
         )
         first = b.sub(index, i)
+        last = b.sub(total, 1.0)
         cyclic = b.attribute("cyclic", "BOOLEAN")
-        before_tip = b.greater(b.sub(total, 1.0), i)
-        after_tip = b.select(cyclic, 0.0, i)  # the root on a closed strand, else the tip itself
-        after = b.select(before_tip, b.add(i, 1.0), after_tip)
+        repeated = b.greater(total, 2.0)
+        for tip, root in zip(b.separate(b.at_point(P, b.add(first, last))), b.separate(b.at_point(P, first))):
+            repeated = b.logical_and(repeated, b.equal(tip, root))
+        repeated = b.name(repeated, "closed by its repeated first point")
+        before_tip = b.greater(last, i)  # (each branch made before the Switch, as the dump numbers them)
+        at_tip = b.select(repeated, 1.0, b.select(cyclic, 0.0, i))  # the tip's next: across the seam
+        after = b.select(before_tip, b.add(i, 1.0), at_tip)
         after_root = b.greater(i, 0.0)
-        before_root = b.select(cyclic, b.sub(total, 1.0), i)
-        before = b.select(after_root, b.sub(i, 1.0), before_root)
+        closed_root = b.select(cyclic, last, i)
+        at_root = b.select(repeated, b.sub(last, 1.0), closed_root)  # the root's previous: across the seam
+        before = b.select(after_root, b.sub(i, 1.0), at_root)
         ends = []
         for offset in (after, before):
             at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
