@@ -77,7 +77,7 @@ NODE_GROUP = "codim_group"
 ("Codim Shading", "Codim Sum", an ``equations.Group``), whatever the group is called now."""
 NODE_HASH = "codim_hash"
 """Custom property of a shared node group ("Codim Split", "Codim Lamp Term"): the hash of its
-text dump (``node_builder.content_hash``), its version."""
+text dump (``text.content_hash``), its version."""
 
 SAMPLING = "codim_sampling"
 """Object ID property: which preset family sampled the object ('torus3', 'clifford', 'sphere',

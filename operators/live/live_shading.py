@@ -32,7 +32,7 @@ from bpy.app.handlers import persistent
 
 from ...codim_addon import frames
 from ..data import codim_modifiers, handlers, materials, modifier_inputs, ndstore, objects, scene_data, shown, subject
-from ..nodes import node_builder, settings, shading_nodes, view_nodes
+from ..nodes import drivers, settings, shading_nodes, view_nodes
 from ..view import ndview
 
 MODIFIER = ndstore.LIVE_MODIFIER
@@ -677,7 +677,7 @@ def _check_camera(scene):
     for tree in shading_nodes.scene_trees(scene):
         for fcurve in tree.animation_data.drivers if tree.animation_data is not None else ():
             driver = fcurve.driver
-            if any(node_builder.reads_scene(v, "camera") for v in driver.variables):
+            if any(drivers.reads_scene(v, "camera") for v in driver.variables):
                 driver.type = driver.type  # marks the driver for re-evaluation
 
 
@@ -722,7 +722,7 @@ def _on_load(*_args):
         try:
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
-                node_builder.repair_drivers(tree)
+                drivers.repair_drivers(tree)
             for obj in live_objects(scene):
                 _keep_rest_of_older_file(obj)
                 if obj.library is None:  # files saved before the settings drove the inputs

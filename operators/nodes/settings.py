@@ -3,7 +3,7 @@
 (``codim_color``, ``codim_k_diffuse``, ... : ``ndstore.SETTING``), which every Blender keys, plays,
 saves, undoes, copies and appends with the object whether it is live, baked or neither; the live
 modifiers' inputs ("Codim Shading"'s, and the "Codim View" modifier's n-space light) are driven by
-them (``node_builder.plain_driver``; the exponent p by a simple expression of Compensation and the
+them (``drivers.plain_driver``; the exponent p by a simple expression of Compensation and the
 custom Exponent, which Blender evaluates without Python). So a key made on the setting, on the
 custom property (the I key over the panel's field) or edited in the Dope Sheet or Graph Editor
 plays live, in Codim and in a Blender without it, and the bake reads the same values at the same
@@ -13,7 +13,7 @@ frame (``Object.codim`` reads and writes them, :func:`accessors`). Keys made on
 
 from ...codim_addon import model
 from ..data import modifier_inputs, ndstore
-from . import node_builder
+from . import drivers
 
 COMPENSATIONS = ("NONE", "AUTO", "CUSTOM")
 """Compensation as the custom property keeps it: its index here (an enum keys as an integer)."""
@@ -159,15 +159,15 @@ def _identifiers(mod):
 
 def _driven_by(fcurve, obj, paths):
     """Whether ``fcurve`` is a driver of ``obj``'s ``paths`` (made identity again when a file
-    saved it mapped through Blender 5's default keys, ``node_builder.make_identity``)."""
+    saved it mapped through Blender 5's default keys, ``drivers.make_identity``)."""
     driver = fcurve.driver if fcurve is not None else None
     if driver is None or len(driver.variables) != len(paths):
         return False
     targets = [v.targets[0] for v in driver.variables]
     if not all(t.id == obj and t.data_path == p for t, p in zip(targets, paths)):
         return False
-    if node_builder.has_default_keys(fcurve):
-        node_builder.make_identity(fcurve)
+    if drivers.has_default_keys(fcurve):
+        drivers.make_identity(fcurve)
     return True
 
 
@@ -194,7 +194,7 @@ def drive(obj, mod, k, n):
             source = f'["{key(name)}"]' + (f"[{index}]" if index is not None else "")
             fcurve = _find(obj, path, index)
             if not _driven_by(fcurve, obj, [source]):
-                node_builder.plain_driver(obj, path, index, "OBJECT", obj, source)
+                drivers.plain_driver(obj, path, index, "OBJECT", obj, source)
                 made = True
             else:
                 made = _revive(fcurve) or made
@@ -205,7 +205,7 @@ def drive(obj, mod, k, n):
         expression = exponent_expression(k, n)
         if not _driven_by(fcurve, obj, sources) or fcurve.driver.expression != expression:
             variables = (("c", "OBJECT", obj, sources[0]), ("e", "OBJECT", obj, sources[1]))
-            node_builder.expression_driver(obj, path, None, expression, variables)
+            drivers.expression_driver(obj, path, None, expression, variables)
             made = True
         else:
             made = _revive(fcurve) or made

@@ -27,7 +27,7 @@ own hair node groups and fur whose points moved, by the surface's vertex normals
 :func:`ensure_group` builds a scene's groups for its lamps (``scene_data.lamps``) whenever they
 change (names and types), always into new groups that replace the old ones only once complete: a
 failure part-way leaves the old ones working and raises :class:`BuildError`. A group's version is
-its content: :func:`stale` compares a saved group's text dump (``node_builder.dump``) with what this
+its content: :func:`stale` compares a saved group's text dump (``text.dump``) with what this
 version builds, so a layout change rebuilds saved groups with no hand-kept number.
 """
 
@@ -35,8 +35,8 @@ import bpy
 
 from ...codim_addon import equations, frames
 from ..data import modifier_inputs, ndstore, subject
-from . import node_builder
-from .node_builder import Driven
+from . import node_builder, sockets, text
+from .drivers import ACTIVE_SCENE, Driven
 
 GROUP_NAME = "Codim Shading"
 SUM_NAME = "Codim Sum"
@@ -295,7 +295,7 @@ def _view(b, scene, to_space, P):
         active = scene.camera
         kind = {"ORTHO": 1.0, "PANO": 2.0}.get(getattr(active.data, "type", "") if active else "", 0.0)
         camera_type = b.node("ShaderNodeValue", label="Camera Type").outputs[0]
-        b.set(camera_type, Driven(node_builder.ACTIVE_SCENE, None, "camera.data.type", kind))
+        b.set(camera_type, Driven(ACTIVE_SCENE, None, "camera.data.type", kind))
         ortho = b.equal(camera_type, 1.0)  # 'PERSP' 0, 'ORTHO' 1, 'PANO' 2
         eye = b.transform_point(to_space, b.output(camera, "Location"))
         axis = b.transform_direction(to_space, b.transform_direction(b.output(camera, "Transform"), _Z))
@@ -422,7 +422,7 @@ def _new_tree(name, tag, inputs, outputs, function, groups):
     tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
     try:
         tree[node_builder.GROUP_TAG] = tag
-        node_builder.new_interface(tree, inputs, outputs)
+        sockets.new_interface(tree, inputs, outputs)
         node_builder.fill(tree, inputs, outputs, function, groups)
     except BaseException:
         bpy.data.node_groups.remove(tree)
@@ -516,7 +516,7 @@ def stale(tree, scene, lamps):
     before = set(bpy.data.node_groups)
     candidate = _build(scene, lamps)
     try:
-        return node_builder.dump(candidate) != node_builder.dump(tree)
+        return text.dump(candidate) != text.dump(tree)
     finally:
         bpy.data.node_groups.remove(candidate)
         _remove_unused(only=set(bpy.data.node_groups) - before)

@@ -32,7 +32,7 @@ import numpy as np
 from ...codim_addon import equations, nd_equations
 from ...codim_addon.projection import AXIS_LETTERS, DEFAULT_DISTANCE, plane_names
 from ..data import codim_modifiers, modifier_inputs, ndstore
-from . import node_builder, settings, shading_nodes
+from . import drivers, node_builder, settings, shading_nodes
 
 MODIFIER = ndstore.VIEW_MODIFIER
 DEFAULT_LIGHT = (0.7, 0.6, 0.38, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -406,18 +406,18 @@ def ensure_light(scene):
 
 def drive_light(obj, scene):
     """Drive ``obj``'s n-D light inputs by the n-D light of the scene being evaluated (a driver of
-    the active scene, ``node_builder.ACTIVE_SCENE``: an object in two scenes is lit in each by its
+    the active scene, ``drivers.ACTIVE_SCENE``: an object in two scenes is lit in each by its
     own, a copied or appended one by the scene it is in); ``scene``'s light is made if missing."""
     ensure_light(scene)
     n = int(obj.codim.ambient_dimension)
-    active = node_builder.ACTIVE_SCENE
+    active = drivers.ACTIVE_SCENE
     for i in range(n):
         target = path(obj, light_name(i))
         if target is not None:
-            node_builder.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT}"][{i}]')
+            drivers.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT}"][{i}]')
     target = path(obj, STRENGTH)
     if target is not None:
-        node_builder.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT_STRENGTH}"]')
+        drivers.plain_driver(obj, target, None, active, None, f'["{ndstore.LIGHT_STRENGTH}"]')
 
 
 def repair_light(obj):
@@ -441,7 +441,7 @@ def drive_view(fur, surface):
     for name in (*plane_names(n), ORTHOGRAPHIC, EYE):
         target, source = path(fur, name), path(surface, name)
         if target is not None and source is not None:
-            node_builder.plain_driver(fur, target, None, "OBJECT", surface, source)
+            drivers.plain_driver(fur, target, None, "OBJECT", surface, source)
 
 
 # ------------------------------------------------------------------------------------------------

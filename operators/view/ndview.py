@@ -30,7 +30,7 @@ from bpy.app.handlers import persistent
 
 from ...codim_addon import frames, projection
 from ..data import codim_modifiers, handlers, ndstore, objects
-from ..nodes import node_builder, view_nodes
+from ..nodes import drivers, view_nodes
 
 VIEW_PRECISION = 1e-5
 """Relative precision of what the View modifier draws against ``project_object`` (float32 against
@@ -978,7 +978,7 @@ def _upgrade_on_load(*_args):
             elif codim_modifiers.is_view_group(codim_modifiers.view_modifier(obj).node_group):
                 view_nodes.ensure(obj)
                 view_nodes.repair_light(obj)
-            node_builder.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
+            drivers.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
         _seen.clear()
         for obj in bpy.data.objects:

@@ -108,11 +108,10 @@ def test_the_dump_is_the_golden_file(mods):
     obj = _sphere()
     obj.codim.live = True
     main, _ = _trees(mods, bpy.context.scene)
-    text = mods.node_builder.dump(main) + "\n"
+    text = mods.text.dump(main) + "\n"
     assert (
         text
-        == mods.node_builder.dump(mods.shading_nodes.build(bpy.context.scene, mods.scene_data.lamps(bpy.context.scene)))
-        + "\n"
+        == mods.text.dump(mods.shading_nodes.build(bpy.context.scene, mods.scene_data.lamps(bpy.context.scene))) + "\n"
     )
     if os.environ.get("CODIM_GOLDEN") == "write":
         GOLDEN.parent.mkdir(exist_ok=True)

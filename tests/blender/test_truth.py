@@ -461,8 +461,8 @@ def test_a_file_whose_nd_light_drivers_name_a_scene_opens_reading_the_evaluated_
     view = mods.view_nodes
     for i in range(4):  # as Codim drove them before: by the scene they were made in
         source = f'["{mods.ndstore.LIGHT}"][{i}]'
-        mods.node_builder.plain_driver(torus, view.path(torus, view.light_name(i)), None, "SCENE", scene, source)
-    mods.node_builder.plain_driver(
+        mods.drivers.plain_driver(torus, view.path(torus, view.light_name(i)), None, "SCENE", scene, source)
+    mods.drivers.plain_driver(
         torus, view.path(torus, view.STRENGTH), None, "SCENE", scene, f'["{mods.ndstore.LIGHT_STRENGTH}"]'
     )
     blend, name = tmp_path / "before.blend", torus.name
