@@ -17,7 +17,7 @@ k < n, tested against this description.
 import math
 from dataclasses import dataclass
 
-from .frames import FOLD
+from .frames import CLEAR, FOLD
 from .model import SIN_FLOOR
 
 MIN_DISTANCE = 1e-3
@@ -431,3 +431,39 @@ def fold(b, t0, t1):
     size = b.length(c)
     longest = b.maximum(b.length(t0), b.length(t1))
     return c, size, b.name(b.less_equal(size, b.mul(b.mul(longest, longest), FOLD)), "fold")
+
+
+# ------------------------------------------------------------------------------------------------
+# a surface's outward side, fur's coat depth
+
+
+def outward(b, t0, t1, m, total):
+    """MODEL.md eq. 6b: the unit outward normal of a surface drawn from its tangents t0, t1, by the
+    unit normal m of its face winding: c/|c| (c = t0 x t1) turned to m's side where
+    |c/|c| . m| >= ``frames.CLEAR`` (m says clearly which side), else to the side most of the
+    surface takes (the sign of ``total(values)``, the backend's sum over the surface, of c/|c| . m
+    at the points not folded); m itself where the projection folds the surface (:func:`fold`).
+    ``frames.outward_normals`` is the bake's fused form, held to this by tests/core/test_equations.py."""
+    c, size, folded = fold(b, t0, t1)
+    unit = b.vscale(c, b.div(1.0, b.select(folded, size, 1.0)))
+    agree = b.name(b.dot(unit, m), "c . m")
+    most = b.select(b.greater(0.0, total(b.select(folded, agree, 0.0))), 1.0, -1.0)
+    most = b.name(most, "most of the surface's side")
+    clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
+    side = b.select(b.greater(CLEAR, b.absolute(agree)), clear, most)
+    return b.select(folded, b.vscale(unit, side), m)
+
+
+def to_side(b, normal, reference):
+    """``normal`` turned to the side of ``reference`` (Blender's vertex normal, which follows the
+    face winding: outward on a closed surface): -normal where normal . reference < 0 (MODEL.md
+    eq. 6a's outward side of a surface lit in n-space). The bake's ``gather.outward`` is its numpy
+    form, held to this by tests/blender/test_node_builder.py."""
+    return b.select(b.greater(0.0, b.dot(normal, reference)), normal, b.vscale(normal, -1.0))
+
+
+def coat_depth(b, tip, P, n):
+    """MODEL.md eq. 8's coat depth h of a fur point P: the height of its strand's ``tip`` above P
+    along the unit root normal n, max((tip - P) . n, 0). ``fur.sampled_roots`` and
+    ``fur.indexed_roots`` are the bake's fused form, held to this by tests/core/test_equations.py."""
+    return b.maximum(b.dot(b.vsub(tip, P), n), 0.0)

@@ -312,7 +312,7 @@ def _surface_inputs(obj, curves, depsgraph):
 def _root_triangles(curves, surface_points):
     """(vertices (S, 3), weights (S, 3)) of the roots of Codim fur (``ndstore.ROOT_VERTEX``) while
     ``curves`` are the strands grown on a surface that still has ``surface_points`` vertices, else
-    None (the live group's test, ``shading_nodes._indexed_normal``)."""
+    None (the live group's test, ``shading_reads._indexed_normal``)."""
 
     def ints(name):
         attribute = curves.attributes.get(name)

@@ -7,7 +7,7 @@ what Blender draws differs from the object's data. The bake evaluates the object
 exact answer (the drawn points differ from the data's; :func:`may_deform`, a modifier, shape keys
 or a deforming parent, is its cheap first look), so a modifier that moves nothing keeps the data's
 path; live shading asks for the undeformed subject (what the object has) and its group makes the
-same comparison on the points it receives (``shading_nodes._as_data``). Everything else,
+same comparison on the points it receives (``shading_reads.as_data``). Everything else,
 given that fact, is one rule: analytic frames while a Codim object is drawn as its data, the
 kept polyline tangents of hair drawn as its data, else the frames of what is drawn; stored root
 normals for Codim fur drawn as its data, else the attached surface's normals sampled at each

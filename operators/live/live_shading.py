@@ -101,7 +101,7 @@ def keep_order(obj):
 def _lit(obj):
     """What live shading lights ``obj`` as while it is drawn as its data: the bake's
     :func:`subject.subject` in 3-space, undeformed. Whether it is drawn as its data is the
-    group's to decide (``shading_nodes._as_data``, from the points it receives, against
+    group's to decide (``shading_reads.as_data``, from the points it receives, against
     ``ndstore.REST``), never Python's from the list of modifiers."""
     return subject.subject(obj, deformed=False, space="PROJECTED")
 

@@ -6,23 +6,14 @@ every frame and render) with no Python running. The tests hold it to the numpy b
 
 Per scene two groups: "Codim Shading", the modifier's (its inputs are the object's settings,
 :data:`INPUTS`), which splits the geometry into its mesh and its curves and stores on each the
-colour of one "Codim Sum" group node (Fibre off and on); and "Codim Sum", the scene's: what is lit
-read from Blender (this module: the object's space, its frame, fur's roots, the view, the falloff
-centre) and then ``equations.shade``, whose lamp terms are one "Codim Lamp Term" group node per
-lamp (the shared ``equations.LAMP_TERM``, with "Codim Split" inside), in "Codim Lamps 1-8" groups
-of up to eight, each fed by the lamp's Object Info and plain drivers on its colour, power and spot
-shape. The sum runs in the object's own space when
-its transform is a similarity (``equations.similarity``, the bake's test), else in world space:
-the choice is a Switch on one value at the sum's inputs, which Geometry Nodes evaluates lazily, as
-it does the switches on Fibre, Specular and the coat. A surface's frame is Blender's vertex normal,
-or for Codim objects the cross product of the pushed-forward analytic tangents kept as
-``ndstore.TANGENT`` (turned outward by the vertex normal, MODEL.md eq. 6b); a fibre's a kept tangent (analytic,
-or the bake's polyline tangent of hair drawn as its data) or, wherever the points it receives moved
-from where those were computed (``ndstore.REST``), the same polyline tangent of the drawn points. Fur is
-conditioned and attenuated by its stored root normals and coat depths, or, for hair from Blender's
-own hair node groups and fur whose points moved, by the surface's vertex normals at each root
-(Codim fur: by the triangle and weights it was grown at, :func:`_indexed_normal`; other hair: at
-``surface_uv_coordinate``) and the strand's height above its root's tangent plane.
+colour of one "Codim Sum" group node (Fibre off and on); and "Codim Sum", the scene's: what is lit,
+read from Blender (``shading_reads``: the object's space, its frame, fur's roots, the view, the
+falloff centre, the lamps), and then ``equations.shade``, whose lamp terms are one "Codim Lamp Term"
+group node per lamp (the shared ``equations.LAMP_TERM``, with "Codim Split" inside), in "Codim Lamps
+1-8" groups of up to eight, each fed by the lamp's Object Info and plain drivers on its colour, power
+and spot shape. The sum runs in the object's own space when its transform is a similarity, else in
+world space: the choice is a Switch on one value at the sum's inputs, which Geometry Nodes evaluates
+lazily, as it does the switches on Fibre, Specular and the coat.
 
 :func:`ensure_group` builds a scene's groups for its lamps (``scene_data.lamps``) whenever they
 change (names and types), always into new groups that replace the old ones only once complete: a
@@ -33,10 +24,9 @@ version builds, so a layout change rebuilds saved groups with no hand-kept numbe
 
 import bpy
 
-from ...codim_addon import equations, frames
+from ...codim_addon import equations
 from ..data import modifier_inputs, ndstore, subject
-from . import node_builder, sockets, text
-from .drivers import ACTIVE_SCENE, Driven
+from . import node_builder, shading_reads, sockets, text
 
 GROUP_NAME = "Codim Shading"
 SUM_NAME = "Codim Sum"
@@ -84,7 +74,6 @@ _NSPACE = (NSPACE, "BOOLEAN", False, "Lit in n-space: keep the colour the Codim 
 _GEOMETRY = ("Geometry", "GEOMETRY", None)
 _SUM_INPUTS = (_GEOMETRY, *INPUTS, ("Fibre", "BOOLEAN", False, "Light the curves (fibres), not the mesh"))
 _SUM_OUTPUTS = (("Colour", "VECTOR", (0.0, 0.0, 0.0)), ("Drawn Frames", "BOOLEAN", False))
-_Z = (0.0, 0.0, 1.0)
 
 
 class BuildError(RuntimeError):
@@ -100,243 +89,6 @@ def signature(scene, lamps):
     return "|".join(parts)
 
 
-# ------------------------------------------------------------------------------------------------
-# what is lit, read from Blender
-
-
-def _space(b, M):
-    """(similar, to_space, normal matrix, length scale): the sum's space is the object's own when
-    its transform M is a similarity (``equations.similarity``), else world space."""
-    columns = [b.transform_direction(M, axis) for axis in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), _Z)]
-    similar, s = equations.similarity(b, *columns)
-    with b.frame("the sum's space: the object's own when M is a similarity"):
-        inverse = b.name(b.invert(M), "M^-1")
-        to_space = b.name(b.select(similar, None, inverse), "world to space")
-        normal_matrix = b.name(b.transpose(inverse), "M^-T")
-        length = b.name(b.select(similar, 1.0, s), "length scale")
-    return similar, to_space, normal_matrix, length
-
-
-def _in_space(b, similar, matrix, value, unit=False, point=False):
-    """``value`` (object space) in the sum's space: through ``matrix`` when it is world space."""
-    world = b.transform_point(matrix, value) if point else b.transform_direction(matrix, value)
-    return b.select(similar, b.unit(world) if unit else world, value)
-
-
-def _as_data(b, g):
-    """Whether the points the group receives are those the kept frames were computed from: every
-    point at its stored rest position (``ndstore.REST``, bitwise, as the bake compares what is
-    drawn with the data), found in one pass (the largest squared distance). A single value, so
-    the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
-    point keep the fast path, any that moves one lights what is drawn; viewport and render each
-    decide on what they evaluate."""
-    with b.frame("drawn as its data: every P at its rest position"):
-        rest = b.attribute(ndstore.REST)
-        offset = b.vsub(b.node("GeometryNodeInputPosition").outputs[0], rest)
-        largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
-        b.set(largest.inputs["Geometry"], g["Geometry"])
-        # a single value (a field would switch per point, evaluating both branches): no rest, moved
-        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), 1.0, b.dot(offset, offset)))
-        return b.name(b.logical_not(b.greater(b.output(largest, "Max"), 0.0)), "as its data")
-
-
-def _surface_frame(b, g, similar, M, NM, kept):
-    """Unit outward normals: Blender's vertex normals m, or for Codim objects the kept analytic
-    tangents' c = t_0 x t_1 turned outward as ``frames.outward_normals`` turns the bake's (MODEL.md
-    eq. 6b: to m's side where m says it clearly, else to the side most of the surface takes; m
-    where the tangents are dependent, a fold of the projection)."""
-    with b.frame("surface: the unit normal f = n (eq. 6b)"):
-        m = _in_space(b, similar, NM, b.node("GeometryNodeInputNormal").outputs[0], unit=True)
-        t0 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)))
-        t1 = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(1)))
-        c, size, fold = equations.fold(b, t0, t1)
-        unit = b.vscale(c, b.div(1.0, b.select(fold, size, 1.0)))
-        agree = b.name(b.dot(unit, m), "c . m")
-        total = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
-        b.set(total.inputs["Geometry"], g["Geometry"])
-        b.set(b.input(total, "Attribute"), b.select(fold, agree, 0.0))
-        most = b.name(b.select(b.greater(0.0, b.output(total, "Sum")), 1.0, -1.0), "most of the surface's side")
-        clear = b.select(b.greater(0.0, agree), 1.0, -1.0)
-        side = b.select(b.greater(frames.CLEAR, b.absolute(agree)), clear, most)
-        analytic = b.select(fold, b.vscale(unit, side), m)
-        return b.name(b.select(kept, m, analytic), "n")
-
-
-def _fibre_frame(b, g, similar, M, kept):
-    """Unit tangents: the ones Codim keeps (``ndstore.TANGENT``: the analytic tangents of its n-D
-    curves, or the bake's polyline tangents of hair drawn as its data, kept in step by
-    ``live_shading``) where ``kept`` (the points are where they were computed), else the bake's
-    polyline tangents of the drawn points (:func:`_strand_tangent`)."""
-    with b.frame("fibre: the unit tangent f = t"):
-        curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)
-        tangent = _in_space(b, similar, M, b.attribute(ndstore.TANGENT.format(0)), unit=True)
-        return b.name(b.select(kept, curve, tangent), "t")
-
-
-def _strand_tangent(b):
-    """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
-    chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
-    the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
-    no evaluated curve."""
-    with b.frame("fibre: chord-length central difference of the drawn points"):
-        P = b.node("GeometryNodeInputPosition").outputs[0]
-        index = b.node("GeometryNodeInputIndex").outputs[0]
-        curve = b.node("GeometryNodeCurveOfPoint")
-        i = b.output(curve, "Index in Curve")
-        total = b.output(
-            b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))]), "Total"
-        )
-        first = b.sub(index, i)
-        cyclic = b.attribute("cyclic", "BOOLEAN")
-        after = b.select(b.greater(b.sub(total, 1.0), i), b.select(cyclic, i, 0.0), b.add(i, 1.0))
-        before = b.select(b.greater(i, 0.0), b.select(cyclic, i, b.sub(total, 1.0)), b.sub(i, 1.0))
-        ends = []
-        for offset in (after, before):
-            at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
-            b.set(at.inputs["Index"], b.add(first, offset))
-            b.set(at.inputs["Value"], P)
-            ends.append(at.outputs[0])
-        f, back = b.vsub(ends[0], P), b.vsub(P, ends[1])
-        ff, bb = b.dot(f, f), b.dot(back, back)
-        central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
-        inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
-        return b.unit(b.name(b.select(inside, b.vadd(f, back), central), "h_b e_f + h_f e_b"))
-
-
-def _indexed_normal(b, g, surface, normal):
-    """The surface's vertex ``normal`` (a field on its points) at each root, by the triangle's
-    vertices and barycentric weights stored at growth (``ndstore.ROOT_VERTEX``, ``ROOT_WEIGHTS``),
-    once per strand, and whether it applies: stored, and the surface's evaluated mesh still has the
-    vertices it was grown on (deformed, not remeshed)."""
-    with b.frame("fur: the root normal by the root's triangle and weights"):
-        geometry = b.output(surface, "Geometry")
-        weights = b.separate(b.attribute(ndstore.ROOT_WEIGHTS))
-        total = (0.0, 0.0, 0.0)
-        for j, w in enumerate(weights):
-            at = b.node("GeometryNodeSampleIndex", data_type="FLOAT_VECTOR", domain="POINT")
-            b.set(at.inputs["Geometry"], geometry)
-            b.set(b.input(at, "Value"), normal)
-            b.set(at.inputs["Index"], b.attribute(ndstore.ROOT_VERTEX.format(j), "INT"))
-            total = b.vadd(total, b.vscale(b.output(at, "Value"), w))
-        per_strand = b.node("GeometryNodeFieldOnDomain", [(0, total)], domain="CURVE", data_type="FLOAT_VECTOR")
-        same = True
-        for name, counted, component in (
-            (ndstore.SURFACE_POINTS, geometry, "MESH"),
-            (ndstore.STRANDS, g["Geometry"], "CURVE"),
-        ):
-            size = b.node("GeometryNodeAttributeDomainSize", [(0, counted)], component=component)
-            first = b.node("GeometryNodeSampleIndex", data_type="INT", domain="CURVE")
-            b.set(first.inputs["Geometry"], g["Geometry"])
-            b.set(b.input(first, "Value"), b.attribute(name, "INT"))  # 0 on hair grown otherwise
-            count = b.output(size, "Point Count" if component == "MESH" else "Spline Count")
-            same = b.logical_and(same, b.equal(count, b.output(first, "Value")))
-        kept = b.node("GeometryNodeSampleIndex", data_type="BOOLEAN", domain="CURVE")
-        b.set(kept.inputs["Geometry"], g["Geometry"])
-        b.set(b.input(kept, "Value"), b.exists(ndstore.ROOT_WEIGHTS))  # one value, not a field
-        return per_strand.outputs[0], b.logical_and(same, b.output(kept, "Value"))
-
-
-def _roots(b, g, similar, M, NM, to_space, length, P, as_data):
-    """Root normals n (unit) and coat depths h (world lengths) of fibres, stored with Codim fur or
-    sampled on the surface at ``surface_uv_coordinate``. A stored depth is a displacement along the
-    stored normal: in world space it scales by the length of that normal through M (the bake's
-    ``transforms.fur_to_world``), by s in a similarity."""
-    with b.frame("fur: root normal n and coat depth h"):
-        local = b.attribute(ndstore.ROOT_NORMAL)  # unit as every writer stores it (tested)
-        depth = b.maximum(b.attribute(ndstore.COAT_DEPTH, "FLOAT"), 0.0)
-        stored_normal = _in_space(b, similar, NM, local, unit=True)
-        stored_depth = b.mul(depth, b.select(similar, b.length(b.transform_direction(M, local)), length))
-
-        surface = b.node("GeometryNodeObjectInfo", [("Object", g["Surface"])], transform_space="ORIGINAL")
-        # the surface's vertex normals, interpolated inside the face (as fur.make_fur's roots are):
-        # evaluated on the point domain, since 4.2 gives face normals on the face corners sampled
-        vertex_normal = b.node(
-            "GeometryNodeFieldOnDomain",
-            [(0, b.node("GeometryNodeInputNormal").outputs[0])],
-            domain="POINT",
-            data_type="FLOAT_VECTOR",
-        ).outputs[0]
-        sample = b.node("GeometryNodeSampleUVSurface", data_type="FLOAT_VECTOR")
-        b.set(sample.inputs["Mesh"], b.output(surface, "Geometry"))
-        b.set(sample.inputs["Value"], vertex_normal)
-        b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
-        b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
-        by_uv = b.node("GeometryNodeFieldOnDomain", [(0, b.output(sample, "Value"))], domain="CURVE")
-        by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
-        indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
-        found = b.select(grown_here, by_uv.outputs[0], indexed)
-        surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
-        to_here = b.select(similar, surface_normal_matrix, b.matmul(to_space, surface_normal_matrix))
-        sampled_normal = b.unit(b.transform_direction(to_here, found))
-        curve = b.node("GeometryNodeCurveOfPoint")
-        points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
-        last = b.sub(b.sub(b.output(points, "Total"), 1.0), b.output(curve, "Index in Curve"))
-        tip = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
-        b.set(tip.inputs["Index"], b.add(b.node("GeometryNodeInputIndex").outputs[0], last))
-        b.set(tip.inputs["Value"], P)
-        sampled_depth = b.mul(b.maximum(b.dot(b.vsub(tip.outputs[0], P), sampled_normal), 0.0), length)
-
-        # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
-        size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
-        attached = b.greater(b.output(size, "Point Count"), 0.0)
-        stored = b.equal(g["Root Normals"], float(subject.ROOT_STORED))
-        moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
-        on_surface = b.logical_or(b.equal(g["Root Normals"], float(subject.ROOT_SURFACE)), moved)
-        normal = b.name(b.select(on_surface, stored_normal, sampled_normal), "n")
-        return normal, b.name(b.select(on_surface, stored_depth, sampled_depth), "h")
-
-
-def _view(b, scene, to_space, P):
-    """Unit directions v toward the eye, in the sum's space: toward the Active Camera's position
-    (perspective), or its +Z axis (orthographic, read through a driver on the camera's type)."""
-    with b.frame("view: v toward the eye"):
-        camera = b.node("GeometryNodeObjectInfo", transform_space="ORIGINAL")
-        b.set(camera.inputs["Object"], b.node("GeometryNodeInputActiveCamera").outputs[0])
-        active = scene.camera
-        kind = {"ORTHO": 1.0, "PANO": 2.0}.get(getattr(active.data, "type", "") if active else "", 0.0)
-        camera_type = b.node("ShaderNodeValue", label="Camera Type").outputs[0]
-        b.set(camera_type, Driven(ACTIVE_SCENE, None, "camera.data.type", kind))
-        ortho = b.equal(camera_type, 1.0)  # 'PERSP' 0, 'ORTHO' 1, 'PANO' 2
-        eye = b.transform_point(to_space, b.output(camera, "Location"))
-        axis = b.transform_direction(to_space, b.transform_direction(b.output(camera, "Transform"), _Z))
-        return b.name(b.select(ortho, b.unit(b.vsub(eye, P)), b.unit(axis)), "v")
-
-
-def _centre(b, geometry, M):
-    """The centre of the world bounding box of what is lit, where lamps' falloff is evaluated."""
-    with b.frame("falloff at the world bounding box's centre"):
-        statistic = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT_VECTOR", domain="POINT")
-        b.set(statistic.inputs["Geometry"], geometry)
-        b.set(b.input(statistic, "Attribute"), b.transform_point(M, b.node("GeometryNodeInputPosition").outputs[0]))
-        return b.name(b.vscale(b.vadd(b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5), "centre")
-
-
-def _lamp(b, lamp):
-    """A scene lamp as ``equations.Lamp``: its Object Info and plain drivers on its light data."""
-    data = lamp.data
-    info = b.node("GeometryNodeObjectInfo", [("Object", lamp)], transform_space="ORIGINAL")
-    info.label = lamp.name
-    colour = tuple(Driven("LIGHT", data, f"color[{i}]", float(data.color[i]), i) for i in range(3))
-    kind = equations.LAMP_TYPES[data.type]
-    spot = {}
-    if data.type == "SPOT":
-        spot = {
-            "spot_size": Driven("LIGHT", data, "spot_size", float(data.spot_size)),
-            "spot_blend": Driven("LIGHT", data, "spot_blend", float(data.spot_blend)),
-        }
-    power = Driven("LIGHT", data, "energy", float(data.energy))
-    return equations.Lamp(kind, colour, power, b.output(info, "Transform"), **spot)
-
-
-def _default_lamp(b, scene):
-    """``scene_data.default_light``: white, from the Active Camera's upper left, or the world's."""
-    if scene.camera is None:
-        return equations.default_lamp(None)
-    camera = b.node("GeometryNodeObjectInfo", transform_space="ORIGINAL")
-    b.set(camera.inputs["Object"], b.node("GeometryNodeInputActiveCamera").outputs[0])
-    return equations.default_lamp(b.output(camera, "Transform"))
-
-
 def _sum(scene, lamps):
     """The scene's "Codim Sum": what is lit, read from Blender, then ``equations.shade``."""
 
@@ -344,19 +96,27 @@ def _sum(scene, lamps):
         fibre = g["Fibre"]
         M = b.output(b.node("GeometryNodeObjectInfo", transform_space="ORIGINAL"), "Transform")
         b.set(M.node.inputs["Object"], b.node("GeometryNodeSelfObject").outputs[0])
-        similar, to_space, NM, length = _space(b, M)
+        similar, to_space, NM, length = shading_reads.space(b, M)
         with b.frame("P: the points"):
-            P = b.name(_in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P")
-        as_data = _as_data(b, g)
+            P = b.name(
+                shading_reads.in_space(b, similar, M, b.node("GeometryNodeInputPosition").outputs[0], point=True), "P"
+            )
+        as_data = shading_reads.as_data(b, g)
         kept = b.name(b.logical_and(g["Analytic Frame"], as_data), "kept frames")
-        f = b.select(fibre, _surface_frame(b, g, similar, M, NM, kept), _fibre_frame(b, g, similar, M, kept))
-        n, h = _roots(b, g, similar, M, NM, to_space, length, P, as_data)
-        v = _view(b, scene, to_space, P)
+        f = b.select(
+            fibre,
+            shading_reads.surface_frame(b, g, similar, M, NM, kept),
+            shading_reads.fibre_frame(b, g, similar, M, kept),
+        )
+        n, h = shading_reads.roots(b, g, similar, M, NM, to_space, length, P, as_data)
+        v = shading_reads.view(b, scene, to_space, P)
         # each lamp's Object Info and drivers are made in the Lamps group that lights with it
-        found = [lambda b, lamp=lamp: _lamp(b, lamp) for lamp in lamps] or [lambda b: _default_lamp(b, scene)]
+        found = [lambda b, lamp=lamp: shading_reads.lamp(b, lamp) for lamp in lamps] or [
+            lambda b: shading_reads.default_lamp(b, scene)
+        ]
         centre = (0.0, 0.0, 0.0)
         if any(lamp.data.type != "SUN" for lamp in lamps):
-            centre = _centre(b, g["Geometry"], M)
+            centre = shading_reads.centre(b, g["Geometry"], M)
         roots = b.logical_and(fibre, b.greater(g["Root Normals"], 0.5))
         material = {**material_of(g), "Root Normals": roots}
         colour = equations.shade(

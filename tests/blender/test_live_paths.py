@@ -1,5 +1,5 @@
 """The live group decides from the geometry it receives which frames and root normals a point is
-lit with (``shading_nodes._as_data``: every point at its ``ndstore.REST`` position): the kept
+lit with (``shading_reads.as_data``: every point at its ``ndstore.REST`` position): the kept
 tangents and stored root normals while the points are the data's, whatever the stack holds, else
 those of what is drawn. The tests read the group's own choice back (``ndstore.DRAWN_FRAMES`` on the
 evaluated geometry), and hold live to the bake of the same evaluated frame within 1/255."""

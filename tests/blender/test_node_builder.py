@@ -185,3 +185,22 @@ def test_the_node_backend_implements_the_builder_interface(mods, engine):
     (the numpy backend is held to the same in tests/core/test_builder.py)."""
     builder = importlib.import_module(f"{engine.__name__}.builder")
     assert builder.mismatches(mods.node_builder.NodeBuilder) == []
+
+
+def test_the_side_a_normal_is_turned_to_is_the_bakes(mods, engine):
+    """``equations.to_side`` (how the View group turns a surface lit in n-space outward, eq. 6a), as
+    nodes and as numpy, is the bake's ``gather.outward``: each normal turned to the side of
+    Blender's vertex normal, on normals drawn every way."""
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8)
+    obj = bpy.context.active_object
+    reference = np.empty(len(obj.data.vertices) * 3)
+    obj.data.vertex_normals.foreach_get("vector", reference)
+    reference = reference.reshape(-1, 3)
+    normal = np.random.default_rng(5).normal(size=reference.shape).astype(np.float32).astype(np.float64)
+    bake = mods.gather.outward(obj, normal[:, None, :], "AMBIENT", bpy.context.evaluated_depsgraph_get())
+    side = engine.equations.to_side
+    np.testing.assert_array_equal(side(engine.numpy_builder.NumpyBuilder(), normal, reference), bake)
+    got = _evaluate(mods, {"n": normal, "m": reference}, lambda b, **i: side(b, i["n"], i["m"]))
+    assert np.abs(got - bake).max() <= 1e-6
+    agree = np.einsum("ij,ij->i", normal, reference)
+    assert (agree < 0).any() and (agree > 0).any()

@@ -160,7 +160,7 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     def broken(*args, **kwargs):
         raise RuntimeError("a socket was renamed")
 
-    monkeypatch.setattr(mods.shading_nodes, "_lamp", broken)
+    monkeypatch.setattr(mods.shading_reads, "lamp", broken)
     _lamp("POINT", location=(0.0, -3.0, 1.0))
     bpy.context.view_layer.update()
     assert sorted(t.name for t in bpy.data.node_groups) == names  # nothing half-built left

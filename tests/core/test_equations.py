@@ -421,3 +421,47 @@ def test_fold_is_the_engines(seed, scale):
     np.testing.assert_array_equal(np.asarray(fold).reshape(-1), expected)
     np.testing.assert_allclose(c, np.cross(t[:, 0], t[:, 1]))
     assert expected.any() and not expected.all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), flip=st.floats(0.0, 1.0), scale=st.sampled_from([1e-3, 1.0, 1e3]))
+def test_outward_is_the_engines(seed, flip, scale):
+    """The description's outward side of a surface (eq. 6b, what live shading turns its normals by)
+    is ``frames.outward_normals``' (the bake's): every branch drawn (m clear on either side, m
+    unclear so the majority decides, folds, zero m), the majority either way."""
+    from codim_addon import frames
+
+    rng = np.random.default_rng(seed)
+    t = rng.normal(size=(96, 2, 3)) * scale
+    t[::6, 1] = t[::6, 0] * rng.normal()  # folds
+    c = np.cross(t[:, 0], t[:, 1])
+    c /= np.maximum(np.linalg.norm(c, axis=1, keepdims=True), 1e-300)
+    side = np.where(rng.random(96) < flip, -1.0, 1.0)[:, None]
+    m = side * c + rng.normal(size=(96, 3)) * rng.choice([0.1, 3.0], size=(96, 1))  # clear or not
+    m /= np.linalg.norm(m, axis=1, keepdims=True)
+    m[5::17] = 0.0  # no winding normal
+    got = equations.outward(B, t[:, 0], t[:, 1], m, lambda values: np.sum(values))
+    expected, fold = frames.outward_normals(t, m)
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    agree = np.abs(np.einsum("ij,ij->i", c, m))[~fold]
+    assert fold.any() and (agree >= frames.CLEAR).any() and (agree < frames.CLEAR).any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_coat_depth_is_the_engines(seed):
+    """The description's coat depth (eq. 8, what live shading samples for hair on a surface) is
+    ``fur.indexed_roots``' (the bake's): the tip's height above each point along its root normal,
+    never negative (strands that bend below their root included)."""
+    from codim_addon import fur
+
+    rng = np.random.default_rng(seed)
+    counts = rng.integers(1, 6, size=12)
+    points = rng.normal(size=(int(counts.sum()), 3))
+    corners = rng.normal(size=(12, 3, 3))
+    weights = rng.dirichlet(np.ones(3), size=12)
+    normal, depth, _ = fur.indexed_roots(points, counts, corners, weights)
+    tips = np.repeat(points[np.cumsum(counts) - 1], counts, axis=0)
+    got = equations.coat_depth(B, tips, points, normal)
+    np.testing.assert_allclose(np.asarray(got).reshape(-1), depth, atol=1e-12)
+    assert (depth == 0).any() and (depth > 0).any()
