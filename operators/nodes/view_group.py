@@ -218,8 +218,8 @@ def _folded(b, tangents):
 
 def _one_sided(b, frame, light, self_shadowing):
     """w = [n . l > 0] with Self-Shadowing on (eq. 6a), n the unit normal of the tangent rows
-    turned to the side of Blender's vertex normal (which follows the face winding: outward on a
-    closed surface, as ``gather.outward`` turns the bake's); else 1."""
+    turned to the side of Blender's vertex normal (``equations.to_side``: the face winding's side,
+    outward on a closed surface, as ``gather.outward`` turns the bake's); else 1."""
     with b.frame("eq. 6a: a closed surface lit on its outward side"):
         normal = b.unit(b.cross(b.combine(*frame[0]), b.combine(*frame[1])))
         vertex = b.node("GeometryNodeInputNormal").outputs[0]
