@@ -107,11 +107,10 @@ def test_the_dump_is_the_golden_file(mods):
     obj = helpers.sphere(24, 12)
     obj.codim.live = True
     main, _ = _trees(mods, bpy.context.scene)
-    text = mods.node_builder.dump(main) + "\n"
+    text = mods.text.dump(main) + "\n"
     assert (
         text
-        == mods.node_builder.dump(mods.shading_nodes.build(bpy.context.scene, mods.scene_data.lamps(bpy.context.scene)))
-        + "\n"
+        == mods.text.dump(mods.shading_nodes.build(bpy.context.scene, mods.scene_data.lamps(bpy.context.scene))) + "\n"
     )
     if os.environ.get("CODIM_GOLDEN") == "write":
         GOLDEN.parent.mkdir(exist_ok=True)
@@ -160,7 +159,7 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     def broken(*args, **kwargs):
         raise RuntimeError("a socket was renamed")
 
-    monkeypatch.setattr(mods.shading_nodes, "_lamp", broken)
+    monkeypatch.setattr(mods.shading_reads, "lamp", broken)
     helpers.lamp("POINT", location=(0.0, -3.0, 1.0))
     bpy.context.view_layer.update()
     assert sorted(t.name for t in bpy.data.node_groups) == names  # nothing half-built left
