@@ -173,18 +173,18 @@ def test_a_closed_curve_a_modifier_moves_is_lit_closed_at_its_seam(mods, dimensi
     the seam the bake's run across it (``frames.polyline_tangents`` on the closed strand, skipping
     the zero closing chord), and so must live's (the soak: a turned 4D curve with a Geometry Nodes
     modifier after its View, 25/255 from its bake at the two seam points)."""
-    _lamp()
-    _camera()
+    helpers.lamp()
+    helpers.camera()
     bpy.ops.codim.add_torus_curve(dimension=dimension, samples=48)
     curve = bpy.context.active_object
     assert mods.objects.curve_cyclic(curve.data).all()
     if dimension == 4:
         curve.codim.rotation[2] = 0.8
     curve.codim.live = True
-    _nodes_modifier(curve, _offset)
+    helpers.nodes_modifier(curve, helpers.offset)
     mods.live_shading.move_last(curve)
     assert mods.subject.may_deform(curve)
-    assert_close(live_colours(curve), baked(mods, curve))
+    helpers.assert_close(helpers.live_colours(curve), helpers.baked(mods, curve))
 
 
 def test_fur_with_conditioning_and_attenuation(mods):
