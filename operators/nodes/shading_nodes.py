@@ -104,7 +104,7 @@ def _sum(scene, lamps):
         as_data = shading_reads.as_data(b, g)
         kept = b.name(b.logical_and(g["Analytic Frame"], as_data), "kept frames")
         surface_frame = shading_reads.surface_frame(b, g, similar, M, NM, kept)
-        f = b.select(fibre, surface_frame, shading_reads.fibre_frame(b, g, similar, M, kept))
+        f = b.select(fibre, shading_reads.fibre_frame(b, g, similar, M, kept), surface_frame)
         n, h = shading_reads.roots(b, g, similar, M, NM, to_space, length, P, as_data)
         v = shading_reads.view(b, scene, to_space, P)
         # each lamp's Object Info and drivers are made in the Lamps group that lights with it
