@@ -1,4 +1,4 @@
-"""Baking (operators/bake.py, operators/scene_data.py) on the installed extension: the colour
+"""Baking (operators/bake/bake.py, operators/data/scene_data.py) on the installed extension: the colour
 attribute contract, n-space versus 3-space lighting, compensation, additive lights, the lamp
 mapping, fur, and the errors that must leave objects untouched."""
 

@@ -1,4 +1,4 @@
-"""The bake reads what Blender draws (operators/bake.py): shape keys and deform modifiers are baked
+"""The bake reads what Blender draws (operators/bake/bake.py): shape keys and deform modifiers are baked
 as their applied copies, modifiers that change the number of points are refused leaving everything
 untouched, Codim's own live-shading modifier changes nothing, and the re-bake cache gives the
 colours of an uncached bake and is invalidated by every change of the geometry it came from."""

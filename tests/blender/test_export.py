@@ -1,4 +1,4 @@
-"""Export (operators/export.py): the baked colours leave Blender through its own glTF and USD
+"""Export (operators/pipeline/export.py): the baked colours leave Blender through its own glTF and USD
 exporters and are read back by independent tools, Khronos' glTF Validator (node,
 tests/tools/validate_gltf.mjs) and Pixar's usd-core (a venv of its own, tests/tools/read_usd.py), both
 installed by ./codim (``CODIM_NODE``, ``CODIM_USD_PYTHON``).

@@ -1,4 +1,4 @@
-"""Fur on any mesh (operators/fur.py): strand and point counts, attachment to the surface like
+"""Fur on any mesh (operators/ui/fur.py): strand and point counts, attachment to the surface like
 Blender's own hair, seeded reproducibility, roots on the surface, the root normal and coat depth
 the bake needs, direction fields, vertex groups, legacy particle hair, n-D surfaces, bad input,
 and (when the bake exists) conditioning and attenuation of the baked colour."""
@@ -360,7 +360,7 @@ def test_root_normals_of_4d_fur_follow_the_projected_surface(mods, engine, fur, 
 
 
 # ------------------------------------------------------------------------------------------------
-# baking (skipped until operators/bake.py has bake_object)
+# baking (skipped until operators/bake/bake.py has bake_object)
 
 
 def _baked(bake, nd, obj, scene):

@@ -1,4 +1,4 @@
-"""The display material (operators/materials.py) on the installed extension: its node tree, one
+"""The display material (operators/data/materials.py) on the installed extension: its node tree, one
 shared material per file, the slot rule that keeps the user's materials, the view transform, and
 tiny Cycles renders showing the baked colour on a mesh and on hair curves."""
 
