@@ -15,7 +15,7 @@ normals as ``subject`` says: Codim fur drawn as its data its stored ones (``ndst
 n-D fur's as its View modifier draws them, pushed forward through the current view) and coat
 depths; hair attached to a surface (Blender's own, and Codim fur whose points deform) the
 surface's vertex normals as drawn, sampled at each strand's ``surface_uv_coordinate``
-(``codim_addon.fur.sampled_roots``), with depths measured from the strand's tip, as the live group
+(``codim_addon.fur_roots.sampled_roots``), with depths measured from the strand's tip, as the live group
 samples them. An object whose evaluated points equal its data's (no modifiers, no shape keys, or
 ones that move nothing; Codim's own live-shading modifier never does) takes exactly the
 undeformed path. Modifiers that change the number of points (Subdivision Surface, generators,
