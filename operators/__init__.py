@@ -9,12 +9,25 @@ arrays, call ``codim_addon`` and write the result back.
 """
 
 from .bake import auto_rebake, bake, plain_render
-from .live import live_shading
+from .live import live_handlers, live_stack
 from .pipeline import cli, export
 from .ui import add, fur, panel, properties
-from .view import ndview
+from .view import view_handlers
 
-_modules = (properties, ndview, add, bake, export, fur, auto_rebake, live_shading, panel, plain_render, cli)
+_modules = (
+    properties,
+    view_handlers,
+    add,
+    bake,
+    export,
+    fur,
+    auto_rebake,
+    live_stack,
+    live_handlers,
+    panel,
+    plain_render,
+    cli,
+)
 """The modules that register something, in order."""
 
 

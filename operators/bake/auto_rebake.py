@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Auto Re-Bake and animation: keeps baked Codim colours in step with the scene (named for the
-panel's Auto Re-Bake; not live shading, ``Object.codim.live``, which is ``live_shading``).
+panel's Auto Re-Bake; not live shading, ``Object.codim.live``, which is the ``live`` package).
 
 With ``Scene.codim.auto_bake`` on, a ``depsgraph_update_post`` handler collects the objects a change
 affects (a lamp or camera moved or edited: every Codim object of the scene; a Codim object moved or

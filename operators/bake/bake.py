@@ -13,7 +13,7 @@ outward normal (clamp(n . l), the paper's Illustration 2 B); off, it is lit two-
 'PROJECTED' space lights the object as drawn, in world space (object transform applied; Codim
 objects use their pushed-forward analytic tangents), with the scene's lamps and camera
 (``scene_data``). 'AMBIENT' space lights the object's own coordinates: the n-D points and frames
-rotated by the object's n-D view (``ndview.view_rotation``; the light and eye stay fixed, as the
+rotated by the object's n-D view (``nd_objects.view_rotation``; the light and eye stay fixed, as the
 projection's eye does), ordinary objects in object space; the light is ``Scene.codim.light_direction``
 (first n components, normalised) with ``light_intensity``, the eye ``projection.eye_position(n,
 eye_distance)`` (a direction along the last axis for an orthographic view). Compensation 'AUTO'
@@ -39,7 +39,7 @@ from bpy.app.handlers import persistent
 from ...codim_addon import model, shading
 from ..data import handlers, materials, ndstore, quality, scene_data, subject
 from ..data import objects as blender_objects
-from ..view import ndview
+from ..view import joins
 from . import cache as bake_cache
 from . import checks, gather
 from . import write as bake_write
@@ -201,8 +201,8 @@ def bake_object(obj, scene, *, depsgraph=None, progress=None):
 
 def _prepare(obj):
     """What a bake repairs before it reads ``obj``: points joined into an n-D object get n-D
-    coordinates (``ndview.embed_joined``). Returns the messages for the user."""
-    return [obj.codim.note] if ndview.embed_joined(obj) else []
+    coordinates (``joins.embed_joined``). Returns the messages for the user."""
+    return [obj.codim.note] if joins.embed_joined(obj) else []
 
 
 def _one_per_data(results, scene, depsgraph=None):
@@ -233,7 +233,7 @@ def _one_per_data(results, scene, depsgraph=None):
 
 @contextlib.contextmanager
 def _notes_kept_on_error(objects):
-    """Reading frames may leave a note on an object (``ndview.nd_frames``): when the bake is refused
+    """Reading frames may leave a note on an object (``lighting_frames.nd_frames``): when the bake is refused
     (BakeError), every object's note is put back, so a refusal changes nothing."""
     notes = [(obj, obj.codim.note) for obj in objects]
     try:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...codim_addon import transforms
 from ..data import codim_modifiers, shown
-from ..view import ndview
+from ..view import nd_objects
 
 SAME_COLOUR = shown.SAME_COLOUR
 """Linked duplicates may share one bake when their colours differ by less than half an 8-bit level."""
@@ -52,7 +52,7 @@ def refusal(obj):
             f"'{obj.name}' is linked from the library '{_library_name(obj)}', so its colours cannot be saved "
             "in this file: make a Library Override (Object > Library Override > Make) and bake that"
         )
-    reason = ndview.dimension_refusal(obj)
+    reason = nd_objects.dimension_refusal(obj)
     if reason is not None:
         return reason
     if obj.type == "MESH" and not len(obj.data.polygons) and not len(obj.data.edges):

@@ -34,7 +34,7 @@ from ...codim_addon import fur as engine_fur
 from ..data import codim_modifiers, ndstore, scene_data, subject
 from ..data import objects as blender_objects
 from ..nodes import view_nodes
-from ..view import ndview
+from ..view import lighting_frames, nd_objects, view_projection
 from . import cache as bake_cache
 from . import checks
 
@@ -89,7 +89,7 @@ def _drawn_normals(obj, depsgraph=None, linear=None):
 
 
 def _object_normals(obj, depsgraph):
-    if ndview.needs_view(obj) and codim_modifiers.view_modifier(obj) is not None:
+    if nd_objects.needs_view(obj) and codim_modifiers.view_modifier(obj) is not None:
         try:
             scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
             mesh = obj.evaluated_get(scene_data.depsgraph(scene, depsgraph)).data
@@ -119,12 +119,12 @@ def _cyclic(obj, curves):
 def _read_fur(obj):
     """Raw root normals (N, 3) and coat depths (N,) or None, as stored; n-D fur drawn by the View
     modifier (whose group pushes its root planes forward, ``view_nodes.draws_fibre_tangents``) has
-    its normals as the current view shows them (``ndview.fur_root_normals``), not the stored ones
+    its normals as the current view shows them (``view_projection.fur_root_normals``), not the stored ones
     of the view it was grown or last re-projected in."""
     data = obj.data
     depth = ndstore.read_attribute(data, ndstore.COAT_DEPTH)
-    if ndview.needs_view(obj) and view_nodes.draws_fibre_tangents(obj):
-        normals = ndview.fur_root_normals(obj, ndview.drawn_positions(obj))
+    if nd_objects.needs_view(obj) and view_nodes.draws_fibre_tangents(obj):
+        normals = view_projection.fur_root_normals(obj, view_projection.drawn_positions(obj))
         if normals is not None:
             return normals, depth
     return ndstore.read_attribute(data, ndstore.ROOT_NORMAL, 3), depth
@@ -193,7 +193,7 @@ def drawn(obj, scene, depsgraph):
     if count != ndstore.point_count(obj.data):
         raise _changes_count(obj, count)
     drawn = ndstore.read_positions(data)
-    local = ndview.drawn_positions(obj)
+    local = view_projection.drawn_positions(obj)
     if bake_cache.same(drawn, local) or _as_viewed(obj, drawn, local):
         return None, local
     return data, drawn
@@ -205,7 +205,7 @@ def _as_viewed(obj, drawn, local):
     if codim_modifiers.view_modifier(obj) is None or not np.isfinite(drawn).all():
         return False
     scale = max(float(np.abs(local).max(initial=0.0)), 1e-30)
-    return float(np.abs(drawn - local).max(initial=0.0)) <= ndview.VIEW_PRECISION * scale
+    return float(np.abs(drawn - local).max(initial=0.0)) <= view_projection.VIEW_PRECISION * scale
 
 
 def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
@@ -218,7 +218,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     data = obj.data
     source = data if drawn is None else drawn
     if local is None:
-        local = ndview.drawn_positions(obj)
+        local = view_projection.drawn_positions(obj)
     projected = space == "PROJECTED"
     mesh = obj.type == "MESH"
     inputs = [local]
@@ -359,15 +359,15 @@ def geometry(obj, lit, depsgraph, drawn=None, local=None):
     if lit.frames != subject.ANALYTIC:
         return _from_positions(obj, lit, depsgraph, drawn, local)
     if lit.space == "AMBIENT":
-        points, frame, _, _ = ndview.nd_frames(obj)
+        points, frame, _, _ = lighting_frames.nd_frames(obj)
         _finite(obj, points)
-        R = ndview.view_rotation(obj)
+        R = nd_objects.view_rotation(obj)
         points = transforms.apply(points, R)
         frame = transforms.apply(frame, R)
         basis, is_normal = frames.smaller_space(frame)
         return Geometry(points, basis, is_normal, frame.shape[1], lit.n)
     linear, offset = _matrix(obj, depsgraph)
-    positions, tangents = ndview.projected_frames(obj)
+    positions, tangents = view_projection.projected_frames(obj)
     _finite(obj, positions)
     positions = positions.astype(np.float32)
     points = transforms.apply(positions, linear, offset)
@@ -387,7 +387,7 @@ def _from_edges(obj, space, depsgraph, drawn=None, local=None):
     normals; in world space for 'PROJECTED', in object space for 'AMBIENT'."""
     source = obj.data if drawn is None else drawn
     if local is None:
-        local = ndview.drawn_positions(obj)
+        local = view_projection.drawn_positions(obj)
     _finite(obj, local)
     points = local
     if space == "PROJECTED":
@@ -421,9 +421,9 @@ def nd_light(obj, scene, n):
 def nd_view(obj, n):
     """The n-D eye (or view direction) of ``obj`` lit in n-space. Raises ValueError, as the
     projection does, when points lie at or behind an eye: what is drawn of them is no view."""
-    _, mode, distance = ndview.view_settings(obj)
-    if mode != "ORTHOGRAPHIC" and n > 3 and ndview.needs_view(obj):
-        ndview.project_object(obj, with_tangents=False)
+    _, mode, distance = nd_objects.view_settings(obj)
+    if mode != "ORTHOGRAPHIC" and n > 3 and nd_objects.needs_view(obj):
+        view_projection.project_object(obj, with_tangents=False)
     if mode == "ORTHOGRAPHIC":
         axis = np.zeros(n)
         axis[-1] = 1.0

@@ -21,7 +21,7 @@ import numpy as np
 SHADING = "codim_shading"
 """The baked colour: FLOAT_COLOR on the POINT domain."""
 LIVE_MODIFIER = "Codim Shading"
-"""The Geometry Nodes modifier of live shading (``live_shading``), which stores SHADING on the
+"""The Geometry Nodes modifier of live shading (``live_switch``), which stores SHADING on the
 evaluated geometry and never moves a point."""
 VIEW_MODIFIER = "Codim View"
 """The Geometry Nodes modifier of the n-D view (``view_nodes``), first in an n-D object's stack:
@@ -47,10 +47,10 @@ TANGENT = "codim_tangent_{}"
 """Live objects drawn as their data: unit tangent j at the point, object space (FLOAT_VECTOR,
 POINT), which the Geometry Nodes shading reads: Codim objects' pushed-forward analytic tangents
 (stored by the Codim View modifier on what it draws, for n > 3), and hair's polyline tangent
-(j = 0), rewritten when its points change (``live_shading.keep_strand_tangents``)."""
+(j = 0), rewritten when its points change (``live_inputs.keep_strand_tangents``)."""
 REST = "codim_rest"
 """Live objects: the position each point had when its kept tangents (``TANGENT``) were computed,
-object space (FLOAT_VECTOR, POINT): written with them (``live_shading``; the Codim View modifier
+object space (FLOAT_VECTOR, POINT): written with them (``live_inputs``; the Codim View modifier
 stores it on what it draws), compared by the live group with the points it receives (kept frames
 and stored root normals only where they are equal: the tree, not Python, decides)."""
 ROOT_VERTEX = "codim_root_v{}"
@@ -86,12 +86,12 @@ it at bake time."""
 RESOLUTION = "codim_resolution"
 """Object ID property: (nu, nv) of a surface, (points, turns) of a wound curve, (points per fibre,)."""
 VIEW_KEY = "codim_view"
-"""ID property on the object data: the view settings the positions were last projected with (``ndview``)."""
+"""ID property on the object data: the view settings the positions were last projected with (``view_projection``)."""
 VIEW_ERROR = "codim_view_error"
-"""ID property on the object data: why the last re-projection failed, while it stands (``ndview``)."""
+"""ID property on the object data: why the last re-projection failed, while it stands (``view_attach.reproject``)."""
 JOINED = "codim_joined"
-"""ID property on the object data: [points, faces, points placed] when ``ndview.embed_joined`` last looked for
-points that came without n-D coordinates (its note, not ``ndview.EDITED_NOTE``, then tells the user)."""
+"""ID property on the object data: [points, faces, points placed] when ``joins.embed_joined`` last looked for
+points that came without n-D coordinates (its note, not ``lighting_frames.EDITED_NOTE``, then tells the user)."""
 CYCLIC = "codim_cyclic"
 """ID property on hair curves data: per-strand closed flags (the first point is repeated at the end)."""
 MATERIAL_TAG = "codim_display"

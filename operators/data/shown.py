@@ -7,7 +7,7 @@ it into ``obj.data`` as a bake does (the same attribute, made active, the displa
 Curves object's viewport colour), so an exporter that ignores modifiers, an older tool or Blender
 without the modifier shows exactly what Live showed. That is exact where the drawn
 geometry has as many points as the data; where modifiers change the count (Subdivision Surface,
-generators), ``live_shading`` keeps the colours those modifiers then show as Live showed
+generators), ``live_switch`` keeps the colours those modifiers then show as Live showed
 (:func:`drawn_colours` reads them) and says how far they are.
 Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 """

@@ -65,7 +65,7 @@ def is_wire(obj):
 def deforming_modifiers(obj):
     """The modifiers of ``obj`` that may change what it draws: enabled in the viewport or in
     renders, except Codim's own live-shading modifier and its View modifier (which draws the n-D
-    data as Codim projects it: ``ndview.drawn_positions``)."""
+    data as Codim projects it: ``view_projection.drawn_positions``)."""
     return [
         m
         for m in obj.modifiers

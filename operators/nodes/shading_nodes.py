@@ -165,7 +165,7 @@ def _surface_frame(b, g, similar, M, NM, kept):
 def _fibre_frame(b, g, similar, M, kept):
     """Unit tangents: the ones Codim keeps (``ndstore.TANGENT``: the analytic tangents of its n-D
     curves, or the bake's polyline tangents of hair drawn as its data, kept in step by
-    ``live_shading``) where ``kept`` (the points are where they were computed), else the bake's
+    ``live_inputs``) where ``kept`` (the points are where they were computed), else the bake's
     polyline tangents of the drawn points (:func:`_strand_tangent`)."""
     with b.frame("fibre: the unit tangent f = t"):
         curve = _in_space(b, similar, M, _strand_tangent(b), unit=True)

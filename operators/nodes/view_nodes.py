@@ -171,7 +171,7 @@ def _draw(b, geometry, n, point, behind):
 
 def _for_3_space(b, geometry, n, k, tangents, normal=None):
     """What live shading in 3-space reads (not evaluated while the object is lit in n-space): the
-    tangents (a fibre's unit, as ``ndview._write_tangents`` keeps it), root normals, folds."""
+    tangents (a fibre's unit, as ``view_projection._write_tangents`` keeps it), root normals, folds."""
     if n <= 3:
         return geometry
     with b.frame("for the light in 3-space: the tangents, root normals, folds"):

@@ -19,8 +19,8 @@ from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ...codim_addon import geometry, presets
 from ..data import ndstore, objects
-from ..live import live_shading
-from ..view import ndview
+from ..live import live_switch
+from ..view import view_attach, view_projection
 from .properties import MAX_DIMENSION, CODIM_PG_object
 
 
@@ -35,7 +35,9 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
     nothing, when the default view cannot show it (points behind the n-D eye). Returns the
     object; its positions are relative to its origin."""
     angles = np.zeros(sampled.n * (sampled.n - 1) // 2)
-    positions, _ = ndview.project_points(sampled.points, None, angles, _default("projection"), _default("eye_distance"))
+    positions, _ = view_projection.project_points(
+        sampled.points, None, angles, _default("projection"), _default("eye_distance")
+    )
     if sampled.k == 2:
         obj = objects.new_mesh_object(name, sampled, positions, collection)
     elif sampled.k == 1:
@@ -51,7 +53,7 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
         )
     else:
         raise ValueError(f"Codim can add curves (k = 1) and surfaces (k = 2), not k = {sampled.k}")
-    ndview.mark_projected(obj)
+    view_attach.mark_projected(obj)
     return obj
 
 
@@ -82,7 +84,7 @@ class _AddOperator:
         for obj in created[1:]:
             obj.select_set(True)
         for obj in created:
-            live_shading.start(obj, context.scene)
+            live_switch.start(obj, context.scene)
         return {"FINISHED"}
 
 

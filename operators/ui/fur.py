@@ -22,8 +22,8 @@ from mathutils import Matrix
 from ...codim_addon import frames, presets
 from ...codim_addon import fur as engine
 from ..data import ndstore, subject
-from ..live import live_shading
-from ..view import ndview
+from ..live import live_switch
+from ..view import nd_objects, view_attach, view_projection
 from . import add
 
 DIRECTIONS = (
@@ -121,10 +121,10 @@ def _nd_surface(obj):
 
 
 def project_like(surface, points):
-    """Project n-D points to 3-space with ``surface``'s view (``ndview``), the way the surface
+    """Project n-D points to 3-space with ``surface``'s view (``view_projection``), the way the surface
     itself is projected; ValueError when any lies at or behind the n-D eye."""
-    angles, mode, distance = ndview.view_settings(surface)
-    return ndview.project_points(points, None, angles, mode, distance)[0]
+    angles, mode, distance = nd_objects.view_settings(surface)
+    return view_projection.project_points(points, None, angles, mode, distance)[0]
 
 
 def _nd_strands(surface, tris, index, bary, lengths, segments, direction_random, seed):
@@ -313,7 +313,7 @@ def make_fur(
     surface's current view. ROOT_NORMAL is then the normal of the *projected* surface at the root
     (oriented toward the projected strand), what conditioning in 'PROJECTED' space needs: each
     strand keeps its surface's n-D tangent plane at the root (``ndstore.write_root_frame``), and
-    every re-projection pushes it forward again (``ndview.fur_root_normals``), so the normal
+    every re-projection pushes it forward again (``view_projection.fur_root_normals``), so the normal
     follows the view. COAT_DEPTH is measured in n-space along the n-D strand normal, so it does not
     depend on the view. AMBIENT choice: lit in n-space, the fibres' tangents come from their stored
     n-D points and they are neither conditioned nor attenuated (an n-D surface of codimension > 1
@@ -432,9 +432,9 @@ def make_fur(
         follow_surface(obj, surface_obj)
     if n > 3:
         ndstore.write_root_frame(curves, root_frame)
-        normals = ndview.fur_root_normals(obj, ndstore.read_positions(curves))
+        normals = view_projection.fur_root_normals(obj, ndstore.read_positions(curves))
         ndstore.write_attribute(curves, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
-        ndview.mark_projected(obj)
+        view_attach.mark_projected(obj)
     curves.update_tag()
     return obj
 
@@ -657,7 +657,7 @@ class CODIM_OT_add_fur(bpy.types.Operator):
             other.select_set(False)
         obj.select_set(True)
         context.view_layer.objects.active = obj
-        live_shading.start(obj, context.scene)
+        live_switch.start(obj, context.scene)
         return {"FINISHED"}
 
 

@@ -13,9 +13,9 @@ import bpy
 
 from ...codim_addon import projection
 from ..data import codim_modifiers, modifier_inputs, ndstore, objects
-from ..live import live_shading
+from ..live import live_problems, live_stack
 from ..nodes import settings, view_nodes
-from ..view import ndview
+from ..view import nd_objects
 from . import add, fur
 
 CATEGORY = "Codim"
@@ -129,7 +129,7 @@ class CODIM_PT_view(_Panel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = True
-        owner = ndview.view_owner(obj)
+        owner = nd_objects.view_owner(obj)
         mod = codim_modifiers.view_modifier(owner)
         if mod is None or mod.node_group is None:  # not set up yet: the settings, which set it up
             column = layout.column(align=True, heading="Rotation")
@@ -191,21 +191,21 @@ class CODIM_PT_light(_Panel, bpy.types.Panel):
 def draw_live(layout, obj, scene=None):
     """The active object's Live toggle, or why it cannot be live; a warning with a fix when a
     modifier was added after the live one, and what Live does not do as the bake would
-    (``live_shading.problems``)."""
+    (``live_problems.problems``)."""
     if obj is None or obj.type not in {"MESH", "CURVES"}:
         return
     box = layout.box()
-    reason = live_shading.why_not_live(obj)
+    reason = live_problems.why_not_live(obj)
     if reason is not None and not obj.codim.live:
         box.label(text=f"Live: {reason}", icon="INFO")
         return
     box.prop(obj.codim, "live", icon="SHADING_RENDERED")
     if fur.following_text(obj):
         box.label(text=fur.following_text(obj), icon="MOD_SIMPLEDEFORM")
-    if codim_modifiers.is_live(obj) and not live_shading.is_last(obj):
+    if codim_modifiers.is_live(obj) and not live_stack.is_last(obj):
         box.label(text="A modifier comes after Codim Shading: it is not shaded", icon="ERROR")
         box.operator("codim.live_move_last", icon="TRIA_DOWN_BAR")
-    for problem in live_shading.problems(obj, scene or bpy.context.scene):
+    for problem in live_problems.problems(obj, scene or bpy.context.scene):
         box.label(text=problem, icon="ERROR")
 
 

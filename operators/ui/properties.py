@@ -83,9 +83,9 @@ _get_eye, _set_eye = _view_input("eye_distance", view_nodes.EYE, 4.0, float)
 
 
 def _view_changed(self, context):
-    from ..view import ndview
+    from ..view import view_attach
 
-    ndview.on_view_changed(self.id_data, context)
+    view_attach.on_view_changed(self.id_data, context)
 
 
 def _get_light(self):
@@ -120,19 +120,19 @@ def _setting_changed(self, context):
     """Sync the live modifiers and ask the live re-bake; never raises into Blender (which would
     print it and go on with a half-done sync): a failure is the object's note."""
     from ..bake import auto_rebake
-    from ..live import live_shading
+    from ..live import live_switch
 
     try:
-        live_shading.sync(self.id_data)
+        live_switch.sync(self.id_data)
         auto_rebake.on_setting_changed(self.id_data, context)
     except Exception as error:  # an update callback must not raise into Blender
         self.note = f"Codim could not apply the change: {error}"
 
 
 def _live_changed(self, context):
-    from ..live import live_shading
+    from ..live import live_switch
 
-    live_shading.on_live_changed(self.id_data, context)
+    live_switch.on_live_changed(self.id_data, context)
 
 
 def _scene_setting_changed(self, context):

@@ -16,7 +16,7 @@ def mods(codim):
     def get(name):
         return blender_wheel.module(codim, name)
 
-    return {name: get(name) for name in ("ndstore", "ndview", "objects", "add")}
+    return {name: get(name) for name in ("ndstore", "view_projection", "objects", "add")}
 
 
 def mesh_arrays(mesh):
@@ -64,7 +64,7 @@ def test_add_torus_builds_a_closed_quad_mesh_with_nd_data(mods, dimension):
     if dimension == 4:  # on the Clifford torus, and drawn as its projection
         assert np.allclose(points[:, 0] ** 2 + points[:, 1] ** 2, 1.0, atol=1e-5)
         assert np.allclose(points[:, 2] ** 2 + points[:, 3] ** 2, 1.0, atol=1e-5)
-        expected, _ = mods["ndview"].project_object(obj)
+        expected, _ = mods["view_projection"].project_object(obj)
         assert np.allclose(positions(obj, mods), expected, atol=1e-5)
         assert not np.allclose(positions(obj, mods), points[:, :3], atol=1e-2)
     else:  # an ordinary torus: the positions are the points themselves
@@ -105,7 +105,7 @@ def test_add_torus_curve_accepts_a_float_winding_and_draws_closed(mods):
     u = np.arctan2(points[:, 1], points[:, 0])
     w = np.arctan2(points[:, 3], points[:, 2])
     assert np.allclose(np.angle(np.exp(1j * (w - 2 * u))), 0.0, atol=1e-5)
-    expected, _ = mods["ndview"].project_object(obj)
+    expected, _ = mods["view_projection"].project_object(obj)
     assert np.allclose(pos, expected, atol=1e-5)
 
 

@@ -49,7 +49,7 @@ def _colors(obj, mods):
 
 def _clifford(mods, engine, nu=24, nv=24):
     sampled = engine.geometry.clifford_torus(nu=nu, nv=nv)
-    positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    positions, _ = mods.view_projection.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
     return mods.objects.new_mesh_object("Clifford", sampled, positions)
 
 

@@ -267,7 +267,7 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
     "Codim Shading") leaves the bake exactly as without it, analytic frames included."""
     _lit_scene()
     sampled = engine.geometry.clifford_torus(nu=24, nv=24)
-    positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    positions, _ = mods.view_projection.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
     torus = mods.objects.new_mesh_object("Clifford", sampled, positions)
     sphere = _sphere()
     for obj in (torus, sphere):
@@ -285,7 +285,7 @@ def test_codim_shading_modifier_and_modifiers_that_move_nothing_keep_the_data_pa
 
 def test_ambient_nd_object_keeps_its_nd_frames_and_says_the_deformation_is_not_lit(mods, engine):
     sampled = engine.geometry.clifford_torus(nu=24, nv=24)
-    positions, _ = mods.ndview.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    positions, _ = mods.view_projection.project_points(sampled.points, None, np.zeros(6), "PERSPECTIVE", 4.0)
     torus = mods.objects.new_mesh_object("Clifford", sampled, positions)
     torus.codim.space = "AMBIENT"
     bpy.context.scene.codim.light_direction = (0.7, 0.6, 0.38, 0.2, 0.0, 0.0, 0.0, 0.0)

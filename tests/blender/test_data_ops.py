@@ -42,7 +42,7 @@ def _select(objects, active):
 
 
 def _projected(obj, mods):
-    return mods.ndview.project_object(obj, with_tangents=False)[0]
+    return mods.view_projection.project_object(obj, with_tangents=False)[0]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -192,7 +192,7 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
     bpy.context.view_layer.update()
     assert abs(torus.codim.rotation[2] - 0.7) < 1e-6
     _close(drawn.positions(torus), _projected(torus, mods), "after the next turn")
-    angles, _, _ = mods.ndview.view_settings(torus)
+    angles, _, _ = mods.nd_objects.view_settings(torus)
     assert abs(angles[2] - 0.7) < 1e-6 and abs(angles[3] - 0.5) < 1e-6
     _live_equals_bake(torus, mods, drawn)
     printed = "".join(capfd.readouterr())
@@ -303,7 +303,7 @@ def test_live_off_with_a_subdivision_keeps_what_live_showed(mods, drawn, dimensi
     subdivision = torus.modifiers.new("Subdivision", "SUBSURF")
     subdivision.levels = 1
     if before_live:  # the live modifier last: it lights what the Subdivision draws
-        mods.live_shading.move_last(torus)
+        mods.live_stack.move_last(torus)
     bpy.context.view_layer.update()
     shown = drawn.colours(torus)
     assert len(shown) > ndstore_points(torus) and np.ptp(shown[:, :3]) > 0.1
@@ -385,8 +385,9 @@ def test_a_turn_projects_nothing_in_python(mods, monkeypatch):
     torus = _torus()
     bpy.context.scene.codim.live_new_objects = True
     calls = []
-    original = mods.ndview.project_points
-    monkeypatch.setattr(mods.ndview, "project_points", lambda *a, **k: calls.append(1) or original(*a, **k))
+    original = mods.view_projection.project_points
+    for module in (mods.view_projection, mods.edit_moves):  # the modules that project points, each by its own name
+        monkeypatch.setattr(module, "project_points", lambda *a, **k: calls.append(1) or original(*a, **k))
     for angle in (0.1, 0.2, 0.3):
         torus.codim.rotation[2] = angle
         bpy.context.view_layer.update()
@@ -438,9 +439,9 @@ def test_a_part_joined_into_an_object_of_zero_scale_is_left_as_it_is(mods):
     a.scale = (1.0, 0.0, 1.0)
     b = _torus(location=(3.0, 0.0, 0.0), turn={2: 0.4})
     bpy.context.view_layer.update()
-    seen = mods.ndview._seen[b.session_uid]._replace(data="")
+    seen = mods.joins._seen[b.session_uid]._replace(data="")
     points, _ = mods.ndstore.read_nd(b.data, 4)
-    assert mods.ndview._drawn_there(a, points, seen, slice(0, len(points))) == (None, None)
+    assert mods.joins._drawn_there(a, points, seen, slice(0, len(points))) == (None, None)
 
 
 def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods, drawn):
@@ -463,6 +464,6 @@ def test_points_moved_after_points_were_added_in_the_same_edit_mode_say_so(mods,
         bmesh.update_edit_mesh(obj.data)
         bpy.ops.object.mode_set(mode="OBJECT")
         bpy.context.view_layer.update()
-    assert torus.codim.note == mods.ndview.COUNT_NOTE
-    assert subdivided.codim.note != mods.ndview.COUNT_NOTE, "a subdivision alone is no move"
+    assert torus.codim.note == mods.edit_moves.COUNT_NOTE
+    assert subdivided.codim.note != mods.edit_moves.COUNT_NOTE, "a subdivision alone is no move"
     _close(drawn.positions(torus), _projected(torus, mods), "against Codim's projection")

@@ -318,12 +318,12 @@ def test_fur_on_clifford_torus_grows_in_4_space(codim, fur, nd):
     assert np.all(np.abs(np.linalg.norm(roots[:, :2], axis=1) - 1) < 0.01)
     assert np.all(np.abs(np.linalg.norm(roots[:, 2:], axis=1) - 1) < 0.01)
     # the 3D points are the surface's projection of the n-D points
-    ndview = blender_wheel.module(codim, "ndview")
-    expected, _ = ndview.project_object(obj)
+    view_projection = blender_wheel.module(codim, "view_projection")
+    expected, _ = view_projection.project_object(obj)
     assert np.allclose(nd.read_positions(obj.data), expected, atol=1e-5)
     # the surface's view re-projects the fur with it (its View modifier, driven by the surface's)
     surface.codim.rotation[0] = 0.7
-    expected, _ = ndview.project_object(obj)
+    expected, _ = view_projection.project_object(obj)
     assert np.allclose(nd.read_positions(_drawn(obj)), expected, atol=1e-5)
     depth = nd.read_attribute(obj.data, nd.COAT_DEPTH).reshape(-1, 3)
     assert np.allclose(depth, length * np.array([1.0, 0.5, 0.0]), atol=1e-4)

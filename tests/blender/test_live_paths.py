@@ -116,7 +116,7 @@ def test_a_codim_torus_with_simple_deform_after_its_view_lights_the_deformed_fra
     assert_close(live_colours(torus), baked(mods, torus))
     deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
     deform.deform_method, deform.angle = "TWIST", 1.2
-    mods.live_shading.move_last(torus)
+    mods.live_stack.move_last(torus)
     assert _choice(drawn, torus).all()
     assert_close(live_colours(torus), baked(mods, torus))
 
@@ -131,13 +131,13 @@ def test_a_clifford_torus_deformed_after_its_view_lights_the_deformed_frames(mod
     assert not _choice(drawn, torus).any()
     kept = live_colours(torus)
     _nodes_modifier(torus, _pass_through)
-    mods.live_shading.move_last(torus)
+    mods.live_stack.move_last(torus)
     assert not _choice(drawn, torus).any()
     assert np.array_equal(live_colours(torus), kept)
     torus.modifiers.remove(torus.modifiers["Deform"])
     deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
     deform.deform_method, deform.angle = "TWIST", 1.2
-    mods.live_shading.move_last(torus)
+    mods.live_stack.move_last(torus)
     assert _choice(drawn, torus).all()
     assert_close(live_colours(torus), baked(mods, torus))
 
@@ -151,11 +151,11 @@ def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_no
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
     torus.codim.live = True
-    assert mods.live_shading.problems(torus, bpy.context.scene) == []
+    assert mods.live_problems.problems(torus, bpy.context.scene) == []
     deform = torus.modifiers.new("Twist", "SIMPLE_DEFORM")
     deform.deform_method, deform.angle = "TWIST", 1.2
-    mods.live_shading.move_last(torus)
-    assert any("'Twist'" in p and "not lit" in p for p in mods.live_shading.problems(torus, bpy.context.scene))
+    mods.live_stack.move_last(torus)
+    assert any("'Twist'" in p and "not lit" in p for p in mods.live_problems.problems(torus, bpy.context.scene))
     bpy.context.view_layer.update()
     rgba, summary = mods.bake.compute(torus, bpy.context.scene)
     assert_close(live_colours(torus), rgba)
@@ -179,9 +179,9 @@ def test_a_modifier_the_user_adds_lands_before_codims_shading(mods):
     obj.modifiers.move(0, 1)
     bpy.context.view_layer.update()
     assert [m.name for m in obj.modifiers] == ["Codim Shading", "Later"]
-    assert not mods.live_shading.is_last(obj)
+    assert not mods.live_stack.is_last(obj)
     with bpy.context.temp_override(active_object=obj, object=obj):
-        assert mods.live_shading.CODIM_OT_live_move_last.poll(bpy.context)
+        assert mods.live_stack.CODIM_OT_live_move_last.poll(bpy.context)
 
 
 def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods):

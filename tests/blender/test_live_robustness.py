@@ -145,7 +145,7 @@ def test_an_object_that_can_no_longer_be_live_is_unticked_with_its_reason(mods):
     torus.codim.space = "AMBIENT"  # an ordinary mesh in its own space: the bake lights it
     bpy.context.view_layer.update()
     assert not torus.codim.live and not torus.modifiers
-    assert torus.codim.note == f"Live off: {mods.live_shading.AMBIENT_NOTE}"
+    assert torus.codim.note == f"Live off: {mods.live_problems.AMBIENT_NOTE}"
 
 
 # ------------------------------------------------------------------------------------------------

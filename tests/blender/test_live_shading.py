@@ -201,7 +201,7 @@ def test_armature_and_geometry_nodes_match_the_bake_of_an_applied_copy(mods, def
         _armature_deformed(obj)
     else:
         _nodes_modifier(obj, _stretch_and_subdivide)
-    mods.live_shading.move_last(obj)
+    mods.live_stack.move_last(obj)
     live = live_colours(obj)
     if deform == "geometry nodes":
         assert len(live) > len(obj.data.vertices) * 3  # the generated points
@@ -275,7 +275,7 @@ def test_codim_objects_use_their_analytic_frames(mods):
     bend = torus.modifiers.new("Twist", "SIMPLE_DEFORM")  # deformed: the frames of what is drawn
     bend.deform_method = "TWIST"
     bend.angle = 1.2
-    mods.live_shading.move_last(torus)
+    mods.live_stack.move_last(torus)
     assert_close(live_colours(torus), baked(mods, torus))
     torus.codim.live = False  # the tangents kept for live shading go with it
     assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
@@ -422,7 +422,7 @@ def test_any_object_transform_matches_the_bake(mods, transform):
     torus.codim.k_specular = 0.3
     for each in (obj, fur, torus):
         each.codim.live = True
-        assert mods.live_shading.inputs(each)["Analytic Frame"] == (each is not obj)
+        assert mods.live_inputs.inputs(each)["Analytic Frame"] == (each is not obj)
         assert_close(live_colours(each), baked(mods, each))
 
 
@@ -589,7 +589,7 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
     bpy.ops.mesh.primitive_torus_add()
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
-    assert mods.live_shading.why_not_live(torus) == mods.live_shading.AMBIENT_NOTE
+    assert mods.live_problems.why_not_live(torus) == mods.live_problems.AMBIENT_NOTE
     assert not mods.codim_modifiers.is_live(torus)
     torus.codim.live = True
     assert not torus.codim.live and not mods.codim_modifiers.is_live(torus)
@@ -598,7 +598,7 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         bpy.ops.codim.add_torus(dimension=dimension, resolution_u=12, resolution_v=12)
         clifford = bpy.context.active_object
         clifford.codim.space = "AMBIENT"
-        assert mods.live_shading.why_not_live(clifford) is None
+        assert mods.live_problems.why_not_live(clifford) is None
         clifford.codim.live = True
         assert mods.codim_modifiers.is_live(clifford)
         assert_close(live_colours(clifford), baked(mods, clifford))
@@ -611,7 +611,7 @@ def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
     bpy.context.view_layer.update()  # a modifier added goes before it (test_live_paths)
     obj.modifiers.move(1, 0)
     bpy.context.view_layer.update()
-    assert not mods.live_shading.is_last(obj)
+    assert not mods.live_stack.is_last(obj)
     with bpy.context.temp_override(active_object=obj, object=obj):
         assert bpy.ops.codim.live_move_last() == {"FINISHED"}
     assert [m.name for m in obj.modifiers] == ["Later", "Codim Shading"]

@@ -78,7 +78,7 @@ def _check_frame(mods, scene, fur, frame, space):
     positions = np.empty(len(data.points) * 3, dtype=np.float32)
     data.position_data.foreach_get("vector", positions)
     positions = positions.reshape(-1, 3)
-    expected, _ = mods.ndview.project_object(fur, with_tangents=False)
+    expected, _ = mods.view_projection.project_object(fur, with_tangents=False)
     assert np.isfinite(positions).all()
     scale = np.abs(expected).max()
     assert np.abs(positions - expected).max() <= 1e-5 * scale, f"frame {frame}: positions"
@@ -110,7 +110,9 @@ def test_live_fur_equals_the_bake_in_3_space_as_the_view_turns(mods, engine, pro
         expected, _ = engine.frames.polyline_tangents(positions, counts, False)
         assert np.abs(tangents - expected[:, 0]).max() < 1e-4, f"frame {frame}: tangents"
         normals, domain = _attribute(data, mods.ndstore.ROOT_NORMAL, 3)
-        expected = mods.ndview.fur_root_normals(fur, mods.ndview.project_object(fur, with_tangents=False)[0])
+        expected = mods.view_projection.fur_root_normals(
+            fur, mods.view_projection.project_object(fur, with_tangents=False)[0]
+        )
         assert domain == "POINT" and np.abs(normals - expected).max() < 1e-4, f"frame {frame}: root normals"
         seen.append((frame, baked))
     # conditioning and the coat are at work: some strands are shadowed, roots darker than tips
@@ -141,7 +143,7 @@ def test_bake_reads_the_root_normals_of_the_current_view(mods):
     torus, fur = _coat(mods)
     stored = mods.ndstore.read_attribute(fur.data, mods.ndstore.ROOT_NORMAL, 3)
     scene.frame_set(20)
-    now = mods.ndview.fur_root_normals(fur, mods.ndview.drawn_positions(fur))
+    now = mods.view_projection.fur_root_normals(fur, mods.view_projection.drawn_positions(fur))
     assert np.median(np.abs(np.einsum("ij,ij->i", stored, now))) < 0.99  # the view moved them
     baked, _ = mods.bake.compute(fur, scene)
     live = _attribute(_evaluated(fur), mods.ndstore.SHADING, 4)[0]
@@ -183,10 +185,10 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
     t = np.linspace(0.0, 2.0 * np.pi, 40, endpoint=False) ** 1.1  # uneven spacing
     t = t * (2.0 * np.pi / t[-1]) * 39 / 40
     nd = np.stack([np.cos(t), np.sin(t), 0.6 * np.cos(3 * t), 0.6 * np.sin(2 * t)], axis=1)
-    shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    shown, _ = mods.view_projection.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
     obj = mods.objects.new_curves_object("Loop", shown, [len(t)], 0.01, nd_points=nd, cyclic=True)
     assert mods.ndstore.DERIVATIVE.format(0, 0) not in obj.data.attributes
-    mods.ndview.mark_projected(obj)
+    mods.view_attach.mark_projected(obj)
     assert mods.codim_modifiers.view_modifier(obj).node_group.name.startswith("Codim View 4D curve without derivatives")
     obj.codim.k_specular, obj.codim.space = 0.3, "PROJECTED"
     obj.codim.live = True
@@ -199,10 +201,10 @@ def test_closed_curve_without_derivatives_is_drawn_and_lit_as_the_bake(mods):
         data = _evaluated(obj)
         positions = np.empty(len(data.points) * 3, dtype=np.float32)
         data.position_data.foreach_get("vector", positions)
-        expected, _ = mods.ndview.project_object(obj, with_tangents=False)
+        expected, _ = mods.view_projection.project_object(obj, with_tangents=False)
         assert np.abs(positions.reshape(-1, 3) - expected).max() <= 1e-5 * np.abs(expected).max()
         tangents, _ = _attribute(data, mods.ndstore.TANGENT.format(0), 3)
-        _, expected = mods.ndview.projected_frames(obj)
+        _, expected = mods.view_projection.projected_frames(obj)
         expected = expected[:, 0] / np.linalg.norm(expected[:, 0], axis=1, keepdims=True)
         tangents = tangents / np.linalg.norm(tangents, axis=1, keepdims=True)
         assert np.abs(tangents - expected).max() < 1e-4, f"frame {frame}: tangents"
@@ -230,9 +232,9 @@ def test_fur_is_drawn_as_polylines_in_the_viewport_and_keeps_its_type(mods):
     assert (_curve_types(_evaluated(fur)) == 1).all()  # poly, as drawn in the viewport
     t = np.linspace(0.0, 2.0 * np.pi, 12)
     nd = np.stack([np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t)], axis=1)
-    shown, _ = mods.ndview.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
+    shown, _ = mods.view_projection.project_points(nd, None, np.zeros(6), "PERSPECTIVE", 4.0)
     curve = mods.objects.new_curves_object("Open", shown, [len(t)], 0.01, nd_points=nd)
-    mods.ndview.mark_projected(curve)
+    mods.view_attach.mark_projected(curve)
     assert mods.codim_modifiers.view_modifier(curve) is not None and (_curve_types(curve.data) == 0).all()
     assert (_curve_types(_evaluated(curve)) == 0).all()
 
@@ -247,6 +249,6 @@ def test_fur_stays_on_a_surface_whose_n_is_set_unlike_its_data(mods):
     data = _evaluated(fur)
     positions = np.empty(len(data.points) * 3, dtype=np.float32)
     data.position_data.foreach_get("vector", positions)
-    expected, _ = mods.ndview.project_object(fur, with_tangents=False)
+    expected, _ = mods.view_projection.project_object(fur, with_tangents=False)
     assert np.abs(positions.reshape(-1, 3) - expected).max() <= 1e-5 * np.abs(expected).max()
     assert any(torus.codim.rotation)

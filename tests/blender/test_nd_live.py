@@ -66,7 +66,7 @@ def _sun_and_camera():
 def assert_positions(drawn, mods, obj):
     """What Blender draws of ``obj`` is Codim's projection of its n-D data (1e-5 relative)."""
     live = drawn.positions(obj).astype(np.float64)
-    reference, _ = mods.ndview.project_object(obj, with_tangents=False)
+    reference, _ = mods.view_projection.project_object(obj, with_tangents=False)
     assert live.shape == reference.shape
     assert np.isfinite(live).all()
     error = np.abs(live - reference).max() / np.abs(reference).max()
@@ -501,7 +501,7 @@ def test_a_view_that_folds_the_surface_is_flagged_and_said(mods, drawn, engine):
     obj = _torus(resolution_u=24, resolution_v=20)
     obj.codim.space = "PROJECTED"
     obj.codim.projection = "ORTHOGRAPHIC"
-    _, tangents = mods.ndview.projected_frames(obj)
+    _, tangents = mods.view_projection.projected_frames(obj)
     cross = np.linalg.norm(np.cross(tangents[:, 0], tangents[:, 1]), axis=1)
     lengths = np.linalg.norm(tangents, axis=2).max(axis=1) ** 2
     expected = cross <= engine.frames.FOLD * lengths
@@ -533,7 +533,7 @@ def test_a_folded_surface_is_lit_live_as_the_bake_lights_it(mods, drawn, engine,
     folds = unclear = collapsed = 0
     for angles in ({}, {4: 0.3}, {3: math.pi / 4, 4: math.pi / 4}, {2: 0.3, 3: 1.0}, {2: 1.0, 3: math.pi / 2}):
         _turn(obj, {i: angles.get(i, 0.0) for i in range(6)})
-        _, tangents = mods.ndview.projected_frames(obj)
+        _, tangents = mods.view_projection.projected_frames(obj)
         winding = drawn.normals(obj)
         _, fold = engine.frames.outward_normals(tangents, winding)
         folds += int(fold.sum())

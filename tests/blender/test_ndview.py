@@ -19,7 +19,10 @@ def mods(codim):
     def get(name):
         return blender_wheel.module(codim, name)
 
-    return {name: get(name) for name in ("fur", "ndstore", "ndview", "objects", "view_nodes")}
+    return {
+        name: get(name)
+        for name in ("fur", "lighting_frames", "ndstore", "objects", "view_projection", "view_attach", "view_nodes")
+    }
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +54,7 @@ def test_pushed_forward_tangents_are_derivatives_of_the_projection(mods):
     obj.codim.rotation[0] = 0.4  # xw
     obj.codim.rotation[2] = -0.7  # zw
     obj.codim.rotation[4] = 0.3  # xz
-    positions, tangents = mods["ndview"].project_object(obj)
+    positions, tangents = mods["view_projection"].project_object(obj)
     assert tangents.shape == (nu * nv, 2, 3)
     grid = positions.reshape(nu, nv, 3)
     du = (np.roll(grid, -1, axis=0) - np.roll(grid, 1, axis=0)) / (2 * 2 * math.pi / nu)
@@ -131,9 +134,9 @@ def test_points_behind_the_4d_eye_are_flagged_drawn_finite_and_refused_by_the_ba
     flagged = drawn_now[np.linalg.norm(drawn_now, axis=1) == 0]
     assert len(flagged) >= count, "points behind the eye are drawn at the origin"
     with pytest.raises(ValueError, match="behind the 4D eye .*increase Eye Distance"):
-        mods["ndview"].project_object(obj)
+        mods["view_projection"].project_object(obj)
     with pytest.raises(ValueError):
-        mods["ndview"].reproject(obj)
+        mods["view_attach"].reproject(obj)
     assert np.array_equal(mods["ndstore"].read_positions(obj.data), before), "the data is left as it was"
     obj.codim.eye_distance = 6.0
     assert mods["view_nodes"].behind_count(obj) == 0
@@ -147,7 +150,7 @@ def test_three_dimensional_objects_are_not_projected(mods):
     obj.codim.rotation[0] = 1.0
     obj.codim.eye_distance = 0.1
     assert np.array_equal(drawn(obj, mods), before)
-    positions, tangents = mods["ndview"].project_object(obj)
+    positions, tangents = mods["view_projection"].project_object(obj)
     points, derivs = mods["ndstore"].read_nd(obj.data, 3, 2)
     assert np.allclose(positions, points) and np.allclose(tangents, derivs)
 
@@ -162,7 +165,7 @@ def test_fur_follows_its_surface_view(mods, projection):
         "Fur", np.zeros((len(nd), 3)), [2] * len(roots), 0.01, nd_points=nd, kind="FUR"
     )
     fur.codim.surface = surface
-    mods["ndview"].attach_view(fur)
+    mods["view_attach"].attach_view(fur)
     assert fur.codim.kind == "FUR" and fur.codim.ambient_dimension == 4
     surface.codim.rotation[2] = 0.5
     R = projection.rotation_matrix(4, [0, 0, 0.5, 0, 0, 0])
@@ -191,7 +194,7 @@ def test_codims_drivers_pass_tiny_and_unit_values_through_exactly(mods, projecti
     surface.codim.live = True
     bpy.context.scene.collection.objects.link(bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT")))
     fur = mods["fur"].make_fur(surface, count=30, length=0.3, segments=2, seed=5)
-    mods["ndview"].attach_view(fur)
+    mods["view_attach"].attach_view(fur)
     bpy.context.view_layer.update()
     owners = [surface, fur, *bpy.data.node_groups]
     made = [f for owner in owners for f in _drivers(owner)]
@@ -271,7 +274,7 @@ def orthonormal(frame, tol=1e-6):
 
 def test_nd_frames_are_analytic_for_a_fresh_torus(mods):
     obj = torus(24, 20)
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    points, frame, degenerate, analytic = mods["lighting_frames"].nd_frames(obj)
     assert analytic and not degenerate.any() and frame.shape == (480, 2, 4)
     assert orthonormal(frame)
     _, derivs = mods["ndstore"].read_nd(obj.data, 4, 2)
@@ -289,15 +292,15 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     bm.free()
     mesh.update()
     assert mods["ndstore"].edited(mesh)
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    points, frame, degenerate, analytic = mods["lighting_frames"].nd_frames(obj)
     assert not analytic
-    assert obj.codim.note == mods["ndview"].EDITED_NOTE
+    assert obj.codim.note == mods["lighting_frames"].EDITED_NOTE
     assert points.shape == (len(mesh.vertices), 4) and frame.shape == (len(mesh.vertices), 2, 4)
     assert np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
     assert not degenerate.any()
     bpy.context.view_layer.update()  # the edit is seen: the View modifier draws the discrete frames
     live = drawn(obj, mods, "codim_tangent_0")
-    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    _, pushed = mods["view_projection"].project_object(obj, tangents=frame)
     assert np.abs(live - pushed[:, 0]).max() < 1e-5 * np.abs(pushed).max()
     # at the original vertices the discrete plane is close to the analytic tangent plane
     u, w = np.arctan2(points[:, 1], points[:, 0]), np.arctan2(points[:, 3], points[:, 2])
@@ -308,9 +311,9 @@ def test_subdivided_torus_falls_back_to_discrete_frames(mods):
     assert np.median(np.linalg.norm(residual, axis=2)) < 0.05
     # the edited mesh still re-projects from its interpolated n-D coordinates
     obj.codim.rotation[0] = 0.3
-    positions, tangents = mods["ndview"].project_object(obj)
+    positions, tangents = mods["view_projection"].project_object(obj)
     assert tangents is None and np.allclose(drawn(obj, mods), positions, atol=1e-5)
-    _, pushed = mods["ndview"].project_object(obj, tangents=frame)
+    _, pushed = mods["view_projection"].project_object(obj, tangents=frame)
     assert pushed.shape == (len(mesh.vertices), 2, 3) and np.all(np.isfinite(pushed))
 
 
@@ -321,7 +324,7 @@ def test_subdivision_modifier_applied_falls_back_too(mods):
     with bpy.context.temp_override(object=obj, active_object=obj):
         bpy.ops.object.modifier_apply(modifier=modifier.name)
     assert len(obj.data.vertices) > 120
-    _, frame, _, analytic = mods["ndview"].nd_frames(obj)
+    _, frame, _, analytic = mods["lighting_frames"].nd_frames(obj)
     assert not analytic and np.all(np.isfinite(frame)) and orthonormal(frame, 1e-5)
     assert "discrete frames" in obj.codim.note
 
@@ -329,10 +332,10 @@ def test_subdivision_modifier_applied_falls_back_too(mods):
 def test_nd_frames_of_curves(mods):
     bpy.ops.codim.add_torus_curve(dimension=4, winding_a=3, winding_b=2)
     obj = bpy.context.active_object
-    points, frame, degenerate, analytic = mods["ndview"].nd_frames(obj)
+    points, frame, degenerate, analytic = mods["lighting_frames"].nd_frames(obj)
     assert analytic and frame.shape == (len(points), 1, 4) and orthonormal(frame)
     # the discrete tangents of the (closed) polyline agree with the analytic ones
-    tangents, _ = mods["ndview"]._discrete(obj, points, 1)
+    tangents, _ = mods["lighting_frames"]._discrete(obj, points, 1)
     assert np.abs(np.abs(np.einsum("pn,pn->p", tangents[:, 0], frame[:, 0])) - 1).max() < 1e-3
 
 

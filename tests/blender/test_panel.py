@@ -212,7 +212,7 @@ def test_bake_panel_offers_live_or_says_why_not(panel, mods):
     cube.codim.space = "AMBIENT"
     log = _draw(panel.CODIM_PT_bake, cube)
     assert "live" not in _paths(log)
-    assert f"Live: {mods.live_shading.AMBIENT_NOTE}" in log.labels
+    assert f"Live: {mods.live_problems.AMBIENT_NOTE}" in log.labels
 
 
 def test_polls(panel, objects_module, engine):

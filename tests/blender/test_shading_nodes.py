@@ -172,7 +172,7 @@ def test_a_rebuild_failing_part_way_keeps_the_old_group_and_says_why(mods, monke
     monkeypatch.undo()
     obj.location.x += 0.0  # any update: the lamps are followed again
     bpy.context.view_layer.update()
-    mods.live_shading.update_scene(bpy.context.scene)
+    mods.live_group.update_scene(bpy.context.scene)
     assert obj.codim.note == ""
     assert_close(live_colours(obj), baked(mods, obj))
 

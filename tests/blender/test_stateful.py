@@ -24,7 +24,7 @@ at two frames and plays. After every step:
 - a refused bake changes nothing (``snapshot`` of every object, byte for byte);
 - a saved and reopened file draws the colours that were drawn before saving (at its frame);
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
-  Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
+  Codim's projection puts points at or behind an eye, elsewhere ``view_projection.project_object``'s
   positions within 1e-5 (relative to the n-D point, times what a perspective magnifies there),
   and a bake of it refuses while any point is behind; a live
   one shows the colours ``bake.compute`` gives within 1/255, folded by its view or not;
@@ -236,28 +236,29 @@ def _views():
     return [
         n
         for n in _objects()
-        if mods.ndview.needs_view(bpy.data.objects[n])
+        if mods.nd_objects.needs_view(bpy.data.objects[n])
         and mods.codim_modifiers.view_modifier(bpy.data.objects[n]) is not None
     ]
 
 
 def _owners():
     """The n-D objects with a view of their own (not fur seen through its surface's)."""
-    ndview = FIXTURES["mods"].ndview
-    return [n for n in _views() if ndview.view_owner(bpy.data.objects[n]) == bpy.data.objects[n]]
+    nd_objects = FIXTURES["mods"].nd_objects
+    return [n for n in _views() if nd_objects.view_owner(bpy.data.objects[n]) == bpy.data.objects[n]]
 
 
 def _expected_view(obj):
     """Codim's projection of ``obj``'s stored n-D points: (positions (N, 3), behind (N,) bool);
-    ``ndview.project_object`` where no point is at or behind an eye."""
-    ndview, projection = FIXTURES["mods"].ndview, FIXTURES["engine"].projection
+    ``view_projection.project_object`` where no point is at or behind an eye."""
+    nd_objects, view_projection = FIXTURES["mods"].nd_objects, FIXTURES["mods"].view_projection
+    projection = FIXTURES["engine"].projection
     n = obj.codim.ambient_dimension
     points, _ = FIXTURES["mods"].ndstore.read_nd(obj.data, n)
-    angles, mode, distance = ndview.view_settings(obj)
+    angles, mode, distance = nd_objects.view_settings(obj)
     rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
     result = projection.project(rotated, None, mode=mode, distance=distance, on_behind="mask")
     if not result.behind.any():
-        return ndview.project_object(obj, with_tangents=False)[0], result.behind
+        return view_projection.project_object(obj, with_tangents=False)[0], result.behind
     return result.points, result.behind
 
 
@@ -270,7 +271,7 @@ def _folded(obj, depsgraph):
 def _diagnosis(obj, bad):
     """For a failure message: the frames at the points where live and bake differ."""
     try:
-        _, tangents = FIXTURES["mods"].ndview.projected_frames(obj)
+        _, tangents = FIXTURES["mods"].view_projection.projected_frames(obj)
         if tangents.shape[1] != 2 or obj.type != "MESH":
             return ""
         normal = np.cross(tangents[:, 0], tangents[:, 1])
@@ -760,7 +761,7 @@ class UserSession(RuleBasedStateMachine):
         else:
             obj.modifiers.remove(chosen)
         bpy.context.view_layer.update()
-        if which == "view" and mods.ndview.needs_view(obj):
+        if which == "view" and mods.nd_objects.needs_view(obj):
             assert mods.codim_modifiers.view_modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
             assert list(obj.codim.rotation) == rotation, f"'{obj.name}''s n-D rotation changed"
         self._push("apply" if apply else "remove")
@@ -782,9 +783,9 @@ class UserSession(RuleBasedStateMachine):
         obj = bpy.data.objects[names[pick % len(names)]]
         mods = FIXTURES["mods"]
         check = (
-            mods.ndview.needs_view(obj)
+            mods.nd_objects.needs_view(obj)
             and mods.codim_modifiers.view_modifier(obj) is not None
-            and mods.ndview.view_owner(obj) == obj
+            and mods.nd_objects.view_owner(obj) == obj
             and _plain_stack(obj)
             and not _behind_anywhere([obj.name])
         )
@@ -1032,7 +1033,7 @@ class UserSession(RuleBasedStateMachine):
         mods = FIXTURES["mods"]
         for name in _objects():
             obj = bpy.data.objects[name]
-            if mods.ndview.needs_view(obj):
+            if mods.nd_objects.needs_view(obj):
                 mod = mods.codim_modifiers.view_modifier(obj)
                 assert mod is not None and mods.codim_modifiers.is_view_group(mod.node_group), (
                     f"'{name}' is not drawn by a View modifier with its group"

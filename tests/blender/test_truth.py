@@ -357,7 +357,7 @@ def test_full_copy_is_lit_by_its_own_scene(mods, drawn):
     for obj in copies:
         live = assert_live_is_the_bake(drawn, mods, obj, copy)
         assert np.abs(live - before[obj.name.split(".")[0]]).max() > 0.05  # lit by the copy's lights
-        assert not mods.live_shading.problems(obj, copy)
+        assert not mods.live_problems.problems(obj, copy)
     _in(first)
     for obj in (torus, sphere):
         assert np.abs(assert_live_is_the_bake(drawn, mods, obj, first) - before[obj.name]).max() <= LEVEL
@@ -373,10 +373,10 @@ def test_linked_copy_lights_in_each_scene_by_its_light_or_says_whose_lamps(mods,
     for scene in (copy, first):
         _in(scene)
         assert_live_is_the_bake(drawn, mods, torus, scene)  # its n-D light is the scene's own
-        assert not mods.live_shading.problems(torus, scene)
+        assert not mods.live_problems.problems(torus, scene)
     # the sphere's lamps are one scene's: the panel says whose, in the other scene
     _in(copy)
-    notes = mods.live_shading.problems(sphere, copy)
+    notes = mods.live_problems.problems(sphere, copy)
     assert len(notes) == 1 and f"'{first.name}'" in notes[0] and "lamps" in notes[0], notes
 
 
@@ -403,7 +403,7 @@ def test_appended_objects_are_lit_by_the_scene_they_are_put_in(mods, drawn, tmp_
         obj = bpy.data.objects[name]
         assert obj.name in shot.objects
         assert_live_is_the_bake(drawn, mods, obj, shot)
-        assert not mods.live_shading.problems(obj, shot)
+        assert not mods.live_problems.problems(obj, shot)
     assert not [o for o in bpy.data.objects if o.type == "LIGHT" and not o.users_scene]
     brought = [o.name for o in shot.objects if o.type == "LIGHT" and o.name != "Sun"]
     notes = " ".join(bpy.data.objects[name].codim.note for name in ("Torus", "Sphere"))
@@ -448,10 +448,10 @@ def test_a_linked_torus_is_lit_by_the_scene_it_is_linked_into(mods, drawn, tmp_p
     bpy.context.view_layer.update()
     reference = assert_live_is_the_bake(drawn, mods, local, shot)
     assert np.abs(_colours(drawn, linked) - reference).max() <= LEVEL
-    assert not mods.live_shading.problems(linked, shot)  # lit in 4-space: by the shot's n-D light
+    assert not mods.live_problems.problems(linked, shot)  # lit in 4-space: by the shot's n-D light
     assert bpy.ops.wm.link(directory=f"{blend}/Object/", filename="Sphere") == {"FINISHED"}
     sphere = next(o for o in bpy.data.objects if o.library is not None and o.name == "Sphere")
-    (note,) = mods.live_shading.problems(sphere, shot)  # lit in 3-space by its file's lamps: said
+    (note,) = mods.live_problems.problems(sphere, shot)  # lit in 3-space by its file's lamps: said
     assert "lamps of scene 'Scene'" in note and "source.blend" in note and "'Shot'" in note
 
 
@@ -566,8 +566,8 @@ def test_setting_n_to_k_on_a_surface_refuses_with_a_note_and_no_traceback(mods, 
 def test_the_panel_of_an_object_whose_lamp_was_just_deleted_draws(mods, drawn):
     sphere = _sphere()
     bpy.context.view_layer.update()
-    assert not mods.live_shading.problems(sphere, bpy.context.scene)
+    assert not mods.live_problems.problems(sphere, bpy.context.scene)
     lamp = next(o for o in bpy.data.objects if o.type == "LIGHT")
     bpy.data.objects.remove(lamp)  # before any depsgraph update rebuilds the group
-    assert not mods.live_shading.problems(sphere, bpy.context.scene)
+    assert not mods.live_problems.problems(sphere, bpy.context.scene)
     assert_live_is_the_bake(drawn, mods, sphere)

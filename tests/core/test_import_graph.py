@@ -114,8 +114,8 @@ def test_cycle_check_sees_a_cycle_through_a_function_level_import():
     assert find_cycle(graph) is None
 
 
-def test_crossings_see_the_bake_importing_live_shading():
-    source = "def f():\n    from ..live import live_shading\n"
-    graph = {"bake.gather": imports_of(source, "bake", {"live.live_shading"}), "live.live_shading": set()}
-    assert graph["bake.gather"] == {"live.live_shading"}
-    assert crossings(graph) == ["bake.gather -> live.live_shading"]
+def test_crossings_see_the_bake_importing_live_switch():
+    source = "def f():\n    from ..live import live_switch\n"
+    graph = {"bake.gather": imports_of(source, "bake", {"live.live_switch"}), "live.live_switch": set()}
+    assert graph["bake.gather"] == {"live.live_switch"}
+    assert crossings(graph) == ["bake.gather -> live.live_switch"]

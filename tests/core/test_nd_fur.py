@@ -1,7 +1,7 @@
 """n-D fur's view as ``nd_equations.fur_view`` describes it (the "Codim View ... fur" group), run
 by the numpy builder on strands: positions equal ``projection``'s, the 3-space and n-space tangents
 equal the bake's ``frames.polyline_tangents`` (open and closed strands, uneven spacing), and the
-root normals equal ``ndview.fur_root_normals``' recipe (pushed-forward root plane, crossed, turned
+root normals equal ``view_projection.fur_root_normals``' recipe (pushed-forward root plane, crossed, turned
 toward the strand, unit)."""
 
 import numpy as np
