@@ -21,7 +21,16 @@ def mods(codim):
 
     return {
         name: get(name)
-        for name in ("fur", "lighting_frames", "ndstore", "objects", "view_projection", "view_attach", "view_nodes")
+        for name in (
+            "codim_modifiers",
+            "fur",
+            "lighting_frames",
+            "ndstore",
+            "objects",
+            "view_projection",
+            "view_attach",
+            "view_nodes",
+        )
     }
 
 
@@ -78,8 +87,8 @@ def test_changing_a_rotation_angle_reprojects_at_once(mods, projection):
     assert obj.codim.note == ""
     obj.codim.projection = "ORTHOGRAPHIC"
     assert np.allclose(drawn(obj, mods), expected_positions(obj, mods, projection, angles, "ORTHOGRAPHIC"), atol=1e-5)
-    view = mods["view_nodes"]
-    assert view.read(view.modifier(obj), "yw") == pytest.approx(0.6) and view.read(view.modifier(obj), "Orthographic")
+    view, mod = mods["view_nodes"], mods["codim_modifiers"].view_modifier(obj)
+    assert view.read(mod, "yw") == pytest.approx(0.6) and view.read(mod, "Orthographic")
 
 
 def test_a_keyframed_angle_reprojects_on_frame_change(mods, projection):
