@@ -2,8 +2,9 @@
 """Why an object cannot be shaded live and what its live shading does not do as the bake would, as
 sentences for the panel. :func:`why_not_live` refuses what is not a mesh or hair curves, what is
 linked from a library, a k or n that does not describe the data, a mesh without faces, and an
-object of 3-space lit in n-space other than Codim's (Codim's n-D objects lit in n-space are lit by
-their View modifier, whose colour the live modifier's "n-Space" input keeps). :func:`problems`
+object lit in n-space that is neither a Codim n-D object nor a Codim object of 3-space lit in its
+own space (those are lit by their View modifier, whose colour the live modifier's "n-Space" input
+keeps). :func:`problems`
 names an object lit live by one scene's lamps in several scenes or from a library, lamps of
 collection instances (they light the bake, not Live), modifiers that change what is drawn of an
 object lit in n-space, and a view-dependent term without a camera.

@@ -2,8 +2,11 @@
 """The n-D data kept right through Join (Ctrl+J). Points joined in from 3-space come without n-D
 coordinates (Blender fills zeros, so the next turn would draw them at the origin):
 :func:`embed_joined` places them at x_4 = ... = x_n = 0 in the coordinates of the view they were
-joined in (``projection.embed``), which projects them back exactly, so nothing moves until the next
-turn, which turns them with the object, lit with discrete frames. An n-D object joined into another
+joined in (``projection.embed``; a drawn point is the image of a whole line of n-D points, and the
+3-flat the eye looks along is the one choice that needs no depth), which projects them back
+exactly, so nothing moves until the next turn, which turns them with the object, lit with discrete
+frames. It runs when an edited Codim object's geometry changes, before a re-projection and before
+a bake, once per change of the point count (kept in ``ndstore.JOINED``). An n-D object joined into another
 is removed by the Join, its n-D coordinates kept: Codim remembers where each object it draws was
 last seen (:func:`remember`: its matrix, view, keys and first n-D point, as the depsgraph last
 updated it), finds a removed one's points in the joined data and places them in n-space where they

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The n-D View's handlers, which keep what is drawn what Codim believes through Blender's data
 operations: before the depsgraph evaluates, a View modifier applied, removed or left without its
-group is given back; after it, points joined in are placed in n-space, moves made in Edit Mode
-kept, and every object drawn is remembered for the next Join; keyframes made on
-``Object.codim``'s view settings or ``Scene.codim``'s n-D light move onto the View modifiers'
-inputs and the scenes' properties (on updates, frame changes, saving and rendering); and a file
-saved by an older version gets its View modifiers, groups and drivers brought up to date on
-opening.
+group is given back (so no driver is left invalid); after it, points joined in are placed in
+n-space, moves made in Edit Mode kept, and every object drawn is remembered for the next Join;
+keyframes made on ``Object.codim``'s view settings or ``Scene.codim``'s n-D light move onto the
+View modifiers' inputs and the scenes' properties (on updates, frame changes, saving and
+rendering); and a file saved by an older version gets its View modifiers, groups and drivers
+brought up to date on opening.
 """
 
 import bpy
