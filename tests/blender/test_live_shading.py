@@ -661,9 +661,13 @@ def _hair_groups():
 
 
 def _modifier_inputs():
-    """The installed extension's ``operators.modifier_inputs`` (inputs differ by Blender version)."""
-    suffix = ".codim.operators.modifier_inputs"
-    return next(m for key, m in sys.modules.items() if key.startswith("bl_ext.") and key.endswith(suffix))
+    """The installed extension's ``modifier_inputs`` (inputs differ by Blender version), in whichever
+    package of ``operators`` holds it."""
+    return next(
+        m
+        for key, m in sys.modules.items()
+        if key.startswith("bl_ext.") and ".codim.operators." in key and key.endswith(".modifier_inputs")
+    )
 
 
 def _set_modifier_input(mod, name, value, kind=None, optional=False):
