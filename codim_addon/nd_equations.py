@@ -9,7 +9,7 @@ backends run it with their scalar operations: ``numpy_builder`` (the core tests 
 which puts the view and the n-space light on what Blender draws without Python). Fur, whose
 strands keep their n-D points but no derivatives, is seen by :func:`fur_view`: the bake's polyline
 tangents (``frames.polyline_tangents``) of its rotated and projected points, and each strand's
-root normal pushed forward from the n-D root tangent plane it keeps (``ndview.fur_root_normals``);
+root normal pushed forward from the n-D root tangent plane it keeps (``view_projection.fur_root_normals``);
 the strand structure (a point's neighbours, its strand's root and tip) is read with the builder's
 ``strand_step``, ``curve_offset``, ``strand_first``, ``strand_size`` and ``at_point`` (:func:`strands`).
 """
@@ -203,7 +203,7 @@ def orthonormal(b, rows):
     """Orthonormal rows spanning ``rows`` (k lists of n scalars), the first parallel to rows[0]:
     modified Gram-Schmidt (``frames.tangent_frame``, MODEL.md "Notation and convention"). A row
     that vanishes stays 0 (the engine fills such a degenerate slot with a coordinate axis; Codim
-    stores the bake's frame there instead, ``operators/ndview.keep_frames``)."""
+    stores the bake's frame there instead, ``operators/view/lighting_frames.keep_frames``)."""
     k, n = len(rows), len(rows[0])
     names = [f"t{j}_" for j in range(k)]
     out = _call(b, frame_group(n, k), [(name, n) for name in names], **dict(zip(names, [list(r) for r in rows])))
@@ -417,7 +417,7 @@ def cross(b, x, y):
 
 
 def root_normal(b, tangents, grow):
-    """The unit root normal of a strand in 3-space (``ndview.fur_root_normals``): the cross
+    """The unit root normal of a strand in 3-space (``view_projection.fur_root_normals``): the cross
     product of the root tangent plane's two pushed-forward rows ``tangents``, turned toward the
     side ``grow`` (tip - root, 3-space) the strand grows to."""
     with b.frame("n: the projected root plane's normal, toward the strand"):
@@ -451,7 +451,7 @@ def fur_view(
     tangent and the root normal in 3-space. The 3-space tangent is the polyline tangent of the
     projected strand where ``fur`` (a condition: the bake lights fur by the tangents of what is
     drawn), else the n-D tangent pushed forward (the bake's analytic path for curves without
-    derivatives, ``ndview.projected_frames``); both are the strand's direction on straight strands.
+    derivatives, ``view_projection.projected_frames``); both are the strand's direction on straight strands.
     ``stored_normal``: None, or (the stored root normal (3 scalars), a condition: the strand keeps
     its root plane); where it keeps none the root normal is the stored one."""
     n = len(x)

@@ -7,7 +7,7 @@ into ``obj.data`` with :func:`write_colours`, the one writer of colours into an 
 which the bake calls too (the attribute, made active, the display material, a Curves object's
 viewport colour), so an exporter that ignores modifiers, an older tool or Blender without the
 modifier shows exactly what Live showed. That is exact where the drawn geometry has as many points
-as the data; where modifiers change the count (Subdivision Surface, generators), ``live_shading``
+as the data; where modifiers change the count (Subdivision Surface, generators), ``live_switch``
 keeps the colours those modifiers then show as Live showed (:func:`drawn_colours` reads them) and
 says how far they are. Reading is one ``foreach_get``; the caller gives the evaluated depsgraph.
 """

@@ -17,7 +17,7 @@ from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ...codim_addon import geometry, presets
 from ..data import ndstore, objects
-from ..view import ndview
+from ..view import view_attach, view_projection
 from . import add_base
 from .properties import MAX_DIMENSION
 
@@ -29,7 +29,7 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
     nothing, when the default view cannot show it (points behind the n-D eye). Returns the
     object; its positions are relative to its origin."""
     angles = np.zeros(sampled.n * (sampled.n - 1) // 2)
-    positions, _ = ndview.project_points(
+    positions, _ = view_projection.project_points(
         sampled.points, None, angles, add_base.object_default("projection"), add_base.object_default("eye_distance")
     )
     if sampled.k == 2:
@@ -47,7 +47,7 @@ def add_sampled(name, sampled, *, radius=0.01, collection=None):
         )
     else:
         raise ValueError(f"Codim can add curves (k = 1) and surfaces (k = 2), not k = {sampled.k}")
-    ndview.mark_projected(obj)
+    view_attach.mark_projected(obj)
     return obj
 
 

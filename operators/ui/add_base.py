@@ -11,7 +11,7 @@ from bpy.props import FloatProperty, IntProperty
 
 from ...codim_addon import presets
 from ..data import ndstore, objects
-from ..live import live_shading
+from ..live import live_switch
 from .properties import CODIM_PG_object
 
 
@@ -43,7 +43,7 @@ class AddOperator:
         for obj in created[1:]:
             obj.select_set(True)
         for obj in created:
-            live_shading.start(obj, context.scene)
+            live_switch.start(obj, context.scene)
         return {"FINISHED"}
 
 

@@ -16,7 +16,7 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from ...codim_addon import fur as engine
 from ...codim_addon import presets
 from ..data import subject
-from ..live import live_shading
+from ..live import live_switch
 from . import add_base, fur_follow, fur_growth, fur_write, particle_hair
 from . import emitter as emitters
 
@@ -279,7 +279,7 @@ class CODIM_OT_add_fur(bpy.types.Operator):
             other.select_set(False)
         obj.select_set(True)
         context.view_layer.objects.active = obj
-        live_shading.start(obj, context.scene)
+        live_switch.start(obj, context.scene)
         return {"FINISHED"}
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from ...codim_addon import frames
 from ...codim_addon import fur as engine
 from ..data import ndstore
-from ..view import ndview
+from ..view import nd_objects, view_projection
 from . import emitter as emitters
 
 
@@ -35,8 +35,8 @@ class Grown:
 def project_like(surface, points):
     """Project n-D points to 3-space with ``surface``'s view (``ndview``), the way the surface
     itself is projected; ValueError when any lies at or behind the n-D eye."""
-    angles, mode, distance = ndview.view_settings(surface)
-    return ndview.project_points(points, None, angles, mode, distance)[0]
+    angles, mode, distance = nd_objects.view_settings(surface)
+    return view_projection.project_points(points, None, angles, mode, distance)[0]
 
 
 def _nd_strands(surface, tris, index, bary, lengths, segments, direction_random, seed):

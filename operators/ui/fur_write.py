@@ -14,7 +14,7 @@ import numpy as np
 from mathutils import Matrix
 
 from ..data import ndstore
-from ..view import ndview
+from ..view import view_attach, view_projection
 
 UV_ATTRIBUTE = "surface_uv_coordinate"
 
@@ -94,10 +94,10 @@ def new_curves(name, grown, per, radius, root_vertices, bary, surface_points):
 def project_root_normals(obj, root_frame):
     """Fur grown in n-space: keep each strand's n-D tangent plane at its root (``root_frame``
     (S, 2, n)) and write ROOT_NORMAL as the normal of the *projected* surface at the root, oriented
-    toward the projected strand (``ndview.fur_root_normals``; every re-projection pushes it forward
+    toward the projected strand (``view_projection.fur_root_normals``; every re-projection pushes it forward
     again, so the normal follows the view)."""
     curves = obj.data
     ndstore.write_root_frame(curves, root_frame)
-    normals = ndview.fur_root_normals(obj, ndstore.read_positions(curves))
+    normals = view_projection.fur_root_normals(obj, ndstore.read_positions(curves))
     ndstore.write_attribute(curves, ndstore.ROOT_NORMAL, normals, kind="FLOAT_VECTOR")
-    ndview.mark_projected(obj)
+    view_attach.mark_projected(obj)

@@ -86,7 +86,7 @@ def test_armature_and_geometry_nodes_match_the_bake_of_an_applied_copy(mods, def
         helpers.armature_deformed(obj)
     else:
         helpers.nodes_modifier(obj, _stretch_and_subdivide)
-    mods.live_shading.move_last(obj)
+    mods.live_stack.move_last(obj)
     live = helpers.live_colours(obj)
     if deform == "geometry nodes":
         assert len(live) > len(obj.data.vertices) * 3  # the generated points
@@ -160,7 +160,7 @@ def test_codim_objects_use_their_analytic_frames(mods):
     bend = torus.modifiers.new("Twist", "SIMPLE_DEFORM")  # deformed: the frames of what is drawn
     bend.deform_method = "TWIST"
     bend.angle = 1.2
-    mods.live_shading.move_last(torus)
+    mods.live_stack.move_last(torus)
     helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
     torus.codim.live = False  # the tangents kept for live shading go with it
     assert not [a.name for a in torus.data.attributes if a.name.startswith("codim_tangent")]
@@ -182,7 +182,7 @@ def test_a_closed_curve_a_modifier_moves_is_lit_closed_at_its_seam(mods, dimensi
         curve.codim.rotation[2] = 0.8
     curve.codim.live = True
     helpers.nodes_modifier(curve, helpers.offset)
-    mods.live_shading.move_last(curve)
+    mods.live_stack.move_last(curve)
     assert mods.subject.may_deform(curve)
     helpers.assert_close(helpers.live_colours(curve), helpers.baked(mods, curve))
 
@@ -315,7 +315,7 @@ def test_any_object_transform_matches_the_bake(mods, transform):
     torus.codim.k_specular = 0.3
     for each in (obj, fur, torus):
         each.codim.live = True
-        assert mods.live_shading.inputs(each)["Analytic Frame"] == (each is not obj)
+        assert mods.live_inputs.inputs(each)["Analytic Frame"] == (each is not obj)
         helpers.assert_close(helpers.live_colours(each), helpers.baked(mods, each))
 
 
@@ -482,7 +482,7 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
     bpy.ops.mesh.primitive_torus_add()
     torus = bpy.context.active_object
     torus.codim.space = "AMBIENT"
-    assert mods.live_shading.why_not_live(torus) == mods.live_shading.AMBIENT_NOTE
+    assert mods.live_problems.why_not_live(torus) == mods.live_problems.AMBIENT_NOTE
     assert not mods.codim_modifiers.is_live(torus)
     torus.codim.live = True
     assert not torus.codim.live and not mods.codim_modifiers.is_live(torus)
@@ -491,7 +491,7 @@ def test_ordinary_objects_lit_in_their_own_space_are_not_live_codim_objects_are(
         bpy.ops.codim.add_torus(dimension=dimension, resolution_u=12, resolution_v=12)
         clifford = bpy.context.active_object
         clifford.codim.space = "AMBIENT"
-        assert mods.live_shading.why_not_live(clifford) is None
+        assert mods.live_problems.why_not_live(clifford) is None
         clifford.codim.live = True
         assert mods.codim_modifiers.is_live(clifford)
         helpers.assert_close(helpers.live_colours(clifford), helpers.baked(mods, clifford))
@@ -504,7 +504,7 @@ def test_a_modifier_moved_after_it_is_reported_and_moved_last(mods):
     bpy.context.view_layer.update()  # a modifier added goes before it (test_live_paths)
     obj.modifiers.move(1, 0)
     bpy.context.view_layer.update()
-    assert not mods.live_shading.is_last(obj)
+    assert not mods.live_stack.is_last(obj)
     with bpy.context.temp_override(active_object=obj, object=obj):
         assert bpy.ops.codim.live_move_last() == {"FINISHED"}
     assert [m.name for m in obj.modifiers] == ["Later", "Codim Shading"]

@@ -24,7 +24,7 @@ at two frames and plays. After every step:
 - a refused bake changes nothing (``snapshot`` of every object, byte for byte);
 - a saved and reopened file draws the colours that were drawn before saving (at its frame);
 - every n-D object the View modifier draws has finite positions, ``codim_behind`` exactly where
-  Codim's projection puts points at or behind an eye, elsewhere ``ndview.project_object``'s
+  Codim's projection puts points at or behind an eye, elsewhere ``view_projection.project_object``'s
   positions within 1e-5 (relative to the n-D point, times what a perspective magnifies there, or
   to the drawn point times what float32's rounding of each perspective depth grows to there,
   ``_depth_rounding``), and a bake of it refuses while any point is behind; a live
@@ -239,30 +239,30 @@ def _views():
     return [
         n
         for n in _objects()
-        if mods.ndview.needs_view(bpy.data.objects[n])
+        if mods.nd_objects.needs_view(bpy.data.objects[n])
         and mods.codim_modifiers.view_modifier(bpy.data.objects[n]) is not None
     ]
 
 
 def _owners():
     """The n-D objects with a view of their own (not fur seen through its surface's)."""
-    ndview = FIXTURES["mods"].ndview
-    return [n for n in _views() if ndview.view_owner(bpy.data.objects[n]) == bpy.data.objects[n]]
+    nd_objects = FIXTURES["mods"].nd_objects
+    return [n for n in _views() if nd_objects.view_owner(bpy.data.objects[n]) == bpy.data.objects[n]]
 
 
 def _expected_view(obj):
     """Codim's projection of ``obj``'s stored n-D points: (positions (N, 3), behind (N,) bool,
-    depth rounding (N,): :func:`_depth_rounding`); ``ndview.project_object`` where no point is at
+    depth rounding (N,): :func:`_depth_rounding`); ``view_projection.project_object`` where no point is at
     or behind an eye."""
-    ndview, projection = FIXTURES["mods"].ndview, FIXTURES["engine"].projection
+    mods, projection = FIXTURES["mods"], FIXTURES["engine"].projection
     n = obj.codim.ambient_dimension
     points, _ = FIXTURES["mods"].ndstore.read_nd(obj.data, n)
-    angles, mode, distance = ndview.view_settings(obj)
+    angles, mode, distance = mods.nd_objects.view_settings(obj)
     rotated = projection.rotate(points, projection.rotation_matrix(n, angles))
     result = projection.project(rotated, None, mode=mode, distance=distance, on_behind="mask")
     depths = _depth_rounding(rotated, mode, distance)
     if not result.behind.any():
-        return ndview.project_object(obj, with_tangents=False)[0], result.behind, depths
+        return mods.view_projection.project_object(obj, with_tangents=False)[0], result.behind, depths
     return result.points, result.behind, depths
 
 
@@ -316,7 +316,7 @@ def _folded(obj, depsgraph):
 def _diagnosis(obj, bad):
     """For a failure message: the frames at the points where live and bake differ."""
     try:
-        _, tangents = FIXTURES["mods"].ndview.projected_frames(obj)
+        _, tangents = FIXTURES["mods"].view_projection.projected_frames(obj)
         if tangents.shape[1] != 2 or obj.type != "MESH":
             return ""
         normal = np.cross(tangents[:, 0], tangents[:, 1])
@@ -806,7 +806,7 @@ class UserSession(RuleBasedStateMachine):
         else:
             obj.modifiers.remove(chosen)
         bpy.context.view_layer.update()
-        if which == "view" and mods.ndview.needs_view(obj):
+        if which == "view" and mods.nd_objects.needs_view(obj):
             assert mods.codim_modifiers.view_modifier(obj) is not None, f"'{obj.name}' lost its View modifier"
             assert list(obj.codim.rotation) == rotation, f"'{obj.name}''s n-D rotation changed"
         self._push("apply" if apply else "remove")
@@ -828,9 +828,9 @@ class UserSession(RuleBasedStateMachine):
         obj = bpy.data.objects[names[pick % len(names)]]
         mods = FIXTURES["mods"]
         check = (
-            mods.ndview.needs_view(obj)
+            mods.nd_objects.needs_view(obj)
             and mods.codim_modifiers.view_modifier(obj) is not None
-            and mods.ndview.view_owner(obj) == obj
+            and mods.nd_objects.view_owner(obj) == obj
             and _plain_stack(obj)
             and not _behind_anywhere([obj.name])
         )
@@ -1078,7 +1078,7 @@ class UserSession(RuleBasedStateMachine):
         mods = FIXTURES["mods"]
         for name in _objects():
             obj = bpy.data.objects[name]
-            if mods.ndview.needs_view(obj):
+            if mods.nd_objects.needs_view(obj):
                 mod = mods.codim_modifiers.view_modifier(obj)
                 assert mod is not None and mods.codim_modifiers.is_view_group(mod.node_group), (
                     f"'{name}' is not drawn by a View modifier with its group"
@@ -1253,7 +1253,7 @@ def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, en
     assert fur.name in _views() and not mods.subject.deforming_modifiers(fur)
     projection = engine.projection
     points, _ = mods.ndstore.read_nd(fur.data, 4)
-    angles, mode, distance = mods.ndview.view_settings(fur)
+    angles, mode, distance = mods.nd_objects.view_settings(fur)
     exact, _, depths = _expected_view(fur)
     rotated = points.astype(np.float32) @ projection.rotation_matrix(4, angles).astype(np.float32).T
     single = rotated[:, :3] * (np.float32(distance) / (np.float32(distance) - rotated[:, 3]))[:, None]
@@ -1263,12 +1263,12 @@ def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, en
     assert REASONS["live colours not compared: float32 cannot hold its strands' chords"]
     # and a view 0.05 rad off in xy is found (drawn 500 away: the limit there is 250, 80 times the
     # about 3 float32 holds it to, as 1e-5 is 80 epsilons elsewhere)
-    view_settings = mods.ndview.view_settings
+    view_settings = mods.nd_objects.view_settings
 
     def turned(obj):
         angles, mode, distance = view_settings(obj)
         return [a + 0.05 * (i == 3) for i, a in enumerate(angles)], mode, distance
 
-    monkeypatch.setattr(mods.ndview, "view_settings", turned)
+    monkeypatch.setattr(mods.nd_objects, "view_settings", turned)
     with pytest.raises(AssertionError, match="from Codim's projection"):
         UserSession.nd_objects_draw_what_codim_projects_and_lights(None)
