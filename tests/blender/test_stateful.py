@@ -1269,6 +1269,7 @@ def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, en
         angles, mode, distance = view_settings(obj)
         return [a + 0.05 * (i == 3) for i, a in enumerate(angles)], mode, distance
 
-    monkeypatch.setattr(mods.nd_objects, "view_settings", turned)
+    for module in (mods.nd_objects, mods.view_projection):  # where the invariant and project_object read it
+        monkeypatch.setattr(module, "view_settings", turned)
     with pytest.raises(AssertionError, match="from Codim's projection"):
         UserSession.nd_objects_draw_what_codim_projects_and_lights(None)
