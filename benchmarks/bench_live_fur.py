@@ -295,38 +295,191 @@ def _variant(bpy, sum_tree, tangent=None, normals=None):
     return tree
 
 
+def _relink(tree, socket, source):
+    """Every link out of ``socket`` now comes from ``source``."""
+    for link in list(socket.links):
+        tree.links.new(source, link.to_socket)
+
+
+def _labelled(tree, label, frame=None):
+    return next(n for n in tree.nodes if n.label == label and (frame is None or (n.parent and n.parent.label == frame)))
+
+
+def _read(tree, name):
+    """A Named Attribute node reading the per-point vector ``name``: a field, as cheap as a read."""
+    node = tree.nodes.new("GeometryNodeInputNamedAttribute")
+    node.data_type = "FLOAT_VECTOR"
+    node.inputs["Name"].default_value = name
+    return node.outputs["Attribute"]
+
+
+_ROOTS_FRAME = "fur: root normal n and coat depth h"
+
+
+def _probe(bpy, sum_tree, cuts):
+    """A copy of the scene's "Codim Sum" with parts cut out, to time what they cost (not correct
+    colours). ``cuts``, any of: 'rest' (the rest comparison ``_as_data`` replaced by a constant
+    "moved"); 'tangent' (the neighbour tangent, two lookups per point, replaced by a read of the
+    kept tangent attribute); 'normals' (the root normal, three vertex lookups per strand and the
+    UV switch, replaced by a read of the stored root normal); 'tip' (the coat depth's tip lookup
+    replaced by the point itself); 'sum' (the lamp sum replaced by the sum of what it reads, so
+    the reads remain); 'colour' (the colour a constant: nothing read but the rest comparison). A
+    field replaces a field where one is cut, never a constant, so no arithmetic downstream
+    becomes a single value."""
+    tree = sum_tree.copy()
+    links = tree.links
+    if "rest" in cuts:
+        moved = tree.nodes.new("FunctionNodeInputBool")
+        moved.boolean = False
+        _relink(tree, _labelled(tree, "as its data").outputs[0], moved.outputs[0])
+    if "tangent" in cuts:
+        _relink(tree, _labelled(tree, "h_b e_f + h_f e_b").outputs[0], _read(tree, "codim_tangent_0"))
+    if "normals" in cuts:
+        uv = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeSampleUVSurface")
+        value = next(s for s in uv.outputs if s.name == "Value" and s.enabled)
+        per_strand = next(l.to_node for l in value.links if l.to_node.bl_idname == "GeometryNodeFieldOnDomain")
+        found = next(l.to_node for l in per_strand.outputs[0].links if l.to_node.bl_idname == "GeometryNodeSwitch")
+        _relink(tree, found.outputs[0], _read(tree, "codim_root_normal"))
+    if "tip" in cuts:
+        tip = next(
+            n
+            for n in tree.nodes
+            if n.bl_idname == "GeometryNodeFieldAtIndex" and n.parent is not None and n.parent.label == _ROOTS_FRAME
+        )
+        _relink(tree, tip.outputs[0], tip.inputs["Value"].links[0].from_socket)
+    output = next(n for n in tree.nodes if n.bl_idname == "NodeGroupOutput")
+    colour = output.inputs["Colour"]
+    if "sum" in cuts:
+        lamps = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeGroup" and n.label.startswith("Lamps"))
+        total = None
+        for socket in lamps.inputs:
+            if not socket.links or socket.type not in {"VECTOR", "VALUE"}:
+                continue
+            if total is None:
+                total = socket.links[0].from_socket
+                continue
+            add = tree.nodes.new("ShaderNodeVectorMath")
+            add.operation = "ADD"
+            links.new(total, add.inputs[0])
+            links.new(socket.links[0].from_socket, add.inputs[1])
+            total = add.outputs[0]
+        links.new(total, colour)
+    if "colour" in cuts:
+        constant = tree.nodes.new("FunctionNodeInputVector")
+        constant.vector = (0.5, 0.5, 0.5)
+        links.new(constant.outputs[0], colour)
+    return tree
+
+
+def _floor_store(bpy, name, field):
+    """A modifier's group storing one colour per point on what it receives (the floor for what
+    writing an attribute on the deformed coat costs): a constant, the position (a field), or
+    nothing stored (``None``: geometry passed through)."""
+    tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    group_in, group_out = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    if field is None:
+        tree.links.new(group_in.outputs[0], group_out.inputs[0])
+        return tree
+    store = tree.nodes.new("GeometryNodeStoreNamedAttribute")
+    store.data_type, store.domain = "FLOAT_COLOR", "POINT"
+    store.inputs["Name"].default_value = "floor_colour"
+    value = next(s for s in store.inputs if s.name == "Value" and s.enabled)
+    if field == "position":
+        tree.links.new(tree.nodes.new("GeometryNodeInputPosition").outputs[0], value)
+    else:
+        value.default_value = (0.5, 0.5, 0.5, 1.0)
+    tree.links.new(group_in.outputs[0], store.inputs["Geometry"])
+    tree.links.new(store.outputs[0], group_out.inputs[0])
+    return tree
+
+
 def _stages(bpy, module, lamp, strands, args):
-    """What each change of the deformed path saves: fur on the animated character, a frame change
-    with Live on, the scene's sum swapped for variants (:func:`_variant`), interleaved."""
+    """What each part of the deformed path costs: fur on the animated character, a frame change
+    with Live on, the scene's sum swapped for variants (:func:`_variant`: what the changes of the
+    deformed path replaced; :func:`_probe`: parts cut out), the modifier's stores muted, and
+    floors (Codim's modifier off, with a modifier of its own that stores one colour, or passes the
+    coat through), all interleaved."""
     fur = module("fur")
     objects = _character_scene(bpy, fur, strands)
     scene, coat = bpy.context.scene, objects[1]
     coat.codim.live = True
     bpy.context.view_layer.update()
-    shading = module("codim_modifiers").live_modifier(coat).node_group
-    nodes = [n for n in shading.nodes if n.bl_idname == "GeometryNodeGroup"]
-    original = nodes[0].node_tree
-    variants = {
-        "this revision": original,
-        "blender curve tangents": _variant(bpy, original, tangent="blender"),
-        "uv lookup per strand": _variant(bpy, original, normals="uv per strand"),
-        "uv lookup per point": _variant(bpy, original, normals="uv per point"),
-        "before (blender tangents, uv per point)": _variant(bpy, original, tangent="blender", normals="uv per point"),
+    shading = module("codim_modifiers").live_modifier(coat)
+    nodes = [n for n in shading.node_group.nodes if n.bl_idname == "GeometryNodeGroup"]
+    stores = {
+        n.inputs["Name"].default_value: n
+        for n in shading.node_group.nodes
+        if n.bl_idname == "GeometryNodeStoreNamedAttribute" and n.parent.label.startswith("curve")
     }
+    original = nodes[0].node_tree
+    floors = {field: _floor_store(bpy, f"Floor {field}", field) for field in (None, "constant", "position")}
 
-    def use(tree):
+    def use(tree=original, mute=(), codim=True, floor="no floor"):
         def setup():
             for node in nodes:
                 node.node_tree = tree
+            for name in mute:
+                stores[name].mute = True
+            shading.show_viewport = codim
+            if floor != "no floor":
+                coat.modifiers.new("Floor", "NODES").node_group = floors[floor]
 
         return setup
+
+    def reset():
+        for node in stores.values():
+            node.mute = False
+        shading.show_viewport = True
+        if "Floor" in coat.modifiers:
+            coat.modifiers.remove(coat.modifiers["Floor"])
+
+    def probe(*cuts):
+        return use(_probe(bpy, original, cuts))
+
+    plan = {
+        "this revision": use(),
+        "blender curve tangents": use(_variant(bpy, original, tangent="blender")),
+        "uv lookup per strand": use(_variant(bpy, original, normals="uv per strand")),
+        "uv lookup per point": use(_variant(bpy, original, normals="uv per point")),
+        "before (blender tangents, uv per point)": use(
+            _variant(bpy, original, tangent="blender", normals="uv per point")
+        ),
+    }
+    if args.probes:
+        plan = {
+            "this revision": use(),
+            "rest comparison: constant moved": probe("rest"),
+            "tangent: kept attribute read (no neighbour lookups)": probe("tangent"),
+            "root normals: stored attribute read (no vertex lookups)": probe("normals"),
+            "coat depth: no tip lookup": probe("tip"),
+            "no lookups (tangent, normals, tip)": probe("tangent", "normals", "tip"),
+            "no lookups, no rest comparison": probe("rest", "tangent", "normals", "tip"),
+            "sum: what it reads added (reads remain)": probe("sum"),
+            "colour constant (only the rest comparison read)": probe("colour"),
+            "colour constant, no rest comparison": probe("colour", "rest"),
+            "no colour store": use(mute=("codim_shading",)),
+            "no drawn-frames store": use(mute=("codim_drawn_frames",)),
+            "no stores": use(mute=("codim_shading", "codim_drawn_frames")),
+            "floor: Codim off, one constant colour stored": use(codim=False, floor="constant"),
+            "floor: Codim off, the position stored as a colour": use(codim=False, floor="position"),
+            "floor: Codim off, a pass-through modifier": use(codim=False, floor=None),
+            "Codim off (Blender alone)": use(codim=False),
+        }
 
     def frame(i):
         scene.frame_set(5 + (i % 2) * 6 + i % 3)
 
-    plan = {name: (use(tree), frame, lambda: None) for name, tree in variants.items()}
-    row = {"strands": strands, "points": len(coat.data.points), "ms": _rounds(bpy, plan, args.rounds, args.repeat)}
-    use(original)()
+    plan = {name: (setup, frame, reset) for name, setup in plan.items()}
+    row = {"strands": strands, "points": len(coat.data.points), "probes": bool(args.probes)}
+    row["ms"] = _rounds(bpy, plan, args.rounds, args.repeat)
+    if args.probes:
+        base = row["ms"]["this revision"]
+        row["saving_ms"] = {name: round(base - ms, 1) for name, ms in row["ms"].items()}
+        row["over_blender_alone"] = round(base / row["ms"]["Codim off (Blender alone)"], 2)
+    use()()
+    reset()
     for obj in objects:
         bpy.data.objects.remove(obj)
     return row
@@ -376,6 +529,9 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--only", choices=("coat", "character", "stages"), default=None)
+    parser.add_argument(
+        "--probes", action="store_true", help="with --only stages: cut one part each out (cost probes, not colours)"
+    )
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "live_fur.json"))
     parser.add_argument("--merge", nargs="+", help="merge these results files (runs at other sizes) and plot; no run")
     args = parser.parse_args()
@@ -403,13 +559,14 @@ def main():
             if args.only != kind and (args.only is not None or kind == "stages"):
                 continue
             scene, lamp = sun_and_camera(bpy)
-            t = time.perf_counter()
+            t, load = time.perf_counter(), os.getloadavg()
             row = (
                 run(bpy, module, codim, lamp, strands, args)
                 if kind == "coat"
                 else run(bpy, module, lamp, strands, args)
             )
             row["seconds_total"] = round(time.perf_counter() - t, 1)
+            row["load_average"] = {"start": load, "end": os.getloadavg()}  # 1, 5, 15 min
             results[kind].append(row)
             print(kind, json.dumps(row), flush=True)
     out = pathlib.Path(args.out)
