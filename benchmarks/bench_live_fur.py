@@ -63,6 +63,39 @@ def _rounds(bpy, variants, rounds, repeat):
     return {name: round(min(values) * 1e3, 1) for name, values in found.items()}
 
 
+def _interleaved(bpy, variants, rounds, repeat, step, reference):
+    """Round-robin over ``variants`` {name: (set up, tear down)}, the order reversed every other
+    round (so a drift of the shared machine's load falls on all alike): in each round, each is set
+    up, evaluated once (what the next evaluations reuse is built), then ``repeat`` timed
+    ``step(k)`` + evaluation, ``k`` counting on over the whole run (so no step repeats the one
+    before). Returns ({name: median ms of all its samples}, {name: median over rounds of its round
+    median minus ``reference``'s in the same round, ms})."""
+    samples = {name: [] for name in variants}
+    per_round = {name: [] for name in variants}
+    names, k = list(variants), 0
+    for r in range(rounds):
+        medians = {}
+        for name in names if r % 2 == 0 else names[::-1]:
+            setup, teardown = variants[name]
+            setup()
+            bpy.context.view_layer.update()
+            times = []
+            for _ in range(repeat):
+                k += 1
+                t = time.perf_counter()
+                step(k)
+                bpy.context.view_layer.update()
+                times.append(time.perf_counter() - t)
+            teardown()
+            samples[name] += times
+            medians[name] = statistics.median(times)
+        for name in names:
+            per_round[name].append(medians[name] - medians[reference])
+    ms = {name: round(statistics.median(values) * 1e3, 1) for name, values in samples.items()}
+    difference = {name: round(statistics.median(values) * 1e3, 1) for name, values in per_round.items()}
+    return ms, difference
+
+
 def _nodes(bpy, name, offset):
     """A Geometry Nodes group: Set Position, with a wave offset of height ``offset`` (0: none)."""
     tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
@@ -455,15 +488,11 @@ def _stages(bpy, module, lamp, strands, args):
             "root normals: stored attribute read (no vertex lookups)": probe("normals"),
             "coat depth: no tip lookup": probe("tip"),
             "no lookups (tangent, normals, tip)": probe("tangent", "normals", "tip"),
-            "no lookups, no rest comparison": probe("rest", "tangent", "normals", "tip"),
             "sum: what it reads added (reads remain)": probe("sum"),
             "colour constant (only the rest comparison read)": probe("colour"),
-            "colour constant, no rest comparison": probe("colour", "rest"),
             "no colour store": use(mute=("codim_shading",)),
-            "no drawn-frames store": use(mute=("codim_drawn_frames",)),
             "no stores": use(mute=("codim_shading", "codim_drawn_frames")),
             "floor: Codim off, one constant colour stored": use(codim=False, floor="constant"),
-            "floor: Codim off, the position stored as a colour": use(codim=False, floor="position"),
             "floor: Codim off, a pass-through modifier": use(codim=False, floor=None),
             "Codim off (Blender alone)": use(codim=False),
         }
@@ -471,13 +500,16 @@ def _stages(bpy, module, lamp, strands, args):
     def frame(i):
         scene.frame_set(5 + (i % 2) * 6 + i % 3)
 
-    plan = {name: (setup, frame, reset) for name, setup in plan.items()}
     row = {"strands": strands, "points": len(coat.data.points), "probes": bool(args.probes)}
-    row["ms"] = _rounds(bpy, plan, args.rounds, args.repeat)
-    if args.probes:
-        base = row["ms"]["this revision"]
-        row["saving_ms"] = {name: round(base - ms, 1) for name, ms in row["ms"].items()}
-        row["over_blender_alone"] = round(base / row["ms"]["Codim off (Blender alone)"], 2)
+    if args.probes:  # round-robin: the load of the shared machine drifts within a round of 13
+        pairs = {name: (setup, reset) for name, setup in plan.items()}
+        ms, difference = _interleaved(bpy, pairs, args.rounds, args.repeat, frame, "this revision")
+        row["ms"], row["minus_this_revision_ms"] = ms, difference
+        row["rounds"], row["repeat"] = args.rounds, args.repeat
+        row["over_blender_alone"] = round(ms["this revision"] / ms["Codim off (Blender alone)"], 2)
+    else:
+        plan = {name: (setup, frame, reset) for name, setup in plan.items()}
+        row["ms"] = _rounds(bpy, plan, args.rounds, args.repeat)
     use()()
     reset()
     for obj in objects:
