@@ -13,7 +13,11 @@ Blender's own deformation, in the same run, through the installed extension:
   lamp move with Live on, against the same with Codim's modifier off (Blender's deformation alone);
 * with ``--only stages``: what each change of the deformed path saves, a frame change of that fur
   with the scene's sum swapped for variants (Blender's curve tangents, the UV lookup per strand,
-  per point as before).
+  per point as before); with ``--only stages --probes``: what each part of it costs, one cut out at
+  a time (:func:`_probe`; the rest comparison, the neighbour tangent, the root normals, the coat
+  depth's tip, the lamp sum, the stores), against floors (Codim's modifier off, with a modifier of
+  its own storing one colour per point, or passing the coat through), round-robin
+  (:func:`_interleaved`).
 
 Each figure is the median of ``--repeat`` updates; the variants of one scene are interleaved over
 ``--rounds`` rounds and the smallest round median kept (2 shared cores: other engineers' tests run
@@ -22,6 +26,8 @@ Writes benchmarks/results/live_fur.json and, with matplotlib, benchmarks/plots/l
 
     .venv/bin/python benchmarks/bench_live_fur.py [--strands 100000 500000] [--repeat 5] [--rounds 2]
         [--out FILE]
+    .venv/bin/python benchmarks/bench_live_fur.py --only stages --probes --strands 500000 --repeat 2 --rounds 8
+        --out benchmarks/results/live_fur_probes.json
     .venv/bin/python benchmarks/bench_live_fur.py --merge A.json B.json  (runs at other sizes: one table, one plot)
 """
 
