@@ -75,9 +75,10 @@ def _interleaved(bpy, variants, rounds, repeat, step, reference):
     up, evaluated once (what the next evaluations reuse is built), then ``repeat`` timed
     ``step(k)`` + evaluation, ``k`` counting on over the whole run (so no step repeats the one
     before). Returns ({name: median ms of all its samples}, {name: median over rounds of its round
-    median minus ``reference``'s in the same round, ms})."""
+    median minus ``reference``'s in the same round, ms}, {name: its round medians, ms})."""
     samples = {name: [] for name in variants}
     per_round = {name: [] for name in variants}
+    round_medians = {name: [] for name in variants}
     names, k = list(variants), 0
     for r in range(rounds):
         medians = {}
@@ -95,11 +96,13 @@ def _interleaved(bpy, variants, rounds, repeat, step, reference):
             teardown()
             samples[name] += times
             medians[name] = statistics.median(times)
+            round_medians[name].append(medians[name])
         for name in names:
             per_round[name].append(medians[name] - medians[reference])
     ms = {name: round(statistics.median(values) * 1e3, 1) for name, values in samples.items()}
     difference = {name: round(statistics.median(values) * 1e3, 1) for name, values in per_round.items()}
-    return ms, difference
+    rounds_ms = {name: [round(v * 1e3, 1) for v in values] for name, values in round_medians.items()}
+    return ms, difference, rounds_ms
 
 
 def _nodes(bpy, name, offset):
@@ -509,8 +512,8 @@ def _stages(bpy, module, lamp, strands, args):
     row = {"strands": strands, "points": len(coat.data.points), "probes": bool(args.probes)}
     if args.probes:  # round-robin: the load of the shared machine drifts within a round of 13
         pairs = {name: (setup, reset) for name, setup in plan.items()}
-        ms, difference = _interleaved(bpy, pairs, args.rounds, args.repeat, frame, "this revision")
-        row["ms"], row["minus_this_revision_ms"] = ms, difference
+        ms, difference, rounds_ms = _interleaved(bpy, pairs, args.rounds, args.repeat, frame, "this revision")
+        row["ms"], row["minus_this_revision_ms"], row["round_medians_ms"] = ms, difference, rounds_ms
         row["rounds"], row["repeat"] = args.rounds, args.repeat
         row["over_blender_alone"] = round(ms["this revision"] / ms["Codim off (Blender alone)"], 2)
     else:
