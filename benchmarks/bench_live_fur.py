@@ -506,6 +506,10 @@ def _stages(bpy, module, lamp, strands, args):
             "Codim off (Blender alone)": use(codim=False),
         }
 
+        if args.probe_only:  # a subset (names starting so), with this revision and Blender alone
+            keep = ("this revision", "Codim off", *args.probe_only)
+            plan = {name: setup for name, setup in plan.items() if name.startswith(keep)}
+
     def frame(i):
         scene.frame_set(5 + (i % 2) * 6 + i % 3)
 
@@ -573,6 +577,7 @@ def main():
     parser.add_argument(
         "--probes", action="store_true", help="with --only stages: cut one part each out (cost probes, not colours)"
     )
+    parser.add_argument("--probe-only", nargs="+", default=None, help="with --probes: only variants named so")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "live_fur.json"))
     parser.add_argument("--merge", nargs="+", help="merge these results files (runs at other sizes) and plot; no run")
     args = parser.parse_args()
