@@ -176,9 +176,11 @@ def _joined_transform(obj, seen, part):
 
 
 def _part_start(points, seen, start, taken):
-    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``)."""
+    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``):
+    the last place that fits, as a Join appends what it joins after the data the object held, which
+    may hold an earlier part with the same first point (a like torus joined before)."""
     rows = np.flatnonzero((points[start:].astype(np.float32) == seen.first).all(axis=1)) + start
-    for row in rows:
+    for row in rows[::-1]:
         if row + seen.count <= len(points) and not any(row < b and a < row + seen.count for a, b in taken):
             return int(row)
     return None
@@ -240,7 +242,7 @@ def place_joined_parts(obj, gone=None):
     data = obj.data
     positions = None if nd else ndstore.read_positions(data).astype(np.float64)
     taken, names, placed, points = [], [], 0, None
-    for uid, seen in list(gone.items()):
+    for uid, seen in reversed(list(gone.items())):  # from the last part, as _part_start looks
         if not seen.count:
             continue
         points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
@@ -262,7 +264,7 @@ def place_joined_parts(obj, gone=None):
         else:
             positions[part] = local
         taken.append((start, start + seen.count))
-        names.append(f"'{seen.name}'")
+        names.insert(0, f"'{seen.name}'")
         placed += seen.count
         del gone[uid]
     if not placed:

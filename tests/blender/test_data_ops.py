@@ -123,6 +123,21 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     assert "no n-D view" in cube.codim.note, cube.codim.note
 
 
+def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
+    """The mesh already holds a torus with the same first n-D point (turned otherwise): the one joined
+    now is the last part."""
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
+    cube = bpy.context.active_object
+    for location, turn in (((1.0, 1.0, 0.0), {}), ((2.5, -1.0, 0.5), {2: 0.7, 4: -0.3})):
+        b = _torus(location=location, turn=turn)
+        before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
+        helpers.select(cube, b)
+        assert bpy.ops.object.join() == {"FINISHED"}
+        after = _world(cube, drawn.positions(cube))
+        _close(after[: len(before_cube)], before_cube, "what the mesh held")
+        _close(after[len(before_cube) :], before_b, f"the torus joined from {location}")
+
+
 def test_separate_keeps_both_parts_where_they_were(mods, drawn):
     a = _torus(location=(1.0, 0.0, 0.0), turn={2: 0.7, 5: 0.2})
     before = _world(a, drawn.positions(a))
