@@ -233,6 +233,28 @@ def _evaluated(obj, depsgraph, name, key, width, dtype=np.float32):
     return values.reshape(-1, width) if width > 1 else values
 
 
+def _lit_by_other_lamps(obj, scene):
+    """Whether ``obj``'s live shading lights it with lamps other than ``scene``'s: an object in
+    several scenes (Linked Copy) is lit live by one scene's lamps in all of them, which the panel
+    says (asserted here: never silently); the bake in ``scene`` lights it with this one's."""
+    mods = FIXTURES["mods"]
+    mod = mods.codim_modifiers.live_modifier(obj)
+    if mod is None or mod.node_group is None or obj.codim.space != "PROJECTED":
+        return False
+    lamps_of = mods.live_group.lit_by(mod)
+    if lamps_of == scene or lamps_of is None:  # None: no scene's group, which _rebind points at this scene's
+        return False
+    group_lamps = {lamp.name for lamp in mods.live_group._group_lamps(mod.node_group)}
+    if group_lamps == {lamp.name for lamp in mods.scene_data.lamps(scene)}:
+        return False  # the same lamps: what the bake lights it with
+    notes = mods.live_problems.problems(obj, scene)
+    assert any(f"with the lamps of '{lamps_of.name}'" in note for note in notes), (
+        f"'{obj.name}' is lit live by the lamps of '{lamps_of.name}' in '{scene.name}', and the panel does not say so"
+    )
+    REASONS["live colours not compared: lit by another scene's lamps (the panel says whose)"] += 1
+    return True
+
+
 def _views():
     """Names of the Codim n-D objects their "Codim View" modifier draws."""
     mods = FIXTURES["mods"]
@@ -1133,6 +1155,8 @@ class UserSession(RuleBasedStateMachine):
                 continue
             rgba, count = _drawn(obj, depsgraph)
             assert rgba is not None and len(rgba) == count, f"'{name}' is live but not shaded"
+            if _lit_by_other_lamps(obj, scene):
+                continue
             try:
                 baked, _ = mods.bake.compute(obj, scene, depsgraph=depsgraph)
             except mods.bake.BakeError as error:  # a user error the bake reports (e.g. no n-D light)
@@ -1158,7 +1182,7 @@ class UserSession(RuleBasedStateMachine):
             obj = bpy.data.objects[name]
             if not mods.codim_modifiers.is_live(obj) or not mods.subject.deforming_modifiers(obj):
                 continue
-            if _behind_anywhere([name]):
+            if _behind_anywhere([name]) or _lit_by_other_lamps(obj, scene):
                 continue
             rgba, count = _drawn(obj, depsgraph)
             try:

@@ -359,6 +359,24 @@ def test_linked_copy_lights_in_each_scene_by_its_light_or_says_whose_lamps(mods,
     assert len(notes) == 1 and f"'{first.name}'" in notes[0] and "lamps" in notes[0], notes
 
 
+def test_an_object_in_two_scenes_whose_lamps_differ_is_lit_by_one_and_the_other_says_so(mods, drawn):
+    """A lamp in the Linked Copy only (as Append puts the lamps it brings into the window's scene:
+    the soak, seed 303, 48/255 from the copy's bake): the shared torus is lit live by its first
+    scene's lamps in both, which the copy's panel says, and in the first scene live is its bake."""
+    _lit()
+    torus = _torus(space="PROJECTED", k_specular=0.3)
+    first = bpy.context.scene
+    assert bpy.ops.scene.new(type="LINK_COPY") == {"FINISHED"}
+    copy = bpy.context.scene
+    helpers.sun(rotation=(1.1, -0.5, 2.0), energy=2.0, name="Copy's Sun")
+    _in(copy)
+    notes = mods.live_problems.problems(torus, copy)
+    assert len(notes) == 1 and f"with the lamps of '{first.name}'" in notes[0], notes
+    assert np.abs(_colours(drawn, torus) - helpers.baked(mods, torus, copy)).max() > 0.05  # why it is said
+    _in(first)
+    assert_live_is_the_bake(drawn, mods, torus, first)
+
+
 def _save_source(tmp_path):
     torus, sphere = _scene_objects()
     blend = tmp_path / "source.blend"
