@@ -119,6 +119,35 @@ def remember(obj):
     view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
     _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
+    if n > 3 and obj.library is None:
+        _keep_view(obj, view)
+
+
+_STORED = ("rotation", "projection", "eye_distance")
+"""The view settings ``Object.codim`` reads from its stored properties when it has no View modifier."""
+
+
+def _keep_view(obj, view):
+    """Store ``view`` where ``Object.codim`` reads it without a View modifier (``ndstore.save``), when
+    it changed: a copy of ``obj`` made without an update Codim sees (New Scene > Full Copy) carries
+    it, so the copy's View modifier removed or applied is given back with it (:func:`stored_seen`)."""
+    values = ([float(a) for a in view[0]], int(view[1] == "ORTHOGRAPHIC"), float(view[2]))
+    for key, value in zip(_STORED, values):
+        if ndstore.saved(obj.codim, key, None) != value:
+            ndstore.save(obj.codim, key, value)
+
+
+def stored_seen(obj):
+    """``obj`` as :func:`remember` last stored its view with it (:func:`_keep_view`; for an object
+    this session has not seen, e.g. a Full Copy's), or None when none was stored."""
+    settings = obj.codim
+    angles, mode, distance = (ndstore.saved(settings, key, None) for key in _STORED)
+    if angles is None or mode is None or distance is None or "position" not in obj.data.attributes:
+        return None
+    n = int(settings.ambient_dimension)
+    view = (np.array(angles[: n * (n - 1) // 2], dtype=np.float64), "ORTHOGRAPHIC" if mode else "PERSPECTIVE", distance)
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    return _Seen(obj.name, matrix, n, view, ndstore.point_count(obj.data), np.zeros(n, np.float32), obj.data.name)
 
 
 def _keys(obj, n):

@@ -15,7 +15,7 @@ from bpy.app.handlers import persistent
 from ..data import codim_modifiers, handlers
 from ..nodes import drivers, view_nodes
 from .edit_moves import place_moved
-from .joins import _candidate, _seen, _take_gone, embed_joined, place_joined_parts, remember
+from .joins import _candidate, _seen, _take_gone, embed_joined, place_joined_parts, remember, stored_seen
 from .lighting_frames import keep_frames
 from .nd_objects import needs_view
 from .view_attach import _restore_view, attach_view
@@ -23,10 +23,23 @@ from .view_attach import _restore_view, attach_view
 classes = ()
 
 
+_scenes = set()
+"""The scenes (``session_uid``) whose objects were all remembered: the objects of one not among them
+may be unseen (New Scene > Full Copy makes them without an update Codim sees)."""
+
+
 @persistent
-def _restore_before_update(*_args):
-    """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it back."""
+def _restore_before_update(scene=None, *_args):
+    """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it
+    back (in a scene not yet seen also those this session has not seen, with their stored view)."""
     try:
+        if isinstance(scene, bpy.types.Scene) and scene.session_uid not in _scenes:
+            for obj in scene.objects:
+                if obj.session_uid in _seen or obj.library is not None or not needs_view(obj):
+                    continue
+                seen = stored_seen(obj)
+                if seen is not None:
+                    _restore_view(obj, seen)
         for uid, seen in list(_seen.items()):
             obj = bpy.data.objects.get(seen.name)
             if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
@@ -59,8 +72,9 @@ def _embed_joined_on_update(scene, depsgraph):
         for obj in updated:  # the data changed, the object not in Edit Mode: points moved there?
             if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
                 place_moved(obj)
-        for obj in scene.objects if everything else updated:  # a selection updates the scene
-            remember(obj)
+        for obj in scene.objects if everything or scene.session_uid not in _scenes else updated:
+            remember(obj)  # a selection updates the scene; a scene not yet seen may hold unseen objects
+        _scenes.add(scene.session_uid)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: placing joined points in n-space failed: {error}")
 
@@ -145,6 +159,7 @@ def _upgrade_on_load(*_args):
             drivers.repair_drivers(obj, f'modifiers["{view_nodes.MODIFIER}"]')
         migrate_all()
         _seen.clear()
+        _scenes.clear()
         for obj in bpy.data.objects:
             remember(obj)
     except Exception as error:

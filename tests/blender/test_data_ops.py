@@ -200,6 +200,36 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
     assert "Invalid driver" not in printed, printed[-2000:]
 
 
+@pytest.mark.parametrize("how", ["remove", "apply"])
+@pytest.mark.parametrize("kind", ["torus", "curve"])
+def test_the_view_modifier_of_a_full_copy_comes_back_with_its_rotation(mods, drawn, how, kind):
+    """New Scene > Full Copy makes its objects without an update Codim sees: the copy's View
+    modifier removed or applied first thing comes back all the same, with the copy's view."""
+    if kind == "torus":
+        original = _torus(turn={2: 0.7})
+    else:
+        assert bpy.ops.codim.add_torus_curve(dimension=4, samples=48) == {"FINISHED"}
+        original = bpy.context.active_object
+        original.codim.rotation[2] = 0.7
+    original.codim.projection = "ORTHOGRAPHIC"
+    original.codim.eye_distance = 2.0
+    bpy.context.view_layer.update()
+    before = _world(original, drawn.positions(original))
+    assert bpy.ops.scene.new(type="FULL_COPY") == {"FINISHED"}
+    copy = next(o for o in bpy.context.scene.objects if o.type == original.type)
+    assert copy != original
+    if how == "remove":
+        copy.modifiers.remove(copy.modifiers["Codim View"])
+    else:
+        helpers.select(copy)
+        assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert mods.codim_modifiers.view_modifier(copy) is not None, f"'{copy.name}' lost its View modifier"
+    assert abs(copy.codim.rotation[2] - 0.7) < 1e-6, list(copy.codim.rotation)[:6]
+    assert copy.codim.projection == "ORTHOGRAPHIC" and abs(copy.codim.eye_distance - 2.0) < 1e-6
+    _close(_world(copy, drawn.positions(copy)), before, "the copy drawn after its modifier came back")
+
+
 def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
     helpers.sun(rotation=(0.7, 0.2, 0.4), energy=10.0)
     bpy.context.scene.codim.live_new_objects = True
