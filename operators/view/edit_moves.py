@@ -79,8 +79,10 @@ def place_moved(obj):
     except ValueError:  # points behind the eye of the data's view: nothing to compare with
         return 0
     delta = ndstore.read_positions(data).astype(np.float64) - expected
-    size = max(1.0, float(np.abs(expected).max()) if len(expected) else 1.0)
-    moved = np.abs(delta).max(axis=1) > 1e-4 * size
+    # moved: off by more than float32 rounds each coordinate and the view's arithmetic at each point
+    # (not by the largest point's size: a point drawn large near the eye hid small moves elsewhere)
+    size = np.maximum(np.abs(expected).max(axis=1, keepdims=True), 1.0)
+    moved = (np.abs(delta) > 1e-5 * np.maximum(np.abs(expected), 1.0) + 1e-6 * size).any(axis=1)
     count = int(np.count_nonzero(moved))
     if not count:
         return 0

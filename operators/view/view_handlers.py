@@ -69,9 +69,16 @@ def _embed_joined_on_update(scene, depsgraph):
                 keep_frames(obj)
             elif update.is_updated_geometry and gone:  # an n-D object joined into another mesh
                 place_joined_parts(obj, gone)
-        for obj in updated:  # the data changed, the object not in Edit Mode: points moved there?
+        layer = getattr(bpy.context, "view_layer", None)
+        active = layer.objects.active if layer is not None else None
+        editing = {o.data.session_uid for o in updated if o.mode == "EDIT" and o.data is not None}
+        # the data changed, the object not in Edit Mode: points moved there? The active object first,
+        # the one edited: its linked duplicates (each seen through its own view) then find none moved,
+        # and none of them takes a move while the data is still edited (curves are, in Edit Mode)
+        for obj in sorted(updated, key=lambda o: o != active):
             if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
-                place_moved(obj)
+                if obj.data.session_uid not in editing:
+                    place_moved(obj)
         for obj in scene.objects if everything or scene.session_uid not in _scenes else updated:
             remember(obj)  # a selection updates the scene; a scene not yet seen may hold unseen objects
         _scenes.add(scene.session_uid)

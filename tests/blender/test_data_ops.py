@@ -311,6 +311,55 @@ def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
     _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
 
 
+def test_a_small_move_stays_moved_on_an_object_drawn_large_near_its_eye(mods, drawn):
+    """A move is told from float32's rounding at each point by that point's size, not the largest
+    drawn point's: a point drawn 20 times larger near the eye hid a move of 1e-3 elsewhere (the
+    soak: 6e-4 off)."""
+    obj = _torus()
+    obj.codim.projection, obj.codim.eye_distance = "PERSPECTIVE", 1.0
+    bpy.context.view_layer.update()
+    first = np.zeros(len(obj.data.vertices), dtype=bool)
+    first[1] = True
+    _move_in_edit_mode(obj, first, (0.1, 0.0, 0.0))  # the data's positions then show this view
+    before = drawn.positions(obj).astype(np.float64)
+    assert np.abs(before).max() > 10.0 and not drawn.attribute(obj, "codim_behind").any()  # drawn large near the eye
+    moved = np.zeros(len(before), dtype=bool)
+    moved[::3] = True
+    offset = np.array([1e-3, 1e-3, 0.0])
+    _move_in_edit_mode(obj, moved, offset)
+    after = drawn.positions(obj).astype(np.float64)
+    expected = before + np.where(moved[:, None], offset, 0.0)
+    worst = float((np.abs(after - expected) / np.maximum(np.abs(expected), 1.0)).max())
+    assert worst <= 1e-4, f"points moved in Edit Mode drawn {worst:.3g} from where they were moved"
+    assert obj.codim.note.startswith(f"{int(moved.sum())} points moved"), obj.codim.note  # and only those
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_moved_in_edit_mode_on_a_linked_duplicate_stay_moved_in_its_view(mods, drawn, kind):
+    """Twins share their data, each seen through its own view: a move is placed in n-space through
+    the view of the one edited (the active object), not the first twin the depsgraph reports (the
+    soak, seed 505: 0.092 off)."""
+    if kind == "surface":
+        first = _torus(turn={2: 0.7})
+    else:
+        assert bpy.ops.codim.add_torus_curve(dimension=4, samples=48) == {"FINISHED"}
+        first = bpy.context.active_object
+    helpers.select(first)
+    assert bpy.ops.object.duplicate_move_linked() == {"FINISHED"}
+    twin = bpy.context.active_object
+    assert twin != first and twin.data == first.data
+    twin.codim.rotation[3] = 1.2  # its own view
+    bpy.context.view_layer.update()
+    before = drawn.positions(twin).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[::3] = True
+    offset = np.array([0.1, 0.0, 0.0])
+    _move_in_edit_mode(twin, moved, offset)
+    after = drawn.positions(twin).astype(np.float64)
+    _close(after, before + np.where(moved[:, None], offset, 0.0), "the twin edited")
+    _close(drawn.positions(first), _projected(first, mods), "the other twin against Codim's projection")
+
+
 # ------------------------------------------------------------------------------------------------
 # Live off keeps the look: modifiers that change the point count, linked duplicates
 
