@@ -1294,5 +1294,6 @@ def test_fur_on_a_part_joined_far_away_is_held_to_what_float32_can_hold(mods, en
         return [a + 0.05 * (i == 3) for i, a in enumerate(angles)], mode, distance
 
     monkeypatch.setattr(mods.nd_objects, "view_settings", turned)
+    monkeypatch.setattr(mods.view_projection, "view_settings", turned)  # project_object's, imported by name
     with pytest.raises(AssertionError, match="from Codim's projection"):
         UserSession.nd_objects_draw_what_codim_projects_and_lights(None)
