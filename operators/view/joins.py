@@ -119,6 +119,35 @@ def remember(obj):
     view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
     _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
+    if n > 3 and obj.library is None:
+        _keep_view(obj, view)
+
+
+_STORED = ("rotation", "projection", "eye_distance")
+"""The view settings ``Object.codim`` reads from its stored properties when it has no View modifier."""
+
+
+def _keep_view(obj, view):
+    """Store ``view`` where ``Object.codim`` reads it without a View modifier (``ndstore.save``), when
+    it changed: a copy of ``obj`` made without an update Codim sees (New Scene > Full Copy) carries
+    it, so the copy's View modifier removed or applied is given back with it (:func:`stored_seen`)."""
+    values = ([float(a) for a in view[0]], int(view[1] == "ORTHOGRAPHIC"), float(view[2]))
+    for key, value in zip(_STORED, values):
+        if ndstore.saved(obj.codim, key, None) != value:
+            ndstore.save(obj.codim, key, value)
+
+
+def stored_seen(obj):
+    """``obj`` as :func:`remember` last stored its view with it (:func:`_keep_view`; for an object
+    this session has not seen, e.g. a Full Copy's), or None when none was stored."""
+    settings = obj.codim
+    angles, mode, distance = (ndstore.saved(settings, key, None) for key in _STORED)
+    if angles is None or mode is None or distance is None or "position" not in obj.data.attributes:
+        return None
+    n = int(settings.ambient_dimension)
+    view = (np.array(angles[: n * (n - 1) // 2], dtype=np.float64), "ORTHOGRAPHIC" if mode else "PERSPECTIVE", distance)
+    matrix = np.array(obj.matrix_world, dtype=np.float64)
+    return _Seen(obj.name, matrix, n, view, ndstore.point_count(obj.data), np.zeros(n, np.float32), obj.data.name)
 
 
 def _keys(obj, n):
@@ -176,9 +205,11 @@ def _joined_transform(obj, seen, part):
 
 
 def _part_start(points, seen, start, taken):
-    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``)."""
+    """Where the points of the removed object ``seen`` begin in joined ``points`` (from ``start``):
+    the last place that fits, as a Join appends what it joins after the data the object held, which
+    may hold an earlier part with the same first point (a like torus joined before)."""
     rows = np.flatnonzero((points[start:].astype(np.float32) == seen.first).all(axis=1)) + start
-    for row in rows:
+    for row in rows[::-1]:
         if row + seen.count <= len(points) and not any(row < b and a < row + seen.count for a, b in taken):
             return int(row)
     return None
@@ -240,7 +271,7 @@ def place_joined_parts(obj, gone=None):
     data = obj.data
     positions = None if nd else ndstore.read_positions(data).astype(np.float64)
     taken, names, placed, points = [], [], 0, None
-    for uid, seen in list(gone.items()):
+    for uid, seen in reversed(list(gone.items())):  # from the last part, as _part_start looks
         if not seen.count:
             continue
         points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
@@ -262,7 +293,7 @@ def place_joined_parts(obj, gone=None):
         else:
             positions[part] = local
         taken.append((start, start + seen.count))
-        names.append(f"'{seen.name}'")
+        names.insert(0, f"'{seen.name}'")
         placed += seen.count
         del gone[uid]
     if not placed:

@@ -123,6 +123,21 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     assert "no n-D view" in cube.codim.note, cube.codim.note
 
 
+def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
+    """The mesh already holds a torus with the same first n-D point (turned otherwise): the one joined
+    now is the last part."""
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
+    cube = bpy.context.active_object
+    for location, turn in (((1.0, 1.0, 0.0), {}), ((2.5, -1.0, 0.5), {2: 0.7, 4: -0.3})):
+        b = _torus(location=location, turn=turn)
+        before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
+        helpers.select(cube, b)
+        assert bpy.ops.object.join() == {"FINISHED"}
+        after = _world(cube, drawn.positions(cube))
+        _close(after[: len(before_cube)], before_cube, "what the mesh held")
+        _close(after[len(before_cube) :], before_b, f"the torus joined from {location}")
+
+
 def test_separate_keeps_both_parts_where_they_were(mods, drawn):
     a = _torus(location=(1.0, 0.0, 0.0), turn={2: 0.7, 5: 0.2})
     before = _world(a, drawn.positions(a))
@@ -183,6 +198,36 @@ def test_the_view_modifier_applied_or_removed_comes_back_with_its_rotation(mods,
     _live_equals_bake(torus, mods, drawn)
     printed = "".join(capfd.readouterr())
     assert "Invalid driver" not in printed, printed[-2000:]
+
+
+@pytest.mark.parametrize("how", ["remove", "apply"])
+@pytest.mark.parametrize("kind", ["torus", "curve"])
+def test_the_view_modifier_of_a_full_copy_comes_back_with_its_rotation(mods, drawn, how, kind):
+    """New Scene > Full Copy makes its objects without an update Codim sees: the copy's View
+    modifier removed or applied first thing comes back all the same, with the copy's view."""
+    if kind == "torus":
+        original = _torus(turn={2: 0.7})
+    else:
+        assert bpy.ops.codim.add_torus_curve(dimension=4, samples=48) == {"FINISHED"}
+        original = bpy.context.active_object
+        original.codim.rotation[2] = 0.7
+    original.codim.projection = "ORTHOGRAPHIC"
+    original.codim.eye_distance = 2.0
+    bpy.context.view_layer.update()
+    before = _world(original, drawn.positions(original))
+    assert bpy.ops.scene.new(type="FULL_COPY") == {"FINISHED"}
+    copy = next(o for o in bpy.context.scene.objects if o.type == original.type)
+    assert copy != original
+    if how == "remove":
+        copy.modifiers.remove(copy.modifiers["Codim View"])
+    else:
+        helpers.select(copy)
+        assert bpy.ops.object.modifier_apply(modifier="Codim View") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert mods.codim_modifiers.view_modifier(copy) is not None, f"'{copy.name}' lost its View modifier"
+    assert abs(copy.codim.rotation[2] - 0.7) < 1e-6, list(copy.codim.rotation)[:6]
+    assert copy.codim.projection == "ORTHOGRAPHIC" and abs(copy.codim.eye_distance - 2.0) < 1e-6
+    _close(_world(copy, drawn.positions(copy)), before, "the copy drawn after its modifier came back")
 
 
 def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, capfd):
@@ -264,6 +309,55 @@ def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
     obj.codim.rotation[3] = 0.4  # a turn turns the moved points with the object
     bpy.context.view_layer.update()
     _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
+
+
+def test_a_small_move_stays_moved_on_an_object_drawn_large_near_its_eye(mods, drawn):
+    """A move is told from float32's rounding at each point by that point's size, not the largest
+    drawn point's: a point drawn 20 times larger near the eye hid a move of 1e-3 elsewhere (the
+    soak: 6e-4 off)."""
+    obj = _torus()
+    obj.codim.projection, obj.codim.eye_distance = "PERSPECTIVE", 1.0
+    bpy.context.view_layer.update()
+    first = np.zeros(len(obj.data.vertices), dtype=bool)
+    first[1] = True
+    _move_in_edit_mode(obj, first, (0.1, 0.0, 0.0))  # the data's positions then show this view
+    before = drawn.positions(obj).astype(np.float64)
+    assert np.abs(before).max() > 10.0 and not drawn.attribute(obj, "codim_behind").any()  # drawn large near the eye
+    moved = np.zeros(len(before), dtype=bool)
+    moved[::3] = True
+    offset = np.array([1e-3, 1e-3, 0.0])
+    _move_in_edit_mode(obj, moved, offset)
+    after = drawn.positions(obj).astype(np.float64)
+    expected = before + np.where(moved[:, None], offset, 0.0)
+    worst = float((np.abs(after - expected) / np.maximum(np.abs(expected), 1.0)).max())
+    assert worst <= 1e-4, f"points moved in Edit Mode drawn {worst:.3g} from where they were moved"
+    assert obj.codim.note.startswith(f"{int(moved.sum())} points moved"), obj.codim.note  # and only those
+
+
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_moved_in_edit_mode_on_a_linked_duplicate_stay_moved_in_its_view(mods, drawn, kind):
+    """Twins share their data, each seen through its own view: a move is placed in n-space through
+    the view of the one edited (the active object), not the first twin the depsgraph reports (the
+    soak, seed 505: 0.092 off)."""
+    if kind == "surface":
+        first = _torus(turn={2: 0.7})
+    else:
+        assert bpy.ops.codim.add_torus_curve(dimension=4, samples=48) == {"FINISHED"}
+        first = bpy.context.active_object
+    helpers.select(first)
+    assert bpy.ops.object.duplicate_move_linked() == {"FINISHED"}
+    twin = bpy.context.active_object
+    assert twin != first and twin.data == first.data
+    twin.codim.rotation[3] = 1.2  # its own view
+    bpy.context.view_layer.update()
+    before = drawn.positions(twin).astype(np.float64)
+    moved = np.zeros(len(before), dtype=bool)
+    moved[::3] = True
+    offset = np.array([0.1, 0.0, 0.0])
+    _move_in_edit_mode(twin, moved, offset)
+    after = drawn.positions(twin).astype(np.float64)
+    _close(after, before + np.where(moved[:, None], offset, 0.0), "the twin edited")
+    _close(drawn.positions(first), _projected(first, mods), "the other twin against Codim's projection")
 
 
 # ------------------------------------------------------------------------------------------------
