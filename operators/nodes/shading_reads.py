@@ -42,18 +42,18 @@ def in_space(b, similar, matrix, value, unit=False, point=False):
 def as_data(b, g):
     """Whether the points the group receives are those the kept frames were computed from: every
     point at its stored rest position (``ndstore.REST``, bitwise, as the bake compares what is
-    drawn with the data), found in one pass (the largest squared distance). A single value, so
+    drawn with the data), found in one pass: the sum of the squared distances is 0 (the sum, not
+    the largest: Attribute Statistic sorts every value for a Max, adding up is one pass; a
+    non-finite sum is "moved"). A single value, so
     the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
     point keep the fast path, any that moves one lights what is drawn; viewport and render each
     decide on what they evaluate."""
     with b.frame("drawn as its data: every P at its rest position"):
         rest = b.attribute(ndstore.REST)
         offset = b.vsub(b.node("GeometryNodeInputPosition").outputs[0], rest)
-        largest = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT", domain="POINT")
-        b.set(largest.inputs["Geometry"], g["Geometry"])
         # a single value (a field would switch per point, evaluating both branches): no rest, moved
-        b.set(b.input(largest, "Attribute"), b.select(b.exists(ndstore.REST), b.dot(offset, offset), 1.0))
-        return b.name(b.logical_not(b.greater(b.output(largest, "Max"), 0.0)), "as its data")
+        moved = _total(b, g["Geometry"], b.select(b.exists(ndstore.REST), b.dot(offset, offset), 1.0))
+        return b.name(b.equal(moved, 0.0), "as its data")
 
 
 def surface_frame(b, g, similar, M, NM, kept):
@@ -90,8 +90,9 @@ def fibre_frame(b, g, similar, M, kept):
 def _strand_tangent(b):
     """The tangent of the drawn strands as the bake computes it (``frames.polyline_tangents``): the
     chord-length central difference h_b e_f + h_f e_b, i.e. |b|^2 f + |f|^2 b of the chords f, b to
-    the neighbours by index (wrapped on cyclic strands), the one chord at an open end; no capture,
-    no evaluated curve."""
+    the neighbours by index (wrapped on cyclic strands; across the seam of a strand closed by its
+    repeated first point, :func:`_closed_by_repeat`), the one chord at an open end; no capture, no
+    evaluated curve. (Offset Point in Curve would build the point-to-curve map once per output.)"""
     with b.frame("fibre: chord-length central difference of the drawn points"):
         P = b.node("GeometryNodeInputPosition").outputs[0]
         index = b.node("GeometryNodeInputIndex").outputs[0]
@@ -103,10 +104,7 @@ def _strand_tangent(b):
         first = b.sub(index, i)
         last = b.sub(total, 1.0)
         cyclic = b.attribute("cyclic", "BOOLEAN")
-        repeated = b.greater(total, 2.0)
-        for tip, root in zip(b.separate(b.at_point(P, b.add(first, last))), b.separate(b.at_point(P, first))):
-            repeated = b.logical_and(repeated, b.equal(tip, root))
-        repeated = b.name(repeated, "closed by its repeated first point")
+        repeated = _closed_by_repeat(b, P)
         before_tip = b.greater(last, i)  # (each branch made before the Switch, as the dump numbers them)
         at_tip = b.select(repeated, 1.0, b.select(cyclic, 0.0, i))  # the tip's next: across the seam
         after = b.select(before_tip, b.add(i, 1.0), at_tip)
@@ -114,17 +112,26 @@ def _strand_tangent(b):
         closed_root = b.select(cyclic, last, i)
         at_root = b.select(repeated, b.sub(last, 1.0), closed_root)  # the root's previous: across the seam
         before = b.select(after_root, b.sub(i, 1.0), at_root)
-        ends = []
-        for offset in (after, before):
-            at = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
-            b.set(at.inputs["Index"], b.add(first, offset))
-            b.set(at.inputs["Value"], P)
-            ends.append(at.outputs[0])
+        ends = [b.at_point(P, b.add(first, offset)) for offset in (after, before)]
         f, back = b.vsub(ends[0], P), b.vsub(P, ends[1])
         ff, bb = b.dot(f, f), b.dot(back, back)
         central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
         inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
         return b.unit(b.name(b.select(inside, central, b.vadd(f, back)), "h_b e_f + h_f e_b"))
+
+
+def _closed_by_repeat(b, P):
+    """Whether each point's strand (of more than two points) ends on its first point: once per
+    strand (Field on Domain, Curve), read on its points."""
+    with b.frame("closed by its repeated first point"):
+        points = b.node("GeometryNodePointsOfCurve")  # of the strand being evaluated
+        tip = b.node("GeometryNodePointsOfCurve", [("Sort Index", -1)])
+        repeated = b.greater(b.output(points, "Total"), 2.0)
+        at_tip, at_root = b.at_point(P, b.output(tip, "Point Index")), b.at_point(P, b.output(points, "Point Index"))
+        for t, r in zip(b.separate(at_tip), b.separate(at_root)):
+            repeated = b.logical_and(repeated, b.equal(t, r))
+        on_strand = b.node("GeometryNodeFieldOnDomain", [(0, repeated)], domain="CURVE", data_type="BOOLEAN")
+        return on_strand.outputs[0]
 
 
 def _indexed_normal(b, g, surface, normal):
@@ -192,13 +199,11 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
         surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
         to_here = b.select(similar, b.matmul(to_space, surface_normal_matrix), surface_normal_matrix)
         sampled_normal = b.unit(b.transform_direction(to_here, found))
-        curve = b.node("GeometryNodeCurveOfPoint")
-        points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
-        last = b.sub(b.sub(b.output(points, "Total"), 1.0), b.output(curve, "Index in Curve"))
-        tip = b.node("GeometryNodeFieldAtIndex", data_type="FLOAT_VECTOR", domain="POINT")
-        b.set(tip.inputs["Index"], b.add(b.node("GeometryNodeInputIndex").outputs[0], last))
-        b.set(tip.inputs["Value"], P)
-        sampled_depth = b.mul(equations.coat_depth(b, tip.outputs[0], P, sampled_normal), length)
+        curve = b.output(b.node("GeometryNodeCurveOfPoint"), "Curve Index")
+        tip = b.node("GeometryNodePointsOfCurve", [("Curve Index", curve), ("Sort Index", -1)])  # its last
+        sampled_depth = b.mul(
+            equations.coat_depth(b, b.at_point(P, b.output(tip, "Point Index")), P, sampled_normal), length
+        )
 
         # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
         size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
@@ -228,12 +233,23 @@ def view(b, scene, to_space, P):
 
 
 def centre(b, geometry, M):
-    """The centre of the world bounding box of what is lit, where lamps' falloff is evaluated."""
+    """The centre of the world bounding box of what is lit, where lamps' falloff is evaluated: the
+    Bounding Box of a point cloud (radius 0) of its points' world positions. (Attribute Statistic's
+    Min and Max sort every coordinate; a curve's own bounds are those of its evaluated points.)"""
     with b.frame("falloff at the world bounding box's centre"):
-        statistic = b.node("GeometryNodeAttributeStatistic", data_type="FLOAT_VECTOR", domain="POINT")
-        b.set(statistic.inputs["Geometry"], geometry)
-        b.set(b.input(statistic, "Attribute"), b.transform_point(M, b.node("GeometryNodeInputPosition").outputs[0]))
-        return b.name(b.vscale(b.vadd(b.output(statistic, "Min"), b.output(statistic, "Max")), 0.5), "centre")
+        mesh, curve = (
+            b.output(b.node("GeometryNodeAttributeDomainSize", [(0, geometry)], component=c), "Point Count")
+            for c in ("MESH", "CURVE")
+        )
+        count = b.select(b.greater(mesh, 0.0), mesh, curve)  # a Sum receives one of them; integers
+        world = b.node("GeometryNodeSampleIndex", data_type="FLOAT_VECTOR", domain="POINT")
+        b.set(world.inputs["Geometry"], geometry)
+        b.set(b.input(world, "Value"), b.transform_point(M, b.node("GeometryNodeInputPosition").outputs[0]))
+        b.set(world.inputs["Index"], b.node("GeometryNodeInputIndex").outputs[0])
+        points = b.node("GeometryNodePoints", [("Count", count), ("Radius", 0.0)])
+        b.set(points.inputs["Position"], b.output(world, "Value"))
+        box = b.node("GeometryNodeBoundBox", [(0, points.outputs[0])])
+        return b.name(b.vscale(b.vadd(b.output(box, "Min"), b.output(box, "Max")), 0.5), "centre")
 
 
 def lamp(b, lamp):

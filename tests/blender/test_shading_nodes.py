@@ -102,6 +102,26 @@ def test_lamps_cost_what_they_add(mods):
     helpers.assert_close(helpers.live_colours(obj), helpers.baked(mods, obj))
 
 
+def test_no_statistic_sorts_the_points(mods):
+    """Attribute Statistic sorts every value when its Min, Max, Range or Median is used (a full
+    sort of 1.5M squared offsets cost 145 ms against 4 ms for a Sum, Blender 5.3.1): Codim's
+    groups, with every lamp type, use its Sum only."""
+    _rig()
+    helpers.sphere(24, 12).codim.live = True
+    bpy.context.view_layer.update()
+    codim = [t for t in bpy.data.node_groups if t.get("codim_group")]
+    assert codim
+    used = {
+        (tree.name, socket.name)
+        for tree in codim
+        for node in tree.nodes
+        if node.bl_idname == "GeometryNodeAttributeStatistic"
+        for socket in node.outputs
+        if socket.is_linked
+    }
+    assert used and {name for _tree, name in used} == {"Sum"}, used
+
+
 def test_the_dump_is_the_golden_file(mods):
     _rig()
     obj = helpers.sphere(24, 12)
