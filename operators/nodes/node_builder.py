@@ -338,9 +338,6 @@ class NodeBuilder(FieldOperations):
     def transpose(self, matrix):
         return self.node("FunctionNodeTransposeMatrix", [(0, matrix)]).outputs[0]
 
-    def matmul(self, a, b):
-        return self.node("FunctionNodeMatrixMultiply", [(0, a), (1, b)]).outputs[0]
-
 
 def _group_label(node):
     """The label a group node of a described group has until :meth:`NodeBuilder.name` names it."""

@@ -196,9 +196,10 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
         by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
         indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
         found = b.select(grown_here, indexed, by_uv.outputs[0])
-        surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
-        to_here = b.select(similar, b.matmul(to_space, surface_normal_matrix), surface_normal_matrix)
-        sampled_normal = b.unit(b.transform_direction(to_here, found))
+        # to world, then to the sum's space: each by its 3 x 3 part (a product of the 4 x 4 inverse
+        # and the transposed inverse would mix their translations into it)
+        world = b.transform_direction(b.transpose(b.invert(b.output(surface, "Transform"))), found)
+        sampled_normal = b.unit(b.select(similar, b.transform_direction(to_space, world), world))
         curve = b.output(b.node("GeometryNodeCurveOfPoint"), "Curve Index")
         tip = b.node("GeometryNodePointsOfCurve", [("Curve Index", curve), ("Sort Index", -1)])  # its last
         sampled_depth = b.mul(

@@ -26,11 +26,12 @@ def _choice(drawn, obj):
     return values[:, 0]
 
 
-def _fur(**settings):
+def _fur(location=(0.0, 0.0, 0.0), **settings):
     helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
     helpers.camera()
     surface = helpers.sphere(24, 12)
     surface.rotation_euler = (0.3, 0.0, 0.5)
+    surface.location = location
     bpy.ops.codim.add_fur(count=600, length=0.3, segments=3, direction_random=0.4)
     fur = bpy.context.active_object
     fur.codim.density, fur.codim.k_specular = 0.6, 0.2
@@ -59,8 +60,13 @@ def test_a_harmless_modifier_before_or_after_keeps_the_fast_path(mods, drawn, wh
     helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
 
 
-def test_a_real_deformer_before_switches_to_the_drawn_frames(mods, drawn):
-    _, fur = _fur()
+@pytest.mark.parametrize("location", [(0.0, 0.0, 0.0), (-2.0, 0.5, 0.3)])
+def test_a_real_deformer_before_switches_to_the_drawn_frames(mods, drawn, location):
+    """Also away from the origin: the surface's normals reach the fur's space through the two
+    transforms' 3 x 3 parts (a product of the 4 x 4 inverse and the transposed inverse mixed the
+    translations into it: 248/255 off the bake, found by the soak)."""
+    _, fur = _fur(location)
+    assert np.allclose(fur.matrix_world.translation, location)
     alone = helpers.live_colours(fur)
     helpers.nodes_modifier(fur, helpers.offset)
     fur.modifiers.move(len(fur.modifiers) - 1, 0)
