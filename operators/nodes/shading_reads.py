@@ -42,10 +42,9 @@ def in_space(b, similar, matrix, value, unit=False, point=False):
 def as_data(b, g):
     """Whether the points the group receives are those the kept frames were computed from: every
     point at its stored rest position (``ndstore.REST``, bitwise, as the bake compares what is
-    drawn with the data), found in one pass: the sum of the squared distances is 0 (the sum, not
-    the largest: Attribute Statistic sorts every value for a Max, adding up is one pass; a
-    non-finite sum is "moved"). A single value, so
-    the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
+    drawn with the data), found in one pass: the sum of the squared distances is 0 (a sum, since
+    Attribute Statistic sorts every value for a Max; a non-finite sum counts as moved). A single
+    value, so the Switches on it evaluate only the branch they take: modifiers before Codim's that move no
     point keep the fast path, any that moves one lights what is drawn; viewport and render each
     decide on what they evaluate."""
     with b.frame("drawn as its data: every P at its rest position"):
