@@ -189,9 +189,10 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
         by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
         indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
         found = b.select(grown_here, indexed, by_uv.outputs[0])
-        surface_normal_matrix = b.transpose(b.invert(b.output(surface, "Transform")))
-        to_here = b.select(similar, b.matmul(to_space, surface_normal_matrix), surface_normal_matrix)
-        sampled_normal = b.unit(b.transform_direction(to_here, found))
+        # to world by the surface's M^-T, then to the sum's space: one 3 x 3 map at a time (a product
+        # of the two 4 x 4 matrices adds the outer product of their translations to its 3 x 3 part)
+        world = b.transform_direction(b.transpose(b.invert(b.output(surface, "Transform"))), found)
+        sampled_normal = b.unit(b.select(similar, b.transform_direction(to_space, world), world))
         curve = b.node("GeometryNodeCurveOfPoint")
         points = b.node("GeometryNodePointsOfCurve", [("Curve Index", b.output(curve, "Curve Index"))])
         last = b.sub(b.sub(b.output(points, "Total"), 1.0), b.output(curve, "Index in Curve"))

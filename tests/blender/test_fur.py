@@ -534,6 +534,32 @@ def test_fur_on_a_deforming_surface_follows_it_and_is_lit_live_as_baked_per_fram
     assert max(np.abs(seen[0] - s).max() for s in seen[1:]) > 0.05  # the deformation re-lights it
 
 
+@pytest.mark.parametrize("modifier", ["SUBSURF", "WAVE"])
+def test_fur_on_a_modified_surface_away_from_the_origin_is_lit_live_as_baked(mods, modifier):
+    """The soak's seed 707: fur grown on a cube at (-2, 0, 0) with a Subdivision Surface was lit
+    live 229.5/255 from its bake. Its roots are sampled on the drawn surface (by UV where the
+    modifier changes the point count, by the grown triangle where it deforms), and the sampled
+    normal was taken to the fur's space by the product of the fur's world-to-object matrix and
+    the surface's M^-T, whose translations (a column and a row) made its 3 x 3 part diag(5, 1, 1):
+    every root normal leaned toward x. Here the Sun lights the cube's sides, so the conditioning
+    [n . l > 0] of strands near its edges decides whether they are lit or only ambient."""
+    helpers.sun(rotation=(0.7, 0.3, 0.2))
+    helpers.camera(location=(0.0, -12.0, 2.0), rotation=(1.45, 0.0, 0.0))
+    bpy.ops.mesh.primitive_cube_add(size=0.6, location=(-2.0, 0.0, 0.0))
+    cube = bpy.context.active_object
+    if modifier == "SUBSURF":
+        cube.modifiers.new("Subdivision", "SUBSURF").levels = 1
+    else:
+        wave = cube.modifiers.new("Wave", "WAVE")
+        wave.height, wave.width = 0.05, 0.3
+    helpers.select(cube)
+    assert bpy.ops.codim.add_fur(count=40, length=0.1) == {"FINISHED"}
+    fur = bpy.context.active_object
+    assert fur.codim.live and [m.name for m in fur.modifiers] == ["Codim Follow Surface", "Codim Shading"]
+    assert tuple(fur.matrix_world.translation) == (-2.0, 0.0, 0.0)
+    helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
+
+
 def _root_normals_drawn(mods, fur, body):
     """Unit world-space normals of the drawn surface at each strand's root (by its triangle)."""
     surface = body.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
