@@ -109,11 +109,9 @@ def _curve_offsets(curves):
 
 def _cyclic(obj, curves):
     """Per-strand closed flags of ``curves`` (``obj.data`` or its evaluated curves, which do not
-    carry the flags: they are the original's when the strand counts agree)."""
-    flags = blender_objects.curve_cyclic(obj.data)
-    if len(flags) != len(curves.curves):
-        return np.zeros(len(curves.curves), dtype=bool)
-    return flags
+    carry Codim's flags: they are the original's when the strand counts agree), with Blender's
+    own ``cyclic`` of ``curves``, as the live group reads it."""
+    return blender_objects.curve_cyclic(obj.data, drawn=curves)
 
 
 def _read_fur(obj):

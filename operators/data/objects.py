@@ -154,14 +154,23 @@ def curve_counts(curves):
     return np.diff(offsets).astype(np.int64)
 
 
-def curve_cyclic(curves):
-    """Per-strand closed flags (S,) bool as stored by :func:`new_curves_object` (False when absent
-    or when the strand count changed)."""
+def curve_cyclic(curves, drawn=None):
+    """Per-strand closed flags (S,) bool of ``drawn`` (default ``curves``): those
+    :func:`new_curves_object` stored on ``curves`` (none when absent or when the strand count
+    changed), or Blender's own ``cyclic`` of ``drawn`` (Edit Mode's Toggle Cyclic, Set Spline
+    Cyclic), which the live group wraps too (``shading_reads._strand_tangent``)."""
+    drawn = curves if drawn is None else drawn
+    count = len(drawn.curves)
     raw = curves.get(ndstore.CYCLIC)
     raw = [] if raw is None else (raw.to_list() if hasattr(raw, "to_list") else raw)
     flags = np.asarray(raw, dtype=bool).ravel()
-    if flags.shape != (len(curves.curves),):
-        return np.zeros(len(curves.curves), dtype=bool)
+    if flags.shape != (count,):
+        flags = np.zeros(count, dtype=bool)
+    attribute = drawn.attributes.get("cyclic")
+    if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "BOOLEAN":
+        blender = np.zeros(count, dtype=bool)
+        attribute.data.foreach_get("value", blender)
+        flags = flags | blender
     return flags
 
 

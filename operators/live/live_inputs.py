@@ -12,6 +12,8 @@ apply (deformed by modifiers or shape keys, an object is lit with the frames of 
 
 import zlib
 
+import numpy as np
+
 from ...codim_addon import frames
 from ..data import materials, modifier_inputs, ndstore, objects, subject
 from ..nodes import shading_nodes, view_nodes
@@ -46,8 +48,14 @@ def _keep_rest(data, positions=None):
 
 
 _kept = {}
-"""Hair data (``session_uid``) -> CRC-32 of the positions its kept strand tangents were computed
-from, or None when they could not be (positions not finite)."""
+"""Hair data (``session_uid``) -> CRC-32 of the positions and closed flags its kept strand tangents
+were computed from (:func:`_crc`), or None when they could not be (positions not finite)."""
+
+
+def _crc(positions, cyclic):
+    """CRC-32 of what kept strand tangents are computed from: the positions and the closed flags
+    (Blender's ``cyclic``, set in Edit Mode or by a script, moves no point)."""
+    return zlib.crc32(np.packbits(cyclic).tobytes(), zlib.crc32(positions))
 
 
 def keep_strand_tangents(obj, positions=None, crc=None):
@@ -62,10 +70,11 @@ def keep_strand_tangents(obj, positions=None, crc=None):
         return False
     if positions is None:
         positions = ndstore.read_positions(data)
+    cyclic = objects.curve_cyclic(data)
     if crc is None:
-        crc = zlib.crc32(positions)
+        crc = _crc(positions, cyclic)
     try:
-        tangent, _ = frames.polyline_tangents(positions, objects.curve_counts(data), objects.curve_cyclic(data))
+        tangent, _ = frames.polyline_tangents(positions, objects.curve_counts(data), cyclic)
     except ValueError:  # positions not finite: Blender's curve tangents, the bake refuses
         _kept[data.session_uid] = None
         return False
@@ -86,7 +95,7 @@ def _check_strand_tangents(obj, data_changed):
     if (uid in _kept and not data_changed) or not len(obj.data.curves):
         return
     positions = ndstore.read_positions(obj.data)
-    crc = zlib.crc32(positions)
+    crc = _crc(positions, objects.curve_cyclic(obj.data))
     if uid in _kept and _kept[uid] == crc:
         return
     if obj.mode == "OBJECT":

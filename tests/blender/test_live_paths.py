@@ -222,3 +222,41 @@ def test_fur_saved_before_rest_positions_keeps_its_stored_frames(mods, drawn, tm
     fur = bpy.data.objects[name]
     assert not _choice(drawn, fur).any()
     helpers.assert_close(helpers.live_colours(fur), helpers.baked(mods, fur))
+
+
+def _rings(count=6, points=10):
+    """Blender hair curves of ``count`` rings of ``points`` points each, not closed by Codim (no
+    repeated first point, no ``codim_cyclic``): a user's or another add-on's curves."""
+    curves = bpy.data.hair_curves.new("Rings")
+    curves.add_curves([points] * count)
+    t = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
+    rings = [np.stack([np.cos(t), np.sin(t), np.full_like(t, 0.3 * i)], axis=1) for i in range(count)]
+    curves.position_data.foreach_set("vector", np.concatenate(rings).astype(np.float32).ravel())
+    return helpers.link(bpy.data.objects.new("Rings", curves))
+
+
+@pytest.mark.parametrize("deformed", [False, True], ids=["as data", "deformed"])
+def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed):
+    """Blender's own ``cyclic`` flag of a strand (Edit Mode > Toggle Cyclic, Set Spline Cyclic):
+    the live group wraps the chords across the seam of a cyclic strand, as the bake does for the
+    strands Codim closes (``codim_cyclic``); the bake and the kept tangents read it too, so both
+    light the ring closed, as data and deformed, and when the flag is set after Live is on."""
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    rings = _rings()
+    rings.codim.k_specular = 0.3
+    rings.codim.live = True
+    if deformed:
+        helpers.nodes_modifier(rings, helpers.offset)
+        rings.modifiers.move(len(rings.modifiers) - 1, 0)
+    open_rings = helpers.live_colours(rings)
+    helpers.assert_close(open_rings, helpers.baked(mods, rings))
+    cyclic = rings.data.attributes.new("cyclic", "BOOLEAN", "CURVE")
+    cyclic.data.foreach_set("value", [True] * len(rings.data.curves))
+    rings.data.update_tag()
+    assert _choice(drawn, rings).all() == deformed
+    live = helpers.live_colours(rings)
+    ends = np.zeros(len(live), dtype=bool)
+    ends[::10], ends[9::10] = True, True
+    assert np.abs(live - open_rings)[ends].max() > 0.02, "the seam's points are lit along the closed ring"
+    helpers.assert_close(live, helpers.baked(mods, rings))
