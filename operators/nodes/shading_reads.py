@@ -195,8 +195,8 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
         by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
         indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
         found = b.select(grown_here, indexed, by_uv.outputs[0])
-        # to world, then to the sum's space: each by its 3 x 3 part (a product of the 4 x 4 inverse
-        # and the transposed inverse would mix their translations into it)
+        # to world by the surface's M^-T, then to the sum's space: one 3 x 3 map at a time (a product
+        # of the two 4 x 4 matrices adds the outer product of their translations to its 3 x 3 part)
         world = b.transform_direction(b.transpose(b.invert(b.output(surface, "Transform"))), found)
         sampled_normal = b.unit(b.select(similar, b.transform_direction(to_space, world), world))
         curve = b.output(b.node("GeometryNodeCurveOfPoint"), "Curve Index")
