@@ -16,7 +16,7 @@ from ..nodes import drivers, shading_nodes, view_nodes
 from . import live_switch
 from .live_group import _cameras, _check_camera, _lamps_of, live_objects, update_scene
 from .live_inputs import _analytic, _check_strand_tangents, _keep_rest, _strands, keep_strand_tangents
-from .live_stack import _stacks, keep_order
+from .live_stack import keep_order, remember_stacks
 from .live_switch import _turned_off, sync
 
 
@@ -56,7 +56,7 @@ def _on_frame_change(scene, depsgraph=None):
 def _on_load(*_args):
     _cameras.clear()
     _lamps_of.clear()
-    _stacks.clear()
+    remember_stacks({obj for scene in bpy.data.scenes for obj in live_objects(scene)})
     for scene in bpy.data.scenes:
         try:
             update_scene(scene, check_content=True)

@@ -31,6 +31,14 @@ def _remember_stack(obj):
     _stacks[obj.session_uid] = frozenset(m.persistent_uid for m in obj.modifiers)
 
 
+def remember_stacks(objects):
+    """Start over from the stacks of ``objects`` as they are now (a file just opened: what it
+    holds was not added, and the next modifier the user adds is)."""
+    _stacks.clear()
+    for obj in objects:
+        _remember_stack(obj)
+
+
 def keep_order(obj):
     """After the user added a modifier to the live ``obj`` (Blender adds it last, after Codim's
     Shading, where it would change what is drawn after it was lit): Codim's Shading last again, and

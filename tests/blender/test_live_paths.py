@@ -171,14 +171,24 @@ def test_a_modifier_the_user_adds_lands_before_codims_shading(mods):
         assert mods.live_stack.CODIM_OT_live_move_last.poll(bpy.context)
 
 
-def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods):
+@pytest.mark.parametrize("reopened", [False, True])
+def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods, tmp_path, reopened):
+    """Also for the first modifier added after the file is opened (the soak: a live 5-D curve,
+    saved, reopened and given a deformer, was lit before it, 108/255 off its bake)."""
+    helpers.sun()
     bpy.ops.codim.add_torus(dimension=4)
     torus = bpy.context.active_object
     torus.codim.space = "PROJECTED"
     torus.codim.live = True
+    if reopened:
+        name, path = torus.name, str(tmp_path / "stack.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        torus = bpy.data.objects[name]
     torus.modifiers.new("Wave", "WAVE")
     bpy.context.view_layer.update()
     assert [m.name for m in torus.modifiers] == ["Codim View", "Wave", "Codim Shading"]
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
 def test_fur_gets_a_deformer_added_later_before_its_shading(mods, drawn):
