@@ -820,6 +820,9 @@ class UserSession(RuleBasedStateMachine):
         }[which]
         if chosen is None:
             return
+        # Blender evaluates the animation again when the stack changes: a turn not keyframed
+        # yields to its keys then (as on a frame change, and as save_and_reopen records)
+        bpy.context.scene.frame_set(bpy.context.scene.frame_current)
         rotation = list(obj.codim.rotation)
         name = chosen.name
         if apply:
