@@ -23,20 +23,26 @@ def move_last(obj):
         obj.modifiers.move(list(obj.modifiers).index(mod), len(obj.modifiers) - 1)
 
 
-_stacks = {}
-"""Object (``session_uid``) -> the ``persistent_uid`` of each of its modifiers when last seen."""
+def _seen(obj):
+    """The ``persistent_uid`` of each modifier of ``obj`` when Codim last looked, or None (never):
+    kept with the object (``Object.codim.modifiers_seen``), so a file opened, an append and a
+    scene's Full Copy know them too."""
+    text = obj.codim.modifiers_seen
+    return frozenset(int(uid) for uid in text.split()) if text else None
 
 
 def _remember_stack(obj):
-    _stacks[obj.session_uid] = frozenset(m.persistent_uid for m in obj.modifiers)
+    text = " ".join(str(uid) for uid in sorted(m.persistent_uid for m in obj.modifiers))
+    if obj.codim.modifiers_seen != text:
+        obj.codim.modifiers_seen = text
 
 
 def remember_stacks(objects):
-    """Start over from the stacks of ``objects`` as they are now (a file just opened: what it
-    holds was not added, and the next modifier the user adds is)."""
-    _stacks.clear()
+    """Remember the stacks of ``objects`` Codim never looked at (a file of an older version just
+    opened: what it holds was not added, and the next modifier the user adds is)."""
     for obj in objects:
-        _remember_stack(obj)
+        if obj.library is None and _seen(obj) is None:
+            _remember_stack(obj)
 
 
 def keep_order(obj):
@@ -44,9 +50,9 @@ def keep_order(obj):
     Shading, where it would change what is drawn after it was lit): Codim's Shading last again, and
     its View first. A stack the user reorders without adding is left as it is (the panel says when
     Codim's Shading is not last, with the button). Returns whether it moved a modifier."""
-    before = _stacks.get(obj.session_uid)
+    before = _seen(obj)
     _remember_stack(obj)
-    if before is None or _stacks[obj.session_uid] <= before:
+    if before is None or _seen(obj) <= before:
         return False
     moved = not is_last(obj)
     move_last(obj)

@@ -360,6 +360,13 @@ class CODIM_PG_object(bpy.types.PropertyGroup):
     note: StringProperty(
         name="Note", default="", description="Last message from Codim about this object (e.g. a fallback it used)"
     )
+    modifiers_seen: StringProperty(
+        name="Modifiers Seen",
+        default="",
+        options={"HIDDEN"},
+        description="The modifiers (persistent IDs) Codim last saw on this live object, kept with it in the "
+        "file and its copies: one the user adds after them is put before Codim's Shading",
+    )
 
 
 class CODIM_PG_scene(bpy.types.PropertyGroup):

@@ -171,20 +171,26 @@ def test_a_modifier_the_user_adds_lands_before_codims_shading(mods):
         assert mods.live_stack.CODIM_OT_live_move_last.poll(bpy.context)
 
 
-@pytest.mark.parametrize("reopened", [False, True])
-def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods, tmp_path, reopened):
-    """Also for the first modifier added after the file is opened (the soak: a live 5-D curve,
-    saved, reopened and given a deformer, was lit before it, 108/255 off its bake)."""
+@pytest.mark.parametrize("where", ["as made", "reopened", "full copy"])
+def test_an_n_d_objects_view_stays_first_and_its_shading_last(mods, tmp_path, where):
+    """Also for the first modifier added after the file is opened or the scene copied (the soak:
+    a live 5-D curve, saved, reopened and given a deformer, was lit before it, 108/255 off its
+    bake; fur in a Full Copy, 248/255): the modifiers Codim saw are kept with the object."""
     helpers.sun()
     bpy.ops.codim.add_torus(dimension=4)
     torus = bpy.context.active_object
     torus.codim.space = "PROJECTED"
     torus.codim.live = True
-    if reopened:
-        name, path = torus.name, str(tmp_path / "stack.blend")
+    bpy.context.view_layer.update()
+    name = torus.name
+    if where == "reopened":
+        path = str(tmp_path / "stack.blend")
         bpy.ops.wm.save_as_mainfile(filepath=path)
         bpy.ops.wm.open_mainfile(filepath=path)
         torus = bpy.data.objects[name]
+    elif where == "full copy":
+        bpy.ops.scene.new(type="FULL_COPY")
+        torus = next(o for o in bpy.context.scene.objects if o.name.startswith(name) and o.name != name)
     torus.modifiers.new("Wave", "WAVE")
     bpy.context.view_layer.update()
     assert [m.name for m in torus.modifiers] == ["Codim View", "Wave", "Codim Shading"]
