@@ -94,12 +94,25 @@ _seen = {}
 """Object ``session_uid`` -> :class:`_Seen`: each n-D object the View modifier draws, as last seen."""
 
 
+def _drawn_as_it_was(obj):
+    """Whether ``obj`` is a Codim object whose n was set otherwise than its data's, which its View
+    modifier goes on drawing as it was (in its data's n)."""
+    return (
+        obj is not None
+        and obj.type in {"MESH", "CURVES"}
+        and obj.library is None
+        and obj.codim.kind != "NONE"
+        and ndstore.stored_dimension(obj.data) > 3
+        and codim_modifiers.view_modifier(obj) is not None
+    )
+
+
 def remember(obj):
-    """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, or one of 3-space,
-    drawn as its data) is seen now, for a Join."""
-    if not _describes_data(obj):
+    """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, also in its data's n
+    when its n was set otherwise, or one of 3-space, drawn as its data) is seen now, for a Join."""
+    if not _describes_data(obj) and not _drawn_as_it_was(obj):
         return
-    n = int(obj.codim.ambient_dimension)
+    n = int(ndstore.stored_dimension(obj.data))  # its settings' n, where they describe the data
     mod = codim_modifiers.view_modifier(obj)
     if n > 3 and (mod is None or mod.node_group is None):
         return

@@ -123,6 +123,28 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     assert "no n-D view" in cube.codim.note, cube.codim.note
 
 
+def test_a_torus_whose_n_was_set_otherwise_joined_into_a_3_space_torus_is_drawn_where_it_was(drawn, tmp_path):
+    """A 4-D torus set to n = 3 is drawn by its View as it was (in 4-space); joined into a Codim
+    torus of 3-space, in a file opened so (the soak: an appended one), it stays where it was drawn
+    (0.38 away before, at its data's positions)."""
+    bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+    plain = bpy.context.active_object.name
+    b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
+    b.codim.ambient_dimension = 3
+    names, path = (plain, b.name), str(tmp_path / "set.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    plain, b = (bpy.data.objects[name] for name in names)
+    bpy.context.view_layer.update()
+    assert b.modifiers.get("Codim View") is not None
+    before_plain, before_b = _world(plain, drawn.positions(plain)), _world(b, drawn.positions(b))
+    helpers.select(plain, b)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(plain, drawn.positions(plain))
+    _close(after[: len(before_plain)], before_plain, "the torus of 3-space")
+    _close(after[len(before_plain) :], before_b, "the torus joined into it")
+
+
 def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     """The mesh already holds a torus with the same first n-D point (turned otherwise): the one joined
     now is the last part."""
