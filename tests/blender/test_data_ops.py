@@ -38,6 +38,19 @@ def _projected(obj, mods):
     return mods.view_projection.project_object(obj, with_tangents=False)[0]
 
 
+def _joined(into, part, drawn, what_into, what_part):
+    """Join ``part`` into ``into`` and hold both to where they were drawn (world positions); the
+    joined object's drawn world positions."""
+    before_into, before_part = _world(into, drawn.positions(into)), _world(part, drawn.positions(part))
+    helpers.select(into, part)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    after = _world(into, drawn.positions(into))
+    assert len(after) == len(before_into) + len(before_part)
+    _close(after[: len(before_into)], before_into, what_into)
+    _close(after[len(before_into) :], before_part, what_part)
+    return after
+
+
 # ------------------------------------------------------------------------------------------------
 # Join and Separate
 
@@ -85,13 +98,8 @@ def test_a_torus_with_fur_joined_into_another_is_drawn_where_it_was(drawn):
     b = _torus(location=(3.0, 0.0, 0.0), turn={4: 0.5})
     bpy.ops.codim.add_fur(count=30, length=0.1)
     bpy.context.view_layer.update()
-    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    helpers.select(a, b)
-    assert bpy.ops.object.join() == {"FINISHED"}
+    _joined(a, b, drawn, "the first torus", "the torus with fur joined into it")
     assert b.name in bpy.data.objects and not bpy.data.objects[b.name].users_scene
-    after = _world(a, drawn.positions(a))
-    _close(after[: len(before_a)], before_a, "the first torus")
-    _close(after[len(before_a) :], before_b, "the torus with fur joined into it")
 
 
 def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, drawn):
@@ -101,12 +109,7 @@ def test_a_torus_of_3_space_joined_into_an_nd_torus_is_drawn_where_it_was(mods, 
     b.location = (2.5, 0.0, 0.5)
     b.rotation_euler = (0.3, 0.0, 0.8)
     bpy.context.view_layer.update()
-    before_a, before_b = _world(a, drawn.positions(a)), _world(b, drawn.positions(b))
-    helpers.select(a, b)
-    assert bpy.ops.object.join() == {"FINISHED"}
-    after = _world(a, drawn.positions(a))
-    _close(after[: len(before_a)], before_a, "the n-D torus")
-    _close(after[len(before_a) :], before_b, "the torus of 3-space joined into it")
+    _joined(a, b, drawn, "the n-D torus", "the torus of 3-space joined into it")
     _close(drawn.positions(a), _projected(a, mods), "against Codim's projection")
 
 
@@ -114,13 +117,24 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
     cube = bpy.context.active_object
     b = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
-    before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
-    helpers.select(cube, b)
-    assert bpy.ops.object.join() == {"FINISHED"}
-    after = _world(cube, drawn.positions(cube))
-    _close(after[: len(before_cube)], before_cube, "the cube")
-    _close(after[len(before_cube) :], before_b, "the torus joined into it")
+    _joined(cube, b, drawn, "the cube", "the torus joined into it")
     assert "no n-D view" in cube.codim.note, cube.codim.note
+
+
+@pytest.mark.parametrize("into", ["a Codim torus of 3-space", "a plain mesh"])
+def test_what_a_torus_was_joined_into_joined_into_another_torus_is_drawn_where_it_was(mods, drawn, into):
+    """A 4-D torus joined into an object without an n-D view is drawn as its positions; joined on
+    into a turned 4-D torus, its points are placed where they were drawn, not where the 4-D
+    coordinates Join brought along put them (2.47 away before; 0.47 in the soak, seed 12121)."""
+    if into == "a plain mesh":
+        bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
+    else:
+        bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+    holder = bpy.context.active_object
+    _joined(holder, _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7}), drawn, into, "the torus joined into it")
+    assert mods.ndstore.stored_dimension(holder.data) == (3 if holder.codim.kind != "NONE" else 0)
+    last = _torus(location=(0.5, -1.0, 0.0), turn={1: 0.4, 4: -0.3})
+    _joined(last, holder, drawn, "the turned torus", f"{into} holding a torus")
 
 
 def test_a_torus_whose_n_was_set_otherwise_joined_into_a_3_space_torus_is_drawn_where_it_was(drawn, tmp_path):
@@ -137,12 +151,7 @@ def test_a_torus_whose_n_was_set_otherwise_joined_into_a_3_space_torus_is_drawn_
     plain, b = (bpy.data.objects[name] for name in names)
     bpy.context.view_layer.update()
     assert b.modifiers.get("Codim View") is not None
-    before_plain, before_b = _world(plain, drawn.positions(plain)), _world(b, drawn.positions(b))
-    helpers.select(plain, b)
-    assert bpy.ops.object.join() == {"FINISHED"}
-    after = _world(plain, drawn.positions(plain))
-    _close(after[: len(before_plain)], before_plain, "the torus of 3-space")
-    _close(after[len(before_plain) :], before_b, "the torus joined into it")
+    _joined(plain, b, drawn, "the torus of 3-space", "the torus joined into it")
 
 
 def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
@@ -152,12 +161,7 @@ def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(draw
     cube = bpy.context.active_object
     for location, turn in (((1.0, 1.0, 0.0), {}), ((2.5, -1.0, 0.5), {2: 0.7, 4: -0.3})):
         b = _torus(location=location, turn=turn)
-        before_cube, before_b = _world(cube, drawn.positions(cube)), _world(b, drawn.positions(b))
-        helpers.select(cube, b)
-        assert bpy.ops.object.join() == {"FINISHED"}
-        after = _world(cube, drawn.positions(cube))
-        _close(after[: len(before_cube)], before_cube, "what the mesh held")
-        _close(after[len(before_cube) :], before_b, f"the torus joined from {location}")
+        _joined(cube, b, drawn, "what the mesh held", f"the torus joined from {location}")
 
 
 def test_separate_keeps_both_parts_where_they_were(mods, drawn):

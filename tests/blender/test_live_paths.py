@@ -267,9 +267,13 @@ def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed
         rings.modifiers.move(len(rings.modifiers) - 1, 0)
     open_rings = helpers.live_colours(rings)
     helpers.assert_close(open_rings, helpers.baked(mods, rings))
-    cyclic = rings.data.attributes.new("cyclic", "BOOLEAN", "CURVE")
-    cyclic.data.foreach_set("value", [True] * len(rings.data.curves))
-    rings.data.update_tag()
+    # Edit Mode > Toggle Cyclic: a script's write of the attribute leaves Blender 5.0.1's curve
+    # caches stale (a heap corruption on the next evaluation, with or without Codim)
+    helpers.select(rings)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.curves.select_all(action="SELECT")
+    assert bpy.ops.curves.cyclic_toggle() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
     assert _choice(drawn, rings).all() == deformed
     live = helpers.live_colours(rings)
     ends = np.zeros(len(live), dtype=bool)
