@@ -12,7 +12,8 @@ last seen (:func:`remember`: its matrix, view, keys and first n-D point, as the 
 updated it), finds a removed one's points in the joined data and places them in n-space where they
 were drawn, through the inverse of the joined object's view with each point's depths in its own
 view kept (:func:`place_joined_parts`, ``projection.lift``); joined into an object without an n-D
-view they keep the positions they were drawn at.
+view they keep the positions they were drawn at, and n-D coordinates that say the same
+(:func:`_nd_as_drawn`).
 """
 
 from typing import NamedTuple
