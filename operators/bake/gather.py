@@ -206,11 +206,21 @@ def _as_viewed(obj, drawn, local):
     return float(np.abs(drawn - local).max(initial=0.0)) <= view_projection.VIEW_PRECISION * scale
 
 
+def _roots(lit, curves):
+    """Where the root normals of the drawn ``curves`` lit as ``lit`` come from: ``lit.roots``, but
+    Codim fur attached to a surface it cannot be found on (neither the triangles it was grown in,
+    ``ndstore.ROOT_WEIGHTS``, nor UVs, ``ndstore.SURFACE_UV``) keeps its stored ones, as the live
+    group lights it (``shading_reads.roots``)."""
+    attributes = curves.attributes
+    lost = ndstore.SURFACE_UV not in attributes and ndstore.ROOT_WEIGHTS not in attributes
+    return subject.ROOT_STORED if lit.roots == subject.ROOT_SURFACE and lit.fur and lost else lit.roots
+
+
 def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
     """:class:`Geometry` from the 3-D positions Blender draws: ``obj.data``'s, or ``drawn`` (the
     evaluated data) with its positions ``local``; ``local`` may also be the data's positions
     already read. ``lit`` its :class:`subject.Subject`: in world space for 'PROJECTED', in object
-    space for 'AMBIENT'; fibres with their roots as ``lit.roots`` says. Reused from the cache
+    space for 'AMBIENT'; fibres with their roots as :func:`_roots` says. Reused from the cache
     when every input is the same as last time."""
     space = lit.space
     data = obj.data
@@ -219,6 +229,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         local = view_projection.drawn_positions(obj)
     projected = space == "PROJECTED"
     mesh = obj.type == "MESH"
+    roots = subject.ROOT_NONE if mesh else _roots(lit, source)
     inputs = [local]
     if projected:
         linear, offset = _matrix(obj, depsgraph)
@@ -235,9 +246,9 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         offsets = _curve_offsets(source)
         cyclic = _cyclic(obj, source)
         inputs += [offsets, cyclic]
-        if lit.roots == subject.ROOT_STORED:
+        if roots == subject.ROOT_STORED:
             inputs += list(_read_fur(obj))
-        elif lit.roots == subject.ROOT_SURFACE:
+        elif roots == subject.ROOT_SURFACE:
             inputs += list(_surface_inputs(obj, source, depsgraph))
     key = (obj.name_full, obj.type, space, drawn is not None)
     geometry = bake_cache.cached(key, inputs)
@@ -254,13 +265,13 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         tangent, _ = frames.polyline_tangents(points, counts, cyclic)
         fur = None
         off_surface = 0
-        if lit.roots == subject.ROOT_STORED:
+        if roots == subject.ROOT_STORED:
             normal, depth = inputs[-2:]
             _finite(obj, normal, "root normals")
             if depth is not None:
                 _finite(obj, depth, "coat depths")
             fur = transforms.fur_to_world(normal.copy(), depth, linear)  # normalised in a copy: the input is kept
-        elif lit.roots == subject.ROOT_SURFACE:
+        elif roots == subject.ROOT_SURFACE:
             fur, off_surface = _sampled_roots(obj, points, counts, linear, *inputs[-4:])
         geometry = Geometry(points, tangent, False, 1, 3, fur=fur, off_surface=off_surface)
     bake_cache.keep(key, inputs, geometry)
@@ -299,7 +310,7 @@ def _surface_inputs(obj, curves, depsgraph):
         vertices, weights = indexed
         linear = np.array(drawn.matrix_world, dtype=np.float64)[:3, :3]
         return weights, _vertex_normals(mesh)[vertices], None, linear
-    attribute = curves.attributes.get("surface_uv_coordinate")
+    attribute = curves.attributes.get(ndstore.SURFACE_UV)
     root_uv = np.full((len(curves.curves), 2), np.nan, dtype=np.float32)
     if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "FLOAT2":
         attribute.data.foreach_get("vector", root_uv.reshape(-1))

@@ -59,6 +59,9 @@ with ``ROOT_WEIGHTS``: the root normal of deformed fur read off the surface's ev
 index (no UV lookup per evaluation), while that mesh has ``SURFACE_POINTS`` vertices."""
 ROOT_WEIGHTS = "codim_root_weights"
 """Fur grown by Codim: the root's barycentric weights in that triangle (FLOAT_VECTOR, CURVE)."""
+SURFACE_UV = "surface_uv_coordinate"
+"""Blender's hair attached to a surface: each root's UV on the surface's UV map (FLOAT2, CURVE),
+which Blender's hair tools, Deform Curves on Surface and Codim's sampled root normals read."""
 SURFACE_POINTS = "codim_surface_points"
 """Fur grown by Codim: the number of vertices of the surface it was grown on (INT, CURVE)."""
 STRANDS = "codim_strands"

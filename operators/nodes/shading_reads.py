@@ -160,10 +160,16 @@ def _indexed_normal(b, g, surface, normal):
             b.set(b.input(first, "Value"), b.attribute(name, "INT"))  # 0 on hair grown otherwise
             count = b.output(size, "Point Count" if component == "MESH" else "Spline Count")
             same = b.logical_and(same, b.equal(count, b.output(first, "Value")))
-        kept = b.node("GeometryNodeSampleIndex", data_type="BOOLEAN", domain="CURVE")
-        b.set(kept.inputs["Geometry"], g["Geometry"])
-        b.set(b.input(kept, "Value"), b.exists(ndstore.ROOT_WEIGHTS))  # one value, not a field
-        return per_strand.outputs[0], b.logical_and(same, b.output(kept, "Value"))
+        return per_strand.outputs[0], b.logical_and(same, _one_value(b, g, b.exists(ndstore.ROOT_WEIGHTS)))
+
+
+def _one_value(b, g, exists):
+    """``exists`` (an attribute's Exists, the same on every strand) as one value, not a field (a
+    Switch on a field evaluates both branches)."""
+    first = b.node("GeometryNodeSampleIndex", data_type="BOOLEAN", domain="CURVE")
+    b.set(first.inputs["Geometry"], g["Geometry"])
+    b.set(b.input(first, "Value"), exists)
+    return b.output(first, "Value")
 
 
 def roots(b, g, similar, M, NM, to_space, length, P, as_data):
@@ -190,11 +196,12 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
         b.set(sample.inputs["Mesh"], b.output(surface, "Geometry"))
         b.set(sample.inputs["Value"], vertex_normal)
         b.set(sample.inputs["Source UV Map"], b.attribute(g["UV Map"]))
-        b.set(sample.inputs["Sample UV"], b.attribute("surface_uv_coordinate"))
+        b.set(sample.inputs["Sample UV"], b.attribute(ndstore.SURFACE_UV))
         by_uv = b.node("GeometryNodeFieldOnDomain", [(0, b.output(sample, "Value"))], domain="CURVE")
         by_uv.data_type = "FLOAT_VECTOR"  # once per strand, not per point
         indexed, grown_here = _indexed_normal(b, g, surface, vertex_normal)
-        found = b.select(grown_here, indexed, by_uv.outputs[0])
+        has_uv = _one_value(b, g, b.exists(ndstore.SURFACE_UV))  # else no root found: (0, 0) is no UV
+        found = b.select(grown_here, indexed, b.select(has_uv, by_uv.outputs[0], (0.0, 0.0, 0.0)))
         # to world by the surface's M^-T, then to the sum's space: one 3 x 3 map at a time (a product
         # of the two 4 x 4 matrices adds the outer product of their translations to its 3 x 3 part)
         world = b.transform_direction(b.transpose(b.invert(b.output(surface, "Transform"))), found)
@@ -205,9 +212,12 @@ def roots(b, g, similar, M, NM, to_space, length, P, as_data):
             equations.coat_depth(b, b.at_point(P, b.output(tip, "Point Index")), P, sampled_normal), length
         )
 
-        # Codim fur whose points moved samples its surface, when it has one (an attached mesh)
+        # Codim fur whose points moved samples its surface, when it has one (an attached mesh) and
+        # its strands can be found on it, by their triangles or UVs (else its stored normals, as
+        # gather._roots lights it)
         size = b.node("GeometryNodeAttributeDomainSize", [(0, b.output(surface, "Geometry"))])
-        attached = b.greater(b.output(size, "Point Count"), 0.0)
+        locatable = b.logical_or(has_uv, _one_value(b, g, b.exists(ndstore.ROOT_WEIGHTS)))
+        attached = b.logical_and(b.greater(b.output(size, "Point Count"), 0.0), locatable)
         stored = b.equal(g["Root Normals"], float(subject.ROOT_STORED))
         moved = b.logical_and(b.logical_not(as_data), b.logical_and(attached, stored))
         on_surface = b.logical_or(b.equal(g["Root Normals"], float(subject.ROOT_SURFACE)), moved)

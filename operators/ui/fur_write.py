@@ -16,7 +16,7 @@ from mathutils import Matrix
 from ..data import ndstore
 from ..view import view_attach, view_projection
 
-UV_ATTRIBUTE = "surface_uv_coordinate"
+UV_ATTRIBUTE = ndstore.SURFACE_UV
 
 
 def attach(obj, surface, uv_name):

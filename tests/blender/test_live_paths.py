@@ -280,3 +280,45 @@ def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed
     ends[::10], ends[9::10] = True, True
     assert np.abs(live - open_rings)[ends].max() > 0.02, "the seam's points are lit along the closed ring"
     helpers.assert_close(live, helpers.baked(mods, rings))
+
+
+@pytest.mark.parametrize("separated", [False, True], ids=["surface whole", "surface separated"])
+def test_fur_not_found_on_its_surface_is_lit_moved_by_its_stored_root_normals(mods, drawn, separated):
+    """The Satin Sphere's fibres are attached to the sphere but carry neither the triangles Codim
+    grows fur in nor UVs: moved by a deformer, they cannot be found on it, so live and the bake
+    both light them by their stored root normals (before: the bake by none, ambient only, and live,
+    once half the sphere was separated, by the normal at UV (0, 0): 229.5/255 apart)."""
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    bpy.context.scene.codim.live_new_objects = True
+    bpy.ops.codim.add_satin_sphere(meridians=8, fibre_samples=5, resolution_u=16, resolution_v=8)
+    fibres = next(o for o in bpy.data.objects if o.type == "CURVES")
+    standing = helpers.live_colours(fibres)
+    helpers.nodes_modifier(fibres, lambda tree, geometry: helpers.offset(tree, geometry, (0.0, 0.0, 0.02)))
+    if separated:
+        sphere = fibres.data.surface
+        helpers.select(sphere)
+        half = np.zeros(len(sphere.data.vertices), dtype=bool)
+        half[: len(half) // 2] = True
+        sphere.data.vertices.foreach_set("select", half)
+        bpy.ops.object.mode_set(mode="EDIT")
+        assert bpy.ops.mesh.separate(type="SELECTED") == {"FINISHED"}
+        bpy.ops.object.mode_set(mode="OBJECT")
+    live = helpers.live_colours(fibres)
+    assert _choice(drawn, fibres).all(), "moved: lit with the frames of what is drawn"
+    helpers.assert_close(live, helpers.baked(mods, fibres))
+    assert np.abs(live - standing).max() < 0.05, "lit by the same root normals as standing"
+
+
+def test_hair_attached_without_uvs_is_lit_live_as_baked(mods, drawn):
+    """Hair attached to a surface (``Curves.surface``) without ``surface_uv_coordinate``: no root
+    lies on the surface, so live, as the bake, conditions none (before, live sampled the normal at
+    UV (0, 0), a corner of the plane's UV map)."""
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    bpy.ops.mesh.primitive_plane_add(size=4.0, location=(0.0, 0.0, -0.5))
+    rings = _rings()
+    rings.data.surface = bpy.data.objects["Plane"]
+    rings.codim.live = True
+    live = helpers.live_colours(rings)
+    helpers.assert_close(live, helpers.baked(mods, rings))
