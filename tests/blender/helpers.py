@@ -30,6 +30,21 @@ def select(*objects):
     bpy.context.view_layer.objects.active = objects[0]
 
 
+def separate_half(obj):
+    """Separate the first half of the mesh ``obj``'s vertices into an object of their own (Edit
+    Mode, P > Selection), back in Object Mode."""
+    select(obj)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="DESELECT")  # edges and faces too
+    bpy.ops.object.mode_set(mode="OBJECT")
+    half = np.zeros(len(obj.data.vertices), dtype=bool)
+    half[: len(half) // 2] = True
+    obj.data.vertices.foreach_set("select", half)
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.mesh.separate(type="SELECTED") == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
 def aim(obj, target=(0.0, 0.0, 0.0)):
     """Turn ``obj`` (a lamp or camera, which look along -Z) toward ``target``."""
     obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()

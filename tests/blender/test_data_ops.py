@@ -167,15 +167,7 @@ def test_a_second_like_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(draw
 def test_separate_keeps_both_parts_where_they_were(mods, drawn):
     a = _torus(location=(1.0, 0.0, 0.0), turn={2: 0.7, 5: 0.2})
     before = _world(a, drawn.positions(a))
-    bpy.ops.object.mode_set(mode="EDIT")
-    bpy.ops.mesh.select_all(action="DESELECT")
-    bpy.ops.object.mode_set(mode="OBJECT")
-    half = np.zeros(len(a.data.vertices), dtype=bool)
-    half[: len(half) // 2] = True
-    a.data.vertices.foreach_set("select", half)
-    bpy.ops.object.mode_set(mode="EDIT")
-    assert bpy.ops.mesh.separate(type="SELECTED") == {"FINISHED"}
-    bpy.ops.object.mode_set(mode="OBJECT")
+    helpers.separate_half(a)
     parts = [o for o in bpy.context.scene.objects if o.type == "MESH"]
     assert len(parts) == 2
     shown = np.concatenate([_world(o, drawn.positions(o)) for o in parts])

@@ -286,8 +286,8 @@ def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed
 def test_fur_not_found_on_its_surface_is_lit_moved_by_its_stored_root_normals(mods, drawn, separated):
     """The Satin Sphere's fibres are attached to the sphere but carry neither the triangles Codim
     grows fur in nor UVs: moved by a deformer, they cannot be found on it, so live and the bake
-    both light them by their stored root normals (before: the bake by none, ambient only, and live,
-    once half the sphere was separated, by the normal at UV (0, 0): 229.5/255 apart)."""
+    both light them by their stored root normals (before: both by none, ambient only; in the soak,
+    after a Separate of the sphere, live by the normal at UV (0, 0), 248.6/255 from the bake)."""
     helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
     helpers.camera()
     bpy.context.scene.codim.live_new_objects = True
@@ -296,14 +296,7 @@ def test_fur_not_found_on_its_surface_is_lit_moved_by_its_stored_root_normals(mo
     standing = helpers.live_colours(fibres)
     helpers.nodes_modifier(fibres, lambda tree, geometry: helpers.offset(tree, geometry, (0.0, 0.0, 0.02)))
     if separated:
-        sphere = fibres.data.surface
-        helpers.select(sphere)
-        half = np.zeros(len(sphere.data.vertices), dtype=bool)
-        half[: len(half) // 2] = True
-        sphere.data.vertices.foreach_set("select", half)
-        bpy.ops.object.mode_set(mode="EDIT")
-        assert bpy.ops.mesh.separate(type="SELECTED") == {"FINISHED"}
-        bpy.ops.object.mode_set(mode="OBJECT")
+        helpers.separate_half(fibres.data.surface)
     live = helpers.live_colours(fibres)
     assert _choice(drawn, fibres).all(), "moved: lit with the frames of what is drawn"
     helpers.assert_close(live, helpers.baked(mods, fibres))

@@ -792,11 +792,14 @@ class UserSession(RuleBasedStateMachine):
         check = _plain_stack(obj) and not _behind_anywhere([obj.name])
         before = _world_drawn(obj) if check else None
         _select([obj.name])
+        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
+            return
+        bpy.ops.mesh.select_all(action="DESELECT")  # edges and faces too, or all of it is separated
+        bpy.ops.object.mode_set(mode="OBJECT")
         half = np.zeros(len(obj.data.vertices), dtype=bool)
         half[: len(half) // 2] = True
         obj.data.vertices.foreach_set("select", half)
-        if _blender(bpy.ops.object.mode_set, mode="EDIT") != {"FINISHED"}:
-            return
+        bpy.ops.object.mode_set(mode="EDIT")
         result = _blender(bpy.ops.mesh.separate, type="SELECTED")
         bpy.ops.object.mode_set(mode="OBJECT")
         bpy.context.view_layer.update()
