@@ -262,7 +262,11 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
         geometry = Geometry(points, normal[:, None, :], True, 2, 3, outward=normal)
     else:
         counts = np.diff(offsets).astype(np.int64)
-        tangent, _ = frames.polyline_tangents(points, counts, cyclic)
+        # of the object-space strands, then mapped (as live lights them, kept or drawn): under a
+        # map that is no similarity the chord lengths' ratios, which weigh the differences, change
+        tangent, _ = frames.polyline_tangents(local, counts, cyclic)
+        if linear is not None:
+            tangent = transforms.unit_rows(transforms.apply(tangent.reshape(-1, 3), linear)).reshape(tangent.shape)
         fur = None
         off_surface = 0
         if roots == subject.ROOT_STORED:

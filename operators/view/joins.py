@@ -89,6 +89,9 @@ class _Seen(NamedTuple):
     keys: tuple = None
     """(action, slot identifier, {F-curve path: View input}) when its view is keyed: a Join at
     another frame than the one it was last seen at reads its view from the keys."""
+    scenes: frozenset = frozenset()
+    """The ``session_uid`` of each scene it was in: a Join in one of them removes it from that
+    scene alone when it is in another too (New Scene > Linked Copy)."""
 
 
 _seen = {}
@@ -132,7 +135,8 @@ def remember(obj):
     )  # an object without points is remembered too: its View modifier is given back
     view = view_nodes.view_values(mod, n) if n > 3 else (np.zeros(0), "PERSPECTIVE", 4.0)
     matrix = np.array(obj.matrix_world, dtype=np.float64)
-    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n))
+    scenes = frozenset(scene.session_uid for scene in obj.users_scene)
+    _seen[obj.session_uid] = _Seen(obj.name, matrix, n, view, count, first, obj.data.name, _keys(obj, n), scenes)
     if n > 3 and obj.library is None:
         _keep_view(obj, view)
 
@@ -230,8 +234,9 @@ def _part_start(points, seen, start, taken):
 
 
 def _take_gone(scene=None):
-    """The remembered objects that no longer exist or are in no scene (a Join removes them, or
-    only unlinks one another object still points at, e.g. a surface with fur), taken out of the
+    """The remembered objects that no longer exist, are in no scene, or left ``scene`` (default the
+    context's) while in another (a Join removes them, or only unlinks one another object still
+    points at, e.g. a surface with fur, or one a Linked Copy put in two scenes), taken out of the
     memory."""
     scene = scene or bpy.context.scene
     gone = {}
@@ -239,8 +244,9 @@ def _take_gone(scene=None):
         obj = bpy.data.objects.get(seen.name)
         if obj is None or obj.session_uid != uid:
             gone[uid] = _seen.pop(uid)
-        elif (scene is None or scene.objects.get(seen.name) is None) and not obj.users_scene:
-            gone[uid] = _seen.pop(uid)
+        elif scene is None or scene.objects.get(seen.name) is None:
+            if not obj.users_scene or (scene is not None and scene.session_uid in seen.scenes):
+                gone[uid] = _seen.pop(uid)
     return gone
 
 

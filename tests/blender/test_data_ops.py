@@ -137,6 +137,24 @@ def test_what_a_torus_was_joined_into_joined_into_another_torus_is_drawn_where_i
     _joined(last, holder, drawn, "the turned torus", f"{into} holding a torus")
 
 
+@pytest.mark.parametrize("into", ["a Codim torus of 3-space", "an n-D torus"])
+def test_a_torus_also_in_another_scene_joined_into_another_is_drawn_where_it_was(drawn, into):
+    """After New Scene > Linked Copy the torus is in two scenes: a Join in one removes it from that
+    scene alone, and its points are placed where they were drawn (0.53 away before; the soak,
+    seed 51515)."""
+    if into == "an n-D torus":
+        holder = _torus(turn={2: 0.7})
+    else:
+        bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+        holder = bpy.context.active_object
+    part = _torus(location=(1.0, 1.0, 0.0), turn={1: 0.4, 4: -0.3})
+    scene = bpy.context.scene
+    assert bpy.ops.scene.new(type="LINK_COPY") == {"FINISHED"}
+    bpy.context.window.scene = scene
+    bpy.context.view_layer.update()
+    _joined(holder, part, drawn, into, "the torus also in the other scene")
+
+
 def test_a_torus_whose_n_was_set_otherwise_joined_into_a_3_space_torus_is_drawn_where_it_was(drawn, tmp_path):
     """A 4-D torus set to n = 3 is drawn by its View as it was (in 4-space); joined into a Codim
     torus of 3-space, in a file opened so (the soak: an appended one), it stays where it was drawn

@@ -315,3 +315,33 @@ def test_hair_attached_without_uvs_is_lit_live_as_baked(mods, drawn):
     rings.codim.live = True
     live = helpers.live_colours(rings)
     helpers.assert_close(live, helpers.baked(mods, rings))
+
+
+@pytest.mark.parametrize("deformed", [False, True], ids=["as data", "deformed"])
+def test_fur_on_a_surface_scaled_unevenly_is_lit_live_as_baked_after_an_edit(mods, drawn, deformed):
+    """Strands whose chords differ in length (every third point moved in Edit Mode) on a surface
+    scaled unevenly: the chord-length weights change under the map, so live and the bake both take
+    the tangents of the object-space strands through it (11.5/255 apart before; the soak, seed
+    61616)."""
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
+    bpy.ops.mesh.primitive_cube_add(size=0.6)
+    cube = bpy.context.active_object
+    bpy.ops.codim.add_fur(count=40, length=0.1)
+    fur = bpy.context.active_object
+    fur.codim.live = True
+    cube.scale = (1.0, 1.0, 0.01)
+    helpers.select(fur)
+    bpy.ops.object.mode_set(mode="EDIT")
+    positions = np.empty(len(fur.data.points) * 3, dtype=np.float32)
+    fur.data.position_data.foreach_get("vector", positions)
+    positions = positions.reshape(-1, 3)
+    positions[::3] += np.float32(0.05)
+    fur.data.position_data.foreach_set("vector", positions.ravel())
+    bpy.ops.object.mode_set(mode="OBJECT")
+    if deformed:
+        helpers.nodes_modifier(fur, helpers.offset)
+        fur.modifiers.move(len(fur.modifiers) - 1, 0)
+    live = helpers.live_colours(fur)
+    assert _choice(drawn, fur).all() == deformed
+    helpers.assert_close(live, helpers.baked(mods, fur))
