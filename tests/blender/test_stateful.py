@@ -500,16 +500,18 @@ def _world_drawn(obj):
     return _drawn_local(obj) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
-def _assert_near(shown, before, what):
-    """Every point of ``shown`` is drawn where one of ``before`` was (within 1e-5 relative)."""
+def _assert_near(shown, before, what, rounding=None):
+    """Every point of ``shown`` is drawn where one of ``before`` was (within 1e-5 relative, times
+    1 + ``rounding``, each point's :func:`_depth_rounding` when an n-D view draws it)."""
     from mathutils.kdtree import KDTree
 
     tree = KDTree(len(before))
     for i, point in enumerate(before):
         tree.insert(point, i)
     tree.balance()
-    far = [float(np.linalg.norm(p - tree.find(p)[0])) / max(1.0, float(np.abs(p).max())) for p in shown]
-    assert not far or max(far) <= 1e-5, f"{what}: a point drawn {max(far):.3g} (relative) from where any was"
+    far = np.array([float(np.linalg.norm(p - tree.find(p)[0])) / max(1.0, float(np.abs(p).max())) for p in shown])
+    far = far / (1.0 + (np.zeros(len(far)) if rounding is None else rounding))
+    assert not len(far) or far.max() <= 1e-5, f"{what}: a point drawn {far.max():.3g} (relative) from where any was"
 
 
 def _codim_groups():
@@ -650,7 +652,10 @@ class UserSession(RuleBasedStateMachine):
         if before is not None and result == {"FINISHED"} and len(before):
             joined = bpy.data.objects[first]
             if _plain_stack(joined) and not _behind_anywhere([first]):
-                _assert_near(_world_drawn(joined), before, f"joining '{second}' into '{first}'")
+                # float32's rounding of a perspective depth grows in the drawn point (a part joined
+                # far from an eye: 3.6e-4 at 1.2e7 from the origin, eye distance 1e3; seed 71717)
+                rounding = _expected_view(joined)[2] if FIXTURES["mods"].nd_objects.needs_view(joined) else None
+                _assert_near(_world_drawn(joined), before, f"joining '{second}' into '{first}'", rounding)
         self._push("join")
 
     # -------------------------------------------------------------------------------- changing
