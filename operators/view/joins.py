@@ -275,22 +275,17 @@ def _drawn_there(obj, points, seen, part):
     return world @ to_local[:3, :3].T + to_local[:3, 3], depths
 
 
-def _nd_as_drawn(obj, rows):
-    """Make the n-D coordinates Join brought along with the parts at ``rows`` ((start, stop) pairs)
-    of ``obj``, an object without an n-D view that draws them as its positions, say what is drawn:
-    a Codim object of 3-space keeps its (x, y, z) there and no coordinates beyond them; a mesh that
-    is no Codim object keeps none. Left stale, the next Join took them for the parts' n-D places."""
-    data, settings = obj.data, obj.codim
+def _nd_as_drawn(obj):
+    """Remove the n-D coordinates Join brought along into ``obj``, an object without an n-D view
+    that draws its parts as their positions: a Codim object of 3-space keeps its (x, y, z) (an
+    edited one is lit by what is drawn) and none beyond them, a mesh that is no Codim object none.
+    Left stale, the next Join took them for the parts' n-D places."""
+    settings = obj.codim
     n = int(settings.ambient_dimension) if settings.kind != "NONE" else 0
     if n > 3:  # an n-D Codim object without its View modifier (given back): its coordinates stand
         return
-    if n == 3 and ndstore.has_nd(data, 3):
-        points, drawn = ndstore.read_nd(data, 3)[0], ndstore.read_positions(data)
-        for start, stop in rows:
-            points[start:stop] = drawn[start:stop]
-        ndstore.write_nd_points(data, points)
-    for i in reversed(range(n, ndstore.stored_dimension(data))):
-        data.attributes.remove(data.attributes[ndstore.POSITION.format(i)])
+    for i in reversed(range(n, ndstore.stored_dimension(obj.data))):
+        obj.data.attributes.remove(obj.data.attributes[ndstore.POSITION.format(i)])
 
 
 def place_joined_parts(obj, gone=None):
@@ -346,7 +341,7 @@ def place_joined_parts(obj, gone=None):
         remember(obj)
     else:
         ndstore.write_positions(data, positions)
-        _nd_as_drawn(obj, taken)
+        _nd_as_drawn(obj)
         obj.codim.note = (
             f"{', '.join(names)} joined into this object, which has no n-D view: {placed:,} points kept where "
             "they were drawn (they no longer turn in n-space)"
