@@ -107,13 +107,6 @@ def _curve_offsets(curves):
     return offsets
 
 
-def _cyclic(obj, curves):
-    """Per-strand closed flags of ``curves`` (``obj.data`` or its evaluated curves, which do not
-    carry Codim's flags: they are the original's when the strand counts agree), with Blender's
-    own ``cyclic`` of ``curves``, as the live group reads it."""
-    return blender_objects.curve_cyclic(obj.data, drawn=curves)
-
-
 def _read_fur(obj):
     """Raw root normals (N, 3) and coat depths (N,) or None, as stored; n-D fur drawn by the View
     modifier (whose group pushes its root planes forward, ``view_nodes.draws_fibre_tangents``) has
@@ -244,7 +237,7 @@ def _from_positions(obj, lit, depsgraph, drawn=None, local=None):
             return Geometry(local, normals[:, None, :], True, 2, 3, outward=normals)
     else:
         offsets = _curve_offsets(source)
-        cyclic = _cyclic(obj, source)
+        cyclic = blender_objects.curve_cyclic(source, local)
         inputs += [offsets, cyclic]
         if roots == subject.ROOT_STORED:
             inputs += list(_read_fur(obj))

@@ -95,8 +95,6 @@ VIEW_ERROR = "codim_view_error"
 JOINED = "codim_joined"
 """ID property on the object data: [points, faces, points placed] when ``joins.embed_joined`` last looked for
 points that came without n-D coordinates (its note, not ``lighting_frames.EDITED_NOTE``, then tells the user)."""
-CYCLIC = "codim_cyclic"
-"""ID property on hair curves data: per-strand closed flags (the first point is repeated at the end)."""
 MATERIAL_TAG = "codim_display"
 """Custom property marking Codim's display material (``materials``)."""
 
@@ -113,8 +111,9 @@ _STAMP = "codim_counts"
 
 
 def point_count(data):
-    """Number of points (mesh vertices or curve points)."""
-    return len(data.attributes["position"].data)
+    """Number of points (mesh vertices or curve points), also of a mesh in Edit Mode (whose
+    attributes are then its edit mesh's, without "position")."""
+    return len(data.vertices) if hasattr(data, "vertices") else len(data.points)
 
 
 def _counts(data):

@@ -114,8 +114,8 @@ def new_curves_object(
     ``nd_points`` (P, n) and ``nd_derivatives`` (P, k, n), when given, are kept with
     ``ndstore.write_nd`` so the curves can be re-projected and lit in n-space; n is taken from
     them (3 otherwise). ``cyclic`` (bool or (S,) bools): those strands are closed; their first
-    point (and n-D data) is repeated at the end so Cycles draws them closed, and the flags are
-    kept in the data's ``codim_cyclic`` property. ``Object.codim`` gets ``kind`` ('CURVE', or
+    point (and n-D data) is repeated at the end, so Cycles draws them closed and Codim lights them
+    closed (:func:`curve_cyclic`). ``Object.codim`` gets ``kind`` ('CURVE', or
     'FUR' for fibres), n and k = 1. Returns the object."""
     counts = np.asarray(counts, dtype=np.int64).ravel()
     points3d = np.asarray(points3d, dtype=np.float32).reshape(-1, 3)
@@ -130,7 +130,6 @@ def new_curves_object(
     curves.add_curves(new_counts.tolist())
     curves.position_data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
     ndstore.write_attribute(curves, "radius", radius)
-    curves[ndstore.CYCLIC] = closed.astype(int).tolist()
 
     n = 3
     if nd_points is not None:
@@ -154,19 +153,21 @@ def curve_counts(curves):
     return np.diff(offsets).astype(np.int64)
 
 
-def curve_cyclic(curves, drawn=None):
-    """Per-strand closed flags (S,) bool of ``drawn`` (default ``curves``): those
-    :func:`new_curves_object` stored on ``curves`` (none when absent or when the strand count
-    changed), or Blender's own ``cyclic`` of ``drawn`` (Edit Mode's Toggle Cyclic, Set Spline
-    Cyclic), which the live group wraps too (``shading_reads._strand_tangent``)."""
-    drawn = curves if drawn is None else drawn
-    count = len(drawn.curves)
-    raw = curves.get(ndstore.CYCLIC)
-    raw = [] if raw is None else (raw.to_list() if hasattr(raw, "to_list") else raw)
-    flags = np.asarray(raw, dtype=bool).ravel()
-    if flags.shape != (count,):
-        flags = np.zeros(count, dtype=bool)
-    attribute = drawn.attributes.get("cyclic")
+def curve_cyclic(curves, positions=None):
+    """Per-strand closed flags (S,) bool of hair ``curves`` (its data or its evaluated curves), as
+    the live group reads them (``shading_reads._strand_tangent``): Blender's own ``cyclic`` (Edit
+    Mode's Toggle Cyclic, Set Spline Cyclic), or a strand of more than two points that ends on its
+    first point (:func:`new_curves_object` closes strands so; a strand whose first point was moved
+    since is open). ``positions`` (P, 3): the points of ``curves`` when the caller has read them."""
+    count = len(curves.curves)
+    offsets = np.empty(count + 1, dtype=np.int32)
+    curves.curve_offset_data.foreach_get("value", offsets)
+    if positions is None:
+        positions = ndstore.read_positions(curves)
+    first, last = offsets[:-1], offsets[1:] - 1
+    flags = last - first > 1
+    flags[flags] = (positions[first[flags]] == positions[last[flags]]).all(axis=1)
+    attribute = curves.attributes.get("cyclic")
     if attribute is not None and attribute.domain == "CURVE" and attribute.data_type == "BOOLEAN":
         blender = np.zeros(count, dtype=bool)
         attribute.data.foreach_get("value", blender)

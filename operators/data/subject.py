@@ -8,7 +8,8 @@ exact answer (the drawn points differ from the data's; :func:`may_deform`, a mod
 or a deforming parent, is its cheap first look), so a modifier that moves nothing keeps the data's
 path; live shading asks for the undeformed subject (what the object has) and its group makes the
 same comparison on the points it receives (``shading_reads.as_data``). Everything else,
-given that fact, is one rule: analytic frames while a Codim object is drawn as its data, the
+given that fact, is one rule: analytic frames while a Codim object is drawn as its data (and, in
+3-space, was not edited: ``ndstore.edited``), the
 kept polyline tangents of hair drawn as its data, else the frames of what is drawn; stored root
 normals for Codim fur drawn as its data, else the attached surface's normals sampled at each
 strand's ``surface_uv_coordinate`` (Blender's own hair, deformed fur), else stored, else none.
@@ -119,8 +120,8 @@ def subject(obj, *, deformed=None, space=None):
         analytic = False
     elif space == "AMBIENT":  # its own coordinates, also deformed, as its View lights it (the bake
         analytic = codim and not (fur and n == 3)  # says the deformation is not lit)
-    else:
-        analytic = codim and not fur and not deformed
+    else:  # a Codim object of 3-space whose points were edited: what is drawn (edit_moves)
+        analytic = codim and not fur and not deformed and not (n == 3 and ndstore.edited(obj.data))
     if analytic:
         frames = ANALYTIC
     elif obj.type == "CURVES" and not deformed:

@@ -70,7 +70,7 @@ def keep_strand_tangents(obj, positions=None, crc=None):
         return False
     if positions is None:
         positions = ndstore.read_positions(data)
-    cyclic = objects.curve_cyclic(data)
+    cyclic = objects.curve_cyclic(data, positions)
     if crc is None:
         crc = _crc(positions, cyclic)
     try:
@@ -95,7 +95,7 @@ def _check_strand_tangents(obj, data_changed):
     if (uid in _kept and not data_changed) or not len(obj.data.curves):
         return
     positions = ndstore.read_positions(obj.data)
-    crc = _crc(positions, objects.curve_cyclic(obj.data))
+    crc = _crc(positions, objects.curve_cyclic(obj.data, positions))
     if uid in _kept and _kept[uid] == crc:
         return
     if obj.mode == "OBJECT":

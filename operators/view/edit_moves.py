@@ -7,7 +7,9 @@ difference, on what is drawn (the modifier's result is the cage), and :func:`pla
 in n-space where it is now drawn, through the inverse of the view with its depth kept
 (``projection.lift``); the data then shows the current view again. Points added or removed in Edit
 Mode (subdivide, extrude) take the n-D coordinates Blender interpolates, and the note says when
-moves of the same session were not kept.
+moves of the same session were not kept. A Codim object of 3-space draws its data's positions
+themselves: :func:`keep_moved_in_3_space` makes points moved there (Edit or Sculpt Mode, a script)
+its stored coordinates, and marks it edited, so it is lit with the frames of what is drawn.
 """
 
 import numpy as np
@@ -16,7 +18,8 @@ from ...codim_addon import projection
 from ..data import codim_modifiers, ndstore
 from ..nodes import view_nodes
 from .joins import _seen
-from .lighting_frames import keep_frames
+from .lighting_frames import EDITED_CURVES_NOTE, EDITED_NOTE, keep_frames
+from .nd_objects import describes_data
 from .view_projection import _key_view, project_points, show_view
 
 MOVED_NOTE = (
@@ -99,4 +102,25 @@ def place_moved(obj):
     plural = count != 1
     they, them = ("they are", "them") if plural else ("it is", "it")
     obj.codim.note = MOVED_NOTE.format(count=count, s="s" if plural else "", n=n, they=they, them=them)
+    return count
+
+
+def keep_moved_in_3_space(obj):
+    """Make the points of a Codim object of 3-space that were moved off its stored coordinates
+    (``ndstore.POSITION``) those coordinates, and mark it edited (``ndstore.mark_edited``): its
+    analytic derivatives no longer describe it, and live and baked it is lit with the frames of
+    what is drawn (``subject.subject``). Returns how many points had moved."""
+    data = obj.data
+    if obj.codim.kind == "FUR" or obj.codim.ambient_dimension != 3 or not describes_data(obj):
+        return 0
+    points, _ = ndstore.read_nd(data, 3, dtype=np.float32)
+    positions = ndstore.read_positions(data)
+    if points is None or points.shape != positions.shape:
+        return 0
+    count = int(np.count_nonzero((points != positions).any(axis=1)))
+    if count:
+        ndstore.write_nd_points(data, positions)
+        ndstore.mark_edited(data)
+        data.update_tag()
+        obj.codim.note = EDITED_NOTE if obj.type == "MESH" else EDITED_CURVES_NOTE
     return count

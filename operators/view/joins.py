@@ -24,7 +24,7 @@ import numpy as np
 from ...codim_addon import projection
 from ..data import codim_modifiers, ndstore
 from ..nodes import view_nodes
-from .nd_objects import _describes_data, needs_view, view_rotation, view_settings
+from .nd_objects import describes_data, needs_view, view_rotation, view_settings
 from .view_projection import _key_view, show_view
 
 
@@ -114,7 +114,7 @@ def _drawn_as_it_was(obj):
 def remember(obj):
     """Keep where ``obj`` (a Codim object: an n-D one its View modifier draws, also in its data's n
     when its n was set otherwise, or one of 3-space, drawn as its data) is seen now, for a Join."""
-    if not _describes_data(obj) and not _drawn_as_it_was(obj):
+    if not describes_data(obj) and not _drawn_as_it_was(obj):
         return
     n = int(ndstore.stored_dimension(obj.data))  # its settings' n, where they describe the data
     mod = codim_modifiers.view_modifier(obj)

@@ -63,7 +63,7 @@ def nd_frames(obj):
 def _discrete(obj, points, k):
     data = obj.data
     if obj.type == "CURVES":
-        return frames.polyline_tangents(points, objects.curve_counts(data), objects.curve_cyclic(data))
+        return frames.polyline_tangents(points, objects.curve_counts(data), objects.curve_cyclic(data, points))
     if k != 2:
         raise ValueError(f"'{obj.name}': discrete frames of a mesh need k = 2, got k = {k}")
     loops, totals = objects.mesh_polygons(data)

@@ -60,10 +60,10 @@ def attached_fur(surface):
 
 def needs_view(obj):
     """Whether ``obj`` is a Codim n-D object (n > 3) that the View modifier draws."""
-    return _describes_data(obj) and obj.codim.ambient_dimension > 3
+    return describes_data(obj) and obj.codim.ambient_dimension > 3
 
 
-def _describes_data(obj):
+def describes_data(obj):
     """Whether ``obj`` is a Codim mesh or curves object whose k and n are its data's: one whose
     Ambient or Manifold Dimension was set otherwise (the bake refuses it) is drawn as it was."""
     if obj is None or obj.type not in {"MESH", "CURVES"} or obj.library is not None:
@@ -108,7 +108,7 @@ def dimension_refusal(obj):
 def lit_in_own_space(obj):
     """Whether ``obj`` is a Codim object of 3-space lit in its own space by the n-D light (Lit In
     n-Space), which its View modifier lights (it draws such an object as its data)."""
-    if not _describes_data(obj):
+    if not describes_data(obj):
         return False
     settings = obj.codim
     return settings.kind != "FUR" and settings.ambient_dimension == 3 and settings.space == "AMBIENT"

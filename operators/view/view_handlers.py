@@ -2,11 +2,12 @@
 """The n-D View's handlers, which keep what is drawn what Codim believes through Blender's data
 operations: before the depsgraph evaluates, a View modifier applied, removed or left without its
 group is given back (so no driver is left invalid); after it, points joined in are placed in
-n-space, moves made in Edit Mode kept, and every object drawn is remembered for the next Join;
-keyframes made on ``Object.codim``'s view settings or ``Scene.codim``'s n-D light move onto the
-View modifiers' inputs and the scenes' properties (on updates, frame changes, saving and
-rendering); and a file saved by an older version gets its View modifiers, groups and drivers
-brought up to date on opening.
+n-space, moves made in Edit Mode kept (in n-space, or as the stored points of a Codim object of
+3-space), and every object drawn is remembered for the next Join; keyframes made on
+``Object.codim``'s view settings or ``Scene.codim``'s n-D light move onto the View modifiers'
+inputs and the scenes' properties (on updates, frame changes, saving and rendering); and a file
+saved by an older version gets its View modifiers, groups and drivers brought up to date on
+opening.
 """
 
 import bpy
@@ -14,7 +15,7 @@ from bpy.app.handlers import persistent
 
 from ..data import codim_modifiers, handlers
 from ..nodes import drivers, view_nodes
-from .edit_moves import place_moved
+from .edit_moves import keep_moved_in_3_space, place_moved
 from .joins import _candidate, _seen, _take_gone, embed_joined, place_joined_parts, remember, stored_seen
 from .lighting_frames import keep_frames
 from .nd_objects import needs_view
@@ -76,9 +77,11 @@ def _embed_joined_on_update(scene, depsgraph):
         # the one edited: its linked duplicates (each seen through its own view) then find none moved,
         # and none of them takes a move while the data is still edited (curves are, in Edit Mode)
         for obj in sorted(updated, key=lambda o: o != active):
-            if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited and needs_view(obj):
-                if obj.data.session_uid not in editing:
+            if obj.type in {"MESH", "CURVES"} and obj.data.session_uid in edited - editing:
+                if needs_view(obj):
                     place_moved(obj)
+                else:
+                    keep_moved_in_3_space(obj)
         for obj in scene.objects if everything or scene.session_uid not in _scenes else updated:
             remember(obj)  # a selection updates the scene; a scene not yet seen may hold unseen objects
         _scenes.add(scene.session_uid)

@@ -155,8 +155,13 @@ def assert_close(live, reference):
 def applied_copy(obj):
     """A plain copy of what ``obj`` draws (modifiers and shape keys applied), same transform and
     Codim settings, without the live modifier."""
-    mesh = bpy.data.meshes.new_from_object(evaluated(obj))
-    copy = link(bpy.data.objects.new(obj.name + " applied", mesh))
+    return plain_object(obj, bpy.data.meshes.new_from_object(evaluated(obj)), " applied")
+
+
+def plain_object(obj, data, suffix=" plain"):
+    """A new object of ``data``, not Codim's (lit as any mesh or hair), with ``obj``'s transform
+    and material settings."""
+    copy = link(bpy.data.objects.new(obj.name + suffix, data))
     copy.matrix_world = obj.matrix_world
     for key in ("k_ambient", "k_diffuse", "k_specular", "shininess", "condition", "compensation", "space"):
         setattr(copy.codim, key, getattr(obj.codim, key))

@@ -347,6 +347,41 @@ def test_points_moved_in_edit_mode_stay_moved(mods, drawn, kind):
     _close(drawn.positions(obj), _projected(obj, mods), "after a turn")
 
 
+@pytest.mark.parametrize("deformed", [False, True], ids=["as data", "deformed"])
+@pytest.mark.parametrize("kind", ["surface", "curve"])
+def test_points_of_a_3_space_codim_object_moved_in_edit_mode_are_lit_where_they_are(mods, drawn, kind, deformed):
+    """A Codim object of 3-space draws its data's positions: points moved in Edit Mode (every third,
+    the closed curve's first among them, which opens its seam) become its stored coordinates, and
+    it is lit as any mesh or hair of that shape, live as baked, also given a deformer. (The bake
+    lit the shape it was made with, 229/255 and 208/255 off; a curve's opened seam was wrapped.)"""
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
+    if kind == "surface":
+        bpy.ops.codim.add_torus(dimension=3, resolution_u=24, resolution_v=16)
+    else:
+        bpy.ops.codim.add_torus_curve(dimension=3, samples=100)  # its last point, 100, stays
+    obj = bpy.context.active_object
+    obj.codim.k_specular = 0.3
+    obj.codim.live = True
+    if kind == "curve":
+        assert mods.objects.curve_cyclic(obj.data).all()  # closed by its repeated first point
+    moved = np.zeros(mods.ndstore.point_count(obj.data), dtype=bool)
+    moved[::3] = True
+    _move_in_edit_mode(obj, moved, (0.1, 0.0, 0.05))
+    positions = mods.ndstore.read_positions(obj.data)
+    assert np.array_equal(mods.ndstore.read_nd(obj.data, 3)[0], positions), "the edit is its n-D points"
+    if kind == "curve":
+        assert not mods.objects.curve_cyclic(obj.data).any(), "its first point moved: open"
+    plain = helpers.plain_object(obj, obj.data.copy())
+    for deformed_one in [obj, plain] if deformed else []:
+        helpers.nodes_modifier(deformed_one, helpers.offset)
+    mods.live_stack.move_last(obj)
+    reference = helpers.baked(mods, plain)
+    assert np.abs(helpers.baked(mods, obj) - reference).max() <= LEVEL, "baked as any object of its shape"
+    helpers.assert_close(helpers.live_colours(obj), reference)
+    assert "edited" in obj.codim.note, obj.codim.note
+
+
 def test_a_small_move_stays_moved_on_an_object_drawn_large_near_its_eye(mods, drawn):
     """A move is told from float32's rounding at each point by that point's size, not the largest
     drawn point's: a point drawn 20 times larger near the eye hid a move of 1e-3 elsewhere (the

@@ -242,7 +242,7 @@ def test_fur_saved_before_rest_positions_keeps_its_stored_frames(mods, drawn, tm
 
 def _rings(count=6, points=10):
     """Blender hair curves of ``count`` rings of ``points`` points each, not closed by Codim (no
-    repeated first point, no ``codim_cyclic``): a user's or another add-on's curves."""
+    repeated first point): a user's or another add-on's curves."""
     curves = bpy.data.hair_curves.new("Rings")
     curves.add_curves([points] * count)
     t = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
@@ -255,8 +255,9 @@ def _rings(count=6, points=10):
 def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed):
     """Blender's own ``cyclic`` flag of a strand (Edit Mode > Toggle Cyclic, Set Spline Cyclic):
     the live group wraps the chords across the seam of a cyclic strand, as the bake does for the
-    strands Codim closes (``codim_cyclic``); the bake and the kept tangents read it too, so both
-    light the ring closed, as data and deformed, and when the flag is set after Live is on."""
+    strands Codim closes (their last point repeats the first); the bake and the kept tangents read
+    it too, so both light the ring closed, as data and deformed, and when the flag is set after
+    Live is on."""
     helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
     helpers.camera()
     rings = _rings()
