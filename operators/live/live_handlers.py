@@ -3,9 +3,10 @@
 surface, a lamp or the camera changes; after each depsgraph update these do what needs Python: the
 scene's group rebuilt when its lamps changed, drivers reading the camera re-evaluated when it
 switched, and each updated live object's stack order, kept strand tangents and inputs brought up to
-date (Live off where its modifier was applied or removed). Camera markers are followed on frame
-changes; a file opened has its groups rebuilt where another version built them, their drivers
-repaired and its live objects synced.
+date (Live off where its modifier was applied or removed), and every live object of a scene the
+first time it is seen (a Full Copy's; also before a frame, a save or a render). Camera markers
+are followed on frame changes; a file opened has its groups rebuilt where another version built
+them, their drivers repaired and its live objects synced.
 """
 
 import bpy
@@ -19,6 +20,31 @@ from .live_inputs import _analytic, _check_strand_tangents, _keep_rest, _strands
 from .live_stack import keep_order, remember_stacks
 from .live_switch import _turned_off, sync
 
+_scenes = set()
+"""The scenes (``session_uid``) whose live objects were all synced once (:func:`_unseen`)."""
+
+
+def _unseen(scene):
+    """The live objects of ``scene`` the first time it is seen, else none: New Scene > Full Copy
+    makes objects that no depsgraph update reports (nor the new scene's first evaluation), bound
+    to the group of the scene they were copied from, whose lamps may not be the copy's."""
+    if scene.session_uid in _scenes:
+        return []
+    _scenes.add(scene.session_uid)
+    return live_objects(scene)
+
+
+@persistent
+def _sync_unseen(*_args):
+    """Before a frame is evaluated, saved or rendered: the live objects of scenes not seen yet."""
+    try:
+        for scene in bpy.data.scenes:
+            for obj in _unseen(scene):
+                if obj.library is None:
+                    sync(obj, scene)
+    except Exception as error:  # never break playback, saving or rendering
+        print(f"Codim: updating live shading failed: {error}")
+
 
 @persistent
 def _on_depsgraph_update(scene, depsgraph):
@@ -28,6 +54,7 @@ def _on_depsgraph_update(scene, depsgraph):
             u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry
         }
         objects = [u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Object)]
+        objects = list(dict.fromkeys([*objects, *_unseen(scene)]))
         update_scene(scene)
         _check_camera(scene)
         for obj in objects:  # e.g. a modifier added before the live one: re-check inputs
@@ -58,6 +85,7 @@ def _on_load(*_args):
     _lamps_of.clear()
     remember_stacks({obj for scene in bpy.data.scenes for obj in live_objects(scene)})
     for scene in bpy.data.scenes:
+        _scenes.add(scene.session_uid)  # all synced here
         try:
             update_scene(scene, check_content=True)
             for tree in shading_nodes.scene_trees(scene):
@@ -85,6 +113,9 @@ def _keep_rest_of_older_file(obj):
 _handlers = (
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
     (bpy.app.handlers.frame_change_post, _on_frame_change),
+    (bpy.app.handlers.frame_change_pre, _sync_unseen),
+    (bpy.app.handlers.save_pre, _sync_unseen),
+    (bpy.app.handlers.render_pre, _sync_unseen),
     (bpy.app.handlers.load_post, _on_load),
 )
 
