@@ -7,12 +7,12 @@ what Blender draws differs from the object's data. The bake evaluates the object
 exact answer (the drawn points differ from the data's; :func:`may_deform`, a modifier, shape keys
 or a deforming parent, is its cheap first look), so a modifier that moves nothing keeps the data's
 path; live shading asks for the undeformed subject (what the object has) and its group makes the
-same comparison on the points it receives (``shading_reads.as_data``). Everything else,
-given that fact, is one rule: analytic frames while a Codim object is drawn as its data (and, in
-3-space, was not edited: ``ndstore.edited``), the
-kept polyline tangents of hair drawn as its data, else the frames of what is drawn; stored root
-normals for Codim fur drawn as its data, else the attached surface's normals sampled at each
-strand's ``surface_uv_coordinate`` (Blender's own hair, deformed fur), else stored, else none.
+same comparison on the points it receives (``shading_reads.as_data``). Everything else, given
+that fact, is one rule: analytic frames while a Codim object is drawn as its data (and, in
+3-space, was not edited: ``ndstore.edited``), the kept polyline tangents of hair drawn as its
+data, else the frames of what is drawn; stored root normals for Codim fur drawn as its data,
+else the attached surface's normals sampled at each strand's ``surface_uv_coordinate``
+(Blender's own hair, deformed fur), else stored, else none.
 """
 
 from dataclasses import dataclass

@@ -4,7 +4,7 @@ surface, a lamp or the camera changes; after each depsgraph update these do what
 scene's group rebuilt when its lamps changed, drivers reading the camera re-evaluated when it
 switched, and each updated live object's stack order, kept strand tangents and inputs brought up to
 date (Live off where its modifier was applied or removed), and every live object of a scene the
-first time it is seen (a Full Copy's; also before a frame, a save or a render). Camera markers
+first time it is seen (a Full Copy's; also on a frame change, a save or a render). Camera markers
 are followed on frame changes; a file opened has its groups rebuilt where another version built
 them, their drivers repaired and its live objects synced.
 """
@@ -36,7 +36,8 @@ def _unseen(scene):
 
 @persistent
 def _sync_unseen(*_args):
-    """Before a frame is evaluated, saved or rendered: the live objects of scenes not seen yet."""
+    """After a frame change, before a save or a render: the live objects of scenes not seen yet
+    (after the frame: Blender 4.2 crashes when they are read before a Full Copy's first frame)."""
     try:
         for scene in bpy.data.scenes:
             for obj in _unseen(scene):
@@ -113,7 +114,7 @@ def _keep_rest_of_older_file(obj):
 _handlers = (
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
     (bpy.app.handlers.frame_change_post, _on_frame_change),
-    (bpy.app.handlers.frame_change_pre, _sync_unseen),
+    (bpy.app.handlers.frame_change_post, _sync_unseen),
     (bpy.app.handlers.save_pre, _sync_unseen),
     (bpy.app.handlers.render_pre, _sync_unseen),
     (bpy.app.handlers.load_post, _on_load),
