@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The n-D View's handlers, which keep what is drawn what Codim believes through Blender's data
 operations: before the depsgraph evaluates, a View modifier applied, removed or left without its
-group is given back (so no driver is left invalid); after it, points joined in are placed in
+group is given back (so no driver is left invalid; also the View of the surface fur is seen
+through, when a Join took that surface out of the scene); after it, points joined in are placed in
 n-space, moves made in Edit Mode kept (in n-space, or as the stored points of a Codim object of
 3-space), and every object drawn is remembered for the next Join; keyframes made on
 ``Object.codim``'s view settings or ``Scene.codim``'s n-D light move onto the View modifiers'
@@ -18,7 +19,7 @@ from ..nodes import drivers, view_nodes
 from .edit_moves import keep_moved_in_3_space, place_moved
 from .joins import _candidate, _seen, _take_gone, embed_joined, place_joined_parts, remember, stored_seen
 from .lighting_frames import keep_frames
-from .nd_objects import needs_view
+from .nd_objects import needs_view, view_owner
 from .view_attach import _restore_view, attach_view
 
 classes = ()
@@ -45,9 +46,12 @@ def _restore_before_update(scene=None, *_args):
             obj = bpy.data.objects.get(seen.name)
             if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
                 continue
-            mod = codim_modifiers.view_modifier(obj)
-            if mod is None or mod.node_group is None:
-                _restore_view(obj, seen)
+            _restore_view(obj, seen)
+            owner = view_owner(obj)  # fur's View reads its surface's, also one joined out of the scene
+            if owner != obj and needs_view(owner) and owner.library is None:
+                owner_seen = _seen.get(owner.session_uid) or stored_seen(owner)
+                if owner_seen is not None:
+                    _restore_view(owner, owner_seen)
     except Exception as error:  # a handler must never break the interface
         print(f"Codim: giving an n-D object its View modifier back failed: {error}")
 

@@ -290,6 +290,30 @@ def test_a_deleted_view_group_is_rebuilt_drawn_and_lit_as_before(mods, drawn, ca
     assert "Invalid driver" not in printed, printed[-2000:]
 
 
+def test_the_view_group_of_a_furred_surface_joined_away_is_rebuilt_for_its_fur(mods, drawn):
+    """A 4D torus with fur joined into another: Join takes it out of the scene but keeps it, as its
+    fur's surface, and the fur is seen through its view. Its View group deleted then came back
+    for no one: the fur's drivers read nothing, and every strand was drawn behind the eye (the
+    soak, seed 24242)."""
+    surface = _torus(turn={2: 0.7})
+    helpers.select(surface)
+    assert bpy.ops.codim.add_fur(count=30, length=0.1) == {"FINISHED"}
+    fur = bpy.context.active_object
+    other = _torus(location=(3.0, 0.0, 0.0))
+    bpy.context.view_layer.update()
+    before = drawn.positions(fur)
+    helpers.select(other, surface)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert not surface.users_scene and fur.codim.surface == surface
+    bpy.data.node_groups.remove(mods.codim_modifiers.view_modifier(surface).node_group)
+    bpy.context.view_layer.update()
+    assert mods.codim_modifiers.is_view_group(mods.codim_modifiers.view_modifier(surface).node_group)
+    behind = drawn.attribute(fur, "codim_behind")
+    assert behind is None or not behind.any(), "the fur is drawn behind the eye"
+    _close(drawn.positions(fur), before, "the fur drawn after its surface's group was rebuilt")
+
+
 # ------------------------------------------------------------------------------------------------
 # Edit Mode
 
