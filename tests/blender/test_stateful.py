@@ -1195,6 +1195,12 @@ class UserSession(RuleBasedStateMachine):
                 continue
             if _behind_anywhere([name]) or _lit_by_other_lamps(obj, scene):
                 continue
+            drawn = _evaluated(obj, depsgraph, "position", "vector", 3)
+            if drawn is not None and not _float32_holds_strands(obj, [(drawn, np.linalg.norm(drawn, axis=1))]):
+                # fur scaled 1e-6 following its surface lies 1e5 from its origin in its own space,
+                # where float32 holds its 0.05 chords to 16% (seed 46464: 195/255 from the bake)
+                REASONS["live deformed colours not compared: float32 cannot hold its strands' chords"] += 1
+                continue
             rgba, count = _drawn(obj, depsgraph)
             try:
                 baked, _ = mods.bake.compute(obj, scene, depsgraph=depsgraph)
