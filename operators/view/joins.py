@@ -303,15 +303,18 @@ def place_joined_parts(obj, gone=None):
         return 0
     data = obj.data
     positions = None if nd else ndstore.read_positions(data).astype(np.float64)
-    taken, names, placed, points = [], [], 0, None
+    taken, names, placed, points, stale = [], [], 0, None, False
     for uid, seen in reversed(list(gone.items())):  # from the last part, as _part_start looks
         if not seen.count:
             continue
         points = ndstore.read_nd(data, n if nd else seen.n)[0] if not nd or points is None else points
-        if points is None or (nd and seen.n > n) or (not nd and seen.n <= 3):
+        if points is None or (nd and seen.n > n):
             continue
         start = _part_start(points[:, : seen.n], seen, own.count if nd else 0, taken)
         if start is None:
+            continue
+        if not nd and seen.n <= 3:  # drawn as its positions already: only its coordinates are stale
+            stale = True
             continue
         part = slice(start, start + seen.count)
         local, depths = _drawn_there(obj, points[part, : seen.n], seen, part)
@@ -330,6 +333,8 @@ def place_joined_parts(obj, gone=None):
         placed += seen.count
         del gone[uid]
     if not placed:
+        if stale:
+            _nd_as_drawn(obj)
         return 0
     if nd:
         ndstore.write_nd_points(data, points)

@@ -121,17 +121,25 @@ def test_a_torus_joined_into_a_plain_mesh_is_drawn_where_it_was(drawn):
     assert "no n-D view" in cube.codim.note, cube.codim.note
 
 
+@pytest.mark.parametrize("part", [4, 3], ids=["4-D torus", "torus of 3-space"])
 @pytest.mark.parametrize("into", ["a Codim torus of 3-space", "a plain mesh"])
-def test_what_a_torus_was_joined_into_joined_into_another_torus_is_drawn_where_it_was(mods, drawn, into):
-    """A 4-D torus joined into an object without an n-D view is drawn as its positions; joined on
-    into a turned 4-D torus, its points are placed where they were drawn, not where the 4-D
-    coordinates Join brought along put them (2.47 away before; 0.47 in the soak, seed 12121)."""
+def test_what_a_torus_was_joined_into_joined_into_another_torus_is_drawn_where_it_was(mods, drawn, into, part):
+    """A torus of 4-space or 3-space joined into an object without an n-D view is drawn as its
+    positions; joined on into a turned 4-D torus, its points are placed where they were drawn, not
+    where the coordinates Join brought along put them (2.47 away before; 0.47 in the soak, seed
+    12121; a torus of 3-space in a plain mesh, 0.92 in the soak, seed 35353)."""
     if into == "a plain mesh":
         bpy.ops.mesh.primitive_cube_add(size=0.5, location=(-2.0, 0.0, 0.0))
     else:
         bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
     holder = bpy.context.active_object
-    _joined(holder, _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7}), drawn, into, "the torus joined into it")
+    if part == 4:
+        joined = _torus(location=(1.0, 1.0, 0.0), turn={2: 0.7})
+    else:
+        bpy.ops.codim.add_torus(dimension=3, resolution_u=12, resolution_v=10)
+        joined = bpy.context.active_object
+        joined.location = (1.0, 1.0, 0.0)  # Join moves its points into the holder's space, not its x, y, z
+    _joined(holder, joined, drawn, into, "the torus joined into it")
     assert mods.ndstore.stored_dimension(holder.data) == (3 if holder.codim.kind != "NONE" else 0)
     last = _torus(location=(0.5, -1.0, 0.0), turn={1: 0.4, 4: -0.3})
     _joined(last, holder, drawn, "the turned torus", f"{into} holding a torus")
