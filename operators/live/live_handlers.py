@@ -3,10 +3,10 @@
 surface, a lamp or the camera changes; after each depsgraph update these do what needs Python: the
 scene's group rebuilt when its lamps changed, drivers reading the camera re-evaluated when it
 switched, and each updated live object's stack order, kept strand tangents and inputs brought up to
-date (Live off where its modifier was applied or removed), and every live object of a scene the
-first time it is seen (a Full Copy's; also on a frame change, a save or a render). Camera markers
-are followed on frame changes; a file opened has its groups rebuilt where another version built
-them, their drivers repaired and its live objects synced.
+date (Live off where its modifier was applied or removed). Camera markers are followed on frame
+changes, and the live objects of a scene that changes frame for the first time are synced (a
+Full Copy's, which no depsgraph update reports); a file opened has its groups rebuilt where
+another version built them, their drivers repaired and its live objects synced.
 """
 
 import bpy
@@ -21,30 +21,20 @@ from .live_stack import keep_order, remember_stacks
 from .live_switch import _turned_off, sync
 
 _scenes = set()
-"""The scenes (``session_uid``) whose live objects were all synced once (:func:`_unseen`)."""
+"""The scenes (``session_uid``) whose live objects were all synced once (:func:`_sync_unseen`)."""
 
 
-def _unseen(scene):
-    """The live objects of ``scene`` the first time it is seen, else none: New Scene > Full Copy
-    makes objects that no depsgraph update reports (nor the new scene's first evaluation), bound
-    to the group of the scene they were copied from, whose lamps may not be the copy's."""
+def _sync_unseen(scene):
+    """Sync the live objects of ``scene`` the first time it changes frame: New Scene > Full Copy
+    makes objects that no depsgraph update reports, bound to the group of the scene they were
+    copied from, whose lamps may not be the copy's; the copy changes frame once made (read after
+    the frame: Blender 4.2 crashes inside Full Copy when they are read before it)."""
     if scene.session_uid in _scenes:
-        return []
+        return
     _scenes.add(scene.session_uid)
-    return live_objects(scene)
-
-
-@persistent
-def _sync_unseen(*_args):
-    """After a frame change, before a save or a render: the live objects of scenes not seen yet
-    (after the frame: Blender 4.2 crashes when they are read before a Full Copy's first frame)."""
-    try:
-        for scene in bpy.data.scenes:
-            for obj in _unseen(scene):
-                if obj.library is None:
-                    sync(obj, scene)
-    except Exception as error:  # never break playback, saving or rendering
-        print(f"Codim: updating live shading failed: {error}")
+    for obj in live_objects(scene):
+        if obj.library is None:
+            sync(obj, scene)
 
 
 @persistent
@@ -55,7 +45,6 @@ def _on_depsgraph_update(scene, depsgraph):
             u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Curves) and u.is_updated_geometry
         }
         objects = [u.id.original for u in depsgraph.updates if isinstance(u.id, bpy.types.Object)]
-        objects = list(dict.fromkeys([*objects, *_unseen(scene)]))
         update_scene(scene)
         _check_camera(scene)
         for obj in objects:  # e.g. a modifier added before the live one: re-check inputs
@@ -76,6 +65,7 @@ def _on_depsgraph_update(scene, depsgraph):
 def _on_frame_change(scene, depsgraph=None):
     try:  # markers bound to cameras switch the active camera on frame changes
         _check_camera(scene)
+        _sync_unseen(scene)
     except Exception as error:
         print(f"Codim: updating live shading failed: {error}")
 
@@ -114,9 +104,6 @@ def _keep_rest_of_older_file(obj):
 _handlers = (
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
     (bpy.app.handlers.frame_change_post, _on_frame_change),
-    (bpy.app.handlers.frame_change_post, _sync_unseen),
-    (bpy.app.handlers.save_pre, _sync_unseen),
-    (bpy.app.handlers.render_pre, _sync_unseen),
     (bpy.app.handlers.load_post, _on_load),
 )
 

@@ -30,6 +30,12 @@ _scenes = set()
 may be unseen (New Scene > Full Copy makes them without an update Codim sees)."""
 
 
+def _lost_view(obj):
+    """Whether ``obj``'s View modifier or its group is gone."""
+    mod = codim_modifiers.view_modifier(obj)
+    return mod is None or mod.node_group is None
+
+
 @persistent
 def _restore_before_update(scene=None, *_args):
     """Before the depsgraph evaluates: n-D objects whose View modifier or its group is gone get it
@@ -46,9 +52,10 @@ def _restore_before_update(scene=None, *_args):
             obj = bpy.data.objects.get(seen.name)
             if obj is None or obj.session_uid != uid or not needs_view(obj) or obj.library is not None:
                 continue
-            _restore_view(obj, seen)
+            if _lost_view(obj):
+                _restore_view(obj, seen)
             owner = view_owner(obj)  # fur's View reads its surface's, also one joined out of the scene
-            if owner != obj and needs_view(owner) and owner.library is None:
+            if owner != obj and _lost_view(owner) and needs_view(owner) and owner.library is None:
                 owner_seen = _seen.get(owner.session_uid) or stored_seen(owner)
                 if owner_seen is not None:
                     _restore_view(owner, owner_seen)

@@ -342,13 +342,11 @@ def test_full_copy_is_lit_by_its_own_scene(mods, drawn):
         assert np.abs(assert_live_is_the_bake(drawn, mods, obj, first) - before[obj.name]).max() <= LEVEL
 
 
-@pytest.mark.parametrize("then", ["a frame change", "a selection", "a save"])
-def test_a_full_copy_of_a_linked_copy_with_a_lamp_of_its_own_is_lit_by_its_lamps(mods, drawn, then, tmp_path):
+def test_a_full_copy_of_a_linked_copy_with_a_lamp_of_its_own_is_lit_by_its_lamps(mods, drawn):
     """A Full Copy of a Linked Copy that has a lamp the first scene has not: the copied torus is
     bound to the first scene's group, lit by one lamp of the copy's two, and no depsgraph update
-    reports it, nor the new scene's first evaluation. The first frame change, update or save in
-    the copy binds it to the copy's lamps (the soak, seed 13131: 0.47 from its bake, until the file
-    was saved and opened again)."""
+    reports it. The frame change the copy makes binds it to the copy's lamps (the soak, seed
+    13131: 0.47 from its bake, until the file was saved and opened again)."""
     _lit()
     torus = _torus(space="PROJECTED", k_specular=0.3)
     assert bpy.ops.scene.new(type="LINK_COPY") == {"FINISHED"}
@@ -357,12 +355,6 @@ def test_a_full_copy_of_a_linked_copy_with_a_lamp_of_its_own_is_lit_by_its_lamps
     copy = bpy.context.scene
     (copied,) = [o for o in copy.objects if o.type == "MESH"]
     assert copied != torus
-    if then == "a frame change":
-        copy.frame_set(copy.frame_current)
-    elif then == "a selection":
-        copied.select_set(not copied.select_get())
-    else:
-        bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "copy.blend"), copy=True)
     live = assert_live_is_the_bake(drawn, mods, copied, copy)
     assert np.abs(live - helpers.baked(mods, torus, bpy.data.scenes[0])).max() > 0.05  # two lamps, not one
 
