@@ -185,16 +185,24 @@ def drawn(obj, scene, depsgraph):
         raise _changes_count(obj, count)
     drawn = ndstore.read_positions(data)
     local = view_projection.drawn_positions(obj)
-    if bake_cache.same(drawn, local) or _as_viewed(obj, drawn, local):
+    if bake_cache.same(drawn, local) or _as_viewed(obj, data, drawn, local):
         return None, local
     return data, drawn
 
 
-def _as_viewed(obj, drawn, local):
-    """Whether ``drawn`` is what the View modifier draws of ``obj`` (``local``, Codim's float64
-    projection of it) up to its float32 arithmetic: no other modifier moved a point."""
+def _as_viewed(obj, data, drawn, local):
+    """Whether ``drawn`` (the evaluated ``data``'s positions) is what the View modifier draws of
+    ``obj``: no other modifier moved a point. Lit in 3-space, an n-D object's View keeps what it
+    drew as ``ndstore.REST``, and the drawn points are its own where they are that, bitwise, as the
+    live group decides (``shading_reads.as_data``): a test relative to the largest coordinate
+    would miss a deformer's move of a part near the origin when another part lies far away
+    (seed 13113: a lift of 0.05 under a tolerance of 22.5). Else ``local``, Codim's float64
+    projection, up to the View's float32 arithmetic."""
     if codim_modifiers.view_modifier(obj) is None or not np.isfinite(drawn).all():
         return False
+    if obj.codim.space == "PROJECTED" and nd_objects.needs_view(obj):
+        rest = ndstore.read_attribute(data, ndstore.REST, 3)
+        return rest is not None and np.array_equal(rest, drawn)
     scale = max(float(np.abs(local).max(initial=0.0)), 1e-30)
     return float(np.abs(drawn - local).max(initial=0.0)) <= view_projection.VIEW_PRECISION * scale
 

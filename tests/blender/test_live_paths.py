@@ -129,6 +129,34 @@ def test_a_clifford_torus_deformed_after_its_view_lights_the_deformed_frames(mod
     helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
 
 
+def _lift(tree, geometry):
+    """A deformer that lifts every point by 0.05 along z."""
+    lift = tree.nodes.new("GeometryNodeSetPosition")
+    lift.inputs["Offset"].default_value = (0.0, 0.0, 0.05)
+    tree.links.new(geometry, lift.inputs["Geometry"])
+    return lift.outputs[0]
+
+
+def test_a_deformer_of_a_clifford_torus_with_a_part_far_away_is_lit_as_deformed_live_and_baked(mods, drawn):
+    """The bake decides as the live group does whether an n-D object's points are those its View
+    draws (bitwise at the View's ``ndstore.REST``), also where a part joined far away makes the
+    largest coordinate 1e6 and a tolerance relative to it larger than the deformer's move (seed
+    13113: 229/255 apart, the bake lighting the undeformed analytic frames)."""
+    helpers.lamp("SUN", rotation=(0.7, 0.3, 0.2))
+    helpers.camera()
+    bpy.ops.codim.add_torus(dimension=4, resolution_u=12, resolution_v=8)
+    torus = bpy.context.active_object
+    torus.codim.space = "PROJECTED"
+    torus.codim.live = True
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(1e6, 0.0, 0.0))
+    helpers.select(torus, bpy.context.active_object)
+    assert bpy.ops.object.join() == {"FINISHED"}
+    helpers.nodes_modifier(torus, _lift)
+    mods.live_stack.move_last(torus)
+    assert _choice(drawn, torus).all()
+    helpers.assert_close(helpers.live_colours(torus), helpers.baked(mods, torus))
+
+
 def test_a_torus_lit_in_its_own_space_with_a_deformer_says_the_deformation_is_not_lit(mods):
     """Lit in n-space (its own 3-space, by its View), a twisted torus is lit from its n-D data
     live and in the bake alike (as n-D objects are), and the panel and the bake say so."""
