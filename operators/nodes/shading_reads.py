@@ -18,6 +18,9 @@ from ..data import ndstore, subject
 from .drivers import ACTIVE_SCENE, Driven
 
 _Z = (0.0, 0.0, 1.0)
+_CUSP = 2.0**-11.5
+"""The square root of float32's epsilon: where the bake's polyline tangent of float32 points
+(``polylines.polyline_tangents``) counts a point as a cusp and takes its forward chord."""
 
 
 def space(b, M):
@@ -114,8 +117,13 @@ def _strand_tangent(b):
         ends = [b.at_point(P, b.add(first, offset)) for offset in (after, before)]
         f, back = b.vsub(ends[0], P), b.vsub(P, ends[1])
         ff, bb = b.dot(f, f), b.dot(back, back)
-        central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))
+        central = b.vadd(b.vscale(f, bb), b.vscale(back, ff))  # h_f h_b (h_b e_f + h_f e_b)
+        # a cusp, where the strand turns back on itself (|h_b e_f + h_f e_b| / (h_f + h_b) within
+        # the square root of float32's epsilon): the forward chord, as the bake takes it
+        hf, hb = b.sqrt(ff), b.sqrt(bb)
+        cusp = b.less_equal(b.length(central), b.mul(_CUSP, b.mul(b.mul(hf, hb), b.add(hf, hb))))
         inside = b.logical_and(b.greater(ff, 0.0), b.greater(bb, 0.0))
+        central = b.select(cusp, f, central)
         return b.unit(b.name(b.select(inside, central, b.vadd(f, back)), "h_b e_f + h_f e_b"))
 
 

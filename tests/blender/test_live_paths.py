@@ -311,6 +311,26 @@ def test_hair_the_user_closes_is_lit_closed_live_and_baked(mods, drawn, deformed
     helpers.assert_close(live, helpers.baked(mods, rings))
 
 
+def test_hair_that_turns_back_on_itself_is_lit_at_the_cusp_as_baked(mods, drawn):
+    """Where a strand turns back (a point seen next to an n-D eye is drawn 3e4 away and the curve
+    returns: seed 13313, 246/255), the bake's tangent is the forward chord, its chords' weighted
+    mean being within float32's rounding of zero; the live group's neighbour tangent takes it too."""
+    helpers.lamp("SUN", rotation=(0.9, 0.1, 0.3))
+    helpers.camera()
+    curves = bpy.data.hair_curves.new("Spikes")
+    curves.add_curves([4] * 3)
+    spike = np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 2e-4, 0.0), (0.0, 1.0, 0.5)])
+    strands = [spike + (0.0, 0.0, 0.4 * i) for i in range(3)]
+    curves.position_data.foreach_set("vector", np.concatenate(strands).astype(np.float32).ravel())
+    hair = helpers.link(bpy.data.objects.new("Spikes", curves))
+    hair.codim.k_specular = 0.3
+    hair.codim.live = True
+    helpers.nodes_modifier(hair, helpers.offset)
+    hair.modifiers.move(len(hair.modifiers) - 1, 0)
+    assert _choice(drawn, hair).all()
+    helpers.assert_close(helpers.live_colours(hair), helpers.baked(mods, hair))
+
+
 @pytest.mark.parametrize("separated", [False, True], ids=["surface whole", "surface separated"])
 def test_fur_not_found_on_its_surface_is_lit_moved_by_its_stored_root_normals(mods, drawn, separated):
     """The Satin Sphere's fibres are attached to the sphere but carry neither the triangles Codim
